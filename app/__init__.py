@@ -1,0 +1,1 @@
+"""Origami Studio application layer: the viser studio, the REST API, jobs, devices, CLI."""

@@ -1,0 +1,25 @@
+"""``python -m app <command>``: serve the studio, submit batch jobs, run the emulator."""
+
+from __future__ import annotations
+
+import sys
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Dispatch to a subcommand's own ``main``."""
+    args = sys.argv[1:] if argv is None else argv
+    commands = {
+        "serve": "app.serve",
+        "batch": "app.batch_cli",
+    }
+    if not args or args[0] in ("-h", "--help") or args[0] not in commands:
+        print("usage: python -m app {serve,batch} [options]   (python -m app serve --help)")
+        return 0 if args and args[0] in ("-h", "--help") else 2
+    import importlib
+
+    module = importlib.import_module(commands[args[0]])
+    return int(module.main(args[1:]) or 0)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

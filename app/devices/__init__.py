@@ -1,0 +1,1 @@
+"""Devices that take tendon commands: the simulator and the serial hardware link."""

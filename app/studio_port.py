@@ -1,0 +1,31 @@
+"""What the HTTP layer may ask of the live studio (implemented by the studio controller)."""
+
+from __future__ import annotations
+
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from core.targets import Target
+
+
+class StudioPort(Protocol):
+    """The live studio as seen by the REST API (``/api/v1/studio/...``)."""
+
+    def state(self) -> dict[str, Any]:
+        """{"target": {...}, "commanded_tendons": [[...]], "measured_tendons": [[...]],
+        "device": {"kind", "connected", "estopped", ...}} in SI units."""
+        ...
+
+    def set_target(self, target: Target) -> None:
+        """Move the teleop target (the control loop solves IK and drives the device)."""
+        ...
+
+    def play(self, tendons: NDArray[np.float64], *, dt: float) -> None:
+        """Play a tendon trajectory (K, N, 3) (m) at ``dt`` seconds per step."""
+        ...
+
+    def stop(self) -> None:
+        """E-stop: halt playback and the device at once."""
+        ...

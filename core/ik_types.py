@@ -1,0 +1,111 @@
+"""Options and results shared by every IK solver."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+IKMethod = Literal["dls", "dls_fixed", "cost1", "cost2", "cost3"]
+IKStatus = Literal["converged", "unreachable", "failed"]
+
+IK_METHODS: tuple[IKMethod, ...] = ("dls", "dls_fixed", "cost1", "cost2", "cost3")
+
+ORIENTATION_LENGTH_SCALE = 0.1
+"""Metres per radian used to weigh orientation against position residuals."""
+
+
+@dataclass(frozen=True)
+class IKOptions:
+    """Solver settings. Defaults follow the seed where it gives them.
+
+    Attributes:
+        tolerance: Stop when sqrt((e_p / 1 mm)² + (e_o / 1 deg)²) < tolerance — the seed's
+            0.01, read in millimetres and degrees.
+        max_iterations: Iteration cap (seed: 5000).
+        dls_epsilon: Chiaverini singular-region size epsilon_lambda (A1.5).
+        dls_lambda_max: Chiaverini lambda_max (A1.5).
+        dls_fixed_lambda: Damping of the fixed-damping DLS variant ("dls_fixed").
+        trust_radius: Largest tendon change per iteration (m).
+        restarts: Extra starts tried when the first start does not converge (0 = none).
+        position_weight: w_p of Cost 1 (w_p + w_o = 1).
+        orientation_weight: w_o of Cost 1, on (0.1 m/rad · e_o)².
+        stall_iterations: Stop as unreachable after this many iterations without progress.
+    """
+
+    tolerance: float = 0.01
+    max_iterations: int = 5000
+    dls_epsilon: float = 0.05
+    dls_lambda_max: float = 0.05
+    dls_fixed_lambda: float = 0.5
+    trust_radius: float = 0.02
+    restarts: int = 6
+    position_weight: float = 0.5
+    orientation_weight: float = 0.5
+    stall_iterations: int = 25
+
+    def __post_init__(self) -> None:
+        positive = {
+            "tolerance": self.tolerance,
+            "dls_epsilon": self.dls_epsilon,
+            "trust_radius": self.trust_radius,
+        }
+        for name, value in positive.items():
+            if not np.isfinite(value) or value <= 0:
+                raise ValueError(f"options.{name}: must be a finite number > 0, got {value}")
+        for name, value in {
+            "dls_lambda_max": self.dls_lambda_max,
+            "dls_fixed_lambda": self.dls_fixed_lambda,
+        }.items():
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"options.{name}: must be a finite number >= 0, got {value}")
+        if not 1 <= self.max_iterations <= 100_000:
+            raise ValueError(
+                f"options.max_iterations: must be in [1, 100000], got {self.max_iterations}"
+            )
+        if not 0 <= self.restarts <= 64:
+            raise ValueError(f"options.restarts: must be in [0, 64], got {self.restarts}")
+        if not 1 <= self.stall_iterations <= 100_000:
+            raise ValueError(
+                f"options.stall_iterations: must be in [1, 100000], got {self.stall_iterations}"
+            )
+        w = (self.position_weight, self.orientation_weight)
+        if min(w) < 0 or abs(sum(w) - 1.0) > 1e-9:
+            raise ValueError(
+                "options.position_weight + options.orientation_weight must be 1, both >= 0"
+            )
+
+
+@dataclass(frozen=True, eq=False)
+class IKSolution:
+    """What every IK solve returns. Unreachable targets return the best effort.
+
+    Attributes:
+        tendons: Tendon extensions (N, 3) (m).
+        arcs: Arc parameters (N, 3): S (m), theta (rad), phi (rad).
+        T_base_tip: Achieved tip pose (4, 4) in the base frame.
+        position_error: |p_desired - p| (m).
+        orientation_error: Angle to the desired orientation (rad); for position + axis
+            targets the angle between tip axis and desired axis; 0 for position targets.
+        iterations: Solver iterations over all starts.
+        solve_time: Wall time (s).
+        status: "converged", "unreachable" (best effort) or "failed" (numerical trouble).
+        method: The method that produced it.
+    """
+
+    tendons: NDArray[np.float64]
+    arcs: NDArray[np.float64]
+    T_base_tip: NDArray[np.float64]
+    position_error: float
+    orientation_error: float
+    iterations: int
+    solve_time: float
+    status: IKStatus
+    method: IKMethod
+
+
+def error_norm(position_error: float, orientation_error: float) -> float:
+    """The convergence measure: sqrt((e_p / 1 mm)² + (e_o / 1 deg)²)."""
+    return float(np.hypot(position_error * 1e3, np.degrees(orientation_error)))

@@ -1,0 +1,44 @@
+"""Built-in task presets: the seed's pick-and-place motion (Fig. 5)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from core.robot import Robot
+from core.targets import Target
+
+
+def pick_and_place_targets(robot: Robot, *, steps: int = 100) -> list[Target]:
+    """The seed's pick-and-place task as position + axis targets (base frame, m).
+
+    The tip descends towards an object, transports it to another place with the end plate
+    parallel to the ground (tip axis along -z for a hanging arm, +z for an upright one), and
+    descends again. Dimensions scale with the robot's reach.
+
+    Args:
+        robot: The robot (its reach and mounting set the geometry).
+        steps: Number of targets (>= 6).
+    """
+    if steps < 6:
+        raise ValueError(f"steps: must be >= 6, got {steps}")
+    reach = sum(m.min_length + 0.55 * m.max_extension for m in robot.modules)
+    up = 1.0 if robot.mounting == "upright" else -1.0
+    axis = np.array([0.0, 0.0, up])
+    hover = 0.80 * reach
+    low = 0.70 * reach
+    lateral = 0.22 * reach
+    a = np.array([lateral, -0.6 * lateral, 0.0])
+    b = np.array([-0.5 * lateral, lateral, 0.0])
+    n_desc = steps // 4
+    n_move = steps - 2 * n_desc
+    s = 0.5 - 0.5 * np.cos(np.linspace(0.0, np.pi, n_desc))
+    m = 0.5 - 0.5 * np.cos(np.linspace(0.0, np.pi, n_move + 2)[1:-1])
+    points = []
+    for si in s:  # descend onto the object
+        points.append(a + up * np.array([0.0, 0.0, hover + (low - hover) * si]))
+    for mi in m:  # lift, transport, lower on an arc
+        lift = np.sin(np.pi * mi) * (hover - low)
+        points.append(a + (b - a) * mi + up * np.array([0.0, 0.0, low + lift]))
+    for si in s:  # descend at the drop-off place
+        points.append(b + up * np.array([0.0, 0.0, low - 0.25 * (hover - low) * si]))
+    return [Target(position=p, axis=axis) for p in points]

@@ -11,6 +11,7 @@ def main(argv: list[str] | None = None) -> int:
     commands = {
         "serve": "app.serve",
         "batch": "app.batch_cli",
+        "emulator": "app.emulator",
     }
     if not args or args[0] in ("-h", "--help") or args[0] not in commands:
         print("usage: python -m app {serve,batch} [options]   (python -m app serve --help)")

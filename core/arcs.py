@@ -16,6 +16,10 @@ from core.robot import Robot
 SIGMA = 2.0 * np.pi * np.arange(3) / 3.0
 """Tendon angles sigma_j around the module axis (rad)."""
 
+_TENDONS_TO_BENDING = np.array(
+    [[1.0, -2.0, 0.0], [1.0, 1.0, -np.sqrt(3.0)], [1.0, 1.0, np.sqrt(3.0)]]
+)
+
 
 def bending_coordinates(robot: Robot, tendons: ArrayLike) -> NDArray[np.float64]:
     """Per-module (e, u, v): mean extension (m) and bending vector theta·(cos phi, sin phi).
@@ -46,11 +50,16 @@ def arc_parameters(robot: Robot, tendons: ArrayLike) -> NDArray[np.float64]:
         Array (N, 3): arc length S (m), bending angle theta >= 0 (rad), bending direction
         phi in (-pi, pi] (rad; 0 when the module is straight).
     """
-    euv = bending_coordinates(robot, tendons)
-    length = robot.min_lengths + euv[:, 0]
-    theta = np.hypot(euv[:, 1], euv[:, 2])
-    phi = np.arctan2(euv[:, 2], euv[:, 1])
-    return np.stack([length, theta, phi], axis=1)
+    return arc_parameters_unchecked(robot, robot.check_tendons(tendons))
+
+
+def arc_parameters_unchecked(robot: Robot, tendons: NDArray[np.float64]) -> NDArray[np.float64]:
+    """:func:`arc_parameters` for tendons already known to be a valid (N, 3) array."""
+    # Columns: 3·mean extension, 3r·u and 3r·v (seed A1.3 in linear form).
+    euv = tendons @ _TENDONS_TO_BENDING
+    u = euv[:, 1] / (3.0 * robot.radii)
+    v = euv[:, 2] / (3.0 * robot.radii)
+    return np.column_stack([robot.min_lengths + euv[:, 0] / 3.0, np.hypot(u, v), np.arctan2(v, u)])
 
 
 def tendons_from_arcs(robot: Robot, arcs: ArrayLike) -> NDArray[np.float64]:

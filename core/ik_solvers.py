@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import functools
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -11,13 +12,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from core.arcs import arc_parameters
-from core.compiled import CompiledFunction
+from core.arcs import arc_parameters_unchecked
+from core.compiled import CompiledBatchFunction, CompiledFunction
+from core.ik_dls_step import dls_step_function
 from core.ik_residual import residual_function
 from core.ik_step import OptimizationCost, sqp_step_function
 from core.ik_types import IKMethod, IKOptions, IKSolution, IKStatus, error_norm
 from core.robot import Robot
-from core.targets import TASK_DOF, Target, TargetKind
+from core.targets import Target, TargetKind
 
 
 @functools.lru_cache(maxsize=64)
@@ -32,27 +34,47 @@ def compiled_residual(robot: Robot, kind: TargetKind) -> CompiledFunction:
     return CompiledFunction(residual_function(robot, kind))
 
 
+@functools.lru_cache(maxsize=64)
+def compiled_residual_batch(robot: Robot, kind: TargetKind) -> CompiledBatchFunction:
+    """The residual + Jacobian mapped over many problems per call (memoized)."""
+    return CompiledBatchFunction(residual_function(robot, kind))
+
+
+@functools.lru_cache(maxsize=64)
+def compiled_sqp_step_batch(
+    robot: Robot, kind: TargetKind, cost: OptimizationCost
+) -> CompiledBatchFunction:
+    """The SQP iteration mapped over many problems per call (memoized)."""
+    return CompiledBatchFunction(sqp_step_function(robot, kind, cost))
+
+
 def target_rotation(target: Target) -> NDArray[np.float64]:
     """A rotation whose z column is the target axis (the full rotation for pose targets)."""
     if target.rotation is not None:
         return target.rotation
     if target.axis is None:
         return np.eye(3)
-    z = target.axis
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
+    zx, zy, zz = (float(c) for c in target.axis)
+    # x = normalize(helper × z) with a helper axis far from z; y = z × x.
+    x = np.array([0.0, -zz, zy]) if abs(zx) < 0.9 else np.array([zz, 0.0, -zx])
+    x /= math.sqrt(float(x @ x))
+    y = np.array([zy * x[2] - zz * x[1], zz * x[0] - zx * x[2], zx * x[1] - zy * x[0]])
+    R = np.empty((3, 3))
+    R[:, 0], R[:, 1], R[:, 2] = x, y, (zx, zy, zz)
+    return R
 
 
-def restart_seeds(robot: Robot, count: int) -> list[NDArray[np.float64]]:
+@functools.lru_cache(maxsize=64)
+def restart_seeds(robot: Robot, count: int) -> tuple[NDArray[np.float64], ...]:
     """Deterministic, spread-out starting tendon vectors (flat, 3N) for restarts."""
     rng = np.random.default_rng(20_190_601)
     upper = robot.tendon_upper.reshape(-1)
     seeds = [0.5 * upper]
     while len(seeds) < count:
         seeds.append(rng.uniform(0.0, 1.0, upper.shape) * upper)
-    return seeds[:count]
+    for seed in seeds:
+        seed.setflags(write=False)
+    return tuple(seeds[:count])
 
 
 @dataclass
@@ -79,7 +101,7 @@ def _iterate(step: _Step, q0: NDArray[np.float64], options: IKOptions) -> _Run:
     for it in range(1, options.max_iterations + 1):
         q_next, pe, oe, pose = step(q)
         err = error_norm(pe, oe)
-        if not (np.isfinite(err) and np.all(np.isfinite(q_next))):
+        if not (math.isfinite(err) and math.isfinite(float(q_next.sum()))):
             if best is None:
                 return _Run(q, np.inf, np.inf, pose, it, "failed")
             best.iterations, best.status = it, "failed"
@@ -125,35 +147,30 @@ def _sqp_stepper(
     return step
 
 
+@functools.lru_cache(maxsize=64)
+def compiled_dls_step(robot: Robot, kind: TargetKind, *, fixed: bool) -> CompiledFunction:
+    """The JIT-compiled damped least-squares iteration (memoized)."""
+    return CompiledFunction(dls_step_function(robot, kind, fixed=fixed))
+
+
 def _dls_stepper(robot: Robot, target: Target, *, fixed: bool, options: IKOptions) -> _Step:
-    kind = target.kind
-    fn = compiled_residual(robot, kind)
+    fn = compiled_dls_step(robot, target.kind, fixed=fixed)
     n = robot.n_tendons
-    dof = TASK_DOF[kind]
-    rows = 3 if kind == "position" else 6
     R_des = target_rotation(target)
-    lower, upper = robot.tendon_lower.reshape(-1), robot.tendon_upper.reshape(-1)
-    eps, lam_max, lam_fixed = options.dls_epsilon, options.dls_lambda_max, options.dls_fixed_lambda
+    params = np.array(
+        [
+            options.trust_radius,
+            options.dls_epsilon,
+            options.dls_lambda_max,
+            options.dls_fixed_lambda,
+        ]
+    )
 
     def step(
         q: NDArray[np.float64],
     ) -> tuple[NDArray[np.float64], float, float, NDArray[np.float64]]:
-        out = fn(q, target.position, R_des)
-        e = out[:rows]
-        J = out[20:].reshape(6, n, order="F")[:rows]
-        U, s, Vt = np.linalg.svd(J, full_matrices=False)
-        if fixed:
-            lam2 = lam_fixed**2
-        else:
-            s_min = s[dof - 1]
-            lam2 = 0.0 if s_min > eps else (1.0 - (s_min / eps) ** 2) * lam_max**2
-        gains = np.where(s > 1e-9 * s[0], s / (s * s + lam2 + 1e-300), 0.0)
-        dq = Vt.T @ (gains * (U.T @ e))
-        big = np.abs(dq).max()
-        if big > options.trust_radius:
-            dq *= options.trust_radius / big
-        q_next = np.clip(q + dq, lower, upper)
-        return q_next, float(out[6]), float(out[7]), out[8:20]
+        out = fn(q, target.position, R_des, params)
+        return out[:n], float(out[n]), float(out[n + 1]), out[n + 2 : n + 14]
 
     return step
 
@@ -165,7 +182,7 @@ def _solution(robot: Robot, run: _Run, method: IKMethod, t0: float, iterations: 
     tendons = run.q.reshape(robot.n_modules, 3).copy()
     return IKSolution(
         tendons=tendons,
-        arcs=arc_parameters(robot, tendons),
+        arcs=arc_parameters_unchecked(robot, tendons),
         T_base_tip=T,
         position_error=run.position_error,
         orientation_error=run.orientation_error,
@@ -200,10 +217,21 @@ def solve_checked(
         raise ValueError(
             f"method: must be one of dls, dls_fixed, cost1, cost2, cost3; got {method!r}"
         )
-    starts = [initial, *restart_seeds(robot, options.restarts)]
     total = 0
     best: _Run | None = None
-    for q0 in starts:
+    for attempt in range(options.restarts + 1):
+        if attempt == 0:
+            q0 = initial
+        elif attempt == 1 and method in ("cost1", "cost2", "cost3"):
+            # Damped least squares is the most robust way onto the target from far away;
+            # the optimization then continues from its solution.
+            dls = solve_checked(
+                robot, target, method="dls", initial=initial, previous=previous, options=options
+            )
+            total += dls.iterations
+            q0 = dls.tendons.reshape(-1)
+        else:
+            q0 = restart_seeds(robot, options.restarts)[attempt - 1]
         run = _iterate(step, q0, options)
         total += run.iterations
         if best is None or _better(run, best):

@@ -32,7 +32,8 @@ class TrajectorySolution:
         statuses: Status per step.
         solve_times: Wall time per step (K,) (s); for "whole" the total divided evenly.
         iterations: Solver iterations per step (K,).
-        smoothness: Sum of |tendon change| over all steps, from ``initial`` (m).
+        smoothness: Sum of |tendon change| between steps (m); includes the move from
+            ``initial`` when one was given.
         total_time: Wall time of the whole solve (s).
         mode: "stepwise" or "whole". method: The IK method.
     """
@@ -71,7 +72,7 @@ def _pack(
     robot: Robot,
     steps: list[IKSolution],
     *,
-    q0: NDArray[np.float64],
+    q0: NDArray[np.float64] | None,
     total: float,
     mode: TrajectoryMode,
     method: IKMethod,
@@ -110,7 +111,9 @@ def solve_trajectory(
         mode: "stepwise" solves each step warm-started from the previous one (the seed);
             "whole" then minimizes the sum of squared tendon changes over all steps subject to
             every step's target (its best effort where unreachable) and the bounds.
-        initial: Tendons before the first step (N, 3) (m); default a straight arm.
+        initial: Tendons before the first step (N, 3) (m). Default: none — the first step
+            starts its solve from a straight arm, and (in "whole" mode) is free to choose
+            where to begin; the move to it is not counted in the smoothness.
         options: Solver settings.
 
     Raises:
@@ -122,10 +125,11 @@ def solve_trajectory(
         raise ValueError(f"mode: must be 'stepwise' or 'whole', got {mode!r}")
     targets = _check_targets(targets)
     options = options or IKOptions()
+    anchored = initial is not None
     q0 = (
-        robot.straight_tendons().reshape(-1)
-        if initial is None
-        else robot.check_tendons(initial, name="initial").reshape(-1)
+        robot.check_tendons(initial, name="initial").reshape(-1)
+        if anchored
+        else robot.straight_tendons().reshape(-1)
     )
     t0 = time.perf_counter()
     steps: list[IKSolution] = []
@@ -137,10 +141,17 @@ def solve_trajectory(
         steps.append(sol)
         q_prev = sol.tendons.reshape(-1)
     stepwise = _pack(
-        robot, steps, q0=q0, total=time.perf_counter() - t0, mode="stepwise", method=method
+        robot,
+        steps,
+        q0=q0 if anchored else None,
+        total=time.perf_counter() - t0,
+        mode="stepwise",
+        method=method,
     )
     if mode == "stepwise":
         return stepwise
     from core.ik_whole_trajectory import smooth_whole_trajectory
 
-    return smooth_whole_trajectory(robot, targets, stepwise, q0=q0, options=options, t0=t0)
+    return smooth_whole_trajectory(
+        robot, targets, stepwise, q0=q0, anchored=anchored, options=options, t0=t0
+    )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -108,4 +109,4 @@ class IKSolution:
 
 def error_norm(position_error: float, orientation_error: float) -> float:
     """The convergence measure: sqrt((e_p / 1 mm)² + (e_o / 1 deg)²)."""
-    return float(np.hypot(position_error * 1e3, np.degrees(orientation_error)))
+    return math.hypot(position_error * 1e3, math.degrees(orientation_error))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -111,26 +112,26 @@ class Robot:
         """Number of tendons 3N."""
         return TENDONS_PER_MODULE * len(self.modules)
 
-    @property
+    @functools.cached_property
     def min_lengths(self) -> NDArray[np.float64]:
         """L0 per module, shape (N,) (m)."""
-        return np.array([m.min_length for m in self.modules])
+        return _frozen(np.array([m.min_length for m in self.modules]))
 
-    @property
+    @functools.cached_property
     def radii(self) -> NDArray[np.float64]:
         """Tendon circle radius per module, shape (N,) (m)."""
-        return np.array([m.radius for m in self.modules])
+        return _frozen(np.array([m.radius for m in self.modules]))
 
-    @property
+    @functools.cached_property
     def tendon_lower(self) -> NDArray[np.float64]:
         """Lower tendon-extension bounds, shape (N, 3) (m): all zero."""
-        return np.zeros((self.n_modules, TENDONS_PER_MODULE))
+        return _frozen(np.zeros((self.n_modules, TENDONS_PER_MODULE)))
 
-    @property
+    @functools.cached_property
     def tendon_upper(self) -> NDArray[np.float64]:
         """Upper tendon-extension bounds, shape (N, 3) (m): Lmax - L0 per module."""
         ext = np.array([m.max_extension for m in self.modules])
-        return np.repeat(ext[:, None], TENDONS_PER_MODULE, axis=1)
+        return _frozen(np.repeat(ext[:, None], TENDONS_PER_MODULE, axis=1))
 
     @property
     def max_reach(self) -> float:
@@ -169,6 +170,11 @@ class Robot:
                 f"[{lower[i, j]:.6g}, {upper[i, j]:.6g}] m"
             )
         return np.clip(arr, lower, upper)
+
+
+def _frozen(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    a.setflags(write=False)
+    return a
 
 
 def _positive(value: Any, where: str) -> float:

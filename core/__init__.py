@@ -5,6 +5,7 @@ Frames: the robot base frame has z along the unbent arm; everything is SI (m, ra
 
 from core.arcs import arc_parameters, bending_coordinates, tendons_from_arcs
 from core.ik import solve_ik
+from core.ik_batch import BatchSolution, TargetBatch, solve_ik_batch
 from core.ik_trajectory import TrajectorySolution, solve_trajectory
 from core.ik_types import IK_METHODS, IKMethod, IKOptions, IKSolution, IKStatus
 from core.kinematics import (
@@ -22,6 +23,7 @@ from core.targets import Target, TargetKind
 __all__ = [
     "IK_METHODS",
     "Actuation",
+    "BatchSolution",
     "IKMethod",
     "IKOptions",
     "IKSolution",
@@ -29,6 +31,7 @@ __all__ = [
     "ModuleSpec",
     "Robot",
     "Target",
+    "TargetBatch",
     "TargetKind",
     "TrajectorySolution",
     "arc_parameters",
@@ -43,6 +46,7 @@ __all__ = [
     "segment_transform",
     "smoothness",
     "solve_ik",
+    "solve_ik_batch",
     "solve_trajectory",
     "tendons_from_arcs",
 ]

@@ -64,8 +64,8 @@ class CompiledFunction:
         self._output = np.zeros(f.nnz_out(0))
         self._buffer, self._evaluate = f.buffer()
         for i, arr in enumerate(self._inputs):
-            self._buffer.set_arg(i, memoryview(arr))
-        self._buffer.set_res(0, memoryview(self._output))
+            self._buffer.set_arg(i, memoryview(arr))  # pyright: ignore[reportCallIssue, reportArgumentType]
+        self._buffer.set_res(0, memoryview(self._output))  # pyright: ignore[reportCallIssue, reportArgumentType]
         self._lock = threading.Lock()
 
     def __call__(self, *args: ArrayLike) -> NDArray[np.float64]:
@@ -103,8 +103,8 @@ class CompiledBatchFunction:
         self._output = np.zeros((chunk, self.out_dim))
         self._buffer, self._evaluate = self.function.buffer()
         for i, arr in enumerate(self._inputs):
-            self._buffer.set_arg(i, memoryview(arr.reshape(-1)))
-        self._buffer.set_res(0, memoryview(self._output.reshape(-1)))
+            self._buffer.set_arg(i, memoryview(arr.reshape(-1)))  # pyright: ignore[reportCallIssue, reportArgumentType]
+        self._buffer.set_res(0, memoryview(self._output.reshape(-1)))  # pyright: ignore[reportCallIssue, reportArgumentType]
         self._lock = threading.Lock()
 
     def __call__(self, *args: ArrayLike) -> NDArray[np.float64]:

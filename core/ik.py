@@ -42,7 +42,10 @@ def solve_ik(
         raise ValueError(f"method: must be one of {', '.join(IK_METHODS)}; got {method!r}")
     if not isinstance(target, Target):
         raise ValueError(f"target: expected a Target, got {type(target).__name__}")
-    options = options or IKOptions()
+    if options is None:
+        options = IKOptions()
+    elif not isinstance(options, IKOptions):
+        raise ValueError(f"options: expected IKOptions, got {type(options).__name__}")
     if initial is None and previous is None:
         q0 = robot.straight_tendons().reshape(-1)
         q_prev = q0

@@ -112,13 +112,13 @@ class TargetBatch:
         B = len(self)
         if self.rotations is not None:
             return self.rotations.transpose(0, 2, 1).reshape(B, 9)
-        R = np.tile(np.eye(3), (B, 1, 1))
+        R: NDArray[np.float64] = np.tile(np.eye(3), (B, 1, 1))
         if self.axes is not None:
             z = self.axes
             helper = np.where(np.abs(z[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
             x = np.cross(helper, z)
             x /= np.linalg.norm(x, axis=1, keepdims=True)
-            R = np.stack([x, np.cross(z, x), z], axis=2)
+            R = np.stack([x, np.cross(z, x), z], axis=2).astype(float)
         return R.transpose(0, 2, 1).reshape(B, 9)
 
     @classmethod

@@ -28,7 +28,9 @@ class IKOptions:
         max_iterations: Iteration cap (seed: 5000).
         dls_epsilon: Chiaverini singular-region size epsilon_lambda (A1.5).
         dls_lambda_max: Chiaverini lambda_max (A1.5).
-        dls_fixed_lambda: Damping of the fixed-damping DLS variant ("dls_fixed").
+        dls_fixed_lambda: Damping of the fixed-damping DLS variant ("dls_fixed"). The
+            default 5 is deliberately untuned (large against the Jacobian's position
+            singular values, ~1) to reproduce the seed's slow untuned case (Fig. 4D).
         trust_radius: Largest tendon change per iteration (m).
         restarts: Extra starts tried when the first start does not converge (0 = none).
         position_weight: w_p of Cost 1 (w_p + w_o = 1).
@@ -40,7 +42,7 @@ class IKOptions:
     max_iterations: int = 5000
     dls_epsilon: float = 0.05
     dls_lambda_max: float = 0.05
-    dls_fixed_lambda: float = 0.5
+    dls_fixed_lambda: float = 5.0
     trust_radius: float = 0.02
     restarts: int = 6
     position_weight: float = 0.5

@@ -101,7 +101,11 @@ def _weighted_hessian(w: NDArray[np.float64], *, anchored: bool) -> sp.csc_matri
     if anchored:
         diag[0] += w[0]
     off = -d.reshape(-1)
-    return sp.diags([diag.reshape(-1), off, off], [0, -n, n], shape=(K * n, K * n), format="csc")
+    size = K * n
+    rows = np.concatenate([np.arange(size), np.arange(n, size), np.arange(size - n)])
+    cols = np.concatenate([np.arange(size), np.arange(size - n), np.arange(n, size)])
+    vals = np.concatenate([diag.reshape(-1), off, off])
+    return sp.csc_matrix((vals, (rows, cols)), shape=(size, size))
 
 
 def _gradient(
@@ -136,8 +140,8 @@ def _qp_step(
     for _ in range(_ACTIVE_SET_PASSES):
         idx = np.flatnonzero(fixed)
         F = sp.csc_matrix((np.ones(idx.size), (np.arange(idx.size), idx)), shape=(idx.size, K * n))
-        Aeq = sp.vstack([A, F], format="csc")
-        m = Aeq.shape[0]
+        Aeq = sp.csc_matrix(sp.vstack([A, F]))
+        m = int(Aeq.get_shape()[0])
         kkt = sp.bmat(
             [[H, Aeq.T], [Aeq, -_KKT_REGULARIZATION * sp.identity(m, format="csc")]],
             format="csc",
@@ -215,6 +219,7 @@ def smooth_whole_trajectory(
             break
         scale = min(1.0, _TRUST_RADIUS / big)
         accepted = False
+        Q_try, info, s_try = Q, np.empty((K, 14)), best_s
         while scale * big > 1e-7:
             Q_try, info, ok = _project(
                 constraints,

@@ -22,7 +22,7 @@ def _vector3(value: Any, name: str) -> NDArray[np.float64]:
     return arr
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, init=False)
 class Target:
     """A desired tip pose in the robot base frame.
 
@@ -33,13 +33,21 @@ class Target:
     """
 
     position: NDArray[np.float64]
-    axis: NDArray[np.float64] | None = None
-    rotation: NDArray[np.float64] | None = None
+    axis: NDArray[np.float64] | None
+    rotation: NDArray[np.float64] | None
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "position", _vector3(self.position, "target.position"))
-        if self.rotation is not None:
-            R = np.asarray(self.rotation, dtype=float)
+    def __init__(
+        self,
+        position: ArrayLike,
+        axis: ArrayLike | None = None,
+        rotation: ArrayLike | None = None,
+    ) -> None:
+        """Validate and store a target (raises ValueError naming the bad field)."""
+        object.__setattr__(self, "position", _vector3(position, "target.position"))
+        object.__setattr__(self, "axis", None)
+        object.__setattr__(self, "rotation", None)
+        if rotation is not None:
+            R = np.asarray(rotation, dtype=float)
             if R.shape != (3, 3):
                 raise ValueError(f"target.rotation: expected a 3x3 matrix, got shape {R.shape}")
             if not np.all(np.isfinite(R)):
@@ -50,8 +58,8 @@ class Target:
             R = u @ vt
             object.__setattr__(self, "rotation", R)
             object.__setattr__(self, "axis", R[:, 2].copy())
-        elif self.axis is not None:
-            a = _vector3(self.axis, "target.axis")
+        elif axis is not None:
+            a = _vector3(axis, "target.axis")
             n = float(np.linalg.norm(a))
             if n < 1e-9:
                 raise ValueError("target.axis: must be a non-zero vector")

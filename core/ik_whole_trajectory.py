@@ -41,14 +41,6 @@ _L1_EPSILON = 2e-5  # smoothing of |change| in the reweighting (m)
 _PROJECTION_ITERATIONS = 12
 
 
-def _tangent_basis(z: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Two unit vectors (2, 3) spanning the plane perpendicular to ``z``."""
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    t1 = np.cross(z, helper)
-    t1 /= np.linalg.norm(t1)
-    return np.stack([t1, np.cross(z, t1)])
-
-
 class _Constraints:
     """Per-step task residuals on the rows a target kind constrains (5 for position + axis)."""
 
@@ -60,7 +52,8 @@ class _Constraints:
         self.positions = np.stack([t.position for t in targets])
         R_des = np.stack([target_rotation(t) for t in targets])
         self.R_des_colmajor = R_des.transpose(0, 2, 1).reshape(len(targets), 9)
-        self.bases = np.stack([_tangent_basis(R[:, 2]) for R in R_des])
+        # x and y columns of the desired frame span the plane perpendicular to its axis.
+        self.bases = R_des[:, :, :2].transpose(0, 2, 1)
 
     def evaluate(
         self, Q: NDArray[np.float64]

@@ -182,3 +182,32 @@ def test_bad_options_raise_value_error() -> None:
         IKOptions(max_iterations=0)
     with pytest.raises(ValueError, match="weight"):
         IKOptions(position_weight=0.9, orientation_weight=0.9)
+
+
+def test_cost3_finds_the_constrained_minimum_ipopt_finds() -> None:
+    """Reference: the same Cost 3 problem (seed eq. 2) solved by IPOPT through casadi."""
+    import casadi as ca
+
+    from core.casadi_model import kinematic_model
+
+    previous = np.array([0.02, 0.05, 0.04, 0.05, 0.05, 0.02, 0.03, 0.01, 0.06])
+    T = forward_kinematics(ROBOT, previous)
+    target = Target(position=T[:3, 3] + [0.01, -0.008, -0.01], axis=T[:3, 2])
+    assert target.axis is not None
+    model = kinematic_model(ROBOT)
+    z = model.R[:, 2]
+    nlp = {
+        "x": model.q,
+        "f": ca.sumsqr(model.q - previous),
+        "g": ca.vertcat(model.p - target.position, ca.cross(z, target.axis)[:2]),
+    }
+    solver = ca.nlpsol(
+        "ref", "ipopt", nlp, {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-12}
+    )
+    ref = np.asarray(solver(x0=previous, lbx=0, ubx=0.1, lbg=0, ubg=0)["x"]).ravel()
+    sol = solve_ik(ROBOT, target, method="cost3", previous=previous)
+    assert sol.status == "converged"
+    assert np.sum((sol.tendons.ravel() - previous) ** 2) == pytest.approx(
+        np.sum((ref - previous) ** 2), rel=1e-3
+    )
+    np.testing.assert_allclose(sol.tendons.ravel(), ref, atol=2e-4)

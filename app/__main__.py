@@ -14,7 +14,9 @@ def main(argv: list[str] | None = None) -> int:
         "emulator": "app.emulator",
     }
     if not args or args[0] in ("-h", "--help") or args[0] not in commands:
-        print("usage: python -m app {serve,batch} [options]   (python -m app serve --help)")
+        print(
+            "usage: python -m app {serve,batch,emulator} [options]   (python -m app serve --help)"
+        )
         return 0 if args and args[0] in ("-h", "--help") else 2
     import importlib
 

@@ -12,8 +12,10 @@ def pick_and_place_targets(robot: Robot, *, steps: int = 100) -> list[Target]:
     """The seed's pick-and-place task as position + axis targets (base frame, m).
 
     The tip descends towards an object, transports it to another place with the end plate
-    parallel to the ground (tip axis along -z for a hanging arm, +z for an upright one), and
-    descends again. Dimensions scale with the robot's reach.
+    parallel to the ground (tip axis along the base z axis), and descends again. Targets are
+    in the base frame, whose z axis runs along the unbent arm: up for an upright arm, down
+    for a hanging one, so "descending" moves along -z or +z respectively. Dimensions scale
+    with the robot's reach.
 
     Args:
         robot: The robot (its reach and mounting set the geometry).
@@ -22,10 +24,11 @@ def pick_and_place_targets(robot: Robot, *, steps: int = 100) -> list[Target]:
     if steps < 6:
         raise ValueError(f"steps: must be >= 6, got {steps}")
     reach = sum(m.min_length + 0.55 * m.max_extension for m in robot.modules)
-    up = 1.0 if robot.mounting == "upright" else -1.0
-    axis = np.array([0.0, 0.0, up])
-    hover = 0.80 * reach
-    low = 0.70 * reach
+    down = -1.0 if robot.mounting == "upright" else 1.0  # world "down" along base z
+    axis = np.array([0.0, 0.0, 1.0])
+    mid = 0.75 * reach
+    hover = mid - down * 0.05 * reach
+    low = mid + down * 0.05 * reach
     lateral = 0.22 * reach
     a = np.array([lateral, -0.6 * lateral, 0.0])
     b = np.array([-0.5 * lateral, lateral, 0.0])
@@ -35,10 +38,10 @@ def pick_and_place_targets(robot: Robot, *, steps: int = 100) -> list[Target]:
     m = 0.5 - 0.5 * np.cos(np.linspace(0.0, np.pi, n_move + 2)[1:-1])
     points = []
     for si in s:  # descend onto the object
-        points.append(a + up * np.array([0.0, 0.0, hover + (low - hover) * si]))
+        points.append(a + np.array([0.0, 0.0, hover + (low - hover) * si]))
     for mi in m:  # lift, transport, lower on an arc
         lift = np.sin(np.pi * mi) * (hover - low)
-        points.append(a + (b - a) * mi + up * np.array([0.0, 0.0, low + lift]))
+        points.append(a + (b - a) * mi + np.array([0.0, 0.0, low + lift]))
     for si in s:  # descend at the drop-off place
-        points.append(b + up * np.array([0.0, 0.0, low - 0.25 * (hover - low) * si]))
+        points.append(b + np.array([0.0, 0.0, low + 0.25 * (low - hover) * si]))
     return [Target(position=p, axis=axis) for p in points]

@@ -96,3 +96,15 @@ def test_unreachable_steps_get_best_effort_in_both_modes() -> None:
 def test_bad_input(kwargs: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):
         solve_trajectory(ROBOT, **kwargs)
+
+
+def test_pick_and_place_descends_towards_the_ground_for_both_mountings() -> None:
+    from dataclasses import replace
+
+    for mounting, down in (("upright", -1.0), ("hanging", 1.0)):
+        robot = replace(ROBOT, mounting=mounting)
+        targets = pick_and_place_targets(robot, steps=40)
+        heights = np.array([t.position[2] for t in targets])
+        assert down * (heights[9] - heights[0]) > 0  # the first descent goes down
+        sol = solve_trajectory(robot, targets)
+        assert set(sol.statuses) == {"converged"}, mounting

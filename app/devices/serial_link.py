@@ -1,0 +1,484 @@
+"""The hardware arm over USB serial: the link protocol of docs/protocol.md via pyserial.
+
+One request is in flight at a time; each waits ``reply_timeout`` for the reply carrying its
+sequence number and is retried ``retries`` times. When every attempt fails, or the port
+errors (cable pulled), the link is dropped and a background thread reopens it every
+``reconnect_period``. The same thread sends a HEARTBEAT whenever the link has been idle for
+``heartbeat_period``, which also refreshes the measured state. If the desktop side dies, the
+bridge's watchdog stops the modules (docs/protocol.md §5); after a reconnect that stop stays
+latched (``estopped``) until :meth:`reset_stop`.
+"""
+
+from __future__ import annotations
+
+import collections
+import contextlib
+import select
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import serial
+from numpy.typing import NDArray
+
+from app.devices.base import Device, DeviceState
+from app.protocol.errors import ProtocolError
+from app.protocol.messages import (
+    PROTOCOL_VERSION,
+    Ack,
+    Discover,
+    ErrorCode,
+    ErrorReply,
+    Heartbeat,
+    Hello,
+    HelloReply,
+    Led,
+    Message,
+    ModuleFault,
+    Modules,
+    Packet,
+    ResetStop,
+    SetTargets,
+    State,
+    StateFlag,
+    Stop,
+    Zero,
+)
+from app.protocol.stream import PacketReader, encode_packet
+from core.encoder_counts import counts_to_tendons, tendons_to_counts
+from core.robot import Robot
+
+
+class LinkError(RuntimeError):
+    """The bridge did not answer, or the port failed."""
+
+
+@dataclass
+class LinkStats:
+    """Counters of what happened on the link.
+
+    Attributes:
+        requests: Requests sent (retries included).
+        replies: Valid replies matched to a request.
+        retries: Requests re-sent after a timeout.
+        bad_frames: Received frames refused (CRC, COBS, length, validation).
+        stale_replies: Valid replies with a stale sequence number (discarded).
+        link_losses: Times the link was dropped.
+        reconnects: Successful (re)connections.
+    """
+
+    requests: int = 0
+    replies: int = 0
+    retries: int = 0
+    bad_frames: int = 0
+    stale_replies: int = 0
+    link_losses: int = 0
+    reconnects: int = 0
+
+
+SerialFactory = Callable[..., serial.Serial]
+
+_MODULE_FAULT_TEXT = {
+    ModuleFault.NO_RESPONSE: "not responding on I2C",
+    ModuleFault.DRIVER: "motor driver fault (DRV8801 nFAULT)",
+    ModuleFault.ENCODER: "encoder counter fault (LS7366R)",
+    ModuleFault.FOLLOWING: "following error too large",
+}
+
+
+class SerialLinkDevice(Device):
+    """The real arm behind the bridge (or the emulator), on a serial port.
+
+    Args:
+        robot: Module count, tendon bounds, spool radius and encoder resolution.
+        port: Serial port path, e.g. ``/dev/ttyACM0`` or the emulator's pty.
+        baudrate: UART rate of the bridge (bridge.ino: 500000; ignored by ptys).
+        reply_timeout: Wait for one reply (s).
+        retries: Attempts per request before the link counts as lost.
+        heartbeat_period: Longest idle time between requests (s); must stay well below the
+            bridge watchdog (150 ms).
+        reconnect_period: Delay between reopen attempts while the link is down (s).
+        serial_factory: Opens the port (``serial.Serial``); injectable.
+        clock: Monotonic clock (s).
+    """
+
+    kind = "serial"
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        port: str,
+        baudrate: int = 500_000,
+        reply_timeout: float = 0.03,
+        retries: int = 3,
+        heartbeat_period: float = 0.04,
+        reconnect_period: float = 0.25,
+        serial_factory: SerialFactory = serial.Serial,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        if not port:
+            raise ValueError("serial link: port must be a non-empty path")
+        if not 0.001 <= reply_timeout <= 5.0:
+            raise ValueError(
+                f"serial link: reply_timeout must be in [0.001, 5] s, got {reply_timeout}"
+            )
+        if not 1 <= retries <= 20:
+            raise ValueError(f"serial link: retries must be in [1, 20], got {retries}")
+        if not 0.005 <= heartbeat_period <= 0.1:
+            raise ValueError(
+                f"serial link: heartbeat_period must be in [0.005, 0.1] s, got {heartbeat_period}"
+            )
+        if not 0.01 <= reconnect_period <= 60.0:
+            raise ValueError(
+                f"serial link: reconnect_period must be in [0.01, 60] s, got {reconnect_period}"
+            )
+        self.robot = robot
+        self.port = port
+        self.baudrate = int(baudrate)
+        self.reply_timeout = float(reply_timeout)
+        self.retries = int(retries)
+        self.heartbeat_period = float(heartbeat_period)
+        self.reconnect_period = float(reconnect_period)
+        self.stats = LinkStats()
+        self.firmware: HelloReply | None = None
+        self.addresses: tuple[int, ...] = ()
+        self._factory = serial_factory
+        self._clock = clock
+        self._io = threading.Lock()  # one request in flight
+        self._lock = threading.Lock()  # cached state
+        self._serial: serial.Serial | None = None
+        self._reader = PacketReader()
+        self._seq = 0
+        self._last_request = 0.0
+        zero = robot.straight_tendons()
+        self._measured = zero.copy()
+        self._commanded = zero.copy()
+        self._timestamp = clock()
+        self._connected = False
+        self._bridge_stopped = False
+        self._local_stop = False
+        self._led = False
+        self._flags = 0
+        self._module_faults = [0] * robot.n_modules
+        self._faults: collections.deque[str] = collections.deque(maxlen=50)
+        self._closing = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    # -- Device interface ------------------------------------------------------------------
+
+    def connect(self) -> None:
+        """Open the port, handshake, and start the heartbeat/reconnect thread.
+
+        Raises:
+            LinkError: the port cannot be opened or the bridge is incompatible (the thread
+                is not started; call again after fixing the cause).
+        """
+        if self._thread is not None:
+            return
+        with self._io:
+            self._open_and_handshake()
+        self._closing.clear()
+        self._thread = threading.Thread(target=self._run, name="serial-link", daemon=True)
+        self._thread.start()
+
+    def send_tendon_targets(self, tendons: NDArray[np.float64]) -> None:
+        """Send targets (N, 3) (m) as encoder counts in one SET_TARGETS frame.
+
+        While e-stopped or disconnected the targets are not sent and a fault is recorded.
+
+        Raises:
+            ValueError: wrong shape, non-finite or out-of-bound targets; nothing is sent.
+        """
+        checked = self.robot.check_tendons(tendons, name="tendon targets")
+        counts = tendons_to_counts(self.robot, checked)
+        with self._lock:
+            if not self._connected:
+                self._fault("command dropped: serial link is down")
+                return
+            if self._local_stop or self._bridge_stopped:
+                self._fault("command ignored: e-stop is active")
+                return
+        reply = self._request_or_drop(SetTargets(counts=tuple(int(c) for c in counts.ravel())))
+        if isinstance(reply, State):
+            with self._lock:
+                self._commanded = counts_to_tendons(self.robot, counts)
+
+    def read_state(self) -> DeviceState:
+        """The latest reported state (refreshed by every reply, at least every heartbeat)."""
+        with self._lock:
+            return DeviceState(
+                measured_tendons=self._measured.copy(),
+                commanded_tendons=self._commanded.copy(),
+                timestamp=self._timestamp,
+                connected=self._connected,
+                estopped=self._local_stop or self._bridge_stopped or not self._connected,
+                led=self._led,
+                faults=tuple(self._faults),
+            )
+
+    def set_led(self, on: bool) -> None:
+        """Switch the tip LED (recorded as a fault if the bridge does not acknowledge)."""
+        reply = self._request_or_drop(Led(on=bool(on)))
+        if isinstance(reply, Ack):
+            with self._lock:
+                self._led = bool(on)
+
+    def stop(self) -> None:
+        """E-stop: the bridge holds every module; refuses targets until :meth:`reset_stop`.
+
+        Latched locally first, so nothing more is sent even if the STOP frame is lost (the
+        bridge watchdog then stops the modules on link loss).
+        """
+        with self._lock:
+            self._local_stop = True
+            self._commanded = self._measured.copy()
+            connected = self._connected
+        if connected:
+            self._request_or_drop(Stop())
+
+    def reset_stop(self) -> None:
+        """Clear the e-stop (also a watchdog or module-fault stop) if the bridge agrees."""
+        with self._lock:
+            if not self._connected:
+                self._fault("cannot reset the e-stop: serial link is down")
+                return
+        reply = self._request_or_drop(ResetStop())
+        if isinstance(reply, Ack):
+            with self._lock:
+                self._local_stop = False
+                self._bridge_stopped = False
+                self._commanded = self._measured.copy()
+            self._request_or_drop(Heartbeat())
+
+    def close(self) -> None:
+        """Stop the arm (best effort), stop the thread and release the port."""
+        self.stop()
+        self._closing.set()
+        thread = self._thread
+        if thread is not None:
+            thread.join(timeout=2.0)
+        self._thread = None
+        with self._io:
+            self._close_port()
+        with self._lock:
+            self._connected = False
+
+    # -- extras ----------------------------------------------------------------------------
+
+    def zero(self, *, modules: tuple[int, ...] | None = None) -> None:
+        """Home: the current position becomes count 0 (extension 0) on ``modules`` (all)."""
+        chosen = range(self.robot.n_modules) if modules is None else modules
+        mask = 0
+        for i in chosen:
+            if not 0 <= i < self.robot.n_modules:
+                raise ValueError(f"zero: module index {i} out of range")
+            mask |= 1 << i
+        self._request_or_drop(Zero(mask=mask))
+        self._request_or_drop(Heartbeat())
+
+    # -- link machinery --------------------------------------------------------------------
+
+    def _run(self) -> None:
+        while not self._closing.is_set():
+            with self._lock:
+                connected = self._connected
+            if not connected:
+                if self._closing.wait(self.reconnect_period):
+                    break
+                with self._io, contextlib.suppress(LinkError):
+                    self._open_and_handshake()
+                continue
+            wait = self._last_request + self.heartbeat_period - self._clock()
+            if wait > 0:
+                if self._closing.wait(min(wait, self.heartbeat_period)):
+                    break
+                if self._clock() - self._last_request < self.heartbeat_period:
+                    continue
+            self._request_or_drop(Heartbeat())
+
+    def _open_and_handshake(self) -> None:
+        """Open the port and run HELLO/DISCOVER/HEARTBEAT (holding ``_io``)."""
+        self._close_port()
+        try:
+            port = self._factory(self.port, baudrate=self.baudrate, timeout=0.0, write_timeout=0.5)
+        except (serial.SerialException, OSError, ValueError) as exc:
+            raise LinkError(f"cannot open {self.port}: {exc}") from None
+        self._serial = port
+        self._reader.reset()
+        try:
+            port.reset_input_buffer()
+            hello = self._transact(Hello())
+            if not isinstance(hello, HelloReply):
+                raise LinkError(f"bridge answered HELLO with {hello.TYPE.name}")
+            if hello.protocol_version != PROTOCOL_VERSION:
+                raise LinkError(
+                    f"bridge speaks protocol v{hello.protocol_version}, we speak "
+                    f"v{PROTOCOL_VERSION}"
+                )
+            modules = self._transact(Discover())
+            if not isinstance(modules, Modules):
+                raise LinkError(f"bridge answered DISCOVER with {modules.TYPE.name}")
+            if len(modules.addresses) != self.robot.n_modules:
+                raise LinkError(
+                    f"bridge found {len(modules.addresses)} module boards "
+                    f"({', '.join(hex(a) for a in modules.addresses) or 'none'}); "
+                    f"the robot has {self.robot.n_modules}"
+                )
+            with self._lock:
+                stop_requested = self._local_stop
+            if stop_requested:  # an e-stop pressed while the link was down reaches the bridge
+                self._transact(Stop())
+            state = self._transact(Heartbeat())
+            if not isinstance(state, State):
+                raise LinkError(f"bridge answered HEARTBEAT with {state.TYPE.name}")
+        except LinkError as exc:
+            self._close_port()
+            with self._lock:
+                self._fault(f"connect failed: {exc}")
+            raise
+        self.firmware, self.addresses = hello, modules.addresses
+        budget = self.heartbeat_period + self.retries * self.reply_timeout
+        if budget >= hello.watchdog_ms / 1000.0:
+            self._fault(
+                f"timing: heartbeat {self.heartbeat_period * 1000:.0f} ms + {self.retries} x "
+                f"{self.reply_timeout * 1000:.0f} ms reply timeout exceeds the bridge watchdog "
+                f"({hello.watchdog_ms} ms); one lost frame may stop the arm"
+            )
+        with self._lock:
+            was_lost = self.stats.link_losses > 0
+            self._connected = True
+            self.stats.reconnects += 1
+            self._apply_state(state)
+            self._commanded = self._measured.copy()
+            self._fault(
+                f"{'reconnected to' if was_lost else 'connected to'} bridge firmware "
+                f"{hello.firmware_major}.{hello.firmware_minor} on {self.port}, "
+                f"{len(modules.addresses)} modules"
+            )
+
+    def _close_port(self) -> None:
+        if self._serial is not None:
+            with contextlib.suppress(serial.SerialException, OSError):
+                self._serial.close()
+            self._serial = None
+
+    def _request_or_drop(self, message: Message) -> Message | None:
+        """One request; on link failure the link is dropped (reported) and None returned."""
+        with self._io:
+            if self._serial is None:
+                return None
+            try:
+                reply = self._transact(message)
+            except LinkError as exc:
+                self._close_port()
+                with self._lock:
+                    if self._connected:
+                        self.stats.link_losses += 1
+                        self._fault(
+                            f"link lost ({exc}); reconnecting every {self.reconnect_period:g} s"
+                        )
+                    self._connected = False
+                return None
+        with self._lock:
+            if isinstance(reply, State):
+                self._apply_state(reply)
+            elif isinstance(reply, ErrorReply):
+                self._apply_error(message, reply)
+        return reply
+
+    def _transact(self, message: Message) -> Message:
+        """Send ``message`` and wait for the reply with its sequence number (holding ``_io``).
+
+        Raises:
+            LinkError: the port failed, or no valid reply after ``retries`` attempts.
+        """
+        port = self._serial
+        if port is None:
+            raise LinkError("port is closed")
+        for attempt in range(self.retries):
+            self._seq = (self._seq + 1) & 0xFF
+            seq = self._seq
+            if attempt:
+                self.stats.retries += 1
+            self.stats.requests += 1
+            try:
+                # A leading delimiter flushes any partial frame left by line noise.
+                port.write(b"\x00" + encode_packet(Packet(seq, message)))
+                self._last_request = self._clock()
+                reply = self._await(port, seq)
+            except (serial.SerialException, OSError) as exc:
+                raise LinkError(f"serial port error: {exc}") from None
+            if reply is not None:
+                self.stats.replies += 1
+                return reply
+        raise LinkError(f"no reply to {message.TYPE.name} after {self.retries} attempts")
+
+    def _await(self, port: serial.Serial, seq: int) -> Message | None:
+        deadline = self._clock() + self.reply_timeout
+        while True:
+            remaining = deadline - self._clock()
+            if remaining <= 0:
+                return None
+            ready, _, _ = select.select([port.fileno()], [], [], remaining)
+            if not ready:
+                return None
+            chunk = port.read(max(1, port.in_waiting))
+            for item in self._reader.feed(chunk):
+                if isinstance(item, ProtocolError):
+                    self.stats.bad_frames += 1
+                elif item.seq != seq:
+                    self.stats.stale_replies += 1
+                else:
+                    return item.message
+
+    def _apply_state(self, state: State) -> None:
+        """Update the cache from a STATE report (holding ``_lock``)."""
+        n = self.robot.n_modules
+        if len(state.modules) != n:
+            self._fault(f"state report for {len(state.modules)} modules, robot has {n}")
+            return
+        counts = np.array([m.counts for m in state.modules], dtype=np.int64)
+        self._measured = counts_to_tendons(self.robot, counts)
+        self._timestamp = self._clock()
+        stopped = bool(state.flags & StateFlag.STOPPED)
+        rising = state.flags & ~self._flags
+        if rising & StateFlag.WATCHDOG:
+            self._fault("bridge watchdog stopped the arm (no heartbeat); reset the e-stop")
+        if rising & StateFlag.FAULT:
+            self._fault("bridge stopped the arm after a module fault; reset the e-stop")
+        self._flags = state.flags
+        self._bridge_stopped = stopped
+        self._led = bool(state.flags & StateFlag.LED)
+        for i, m in enumerate(state.modules):
+            new = m.faults & ~self._module_faults[i]
+            for bit, text in _MODULE_FAULT_TEXT.items():
+                if new & bit:
+                    address = self.addresses[i] if i < len(self.addresses) else 0x10 + i
+                    self._fault(f"module {i} (I2C {address:#04x}): {text}")
+            if self._module_faults[i] and not m.faults:
+                self._fault(f"module {i}: fault cleared")
+            self._module_faults[i] = m.faults
+
+    def _apply_error(self, request: Message, reply: ErrorReply) -> None:
+        """Record an ERROR reply (holding ``_lock``)."""
+        code = ErrorCode(reply.code)
+        if code == ErrorCode.STOPPED:
+            self._bridge_stopped = True
+            self._fault(f"bridge refused {request.TYPE.name}: arm is stopped")
+        elif code == ErrorCode.MODULE_FAULT:
+            self._fault(f"bridge refused {request.TYPE.name}: module {reply.detail} is faulty")
+        elif code == ErrorCode.MODULE_COUNT:
+            self._fault(
+                f"bridge refused {request.TYPE.name}: it drives {reply.detail} modules, "
+                f"the robot has {self.robot.n_modules}"
+            )
+        else:
+            self._fault(f"bridge refused {request.TYPE.name}: {code.name} (detail {reply.detail})")
+
+    def _fault(self, text: str) -> None:
+        """Append a fault message unless it repeats the newest one (holding ``_lock``)."""
+        if not self._faults or self._faults[-1] != text:
+            self._faults.append(text)

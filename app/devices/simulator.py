@@ -1,0 +1,161 @@
+"""The simulated arm: per-tendon motor model stepped in a background thread."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from app.devices.base import Device, DeviceState
+from core.motor_model import MotorParams, MotorState, encoder_reading, motor_step
+from core.robot import Robot
+
+
+class SimulatorDevice(Device):
+    """A tendon-driven arm simulated by :func:`core.motor_model.motor_step`.
+
+    After :meth:`connect`, a daemon thread steps every tendon motor towards the latest accepted
+    target at ``rate_hz`` and publishes encoder-quantized measurements. An e-stop halts the
+    motors where they are and refuses targets until :meth:`reset_stop`.
+
+    Args:
+        robot: Supplies tendon bounds and the actuation parameters.
+        rate_hz: Simulation and reporting rate (Hz).
+        initial: Starting tendon extensions (N, 3) (m); default a straight, compressed arm.
+        clock: Monotonic clock (s).
+    """
+
+    kind = "sim"
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        rate_hz: float = 200.0,
+        initial: NDArray[np.float64] | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        if not np.isfinite(rate_hz) or rate_hz <= 0:
+            raise ValueError(f"simulator: rate_hz must be > 0, got {rate_hz}")
+        self.robot = robot
+        self.rate_hz = float(rate_hz)
+        self.params = MotorParams.from_actuation(robot.actuation)
+        start = robot.check_tendons(
+            robot.straight_tendons() if initial is None else initial, name="initial"
+        )
+        self._clock = clock
+        self._lock = threading.Lock()
+        self._motors = MotorState.at_rest(start)
+        self._target = start.copy()
+        self._measured = self._read_encoders(start)
+        self._timestamp = clock()
+        self._connected = False
+        self._estopped = False
+        self._led = False
+        self._faults: list[str] = []
+        self.commands_received = 0
+        self._stop_event = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def _read_encoders(self, position: NDArray[np.float64]) -> NDArray[np.float64]:
+        return encoder_reading(position, metres_per_count=self.params.metres_per_count)
+
+    def connect(self) -> None:
+        """Start the simulation thread (idempotent)."""
+        with self._lock:
+            if self._thread is not None:
+                return
+            self._connected = True
+            self._stop_event.clear()
+            self._timestamp = self._clock()
+            self._thread = threading.Thread(target=self._run, name="simulator-device", daemon=True)
+            self._thread.start()
+
+    def _run(self) -> None:
+        period = 1.0 / self.rate_hz
+        last = self._clock()
+        while not self._stop_event.wait(period):
+            now = self._clock()
+            self.step(min(now - last, 10 * period))
+            last = now
+
+    def step(self, dt: float) -> None:
+        """Advance the simulation by ``dt`` seconds and publish a measurement."""
+        with self._lock:
+            target = self._motors.position if self._estopped else self._target
+            self._motors = motor_step(
+                self._motors,
+                target,
+                dt,
+                params=self.params,
+                lower=self.robot.tendon_lower,
+                upper=self.robot.tendon_upper,
+            )
+            self._measured = self._read_encoders(self._motors.position)
+            self._timestamp = self._clock()
+
+    def send_tendon_targets(self, tendons: NDArray[np.float64]) -> None:
+        """Accept new targets (N, 3) (m); ignored (and logged as a fault) while e-stopped.
+
+        Raises:
+            ValueError: wrong shape, non-finite or out-of-bound targets; nothing changes.
+        """
+        target = self.robot.check_tendons(tendons, name="tendon targets")
+        with self._lock:
+            if self._estopped:
+                self._add_fault("command ignored: e-stop is active")
+                return
+            self._target = target
+            self.commands_received += 1
+
+    def read_state(self) -> DeviceState:
+        """The latest measurement."""
+        with self._lock:
+            return DeviceState(
+                measured_tendons=self._measured.copy(),
+                commanded_tendons=self._target.copy(),
+                timestamp=self._timestamp,
+                connected=self._connected,
+                estopped=self._estopped,
+                led=self._led,
+                faults=tuple(self._faults),
+            )
+
+    def set_led(self, on: bool) -> None:
+        """Switch the simulated tip LED."""
+        with self._lock:
+            self._led = bool(on)
+
+    def stop(self) -> None:
+        """E-stop: the motors halt where they are; targets are refused until reset."""
+        with self._lock:
+            self._estopped = True
+            self._motors = MotorState.at_rest(self._motors.position)
+            self._target = self._motors.position.copy()
+
+    def reset_stop(self) -> None:
+        """Clear the e-stop; the target becomes the current position."""
+        with self._lock:
+            self._estopped = False
+            self._target = np.clip(
+                self._motors.position, self.robot.tendon_lower, self.robot.tendon_upper
+            )
+
+    def close(self) -> None:
+        """Halt the motors and stop the simulation thread."""
+        self.stop()
+        self._stop_event.set()
+        thread = self._thread
+        if thread is not None:
+            thread.join(timeout=2.0)
+        with self._lock:
+            self._thread = None
+            self._connected = False
+
+    def _add_fault(self, message: str) -> None:
+        if not self._faults or self._faults[-1] != message:
+            self._faults.append(message)
+            del self._faults[:-20]

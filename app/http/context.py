@@ -1,0 +1,49 @@
+"""What every route needs: the robot, the studio, the job store and runner."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Annotated
+
+from fastapi import Depends, HTTPException, Request
+
+from app.job_kinds import JOB_KINDS, JobKind
+from app.job_runner import JobRunner
+from app.job_store import JobStore
+from app.studio_port import StudioPort
+from core import Robot
+
+
+@dataclass
+class ApiContext:
+    """Shared state of one API instance (``app.state.context``)."""
+
+    robot: Robot
+    store: JobStore
+    studio: StudioPort | None = None
+    kinds: dict[str, JobKind] = field(default_factory=lambda: dict(JOB_KINDS))
+    runner: JobRunner | None = None
+
+
+async def get_context(request: Request) -> ApiContext:
+    """FastAPI dependency: the API's context."""
+    return request.app.state.context
+
+
+async def get_studio(request: Request) -> StudioPort:
+    """FastAPI dependency: the live studio, or 503 when this server runs without one."""
+    studio = request.app.state.context.studio
+    if studio is None:
+        raise HTTPException(
+            status_code=503,
+            detail="no live studio on this server: start it with 'python -m app serve' to use "
+            "/api/v1/studio",
+        )
+    return studio
+
+
+Context = Annotated[ApiContext, Depends(get_context)]
+"""Route parameter type: the API context."""
+
+Studio = Annotated[StudioPort, Depends(get_studio)]
+"""Route parameter type: the live studio (503 without one)."""

@@ -1,0 +1,52 @@
+"""Serving the API from a background thread on a loopback port (benchmarks, tests, tools)."""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+import uvicorn
+from fastapi import FastAPI
+
+
+@contextmanager
+def serve_in_thread(
+    app: FastAPI, *, port: int = 0, lifespan: bool = True, startup_timeout: float = 60.0
+) -> Iterator[str]:
+    """Serve ``app`` with uvicorn on 127.0.0.1 until the block ends; yields the base URL.
+
+    Args:
+        app: The ASGI app.
+        port: TCP port; 0 picks a free one.
+        lifespan: Run the app's lifespan (the job runner); False serves requests only.
+        startup_timeout: Seconds to wait for the server (and lifespan) to start.
+    """
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)  # accepted sockets inherit it
+    sock.bind(("127.0.0.1", port))
+    url = f"http://127.0.0.1:{sock.getsockname()[1]}"
+    config = uvicorn.Config(
+        app, log_level="warning", lifespan="on" if lifespan else "off", access_log=False
+    )
+    server = uvicorn.Server(config)
+    thread = threading.Thread(
+        target=server.run, kwargs={"sockets": [sock]}, name="api-server", daemon=True
+    )
+    thread.start()
+    deadline = time.monotonic() + startup_timeout
+    try:
+        while not server.started:
+            if not thread.is_alive():
+                raise RuntimeError("the API server stopped during startup")
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"the API server did not start within {startup_timeout} s")
+            time.sleep(0.02)
+        yield url
+    finally:
+        server.should_exit = True
+        thread.join(timeout=60.0)
+        sock.close()

@@ -1,0 +1,63 @@
+"""The live studio: /api/v1/studio/state, /target, /play, /stop (503 without a studio)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from fastapi import APIRouter
+
+from app.http.context import ApiContext, Context, Studio
+from app.http.errors import invalid
+from app.schemas import ErrorMessage, PlayRequest, StudioAck, StudioState, TargetIn
+
+_NO_STUDIO: dict[int | str, dict[str, Any]] = {
+    503: {"model": ErrorMessage, "description": "This server runs without a live studio."}
+}
+
+
+def build_router(context: ApiContext) -> APIRouter:
+    """The studio routes."""
+    router = APIRouter(prefix="/studio", tags=["studio"], responses=_NO_STUDIO)
+
+    @router.get("/state", response_model=StudioState, summary="Live studio state")
+    def state(studio: Studio) -> dict[str, Any]:
+        """Teleop target, commanded and measured tendons, device status (SI units)."""
+        raw = studio.state()
+        return {
+            "target": raw.get("target"),
+            "commanded_tendons": raw.get("commanded_tendons"),
+            "measured_tendons": raw.get("measured_tendons"),
+            "device": raw.get("device") or {},
+        }
+
+    @router.post("/target", response_model=StudioAck, summary="Move the teleop target")
+    def set_target(body: TargetIn, studio: Studio) -> StudioAck:
+        """The control loop solves IK towards the new target and drives the device."""
+        studio.set_target(body.to_core())
+        return StudioAck(status="ok")
+
+    @router.post("/play", response_model=StudioAck, summary="Play a tendon trajectory")
+    def play(
+        body: PlayRequest,
+        studio: Studio,
+        ctx: Context,
+    ) -> StudioAck:
+        """Play tendons (K, N, 3) (m) at dt seconds per step on the studio's device."""
+        robot = ctx.robot
+        steps = []
+        for k, step in enumerate(body.tendons):
+            try:
+                steps.append(robot.check_tendons(step, name=f"tendons[{k}]"))
+            except ValueError as exc:
+                invalid(("body", "tendons", k), str(exc))
+        studio.play(np.stack(steps), dt=body.dt)
+        return StudioAck(status="playing", steps=len(steps), duration=len(steps) * body.dt)
+
+    @router.post("/stop", response_model=StudioAck, summary="E-stop")
+    def stop(studio: Studio) -> StudioAck:
+        """Halt playback and the device at once."""
+        studio.stop()
+        return StudioAck(status="stopped")
+
+    return router

@@ -1,0 +1,339 @@
+"""The job store: batch jobs, their finished chunks and results in one SQLite file (WAL).
+
+Every state change is a committed transaction, so a job accepted by :meth:`JobStore.submit` is
+never lost; finished chunks are kept so a job interrupted by a shutdown resumes where it stopped
+(:meth:`JobStore.requeue_interrupted`). Connections are per thread; writers from several threads
+or processes serialize on SQLite's lock (``busy_timeout``).
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+import threading
+import time
+import uuid
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+JobStatus = Literal["queued", "running", "done", "failed", "cancelled"]
+JOB_STATUSES: tuple[JobStatus, ...] = ("queued", "running", "done", "failed", "cancelled")
+ACTIVE_STATUSES: tuple[JobStatus, ...] = ("queued", "running")
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS jobs (
+    id TEXT PRIMARY KEY,
+    kind TEXT NOT NULL,
+    params TEXT NOT NULL,
+    robot TEXT NOT NULL,
+    status TEXT NOT NULL,
+    progress REAL NOT NULL DEFAULT 0,
+    chunks_done INTEGER NOT NULL DEFAULT 0,
+    chunks_total INTEGER,
+    attempts INTEGER NOT NULL DEFAULT 0,
+    created_at REAL NOT NULL,
+    started_at REAL,
+    finished_at REAL,
+    error TEXT,
+    result TEXT
+);
+CREATE INDEX IF NOT EXISTS jobs_status ON jobs (status, created_at);
+CREATE TABLE IF NOT EXISTS chunks (
+    job_id TEXT NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
+    idx INTEGER NOT NULL,
+    result TEXT NOT NULL,
+    PRIMARY KEY (job_id, idx)
+);
+CREATE TABLE IF NOT EXISTS artifacts (
+    job_id TEXT NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
+    name TEXT NOT NULL,
+    media_type TEXT NOT NULL,
+    data BLOB NOT NULL,
+    PRIMARY KEY (job_id, name)
+);
+"""
+
+_INFO_COLUMNS = (
+    "id, kind, status, progress, chunks_done, chunks_total, attempts, created_at, started_at, "
+    "finished_at, error"
+)
+
+
+@dataclass(frozen=True)
+class JobRecord:
+    """A job's bookkeeping (without params and result).
+
+    Attributes:
+        id: Job id (hex).
+        kind: Job kind ("ik_batch", "sweep", ...).
+        status: queued, running, done, failed or cancelled.
+        progress: Fraction of chunks finished, 0..1.
+        chunks_done: Chunks finished. chunks_total: Chunks planned (None before planning).
+        attempts: How many times a runner picked the job up (> 1 after a restart).
+        created_at, started_at, finished_at: Unix times (s); None until reached.
+        error: Error message of a failed job.
+    """
+
+    id: str
+    kind: str
+    status: JobStatus
+    progress: float
+    chunks_done: int
+    chunks_total: int | None
+    attempts: int
+    created_at: float
+    started_at: float | None
+    finished_at: float | None
+    error: str | None
+
+
+@dataclass(frozen=True)
+class ClaimedJob:
+    """A job a runner took from the queue, with its inputs and finished chunks."""
+
+    record: JobRecord
+    params: dict[str, Any]
+    robot: dict[str, Any]
+    chunks: dict[int, str]
+
+
+class JobStore:
+    """Jobs persisted in a SQLite database file.
+
+    Args:
+        path: Database file; created (with its directory) if missing.
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._local = threading.local()
+        self._connection().executescript(_SCHEMA)
+
+    def _connection(self) -> sqlite3.Connection:
+        db: sqlite3.Connection | None = getattr(self._local, "db", None)
+        if db is None:
+            db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
+            db.row_factory = sqlite3.Row
+            db.execute("PRAGMA journal_mode=WAL")
+            db.execute("PRAGMA synchronous=NORMAL")
+            db.execute("PRAGMA foreign_keys=ON")
+            db.execute("PRAGMA busy_timeout=30000")
+            self._local.db = db
+        return db
+
+    @contextmanager
+    def _transaction(self) -> Iterator[sqlite3.Connection]:
+        db = self._connection()
+        db.execute("BEGIN IMMEDIATE")
+        try:
+            yield db
+        except BaseException:
+            db.execute("ROLLBACK")
+            raise
+        db.execute("COMMIT")
+
+    def close(self) -> None:
+        """Close this thread's connection (others close when their threads end)."""
+        db = getattr(self._local, "db", None)
+        if db is not None:
+            db.close()
+            self._local.db = None
+
+    # --- submitting and reading -------------------------------------------------------
+
+    def submit(self, kind: str, params: dict[str, Any], robot: dict[str, Any]) -> str:
+        """Queue a job; returns its id once it is committed to disk."""
+        job_id = uuid.uuid4().hex
+        with self._transaction() as db:
+            db.execute(
+                "INSERT INTO jobs (id, kind, params, robot, status, created_at) "
+                "VALUES (?, ?, ?, ?, 'queued', ?)",
+                (job_id, kind, json.dumps(params), json.dumps(robot), time.time()),
+            )
+        return job_id
+
+    def get(self, job_id: str) -> JobRecord | None:
+        """The job's bookkeeping, or None if there is no such job."""
+        row = (
+            self._connection()
+            .execute(f"SELECT {_INFO_COLUMNS} FROM jobs WHERE id = ?", (job_id,))
+            .fetchone()
+        )
+        return None if row is None else JobRecord(**dict(row))
+
+    def list_jobs(
+        self,
+        *,
+        statuses: Sequence[JobStatus] | None = None,
+        kind: str | None = None,
+        limit: int = 100,
+        offset: int = 0,
+    ) -> list[JobRecord]:
+        """Jobs, newest first, optionally filtered by status and kind."""
+        where, args = [], []
+        if statuses:
+            where.append(f"status IN ({', '.join('?' * len(statuses))})")
+            args.extend(statuses)
+        if kind is not None:
+            where.append("kind = ?")
+            args.append(kind)
+        sql = f"SELECT {_INFO_COLUMNS} FROM jobs"
+        if where:
+            sql += " WHERE " + " AND ".join(where)
+        sql += " ORDER BY created_at DESC, rowid DESC LIMIT ? OFFSET ?"
+        rows = self._connection().execute(sql, (*args, limit, offset)).fetchall()
+        return [JobRecord(**dict(r)) for r in rows]
+
+    def result_json(self, job_id: str) -> str | None:
+        """The stored result of a done job as JSON text, or None."""
+        row = (
+            self._connection().execute("SELECT result FROM jobs WHERE id = ?", (job_id,)).fetchone()
+        )
+        return None if row is None else row["result"]
+
+    def artifact(self, job_id: str, name: str) -> tuple[str, bytes] | None:
+        """(media type, bytes) of a stored artifact (e.g. the sweep's PNG), or None."""
+        row = (
+            self._connection()
+            .execute(
+                "SELECT media_type, data FROM artifacts WHERE job_id = ? AND name = ?",
+                (job_id, name),
+            )
+            .fetchone()
+        )
+        return None if row is None else (row["media_type"], bytes(row["data"]))
+
+    def cancel(self, job_id: str) -> bool:
+        """Cancel a queued or running job; False if it had already finished."""
+        with self._transaction() as db:
+            cur = db.execute(
+                "UPDATE jobs SET status = 'cancelled', finished_at = ? "
+                "WHERE id = ? AND status IN ('queued', 'running')",
+                (time.time(), job_id),
+            )
+            if cur.rowcount:
+                db.execute("DELETE FROM chunks WHERE job_id = ?", (job_id,))
+        return cur.rowcount > 0
+
+    # --- used by the runner -----------------------------------------------------------
+
+    def requeue_interrupted(self) -> int:
+        """Put jobs left 'running' by a stopped runner back in the queue (chunks kept)."""
+        with self._transaction() as db:
+            return db.execute("UPDATE jobs SET status = 'queued' WHERE status = 'running'").rowcount
+
+    def claim_next(self) -> ClaimedJob | None:
+        """Take the oldest queued job and mark it running; None if the queue is empty."""
+        with self._transaction() as db:
+            row = db.execute(
+                "SELECT id FROM jobs WHERE status = 'queued' ORDER BY created_at, rowid LIMIT 1"
+            ).fetchone()
+            if row is None:
+                return None
+            job_id = row["id"]
+            db.execute(
+                "UPDATE jobs SET status = 'running', attempts = attempts + 1, "
+                "started_at = COALESCE(started_at, ?) WHERE id = ?",
+                (time.time(), job_id),
+            )
+            full = db.execute(
+                f"SELECT {_INFO_COLUMNS}, params, robot FROM jobs WHERE id = ?", (job_id,)
+            ).fetchone()
+            chunks = {
+                int(c["idx"]): str(c["result"])
+                for c in db.execute("SELECT idx, result FROM chunks WHERE job_id = ?", (job_id,))
+            }
+        info = {k: full[k] for k in full.keys() if k not in ("params", "robot")}  # noqa: SIM118
+        return ClaimedJob(
+            record=JobRecord(**info),
+            params=json.loads(full["params"]),
+            robot=json.loads(full["robot"]),
+            chunks=chunks,
+        )
+
+    def set_plan(self, job_id: str, chunks_total: int) -> None:
+        """Record how many chunks the running job has."""
+        with self._transaction() as db:
+            db.execute(
+                "UPDATE jobs SET chunks_total = ?, "
+                "progress = CAST(chunks_done AS REAL) / MAX(?, 1) WHERE id = ?",
+                (chunks_total, chunks_total, job_id),
+            )
+
+    def save_chunk(self, job_id: str, index: int, result_json: str) -> bool:
+        """Store a finished chunk (JSON text) and update progress; False if the job is no
+        longer running."""
+        with self._transaction() as db:
+            row = db.execute(
+                "SELECT status, chunks_total FROM jobs WHERE id = ?", (job_id,)
+            ).fetchone()
+            if row is None or row["status"] != "running":
+                return False
+            db.execute(
+                "INSERT OR REPLACE INTO chunks (job_id, idx, result) VALUES (?, ?, ?)",
+                (job_id, index, result_json),
+            )
+            done = db.execute("SELECT COUNT(*) FROM chunks WHERE job_id = ?", (job_id,)).fetchone()[
+                0
+            ]
+            total = row["chunks_total"] or done
+            # Progress stays below 1 until the combined result is stored.
+            db.execute(
+                "UPDATE jobs SET chunks_done = ?, progress = ? WHERE id = ?",
+                (done, min(done / max(total, 1), 0.999), job_id),
+            )
+        return True
+
+    def finish(
+        self,
+        job_id: str,
+        result_json: str,
+        artifacts: dict[str, tuple[str, bytes]] | None = None,
+    ) -> bool:
+        """Store the result (JSON text) and artifacts and mark the job done; False if the job
+        is not running."""
+        text = result_json
+        with self._transaction() as db:
+            cur = db.execute(
+                "UPDATE jobs SET status = 'done', progress = 1, result = ?, finished_at = ? "
+                "WHERE id = ? AND status = 'running'",
+                (text, time.time(), job_id),
+            )
+            if not cur.rowcount:
+                return False
+            for name, (media_type, data) in (artifacts or {}).items():
+                db.execute(
+                    "INSERT OR REPLACE INTO artifacts (job_id, name, media_type, data) "
+                    "VALUES (?, ?, ?, ?)",
+                    (job_id, name, media_type, data),
+                )
+            db.execute("DELETE FROM chunks WHERE job_id = ?", (job_id,))
+        return True
+
+    def fail(self, job_id: str, error: str) -> None:
+        """Mark a running job failed with ``error``."""
+        with self._transaction() as db:
+            db.execute(
+                "UPDATE jobs SET status = 'failed', error = ?, finished_at = ? "
+                "WHERE id = ? AND status = 'running'",
+                (error, time.time(), job_id),
+            )
+            db.execute("DELETE FROM chunks WHERE job_id = ?", (job_id,))
+
+    def statuses(self, job_ids: Sequence[str]) -> dict[str, JobStatus]:
+        """Current status of each of ``job_ids`` (missing ids are left out)."""
+        if not job_ids:
+            return {}
+        rows = (
+            self._connection()
+            .execute(
+                f"SELECT id, status FROM jobs WHERE id IN ({', '.join('?' * len(job_ids))})",
+                tuple(job_ids),
+            )
+            .fetchall()
+        )
+        return {r["id"]: r["status"] for r in rows}

@@ -1,0 +1,85 @@
+import math
+
+import pytest
+from fastapi import FastAPI
+from fastapi.exceptions import RequestValidationError
+from fastapi.testclient import TestClient
+
+from app.http.errors import validation_error_handler
+from app.http.routes_grow import build_router
+from core import Robot
+
+PATH = [
+    {"length": 0.16, "curvature": 4.9087, "direction": 0.0},
+    {"length": 0.16, "curvature": 4.9087, "direction": math.pi},
+    {"length": 0.16, "curvature": 4.9087, "direction": math.pi},
+]
+
+
+@pytest.fixture(scope="module")
+def client() -> TestClient:
+    app = FastAPI()
+    app.state.robot = Robot()
+    app.include_router(build_router(), prefix="/api/v1")
+    app.add_exception_handler(RequestValidationError, validation_error_handler)
+    return TestClient(app)
+
+
+def test_grow_returns_one_entry_per_step(client: TestClient) -> None:
+    r = client.post(
+        "/api/v1/grow",
+        json={
+            "path": PATH,
+            "method": "heuristic",
+            "steps": 10,
+            "bounds": "seed",
+            "min_module_length": None,
+        },
+    )
+    assert r.status_code == 200, r.text
+    steps = r.json()["steps"]
+    assert len(steps) == 10
+    assert set(steps[0]["modules"][0]) == {"length", "theta", "phi"}
+    assert steps[-1]["tip_error"] < 1e-6
+    assert len(steps[0]["tendons"]) == 3
+
+
+def test_grow_rejects_bad_input_with_field_and_limit(client: TestClient) -> None:
+    r = client.post("/api/v1/grow", json={"path": PATH, "steps": 1})
+    assert r.status_code == 422 and "steps" in r.json()["message"]
+    assert "greater than or equal to 2" in r.json()["message"]
+    r = client.post("/api/v1/grow", json={"path": [{"length": -1, "curvature": 1}]})
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "path", 0, "length"]
+    assert "greater than 0" in r.json()["message"]
+    r = client.post("/api/v1/grow", json={"path": [{"length": 0.05, "curvature": 1}]})
+    assert r.status_code == 422 and "shorter than the compressed arm" in r.json()["message"]
+    r = client.post("/api/v1/grow", json={"path": PATH, "method": "magic"})
+    assert r.status_code == 422 and "method" in r.json()["message"]
+
+
+def test_scenes(client: TestClient) -> None:
+    names = client.get("/api/v1/scenes").json()["scenes"]
+    assert {"wall_two_holes", "maze", "default"} <= set(names)
+    scene = client.get("/api/v1/scenes/wall_two_holes").json()
+    assert scene["obstacles"] and scene["obstacles"][0]["type"] == "box"
+    assert client.get("/api/v1/scenes/nowhere").status_code == 404
+
+
+def test_plan_wall_two_holes_is_collision_free(client: TestClient) -> None:
+    r = client.post("/api/v1/plan", json={"scene": "wall_two_holes", "method": "heuristic"})
+    assert r.status_code == 200, r.text
+    plan = r.json()
+    assert plan["status"] == "ok" and plan["collision_free"]
+    assert plan["tip_error"] <= 0.005
+    last = plan["growth"]["steps"][-1]
+    assert not last["collides"] and last["clearance"] > 0
+    # The tip ends beyond the second wall (world x > 0.43).
+    assert last["backbone_world"][-1][0] > 0.43
+
+
+def test_plan_errors(client: TestClient) -> None:
+    assert client.post("/api/v1/plan", json={"scene": "nowhere"}).status_code == 404
+    r = client.post("/api/v1/plan", json={"scene": "default"})
+    assert r.status_code == 422 and "goal" in r.json()["message"]
+    r = client.post("/api/v1/plan", json={"scene": "../etc"})
+    assert r.status_code == 422

@@ -1,0 +1,68 @@
+"""/api/v1/studio/*: 503 without a studio; commands reach the studio; bad input is 422."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import httpx
+import numpy as np
+import pytest
+
+from app.http import create_api
+from app.http.local_server import serve_in_thread
+from core import Robot
+
+
+def test_without_a_studio_every_studio_route_is_503(tmp_path: Path) -> None:
+    app = create_api(robot=Robot(), db_path=tmp_path / "s.db")
+    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+        responses = [
+            client.get("/api/v1/studio/state"),
+            client.post("/api/v1/studio/target", json={"position": [0, 0, 0.3]}),
+            client.post("/api/v1/studio/play", json={"tendons": [[[0.0] * 3] * 3]}),
+            client.post("/api/v1/studio/stop"),
+        ]
+        for response in responses:
+            assert response.status_code == 503
+            assert "no live studio" in response.json()["detail"]
+        assert client.get("/api/v1/robot").status_code == 200
+
+
+def test_studio_commands_reach_the_studio(tmp_path: Path, recording_studio: Any) -> None:
+    app = create_api(robot=Robot(), db_path=tmp_path / "s.db", studio=recording_studio)
+    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+        target = client.post(
+            "/api/v1/studio/target", json={"position": [0.01, 0.0, 0.3], "axis": [0, 0, 2]}
+        )
+        assert target.status_code == 200 and target.json()["status"] == "ok"
+        assert recording_studio.targets[-1].kind == "position_axis"
+        assert np.allclose(recording_studio.targets[-1].axis, [0, 0, 1])
+
+        state = client.get("/api/v1/studio/state").json()
+        assert state["target"]["position"] == pytest.approx([0.01, 0.0, 0.3])
+        assert state["device"]["kind"] == "simulator"
+        assert set(state) == {"target", "commanded_tendons", "measured_tendons", "device"}
+
+        steps = [[[0.01 * k] * 3] * 3 for k in range(5)]
+        play = client.post("/api/v1/studio/play", json={"tendons": steps, "dt": 0.05})
+        assert play.json() == {"status": "playing", "steps": 5, "duration": pytest.approx(0.25)}
+        played, dt = recording_studio.played[-1]
+        assert played.shape == (5, 3, 3) and dt == 0.05
+
+        assert client.post("/api/v1/studio/stop").json()["status"] == "stopped"
+        assert recording_studio.stops == 1
+
+
+def test_studio_rejects_bad_commands(tmp_path: Path, recording_studio: Any) -> None:
+    app = create_api(robot=Robot(), db_path=tmp_path / "s.db", studio=recording_studio)
+    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+        out_of_bounds = [[[0.0] * 3] * 3, [[0.0, 0.0, 0.5]] * 3]
+        bad_play = client.post("/api/v1/studio/play", json={"tendons": out_of_bounds})
+        assert bad_play.status_code == 422
+        assert "tendons[1]" in bad_play.json()["message"]
+        bad_dt = client.post("/api/v1/studio/play", json={"tendons": [[[0.0] * 3] * 3], "dt": 0})
+        assert bad_dt.status_code == 422 and "dt" in bad_dt.json()["message"]
+        bad_target = client.post("/api/v1/studio/target", json={"position": [0, 0]})
+        assert bad_target.status_code == 422
+        assert recording_studio.played == [] and recording_studio.targets == []

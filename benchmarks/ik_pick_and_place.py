@@ -120,9 +120,10 @@ def main() -> None:
         f"  {'whole':<10} {np.median(base_t) / (whole.total_time / len(targets)):8.1f}x (amortized)"
     )
     c3 = results["cost3"]
+    gain = (1 - whole.smoothness / c3.smoothness) * 100
     print(
         f"\nwhole vs greedy Cost 3 smoothness: {whole.smoothness * 1e3:.4f} mm vs "
-        f"{c3.smoothness * 1e3:.4f} mm ({(1 - whole.smoothness / c3.smoothness) * 100:.3f}% lower); "
+        f"{c3.smoothness * 1e3:.4f} mm ({gain:.3f}% lower); "
         f"max position error {whole.position_errors.max() * 1e3:.2e} vs "
         f"{c3.position_errors.max() * 1e3:.2e} mm"
     )

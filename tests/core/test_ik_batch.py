@@ -22,7 +22,7 @@ def _batch(count: int, seed: int) -> tuple[np.ndarray, TargetBatch]:
 
 
 def test_batch_reaches_every_reachable_target() -> None:
-    Q, targets = _batch(150, seed=3)
+    _, targets = _batch(150, seed=3)
     sol = solve_ik_batch(ROBOT, targets)
     assert sol.tendons.shape == (150, 3, 3)
     assert sol.statuses.count("converged") >= 149

@@ -25,16 +25,16 @@ ROBOT = Robot()
 
 def seed_segment(s: float, theta: float, phi: float) -> np.ndarray:
     """Seed A1.2 with T11 = cos²(phi) cos(theta) + sin²(phi) (the printed T11 is a typo)."""
-    c, sn = math.cos, math.sin
-    k = theta / s
+    cp, sp, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
+    r = s / theta  # 1 / kappa
     return np.array(
         [
-            [c(phi) ** 2 * c(theta) + sn(phi) ** 2, c(phi) * sn(phi) * (c(theta) - 1), c(phi) * sn(theta), c(phi) * (1 - c(theta)) / k],
-            [c(phi) * sn(phi) * (c(theta) - 1), sn(phi) ** 2 * c(theta) + c(phi) ** 2, sn(phi) * sn(theta), sn(phi) * (1 - c(theta)) / k],
-            [-c(phi) * sn(theta), -sn(phi) * sn(theta), c(theta), sn(theta) / k],
+            [cp**2 * ct + sp**2, cp * sp * (ct - 1), cp * st, cp * (1 - ct) * r],
+            [cp * sp * (ct - 1), sp**2 * ct + cp**2, sp * st, sp * (1 - ct) * r],
+            [-cp * st, -sp * st, ct, st * r],
             [0, 0, 0, 1],
         ]
-    )  # fmt: skip
+    )
 
 
 @settings(max_examples=100, deadline=None)

@@ -1,8 +1,11 @@
 """Collision checking of the robot body against scene obstacles, with python-fcl.
 
-The body is a tube of the module radius along the backbone: one fcl capsule per pair of
-consecutive backbone points. Distances are fcl's signed distances (negative = penetration
-depth), so "clearance" below is the gap between the tube surface and the nearest obstacle.
+The body is a tube of the module radius along the backbone: one fcl cylinder per pair of
+consecutive backbone points. (Capsules would round the tube off a radius beyond the end plate
+and below the base, reporting contacts that are not there; between cylinders the wedge left
+open on the outside of a bend is under 0.2 mm deep for 10 points per module.) Distances are
+fcl's signed distances (negative = penetration depth), so "clearance" below is the gap between
+the tube surface and the nearest obstacle.
 """
 
 from __future__ import annotations
@@ -38,8 +41,8 @@ def _fcl_object(shape: Shape) -> fcl.CollisionObject:
     raise TypeError(f"unknown shape {shape!r}")
 
 
-def _capsule_transform(a: NDArray[np.float64], b: NDArray[np.float64]) -> fcl.Transform:
-    """Transform placing a z-aligned capsule centred between ``a`` and ``b``."""
+def _segment_transform(a: NDArray[np.float64], b: NDArray[np.float64]) -> fcl.Transform:
+    """Transform placing a z-aligned cylinder centred between ``a`` and ``b``."""
     d = b - a
     length = float(np.linalg.norm(d))
     z = d / length if length > 1e-12 else np.array([0.0, 0.0, 1.0])
@@ -118,11 +121,11 @@ class SceneCollider:
         nearest = [""] * n
         for k in range(n):
             length = float(np.linalg.norm(p[k + 1] - p[k]))
-            capsule = fcl.CollisionObject(
-                fcl.Capsule(radius, max(length, 1e-9)), _capsule_transform(p[k], p[k + 1])
+            segment = fcl.CollisionObject(
+                fcl.Cylinder(radius, max(length, 1e-9)), _segment_transform(p[k], p[k + 1])
             )
             for name, obj in zip(self._names, self._objects, strict=True):
-                d = fcl.distance(capsule, obj, self._request, fcl.DistanceResult())
+                d = fcl.distance(segment, obj, self._request, fcl.DistanceResult())
                 if d < clearance[k]:
                     clearance[k], nearest[k] = d, name
         low = float(clearance.min()) if n else float("inf")

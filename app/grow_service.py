@@ -1,7 +1,7 @@
 """Grow-to-shape and insertion planning as plain-dict services (shared by REST and jobs).
 
 Inputs are validated dicts in SI units; outputs are JSON-ready dicts. Collision reporting for
-plans uses :mod:`app.collision` (fcl capsules along the backbone at every growth step).
+plans uses :mod:`app.collision` (fcl cylinders along the backbone at every growth step).
 """
 
 from __future__ import annotations

@@ -15,7 +15,8 @@ def test_point_and_body_clearance_against_a_box() -> None:
     assert d[1] < 0  # inside: negative (penetration depth)
     line = np.stack([np.linspace(0.0, 0.1, 5), np.zeros(5), np.zeros(5)], axis=1)
     check = col.check_body(line, 0.04)
-    assert check.min_clearance == pytest.approx(0.2 - 0.1 - 0.04, abs=1e-6)
+    # The tube ends flat at its end plate (x = 0.1), 0.1 m short of the box face.
+    assert check.min_clearance == pytest.approx(0.2 - 0.1, abs=1e-6)
     assert not check.collides
     into = np.stack([np.linspace(0.0, 0.25, 6), np.zeros(6), np.zeros(6)], axis=1)
     hit = col.check_body(into, 0.04)

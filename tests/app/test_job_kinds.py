@@ -79,5 +79,6 @@ def test_a_one_function_kind() -> None:
     kind = single_step_kind(name="double", description="2x", run=double)
     (payload,) = kind.plan(ROBOT, {"x": 21})
     result = kind.combine(ROBOT, {"x": 21}, [kind.run_chunk(ROBOT, payload, None)])
-    assert result == {"twice": 42} and seen == [{"x": 21}]
+    # The function runs for the server's robot unless the params name one.
+    assert result == {"twice": 42} and seen == [{"robot": robot_to_dict(ROBOT), "x": 21}]
     assert kind.params_model.model_validate({"x": 21}).model_dump() == {"x": 21}

@@ -1,0 +1,167 @@
+"""``python -m app serve``: the viser studio and the REST API in one process.
+
+uvicorn runs the FastAPI app with one worker and no reload; the viser studio (its own port,
+its own thread) and the device's control loop are started and stopped in the API's lifespan.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ipaddress
+import os
+import socket
+import sys
+from collections.abc import AsyncIterator, Sequence
+from contextlib import asynccontextmanager
+from pathlib import Path
+
+from fastapi import FastAPI
+
+from app.devices.base import Device
+from app.robot_files import DEFAULT_ROBOT_FILE, load_robot
+from app.scenes import load_scene
+from core.robot import Robot
+
+TOKEN_ENV = "ORIGAMI_API_TOKEN"
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m app serve",
+        description="Serve the Origami Studio (viser) and its REST API on this machine.",
+    )
+    parser.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="bind address (default 127.0.0.1; other addresses need --api-token)",
+    )
+    parser.add_argument("--api-port", type=int, default=8000, help="REST API port (default 8000)")
+    parser.add_argument("--viser-port", type=int, default=8080, help="studio port (default 8080)")
+    parser.add_argument("--robot", type=Path, default=DEFAULT_ROBOT_FILE, help="robot file (JSON)")
+    parser.add_argument("--scene", default="default", help="scene name (default 'default')")
+    parser.add_argument(
+        "--device",
+        default="sim",
+        help="'sim' (default) or 'serial:PORT' (the module-board bridge, e.g. serial:/dev/ttyACM0)",
+    )
+    parser.add_argument("--db", type=Path, default=Path("data/studio.db"), help="job database")
+    parser.add_argument("--dask-scheduler", default=None, help="Dask scheduler URL for jobs")
+    parser.add_argument(
+        "--api-token", default=None, help=f"require this bearer token (or set {TOKEN_ENV})"
+    )
+    return parser
+
+
+def is_loopback(host: str) -> bool:
+    """Whether ``host`` names only this machine."""
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+def make_device(spec: str, robot: Robot) -> Device:
+    """The device named by ``--device``.
+
+    Raises:
+        ValueError: an unknown device, or a serial port that cannot be opened or whose bridge
+            does not answer the handshake.
+    """
+    if spec == "sim":
+        from app.devices.simulator import SimulatorDevice
+
+        return SimulatorDevice(robot)
+    if spec.startswith("serial:") and len(spec) > len("serial:"):
+        from app.devices.serial_link import LinkError, SerialLinkDevice
+
+        device = SerialLinkDevice(robot, port=spec.removeprefix("serial:"))
+        try:
+            device.connect()  # fail here, with a clear message, rather than inside the server
+        except LinkError as exc:
+            raise ValueError(f"--device {spec}: {exc}") from exc
+        return device
+    raise ValueError(f"--device {spec!r}: expected 'sim' or 'serial:PORT'")
+
+
+def _port_free(host: str, port: int) -> bool:
+    with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET) as s:
+        try:
+            s.bind((host, port))
+        except OSError:
+            return False
+    return True
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the server until interrupted; returns the exit code."""
+    args = _parser().parse_args(list(argv) if argv is not None else None)
+    token = args.api_token or os.environ.get(TOKEN_ENV) or None
+    if not is_loopback(args.host) and not token:
+        print(
+            f"error: refusing to bind {args.host}: the studio and API have no authentication. "
+            f"Set --api-token or {TOKEN_ENV}, or keep the default 127.0.0.1.",
+            file=sys.stderr,
+        )
+        return 2
+    for name, port in (("--api-port", args.api_port), ("--viser-port", args.viser_port)):
+        if not 1 <= port <= 65535:
+            print(f"error: {name} must be in 1..65535, got {port}", file=sys.stderr)
+            return 2
+    if args.api_port == args.viser_port:
+        print("error: --api-port and --viser-port must differ", file=sys.stderr)
+        return 2
+    try:
+        robot = load_robot(args.robot)
+        load_scene(args.scene)  # a typo or a broken scene file stops here, not in the studio
+        device = make_device(args.device, robot)
+    except KeyError as exc:
+        print(f"error: --scene: {exc.args[0]}", file=sys.stderr)
+        return 2
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if not _port_free(args.host, args.api_port):
+        print(f"error: port {args.api_port} on {args.host} is in use", file=sys.stderr)
+        return 2
+
+    import uvicorn
+
+    from app.http import create_api
+    from app.studio import Studio
+    from app.studio_controller import StudioController
+
+    controller = StudioController(robot, device)
+    api_url = f"http://{args.host}:{args.api_port}/"
+
+    @asynccontextmanager
+    async def studio_lifespan(app: FastAPI) -> AsyncIterator[None]:
+        studio = Studio(controller, host=args.host, port=args.viser_port, scene_name=args.scene)
+        app.state.on_drawing = studio.paths_panel.show_drawing  # /draw strokes appear at once
+        controller.start()
+        print(f"Origami Studio: {studio.url}", flush=True)
+        print(f"REST API:       {api_url}api/v1  (docs: {api_url}docs)", flush=True)
+        try:
+            yield
+        finally:
+            controller.close()
+            studio.stop()
+
+    api = create_api(
+        robot=robot,
+        studio=controller,
+        db_path=args.db,
+        dask_scheduler=args.dask_scheduler,
+        api_token=token,
+        lifespan=studio_lifespan,
+    )
+    uvicorn.run(
+        api,
+        host=args.host,
+        port=args.api_port,
+        workers=1,
+        reload=False,
+        log_level="warning",
+    )
+    return 0

@@ -1,0 +1,182 @@
+"""One drawn arm in the viser scene: skinned origami body, end plates, tendons."""
+
+from __future__ import annotations
+
+import numpy as np
+import viser
+import viser.transforms as vtf
+from numpy.typing import NDArray
+
+from app.origami_mesh import (
+    SkinnedArmMesh,
+    bone_transforms,
+    end_plate_mesh,
+    module_base_frames,
+    tendon_segments,
+)
+from core.robot import Robot
+
+TENDON_COLOURS = np.array([[214, 39, 40], [31, 119, 180], [44, 160, 44]], dtype=np.uint8)
+"""Tendon colour per tendon index j (red, blue, green), repeated for every module."""
+
+
+def wxyz_from_matrices(R: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Unit quaternions (..., 4) (w, x, y, z) of rotation matrices (..., 3, 3)."""
+    return np.asarray(vtf.SO3.from_matrix(R).wxyz, dtype=np.float64)
+
+
+def set_bone_poses(
+    body: viser.MeshSkinnedHandle,
+    indices: NDArray[np.intp],
+    wxyzs: NDArray[np.float64],
+    positions: NDArray[np.float64],
+) -> None:
+    """Set the poses of bones ``indices`` of ``body`` (rows of ``wxyzs`` (B, 4), ``positions``).
+
+    The caller has already filtered out unchanged bones, so this skips the per-bone cast and
+    ``np.allclose`` of viser's bone setters and queues viser's own bone messages directly
+    (the same messages the setters queue; about 3x faster per bone). Falls back to the public
+    setters if viser's internals differ from the pinned version's.
+    """
+    bones = body.bones
+    try:
+        from viser import _messages
+
+        queue = body._impl.api._queue_scene_message
+        name = body._impl.name
+    except AttributeError:
+        for i in indices:
+            bones[i].wxyz = wxyzs[i]
+            bones[i].position = positions[i]
+        return
+    for i in indices:
+        state = bones[i]._impl
+        state.wxyz[:] = wxyzs[i]
+        state.position[:] = positions[i]
+        w, x, y, z = (float(v) for v in wxyzs[i])
+        px, py, pz = (float(v) for v in positions[i])
+        queue(_messages.SetBoneOrientationMessage(name, int(i), (w, x, y, z)))
+        queue(_messages.SetBonePositionMessage(name, int(i), (px, py, pz)))
+
+
+class ArmDrawing:
+    """An arm drawn under ``parent`` (the robot base frame) that moves by poses only.
+
+    Args:
+        server: The viser server (shared scene).
+        robot: The robot.
+        mesh: The skinned body mesh (shared by every drawing of this robot).
+        name: Scene node name, e.g. "/robot/actual".
+        colour: Body colour (RGB).
+        opacity: Body opacity (None = opaque).
+        tendons: Whether to draw the tendons.
+        tendons_initial: Tendon extensions (N, 3) (m) to start from.
+    """
+
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        robot: Robot,
+        mesh: SkinnedArmMesh,
+        *,
+        name: str,
+        colour: tuple[int, int, int],
+        opacity: float | None,
+        tendons: bool,
+        tendons_initial: NDArray[np.float64],
+    ) -> None:
+        self.robot = robot
+        self.mesh = mesh
+        self._last: NDArray[np.float64] | None = None
+        bind = np.tile(np.array([1.0, 0.0, 0.0, 0.0]), (mesh.n_bones, 1))
+        self._sent_wxyzs = bind.copy()
+        self._sent_positions = mesh.bind_positions.copy()
+        self.body = server.scene.add_mesh_skinned(
+            f"{name}/body",
+            mesh.vertices,
+            mesh.faces,
+            bone_wxyzs=bind,
+            bone_positions=mesh.bind_positions,
+            skin_weights=mesh.skin_weights,
+            color=colour,
+            opacity=opacity,
+            flat_shading=True,
+            side="double",
+            cast_shadow=opacity is None,
+            receive_shadow=opacity is None,
+        )
+        plate = end_plate_mesh(robot)
+        n = robot.n_modules
+        self.plates = server.scene.add_batched_meshes_simple(
+            f"{name}/end_plates",
+            np.asarray(plate.vertices),
+            np.asarray(plate.faces),
+            batched_wxyzs=np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)),
+            batched_positions=np.zeros((n, 3)),
+            batched_colors=(170, 215, 235),
+            opacity=0.55 if opacity is None else opacity,
+            lod="off",
+        )
+        self.tendons: viser.LineSegmentsHandle | None = None
+        if tendons:
+            segments = tendon_segments(
+                robot, tendons_initial, points_per_module=self._points_per_module
+            )
+            self.tendons = server.scene.add_line_segments(
+                f"{name}/tendons",
+                segments,
+                self._tendon_colours(len(segments)),
+                thickness=0.0025,
+            )
+        self.update(tendons_initial, force=True)
+
+    _points_per_module = 8
+
+    def _tendon_colours(self, n_segments: int) -> NDArray[np.uint8]:
+        # tendon_segments lists module i's tendon j as (i + 1) * points_per_module segments.
+        counts = [(i + 1) * self._points_per_module for i in range(self.robot.n_modules)]
+        colours = np.concatenate(
+            [np.repeat(TENDON_COLOURS[j][None], c, axis=0) for c in counts for j in range(3)]
+        )
+        assert len(colours) == n_segments
+        return np.repeat(colours[:, None, :], 2, axis=1)
+
+    def update(self, tendons: NDArray[np.float64], *, force: bool = False) -> bool:
+        """Pose the arm for ``tendons`` (N, 3) (m); returns False if nothing changed.
+
+        Sends bone poses, end-plate poses and tendon polylines; never the body mesh.
+        """
+        q = np.asarray(tendons, dtype=float)
+        if not force and self._last is not None and np.abs(q - self._last).max() < 1e-7:
+            return False
+        self._last = q.copy()
+        self.update_body(q, force=force)
+        frames = module_base_frames(self.robot, q)[1:]
+        self.plates.batched_positions = frames[:, :3, 3].astype(np.float32)
+        self.plates.batched_wxyzs = wxyz_from_matrices(frames[:, :3, :3]).astype(np.float32)
+        if self.tendons is not None:
+            self.tendons.points = tendon_segments(
+                self.robot, q, points_per_module=self._points_per_module
+            ).astype(np.float32)
+        return True
+
+    def update_body(self, tendons: NDArray[np.float64], *, force: bool = False) -> None:
+        """Bend the body for ``tendons`` (N, 3) (m) by sending the bones that moved."""
+        q = tendons
+        T = bone_transforms(self.robot, q, self.mesh)
+        wxyzs = wxyz_from_matrices(T[:, :3, :3])
+        wxyzs *= np.where(wxyzs[:, :1] < 0, -1.0, 1.0)  # one sign per rotation
+        positions = T[:, :3, 3]
+        # Send only bones that moved (the base bone never does): each is a message.
+        moved = force | (np.abs(wxyzs - self._sent_wxyzs).max(axis=1) > 1e-7)
+        moved |= np.abs(positions - self._sent_positions).max(axis=1) > 1e-8
+        set_bone_poses(self.body, np.flatnonzero(moved), wxyzs, positions)
+        self._sent_wxyzs[moved] = wxyzs[moved]
+        self._sent_positions[moved] = positions[moved]
+
+    def set_visible(self, visible: bool) -> None:
+        """Show or hide the whole drawing."""
+        self.body.visible = visible
+        self.plates.visible = visible
+        if self.tendons is not None:
+            self.tendons.visible = visible

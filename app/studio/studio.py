@@ -1,0 +1,399 @@
+"""The viser studio: the live origami arm, teleop gizmo, GUI panels, chart and playback.
+
+Everything shown is shared (``server.scene`` / ``server.gui``), so every tab sees the same
+robot and a reload replays the current state; per-client extras are rebuilt on connect. GUI
+callbacks only store inputs in the :class:`~app.studio_controller.StudioController`; scene
+updates come from the control loop thread (:meth:`Studio.push_frame`) inside
+``server.atomic()``.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import viser
+import viser.transforms as vtf
+from numpy.typing import NDArray
+
+from app.control_loop import ControlFrame
+from app.origami_mesh import base_parts, origami_arm_mesh
+from app.studio.arm_drawing import ArmDrawing, wxyz_from_matrices
+from app.studio.feedback_panel import add_feedback_panel
+from app.studio.grow_panel import add_grow_panel
+from app.studio.paths_panel import add_paths_panel
+from app.studio.scene_obstacles import add_scene_obstacles
+from app.studio.tendon_chart import TendonChart
+from app.studio_controller import StudioController
+from core.ik_types import IKMethod
+from core.targets import Target, TargetKind
+
+METHOD_LABELS: dict[str, IKMethod] = {
+    "DLS": "dls",
+    "Cost 1": "cost1",
+    "Cost 2": "cost2",
+    "Cost 3": "cost3",
+}
+KIND_LABELS: dict[str, TargetKind] = {
+    "Position + axis": "position_axis",
+    "Pose": "pose",
+    "Position": "position",
+}
+OK_COLOUR = (40, 190, 90)
+WARNING_COLOUR = (255, 110, 20)
+ACTUAL_COLOUR = (150, 178, 214)
+GHOST_COLOUR = (255, 150, 60)
+HANGING_CLEARANCE = 0.15
+"""Height of a hanging arm's base above its fully extended tip (m)."""
+UPRIGHT_BASE_HEIGHT = 0.045
+"""Height of an upright arm's base plane above the ground: the motor block sits below (m)."""
+
+
+def base_pose(mounting: str, max_reach: float) -> NDArray[np.float64]:
+    """T_world_base (4, 4): upright on the ground, or hanging with the arm pointing down."""
+    T = np.eye(4)
+    if mounting == "hanging":
+        T[:3, :3] = np.diag([1.0, -1.0, -1.0])  # half turn about x: base z points down
+        T[2, 3] = max_reach + HANGING_CLEARANCE
+    else:
+        T[2, 3] = UPRIGHT_BASE_HEIGHT
+    return T
+
+
+def rotation_with_z(axis: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The smallest rotation taking +z onto the unit vector ``axis``."""
+    z = np.array([0.0, 0.0, 1.0])
+    v = np.cross(z, axis)
+    s, c = float(np.linalg.norm(v)), float(np.dot(z, axis))
+    if s < 1e-12:
+        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
+    return np.asarray(vtf.SO3.exp(v / s * np.arctan2(s, c)).as_matrix(), dtype=np.float64)
+
+
+class Studio:
+    """The viser side of the live studio.
+
+    Args:
+        controller: The live robot (device, safety layer, control loop).
+        host: Bind address of the viser server (keep it 127.0.0.1 unless protected).
+        port: Preferred port; viser takes the next free one if busy (see :attr:`port`).
+        scene_name: Name of the scene file under ``scenes/`` to show (none yet: nothing extra).
+    """
+
+    def __init__(
+        self,
+        controller: StudioController,
+        *,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        scene_name: str = "default",
+    ) -> None:
+        self.controller = controller
+        self.robot = controller.robot
+        self.scene_name = scene_name
+        self.server = viser.ViserServer(host=host, port=port, label="Origami Studio", verbose=False)
+        self.T_world_base = base_pose(self.robot.mounting, self.robot.max_reach)
+        self._gizmo_lock = threading.Lock()
+        self._last_readout = -np.inf
+        self._reachable: bool | None = None
+        self._build_scene()
+        self._build_gui()
+        self.server.on_client_connect(self._on_client_connect)
+        controller.add_frame_listener(self.push_frame)
+        controller.add_target_listener(self._on_target_moved)
+
+    @property
+    def port(self) -> int:
+        """The port viser actually listens on."""
+        return self.server.get_port()
+
+    @property
+    def url(self) -> str:
+        """Where to open the studio."""
+        host = self.server.get_host()
+        return f"http://{host}:{self.port}/"
+
+    def stop(self) -> None:
+        """Stop the viser server."""
+        self.server.stop()
+
+    # Scene.
+    def _build_scene(self) -> None:
+        scene = self.server.scene
+        scene.set_up_direction("+z")
+        scene.add_grid(
+            "/ground",
+            width=1.6,
+            height=1.6,
+            cell_size=0.05,
+            section_size=0.25,
+            plane_opacity=0.06,
+            plane_color=(200, 205, 215),
+        )
+        reach = self.robot.max_reach
+        top = np.array([-0.22, -0.22, 0.12 + 0.25 * reach])
+        scene.add_arrows(
+            "/gravity",
+            np.array([[top, top - [0.0, 0.0, 0.12]]]),
+            colors=(90, 90, 100),
+            shaft_radius=0.004,
+            head_radius=0.01,
+            head_length=0.025,
+        )
+        scene.add_label("/gravity/label", "g", position=tuple(top + np.array([0.02, 0.0, -0.04])))
+        T = self.T_world_base
+        scene.add_frame(
+            "/robot",
+            show_axes=False,
+            wxyz=wxyz_from_matrices(T[:3, :3]),
+            position=T[:3, 3],
+        )
+        parts = base_parts(self.robot)
+        colours = {"pcb": (30, 120, 60), "motors": (70, 72, 80)}
+        for name, part in parts.items():
+            scene.add_mesh_simple(
+                f"/robot/base/{name}",
+                np.asarray(part.vertices),
+                np.asarray(part.faces),
+                color=colours[name],
+            )
+        if self.robot.mounting == "hanging":
+            r = float(self.robot.radii[0])
+            scene.add_box(
+                "/robot/base/mount",
+                color=(150, 150, 155),
+                dimensions=(6 * r, 6 * r, 0.01),
+                position=(0.0, 0.0, -0.047),
+            )
+        mesh = origami_arm_mesh(self.robot)
+        state = self.controller.state()
+        measured = np.asarray(state["measured_tendons"])
+        planned = np.asarray(state["planned_tendons"])
+        self.ghost = ArmDrawing(
+            self.server,
+            self.robot,
+            mesh,
+            name="/robot/planned",
+            colour=GHOST_COLOUR,
+            opacity=0.22,
+            tendons=False,
+            tendons_initial=planned,
+        )
+        self.actual = ArmDrawing(
+            self.server,
+            self.robot,
+            mesh,
+            name="/robot/actual",
+            colour=ACTUAL_COLOUR,
+            opacity=0.82,
+            tendons=True,
+            tendons_initial=measured,
+        )
+        self.gizmo = scene.add_transform_controls(
+            "/target", scale=0.12, line_width=3.0, depth_test=False
+        )
+        self.marker = scene.add_icosphere(
+            "/target/marker", radius=0.009, color=OK_COLOUR, subdivisions=2
+        )
+        self._move_gizmo(self.controller.loop.target)
+        self.gizmo.on_update(self._on_gizmo_update)
+        centre = T @ np.array([0.0, 0.0, 0.5 * reach, 1.0])
+        self.server.initial_camera.look_at = centre[:3]
+        self.server.initial_camera.position = centre[:3] + np.array([0.42, -0.56, 0.16])
+        self.scene_obstacles = add_scene_obstacles(self)  # the scene's shapes; remounts the arm
+
+    def _target_world(self, target: Target) -> NDArray[np.float64]:
+        T_base_target = np.eye(4)
+        T_base_target[:3, 3] = target.position
+        if target.rotation is not None:
+            T_base_target[:3, :3] = target.rotation
+        elif target.axis is not None:
+            T_base_target[:3, :3] = rotation_with_z(target.axis)
+        else:
+            R_world = vtf.SO3(np.asarray(self.gizmo.wxyz)).as_matrix()
+            T_base_target[:3, :3] = self.T_world_base[:3, :3].T @ R_world
+        return self.T_world_base @ T_base_target
+
+    def _move_gizmo(self, target: Target) -> None:
+        T = self._target_world(target)
+        with self._gizmo_lock, self.server.atomic():
+            self.gizmo.wxyz = wxyz_from_matrices(T[:3, :3])
+            self.gizmo.position = T[:3, 3]
+
+    def _on_target_moved(self, target: Target, source: str) -> None:
+        if source != "gizmo":
+            self._move_gizmo(target)
+
+    def _on_gizmo_update(self, event: viser.TransformControlsEvent) -> None:
+        # Only store the latest target: the control loop solves it.
+        del event
+        T_world_target = np.eye(4)
+        T_world_target[:3, :3] = vtf.SO3(np.asarray(self.gizmo.wxyz)).as_matrix()
+        T_world_target[:3, 3] = self.gizmo.position
+        T_base_target = np.linalg.inv(self.T_world_base) @ T_world_target
+        self.controller.set_target(Target.from_transform(T_base_target), source="gizmo")
+
+    # GUI.
+    def _build_gui(self) -> None:
+        gui = self.server.gui
+        gui.configure_theme(control_width="large", dark_mode=False)
+        with gui.add_folder("Teleop"):
+            self.method = gui.add_dropdown(
+                "IK method", tuple(METHOD_LABELS), initial_value="Cost 3"
+            )
+            self.kind = gui.add_dropdown(
+                "Target type", tuple(KIND_LABELS), initial_value="Position + axis"
+            )
+            self.snap = gui.add_button("Snap target to tip", icon=viser.Icon.TARGET)
+            self.reset = gui.add_button("Reset to straight", icon=viser.Icon.ARROW_BAR_TO_UP)
+            self.show_ghost = gui.add_checkbox("Show planned (ghost)", initial_value=True)
+            self.readout = gui.add_markdown("Solving …")
+        with gui.add_folder("Device"):
+            self.estop = gui.add_button("E-STOP", color="red", icon=viser.Icon.HAND_STOP)
+            self.reset_estop = gui.add_button("Reset e-stop", icon=viser.Icon.PLAYER_PLAY)
+            self.device_readout = gui.add_markdown("Device: …")
+        with gui.add_folder("Tendons"):
+            self.chart = TendonChart(self.server, self.robot)
+        with gui.add_folder("Trajectory playback", expand_by_default=True):
+            self.load_preset = gui.add_button("Load pick-and-place")
+            self.play = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY, disabled=True)
+            self.pause = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE, disabled=True)
+            self.scrub = gui.add_slider("Step", min=0, max=99, step=1, initial_value=0)
+            self.speed = gui.add_slider("Speed", min=0.25, max=4.0, step=0.25, initial_value=1.0)
+            self.playback_readout = gui.add_markdown("No trajectory loaded.")
+        self.paths_panel = add_paths_panel(self)
+        self.feedback_panel = add_feedback_panel(self)
+        self.grow_panel = add_grow_panel(self)
+
+        @self.method.on_update
+        def _(event: viser.GuiEvent) -> None:
+            del event
+            self.controller.set_method(METHOD_LABELS[self.method.value])
+
+        @self.kind.on_update
+        def _(event: viser.GuiEvent) -> None:
+            del event
+            self.controller.set_target_kind(KIND_LABELS[self.kind.value])
+
+        @self.snap.on_click
+        def _(event: viser.GuiEvent) -> None:
+            del event
+            self.controller.snap_target_to_tip()
+
+        @self.reset.on_click
+        def _(event: viser.GuiEvent) -> None:
+            del event
+            self.controller.reset_to_straight()
+
+        self.estop.on_click(lambda _: self.controller.stop())
+        self.reset_estop.on_click(lambda _: self.controller.reset_estop())
+
+        @self.show_ghost.on_update
+        def _(event: viser.GuiEvent) -> None:
+            del event
+            self.ghost.set_visible(self.show_ghost.value)
+
+        self.load_preset.on_click(lambda _: self._load_preset())
+
+        @self.play.on_click
+        def _(event: viser.GuiEvent) -> None:
+            del event
+            playback = self.controller.loop.playback
+            if playback is not None:
+                playback.play()
+            else:
+                self._load_preset()
+
+        @self.pause.on_click
+        def _(event: viser.GuiEvent) -> None:
+            del event
+            playback = self.controller.loop.playback
+            if playback is not None:
+                playback.pause()
+
+        @self.scrub.on_update
+        def _(event: viser.GuiEvent) -> None:
+            playback = self.controller.loop.playback
+            if event.client is not None and playback is not None:  # a user, not our echo
+                playback.pause()
+                playback.seek(float(self.scrub.value))
+
+        @self.speed.on_update
+        def _(event: viser.GuiEvent) -> None:
+            del event
+            playback = self.controller.loop.playback
+            if playback is not None:
+                playback.set_speed(float(self.speed.value))
+
+    def _load_preset(self) -> None:
+        self.load_preset.disabled = True
+        self.playback_readout.content = "Solving the pick-and-place trajectory …"
+        try:
+            tendons, reached = self.controller.pick_and_place()
+            self.controller.play(tendons, dt=0.1, name=f"pick-and-place ({reached} reached)")
+            playback = self.controller.loop.playback
+            assert playback is not None
+            playback.set_speed(float(self.speed.value))
+            self.scrub.max = playback.steps - 1
+            self.play.disabled = False
+            self.pause.disabled = False
+        except ValueError as exc:
+            self.playback_readout.content = f"Could not load the preset: {exc}"
+        finally:
+            self.load_preset.disabled = False
+
+    def _on_client_connect(self, client: viser.ClientHandle) -> None:
+        # Per-client state is lost on reconnect; rebuild it here.
+        button = client.gui.add_button("Reset my view", icon=viser.Icon.CAMERA, order=-1)
+
+        @button.on_click
+        def _(event: viser.GuiEvent) -> None:
+            del event
+            # Position first: viser drags the look-at point along when the position changes.
+            client.camera.position = self.server.initial_camera.position
+            client.camera.look_at = self.server.initial_camera.look_at
+
+    # Per frame (control loop thread).
+    def push_frame(self, frame: ControlFrame) -> None:
+        """Show one control-loop frame: arms, target colour, readouts, chart."""
+        solution = frame.solution
+        reachable = frame.playback is not None or solution is None or solution.status == "converged"
+        now = time.monotonic()
+        with self.server.atomic():
+            self.actual.update(frame.measured)
+            self.ghost.update(frame.planned)
+            if reachable != self._reachable:
+                self._reachable = reachable
+                self.marker.color = OK_COLOUR if reachable else WARNING_COLOUR
+            if now - self._last_readout > 0.2 or frame.solved:
+                self._last_readout = now
+                self._update_readouts(frame, reachable)
+        self.chart.add(frame.time, frame.commanded, frame.measured)
+
+    def _update_readouts(self, frame: ControlFrame, reachable: bool) -> None:
+        solution = frame.solution
+        if solution is not None:
+            lines = [
+                f"**Solve** {solution.solve_time * 1e3:.2f} ms · "
+                f"**pos err** {solution.position_error * 1e3:.2f} mm · "
+                f"**orient err** {np.degrees(solution.orientation_error):.2f} deg",
+            ]
+            if not reachable:
+                lines.append("⚠️ **Target out of reach** — the arm shows its best effort.")
+            self.readout.content = "\n\n".join(lines)
+        device = frame.device
+        faults = f" · last fault: {device.faults[-1]}" if device.faults else ""
+        self.device_readout.content = (
+            f"**{self.controller.device.kind}** · "
+            f"{'connected' if device.connected else 'disconnected'} · "
+            f"e-stop **{'ACTIVE' if device.estopped else 'off'}** · "
+            f"LED {'on' if device.led else 'off'}{faults}"
+        )
+        status = frame.playback
+        if status is not None:
+            self.scrub.value = round(status.step)
+            state = "playing" if status.playing else "paused"
+            self.playback_readout.content = (
+                f"{status.name}: step {status.step:.0f} / {status.steps - 1} ({state})"
+            )

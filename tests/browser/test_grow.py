@@ -1,0 +1,137 @@
+"""Grow-to-shape in a real browser: choose ``wall_two_holes``, plan, play; the arm gets through.
+
+Headless Chromium (SwiftShader WebGL) drives the real studio in-process on a free port. The
+heuristic method keeps the test clear of the full/selective kernel compile. Saves the
+screenshot ``docs/grow.png``.
+"""
+
+from __future__ import annotations
+
+import socket
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from app.devices.simulator import SimulatorDevice
+from app.scenes import load_scene
+from app.studio import Studio
+from app.studio_controller import StudioController
+from core import Robot, forward_kinematics
+
+playwright_sync = pytest.importorskip("playwright.sync_api")
+
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.skipif(not Path("/usr/bin/chromium").exists(), reason="needs /usr/bin/chromium"),
+]
+
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-dev-shm-usage",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--disable-quic",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+]
+VIEWPORT = {"width": 1400, "height": 800}
+SCREENSHOT = Path(__file__).resolve().parents[2] / "docs" / "grow.png"
+WALL_B_BACK = 0.43
+"""World x of the back face of the second wall (m)."""
+
+
+def wait_for(condition: Callable[[], Any], *, timeout: float = 20.0, what: str) -> Any:
+    """Poll ``condition`` until it returns something truthy."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = condition()
+        if value:
+            return value
+        time.sleep(0.1)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def studio() -> Iterator[Studio]:
+    robot = Robot()
+    controller = StudioController(robot, SimulatorDevice(robot))
+    studio = Studio(controller, port=free_port())
+    controller.start()
+    yield studio
+    controller.close()
+    studio.stop()
+
+
+@pytest.fixture(scope="module")
+def page(studio: Studio) -> Iterator[Any]:
+    with playwright_sync.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path="/usr/bin/chromium", args=CHROMIUM_ARGS)
+        page = browser.new_page(viewport=VIEWPORT)
+        page.goto(studio.url)
+        page.get_by_text("Grow to shape", exact=True).wait_for(timeout=30_000)
+        dismiss_notifications(page, timeout=10_000)
+        yield page
+        browser.close()
+
+
+def dismiss_notifications(page: Any, *, timeout: float) -> None:
+    """Close viser's "Software WebGL rendering detected" notice (it would hide the view)."""
+    close = page.locator(".mantine-Notification-root button")
+    try:
+        close.first.wait_for(timeout=timeout)
+        close.first.click()
+    except playwright_sync.Error:
+        pass  # no notice shown
+
+
+def measured_tip_world(studio: Studio) -> np.ndarray:
+    measured = np.asarray(studio.controller.state()["measured_tendons"])
+    tip = forward_kinematics(studio.robot, measured)[:3, 3]
+    return (studio.T_world_base @ np.append(tip, 1.0))[:3]
+
+
+def test_plan_and_play_wall_two_holes_ends_beyond_the_wall(studio: Studio, page: Any) -> None:
+    panel = studio.grow_panel
+    page.get_by_text("Grow to shape", exact=True).click()  # open the folder
+    page.get_by_role("combobox", name="Scene").click()
+    page.get_by_role("option", name="wall_two_holes", exact=True).click()
+    wait_for(lambda: panel.obstacles.n_obstacles == 16, what="the two walls drawn")
+    assert panel.method_dropdown.value == "heuristic"
+    page.get_by_role("button", name="Plan").click()
+    page.get_by_text("collision-free", exact=False).wait_for(timeout=30_000)
+    plan = panel.plan
+    assert plan is not None and plan.status == "ok"
+    # Speed 1 is the highest the tendon speed limit allows (faster, the arm lags the plan).
+    assert panel.speed.value == 1.0
+    page.get_by_role("button", name="Play growth").click()
+    playback = wait_for(lambda: panel.playback, what="the growth to start")
+    wait_for(lambda: playback.status().finished, timeout=30.0, what="the growth to finish")
+    goal = load_scene("wall_two_holes").goal
+    assert goal is not None
+    wait_for(
+        lambda: np.linalg.norm(measured_tip_world(studio) - goal) < 0.005,
+        timeout=20.0,
+        what="the measured (actual) tip at the goal",
+    )
+    assert measured_tip_world(studio)[0] > WALL_B_BACK  # beyond the second wall
+    page.get_by_text("no collision", exact=False).wait_for(timeout=10_000)
+    assert "COLLISION" not in panel.readout.content
+    assert panel.collision_checks == 0  # none during the whole growth either
+    assert not panel.obstacles.highlighted
+    dismiss_notifications(page, timeout=500)  # in case it came late
+    time.sleep(1.0)  # let the last frames render
+    SCREENSHOT.parent.mkdir(exist_ok=True)
+    page.screenshot(path=str(SCREENSHOT))
+    assert SCREENSHOT.stat().st_size > 10_000

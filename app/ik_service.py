@@ -71,7 +71,7 @@ def batch_to_dicts(robot: Robot, batch: BatchSolution) -> list[dict[str, Any]]:
     count = len(batch.statuses)
     per_target = batch.solve_time / max(count, 1)
     tips = batch.tip_transforms
-    arcs = [arc_parameters_unchecked(robot, q) for q in batch.tendons]
+    arcs = arc_parameters_unchecked(robot, batch.tendons)
     rows = zip(
         batch.tendons.tolist(),
         batch.statuses,
@@ -80,7 +80,7 @@ def batch_to_dicts(robot: Robot, batch: BatchSolution) -> list[dict[str, Any]]:
         batch.iterations.tolist(),
         tips[:, :3, 3].tolist(),
         tips[:, :3, :3].tolist(),
-        np.stack(arcs).tolist(),
+        arcs.tolist(),
         strict=True,
     )
     return [

@@ -54,12 +54,12 @@ def arc_parameters(robot: Robot, tendons: ArrayLike) -> NDArray[np.float64]:
 
 
 def arc_parameters_unchecked(robot: Robot, tendons: NDArray[np.float64]) -> NDArray[np.float64]:
-    """:func:`arc_parameters` for tendons already known to be a valid (N, 3) array."""
+    """:func:`arc_parameters` for tendons already known to be valid, shape (..., N, 3)."""
     # Columns: 3·mean extension, 3r·u and 3r·v (seed A1.3 in linear form).
     euv = tendons @ _TENDONS_TO_BENDING
-    u = euv[:, 1] / (3.0 * robot.radii)
-    v = euv[:, 2] / (3.0 * robot.radii)
-    return np.column_stack([robot.min_lengths + euv[:, 0] / 3.0, np.hypot(u, v), np.arctan2(v, u)])
+    u = euv[..., 1] / (3.0 * robot.radii)
+    v = euv[..., 2] / (3.0 * robot.radii)
+    return np.stack([robot.min_lengths + euv[..., 0] / 3.0, np.hypot(u, v), np.arctan2(v, u)], -1)
 
 
 def tendons_from_arcs(robot: Robot, arcs: ArrayLike) -> NDArray[np.float64]:

@@ -124,7 +124,7 @@ def main() -> None:
             f"  {name:15s} {plan.status:11s} {plan.solve_time:5.2f} s"
             f"  tip {plan.tip_error * 1e3:5.2f} mm"
             f"  path clearance {plan.path_clearance.min() * 1e3:5.1f} mm"
-            f"  growth (fcl capsules) {body * 1e3:5.1f} mm"
+            f"  growth (fcl cylinders) {body * 1e3:5.1f} mm"
             f"  collisions {sum(c.collides for c in checks)}  stage {plan.stage:.3f} m"
         )
 

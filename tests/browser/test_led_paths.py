@@ -26,20 +26,8 @@ playwright_sync = pytest.importorskip("playwright.sync_api")
 
 pytestmark = [
     pytest.mark.browser,
-    pytest.mark.skipif(not Path("/usr/bin/chromium").exists(), reason="needs /usr/bin/chromium"),
 ]
 
-CHROMIUM_ARGS = [
-    "--no-sandbox",
-    "--disable-dev-shm-usage",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-    "--disable-quic",
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
-]
 VIEWPORT = {"width": 1400, "height": 760}  # wide: the drawing shows left of the GUI
 SCREENSHOT = Path(__file__).resolve().parents[2] / "docs" / "led_trail.png"
 
@@ -90,20 +78,18 @@ def studio() -> Iterator[Studio]:
 
 
 @pytest.fixture(scope="module")
-def page(studio: Studio) -> Iterator[Any]:
-    with playwright_sync.sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path="/usr/bin/chromium", args=CHROMIUM_ARGS)
-        page = browser.new_page(viewport=VIEWPORT)
-        page.goto(studio.url)
-        page.get_by_role("button", name="Snap target to tip").wait_for(timeout=30_000)
-        close = page.locator(".mantine-Notification-root button")
-        try:  # the "Software WebGL rendering detected" notice would hide the view
-            close.first.wait_for(timeout=5_000)
-            close.first.click()
-        except playwright_sync.Error:
-            pass
-        yield page
-        browser.close()
+def page(studio: Studio, chromium: Any) -> Iterator[Any]:
+    page = chromium.new_page(viewport=VIEWPORT)
+    page.goto(studio.url)
+    page.get_by_role("button", name="Snap target to tip").wait_for(timeout=30_000)
+    close = page.locator(".mantine-Notification-root button")
+    try:  # the "Software WebGL rendering detected" notice would hide the view
+        close.first.wait_for(timeout=5_000)
+        close.first.click()
+    except playwright_sync.Error:
+        pass
+    yield page
+    page.close()
 
 
 def test_type_wpi_plan_play_and_see_the_trail(studio: Studio, page: Any) -> None:

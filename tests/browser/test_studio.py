@@ -26,20 +26,8 @@ playwright_sync = pytest.importorskip("playwright.sync_api")
 
 pytestmark = [
     pytest.mark.browser,
-    pytest.mark.skipif(not Path("/usr/bin/chromium").exists(), reason="needs /usr/bin/chromium"),
 ]
 
-CHROMIUM_ARGS = [
-    "--no-sandbox",
-    "--disable-dev-shm-usage",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-    "--disable-quic",
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
-]
 VIEWPORT = {"width": 1200, "height": 760}
 SCREENSHOT = Path(__file__).resolve().parents[2] / "docs" / "studio.png"
 
@@ -80,15 +68,13 @@ def studio() -> Iterator[Studio]:
 
 
 @pytest.fixture(scope="module")
-def page(studio: Studio) -> Iterator[Any]:
-    with playwright_sync.sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path="/usr/bin/chromium", args=CHROMIUM_ARGS)
-        page = browser.new_page(viewport=VIEWPORT)
-        page.goto(studio.url)
-        page.get_by_role("button", name="Snap target to tip").wait_for(timeout=30_000)
-        dismiss_notifications(page)
-        yield page
-        browser.close()
+def page(studio: Studio, chromium: Any) -> Iterator[Any]:
+    page = chromium.new_page(viewport=VIEWPORT)
+    page.goto(studio.url)
+    page.get_by_role("button", name="Snap target to tip").wait_for(timeout=30_000)
+    dismiss_notifications(page)
+    yield page
+    page.close()
 
 
 def dismiss_notifications(page: Any) -> None:

@@ -22,7 +22,7 @@ from app.devices.base import DeviceState
 from app.devices.safety import SafetyLayer
 from app.playback import PlaybackStatus, TrajectoryPlayback
 from core.ik import solve_ik
-from core.ik_types import IK_METHODS, IKMethod, IKOptions, IKSolution
+from core.ik_types import IKMethod, IKOptions, IKSolution, check_method
 from core.kinematics import forward_kinematics
 from core.robot import Robot
 from core.targets import Target, TargetKind
@@ -131,8 +131,7 @@ class ControlLoop:
 
     @staticmethod
     def _check_method(method: str) -> None:
-        if method not in IK_METHODS:
-            raise ValueError(f"method: must be one of {', '.join(IK_METHODS)}; got {method!r}")
+        check_method(method)
 
     @staticmethod
     def _check_kind(kind: str) -> None:

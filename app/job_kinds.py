@@ -124,6 +124,22 @@ def _csv(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
     return out.getvalue()
 
 
+def _solve_header(index_name: str, n_modules: int) -> list[str]:
+    """CSV columns of per-target (or per-step) IK results: errors, timing, tip, tendons."""
+    return [
+        index_name,
+        "status",
+        "position_error",
+        "orientation_error",
+        "iterations",
+        "solve_time",
+        "tip_x",
+        "tip_y",
+        "tip_z",
+        *_tendon_columns(n_modules),
+    ]
+
+
 def _tendon_columns(n_modules: int) -> list[str]:
     return [f"l{i + 1}_{j + 1}" for i in range(n_modules) for j in range(3)]
 
@@ -199,18 +215,7 @@ def _combine_ik_batch_json(chunks: list[str]) -> str:
 def _ik_batch_csv(result: dict[str, Any]) -> str:
     rows = result["results"]
     n = len(rows[0]["tendons"]) if rows else 0
-    header = [
-        "index",
-        "status",
-        "position_error",
-        "orientation_error",
-        "iterations",
-        "solve_time",
-        "tip_x",
-        "tip_y",
-        "tip_z",
-        *_tendon_columns(n),
-    ]
+    header = _solve_header("index", n)
     table = [
         [
             i,
@@ -354,18 +359,7 @@ def _run_trajectory(robot: Robot, payload: Payload, carry: ChunkResult | None) -
 
 def _trajectory_csv(result: dict[str, Any]) -> str:
     n = len(result["tendons"][0]) if result["tendons"] else 0
-    header = [
-        "step",
-        "status",
-        "position_error",
-        "orientation_error",
-        "iterations",
-        "solve_time",
-        "tip_x",
-        "tip_y",
-        "tip_z",
-        *_tendon_columns(n),
-    ]
+    header = _solve_header("step", n)
     table = [
         [
             k,

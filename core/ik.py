@@ -5,7 +5,7 @@ from __future__ import annotations
 from numpy.typing import ArrayLike
 
 from core.ik_solvers import solve_checked
-from core.ik_types import IK_METHODS, IKMethod, IKOptions, IKSolution
+from core.ik_types import IKMethod, IKOptions, IKSolution, check_method
 from core.robot import Robot
 from core.targets import Target
 
@@ -38,8 +38,7 @@ def solve_ik(
     Raises:
         ValueError: unknown method, or tendons of the wrong shape, non-finite or out of bounds.
     """
-    if method not in IK_METHODS:
-        raise ValueError(f"method: must be one of {', '.join(IK_METHODS)}; got {method!r}")
+    check_method(method)
     if not isinstance(target, Target):
         raise ValueError(f"target: expected a Target, got {type(target).__name__}")
     if options is None:

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from core.ik_solvers import compiled_sqp_step_batch, solve_checked
-from core.ik_types import IK_METHODS, IKMethod, IKOptions, IKStatus
+from core.ik_types import IKMethod, IKOptions, IKStatus, check_method
 from core.robot import Robot
 from core.targets import Target, TargetKind
 
@@ -184,8 +184,7 @@ def solve_ik_batch(
     Raises:
         ValueError: bad targets, method or initial tendons.
     """
-    if method not in IK_METHODS:
-        raise ValueError(f"method: must be one of {', '.join(IK_METHODS)}; got {method!r}")
+    check_method(method)
     if not isinstance(targets, TargetBatch):
         targets = list(targets)
         if len(targets) > MAX_BATCH:

@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from core.ik_solvers import solve_checked
-from core.ik_types import IK_METHODS, IKMethod, IKOptions, IKSolution, IKStatus
+from core.ik_types import IKMethod, IKOptions, IKSolution, IKStatus, check_method
 from core.metrics import smoothness
 from core.robot import Robot
 from core.targets import Target
@@ -119,8 +119,7 @@ def solve_trajectory(
     Raises:
         ValueError: bad targets, method, mode or initial tendons.
     """
-    if method not in IK_METHODS:
-        raise ValueError(f"method: must be one of {', '.join(IK_METHODS)}; got {method!r}")
+    check_method(method)
     if mode not in ("stepwise", "whole"):
         raise ValueError(f"mode: must be 'stepwise' or 'whole', got {mode!r}")
     targets = _check_targets(targets)

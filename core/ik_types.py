@@ -14,6 +14,13 @@ IKStatus = Literal["converged", "unreachable", "failed"]
 
 IK_METHODS: tuple[IKMethod, ...] = ("dls", "dls_fixed", "cost1", "cost2", "cost3")
 
+
+def check_method(method: object) -> None:
+    """Raise ValueError unless ``method`` is one of :data:`IK_METHODS`."""
+    if method not in IK_METHODS:
+        raise ValueError(f"method: must be one of {', '.join(IK_METHODS)}; got {method!r}")
+
+
 ORIENTATION_LENGTH_SCALE = 0.1
 """Metres per radian used to weigh orientation against position residuals."""
 

@@ -10,8 +10,8 @@ def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     commands = {
         "serve": "app.serve",
-        "batch": "app.batch_cli",
-        "emulator": "app.emulator",
+        "batch": "app.jobs.cli",
+        "emulator": "app.devices.emulator",
     }
     if not args or args[0] in ("-h", "--help") or args[0] not in commands:
         print(

@@ -18,8 +18,9 @@ from pathlib import Path
 from fastapi import FastAPI
 
 from app.devices.base import Device
-from app.robot_files import DEFAULT_ROBOT_FILE, load_robot
-from app.scenes import load_scene
+from app.scenes.robots import DEFAULT_ROBOT_FILE, load_robot
+from app.scenes.scene import load_scene
+from core.errors import SceneNotFound
 from core.robot import Robot
 
 TOKEN_ENV = "ORIGAMI_API_TOKEN"
@@ -116,8 +117,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         robot = load_robot(args.robot)
         load_scene(args.scene)  # a typo or a broken scene file stops here, not in the studio
         device = make_device(args.device, robot)
-    except KeyError as exc:
-        print(f"error: --scene: {exc.args[0]}", file=sys.stderr)
+    except SceneNotFound as exc:
+        print(f"error: --scene: {exc}", file=sys.stderr)
         return 2
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -129,8 +130,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     import uvicorn
 
     from app.http import create_api
+    from app.live.controller import StudioController
     from app.studio import Studio
-    from app.studio_controller import StudioController
 
     controller = StudioController(robot, device)
     api_url = f"http://{args.host}:{args.api_port}/"
@@ -138,7 +139,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     @asynccontextmanager
     async def studio_lifespan(app: FastAPI) -> AsyncIterator[None]:
         studio = Studio(controller, host=args.host, port=args.viser_port, scene_name=args.scene)
-        app.state.on_drawing = studio.paths_panel.show_drawing  # /draw strokes appear at once
+        app.state.context.on_drawing = studio.paths_panel.show_drawing  # /draw strokes at once
         controller.start()
         print(f"Origami Studio: {studio.url}", flush=True)
         print(f"REST API:       {api_url}api/v1  (docs: {api_url}docs)", flush=True)

@@ -24,11 +24,13 @@ import numpy as np
 
 from app.http import create_api
 from app.http.local_server import serve_in_thread
-from app.ik_service import target_from_dict
-from app.job_kinds import CHUNK_TARGETS, IkBatchParams, execute_chunk
-from app.job_runner import JobRunner
-from app.job_store import JobStore
+from app.jobs.kind import CHUNK_TARGETS
+from app.jobs.kinds import IkBatchParams
+from app.jobs.runner import JobRunner
+from app.jobs.store import JobStore
+from app.jobs.worker import execute_chunk
 from app.schemas import MAX_TARGETS
+from app.schemas.ik_results import target_from_dict
 from core import Robot, pick_and_place_targets, robot_to_dict, solve_ik
 
 

@@ -1,10 +1,10 @@
 """Seed Fig. 6: straight-line multi-pose tracking, end plate parallel to the ground.
 
-The plant is the model with realistic mismatch (core.plant_mismatch: radius errors, tendon
-slack, gravity sag), its motors follow core.motor_model, and its tip is seen by simulated
-motion capture (app.pose_sources.SimulatedMocap: 120 Hz, 10 ms latency, noise). The same
+The plant is the model with realistic mismatch (core.control.plant_mismatch: radius errors, tendon
+slack, gravity sag), its motors follow core.control.motor_model, and its tip is seen by simulated
+motion capture (app.devices.mocap.SimulatedMocap: 120 Hz, 10 ms latency, noise). The same
 targets run twice in the same process: open-loop IK feed-forward (the baseline) and IK
-feed-forward + Jacobian feedback (core.pose_feedback). Printed: RMS position/orientation
+feed-forward + Jacobian feedback (core.control.pose_feedback). Printed: RMS position/orientation
 errors of both, their ratio, and the feedback's convergence time after each pose change.
 
     .venv/bin/python benchmarks/feedback_tracking.py [--hold 4] [--poses 5] [--seed 1]
@@ -20,11 +20,18 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from app.pose_sources import SimulatedMocap
+from app.devices.mocap import SimulatedMocap
 from core import Robot, Target, solve_ik
-from core.motor_model import MotorParams, MotorState, motor_step
-from core.plant_mismatch import ModelMismatch, true_tip_transform
-from core.pose_feedback import FeedbackGains, feedback_step, pose_errors
+from core.control import (
+    FeedbackGains,
+    ModelMismatch,
+    MotorParams,
+    MotorState,
+    feedback_step,
+    motor_step,
+    pose_errors,
+    true_tip_transform,
+)
 
 SIM_RATE = 240.0
 

@@ -14,16 +14,20 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import minimize
 
-from app.grow_service import scene_collider
-from app.plots_grow import sweep_png
+from app.grow.plots import sweep_png
+from app.grow.service import scene_collider
 from core import Robot
-from core.arc_backbone import arc_backbone_points
-from core.arc_path import inverted_s
-from core.grow import grow_to_shape
-from core.grow_heuristic import heuristic_arcs
-from core.grow_schedule import desired_backbone, growth_schedule
-from core.grow_sweep import sweep_min_module_length, sweep_segment_length
-from core.insertion_planner import plan_insertion
+from core.grow import (
+    desired_backbone,
+    grow_to_shape,
+    growth_schedule,
+    heuristic_arcs,
+    inverted_s,
+    plan_insertion,
+    sweep_min_module_length,
+    sweep_segment_length,
+)
+from core.kinematics import arc_backbone_points
 
 STEPS = 100
 

@@ -23,12 +23,17 @@ from numpy.typing import NDArray
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from app.led_exports import timed_commands
-from app.text_strokes import text_strokes
+from app.paths.exports import timed_commands
+from app.paths.text_strokes import text_strokes
 from core import Robot, Target, forward_kinematics, solve_ik
-from core.drawing_plane import default_drawing_plane, reachable_region
-from core.led_path_plan import DEFAULT_SPACING, LedPathPlan, plan_led_path
-from core.motor_model import MotorState, motor_params, motor_step
+from core.control import MotorState, motor_params, motor_step
+from core.paths import (
+    DEFAULT_SPACING,
+    LedPathPlan,
+    default_drawing_plane,
+    plan_led_path,
+    reachable_region,
+)
 
 COMMAND_DT = 0.01
 SIM_DT = 0.002

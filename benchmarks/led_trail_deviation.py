@@ -10,8 +10,8 @@ import time
 import numpy as np
 
 from app.devices.simulator import SimulatorDevice
+from app.live.controller import StudioController
 from app.studio import Studio
-from app.studio_controller import StudioController
 from core import Robot
 
 

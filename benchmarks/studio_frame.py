@@ -16,9 +16,9 @@ import time
 import numpy as np
 
 from app.devices.simulator import SimulatorDevice
-from app.origami_mesh import bone_transforms, skin_vertices
+from app.live.controller import StudioController
 from app.studio import Studio
-from app.studio_controller import StudioController
+from app.studio.origami_mesh import bone_transforms, skin_vertices
 from core import Robot, Target
 
 

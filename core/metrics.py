@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from core.errors import InvalidInput
+
 
 def smoothness(tendons: ArrayLike, *, initial: ArrayLike | None = None) -> float:
     """Sum over steps of all |tendon change| (m) — the seed's smoothness metric (lower is
@@ -16,7 +18,7 @@ def smoothness(tendons: ArrayLike, *, initial: ArrayLike | None = None) -> float
     """
     q = np.asarray(tendons, dtype=float)
     if q.ndim < 2:
-        raise ValueError(f"tendons: expected shape (K, N, 3) or (K, 3N), got {q.shape}")
+        raise InvalidInput("tendons", f"expected shape (K, N, 3) or (K, 3N), got {q.shape}")
     q = q.reshape(q.shape[0], -1)
     if initial is not None:
         q = np.vstack([np.asarray(initial, dtype=float).reshape(1, -1), q])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from core.errors import InvalidInput
 from core.robot import Robot
 from core.targets import Target
 
@@ -22,7 +23,7 @@ def pick_and_place_targets(robot: Robot, *, steps: int = 100) -> list[Target]:
         steps: Number of targets (>= 6).
     """
     if steps < 6:
-        raise ValueError(f"steps: must be >= 6, got {steps}")
+        raise InvalidInput("steps", f"must be >= 6, got {steps}")
     reach = sum(m.min_length + 0.55 * m.max_extension for m in robot.modules)
     down = -1.0 if robot.mounting == "upright" else 1.0  # world "down" along base z
     axis = np.array([0.0, 0.0, 1.0])

@@ -11,6 +11,8 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from core.errors import InvalidInput
+
 Mounting = Literal["upright", "hanging"]
 
 TENDONS_PER_MODULE = 3
@@ -93,12 +95,12 @@ class Robot:
 
     def __post_init__(self) -> None:
         if not self.modules:
-            raise ValueError("robot.modules: at least one module is required")
+            raise InvalidInput("robot.modules", "at least one module is required")
         for i, module in enumerate(self.modules):
             _check_module(module, f"robot.modules[{i}]")
         if self.mounting not in ("upright", "hanging"):
-            raise ValueError(
-                f"robot.mounting: must be 'upright' or 'hanging', got {self.mounting!r}"
+            raise InvalidInput(
+                "robot.mounting", f"must be 'upright' or 'hanging', got {self.mounting!r}"
             )
         _check_actuation(self.actuation)
 
@@ -154,20 +156,21 @@ class Robot:
         if arr.shape == (self.n_tendons,):
             arr = arr.reshape(self.n_modules, TENDONS_PER_MODULE)
         if arr.shape != (self.n_modules, TENDONS_PER_MODULE):
-            raise ValueError(
-                f"{name}: expected shape ({self.n_modules}, 3) or ({self.n_tendons},), "
-                f"got {arr.shape}"
+            raise InvalidInput(
+                name,
+                f"expected shape ({self.n_modules}, 3) or ({self.n_tendons},), got {arr.shape}",
             )
         if not np.all(np.isfinite(arr)):
-            raise ValueError(f"{name}: values must be finite (got NaN or inf)")
+            raise InvalidInput(name, "values must be finite (got NaN or inf)")
         lower, upper = self.tendon_lower, self.tendon_upper
         slack = 1e-9
         bad = (arr < lower - slack) | (arr > upper + slack)
         if np.any(bad):
             i, j = np.argwhere(bad)[0]
-            raise ValueError(
-                f"{name}[{i}][{j}] = {arr[i, j]:.6g} m is outside the module's tendon bounds "
-                f"[{lower[i, j]:.6g}, {upper[i, j]:.6g}] m"
+            raise InvalidInput(
+                f"{name}[{i}][{j}]",
+                f"{arr[i, j]:.6g} m is outside the module's tendon bounds "
+                f"[{lower[i, j]:.6g}, {upper[i, j]:.6g}] m",
             )
         return np.clip(arr, lower, upper)
 
@@ -179,9 +182,9 @@ def _frozen(a: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def _positive(value: Any, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ValueError(f"{where}: must be a number, got {value!r}")
+        raise InvalidInput(where, f"must be a number, got {value!r}")
     if not math.isfinite(value) or value <= 0:
-        raise ValueError(f"{where}: must be a finite number > 0, got {value!r}")
+        raise InvalidInput(where, f"must be a finite number > 0, got {value!r}")
     return float(value)
 
 
@@ -196,9 +199,9 @@ def _check_module(module: ModuleSpec, where: str) -> None:
     ):
         _positive(getattr(module, attr), f"{where}.{attr}")
     if module.max_length <= module.min_length:
-        raise ValueError(
-            f"{where}.max_length ({module.max_length}) must be greater than "
-            f"min_length ({module.min_length})"
+        raise InvalidInput(
+            f"{where}.max_length",
+            f"({module.max_length}) must be greater than min_length ({module.min_length})",
         )
 
 
@@ -212,8 +215,8 @@ def _check_actuation(act: Actuation) -> None:
         _positive(getattr(act, attr), f"robot.actuation.{attr}")
     cpr = act.counts_per_revolution
     if isinstance(cpr, bool) or not isinstance(cpr, int) or cpr <= 0:
-        raise ValueError(
-            f"robot.actuation.counts_per_revolution: must be a positive integer, got {cpr!r}"
+        raise InvalidInput(
+            "robot.actuation.counts_per_revolution", f"must be a positive integer, got {cpr!r}"
         )
 
 
@@ -244,52 +247,55 @@ def robot_from_dict(data: Mapping[str, Any]) -> Robot:
         ValueError: a field is missing, unknown, mistyped or out of range; the message names it.
     """
     if not isinstance(data, Mapping):
-        raise ValueError(f"robot: expected a JSON object, got {type(data).__name__}")
+        raise InvalidInput("robot", f"expected a JSON object, got {type(data).__name__}")
     unknown = set(data) - {"name", "modules", "mounting", "actuation", "description"}
     if unknown:
-        raise ValueError(f"robot: unknown keys {sorted(unknown)}")
+        raise InvalidInput("robot", f"unknown keys {sorted(unknown)}")
     name = data.get("name", "robot")
     if not isinstance(name, str) or not name:
-        raise ValueError("robot.name: must be a non-empty string")
+        raise InvalidInput("robot.name", "must be a non-empty string")
     raw_modules = data.get("modules")
     if isinstance(raw_modules, Mapping):
         count = raw_modules.get("count")
         if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= 64:
-            raise ValueError(f"robot.modules.count: must be an integer in [1, 64], got {count!r}")
+            raise InvalidInput(
+                "robot.modules.count", f"must be an integer in [1, 64], got {count!r}"
+            )
         raw_modules = [raw_modules.get("module", {})] * count
     if not isinstance(raw_modules, list) or not raw_modules:
-        raise ValueError("robot.modules: must be a non-empty list of module objects")
+        raise InvalidInput("robot.modules", "must be a non-empty list of module objects")
     if len(raw_modules) > 64:
-        raise ValueError(f"robot.modules: at most 64 modules, got {len(raw_modules)}")
+        raise InvalidInput("robot.modules", f"at most 64 modules, got {len(raw_modules)}")
     modules = []
     for i, raw in enumerate(raw_modules):
         where = f"robot.modules[{i}]"
         if not isinstance(raw, Mapping):
-            raise ValueError(f"{where}: expected an object")
+            raise InvalidInput(where, "expected an object")
         bad = set(raw) - _MODULE_KEYS
         if bad:
-            raise ValueError(f"{where}: unknown keys {sorted(bad)}")
+            raise InvalidInput(where, f"unknown keys {sorted(bad)}")
         values = {k: _positive(v, f"{where}.{k}") for k, v in raw.items()}
         modules.append(ModuleSpec(**values))
     raw_act = data.get("actuation", {})
     if not isinstance(raw_act, Mapping):
-        raise ValueError("robot.actuation: expected an object")
+        raise InvalidInput("robot.actuation", "expected an object")
     bad = set(raw_act) - _ACTUATION_KEYS
     if bad:
-        raise ValueError(f"robot.actuation: unknown keys {sorted(bad)}")
+        raise InvalidInput("robot.actuation", f"unknown keys {sorted(bad)}")
     act_values: dict[str, Any] = {}
     for k, v in raw_act.items():
         if k == "counts_per_revolution":
             if isinstance(v, bool) or not isinstance(v, int) or v <= 0:
-                raise ValueError(
-                    f"robot.actuation.counts_per_revolution: must be a positive integer, got {v!r}"
+                raise InvalidInput(
+                    "robot.actuation.counts_per_revolution",
+                    f"must be a positive integer, got {v!r}",
                 )
             act_values[k] = v
         else:
             act_values[k] = _positive(v, f"robot.actuation.{k}")
     mounting = data.get("mounting", "upright")
     if mounting not in ("upright", "hanging"):
-        raise ValueError(f"robot.mounting: must be 'upright' or 'hanging', got {mounting!r}")
+        raise InvalidInput("robot.mounting", f"must be 'upright' or 'hanging', got {mounting!r}")
     return Robot(
         name=name,
         modules=tuple(modules),

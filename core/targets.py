@@ -8,6 +8,8 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from core.errors import InvalidInput
+
 TargetKind = Literal["pose", "position_axis", "position"]
 
 TASK_DOF: dict[TargetKind, int] = {"pose": 6, "position_axis": 5, "position": 3}
@@ -16,9 +18,9 @@ TASK_DOF: dict[TargetKind, int] = {"pose": 6, "position_axis": 5, "position": 3}
 def _vector3(value: Any, name: str) -> NDArray[np.float64]:
     arr = np.asarray(value, dtype=float)
     if arr.shape != (3,):
-        raise ValueError(f"{name}: expected 3 numbers, got shape {arr.shape}")
+        raise InvalidInput(name, f"expected 3 numbers, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name}: values must be finite (got NaN or inf)")
+        raise InvalidInput(name, "values must be finite (got NaN or inf)")
     return arr
 
 
@@ -49,11 +51,13 @@ class Target:
         if rotation is not None:
             R = np.asarray(rotation, dtype=float)
             if R.shape != (3, 3):
-                raise ValueError(f"target.rotation: expected a 3x3 matrix, got shape {R.shape}")
+                raise InvalidInput("target.rotation", f"expected a 3x3 matrix, got shape {R.shape}")
             if not np.all(np.isfinite(R)):
-                raise ValueError("target.rotation: values must be finite (got NaN or inf)")
+                raise InvalidInput("target.rotation", "values must be finite (got NaN or inf)")
             if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0:
-                raise ValueError("target.rotation: must be a proper rotation matrix (R^T R = I)")
+                raise InvalidInput(
+                    "target.rotation", "must be a proper rotation matrix (R^T R = I)"
+                )
             u, _, vt = np.linalg.svd(R)
             R = u @ vt
             object.__setattr__(self, "rotation", R)
@@ -62,7 +66,7 @@ class Target:
             a = _vector3(axis, "target.axis")
             n = float(np.linalg.norm(a))
             if n < 1e-9:
-                raise ValueError("target.axis: must be a non-zero vector")
+                raise InvalidInput("target.axis", "must be a non-zero vector")
             object.__setattr__(self, "axis", a / n)
 
     @property
@@ -79,7 +83,7 @@ class Target:
         """A full-pose target from a 4x4 transform."""
         T = np.asarray(T_base_target, dtype=float)
         if T.shape != (4, 4):
-            raise ValueError(f"target: expected a 4x4 transform, got shape {T.shape}")
+            raise InvalidInput("target", f"expected a 4x4 transform, got shape {T.shape}")
         return cls(position=T[:3, 3], rotation=T[:3, :3])
 
     def with_kind(self, kind: TargetKind) -> Target:
@@ -88,8 +92,8 @@ class Target:
             return Target(position=self.position)
         if kind == "position_axis":
             if self.axis is None:
-                raise ValueError("target: a position-only target has no axis")
+                raise InvalidInput("target", "a position-only target has no axis")
             return Target(position=self.position, axis=self.axis)
         if self.rotation is None:
-            raise ValueError("target: this target has no rotation")
+            raise InvalidInput("target", "this target has no rotation")
         return self

@@ -47,7 +47,7 @@ from app.protocol.messages import (
     Zero,
 )
 from app.protocol.stream import PacketReader, encode_packet
-from core.encoder_counts import counts_to_tendons, tendons_to_counts
+from core.control import counts_to_tendons, tendons_to_counts
 from core.robot import Robot
 
 

@@ -10,12 +10,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.devices.base import Device, DeviceState
-from core.motor_model import MotorParams, MotorState, encoder_reading, motor_step
+from core.control import MotorParams, MotorState, encoder_reading, motor_step
 from core.robot import Robot
 
 
 class SimulatorDevice(Device):
-    """A tendon-driven arm simulated by :func:`core.motor_model.motor_step`.
+    """A tendon-driven arm simulated by :func:`core.control.motor_model.motor_step`.
 
     After :meth:`connect`, a daemon thread steps every tendon motor towards the latest accepted
     target at ``rate_hz`` and publishes encoder-quantized measurements. An e-stop halts the

@@ -2,27 +2,35 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Annotated
+from typing import Annotated, Any
 
+import numpy as np
 from fastapi import Depends, HTTPException, Request
+from numpy.typing import NDArray
 
-from app.job_kinds import JOB_KINDS, JobKind
-from app.job_runner import JobRunner
-from app.job_store import JobStore
-from app.studio_port import StudioPort
+from app.jobs.kind import JobKind
+from app.jobs.registry import JOB_KINDS
+from app.jobs.runner import JobRunner
+from app.jobs.store import JobStore
+from app.live.port import StudioPort
 from core import Robot
 
 
 @dataclass
 class ApiContext:
-    """Shared state of one API instance (``app.state.context``)."""
+    """Shared state of one API instance (``app.state.context``); every router is built from it."""
 
     robot: Robot
     store: JobStore
     studio: StudioPort | None = None
     kinds: dict[str, JobKind] = field(default_factory=lambda: dict(JOB_KINDS))
     runner: JobRunner | None = None
+    on_drawing: Callable[[tuple[NDArray[np.float64], ...]], None] | None = None
+    """Called with the strokes of every ``POST /drawings`` (the studio shows them at once)."""
+    latest_drawing: dict[str, Any] | None = None
+    """The last ``POST /drawings`` response (base frame, m)."""
 
 
 async def get_context(request: Request) -> ApiContext:

@@ -10,20 +10,45 @@ from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 
-
-def field_path(loc: Sequence[Any]) -> str:
-    """``("body", "targets", 3, "position")`` -> ``"targets[3].position"``."""
-    # Only the leading location kind is dropped: a body field may itself be named "path".
-    parts = list(loc[1:]) if loc and loc[0] in ("body", "query", "path") else list(loc)
-    text = ""
-    for p in parts:
-        text += f"[{p}]" if isinstance(p, int) else (f".{p}" if text else str(p))
-    return text or ".".join(str(p) for p in loc)
+from app.schemas import field_path
+from core.errors import InvalidInput
 
 
 def invalid(loc: Sequence[str | int], message: str, *, kind: str = "value_error") -> NoReturn:
     """Raise a 422 for ``loc`` (e.g. ``("body", "initial_tendons")``) with ``message``."""
     raise RequestValidationError([{"loc": tuple(loc), "msg": message, "type": kind}])
+
+
+def invalid_input(
+    exc: InvalidInput,
+    *,
+    known: Sequence[str] | None = None,
+    default: str | None = None,
+    under: Sequence[str | int] = ("body",),
+) -> NoReturn:
+    """Raise a 422 for a core :class:`InvalidInput`, located by its ``field``.
+
+    Args:
+        exc: The error; its ``root`` (top-level field name) locates it.
+        known: Body fields the error may name; an error naming another field (an internal
+            one) is reported under ``default``. None: any field is reported as named.
+        default: Where errors naming no known field go.
+        under: The location prefix (``("body",)``, or ``("body", "plane")`` for a nested model).
+    """
+    if known is not None and exc.root not in known:
+        invalid((*under, default or exc.root), str(exc))
+    invalid((*under, *field_parts(exc.field)), exc.message)
+
+
+def field_parts(field: str) -> list[str | int]:
+    """``"targets[3].position"`` -> ``["targets", 3, "position"]`` (a 422 ``loc``)."""
+    parts: list[str | int] = []
+    for name in field.split("."):
+        head, *indices = name.replace("]", "").split("[")
+        if head:
+            parts.append(head.strip())
+        parts.extend(int(i) if i.isdigit() else i for i in indices)
+    return parts
 
 
 def _compact(error: dict[str, Any]) -> dict[str, Any]:

@@ -10,7 +10,7 @@ from fastapi import APIRouter, Body, HTTPException, Query, Response
 
 from app.http.context import ApiContext, Context
 from app.http.errors import invalid
-from app.http.job_schemas import (
+from app.jobs.schemas import (
     JobCreated,
     JobInfo,
     JobList,
@@ -18,7 +18,7 @@ from app.http.job_schemas import (
     job_request_model,
     job_result_schema,
 )
-from app.job_store import JOB_STATUSES, JobRecord, JobStatus
+from app.jobs.store import JOB_STATUSES, JobRecord, JobStatus
 from app.schemas import ErrorMessage
 from core import robot_to_dict
 

@@ -11,8 +11,6 @@ from starlette.concurrency import run_in_threadpool
 
 from app.http.context import ApiContext, Context
 from app.http.errors import invalid
-from app.ik_service import options_from_dict, solution_to_dict
-from app.job_kinds import check_trajectory, solve_trajectory_dict
 from app.schemas import (
     FKRequest,
     FKResponse,
@@ -20,6 +18,12 @@ from app.schemas import (
     IKResponse,
     TrajectoryRequest,
     TrajectoryResponse,
+)
+from app.schemas.ik_results import (
+    check_trajectory,
+    options_from_dict,
+    solution_to_dict,
+    solve_trajectory_dict,
 )
 from core import Robot, arc_parameters, backbone_points, forward_kinematics, solve_ik
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 from typing import Any
 
 from cobs import cobs
@@ -40,8 +39,9 @@ from app.protocol.messages import (
     Zero,
 )
 from app.protocol.stream import PacketReader, encode_packet
+from app.resources import FIRMWARE_DIR
 
-VECTOR_FILE = Path(__file__).resolve().parents[2] / "firmware" / "protocol" / "test_vectors.json"
+VECTOR_FILE = FIRMWARE_DIR / "protocol" / "test_vectors.json"
 
 
 def _ints(values: tuple[int, ...] | list[int]) -> str:

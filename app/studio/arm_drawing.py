@@ -7,7 +7,7 @@ import viser
 import viser.transforms as vtf
 from numpy.typing import NDArray
 
-from app.origami_mesh import (
+from app.studio.origami_mesh import (
     SkinnedArmMesh,
     bone_transforms,
     end_plate_mesh,

@@ -1,6 +1,6 @@
 """The chosen scene in the studio: obstacles, objects, LED canvas, base stage, robot mounting.
 
-Shapes come from :mod:`app.scenes` (world frame, SI units). Each kind of shape is one batched
+Shapes come from :mod:`app.scenes.scene` (world frame, SI units). Each kind of shape is one batched
 mesh (a unit box, sphere or cylinder scaled per instance), so a wall of many boxes or a maze is
 one scene node and highlighting a collision only re-sends the instance colours. Obstacles are
 slightly translucent so the arm stays visible through a wall.
@@ -18,7 +18,7 @@ import viser
 import viser.transforms as vtf
 from numpy.typing import NDArray
 
-from app.scenes import Box, Cylinder, Scene, Shape, Sphere, load_scene
+from app.scenes.scene import Box, Cylinder, Scene, Shape, Sphere, load_scene
 from app.studio.arm_drawing import wxyz_from_matrices
 
 if TYPE_CHECKING:

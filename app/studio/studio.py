@@ -2,7 +2,7 @@
 
 Everything shown is shared (``server.scene`` / ``server.gui``), so every tab sees the same
 robot and a reload replays the current state; per-client extras are rebuilt on connect. GUI
-callbacks only store inputs in the :class:`~app.studio_controller.StudioController`; scene
+callbacks only store inputs in the :class:`~app.live.controller.StudioController`; scene
 updates come from the control loop thread (:meth:`Studio.push_frame`) inside
 ``server.atomic()``.
 """
@@ -17,16 +17,16 @@ import viser
 import viser.transforms as vtf
 from numpy.typing import NDArray
 
-from app.control_loop import ControlFrame
-from app.origami_mesh import base_parts, origami_arm_mesh
+from app.live.control_loop import ControlFrame
+from app.live.controller import StudioController
 from app.studio.arm_drawing import ArmDrawing, wxyz_from_matrices
-from app.studio.feedback_panel import add_feedback_panel
-from app.studio.grow_panel import add_grow_panel
-from app.studio.paths_panel import add_paths_panel
+from app.studio.origami_mesh import base_parts, origami_arm_mesh
+from app.studio.panels.feedback import add_feedback_panel
+from app.studio.panels.grow import add_grow_panel
+from app.studio.panels.paths import add_paths_panel
 from app.studio.scene_obstacles import add_scene_obstacles
 from app.studio.tendon_chart import TendonChart
-from app.studio_controller import StudioController
-from core.ik_types import IKMethod
+from core.ik import IKMethod
 from core.targets import Target, TargetKind
 
 METHOD_LABELS: dict[str, IKMethod] = {

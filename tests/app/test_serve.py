@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from app.devices.emulator import EmulatedBridge
 from app.devices.serial_link import SerialLinkDevice
-from app.emulator import EmulatedBridge
 from app.serve import main, make_device
 from core.robot import Robot
 

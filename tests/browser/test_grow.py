@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 from app.devices.simulator import SimulatorDevice
-from app.scenes import load_scene
+from app.live.controller import StudioController
+from app.scenes.scene import load_scene
 from app.studio import Studio
-from app.studio_controller import StudioController
 from core import Robot, forward_kinematics
 
 playwright_sync = pytest.importorskip("playwright.sync_api")

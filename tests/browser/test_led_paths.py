@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 from app.devices.simulator import SimulatorDevice
+from app.live.controller import StudioController
 from app.studio import Studio
-from app.studio_controller import StudioController
 from core import Robot
 
 playwright_sync = pytest.importorskip("playwright.sync_api")

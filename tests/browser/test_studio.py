@@ -18,8 +18,8 @@ import viser.transforms as vtf
 from numpy.typing import NDArray
 
 from app.devices.simulator import SimulatorDevice
+from app.live.controller import StudioController
 from app.studio import Studio
-from app.studio_controller import StudioController
 from core import Robot, forward_kinematics
 
 playwright_sync = pytest.importorskip("playwright.sync_api")

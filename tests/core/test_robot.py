@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.robot_files import DEFAULT_ROBOT_FILE, load_robot
+from app.scenes.robots import DEFAULT_ROBOT_FILE, load_robot
 from core.robot import ModuleSpec, Robot, robot_from_dict, robot_to_dict
 
 

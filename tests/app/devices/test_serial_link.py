@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 import serial
 
+from app.devices.emulator import EmulatedBridge
 from app.devices.safety import SafetyLayer
 from app.devices.serial_link import LinkError, SerialLinkDevice
-from app.emulator import EmulatedBridge
 from app.protocol import Hello, Packet, SetTargets, encode_packet
-from core.encoder_counts import tendons_to_counts
+from core.control import tendons_to_counts
 from core.robot import ModuleSpec, Robot
 
 ROBOT = Robot()

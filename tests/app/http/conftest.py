@@ -8,9 +8,11 @@ from typing import Any
 
 import numpy as np
 import pytest
+from fastapi import FastAPI
 from numpy.typing import NDArray
 
-from core import Target
+from app.http import create_api
+from core import Robot, Target
 
 
 class RecordingStudio:
@@ -68,3 +70,9 @@ def recording_studio() -> RecordingStudio:
 def module_studio() -> RecordingStudio:
     """A recording studio shared by a module's tests."""
     return RecordingStudio()
+
+
+@pytest.fixture(scope="module")
+def api_app(tmp_path_factory: pytest.TempPathFactory) -> FastAPI:
+    """The whole API for the paper's robot (no live studio, job runner not started)."""
+    return create_api(robot=Robot(), db_path=tmp_path_factory.mktemp("api") / "jobs.db")

@@ -12,20 +12,14 @@ import pytest
 import uvicorn
 from fastapi import FastAPI
 
-from app.http.routes_paths import pages_router, router
-from core import Robot
-
 pytestmark = pytest.mark.browser
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 
 
 @pytest.fixture(scope="module")
-def server() -> Iterator[tuple[str, FastAPI]]:
-    app = FastAPI()
-    app.state.robot = Robot()
-    app.include_router(router, prefix="/api/v1")
-    app.include_router(pages_router)
+def server(api_app: FastAPI) -> Iterator[tuple[str, FastAPI]]:
+    app = api_app
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
@@ -65,7 +59,7 @@ def test_mouse_stroke_is_sent_and_planned(server: tuple[str, FastAPI]) -> None:
             page.mouse.up()
             page.get_by_role("button", name="Plan").click()
             sync_api.expect(status).to_contain_text("Planned:", timeout=60_000)
-            drawing = app.state.latest_drawing
+            drawing = app.state.context.latest_drawing
             assert len(drawing["strokes"]) == 1 and len(drawing["strokes"][0]) >= 10
             assert drawing["fits"]
         finally:

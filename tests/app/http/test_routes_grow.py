@@ -2,12 +2,7 @@ import math
 
 import pytest
 from fastapi import FastAPI
-from fastapi.exceptions import RequestValidationError
 from fastapi.testclient import TestClient
-
-from app.http.errors import validation_error_handler
-from app.http.routes_grow import build_router
-from core import Robot
 
 PATH = [
     {"length": 0.16, "curvature": 4.9087, "direction": 0.0},
@@ -17,12 +12,8 @@ PATH = [
 
 
 @pytest.fixture(scope="module")
-def client() -> TestClient:
-    app = FastAPI()
-    app.state.robot = Robot()
-    app.include_router(build_router(), prefix="/api/v1")
-    app.add_exception_handler(RequestValidationError, validation_error_handler)
-    return TestClient(app)
+def client(api_app: FastAPI) -> TestClient:
+    return TestClient(api_app)
 
 
 def test_grow_returns_one_entry_per_step(client: TestClient) -> None:

@@ -7,9 +7,8 @@ import pytest
 from fastapi import FastAPI
 from fastapi.testclient import TestClient
 
-from app.http.routes_paths import pages_router, router
 from core import Robot
-from core.drawing_plane import default_drawing_plane
+from core.paths import default_drawing_plane
 
 SVG = """<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 40 20">
   <polyline points="0,20 10,0 20,20" fill="none"/><line x1="30" y1="0" x2="30" y2="20"/>
@@ -17,12 +16,8 @@ SVG = """<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 40 20">
 
 
 @pytest.fixture(scope="module")
-def client() -> TestClient:
-    app = FastAPI()
-    app.state.robot = Robot()
-    app.include_router(router, prefix="/api/v1")
-    app.include_router(pages_router)
-    return TestClient(app)
+def client(api_app: FastAPI) -> TestClient:
+    return TestClient(api_app)
 
 
 def _message(response) -> str:
@@ -90,7 +85,7 @@ def test_drawing_maps_the_canvas_onto_the_plane(client: TestClient) -> None:
     assert np.linalg.norm(top[1] - top[0]) == pytest.approx(canvas["width"], rel=1e-9)
     assert top[0, 1] < top[1, 1]  # canvas left -> right is plane "right" (+y)
     assert top[0, 2] > centre[2]  # canvas top is up
-    assert client.app.state.latest_drawing == body  # type: ignore[attr-defined]
+    assert client.app.state.context.latest_drawing == body  # type: ignore[attr-defined]
 
 
 @pytest.mark.parametrize(
@@ -164,7 +159,7 @@ def test_plan_flags_unreachable_strokes_before_anything_moves(client: TestClient
         ({"strokes": [[[0.2, 0]]]}, "strokes.0.0: List should have at least 3 items"),
         (
             {"strokes": [[[0.2, 0, 0.1]]], "initial_tendons": [[0, 0, 0.5]] * 3},
-            "initial_tendons: initial_tendons[0][2]",
+            "body.initial_tendons.0.2: 0.5 m is outside",
         ),
     ],
 )

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from app.devices.simulator import SimulatorDevice
-from app.scenes import load_scene
+from app.live.controller import StudioController
+from app.scenes.scene import load_scene
 from app.studio import Studio
 from app.studio.scene_obstacles import (
     COLLISION_COLOUR,
@@ -17,7 +18,6 @@ from app.studio.scene_obstacles import (
     canvas_corners,
     wall_outlines,
 )
-from app.studio_controller import StudioController
 from core import Robot
 
 

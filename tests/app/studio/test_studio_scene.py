@@ -9,9 +9,9 @@ import pytest
 import viser.transforms as vtf
 
 from app.devices.simulator import SimulatorDevice
-from app.origami_mesh import bone_transforms
+from app.live.controller import StudioController
 from app.studio import Studio
-from app.studio_controller import StudioController
+from app.studio.origami_mesh import bone_transforms
 from core import Robot, Target
 
 

@@ -1,0 +1,21 @@
+"""Grow-to-shape for the studio, REST and jobs: requests as dicts, scene colliders, plots."""
+
+from app.grow.plots import sweep_png
+from app.grow.service import (
+    path_from_arcs,
+    path_to_arcs,
+    run_grow,
+    run_plan,
+    scene_collider,
+    scene_to_dict,
+)
+
+__all__ = [
+    "path_from_arcs",
+    "path_to_arcs",
+    "run_grow",
+    "run_plan",
+    "scene_collider",
+    "scene_to_dict",
+    "sweep_png",
+]

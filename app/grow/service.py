@@ -1,0 +1,182 @@
+"""Grow-to-shape and insertion planning as plain-dict services (shared by REST and jobs).
+
+Inputs are validated dicts in SI units; outputs are JSON-ready dicts. Collision reporting for
+plans uses :mod:`app.scenes.collision` (fcl cylinders along the backbone at every growth step).
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from app.scenes.collision import SceneCollider
+from app.scenes.scene import Scene, load_scene, shape_to_dict
+from core.errors import InvalidInput
+from core.grow import (
+    ArcPath,
+    GrowthResult,
+    InsertionPlan,
+    PlannerOptions,
+    grow_to_shape,
+    plan_insertion,
+)
+from core.robot import Robot
+
+
+def path_from_arcs(arcs: Sequence[Mapping[str, float]]) -> ArcPath:
+    """ArcPath from [{"length": S, "curvature": K, "direction": Phi}, ...] (m, 1/m, rad)."""
+    return ArcPath.from_rows(
+        np.array([[a["length"], a["curvature"], a.get("direction", 0.0)] for a in arcs], float)
+    )
+
+
+def path_to_arcs(path: ArcPath) -> list[dict[str, float]]:
+    """Inverse of :func:`path_from_arcs`."""
+    return [{"length": S, "curvature": K, "direction": P} for S, K, P in path.rows().tolist()]
+
+
+def growth_to_dict(result: GrowthResult, *, backbones: bool = False) -> dict[str, Any]:
+    """JSON form of a growth: one entry per step, SI units."""
+    steps = []
+    for k, step in enumerate(result.steps):
+        entry: dict[str, Any] = {
+            "modules": [{"length": S, "theta": th, "phi": ph} for S, th, ph in step.arcs.tolist()],
+            "tendons": step.tendons.tolist(),
+            "stage": step.stage,
+            "tip_error": step.tip_error,
+            "path_error": step.path_error,
+            "solve_time": step.solve_time,
+            "feasible": step.feasible,
+        }
+        if backbones:
+            entry["backbone"] = result.backbones[k].tolist()
+        steps.append(entry)
+    return {
+        "method": result.method,
+        "bounds": result.bounds,
+        "min_module_length": float(result.robot.min_lengths.min()),
+        "path": path_to_arcs(result.path),
+        "steps": steps,
+    }
+
+
+def run_grow(robot: Robot, request: Mapping[str, Any]) -> dict[str, Any]:
+    """Grow along ``request["path"]`` with the request's method and options.
+
+    Raises:
+        ValueError: the path or options are invalid for this robot (message names why).
+    """
+    result = grow_to_shape(
+        robot,
+        path_from_arcs(request["path"]),
+        method=request.get("method", "heuristic"),
+        bounds=request.get("bounds", "physical"),
+        min_module_length=request.get("min_module_length"),
+        steps=int(request.get("steps", 50)),
+        base_stage=request.get("base_stage"),
+        points_per_module=int(request.get("points_per_module", 10)),
+    )
+    return growth_to_dict(result, backbones=bool(request.get("backbones", False)))
+
+
+@functools.lru_cache(maxsize=16)
+def scene_collider(name: str) -> SceneCollider:
+    """The (memoized) collider of a scene file."""
+    return SceneCollider(load_scene(name))
+
+
+def scene_to_dict(scene: Scene) -> dict[str, Any]:
+    """JSON form of a validated scene: walls appear as the boxes around their holes."""
+    T = scene.T_world_base
+    return {
+        "name": scene.name,
+        "description": scene.description,
+        "base": {
+            "position": scene.base_position.tolist(),
+            "axis": scene.base_axis.tolist(),
+            "mounting": scene.mounting,
+            "T_world_base": T.tolist(),
+        },
+        "stage": None if scene.stage is None else {"max_insertion": scene.stage},
+        "obstacles": [shape_to_dict(s) for s in scene.obstacles],
+        "objects": [shape_to_dict(s) for s in scene.objects],
+        "path": None if scene.path is None else path_to_arcs(scene.path),
+        "goal": None
+        if scene.goal is None
+        else {
+            "position": scene.goal.tolist(),
+            "approach": None if scene.approach is None else scene.approach.tolist(),
+        },
+        "canvas": None
+        if scene.canvas is None
+        else {k: v.tolist() for k, v in scene.canvas.items()},
+        "source": scene.data,
+    }
+
+
+def plan_to_dict(plan: InsertionPlan, collider: SceneCollider, radius: float) -> dict[str, Any]:
+    """JSON form of a plan, with the fcl body check of every growth step (world frame)."""
+    checks = [collider.check_body_base(b, radius) for b in plan.growth.backbones]
+    growth = growth_to_dict(plan.growth, backbones=True)
+    for entry, check, backbone in zip(growth["steps"], checks, plan.growth.backbones, strict=True):
+        entry["clearance"] = check.min_clearance
+        entry["collides"] = check.collides
+        entry["colliding_segments"] = check.colliding_segments.tolist()
+        entry["backbone_world"] = collider.to_world(backbone).tolist()
+    collides = any(c.collides for c in checks)
+    status = plan.status if not (plan.status == "ok" and collides) else "collision"
+    return {
+        "status": status,
+        "stage": plan.stage,
+        "path": path_to_arcs(plan.path),
+        "tendons": plan.tendons.tolist(),
+        "tip_error": plan.tip_error,
+        "approach_error": plan.approach_error,
+        "path_clearance": plan.path_clearance.tolist(),
+        "min_clearance": min(plan.path_clearance.min(), min(c.min_clearance for c in checks)),
+        "collision_free": status == "ok",
+        "candidates": plan.candidates,
+        "solve_time": plan.solve_time,
+        "growth": growth,
+    }
+
+
+def run_plan(robot: Robot, request: Mapping[str, Any]) -> dict[str, Any]:
+    """Plan in scene ``request["scene"]`` to its goal (or ``request["goal"]``, world frame).
+
+    Raises:
+        KeyError: unknown scene.
+        ValueError: no goal, or invalid options.
+    """
+    name = request["scene"]
+    collider = scene_collider(name)
+    scene = collider.scene
+    T = scene.T_world_base
+    goal_world = request.get("goal")
+    approach_world = request.get("approach")
+    if goal_world is None:
+        if scene.goal is None:
+            raise InvalidInput("goal", f"scene {name!r} has no goal; give one (world frame, m)")
+        goal_world = scene.goal
+        approach_world = scene.approach if approach_world is None else approach_world
+    goal = T[:3, :3].T @ (np.asarray(goal_world, float) - T[:3, 3])
+    approach = None if approach_world is None else T[:3, :3].T @ np.asarray(approach_world, float)
+    options = PlannerOptions(
+        margin=float(request.get("margin", 0.01)),
+        growth_method=request.get("method", "full"),
+        growth_steps=int(request.get("steps", 30)),
+    )
+    plan = plan_insertion(
+        robot,
+        collider.clearance_in_base,
+        goal,
+        approach=approach,
+        max_stage=scene.stage or 0.0,
+        options=options,
+    )
+    out = plan_to_dict(plan, collider, float(robot.radii.max()))
+    out["scene"] = name
+    return out

@@ -1,0 +1,139 @@
+"""The FastAPI app under ``/api/v1``: kinematics, the live studio, batch jobs, grow-to-shape and
+LED paths. Every router is ``build_router(context)`` in :data:`ROUTERS`."""
+
+from __future__ import annotations
+
+from collections.abc import AsyncIterator, Callable
+from contextlib import AbstractAsyncContextManager, asynccontextmanager
+from pathlib import Path
+from typing import Any
+
+import anyio.to_thread
+from fastapi import APIRouter, Depends, FastAPI
+from fastapi.exceptions import RequestValidationError
+from pydantic import BaseModel
+from pydantic.json_schema import JsonSchemaMode, models_json_schema
+
+from app.http import (
+    routes_grow,
+    routes_jobs,
+    routes_kinematics,
+    routes_paths,
+    routes_robot,
+    routes_studio,
+)
+from app.http.context import ApiContext
+from app.http.errors import validation_error_handler
+from app.http.limits import MAX_BODY_BYTES, BodySizeLimit, bearer_guard
+from app.jobs.registry import JOB_KINDS
+from app.jobs.runner import JobRunner
+from app.jobs.store import JobStore
+from app.live.port import StudioPort
+from app.schemas import ErrorMessage
+from core import Robot
+
+API_PREFIX = "/api/v1"
+
+RouterFactory = Callable[[ApiContext], APIRouter]
+
+ROUTERS: list[RouterFactory] = [
+    routes_robot.build_router,
+    routes_kinematics.build_router,
+    routes_studio.build_router,
+    routes_jobs.build_router,
+    routes_grow.build_router,
+    routes_paths.build_router,
+]
+"""Every router of /api/v1, each built from the API context."""
+
+Lifespan = Callable[[FastAPI], AbstractAsyncContextManager[Any]]
+
+
+def create_api(
+    *,
+    robot: Robot,
+    studio: StudioPort | None = None,
+    db_path: Path = Path("data/studio.db"),
+    dask_scheduler: str | None = None,
+    api_token: str | None = None,
+    lifespan: Lifespan | None = None,
+    max_workers: int | None = None,
+) -> FastAPI:
+    """The FastAPI app. Its lifespan runs the job runner (and ``lifespan``, inside it).
+
+    Args:
+        robot: The robot every request plans for.
+        studio: The live studio, or None (then /api/v1/studio answers 503).
+        db_path: SQLite job database (created if missing).
+        dask_scheduler: "tcp://HOST:PORT" to run jobs on a Dask cluster; None for local
+            processes.
+        api_token: If set, every /api route requires ``Authorization: Bearer <token>``.
+        lifespan: Optional factory app -> async context manager entered after the job runner
+            starts and left before it stops (e.g. the viser studio).
+        max_workers: Local process-pool size; default the number of cores.
+    """
+    context = ApiContext(robot=robot, store=JobStore(db_path), studio=studio)
+    context.kinds = dict(JOB_KINDS)
+
+    @asynccontextmanager
+    async def app_lifespan(app: FastAPI) -> AsyncIterator[None]:
+        runner = JobRunner(
+            context.store, robot=robot, dask_scheduler=dask_scheduler, max_workers=max_workers
+        )
+        await anyio.to_thread.run_sync(runner.start)
+        context.runner = runner
+        try:
+            if lifespan is None:
+                yield
+            else:
+                async with lifespan(app):
+                    yield
+        finally:
+            context.runner = None
+            await anyio.to_thread.run_sync(runner.stop)
+
+    app = FastAPI(
+        title="Origami Studio API",
+        version="1",
+        summary="Kinematics, inverse kinematics, the live studio and batch jobs for the "
+        "origami continuum robot (SI units: m, rad, s).",
+        lifespan=app_lifespan,
+    )
+    app.state.context = context
+    app.add_middleware(BodySizeLimit, max_bytes=MAX_BODY_BYTES)
+    app.add_exception_handler(RequestValidationError, validation_error_handler)
+    guards = [Depends(bearer_guard(api_token))] if api_token else []
+    responses: dict[int | str, dict[str, Any]] = {
+        413: {"model": ErrorMessage, "description": "Request body too large."}
+    }
+    if api_token:
+        responses[401] = {"model": ErrorMessage, "description": "Missing or wrong API token."}
+    for build in ROUTERS:
+        app.include_router(
+            build(context), prefix=API_PREFIX, dependencies=guards, responses=responses
+        )
+    app.include_router(routes_paths.build_pages_router(context))  # GET /draw
+    _document_job_results(app, context)
+    return app
+
+
+def _document_job_results(app: FastAPI, context: ApiContext) -> None:
+    """Add the job kinds' result models to the OpenAPI components (GET .../result refers
+    to them)."""
+    base_openapi = app.openapi
+
+    def openapi() -> dict[str, Any]:
+        if app.openapi_schema is not None:
+            return app.openapi_schema
+        schema = base_openapi()
+        models: list[tuple[type[BaseModel], JsonSchemaMode]] = [
+            (k.result_model, "serialization") for k in context.kinds.values()
+        ]
+        _, defs = models_json_schema(models, ref_template="#/components/schemas/{model}")
+        components = schema.setdefault("components", {}).setdefault("schemas", {})
+        for name, definition in defs.get("$defs", {}).items():
+            components.setdefault(name, definition)
+        app.openapi_schema = schema
+        return schema
+
+    app.openapi = openapi  # type: ignore[method-assign]

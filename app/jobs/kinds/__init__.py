@@ -1,0 +1,20 @@
+"""The job kinds, one file each: IK batches, trajectories and sweeps; grow-to-shape and its
+sweep; LED drawings."""
+
+from app.jobs.kinds.draw import DRAW
+from app.jobs.kinds.grow import GROW
+from app.jobs.kinds.grow_sweep import GROW_SWEEP
+from app.jobs.kinds.ik_batch import IK_BATCH, IkBatchParams
+from app.jobs.kinds.ik_sweep import SWEEP, SweepParams
+from app.jobs.kinds.ik_trajectory import IK_TRAJECTORY
+
+__all__ = [
+    "DRAW",
+    "GROW",
+    "GROW_SWEEP",
+    "IK_BATCH",
+    "IK_TRAJECTORY",
+    "SWEEP",
+    "IkBatchParams",
+    "SweepParams",
+]

@@ -1,0 +1,33 @@
+"""Job kind ``grow``: grow-to-shape along a path of arcs; params and result are those of
+``POST /api/v1/grow`` (plus an optional ``robot``)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from app.grow.service import run_grow
+from app.jobs.kind import Progress, single_step_kind
+from app.scenes import job_robot
+from app.schemas import GrowJobParams, validated
+
+
+def grow_job(params: dict[str, Any], progress: Progress) -> dict[str, Any]:
+    """Run a ``grow`` job; the result is the ``POST /grow`` response.
+
+    Raises:
+        InvalidInput: params that do not fit :class:`GrowJobParams` or a path the arm cannot
+            grow along (the field is named).
+    """
+    request = validated(GrowJobParams, params)
+    progress(0.0)
+    result = run_grow(job_robot(request.robot), request.model_dump(exclude={"robot"}))
+    progress(1.0)
+    return result
+
+
+GROW = single_step_kind(
+    name="grow",
+    description="Grow-to-shape along a path of arcs (the result is POST /grow's).",
+    run=grow_job,
+    params_model=GrowJobParams,
+)

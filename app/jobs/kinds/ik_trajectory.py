@@ -1,0 +1,86 @@
+"""Job kind ``ik_trajectory``: one trajectory IK in chunks (the result is what ``/ik/trajectory``
+returns)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from app.jobs._csv import csv_text, solve_header
+from app.jobs.kind import (
+    CHUNK_TARGETS,
+    ChunkResult,
+    JobKind,
+    Payload,
+    split_chunks,
+)
+from app.schemas import (
+    TrajectoryRequest,
+    TrajectoryResponse,
+)
+from app.schemas.ik_results import (
+    check_trajectory,
+    target_from_dict,
+    trajectory_chunk,
+    trajectory_result,
+)
+from core import (
+    Robot,
+)
+
+
+def _plan_trajectory(robot: Robot, params: dict[str, Any]) -> list[Payload]:
+    common = {k: params.get(k) for k in ("method", "mode", "options", "initial_tendons")}
+    if params.get("mode", "stepwise") == "whole":  # one optimization over all steps
+        return [{**common, "targets": params["targets"]}]
+    return [{**common, "targets": c} for c in split_chunks(params["targets"], CHUNK_TARGETS)]
+
+
+def _run_trajectory(robot: Robot, payload: Payload, carry: ChunkResult | None) -> ChunkResult:
+    initial = payload.get("initial_tendons") if carry is None else carry["tendons"][-1]
+    return trajectory_chunk(
+        robot,
+        [target_from_dict(t) for t in payload["targets"]],
+        method=payload.get("method", "cost3"),
+        mode=payload.get("mode", "stepwise"),
+        initial=initial,
+        options=payload.get("options"),
+    )
+
+
+def _trajectory_csv(result: dict[str, Any]) -> str:
+    n = len(result["tendons"][0]) if result["tendons"] else 0
+    header = solve_header("step", n)
+    table = [
+        [
+            k,
+            result["statuses"][k],
+            result["position_errors"][k],
+            result["orientation_errors"][k],
+            result["iterations"][k],
+            result["solve_time_per_step"][k],
+            *result["tip_positions"][k],
+            *[v for row in result["tendons"][k] for v in row],
+        ]
+        for k in range(len(result["tendons"]))
+    ]
+    return csv_text(header, table)
+
+
+IK_TRAJECTORY = JobKind(
+    name="ik_trajectory",
+    description="A trajectory IK; result as /ik/trajectory returns.",
+    params_model=TrajectoryRequest,
+    result_model=TrajectoryResponse,
+    plan=_plan_trajectory,
+    run_chunk=_run_trajectory,
+    combine=lambda robot, params, chunks: trajectory_result(
+        robot,
+        chunks,
+        initial=params.get("initial_tendons"),
+        method=params.get("method", "cost3"),
+        mode=params.get("mode", "stepwise"),
+    ),
+    to_csv=_trajectory_csv,
+    check=check_trajectory,
+    sequential=True,
+)

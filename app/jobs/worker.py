@@ -1,0 +1,54 @@
+"""Worker-side entry points of the jobs (module-level so they pickle by reference): run a chunk,
+warm up the compiled kernels."""
+
+from __future__ import annotations
+
+import functools
+import json
+from collections.abc import Sequence
+from typing import Any
+
+import orjson
+
+from app.jobs.kind import Payload
+from app.jobs.registry import JOB_KINDS
+from core import (
+    IKMethod,
+    Robot,
+    Target,
+    forward_kinematics,
+    robot_from_dict,
+    solve_ik,
+)
+
+
+@functools.lru_cache(maxsize=8)
+def robot_from_json(robot_json: str) -> Robot:
+    """The robot of a job (memoized per process so compiled kernels are reused)."""
+    return robot_from_dict(json.loads(robot_json))
+
+
+def encode_json(value: Any) -> str:
+    """Compact JSON text (orjson: fast for large float arrays; NaN/inf become null)."""
+    return orjson.dumps(value, option=orjson.OPT_SERIALIZE_NUMPY).decode()
+
+
+def execute_chunk(kind: str, robot_json: str, payload: Payload, carry_json: str | None) -> str:
+    """Run one chunk of a job of ``kind`` and return its result as JSON text (encoded in the
+    worker, in parallel); the function executors ship to their workers."""
+    carry = None if carry_json is None else json.loads(carry_json)
+    result = JOB_KINDS[kind].run_chunk(robot_from_json(robot_json), payload, carry)
+    return encode_json(result)
+
+
+DEFAULT_WARM_UP: tuple[tuple[str, IKMethod], ...] = (("position_axis", "cost3"),)
+
+
+def warm_up(robot_json: str, combos: Sequence[tuple[str, IKMethod]] = DEFAULT_WARM_UP) -> None:
+    """JIT-compile the IK kernels of (target kind, method) pairs in this process (~1-2 s each),
+    so the first chunk a worker runs does not pay for it."""
+    robot = robot_from_json(robot_json)
+    T = forward_kinematics(robot, robot.straight_tendons(extension=0.03))
+    full = Target.from_transform(T)
+    for kind, method in combos:
+        solve_ik(robot, full.with_kind(kind), method=method)  # type: ignore[arg-type]

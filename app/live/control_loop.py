@@ -1,0 +1,311 @@
+"""The fixed-rate teleop loop: latest target -> warm-started IK -> safety layer -> device.
+
+GUI callbacks and REST requests only store the latest target (:meth:`ControlLoop.set_target`);
+the loop thread picks it up at its own rate, solves IK warm-started from the previous solution,
+commands the device through the :class:`~app.devices.safety.SafetyLayer` and hands a
+:class:`ControlFrame` to its listener (the studio pushes the scene inside ``server.atomic()``).
+While a trajectory plays, the playback supplies the plan instead of IK.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from app.devices.base import DeviceState
+from app.devices.safety import SafetyLayer
+from app.live.playback import PlaybackStatus, TrajectoryPlayback
+from core.errors import InvalidInput
+from core.ik import IKMethod, IKOptions, IKSolution, check_method, solve_ik
+from core.kinematics import forward_kinematics
+from core.robot import Robot
+from core.targets import Target, TargetKind
+
+_log = logging.getLogger(__name__)
+
+TARGET_KINDS: tuple[TargetKind, ...] = ("pose", "position_axis", "position")
+
+TELEOP_IK_OPTIONS = IKOptions(restarts=0)
+"""Live teleop keeps to one warm-started solve per target: restarts cost frames."""
+
+
+@dataclass(frozen=True, eq=False)
+class ControlFrame:
+    """What one loop iteration did.
+
+    Attributes:
+        time: Monotonic time of the iteration (s).
+        target: The target being tracked (base frame).
+        target_kind: Which part of the target IK was asked to meet.
+        method: IK method in use.
+        planned: The plan (N, 3) (m): the IK solution, or the playback sample.
+        commanded: What the safety layer actually sent (N, 3) (m); the last sent if none.
+        measured: What the device reports (N, 3) (m).
+        solution: The latest IK solution (None before the first solve).
+        solved: Whether this iteration ran a new IK solve.
+        device: The device's state.
+        playback: Playback status, or None when teleoperating.
+        rejected: Why the last command was refused, or "".
+    """
+
+    time: float
+    target: Target
+    target_kind: TargetKind
+    method: IKMethod
+    planned: NDArray[np.float64]
+    commanded: NDArray[np.float64]
+    measured: NDArray[np.float64]
+    solution: IKSolution | None
+    solved: bool
+    device: DeviceState
+    playback: PlaybackStatus | None
+    rejected: str = ""
+
+
+class ControlLoop:
+    """Drives the device at a fixed rate towards the latest target or a playback.
+
+    Args:
+        robot: The robot.
+        safety: The safety layer in front of the device.
+        rate_hz: Loop rate (Hz), >= 1.
+        method: Initial IK method.
+        target_kind: Which part of targets IK meets: "pose", "position_axis" or "position".
+        initial_target: Starting target; default the tip of the measured arm.
+        options: IK options for live solves.
+        on_frame: Called with every :class:`ControlFrame`, in the loop thread.
+        clock: Monotonic clock (s).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        safety: SafetyLayer,
+        *,
+        rate_hz: float = 30.0,
+        method: IKMethod = "cost3",
+        target_kind: TargetKind = "position_axis",
+        initial_target: Target | None = None,
+        options: IKOptions = TELEOP_IK_OPTIONS,
+        on_frame: Callable[[ControlFrame], None] | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        if not np.isfinite(rate_hz) or rate_hz < 1:
+            raise InvalidInput("control loop", f"rate_hz must be >= 1, got {rate_hz}")
+        self.robot = robot
+        self.safety = safety
+        self.rate_hz = float(rate_hz)
+        self.options = options
+        self.on_frame = on_frame
+        self._clock = clock
+        self._check_method(method)
+        self._check_kind(target_kind)
+        measured = safety.state().measured_tendons
+        if initial_target is None:
+            initial_target = Target.from_transform(forward_kinematics(robot, measured))
+        self._lock = threading.Lock()
+        self._target = initial_target
+        self._method: IKMethod = method
+        self._kind: TargetKind = target_kind
+        self._revision = 1  # bumped by every input change; solved when it differs
+        self._solved_revision = 0
+        self._planned = robot.check_tendons(measured)
+        self._commanded = self._planned.copy()
+        self._solution: IKSolution | None = None
+        self._playback: TrajectoryPlayback | None = None
+        self._last_time: float | None = None
+        self._rejected = ""
+        self._latest: ControlFrame | None = None
+        self._led_driven = False  # whether a playback switched the LED on
+        self.command_route: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None
+        """Where plans go instead of ``safety.command`` (e.g. a feedback loop); returns what
+        was commanded. It must send through the same safety layer."""
+        self._stop_event = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    @staticmethod
+    def _check_method(method: str) -> None:
+        check_method(method)
+
+    @staticmethod
+    def _check_kind(kind: str) -> None:
+        if kind not in TARGET_KINDS:
+            raise InvalidInput(
+                "target kind", f"must be one of {', '.join(TARGET_KINDS)}; got {kind!r}"
+            )
+
+    # Inputs: cheap, thread-safe, latest wins.
+    def set_target(self, target: Target) -> None:
+        """Track ``target`` from the next iteration on (stops any playback)."""
+        if not isinstance(target, Target):
+            raise InvalidInput("target", f"expected a Target, got {type(target).__name__}")
+        with self._lock:
+            self._target = target
+            self._playback = None
+            self._revision += 1
+
+    def set_method(self, method: IKMethod) -> None:
+        """Switch the IK method."""
+        self._check_method(method)
+        with self._lock:
+            self._method = method
+            self._revision += 1
+
+    def set_target_kind(self, kind: TargetKind) -> None:
+        """Switch which part of the target IK meets."""
+        self._check_kind(kind)
+        with self._lock:
+            self._kind = kind
+            self._revision += 1
+
+    def reset_plan(self, tendons: ArrayLike, *, target: Target) -> None:
+        """Restart from ``tendons`` (N, 3) (m) with ``target`` (e.g. "reset to straight")."""
+        plan = self.robot.check_tendons(tendons)
+        with self._lock:
+            self._planned = plan
+            self._target = target
+            self._playback = None
+            self._solution = None
+            self._revision += 1
+
+    def set_playback(self, playback: TrajectoryPlayback | None) -> None:
+        """Play ``playback`` (None returns to teleop at the current target)."""
+        with self._lock:
+            self._playback = playback
+            if playback is None:
+                self._revision += 1
+
+    @property
+    def playback(self) -> TrajectoryPlayback | None:
+        """The active playback, if any."""
+        return self._playback
+
+    @property
+    def target(self) -> Target:
+        """The latest target."""
+        return self._target
+
+    @property
+    def method(self) -> IKMethod:
+        """The IK method in use."""
+        return self._method
+
+    @property
+    def target_kind(self) -> TargetKind:
+        """Which part of the target IK meets."""
+        return self._kind
+
+    @property
+    def latest(self) -> ControlFrame | None:
+        """The most recent frame."""
+        return self._latest
+
+    def effective_target(self, target: Target, kind: TargetKind) -> Target:
+        """``target`` reduced to ``kind`` where it has the parts (else as given)."""
+        try:
+            return target.with_kind(kind)
+        except ValueError:
+            return target
+
+    def step(self) -> ControlFrame:
+        """Run one iteration now (the thread calls this at ``rate_hz``)."""
+        now = self._clock()
+        elapsed = 0.0 if self._last_time is None else now - self._last_time
+        self._last_time = now
+        with self._lock:
+            target, kind, method = self._target, self._kind, self._method
+            revision, playback = self._revision, self._playback
+            planned = self._planned
+        solved = False
+        if playback is not None:
+            playback.advance(elapsed)
+            planned = self.robot.check_tendons(
+                np.clip(playback.sample(), self.robot.tendon_lower, self.robot.tendon_upper)
+            )
+        elif revision != self._solved_revision:
+            goal = self.effective_target(target, kind)
+            solution = solve_ik(
+                self.robot,
+                goal,
+                method=method,
+                initial=planned,
+                previous=planned,
+                options=self.options,
+            )
+            solved = True
+            self._solved_revision = revision
+            planned = solution.tendons
+            self._solution = solution
+        with self._lock:
+            if self._revision == revision or playback is not None:
+                self._planned = planned
+        device = self.safety.state()
+        if not device.estopped:
+            try:
+                self._commanded = (self.command_route or self.safety.command)(planned)
+                self._rejected = ""
+            except ValueError as exc:
+                self._rejected = str(exc)
+            device = self.safety.state()
+        led = playback.led_on() if playback is not None else None
+        if (led is None and self._led_driven) or (led and device.estopped):
+            led = False  # the playback that switched the LED on has ended, or the arm stopped
+        if led is not None and led != self._led_driven:
+            self.safety.device.set_led(led)
+            self._led_driven = led
+            device = self.safety.state()
+        frame = ControlFrame(
+            time=now,
+            target=target,
+            target_kind=kind,
+            method=method,
+            planned=planned.copy(),
+            commanded=self._commanded.copy(),
+            measured=device.measured_tendons,
+            solution=self._solution,
+            solved=solved,
+            device=device,
+            playback=playback.status() if playback is not None else None,
+            rejected=self._rejected,
+        )
+        self._latest = frame
+        if self.on_frame is not None:
+            self.on_frame(frame)
+        return frame
+
+    def start(self) -> None:
+        """Start the loop thread (idempotent)."""
+        if self._thread is not None:
+            return
+        self._stop_event.clear()
+        self._thread = threading.Thread(target=self._run, name="control-loop", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        period = 1.0 / self.rate_hz
+        next_time = time.monotonic()
+        while not self._stop_event.is_set():
+            try:
+                self.step()
+            except Exception as exc:  # keep serving: a bad frame must not end teleop
+                self._rejected = f"control loop error: {exc}"
+                _log.exception("control loop iteration failed")
+            next_time += period
+            delay = next_time - time.monotonic()
+            if delay < 0:  # fell behind (e.g. a first-call JIT compile): do not burst
+                next_time = time.monotonic()
+                delay = 0.0
+            self._stop_event.wait(delay)
+
+    def stop(self) -> None:
+        """Stop the loop thread and wait for it."""
+        self._stop_event.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+            self._thread = None

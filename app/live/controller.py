@@ -1,0 +1,223 @@
+"""The live studio's state and actions, shared by the viser GUI and the REST API.
+
+Implements :class:`app.live.port.StudioPort`. Owns the device, its safety layer and the
+control loop; the viser studio (``app.studio``) subscribes to frames and target changes.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from app.devices.base import Device
+from app.devices.safety import SafetyLayer
+from app.live.control_loop import ControlFrame, ControlLoop
+from app.live.playback import TrajectoryPlayback
+from core.errors import InvalidInput
+from core.ik import IKMethod, solve_trajectory
+from core.kinematics import forward_kinematics
+from core.presets import pick_and_place_targets
+from core.robot import Robot
+from core.targets import Target, TargetKind
+
+START_EXTENSION = 0.05
+"""Tendon extension of the straight arm the studio starts at and resets to (m)."""
+
+TargetListener = Callable[[Target, str], None]
+FrameListener = Callable[[ControlFrame], None]
+
+
+def target_to_dict(target: Target) -> dict[str, Any]:
+    """JSON form of a target (SI, base frame)."""
+    return {
+        "kind": target.kind,
+        "position": target.position.tolist(),
+        "axis": None if target.axis is None else target.axis.tolist(),
+        "rotation": None if target.rotation is None else target.rotation.tolist(),
+    }
+
+
+class StudioController:
+    """The live robot: a device behind a safety layer, driven by a control loop.
+
+    Args:
+        robot: The robot.
+        device: The device (connected by :meth:`start`).
+        rate_hz: Control loop rate (Hz).
+    """
+
+    def __init__(self, robot: Robot, device: Device, *, rate_hz: float = 30.0) -> None:
+        self.robot = robot
+        self.device = device
+        self.safety = SafetyLayer(device, robot)
+        straight = robot.straight_tendons(extension=self._start_extension())
+        self.loop = ControlLoop(
+            robot,
+            self.safety,
+            rate_hz=rate_hz,
+            initial_target=self.tip_target(straight),
+            on_frame=self._on_frame,
+        )
+        self.loop.reset_plan(straight, target=self.tip_target(straight))
+        self._listeners_lock = threading.Lock()
+        self._frame_listeners: list[FrameListener] = []
+        self._target_listeners: list[TargetListener] = []
+        self._preset: tuple[NDArray[np.float64], str] | None = None
+
+    def _start_extension(self) -> float:
+        return float(min(START_EXTENSION, self.robot.tendon_upper.min()))
+
+    # Lifecycle.
+    def start(self) -> None:
+        """Connect the device and start the control loop."""
+        self.device.connect()
+        self.loop.start()
+
+    def close(self) -> None:
+        """Stop the loop and close the device."""
+        self.loop.stop()
+        self.device.close()
+
+    # Subscriptions (the viser studio).
+    def add_frame_listener(self, listener: FrameListener) -> None:
+        """Call ``listener(frame)`` after every control-loop iteration (loop thread)."""
+        with self._listeners_lock:
+            self._frame_listeners.append(listener)
+
+    def add_target_listener(self, listener: TargetListener) -> None:
+        """Call ``listener(target, source)`` whenever the target is moved."""
+        with self._listeners_lock:
+            self._target_listeners.append(listener)
+
+    def _on_frame(self, frame: ControlFrame) -> None:
+        with self._listeners_lock:
+            listeners = list(self._frame_listeners)
+        for listener in listeners:
+            listener(frame)
+
+    def _announce_target(self, target: Target, source: str) -> None:
+        with self._listeners_lock:
+            listeners = list(self._target_listeners)
+        for listener in listeners:
+            listener(target, source)
+
+    # StudioPort.
+    def state(self) -> dict[str, Any]:
+        """Target, commanded and measured tendons, IK and device state (SI units)."""
+        frame = self.loop.latest
+        device = self.safety.state()
+        solution = frame.solution if frame is not None else None
+        playback = self.loop.playback
+        status = playback.status() if playback is not None else None
+        return {
+            "target": target_to_dict(self.loop.target),
+            "target_kind": self.loop.target_kind,
+            "method": self.loop.method,
+            "planned_tendons": (frame.planned if frame else device.commanded_tendons).tolist(),
+            "commanded_tendons": device.commanded_tendons.tolist(),
+            "measured_tendons": device.measured_tendons.tolist(),
+            "ik": None
+            if solution is None
+            else {
+                "status": solution.status,
+                "position_error": solution.position_error,
+                "orientation_error": solution.orientation_error,
+                "solve_time": solution.solve_time,
+                "iterations": solution.iterations,
+            },
+            "playback": None
+            if status is None
+            else {
+                "name": status.name,
+                "step": status.step,
+                "steps": status.steps,
+                "playing": status.playing,
+                "speed": status.speed,
+                "dt": status.dt,
+            },
+            "device": {
+                "kind": self.device.kind,
+                "connected": device.connected,
+                "estopped": device.estopped,
+                "led": device.led,
+                "faults": list(device.faults),
+                "timestamp": device.timestamp,
+            },
+        }
+
+    def set_target(self, target: Target, *, source: str = "api") -> None:
+        """Move the teleop target; the control loop solves and drives the device."""
+        self.loop.set_target(target)
+        self._announce_target(target, source)
+
+    def play(self, tendons: ArrayLike, *, dt: float, name: str = "trajectory") -> None:
+        """Play a tendon trajectory (K, N, 3) (m) at ``dt`` s per step.
+
+        Raises:
+            ValueError: wrong shape, non-finite or out-of-bound tendons; nothing changes.
+        """
+        samples = np.asarray(tendons, dtype=float)
+        n = self.robot.n_modules
+        if samples.ndim != 3 or samples.shape[1:] != (n, 3) or samples.shape[0] < 1:
+            raise InvalidInput("tendons", f"expected shape (K, {n}, 3), got {samples.shape}")
+        for k, step in enumerate(samples):
+            self.robot.check_tendons(step, name=f"tendons[{k}]")
+        self.loop.set_playback(TrajectoryPlayback(samples, dt=dt, name=name))
+
+    def stop(self) -> None:
+        """E-stop: halt playback and the device at once."""
+        playback = self.loop.playback
+        if playback is not None:
+            playback.pause()
+        self.safety.estop()
+
+    # Studio actions.
+    def reset_estop(self) -> None:
+        """Clear the e-stop; teleop resumes from the measured state."""
+        self.safety.reset()
+
+    def set_method(self, method: IKMethod) -> None:
+        """Switch the IK method."""
+        self.loop.set_method(method)
+
+    def set_target_kind(self, kind: TargetKind) -> None:
+        """Switch which part of the target IK meets."""
+        self.loop.set_target_kind(kind)
+
+    def tip_target(self, tendons: ArrayLike) -> Target:
+        """The full-pose target at the tip of ``tendons`` (N, 3) (m)."""
+        return Target.from_transform(forward_kinematics(self.robot, tendons))
+
+    def snap_target_to_tip(self) -> Target:
+        """Put the target where the measured arm's tip is."""
+        measured = self.safety.state().measured_tendons
+        target = self.tip_target(
+            np.clip(measured, self.robot.tendon_lower, self.robot.tendon_upper)
+        )
+        self.set_target(target, source="snap")
+        return target
+
+    def reset_to_straight(self) -> Target:
+        """Plan a straight arm at the start extension and put the target at its tip."""
+        straight = self.robot.straight_tendons(extension=self._start_extension())
+        target = self.tip_target(straight)
+        self.loop.reset_plan(straight, target=target)
+        self._announce_target(target, "reset")
+        return target
+
+    def pick_and_place(self, *, steps: int = 100) -> tuple[NDArray[np.float64], str]:
+        """The seed's pick-and-place preset, solved once (cached).
+
+        Returns:
+            Tendons (K, N, 3) (m) and how many steps converged, e.g. "100/100".
+        """
+        if self._preset is None:
+            targets = pick_and_place_targets(self.robot, steps=steps)
+            solution = solve_trajectory(self.robot, targets, method="cost3")
+            reached = sum(status == "converged" for status in solution.statuses)
+            self._preset = (solution.tendons, f"{reached}/{len(targets)}")
+        return self._preset

@@ -1,0 +1,32 @@
+"""LED paths for the studio, REST and jobs: text and SVG to strokes, plan exports, LED playback."""
+
+from app.paths.exports import led_at, plan_to_csv, plan_to_dict, plan_to_json, timed_commands
+from app.paths.playback import SPEED_MARGIN, LedPlayback
+from app.paths.svg_strokes import MAX_SVG_BYTES, svg_strokes, svg_strokes_2d
+from app.paths.text_strokes import (
+    DEFAULT_FONT,
+    MAX_TEXT_LENGTH,
+    TEXT_FONTS,
+    TEXT_PRESETS,
+    text_strokes,
+    text_strokes_2d,
+)
+
+__all__ = [
+    "DEFAULT_FONT",
+    "MAX_SVG_BYTES",
+    "MAX_TEXT_LENGTH",
+    "SPEED_MARGIN",
+    "TEXT_FONTS",
+    "TEXT_PRESETS",
+    "LedPlayback",
+    "led_at",
+    "plan_to_csv",
+    "plan_to_dict",
+    "plan_to_json",
+    "svg_strokes",
+    "svg_strokes_2d",
+    "text_strokes",
+    "text_strokes_2d",
+    "timed_commands",
+]

@@ -1,0 +1,246 @@
+"""IK calls shared by the REST API and the batch jobs, in plain JSON-able dicts (SI units).
+
+``/api/v1/ik`` and every ``ik_batch`` result row come from :func:`solution_to_dict`, so a batch
+result is exactly a list of what ``/ik`` returns.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from core import (
+    BatchSolution,
+    IKMethod,
+    IKOptions,
+    IKSolution,
+    Robot,
+    Target,
+    TargetBatch,
+    smoothness,
+    solve_trajectory,
+)
+from core.errors import InvalidInput
+from core.kinematics import arc_parameters_unchecked
+
+
+def target_from_dict(data: Mapping[str, Any]) -> Target:
+    """A core Target from ``{"position": [3], "axis": [3] | None, "rotation": [[3x3]] | None}``."""
+    return Target(
+        position=np.asarray(data["position"], dtype=float),
+        axis=None if data.get("axis") is None else np.asarray(data["axis"], dtype=float),
+        rotation=None
+        if data.get("rotation") is None
+        else np.asarray(data["rotation"], dtype=float),
+    )
+
+
+def options_from_dict(data: Mapping[str, Any] | None) -> IKOptions:
+    """IKOptions from the set fields of an ``options`` object (missing fields keep defaults)."""
+    if not data:
+        return IKOptions()
+    return IKOptions(**{k: v for k, v in data.items() if v is not None})
+
+
+def finite_or_none(value: float) -> float | None:
+    """JSON has no inf/NaN: a non-finite error (numerical failure) is reported as null."""
+    return float(value) if math.isfinite(value) else None
+
+
+def ik_result(
+    *,
+    tendons: NDArray[np.float64],
+    arcs: NDArray[np.float64],
+    T_base_tip: NDArray[np.float64],
+    position_error: float,
+    orientation_error: float,
+    iterations: int,
+    solve_time: float,
+    status: str,
+    method: str,
+) -> dict[str, Any]:
+    """The ``/ik`` response body: tendons (N, 3) (m), arcs (N, 3), achieved T_base_tip (4, 4)."""
+    return {
+        "tendons": tendons.tolist(),
+        "status": status,
+        "position_error": finite_or_none(position_error),
+        "orientation_error": finite_or_none(orientation_error),
+        "iterations": int(iterations),
+        "solve_time": float(solve_time),
+        "method": method,
+        "tip": {"position": T_base_tip[:3, 3].tolist(), "rotation": T_base_tip[:3, :3].tolist()},
+        "arcs": [{"length": float(a[0]), "theta": float(a[1]), "phi": float(a[2])} for a in arcs],
+    }
+
+
+def batch_to_dicts(robot: Robot, batch: BatchSolution) -> list[dict[str, Any]]:
+    """``/ik`` response bodies of a batch solve; solve_time is the batch time per target."""
+    count = len(batch.statuses)
+    per_target = batch.solve_time / max(count, 1)
+    tips = batch.tip_transforms
+    arcs = arc_parameters_unchecked(robot, batch.tendons)
+    rows = zip(
+        batch.tendons.tolist(),
+        batch.statuses,
+        batch.position_errors.tolist(),
+        batch.orientation_errors.tolist(),
+        batch.iterations.tolist(),
+        tips[:, :3, 3].tolist(),
+        tips[:, :3, :3].tolist(),
+        arcs.tolist(),
+        strict=True,
+    )
+    return [
+        {
+            "tendons": tendons,
+            "status": status,
+            "position_error": finite_or_none(pe),
+            "orientation_error": finite_or_none(oe),
+            "iterations": iterations,
+            "solve_time": per_target,
+            "method": batch.method,
+            "tip": {"position": position, "rotation": rotation},
+            "arcs": [{"length": a[0], "theta": a[1], "phi": a[2]} for a in module_arcs],
+        }
+        for tendons, status, pe, oe, iterations, position, rotation, module_arcs in rows
+    ]
+
+
+def target_batch(targets: Sequence[Mapping[str, Any]]) -> TargetBatch | None:
+    """Target dicts packed as a core TargetBatch, or None if they are not all of one kind."""
+    has_rotation = {t.get("rotation") is not None for t in targets}
+    has_axis = {t.get("axis") is not None for t in targets}
+    if len(has_rotation) > 1 or (True not in has_rotation and len(has_axis) > 1):
+        return None
+    positions = np.array([t["position"] for t in targets], dtype=float)
+    if True in has_rotation:
+        return TargetBatch(
+            positions=positions, rotations=np.array([t["rotation"] for t in targets], dtype=float)
+        )
+    if True in has_axis:
+        return TargetBatch(
+            positions=positions, axes=np.array([t["axis"] for t in targets], dtype=float)
+        )
+    return TargetBatch(positions=positions)
+
+
+def solution_to_dict(solution: IKSolution) -> dict[str, Any]:
+    """The ``/ik`` response body of a solution."""
+    return ik_result(
+        tendons=solution.tendons,
+        arcs=solution.arcs,
+        T_base_tip=solution.T_base_tip,
+        position_error=solution.position_error,
+        orientation_error=solution.orientation_error,
+        iterations=solution.iterations,
+        solve_time=solution.solve_time,
+        status=solution.status,
+        method=solution.method,
+    )
+
+
+def check_initial_tendons(robot: Robot, params: Mapping[str, Any]) -> None:
+    """Refuse ``initial_tendons`` outside the robot's tendon bounds (field ``initial_tendons``)."""
+    if params.get("initial_tendons") is not None:
+        robot.check_tendons(params["initial_tendons"], name="initial_tendons")
+
+
+def check_one_target_kind(targets: Sequence[Mapping[str, Any]], *, name: str = "targets") -> None:
+    """Refuse a mix of target kinds (full pose, position + axis, position only)."""
+    kinds = {target_from_dict(t).kind for t in targets}
+    if len(kinds) > 1:
+        raise InvalidInput(name, f"all targets must be of one kind, got {sorted(kinds)}")
+
+
+def trajectory_chunk(
+    robot: Robot,
+    targets: list[Target],
+    *,
+    method: IKMethod,
+    mode: Literal["stepwise", "whole"],
+    initial: Any,
+    options: dict[str, Any] | None,
+) -> dict[str, Any]:
+    """Solve one chunk of a trajectory; per-step results as JSON-able lists."""
+    solution = solve_trajectory(
+        robot,
+        targets,
+        method=method,
+        mode=mode,
+        initial=initial,
+        options=options_from_dict(options),
+    )
+    return {
+        "tendons": solution.tendons.tolist(),
+        "tip_positions": solution.tip_transforms[:, :3, 3].tolist(),
+        "position_errors": [finite_or_none(v) for v in solution.position_errors],
+        "orientation_errors": [finite_or_none(v) for v in solution.orientation_errors],
+        "statuses": list(solution.statuses),
+        "iterations": [int(v) for v in solution.iterations],
+        "solve_time_per_step": [float(v) for v in solution.solve_times],
+        "total_time": float(solution.total_time),
+    }
+
+
+def trajectory_result(
+    robot: Robot,
+    chunks: Sequence[dict[str, Any]],
+    *,
+    initial: Any,
+    method: str,
+    mode: str,
+) -> dict[str, Any]:
+    """The ``/ik/trajectory`` response from per-chunk results (in order)."""
+    keys = (
+        "tendons",
+        "tip_positions",
+        "position_errors",
+        "orientation_errors",
+        "statuses",
+        "iterations",
+        "solve_time_per_step",
+    )
+    out: dict[str, Any] = {k: [v for c in chunks for v in c[k]] for k in keys}
+    q0 = robot.straight_tendons() if initial is None else np.asarray(initial, dtype=float)
+    statuses = set(out["statuses"])
+    out["status"] = (
+        "converged"
+        if statuses == {"converged"}
+        else "failed"
+        if "failed" in statuses
+        else "unreachable"
+    )
+    out["smoothness"] = smoothness(np.asarray(out["tendons"]), initial=q0)
+    out["total_time"] = float(sum(c["total_time"] for c in chunks))
+    out["mode"], out["method"] = mode, method
+    return out
+
+
+def solve_trajectory_dict(robot: Robot, request: Mapping[str, Any]) -> dict[str, Any]:
+    """Solve a ``/ik/trajectory`` request (a validated dict) in this process."""
+    targets = [target_from_dict(t) for t in request["targets"]]
+    chunk = trajectory_chunk(
+        robot,
+        targets,
+        method=request.get("method", "cost3"),
+        mode=request.get("mode", "stepwise"),
+        initial=request.get("initial_tendons"),
+        options=request.get("options"),
+    )
+    return trajectory_result(
+        robot,
+        [chunk],
+        initial=request.get("initial_tendons"),
+        method=request.get("method", "cost3"),
+        mode=request.get("mode", "stepwise"),
+    )
+
+
+def check_trajectory(robot: Robot, params: dict[str, Any]) -> None:
+    """Robot-dependent checks of a trajectory request (initial tendons, one target kind)."""
+    check_initial_tendons(robot, params)
+    check_one_target_kind(params["targets"])

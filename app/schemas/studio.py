@@ -1,0 +1,49 @@
+"""The live-studio contract: its state, trajectories to play, command acknowledgements."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, Field
+
+from app.schemas.base import (
+    MAX_TARGETS,
+    StrictModel,
+    Tendons,
+)
+
+
+class StudioState(BaseModel):
+    """The live studio."""
+
+    target: dict[str, Any] | None = Field(description="The teleop target (SI), or null.")
+    commanded_tendons: list[list[float]] | None = Field(
+        description="Last commanded tendons (N, 3) (m)."
+    )
+    measured_tendons: list[list[float]] | None = Field(
+        description="Last measured tendons (N, 3) (m), or null without a reading."
+    )
+    device: dict[str, Any] = Field(
+        description="Device status: kind, connected, estopped, ... (see the studio)."
+    )
+
+
+class PlayRequest(StrictModel):
+    """POST /api/v1/studio/play: a tendon trajectory."""
+
+    tendons: list[Tendons] = Field(
+        min_length=1,
+        max_length=MAX_TARGETS,
+        description=f"Tendons per step (K, N, 3) (m), K <= {MAX_TARGETS}.",
+    )
+    dt: float = Field(
+        default=0.02, gt=0, le=10, allow_inf_nan=False, description="Seconds per step."
+    )
+
+
+class StudioAck(BaseModel):
+    """What a studio command did."""
+
+    status: Literal["ok", "playing", "stopped"]
+    steps: int | None = Field(default=None, description="Steps queued for playback.")
+    duration: float | None = Field(default=None, description="Playback duration (s).")

@@ -1,0 +1,7 @@
+"""The studio's GUI panels, one file each; every panel gets a :class:`StudioContext`."""
+
+from app.studio.panels.feedback import FeedbackPanel
+from app.studio.panels.grow import GrowPanel
+from app.studio.panels.paths import PathsPanel
+
+__all__ = ["FeedbackPanel", "GrowPanel", "PathsPanel"]

@@ -1,0 +1,211 @@
+"""The "Feedback (mocap)" folder: closed-loop tracking with simulated motion capture.
+
+While tracking is on, the control loop's plans go to a :class:`~app.live.pose_feedback_loop.
+PoseFeedbackLoop` instead of straight to the safety layer: it streams ``plan + correction``
+through the same safety layer at the mocap rate (120 Hz). The target it holds the *true* tip to
+is the model tip of the plan (FK), reduced to the teleop target kind. The simulated arm differs
+from the model (:class:`core.control.ModelMismatch`: radius errors, slack, gravity sag),
+so with feedback off the error plot shows the open-loop error and with it on, its decay.
+An e-stop switches tracking off (no correction winds up against a stopped arm).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+from viser import uplot
+
+from app.devices.mocap import SimulatedMocap
+from app.live.control_loop import ControlFrame
+from app.live.pose_feedback_loop import PoseFeedbackLoop, mismatched_truth
+from core.control import ModelMismatch
+from core.kinematics import forward_kinematics
+from core.targets import Target
+
+if TYPE_CHECKING:
+    from app.studio.studio import Studio
+
+MOCAP_COLOUR = (250, 200, 40)
+
+
+class FeedbackPanel:
+    """Mocap tracking and feedback toggles with a live error plot.
+
+    Args:
+        studio: The studio (its controller's device must be the simulator).
+        mismatch: How the simulated arm differs from the model; default a fixed random one
+            (5% radius errors, up to 3 mm slack, gravity sag).
+        window: Seconds of error history plotted.
+        push_period: Least time between plot updates (s).
+    """
+
+    def __init__(
+        self,
+        studio: Studio,
+        *,
+        mismatch: ModelMismatch | None = None,
+        window: float = 10.0,
+        push_period: float = 0.25,
+    ) -> None:
+        self.studio = studio
+        self.server = studio.server
+        self.controller = studio.controller
+        self.robot = studio.robot
+        self.mismatch = mismatch or ModelMismatch.random(
+            self.robot, max_slack=0.003, sag_compliance=0.08, seed=5
+        )
+        self.window = float(window)
+        self.push_period = float(push_period)
+        self._lock = threading.RLock()
+        self._mocap: SimulatedMocap | None = None
+        self._loop: PoseFeedbackLoop | None = None
+        self._last_push = -np.inf
+        self.simulated = self.controller.device.kind == "sim"
+        self._build()
+        self.controller.add_frame_listener(self._on_frame)
+
+    def _build(self) -> None:
+        gui = self.server.gui
+        with gui.add_folder("Feedback (mocap)", expand_by_default=False):
+            gui.add_markdown(
+                "Simulated motion capture (120 Hz, noise, latency) of an arm that differs from "
+                "the model; feedback corrects the tendons on top of the IK."
+                if self.simulated
+                else "Simulated mocap needs the simulator device (`--device sim`)."
+            )
+            self.tracking = gui.add_checkbox(
+                "Mocap tracking", initial_value=False, disabled=not self.simulated
+            )
+            self.feedback = gui.add_checkbox(
+                "Feedback on", initial_value=False, disabled=not self.simulated
+            )
+            self.readout = gui.add_markdown("Tracking off.")
+            series: tuple[uplot.Series, ...] = (
+                {"label": "t (s)"},
+                {"label": "position (mm)", "stroke": "#d62728", "width": 1.5, "scale": "mm"},
+                {"label": "orientation (deg)", "stroke": "#1f77b4", "width": 1.5, "scale": "deg"},
+            )
+            self.plot = gui.add_uplot(
+                data=tuple(np.zeros(2) for _ in range(3)),
+                series=series,
+                title="Tip error: red position (mm), blue orientation (deg)",
+                scales={"x": {"time": False, "auto": True}, "mm": {"auto": True}, "deg": {}},
+                axes=({}, {"scale": "mm"}, {"scale": "deg", "side": 1}),
+                legend={"show": False},
+                aspect=1.6,
+            )
+        self.marker = self.server.scene.add_icosphere(
+            "/robot/mocap_tip", radius=0.006, color=MOCAP_COLOUR, visible=False
+        )
+        self.tracking.on_update(lambda _: self.set_tracking(self.tracking.value))
+        self.feedback.on_update(lambda _: self.set_feedback(self.feedback.value))
+
+    # Toggles.
+    @property
+    def feedback_loop(self) -> PoseFeedbackLoop | None:
+        """The running feedback loop (None while tracking is off)."""
+        return self._loop
+
+    def set_tracking(self, on: bool) -> None:
+        """Start or stop mocap tracking; off also switches feedback off."""
+        with self._lock:
+            if on and self._loop is None and self.simulated:
+                mocap = SimulatedMocap().start(
+                    mismatched_truth(self.robot, self.mismatch, self.controller.device)
+                )
+                loop = PoseFeedbackLoop(self.controller.safety, self.robot, mocap)
+                planned = np.asarray(self.controller.state()["planned_tendons"])
+                self._route_to(loop, planned)
+                self._mocap, self._loop = mocap, loop.start()
+                self.controller.loop.command_route = self._route
+                self.marker.visible = True
+                self.readout.content = "Tracking (open loop) …"
+            elif not on and self._loop is not None:
+                self.controller.loop.command_route = None
+                self._loop.close()
+                if self._mocap is not None:
+                    self._mocap.close()
+                self._loop = self._mocap = None
+                self.marker.visible = False
+                self.readout.content = "Tracking off."
+        if self.tracking.value != (self._loop is not None):
+            self.tracking.value = self._loop is not None
+        if self._loop is None and self.feedback.value:
+            self.feedback.value = False
+
+    def set_feedback(self, on: bool) -> None:
+        """Switch the feedback correction on (starting tracking if needed) or off."""
+        if on:
+            self.set_tracking(True)
+        with self._lock:
+            if self._loop is not None:
+                self._loop.set_enabled(on)
+        if self.feedback.value != (on and self._loop is not None):
+            self.feedback.value = on and self._loop is not None
+
+    def _route_to(self, loop: PoseFeedbackLoop, planned: NDArray[np.float64]) -> None:
+        plan = np.clip(planned, self.robot.tendon_lower, self.robot.tendon_upper)
+        control = self.controller.loop
+        target = control.effective_target(
+            Target.from_transform(forward_kinematics(self.robot, plan)), control.target_kind
+        )
+        loop.set_target(target, plan)
+
+    def _route(self, planned: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The control loop's command route while tracking: the feedback loop sends."""
+        loop = self._loop
+        if loop is None:
+            return self.controller.safety.command(planned)
+        self._route_to(loop, planned)
+        return np.clip(planned + loop.offset, self.robot.tendon_lower, self.robot.tendon_upper)
+
+    # Per frame (control loop thread).
+    def _on_frame(self, frame: ControlFrame) -> None:
+        loop, mocap = self._loop, self._mocap
+        if loop is None or mocap is None:
+            return
+        if frame.device.estopped:
+            self.set_tracking(False)
+            for client in self.server.get_clients().values():
+                client.add_notification(
+                    "Feedback off", "E-stop: mocap tracking was switched off.", color="red"
+                )
+            return
+        sample = mocap.latest()
+        if sample is not None:
+            self.marker.position = sample.T_base_tip[:3, 3]
+        now = time.monotonic()
+        if now - self._last_push < self.push_period:
+            return
+        self._last_push = now
+        history = loop.error_history()
+        recent = history[history[:, 0] >= now - self.window]
+        if len(recent) < 2:
+            return
+        self.plot.data = (
+            recent[:, 0] - now,
+            1e3 * recent[:, 1],
+            np.degrees(recent[:, 2]),
+        )
+        last = recent[recent[:, 0] >= now - 1.0]
+        last = last if len(last) else recent[-1:]
+        state = "feedback **on**" if loop.enabled else "open loop"
+        error = f" · ⚠️ {loop.last_error}" if loop.last_error else ""
+        self.readout.content = (
+            f"{state} · last 1 s RMS: **pos** {1e3 * np.sqrt(np.mean(last[:, 1] ** 2)):.2f} mm · "
+            f"**orient** {np.degrees(np.sqrt(np.mean(last[:, 2] ** 2))):.2f} deg · "
+            f"correction max {1e3 * np.abs(loop.offset).max():.2f} mm{error}"
+        )
+
+    def close(self) -> None:
+        """Stop tracking (threads)."""
+        self.set_tracking(False)
+
+
+def add_feedback_panel(studio: Studio) -> FeedbackPanel:
+    """Add the "Feedback (mocap)" folder to ``studio``."""
+    return FeedbackPanel(studio)

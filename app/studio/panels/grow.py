@@ -1,0 +1,689 @@
+"""The "Grow to shape" panel: pick a scene and method, plan an insertion, watch it grow.
+
+Planning (insertion planner + grow-to-shape, :mod:`app.grow.service`) runs in a worker thread;
+the GUI callback only starts it. The growth plays through the
+:class:`~app.live.controller.StudioController`, so the device and the actual arm follow and
+the ghost shows the plan; a base linear stage (the maze) moves the drawn arm along its axis.
+The growth is timed so that at speed 1 no tendon needs more than 90% of its speed limit, and
+it starts once the measured arm has reached the growth's first (compressed) state.
+Drawn under ``/grow`` (the stage base frame): the desired path and the traces of the module
+tips P1..Pn over the growth (seed Fig. 7C/D). The actual arm is checked against the obstacles
+a few times a second; collisions turn the obstacle red and mark the touching body segments.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import threading
+import time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import viser
+from numpy.typing import NDArray
+
+from app.grow.service import path_from_arcs, path_to_arcs, run_grow, run_plan, scene_collider
+from app.live.control_loop import ControlFrame
+from app.live.playback import TrajectoryPlayback
+from app.scenes.scene import Scene, scene_names
+from app.studio.arm_drawing import wxyz_from_matrices
+from app.studio.scene_obstacles import SceneObstacles
+from core.grow import GROW_METHODS, ArcPath, GrowMethod, compiled_grow_step
+from core.kinematics import backbone_points
+
+if TYPE_CHECKING:
+    from app.studio.studio import Studio
+
+_log = logging.getLogger(__name__)
+
+ROOT = "/grow"
+GROWTH_STEPS = 30
+POINTS_PER_MODULE = 10
+"""Backbone points per module of the growth (grow-to-shape's default: its kernel is warmed)."""
+CHECK_POINTS_PER_MODULE = 5
+"""Backbone points per module of the live collision check of the actual arm."""
+CHECK_PERIOD = 0.25
+"""Least time between live collision checks and readout updates (s)."""
+DEFAULT_GOAL_BASE = np.array([0.10, 0.0, 0.36])
+"""Goal (base frame, m) offered in a scene without one."""
+TRACE_COLOURS = ((214, 39, 40), (44, 160, 44), (31, 119, 180), (148, 103, 189), (255, 127, 14))
+PATH_COLOUR = (25, 25, 30)
+GOAL_COLOUR = (250, 190, 0)
+"""Gold: apart from the teleop target's green."""
+CONTACT_COLOUR = (255, 0, 0)
+_COMPILE_LOCK = threading.Lock()
+START_TOLERANCE = 0.002
+"""Largest tendon distance (m) of the measured arm to the growth's first state to start it."""
+SPEED_MARGIN = 0.9
+"""Fraction of the tendon speed limit a growth uses at speed 1 (the device keeps up)."""
+STAGE_SPEED = 0.05
+"""Base stage speed of a growth at speed 1 (m/s)."""
+MIN_STEP_TIME = 0.05
+"""Shortest time of one growth step at speed 1 (s)."""
+SAMPLE_DT = 0.05
+"""Time between playback samples (s)."""
+
+
+@dataclass(frozen=True, eq=False)
+class GrowPlan:
+    """A planned growth, as the panel shows and plays it.
+
+    Attributes:
+        scene: Scene name.
+        method: Grow-to-shape method.
+        status: "ok", "collision", "unreachable" (planner) or "grown" (along the scene path).
+        path: Desired path in the stage base frame.
+        tendons: Tendon extensions per step (K, N, 3) (m).
+        stages: Stage insertion per step (K,) (m).
+        backbones: Backbone per step (K, N*M + 1, 3), stage base frame (m).
+        tip_errors: Tip distance to its path point per step (K,) (m).
+        path_errors: Mean backbone distance to the path per step (K,) (m).
+        clearance: Body clearance to the obstacles per step (K,) (m); +inf without obstacles.
+        collides: Whether the planned body touches an obstacle per step (K,).
+        goal_error: Final tip distance to the goal (m); NaN without a goal.
+        min_clearance: Smallest clearance along the path and the growth (m).
+        solve_time: Planning time (s).
+    """
+
+    scene: str
+    method: GrowMethod
+    status: str
+    path: ArcPath
+    tendons: NDArray[np.float64]
+    stages: NDArray[np.float64]
+    backbones: NDArray[np.float64]
+    tip_errors: NDArray[np.float64]
+    path_errors: NDArray[np.float64]
+    clearance: NDArray[np.float64]
+    collides: NDArray[np.bool_]
+    goal_error: float
+    min_clearance: float
+    solve_time: float
+
+    @property
+    def steps(self) -> int:
+        """Number of growth steps K."""
+        return len(self.tendons)
+
+    def module_tips(self, n_modules: int) -> NDArray[np.float64]:
+        """Tip P_i of every module over the growth (N, K, 3), stage base frame (m)."""
+        m = (self.backbones.shape[1] - 1) // n_modules
+        return np.swapaxes(self.backbones[:, m::m][:, :n_modules], 0, 1)
+
+    def stage_at(self, step: float) -> float:
+        """Stage insertion (m) at a fractional step."""
+        return float(np.interp(step, np.arange(self.steps), self.stages))
+
+    def timeline(
+        self, max_tendon_speed: float, *, sample_dt: float = SAMPLE_DT
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The growth resampled in time so that, at speed 1, the device keeps up.
+
+        Each step lasts as long as its largest tendon change needs at ``SPEED_MARGIN`` of the
+        tendon speed limit (and its stage move at ``STAGE_SPEED``), at least ``MIN_STEP_TIME``.
+
+        Returns:
+            Tendon samples (T, N, 3) (m) every ``sample_dt`` s, and the fractional plan step of
+            each sample (T,), increasing from 0 to K - 1.
+        """
+        change = np.abs(np.diff(self.tendons, axis=0)).max(axis=(1, 2))
+        durations = np.maximum.reduce(
+            [
+                change / (SPEED_MARGIN * max_tendon_speed),
+                np.abs(np.diff(self.stages)) / STAGE_SPEED,
+                np.full(change.shape, MIN_STEP_TIME),
+            ]
+        )
+        times = np.concatenate([[0.0], np.cumsum(durations)])
+        t = np.append(np.arange(0.0, times[-1], sample_dt), times[-1])
+        steps = np.interp(t, times, np.arange(self.steps, dtype=float))
+        lo = np.minimum(np.floor(steps).astype(int), self.steps - 1)
+        hi = np.minimum(lo + 1, self.steps - 1)
+        w = (steps - lo)[:, None, None]
+        return (1.0 - w) * self.tendons[lo] + w * self.tendons[hi], steps
+
+
+def plan_from_result(
+    result: dict[str, Any], *, scene: str, method: GrowMethod, status: str
+) -> GrowPlan:
+    """A :class:`GrowPlan` from :func:`run_plan`'s output or :func:`run_grow`'s (backbones)."""
+    growth = result.get("growth", result)
+    steps = growth["steps"]
+    clearance = np.array([s.get("clearance", np.inf) for s in steps], dtype=float)
+    return GrowPlan(
+        scene=scene,
+        method=method,
+        status=status,
+        path=path_from_arcs(result.get("path", growth["path"])),
+        tendons=np.array([s["tendons"] for s in steps], dtype=float),
+        stages=np.array([s["stage"] for s in steps], dtype=float),
+        backbones=np.array([s["backbone"] for s in steps], dtype=float),
+        tip_errors=np.array([s["tip_error"] for s in steps], dtype=float),
+        path_errors=np.array([s["path_error"] for s in steps], dtype=float),
+        clearance=clearance,
+        collides=np.array([bool(s.get("collides", False)) for s in steps], dtype=bool),
+        goal_error=float(result.get("tip_error", np.nan)) if "growth" in result else np.nan,
+        min_clearance=float(result.get("min_clearance", clearance.min())),
+        solve_time=float(result.get("solve_time", sum(s["solve_time"] for s in steps))),
+    )
+
+
+def _polyline(points: NDArray[np.float64]) -> NDArray[np.float32]:
+    """Segments (P - 1, 2, 3) joining consecutive points (P, 3)."""
+    return np.stack([points[:-1], points[1:]], axis=1).astype(np.float32)
+
+
+def _mm(value: float) -> str:
+    return "∞" if not np.isfinite(value) else f"{value * 1e3:.1f}"
+
+
+class GrowPanel:
+    """The "Grow to shape" GUI folder and its drawings.
+
+    Args:
+        studio: The studio (its server, controller and :class:`SceneObstacles`).
+        warm_up: Compile the full/selective grow kernel in a background thread now.
+    """
+
+    def __init__(self, studio: Studio, *, warm_up: bool = True) -> None:
+        self.studio = studio
+        self.server: viser.ViserServer = studio.server
+        self.controller = studio.controller
+        self.robot = studio.robot
+        obstacles = getattr(studio, "scene_obstacles", None)
+        self.obstacles: SceneObstacles = (
+            obstacles if isinstance(obstacles, SceneObstacles) else SceneObstacles(studio)
+        )
+        self.plan: GrowPlan | None = None
+        self.playback: TrajectoryPlayback | None = None
+        self.stage = 0.0
+        self.compiled = threading.Event()
+        self._lock = threading.Lock()
+        self._worker: threading.Thread | None = None
+        self._last_check = -np.inf
+        self.collision_checks = 0
+        """Live checks that found the actual arm in collision during the current growth."""
+        self._sample_steps = np.zeros(1)
+        self.awaiting_start = False
+        """Whether Play waits for the measured arm to reach the growth's first state."""
+        self._drawings: list[viser.SceneNodeHandle] = []
+        self._build_gui()
+        self._build_scene()
+        names = scene_names()
+        current = self.obstacles.scene
+        self.select_scene(current.name if current is not None else names[0], redraw=current is None)
+        self.controller.add_frame_listener(self._on_frame)
+        if warm_up:
+            threading.Thread(target=self._warm_up, name="grow-warm-up", daemon=True).start()
+        else:
+            self.compiled.set()
+            self._kernel_state = "ready"
+        self._show_status()
+
+    # GUI.
+    def _build_gui(self) -> None:
+        gui = self.server.gui
+        names = scene_names()
+        current = self.obstacles.scene
+        with gui.add_folder("Grow to shape", expand_by_default=False):
+            self.scene_dropdown = gui.add_dropdown(
+                "Scene",
+                tuple(names),
+                initial_value=current.name if current is not None else names[0],
+            )
+            self.method_dropdown = gui.add_dropdown(
+                "Growth method", GROW_METHODS, initial_value="heuristic"
+            )
+            self.goal = gui.add_vector3("Goal (mm, world)", initial_value=(0.0, 0.0, 0.0), step=1.0)
+            self.plan_button = gui.add_button("Plan", icon=viser.Icon.ROUTE)
+            self.progress = gui.add_progress_bar(0.0, animated=False)
+            self.status = gui.add_markdown("")
+            self.play_button = gui.add_button(
+                "Play growth", icon=viser.Icon.PLAYER_PLAY, disabled=True
+            )
+            self.pause_button = gui.add_button(
+                "Pause growth", icon=viser.Icon.PLAYER_PAUSE, disabled=True
+            )
+            self.step_slider = gui.add_slider(
+                "Growth step", min=0, max=1, step=1, initial_value=0, disabled=True
+            )
+            self.speed = gui.add_slider(
+                "Growth speed",
+                min=0.25,
+                max=8.0,
+                step=0.25,
+                initial_value=1.0,
+                hint="1 = as fast as the tendon speed limit allows; faster, the arm lags the plan",
+            )
+            self.show_traces = gui.add_checkbox("Show path and tip traces", initial_value=True)
+            self.readout = gui.add_markdown("No growth planned.")
+        self._kernel_state = "compiling"
+        self._plan_state = "No growth planned."
+
+        @self.scene_dropdown.on_update
+        def _(event: viser.GuiEvent) -> None:
+            del event
+            current = self.obstacles.scene
+            if current is None or current.name != self.scene_dropdown.value:
+                self.select_scene(self.scene_dropdown.value)
+
+        @self.goal.on_update
+        def _(event: viser.GuiEvent) -> None:
+            del event
+            self.goal_marker.position = np.asarray(self.goal.value, dtype=float) * 1e-3
+
+        self.plan_button.on_click(lambda _: self._on_plan_click())
+        self.play_button.on_click(lambda _: self.play())
+        self.pause_button.on_click(lambda _: self.pause())
+
+        @self.step_slider.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None:  # a user, not our own echo
+                self.seek(float(self.step_slider.value))
+
+        @self.speed.on_update
+        def _(event: viser.GuiEvent) -> None:
+            del event
+            playback = self._active_playback()
+            if playback is not None:
+                playback.set_speed(float(self.speed.value))
+
+        @self.show_traces.on_update
+        def _(event: viser.GuiEvent) -> None:
+            del event
+            for handle in self._drawings:
+                handle.visible = self.show_traces.value
+
+    def _build_scene(self) -> None:
+        scene = self.server.scene
+        self.frame = scene.add_frame(ROOT, show_axes=False)
+        self.goal_marker = scene.add_icosphere(
+            f"{ROOT}_goal", radius=0.008, color=GOAL_COLOUR, subdivisions=2
+        )
+        self.contact = scene.add_line_segments(
+            f"{ROOT}/contact",
+            np.zeros((1, 2, 3), dtype=np.float32),
+            CONTACT_COLOUR,
+            thickness=0.012,
+            visible=False,
+        )
+
+    def _show_status(self) -> None:
+        kernels = {
+            "compiling": "Grow kernels: **compiling…** (full/selective wait for it; "
+            "heuristic is ready)",
+            "ready": "Grow kernels: ready",
+        }.get(self._kernel_state, self._kernel_state)
+        self.status.content = f"{self._plan_state}\n\n{kernels}"
+
+    def _set_plan_state(self, text: str, *, progress: float | None = None) -> None:
+        self._plan_state = text
+        if progress is not None:
+            self.progress.value = progress
+            self.progress.animated = 0.0 < progress < 100.0
+        self._show_status()
+
+    def _warm_up(self) -> None:
+        # Lowest CPU priority for this thread and the C compiler it starts (Linux: per thread).
+        with contextlib.suppress(AttributeError, OSError):
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 19)
+        try:
+            with _COMPILE_LOCK:  # one compile per process, however many studios start
+                compiled_grow_step(self.robot.n_modules, POINTS_PER_MODULE, "physical")
+            self._kernel_state = "ready"
+        except Exception as exc:  # a missing compiler falls back inside core; anything else
+            _log.exception("grow kernel warm-up failed")
+            self._kernel_state = f"Grow kernels: warm-up failed ({exc})"
+        finally:
+            self.compiled.set()
+            self._show_status()
+
+    # Scene.
+    def select_scene(self, name: str, *, redraw: bool = True) -> Scene | None:
+        """Show scene ``name``: obstacles redrawn, arm remounted, plan cleared, goal reset."""
+        self._stop_our_playback()
+        try:
+            scene = self.obstacles.show(name) if redraw else self.obstacles.scene
+        except (KeyError, ValueError) as exc:
+            self._set_plan_state(f"⚠️ Scene {name!r} not shown: {exc}")
+            return None
+        assert scene is not None
+        self.stage = 0.0
+        self._clear_plan()
+        T = self.obstacles.T_world_stage_base
+        with self.server.atomic():
+            self.frame.wxyz = wxyz_from_matrices(T[:3, :3])
+            self.frame.position = T[:3, 3]
+            if self.scene_dropdown.value != scene.name:
+                self.scene_dropdown.value = scene.name
+            goal = (
+                scene.goal if scene.goal is not None else (T @ np.append(DEFAULT_GOAL_BASE, 1))[:3]
+            )
+            self.goal.value = np.round(goal * 1e3, 1)
+            self.goal.disabled = scene.goal is None and scene.path is not None
+            self.goal_marker.position = goal
+            self.goal_marker.visible = scene.goal is not None
+        how = (
+            "grows along the scene's path"
+            if scene.goal is None and scene.path is not None
+            else "plans an insertion to the goal"
+        )
+        self._set_plan_state(f"**{scene.name}**: {scene.description} Plan {how}.", progress=0.0)
+        return scene
+
+    def _clear_plan(self) -> None:
+        with self._lock:
+            self.plan = None
+            self.playback = None
+            self.awaiting_start = False
+        for handle in self._drawings:
+            handle.remove()
+        self._drawings.clear()
+        self.contact.visible = False
+        self.obstacles.highlight(())
+        self.play_button.disabled = True
+        self.pause_button.disabled = True
+        self.step_slider.disabled = True
+        self.readout.content = "No growth planned."
+
+    # Planning.
+    def _on_plan_click(self) -> None:
+        self.start_plan()
+
+    def start_plan(self) -> threading.Thread | None:
+        """Plan in a worker thread (one at a time); returns it, or None if one is running."""
+        with self._lock:
+            if self._worker is not None and self._worker.is_alive():
+                return None
+            scene = self.obstacles.scene
+            if scene is None:
+                self._set_plan_state("⚠️ No scene to plan in.")
+                return None
+            method: GrowMethod = self.method_dropdown.value  # pyright: ignore[reportAssignmentType]
+            goal_world = np.asarray(self.goal.value, dtype=float) * 1e-3
+            worker = threading.Thread(
+                target=self._plan, args=(scene, method, goal_world), name="grow-plan", daemon=True
+            )
+            self._worker = worker
+        self.plan_button.disabled = True
+        worker.start()
+        return worker
+
+    def _plan(self, scene: Scene, method: GrowMethod, goal_world: NDArray[np.float64]) -> None:
+        started = time.perf_counter()
+        try:
+            if method != "heuristic" and not self.compiled.is_set():
+                self._set_plan_state(
+                    f"Waiting for the {method} grow kernel to compile (first use, ~15 s)…",
+                    progress=10.0,
+                )
+                self.compiled.wait()
+            self._set_plan_state(f"Planning in **{scene.name}** ({method})…", progress=30.0)
+            plan = self._solve(scene, method, goal_world)
+            if self.obstacles.scene is not scene:
+                return  # the scene changed meanwhile: this plan is stale
+            self._show_plan(plan)
+            verdict = {
+                "ok": "**collision-free**",
+                "grown": "**grown** along the path",
+                "collision": "⚠️ **collides**",
+                "unreachable": "⚠️ **goal not reached**",
+            }[plan.status]
+            goal = "" if np.isnan(plan.goal_error) else f" · goal err {_mm(plan.goal_error)} mm"
+            self._set_plan_state(
+                f"{verdict} · {plan.method} · {plan.steps} steps · "
+                f"{time.perf_counter() - started:.1f} s{goal} · "
+                f"min clearance {_mm(plan.min_clearance)} mm",
+                progress=100.0,
+            )
+        except (KeyError, ValueError) as exc:
+            self._set_plan_state(f"⚠️ Could not plan: {exc}", progress=0.0)
+        except Exception as exc:  # keep serving: a failed plan must not break the studio
+            _log.exception("grow plan failed")
+            self._set_plan_state(f"⚠️ Planning failed: {exc}", progress=0.0)
+        finally:
+            self.plan_button.disabled = False
+
+    def _solve(self, scene: Scene, method: GrowMethod, goal_world: NDArray[np.float64]) -> GrowPlan:
+        if scene.goal is None and scene.path is not None:
+            result = run_grow(
+                self.robot,
+                {
+                    "path": path_to_arcs(scene.path),
+                    "method": method,
+                    "steps": GROWTH_STEPS,
+                    "base_stage": scene.stage,
+                    "points_per_module": POINTS_PER_MODULE,
+                    "backbones": True,
+                },
+            )
+            return plan_from_result(result, scene=scene.name, method=method, status="grown")
+        # The drawn stage base may differ from the scene file's (an upright arm at the origin
+        # stands on its motor block): express the goal so the plan lands where it is drawn.
+        T_draw, T_file = self.obstacles.T_world_stage_base, scene.T_world_base
+        goal_base = T_draw[:3, :3].T @ (goal_world - T_draw[:3, 3])
+        approach = None
+        if scene.approach is not None:
+            approach = (T_file[:3, :3] @ (T_draw[:3, :3].T @ scene.approach)).tolist()
+        result = run_plan(
+            self.robot,
+            {
+                "scene": scene.name,
+                "method": method,
+                "goal": (T_file[:3, :3] @ goal_base + T_file[:3, 3]).tolist(),
+                "approach": approach,
+                "steps": GROWTH_STEPS,
+            },
+        )
+        return plan_from_result(result, scene=scene.name, method=method, status=result["status"])
+
+    def _show_plan(self, plan: GrowPlan) -> None:
+        for handle in self._drawings:
+            handle.remove()
+        self._drawings.clear()
+        scene = self.server.scene
+        s = np.linspace(0.0, plan.path.total_length, 200)
+        visible = self.show_traces.value
+        with self.server.atomic():
+            self._drawings.append(
+                scene.add_line_segments(
+                    f"{ROOT}/path",
+                    _polyline(plan.path.points_at(s)),
+                    PATH_COLOUR,
+                    thickness=0.003,
+                    visible=visible,
+                )
+            )
+            for i, tips in enumerate(plan.module_tips(self.robot.n_modules)):
+                self._drawings.append(
+                    scene.add_line_segments(
+                        f"{ROOT}/traces/P{i + 1}",
+                        _polyline(tips),
+                        TRACE_COLOURS[i % len(TRACE_COLOURS)],
+                        thickness=0.004,
+                        visible=visible,
+                    )
+                )
+                self._drawings.append(
+                    scene.add_label(
+                        f"{ROOT}/labels/P{i + 1}",
+                        f"P{i + 1}",
+                        position=tuple(tips[-1] + np.array([0.0, 0.0, 0.012])),
+                        visible=visible,
+                    )
+                )
+            self.step_slider.max = plan.steps - 1
+            self.step_slider.value = 0
+            self.step_slider.disabled = False
+            self.play_button.disabled = False
+            self.pause_button.disabled = False
+        with self._lock:
+            self.plan = plan
+            self.playback = None
+        self.readout.content = f"Planned {plan.steps} steps: press **Play growth**."
+
+    # Playback.
+    def _active_playback(self) -> TrajectoryPlayback | None:
+        """Our growth's playback if it is the one the controller plays."""
+        playback = self.controller.loop.playback
+        return playback if playback is not None and playback is self.playback else None
+
+    def _load(self) -> TrajectoryPlayback | None:
+        """Our growth's playback, loaded into the controller (paused) if it is not playing."""
+        plan = self.plan
+        if plan is None:
+            return None
+        playback = self._active_playback()
+        if playback is None:
+            samples, self._sample_steps = plan.timeline(self.robot.actuation.max_tendon_speed)
+            self.controller.play(samples, dt=SAMPLE_DT, name=f"grow {plan.scene} ({plan.method})")
+            playback = self.controller.loop.playback
+            assert playback is not None
+            playback.pause()
+            playback.set_speed(float(self.speed.value))
+            self.collision_checks = 0
+            with self._lock:
+                self.playback = playback
+        return playback
+
+    @property
+    def _sample_index(self) -> NDArray[np.float64]:
+        return np.arange(len(self._sample_steps), dtype=float)
+
+    def plan_step(self, sample: float) -> float:
+        """The (fractional) plan step at playback sample ``sample``."""
+        return float(np.interp(sample, self._sample_index, self._sample_steps))
+
+    def play(self) -> None:
+        """Play the growth: from the start (once the arm is there) if new or at the end.
+
+        The growth's first state is the compressed arm; the device may be far from it, so the
+        playback waits at step 0 until the measured arm arrives (pressing Play again while it
+        waits starts at once).
+        """
+        playback = self._active_playback()
+        if playback is not None and self.awaiting_start:
+            self.awaiting_start = False
+            playback.play()
+            return
+        playback = self._load()
+        if playback is None:
+            return
+        status = playback.status()
+        if status.finished or status.step == 0.0:
+            playback.pause()
+            playback.seek(0.0)
+            self.awaiting_start = True
+        else:
+            playback.play()
+
+    def pause(self) -> None:
+        """Hold the growth."""
+        self.awaiting_start = False
+        playback = self._active_playback()
+        if playback is not None:
+            playback.pause()
+
+    def seek(self, step: float) -> None:
+        """Pause the growth at ``step`` (loading it if needed)."""
+        playback = self._load()
+        self.awaiting_start = False
+        if playback is not None:
+            playback.pause()
+            playback.seek(float(np.interp(step, self._sample_steps, self._sample_index)))
+
+    def _stop_our_playback(self) -> None:
+        playback = self._active_playback()
+        if playback is not None:
+            playback.pause()
+            self.controller.loop.set_playback(None)
+            self.controller.snap_target_to_tip()
+
+    # Per frame (control loop thread).
+    def _on_frame(self, frame: ControlFrame) -> None:
+        plan, playback = self.plan, self._active_playback()
+        if plan is not None and playback is not None and self.awaiting_start:
+            if np.abs(frame.measured - plan.tendons[0]).max() < START_TOLERANCE:
+                self.awaiting_start = False
+                playback.play()
+        elif plan is not None and playback is not None and frame.playback is not None:
+            stage = plan.stage_at(self.plan_step(frame.playback.step))
+            if abs(stage - self.stage) > 1e-6:
+                self.stage = stage
+                self.obstacles.mount(stage=stage)
+        now = time.monotonic()
+        if now - self._last_check < CHECK_PERIOD:
+            return
+        self._last_check = now
+        try:
+            self._check_and_report(frame, plan, playback)
+        except Exception:  # never break the control loop over a readout
+            _log.exception("grow readout failed")
+
+    def _check_and_report(
+        self, frame: ControlFrame, plan: GrowPlan | None, playback: TrajectoryPlayback | None
+    ) -> None:
+        lines: list[str] = []
+        if plan is not None:
+            step = (
+                self.plan_step(frame.playback.step)
+                if (playback is not None and frame.playback)
+                else None
+            )
+            if step is not None and self.awaiting_start:
+                lines.append("Moving the arm to the growth's first state …")
+            elif step is not None:
+                k = min(round(step), plan.steps - 1)
+                self.step_slider.value = k
+                lines.append(
+                    f"**Step** {k} / {plan.steps - 1} · **tip err** {_mm(plan.tip_errors[k])} mm · "
+                    f"**path err** {_mm(plan.path_errors[k])} mm · "
+                    f"**plan clearance** {_mm(plan.clearance[k])} mm"
+                    + (" ⚠️ plan collides here" if plan.collides[k] else "")
+                )
+        scene = self.obstacles.scene
+        if scene is not None and scene.obstacles:
+            measured = np.clip(frame.measured, self.robot.tendon_lower, self.robot.tendon_upper)
+            backbone = backbone_points(
+                self.robot, measured, points_per_module=CHECK_POINTS_PER_MODULE
+            )
+            T = self.studio.T_world_base
+            world = backbone @ T[:3, :3].T + T[:3, 3]
+            check = scene_collider(scene.name).check_body(world, float(self.robot.radii.max()))
+            hit = check.colliding_segments
+            names = {check.nearest_obstacle[i] for i in hit}
+            self.obstacles.highlight(names)
+            with self.server.atomic():
+                if hit.size:
+                    T_stage = self.obstacles.T_world_stage_base
+                    local = (world - T_stage[:3, 3]) @ T_stage[:3, :3]
+                    self.contact.points = np.stack([local[hit], local[hit + 1]], axis=1).astype(
+                        np.float32
+                    )
+                    self.contact.visible = True
+                else:
+                    self.contact.visible = False
+            if playback is not None and check.collides and not self.awaiting_start:
+                self.collision_checks += 1
+            if check.collides:
+                lines.append(
+                    f"⚠️ **Actual arm in COLLISION** with {', '.join(sorted(names))} · "
+                    f"clearance {_mm(check.min_clearance)} mm"
+                )
+            else:
+                lines.append(
+                    f"**Actual arm** clearance {_mm(check.min_clearance)} mm · no collision"
+                )
+            if playback is not None and self.collision_checks:
+                lines.append(f"Collisions seen in {self.collision_checks} checks of this growth.")
+        if not lines:
+            return
+        self.readout.content = "\n\n".join(lines)
+
+
+def add_grow_panel(studio: Studio) -> GrowPanel:
+    """Add the "Grow to shape" folder to ``studio``'s GUI (warms up the grow kernel)."""
+    return GrowPanel(studio)

@@ -1,0 +1,696 @@
+"""The "LED paths" folder: strokes from text, SVG, clicks or the /draw page; plan; play with the
+LED; the long-exposure trail; exports.
+
+Strokes live in the robot base frame on the drawing plane (m). Planning runs
+:func:`core.paths.led_plan.plan_led_path` (whole-trajectory smooth IK); a plan with out-of-reach
+parts is refused before anything is sent. Playing hands an :class:`app.paths.playback.LedPlayback`
+to the control loop, which switches the device's LED in the command stream. The trail records
+the *measured* tip (FK of the device's reported tendons) while the device reports the LED on.
+"""
+
+from __future__ import annotations
+
+import io
+import threading
+import time
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import viser
+import viser.transforms as vtf
+from numpy.typing import ArrayLike, NDArray
+
+from app.live.control_loop import ControlFrame
+from app.paths.exports import plan_to_csv, plan_to_json
+from app.paths.playback import LedPlayback
+from app.paths.svg_strokes import svg_strokes
+from app.paths.text_strokes import DEFAULT_FONT, TEXT_FONTS, TEXT_PRESETS, text_strokes
+from app.studio.led_trail import LedTrail
+from core.kinematics import forward_kinematics
+from core.paths import (
+    DrawingPlane,
+    LedPathPlan,
+    ReachableRegion,
+    default_drawing_plane,
+    plan_led_path,
+    reachable_region,
+)
+
+if TYPE_CHECKING:
+    from app.studio.studio import Studio
+
+PLANE_COLOUR = (120, 170, 230)
+PLANE_OPACITY = 0.12
+STROKE_COLOUR = (40, 50, 70)
+STROKE_THICKNESS = 0.0012
+OUT_OF_REACH_COLOUR = (230, 30, 30)
+PLANE_HALF_SIZE = 0.45
+"""Half-size of the drawn plane as a fraction of the arm's full length."""
+CAMERA_FOV = np.radians(45.0)
+"""Vertical field of view of the camera-side view and render (rad)."""
+RENDER_SIZE = (720, 960)
+"""Largest (height, width) of the exported trail PNG (px); at most the browser's view."""
+
+
+def ray_plane_point(
+    plane: DrawingPlane, origin: ArrayLike, direction: ArrayLike
+) -> NDArray[np.float64] | None:
+    """Where the ray ``origin + s * direction`` (s >= 0, base frame) meets ``plane``, or None."""
+    o = np.asarray(origin, dtype=float)
+    d = np.asarray(direction, dtype=float)
+    denominator = float(d @ plane.normal)
+    if abs(denominator) < 1e-9:
+        return None
+    s = float((plane.origin - o) @ plane.normal) / denominator
+    return None if s < 0 else o + s * d
+
+
+def distances_to_strokes(
+    points: ArrayLike, strokes: Sequence[NDArray[np.float64]]
+) -> NDArray[np.float64]:
+    """Distance (M,) (m) of each point (M, 3) to the nearest segment of the strokes."""
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    segments = [
+        np.stack([s[:-1], s[1:]], axis=1) if len(s) > 1 else np.stack([s, s], axis=1)
+        for s in strokes
+    ]
+    if not len(p) or not segments:
+        return np.zeros(len(p))
+    seg = np.concatenate(segments)  # (S, 2, 3)
+    a, ab = seg[:, 0], seg[:, 1] - seg[:, 0]
+    length2 = np.maximum((ab**2).sum(axis=1), 1e-18)
+    t = np.clip(((p[:, None, :] - a[None]) * ab[None]).sum(axis=2) / length2, 0.0, 1.0)
+    nearest = a[None] + t[..., None] * ab[None]
+    return np.sqrt(((p[:, None, :] - nearest) ** 2).sum(axis=2).min(axis=1))
+
+
+def look_at_wxyz(
+    position: NDArray[np.float64], target: NDArray[np.float64], up: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Camera orientation (w, x, y, z) in the OpenCV convention (x right, y down, z forward)."""
+    z = target - position
+    z /= np.linalg.norm(z)
+    y = -(up - (up @ z) * z)
+    y /= np.linalg.norm(y)
+    R = np.column_stack([np.cross(y, z), y, z])
+    return np.asarray(vtf.SO3.from_matrix(R).wxyz, dtype=np.float64)
+
+
+class PathsPanel:
+    """The LED-paths GUI folder and its scene nodes.
+
+    Args:
+        studio: The studio (server, controller, base pose).
+        plane: The drawing plane; default :func:`core.paths.drawing_plane.default_drawing_plane`.
+    """
+
+    def __init__(self, studio: Studio, *, plane: DrawingPlane | None = None) -> None:
+        self.studio = studio
+        self.server = studio.server
+        self.controller = studio.controller
+        self.robot = studio.robot
+        self.plane = plane or default_drawing_plane(self.robot)
+        self._lock = threading.RLock()
+        self._region_lock = threading.Lock()
+        self._strokes: tuple[NDArray[np.float64], ...] = ()
+        self._source = ""
+        self._text_revision = 0
+        self._waypoints: list[list[NDArray[np.float64]]] = []
+        self._plan: LedPathPlan | None = None
+        self._plan_strokes: tuple[NDArray[np.float64], ...] = ()
+        self._playback: LedPlayback | None = None
+        self._recorder: Any = None  # viser's StateSerializer while a run is recorded
+        self._record_time: float | None = None
+        self._recording: bytes | None = None
+        self._last_readout = -np.inf
+        self._draw_mode_on = False
+        self._build_scene()
+        self._build_gui()
+        self.controller.add_frame_listener(self._on_frame)
+
+    # Scene.
+    def _build_scene(self) -> None:
+        scene = self.server.scene
+        h = PLANE_HALF_SIZE * self.robot.max_reach
+        corners = self.plane.from_plane(np.array([[-h, -h], [h, -h], [h, h], [-h, h]]))
+        self.plane_node = scene.add_mesh_simple(
+            "/robot/led/plane",
+            corners,
+            np.array([[0, 1, 2], [0, 2, 3]]),
+            color=PLANE_COLOUR,
+            opacity=PLANE_OPACITY,
+            side="double",
+            cast_shadow=False,
+            receive_shadow=False,
+        )
+        self.trail = LedTrail(self.server, "/robot/led/trail", toward_camera=self.plane.normal)
+        self._strokes_node: viser.LineSegmentsHandle | None = None
+        self._waypoint_node: viser.PointCloudHandle | None = None
+        self._out_of_reach_node: viser.PointCloudHandle | None = None
+        self._rectangle_node: viser.LineSegmentsHandle | None = None
+
+    def _draw_strokes(self) -> None:
+        scene = self.server.scene
+        behind = -0.001 * self.plane.normal  # behind the trail as seen from the camera side
+        segments = [np.stack([s[:-1], s[1:]], axis=1) for s in self._strokes if len(s) > 1]
+        dots = [s for s in self._strokes if len(s) == 1]
+        with self.server.atomic():
+            if self._strokes_node is not None:
+                self._strokes_node.remove()
+                self._strokes_node = None
+            if self._waypoint_node is not None:
+                self._waypoint_node.remove()
+                self._waypoint_node = None
+            if segments:
+                self._strokes_node = scene.add_line_segments(
+                    "/robot/led/strokes",
+                    np.concatenate(segments) + behind,
+                    STROKE_COLOUR,
+                    thickness=STROKE_THICKNESS,
+                )
+            if dots or self._source == "clicks":
+                points = np.concatenate(list(self._strokes)) if self._strokes else np.zeros((0, 3))
+                self._waypoint_node = scene.add_point_cloud(
+                    "/robot/led/waypoints",
+                    points + behind,
+                    STROKE_COLOUR,
+                    point_size=0.004,
+                    point_shape="circle",
+                )
+
+    def _draw_out_of_reach(self, positions: NDArray[np.float64]) -> None:
+        with self.server.atomic():
+            if self._out_of_reach_node is not None:
+                self._out_of_reach_node.remove()
+                self._out_of_reach_node = None
+            if len(positions):
+                self._out_of_reach_node = self.server.scene.add_point_cloud(
+                    "/robot/led/out_of_reach",
+                    positions,
+                    OUT_OF_REACH_COLOUR,
+                    point_size=0.005,
+                    point_shape="circle",
+                )
+
+    def _draw_region(self, region: ReachableRegion) -> None:
+        if self._rectangle_node is not None:
+            return
+        u0, u1, v0, v1 = region.rectangle
+        c = region.plane.from_plane(np.array([[u0, v0], [u1, v0], [u1, v1], [u0, v1]]))
+        self._rectangle_node = self.server.scene.add_line_segments(
+            "/robot/led/reachable_rectangle",
+            np.stack([c, np.roll(c, -1, axis=0)], axis=1),
+            PLANE_COLOUR,
+            thickness=0.001,
+        )
+
+    # GUI.
+    def _build_gui(self) -> None:
+        gui = self.server.gui
+        with gui.add_folder("LED paths", expand_by_default=False):
+            gui.add_markdown(
+                "Type text, upload an SVG, click waypoints on the plane or draw on **/draw**; "
+                "then **Plan** and **Play**."
+            )
+            self.text = gui.add_text("Text", initial_value="")
+            self.font = gui.add_dropdown("Font", TEXT_FONTS, initial_value=DEFAULT_FONT)
+            self.height = gui.add_number(
+                "Text height (mm)",
+                initial_value=0.0,
+                min=0.0,
+                max=300.0,
+                step=1.0,
+                hint="Cap height; 0 fits the text into the reachable region.",
+            )
+            self.preset = gui.add_button("WPI preset", icon=viser.Icon.LETTER_CASE)
+            self.svg = gui.add_upload_button(
+                "Upload SVG", icon=viser.Icon.UPLOAD, mime_type="image/svg+xml,.svg"
+            )
+            self.draw_mode = gui.add_checkbox("Draw mode (click the plane)", initial_value=False)
+            self.new_stroke = gui.add_button("New stroke", icon=viser.Icon.PLUS)
+            self.clear_strokes = gui.add_button("Clear strokes", icon=viser.Icon.ERASER)
+            self.tip_speed = gui.add_number(
+                "Tip speed (mm/s)", initial_value=20.0, min=1.0, max=100.0, step=1.0
+            )
+            self.plan_button = gui.add_button("Plan LED path", icon=viser.Icon.ROUTE)
+            self.plan_readout = gui.add_markdown("No strokes yet.")
+            self.play_button = gui.add_button(
+                "Play LED path", icon=viser.Icon.PLAYER_PLAY, disabled=True
+            )
+            self.pause_button = gui.add_button("Pause LED path", icon=viser.Icon.PLAYER_PAUSE)
+            self.stop_button = gui.add_button("Stop LED path", icon=viser.Icon.PLAYER_STOP)
+            self.speed = gui.add_slider(
+                "Drawing speed",
+                min=0.25,
+                max=8.0,
+                step=0.25,
+                initial_value=1.0,
+                hint="Applied when a drawing starts; the tendon speed limit always holds.",
+            )
+            self.run_readout = gui.add_markdown("")
+            self.show_trail = gui.add_checkbox("Show trail", initial_value=True)
+            self.clear_trail_button = gui.add_button("Clear trail", icon=viser.Icon.TRASH)
+            self.camera_view = gui.add_button("Camera-side view", icon=viser.Icon.CAMERA)
+            with gui.add_folder("Export", expand_by_default=False):
+                self.export_png = gui.add_button("Trail PNG", icon=viser.Icon.PHOTO)
+                self.export_csv = gui.add_button("Commands CSV", icon=viser.Icon.FILE_SPREADSHEET)
+                self.export_json = gui.add_button("Commands JSON", icon=viser.Icon.JSON)
+                self.export_viser = gui.add_button("Recording (.viser)", icon=viser.Icon.MOVIE)
+
+        self.text.on_update(lambda event: self._on_text_changed(event.client))
+        for option in (self.font, self.height):
+            option.on_update(lambda event: self._on_text_option_changed(event.client))
+        self.preset.on_click(lambda event: self._on_preset(event.client))
+        self.svg.on_upload(lambda event: self._on_svg(event.client))
+        self.draw_mode.on_update(lambda _: self.set_draw_mode(self.draw_mode.value))
+        self.new_stroke.on_click(lambda _: self.start_new_stroke())
+        self.clear_strokes.on_click(lambda _: self.set_strokes((), source=""))
+
+        @self.plan_button.on_click
+        def _(event: viser.GuiEvent) -> None:
+            self.plan(client=event.client)
+
+        @self.play_button.on_click
+        def _(event: viser.GuiEvent) -> None:
+            self.play(client=event.client)
+
+        self.pause_button.on_click(lambda _: self.pause())
+        self.stop_button.on_click(lambda _: self.stop())
+        self.show_trail.on_update(lambda _: self.trail.set_visible(self.show_trail.value))
+        self.clear_trail_button.on_click(lambda _: self.trail.clear())
+        self.camera_view.on_click(lambda event: self._camera_side_view(event.client))
+        self.export_png.on_click(lambda event: self._download_png(event.client))
+        self.export_csv.on_click(lambda event: self._download_plan(event.client, "csv"))
+        self.export_json.on_click(lambda event: self._download_plan(event.client, "json"))
+        self.export_viser.on_click(lambda event: self._download_recording(event.client))
+
+    def _notify(
+        self, client: viser.ClientHandle | None, title: str, body: str, *, error: bool = False
+    ) -> None:
+        clients = [client] if client is not None else list(self.server.get_clients().values())
+        for c in clients:
+            c.add_notification(title, body, color="red" if error else None, auto_close_seconds=8.0)
+
+    # Strokes.
+    @property
+    def strokes(self) -> tuple[NDArray[np.float64], ...]:
+        """The current strokes (K_i, 3) (base frame, m)."""
+        return self._strokes
+
+    def region(self) -> ReachableRegion:
+        """The drawing plane's reachable region (computed once, about a second)."""
+        with self._region_lock:
+            region = reachable_region(self.robot, self.plane)
+        self._draw_region(region)
+        return region
+
+    def set_strokes(self, strokes: Sequence[ArrayLike], *, source: str) -> None:
+        """Show ``strokes`` (K_i, 3) (base frame, m) as the drawing to plan; drops any plan."""
+        checked = tuple(np.asarray(s, dtype=float).reshape(-1, 3) for s in strokes)
+        with self._lock:
+            self._strokes, self._source = checked, source
+            if source != "clicks":
+                self._waypoints = []
+            self._plan = None
+            self.play_button.disabled = True
+            self._draw_strokes()
+            self._draw_out_of_reach(np.zeros((0, 3)))
+            points = sum(len(s) for s in checked)
+            self.plan_readout.content = (
+                f"**{len(checked)} strokes** ({points} points) from {source} — press **Plan**."
+                if checked
+                else "No strokes yet."
+            )
+
+    def show_drawing(self, strokes: Sequence[ArrayLike]) -> None:
+        """Show strokes from the /draw page at once (hook for ``app.state.on_drawing``)."""
+        self.set_strokes(strokes, source="the drawing page")
+        self._notify(None, "New drawing", f"{len(strokes)} strokes from the drawing page.")
+
+    def set_text(self, text: str, *, client: viser.ClientHandle | None = None) -> bool:
+        """Strokes of ``text`` in the chosen font and height; False (and a notice) if bad."""
+        with self._lock:
+            self._text_revision += 1
+            revision = self._text_revision
+        if not text.strip():
+            return False
+        height = float(self.height.value) * 1e-3 or None
+        try:
+            strokes = text_strokes(text, self.region(), height=height, font=self.font.value)
+        except ValueError as exc:
+            self._notify(client, "Cannot draw this text", str(exc), error=True)
+            return False
+        with self._lock:
+            if revision != self._text_revision:  # a newer edit won
+                return False
+            self.set_strokes(strokes, source=f'text "{text}"')
+        return True
+
+    def _on_text_changed(self, client: viser.ClientHandle | None) -> None:
+        self.set_text(self.text.value, client=client)
+
+    def _on_text_option_changed(self, client: viser.ClientHandle | None) -> None:
+        if self._source.startswith("text") or not self._strokes:  # keep SVG or clicked strokes
+            self.set_text(self.text.value, client=client)
+
+    def _on_preset(self, client: viser.ClientHandle | None) -> None:
+        text = TEXT_PRESETS["WPI"]
+        if self.text.value != text:
+            self.text.value = text  # fires the text update
+        else:
+            self.set_text(text, client=client)
+
+    def load_svg(self, data: bytes, *, client: viser.ClientHandle | None = None) -> bool:
+        """Strokes of an SVG document fitted into the reachable region; False if malformed."""
+        try:
+            strokes = svg_strokes(data, self.region())
+        except ValueError as exc:
+            self._notify(client, "Cannot use this SVG", str(exc), error=True)
+            return False
+        self.set_strokes(strokes, source="SVG")
+        return True
+
+    def _on_svg(self, client: viser.ClientHandle | None) -> None:
+        self.load_svg(self.svg.value.content, client=client)
+
+    # Draw mode.
+    def set_draw_mode(self, on: bool) -> None:
+        """Clicks on the plane add waypoints while on (orbiting is off meanwhile)."""
+        with self._lock:
+            if on == self._draw_mode_on:
+                return
+            self._draw_mode_on = on
+            scene = self.server.scene
+            if on:
+                scene.on_click()(self._on_scene_click)
+            else:
+                scene.remove_click_callback(self._on_scene_click)
+        if self.draw_mode.value != on:
+            self.draw_mode.value = on  # echoes into this method, which returns at once
+
+    def _on_scene_click(self, event: viser.SceneClickEvent) -> None:
+        T = self.studio.T_world_base
+        R, t = T[:3, :3], T[:3, 3]
+        origin = R.T @ (np.asarray(event.ray_origin) - t)
+        direction = R.T @ np.asarray(event.ray_direction)
+        point = ray_plane_point(self.plane, origin, direction)
+        h = PLANE_HALF_SIZE * self.robot.max_reach
+        if point is None or np.abs(self.plane.to_plane(point[None])).max() > h:
+            self._notify(event.client, "Missed the plane", "Click on the blue drawing plane.")
+            return
+        self.add_waypoint(point)
+
+    def add_waypoint(self, point: ArrayLike) -> None:
+        """Append a waypoint (3,) (base frame, m; projected onto the plane) to the last stroke."""
+        p = np.asarray(point, dtype=float).reshape(3)
+        p = p - float(self.plane.distance(p)[0]) * self.plane.normal
+        with self._lock:
+            if self._source != "clicks" or not self._waypoints:
+                self._waypoints = [[]]
+            self._waypoints[-1].append(p)
+            strokes = [np.array(s) for s in self._waypoints if s]
+            waypoints = self._waypoints
+            self.set_strokes(strokes, source="clicks")
+            self._waypoints = waypoints
+
+    def start_new_stroke(self) -> None:
+        """The next waypoint starts a new stroke."""
+        with self._lock:
+            if self._source == "clicks" and self._waypoints and self._waypoints[-1]:
+                self._waypoints.append([])
+
+    # Plan and play.
+    @property
+    def plan_result(self) -> LedPathPlan | None:
+        """The latest plan, if any."""
+        return self._plan
+
+    def plan(self, *, client: viser.ClientHandle | None = None) -> LedPathPlan | None:
+        """Plan the current strokes from the measured arm; None (and a notice) on bad input."""
+        strokes = self._strokes
+        if not strokes:
+            self._notify(client, "Nothing to plan", "Add strokes first.", error=True)
+            return None
+        self.plan_button.disabled = True
+        self.plan_readout.content = "Planning (whole-trajectory smooth IK) …"
+        measured = self.controller.state()["measured_tendons"]
+        initial = np.clip(measured, self.robot.tendon_lower, self.robot.tendon_upper)
+        try:
+            plan = plan_led_path(
+                self.robot,
+                strokes,
+                tip_speed=float(self.tip_speed.value) * 1e-3,
+                plane=self.plane,
+                initial=initial,
+            )
+        except ValueError as exc:
+            self.plan_readout.content = f"⛔ Cannot plan: {exc}"
+            self._notify(client, "Cannot plan", str(exc), error=True)
+            return None
+        finally:
+            self.plan_button.disabled = False
+        with self._lock:
+            if strokes is not self._strokes:  # the strokes changed meanwhile
+                return None
+            self._plan, self._plan_strokes = plan, strokes
+            self.play_button.disabled = not plan.reachable
+            self._draw_out_of_reach(plan.out_of_reach_positions)
+            self.plan_readout.content = self._plan_summary(plan)
+        if not plan.reachable:
+            self._notify(
+                client,
+                "Out of reach",
+                f"{len(plan.out_of_reach)} samples of the path are out of reach (red); "
+                "playing is refused. Make the drawing smaller or move it.",
+                error=True,
+            )
+        return plan
+
+    @staticmethod
+    def _plan_summary(plan: LedPathPlan) -> str:
+        ratio = (
+            f" ({plan.smoothness_ratio:.2f}× stepwise Cost 3)"
+            if plan.smoothness_ratio is not None
+            else ""
+        )
+        reach = (
+            "✓ all within reach"
+            if plan.reachable
+            else f"⛔ **{len(plan.out_of_reach)} samples out of reach** (red) — playing refused"
+        )
+        return (
+            f"**Duration** {plan.duration:.1f} s · **path** {plan.path_length * 1e3:.0f} mm "
+            f"(+{plan.travel_length * 1e3:.0f} mm travel) · {len(plan.times)} samples\n\n"
+            f"**Smoothness** {plan.smoothness * 1e3:.1f} mm{ratio} · "
+            f"**max deviation** {plan.max_deviation * 1e3:.3f} mm "
+            f"(RMS {plan.rms_deviation * 1e3:.3f}) · IK {plan.ik_mode}, "
+            f"{plan.solve_time:.2f} s\n\n{reach}"
+        )
+
+    def play(self, *, client: viser.ClientHandle | None = None) -> bool:
+        """Play (or resume) the plan on the device; refused (False) if out of reach."""
+        with self._lock:
+            plan, playback = self._plan, self._playback
+            if plan is None:
+                self._notify(client, "Nothing to play", "Plan a path first.", error=True)
+                return False
+            if not plan.reachable:
+                self._notify(
+                    client,
+                    "Refused: out of reach",
+                    f"{len(plan.out_of_reach)} samples are out of reach; nothing was sent.",
+                    error=True,
+                )
+                return False
+            if self.controller.state()["device"]["estopped"]:
+                self._notify(client, "E-stop active", "Reset the e-stop first.", error=True)
+                return False
+            if playback is not None and playback is self.controller.loop.playback:
+                status = playback.status()
+                if not status.playing and not status.finished:
+                    self.trail.break_line()
+                    playback.play()
+                    return True
+            measured = np.asarray(self.controller.state()["measured_tendons"])
+            playback = LedPlayback.from_plan(
+                plan,
+                max_tendon_speed=self.controller.safety.max_speed,
+                speed=float(self.speed.value),
+                start=np.clip(measured, self.robot.tendon_lower, self.robot.tendon_upper),
+                name="LED drawing",
+            )
+            self._playback = playback
+            self._start_recording()
+            self.controller.loop.set_playback(playback)
+        return True
+
+    def pause(self) -> None:
+        """Hold the drawing where it is (the LED goes off)."""
+        playback = self._playback
+        if playback is not None:
+            playback.pause()
+            self.trail.break_line()
+
+    def stop(self) -> None:
+        """End the drawing: the arm holds where it is, the LED goes off."""
+        if self._playback is not None and self._playback is self.controller.loop.playback:
+            self.controller.snap_target_to_tip()
+        self._finish_run()
+
+    # Per frame (control loop thread).
+    def _on_frame(self, frame: ControlFrame) -> None:
+        if frame.device.led:
+            self.trail.add(forward_kinematics(self.robot, frame.measured)[:3, 3], led=True)
+        else:
+            self.trail.add(np.zeros(3), led=False)
+        with self._lock:
+            recorder, playback = self._recorder, self._playback
+            if recorder is not None and self._record_time is not None:
+                recorder.insert_sleep(max(frame.time - self._record_time, 0.0))
+            self._record_time = frame.time
+        if playback is None or recorder is None:  # no run in progress
+            return
+        active = playback is self.controller.loop.playback
+        status = playback.status()
+        if not active or status.finished:
+            self._finish_run()
+            return
+        now = time.monotonic()
+        if active and now - self._last_readout > 0.25:
+            self._last_readout = now
+            state = "playing" if status.playing else "paused"
+            self.run_readout.content = (
+                f"{state}: {status.step * playback.dt:.1f} / {playback.duration:.1f} s · "
+                f"LED {'on' if frame.device.led else 'off'}"
+            )
+
+    def _start_recording(self) -> None:
+        if self._recorder is not None:
+            self._recorder.serialize()  # drop an unfinished one
+        self._recorder = self.server.get_scene_serializer()
+        self._record_time = None
+
+    def _finish_run(self) -> None:
+        with self._lock:
+            recorder, self._recorder = self._recorder, None
+            if recorder is not None:
+                self._recording = recorder.serialize()
+            strokes = self._plan_strokes
+        self.trail.push(force=True)
+        points = self.trail.points
+        if len(points) and strokes:
+            d = distances_to_strokes(points, strokes)
+            self.run_readout.content = (
+                f"Done. **Trail** {len(points)} points · deviation from the strokes "
+                f"RMS {np.sqrt(np.mean(d**2)) * 1e3:.2f} mm, max {d.max() * 1e3:.2f} mm"
+            )
+        else:
+            self.run_readout.content = "Stopped."
+
+    def trail_deviation(self) -> NDArray[np.float64]:
+        """Distance (M,) (m) of every trail point from the planned strokes."""
+        return distances_to_strokes(self.trail.points, self._plan_strokes)
+
+    # Views and exports.
+    def camera_side_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray]:
+        """(position, look_at, up) (world, m) of a camera facing the drawing from the LED side."""
+        pts = np.concatenate(self._strokes) if self._strokes else self.plane.origin[None]
+        uv = self.plane.to_plane(pts)
+        lo, hi = uv.min(axis=0), uv.max(axis=0)
+        centre = self.plane.from_plane(((lo + hi) / 2)[None])[0]
+        half = max(0.5 * float(np.max(hi - lo)), 0.02) * 1.25
+        distance = half / np.tan(0.5 * CAMERA_FOV)
+        T = self.studio.T_world_base
+        position = (T @ np.append(centre + distance * self.plane.normal, 1.0))[:3]
+        look_at = (T @ np.append(centre, 1.0))[:3]
+        return position, look_at, T[:3, :3] @ self.plane.up
+
+    def _camera_side_view(self, client: viser.ClientHandle | None) -> None:
+        if client is None:
+            return
+        position, look_at, up = self.camera_side_pose()
+        with client.atomic():
+            client.camera.up_direction = up
+            client.camera.position = position
+            client.camera.look_at = look_at
+
+    def render_png(
+        self,
+        client: viser.ClientHandle,
+        *,
+        size: tuple[int, int] = RENDER_SIZE,
+        timeout: float = 60.0,
+    ) -> bytes:
+        """A PNG (bytes) of the scene seen from the camera side, rendered by ``client``.
+
+        Args:
+            client: The browser that renders.
+            size: Largest (height, width) (px); at most the browser's view is used.
+            timeout: Longest wait for the browser (s); then TimeoutError.
+        """
+        import matplotlib.image
+
+        position, look_at, up = self.camera_side_pose()
+        camera = client.camera
+        height = min(size[0], int(camera.image_height) or size[0])
+        width = min(size[1], int(camera.image_width) or size[1])
+        image = client.get_render(
+            height,
+            width,
+            wxyz=look_at_wxyz(position, look_at, up),
+            position=position,
+            fov=float(CAMERA_FOV),
+            transport_format="png",
+            timeout=timeout,
+        )
+        buffer = io.BytesIO()
+        matplotlib.image.imsave(buffer, image, format="png")
+        return buffer.getvalue()
+
+    def _download_png(self, client: viser.ClientHandle | None) -> None:
+        if client is None:
+            return
+        try:
+            data = self.render_png(client)
+        except (TimeoutError, RuntimeError) as exc:
+            self._notify(client, "Render failed", str(exc), error=True)
+            return
+        client.send_file_download("led_trail.png", data)
+
+    def export_commands(self, kind: str) -> str | None:
+        """The plan's timed tendon + LED commands as "csv" or "json" text (None: no plan)."""
+        plan = self._plan
+        if plan is None:
+            return None
+        return plan_to_csv(plan) if kind == "csv" else plan_to_json(plan)
+
+    def _download_plan(self, client: viser.ClientHandle | None, kind: str) -> None:
+        text = self.export_commands(kind)
+        if client is None:
+            return
+        if text is None:
+            self._notify(client, "Nothing to export", "Plan a path first.", error=True)
+            return
+        client.send_file_download(f"led_commands.{kind}", text.encode())
+
+    @property
+    def recording(self) -> bytes | None:
+        """The ``.viser`` recording of the last finished run."""
+        return self._recording
+
+    def _download_recording(self, client: viser.ClientHandle | None) -> None:
+        if client is None:
+            return
+        if self._recorder is not None:
+            self._notify(client, "Still recording", "Wait for the run to end (or stop it).")
+            return
+        if self._recording is None:
+            self._notify(client, "No recording", "Play a drawing first.", error=True)
+            return
+        client.send_file_download("led_run.viser", self._recording)
+
+
+def add_paths_panel(studio: Studio) -> PathsPanel:
+    """Add the "LED paths" folder and its scene nodes to ``studio``."""
+    return PathsPanel(studio)

@@ -1,0 +1,130 @@
+"""Fast numeric evaluation of casadi functions: JIT-compiled C behind zero-copy buffers.
+
+Calling a casadi Function from Python with numpy arrays costs ~50 µs of conversions; through
+``Function.buffer()`` on a JIT-compiled function a call costs a few µs. A batched variant maps
+the function over ``chunk`` columns so one call evaluates many problems. Compilation uses the
+system C compiler once per function and process, in a private temporary directory (the one
+place where core touches the file system); without a compiler we fall back to casadi's
+virtual machine (same results, slower).
+"""
+
+from __future__ import annotations
+
+import functools
+import shutil
+import tempfile
+import threading
+
+import casadi as ca
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from core.errors import InvalidInput
+
+
+@functools.cache
+def _build_directory() -> str:
+    """A private temporary directory for this process's generated C and shared objects."""
+    return tempfile.mkdtemp(prefix="origami-jit-")
+
+
+def _jit(function: ca.Function) -> ca.Function:
+    if shutil.which("gcc") is None:
+        return function
+    inputs = function.mx_in()
+    return ca.Function(
+        function.name() + "_jit",
+        inputs,
+        function.call(inputs),
+        {
+            "jit": True,
+            "compiler": "shell",
+            "jit_name": function.name(),
+            "jit_temp_suffix": True,
+            "jit_options": {
+                "flags": ["-O2"],
+                "verbose": False,
+                "compiler": "gcc",
+                "directory": _build_directory(),
+            },
+        },
+    )
+
+
+class CompiledFunction:
+    """A casadi Function with one dense vector output, callable with numpy arrays.
+
+    Calls are serialized by a lock because the input/output buffers are shared.
+    """
+
+    def __init__(self, function: ca.Function, *, jit: bool = True) -> None:
+        if function.n_out() != 1:
+            raise InvalidInput("CompiledFunction", "expected exactly one output")
+        self.function = _jit(function) if jit else function
+        f = self.function
+        self._inputs = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+        self._output = np.zeros(f.nnz_out(0))
+        self._buffer, self._evaluate = f.buffer()
+        for i, arr in enumerate(self._inputs):
+            self._buffer.set_arg(i, memoryview(arr))  # pyright: ignore[reportCallIssue, reportArgumentType]
+        self._buffer.set_res(0, memoryview(self._output))  # pyright: ignore[reportCallIssue, reportArgumentType]
+        self._lock = threading.Lock()
+
+    def __call__(self, *args: ArrayLike) -> NDArray[np.float64]:
+        """Evaluate; matrices are passed in column-major (casadi) order. Returns a copy."""
+        with self._lock:
+            for buf, arg in zip(self._inputs, args, strict=True):
+                if isinstance(arg, np.ndarray) and arg.ndim > 1:
+                    buf[:] = arg.ravel(order="F")
+                else:
+                    buf[:] = arg
+            self._evaluate()
+            return self._output.copy()
+
+
+class CompiledBatchFunction:
+    """A casadi Function mapped over ``chunk`` problems per call.
+
+    Each input is given as a (B, d) array of B problems (or a (d,) array shared by all);
+    the output is (B, out_dim). Any B works: problems are processed ``chunk`` at a time.
+    """
+
+    def __init__(self, function: ca.Function, *, chunk: int = 64, jit: bool = True) -> None:
+        if function.n_out() != 1:
+            raise InvalidInput("CompiledBatchFunction", "expected exactly one output")
+        self.chunk = chunk
+        self.in_dims = [function.nnz_in(i) for i in range(function.n_in())]
+        self.out_dim = function.nnz_out(0)
+        vec_in = [ca.MX.sym(f"x{i}", d) for i, d in enumerate(self.in_dims)]
+        args = [ca.reshape(x, function.size_in(i)) for i, x in enumerate(vec_in)]
+        vec_fn = ca.Function(function.name() + "_vec", vec_in, [ca.vec(function(*args))])
+        mapped = vec_fn.map(chunk, "serial")
+        self.function = _jit(mapped) if jit else mapped
+        # (chunk, d) C-ordered arrays are (d, chunk) column-major: casadi's layout.
+        self._inputs = [np.zeros((chunk, d)) for d in self.in_dims]
+        self._output = np.zeros((chunk, self.out_dim))
+        self._buffer, self._evaluate = self.function.buffer()
+        for i, arr in enumerate(self._inputs):
+            self._buffer.set_arg(i, memoryview(arr.reshape(-1)))  # pyright: ignore[reportCallIssue, reportArgumentType]
+        self._buffer.set_res(0, memoryview(self._output.reshape(-1)))  # pyright: ignore[reportCallIssue, reportArgumentType]
+        self._lock = threading.Lock()
+
+    def __call__(self, *args: ArrayLike) -> NDArray[np.float64]:
+        """Evaluate B problems; returns (B, out_dim)."""
+        arrays = [np.asarray(a, dtype=float) for a in args]
+        sizes = {a.shape[0] for a in arrays if a.ndim == 2}
+        if len(sizes) > 1:
+            raise InvalidInput("CompiledBatchFunction", f"inconsistent batch sizes {sorted(sizes)}")
+        B = sizes.pop() if sizes else 1
+        out = np.empty((B, self.out_dim))
+        with self._lock:
+            for start in range(0, B, self.chunk):
+                stop = min(start + self.chunk, B)
+                for buf, a, d in zip(self._inputs, arrays, self.in_dims, strict=True):
+                    if a.ndim == 2:
+                        buf[: stop - start] = a[start:stop].reshape(stop - start, d)
+                    else:
+                        buf[:] = a.reshape(d)
+                self._evaluate()
+                out[start:stop] = self._output[: stop - start]
+        return out

@@ -1,0 +1,64 @@
+"""Grow-to-shape: desired arc paths, follow-the-leader growth (heuristic, full and selective
+optimization), arc fitting, parameter sweeps and insertion planning through obstacles.
+"""
+
+from core.grow.arc_fit import ArcLimits, fit_arcs
+from core.grow.arc_path import ArcPath, arc_transforms, inverted_s
+from core.grow.growth import (
+    GROW_METHODS,
+    GrowMethod,
+    GrowthResult,
+    grow_to_shape,
+    hypothetical_robot,
+)
+from core.grow.heuristic import heuristic_arcs, interpolate_arcs
+from core.grow.insertion import InsertionPlan, PlannerOptions, plan_insertion
+from core.grow.optimization import (
+    BOUNDS_ALIASES,
+    GrowBounds,
+    check_bounds,
+    compiled_grow_step,
+    optimize_step,
+)
+from core.grow.schedule import desired_backbone, final_configuration, growth_schedule
+from core.grow.selective import optimized_modules, straddling_modules
+from core.grow.sweep import (
+    DEFAULT_MIN_LENGTHS,
+    DEFAULT_SEGMENT_LENGTHS,
+    GrowSweep,
+    sweep_min_module_length,
+    sweep_segment_length,
+)
+
+__all__ = [
+    "BOUNDS_ALIASES",
+    "DEFAULT_MIN_LENGTHS",
+    "DEFAULT_SEGMENT_LENGTHS",
+    "GROW_METHODS",
+    "ArcLimits",
+    "ArcPath",
+    "GrowBounds",
+    "GrowMethod",
+    "GrowSweep",
+    "GrowthResult",
+    "InsertionPlan",
+    "PlannerOptions",
+    "arc_transforms",
+    "check_bounds",
+    "compiled_grow_step",
+    "desired_backbone",
+    "final_configuration",
+    "fit_arcs",
+    "grow_to_shape",
+    "growth_schedule",
+    "heuristic_arcs",
+    "hypothetical_robot",
+    "interpolate_arcs",
+    "inverted_s",
+    "optimize_step",
+    "optimized_modules",
+    "plan_insertion",
+    "straddling_modules",
+    "sweep_min_module_length",
+    "sweep_segment_length",
+]

@@ -1,0 +1,257 @@
+"""Many independent IK problems at once: lockstep SQP iterations over a compiled batch kernel.
+
+Every problem iterates in lockstep through one mapped, JIT-compiled SQP step (a few µs per
+problem and iteration); problems that have not converged after a short lockstep phase are
+finished one by one by the full single-target solver (backtracking and restarts), so the
+batch returns exactly what :func:`core.ik.solve.solve_ik` would, only faster.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from core.errors import InvalidInput
+from core.ik._solvers import compiled_sqp_step_batch, solve_checked
+from core.ik.types import IKMethod, IKOptions, IKStatus, check_method
+from core.robot import Robot
+from core.targets import Target, TargetKind
+
+MAX_BATCH = 100_000
+_LOCKSTEP_ITERATIONS = 40
+
+
+@dataclass(frozen=True, eq=False)
+class BatchSolution:
+    """IK results for B targets.
+
+    Attributes:
+        tendons: (B, N, 3) (m). tip_transforms: (B, 4, 4) achieved T_base_tip.
+        position_errors: (B,) (m). orientation_errors: (B,) (rad).
+        statuses: (B,) "converged" | "unreachable" | "failed".
+        iterations: (B,) solver iterations.
+        solve_time: Wall time of the whole batch (s).
+        method: The IK method.
+    """
+
+    tendons: NDArray[np.float64]
+    tip_transforms: NDArray[np.float64]
+    position_errors: NDArray[np.float64]
+    orientation_errors: NDArray[np.float64]
+    statuses: tuple[IKStatus, ...]
+    iterations: NDArray[np.int64]
+    solve_time: float
+    method: IKMethod
+
+
+@dataclass(frozen=True, eq=False)
+class TargetBatch:
+    """B targets of one kind as arrays (base frame, m) — cheaper than B :class:`Target`.
+
+    Attributes:
+        positions: (B, 3). axes: (B, 3) unit tip axes or None. rotations: (B, 3, 3) or None.
+    """
+
+    positions: NDArray[np.float64]
+    axes: NDArray[np.float64] | None = None
+    rotations: NDArray[np.float64] | None = None
+
+    def __post_init__(self) -> None:
+        P = np.asarray(self.positions, dtype=float)
+        if P.ndim != 2 or P.shape[1] != 3 or P.shape[0] == 0:
+            raise InvalidInput("targets.positions", f"expected shape (B, 3), got {P.shape}")
+        if P.shape[0] > MAX_BATCH:
+            raise InvalidInput("targets", f"at most {MAX_BATCH} per batch, got {P.shape[0]}")
+        if not np.all(np.isfinite(P)):
+            raise InvalidInput("targets.positions", "values must be finite (got NaN or inf)")
+        object.__setattr__(self, "positions", P)
+        if self.rotations is not None:
+            R = np.asarray(self.rotations, dtype=float)
+            if R.shape != (P.shape[0], 3, 3) or not np.all(np.isfinite(R)):
+                raise InvalidInput(
+                    "targets.rotations",
+                    f"expected finite shape ({P.shape[0]}, 3, 3), got {R.shape}",
+                )
+            err = np.abs(R.transpose(0, 2, 1) @ R - np.eye(3)).max(axis=(1, 2))
+            if np.any(err > 1e-6) or np.any(np.linalg.det(R) < 0):
+                i = int(np.argmax((err > 1e-6) | (np.linalg.det(R) < 0)))
+                raise InvalidInput(f"targets.rotations[{i}]", "must be a proper rotation matrix")
+            object.__setattr__(self, "rotations", R)
+            object.__setattr__(self, "axes", R[:, :, 2].copy())
+        elif self.axes is not None:
+            A = np.asarray(self.axes, dtype=float)
+            if A.shape != P.shape or not np.all(np.isfinite(A)):
+                raise InvalidInput(
+                    "targets.axes", f"expected finite shape {P.shape}, got {A.shape}"
+                )
+            norms = np.linalg.norm(A, axis=1)
+            if np.any(norms < 1e-9):
+                raise InvalidInput(f"targets.axes[{int(np.argmin(norms))}]", "must be non-zero")
+            object.__setattr__(self, "axes", A / norms[:, None])
+
+    @property
+    def kind(self) -> TargetKind:
+        """Which task components these targets constrain."""
+        if self.rotations is not None:
+            return "pose"
+        return "position_axis" if self.axes is not None else "position"
+
+    def __len__(self) -> int:
+        return int(self.positions.shape[0])
+
+    def target(self, i: int) -> Target:
+        """The i-th target as a :class:`Target`."""
+        return Target(
+            position=self.positions[i],
+            axis=None if self.axes is None else self.axes[i],
+            rotation=None if self.rotations is None else self.rotations[i],
+        )
+
+    def rotations_colmajor(self) -> NDArray[np.float64]:
+        """(B, 9) column-major rotations whose z column is the target axis (identity if none)."""
+        B = len(self)
+        if self.rotations is not None:
+            return self.rotations.transpose(0, 2, 1).reshape(B, 9)
+        R: NDArray[np.float64] = np.tile(np.eye(3), (B, 1, 1))
+        if self.axes is not None:
+            z = self.axes
+            helper = np.where(np.abs(z[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+            x = np.cross(helper, z)
+            x /= np.linalg.norm(x, axis=1, keepdims=True)
+            R = np.stack([x, np.cross(z, x), z], axis=2).astype(float)
+        return R.transpose(0, 2, 1).reshape(B, 9)
+
+    @classmethod
+    def from_targets(cls, targets: Sequence[Target]) -> TargetBatch:
+        """Pack :class:`Target` objects (all of one kind)."""
+        targets = list(targets)
+        if not targets:
+            raise InvalidInput("targets", "at least one target is required")
+        kinds = {t.kind for t in targets}
+        if len(kinds) != 1:
+            raise InvalidInput("targets", f"all targets must be of one kind, got {sorted(kinds)}")
+        kind = kinds.pop()
+        return cls(
+            positions=np.stack([t.position for t in targets]),
+            axes=np.stack([t.axis for t in targets]) if kind == "position_axis" else None,  # type: ignore[misc]
+            rotations=np.stack([t.rotation for t in targets]) if kind == "pose" else None,  # type: ignore[misc]
+        )
+
+
+def _initial_rows(robot: Robot, initial: ArrayLike | None, count: int) -> NDArray[np.float64]:
+    n = robot.n_tendons
+    if initial is None:
+        return np.zeros((count, n))
+    arr = np.asarray(initial, dtype=float)
+    if arr.shape in ((robot.n_modules, 3), (n,)):
+        return np.tile(robot.check_tendons(arr, name="initial").reshape(-1), (count, 1))
+    if arr.shape in ((count, robot.n_modules, 3), (count, n)):
+        rows = arr.reshape(count, n)
+        upper = robot.tendon_upper.reshape(-1)
+        bad = ~np.isfinite(rows) | (rows < -1e-9) | (rows > upper + 1e-9)
+        if bad.any():
+            i, j = np.argwhere(bad)[0]
+            raise InvalidInput(
+                f"initial[{i}]",
+                f"tendon {j} = {rows[i, j]!r} m is not finite or outside [0, {upper[j]:.6g}] m",
+            )
+        return np.clip(rows, 0.0, upper)
+    raise InvalidInput(
+        "initial",
+        f"expected shape ({robot.n_modules}, 3) or ({count}, {robot.n_modules}, 3), "
+        f"got {arr.shape}",
+    )
+
+
+def solve_ik_batch(
+    robot: Robot,
+    targets: Sequence[Target] | TargetBatch,
+    *,
+    method: IKMethod = "cost3",
+    initial: ArrayLike | None = None,
+    options: IKOptions | None = None,
+) -> BatchSolution:
+    """Solve B independent targets (all of one kind).
+
+    Args:
+        robot: The robot.
+        targets: The targets (at most 100,000), as :class:`Target` objects or a
+            :class:`TargetBatch`.
+        method: IK method; "dls"/"dls_fixed" run target by target.
+        initial: Start (and Cost 3 "previous") tendons: one (N, 3) for all, or (B, N, 3).
+            Default a straight arm.
+        options: Solver settings.
+
+    Raises:
+        ValueError: bad targets, method or initial tendons.
+    """
+    check_method(method)
+    if not isinstance(targets, TargetBatch):
+        targets = list(targets)
+        if len(targets) > MAX_BATCH:
+            raise InvalidInput("targets", f"at most {MAX_BATCH} per batch, got {len(targets)}")
+        targets = TargetBatch.from_targets(targets)
+    options = options or IKOptions()
+    t0 = time.perf_counter()
+    B, n = len(targets), robot.n_tendons
+    Q0 = _initial_rows(robot, initial, B)
+    Q = Q0.copy()
+    poses = np.zeros((B, 12))
+    pos_err = np.full(B, np.inf)
+    ori_err = np.full(B, np.inf)
+    iterations = np.zeros(B, dtype=np.int64)
+    done = np.zeros(B, dtype=bool)
+    if method in ("cost1", "cost2", "cost3"):
+        step = compiled_sqp_step_batch(robot, targets.kind, method)  # type: ignore[arg-type]
+        P = targets.positions
+        R = targets.rotations_colmajor()
+        params = np.array(
+            [options.trust_radius, options.position_weight, options.orientation_weight]
+        )
+        active = np.arange(B)
+        for _ in range(min(_LOCKSTEP_ITERATIONS, options.max_iterations)):
+            if active.size == 0:
+                break
+            out = step(Q[active], Q0[active], P[active], R[active], params)
+            pe, oe = out[:, n], out[:, n + 1]
+            iterations[active] += 1
+            conv = np.hypot(pe * 1e3, np.degrees(oe)) < options.tolerance
+            hit = active[conv]
+            done[hit] = True
+            pos_err[hit], ori_err[hit] = pe[conv], oe[conv]
+            poses[hit] = out[conv, n + 2 : n + 14]
+            Q[active[~conv]] = out[~conv, :n]
+            active = active[~conv]
+    statuses: list[IKStatus] = ["converged"] * B
+    for i in np.flatnonzero(~done):
+        sol = solve_checked(
+            robot,
+            targets.target(int(i)),
+            method=method,
+            initial=Q0[i],
+            previous=Q0[i],
+            options=options,
+        )
+        Q[i] = sol.tendons.reshape(-1)
+        pos_err[i], ori_err[i] = sol.position_error, sol.orientation_error
+        poses[i, :3] = sol.T_base_tip[:3, 3]
+        poses[i, 3:] = sol.T_base_tip[:3, :3].T.reshape(9)
+        iterations[i] += sol.iterations
+        statuses[i] = sol.status
+    T = np.tile(np.eye(4), (B, 1, 1))
+    T[:, :3, 3] = poses[:, :3]
+    T[:, :3, :3] = poses[:, 3:].reshape(B, 3, 3).transpose(0, 2, 1)
+    return BatchSolution(
+        tendons=Q.reshape(B, robot.n_modules, 3),
+        tip_transforms=T,
+        position_errors=pos_err,
+        orientation_errors=ori_err,
+        statuses=tuple(statuses),
+        iterations=iterations,
+        solve_time=time.perf_counter() - t0,
+        method=method,
+    )

@@ -1,0 +1,250 @@
+"""/api/v1/jobs over HTTP: lifecycle, progress, results as JSON/CSV/PNG, cancel, bad input,
+concurrent submissions, and a restart in the middle of running jobs."""
+
+from __future__ import annotations
+
+import csv
+import io
+import sqlite3
+import time
+from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import httpx
+import numpy as np
+import pytest
+
+from app.http import create_api
+from app.http.local_server import serve_in_thread
+from app.schemas.ik_results import target_from_dict
+from core import Robot, pick_and_place_targets, solve_ik
+
+Wait = Callable[..., dict[str, Any]]
+
+
+def _targets(steps: int) -> list[dict[str, Any]]:
+    return [
+        {"position": t.position.tolist(), "axis": t.axis.tolist()}  # type: ignore[union-attr]
+        for t in pick_and_place_targets(Robot(), steps=steps)
+    ]
+
+
+INITIAL = solve_ik(Robot(), target_from_dict(_targets(6)[0])).tendons.tolist()
+
+
+@pytest.fixture(scope="module")
+def client(tmp_path_factory: pytest.TempPathFactory) -> Iterator[httpx.Client]:
+    db = tmp_path_factory.mktemp("jobs") / "studio.db"
+    app = create_api(robot=Robot(), db_path=db, max_workers=1)
+    with serve_in_thread(app) as url, httpx.Client(base_url=url, timeout=120) as c:
+        yield c
+
+
+def _submit(client: httpx.Client, kind: str, params: dict[str, Any]) -> str:
+    response = client.post("/api/v1/jobs", json={"kind": kind, "params": params})
+    assert response.status_code == 202, response.text
+    assert response.json()["status"] == "queued"
+    return response.json()["id"]
+
+
+def test_ik_batch_lifecycle_results_equal_ik(client: httpx.Client, wait_for_job: Wait) -> None:
+    targets = _targets(1500)  # two chunks
+    job_id = _submit(client, "ik_batch", {"targets": targets, "initial_tendons": INITIAL})
+    seen = []
+    while (info := client.get(f"/api/v1/jobs/{job_id}").json())["status"] not in ("done",):
+        assert info["status"] in ("queued", "running"), info
+        seen.append(info["progress"])
+        time.sleep(0.02)
+    assert seen == sorted(seen) and all(0 <= p < 1 for p in seen)
+    assert info["progress"] == 1.0 and info["chunks_total"] == 2
+    assert info["finished_at"] >= info["started_at"] >= info["created_at"]
+    assert info["elapsed"] > 0 and info["error"] is None
+
+    results = client.get(f"/api/v1/jobs/{job_id}/result").json()["results"]
+    assert len(results) == 1500
+    assert {r["status"] for r in results} == {"converged"}
+    for i in (0, 333, 1499):
+        single = client.post(
+            "/api/v1/ik", json={"target": targets[i], "initial_tendons": INITIAL}
+        ).json()
+        assert np.allclose(results[i]["tendons"], single["tendons"], atol=1e-12)
+        assert results[i]["iterations"] == single["iterations"]
+        assert set(results[i]) == set(single)
+
+    table = list(
+        csv.reader(io.StringIO(client.get(f"/api/v1/jobs/{job_id}/result?format=csv").text))
+    )
+    assert table[0][:3] == ["index", "status", "position_error"] and len(table) == 1501
+    assert float(table[1 + 333][-1]) == pytest.approx(results[333]["tendons"][2][2])
+    png = client.get(f"/api/v1/jobs/{job_id}/result", params={"format": "png"})
+    assert png.status_code == 422 and "no png" in png.json()["message"]
+
+
+def test_trajectory_job_equals_the_endpoint_across_chunks(
+    client: httpx.Client, wait_for_job: Wait
+) -> None:
+    targets = _targets(1100)  # two chunks, the second warm-started from the first
+    job_id = _submit(client, "ik_trajectory", {"targets": targets})
+    direct = client.post("/api/v1/ik/trajectory", json={"targets": targets}).json()
+    assert wait_for_job(client, job_id)["status"] == "done"
+    result = client.get(f"/api/v1/jobs/{job_id}/result").json()
+    assert np.allclose(result["tendons"], direct["tendons"], atol=1e-12)
+    assert result["smoothness"] == pytest.approx(direct["smoothness"])
+    assert result["statuses"] == direct["statuses"]
+    rows = client.get(f"/api/v1/jobs/{job_id}/result?format=csv").text.strip().split("\n")
+    assert len(rows) == 1101
+
+
+def test_sweep_gives_points_csv_and_a_png(client: httpx.Client, wait_for_job: Wait) -> None:
+    params = {
+        "preset_steps": 12,
+        "methods": ["dls", "cost3"],
+        "grid": {"trust_radius": [0.01, 0.02]},
+    }
+    job_id = _submit(client, "sweep", params)
+    info = wait_for_job(client, job_id)
+    assert info["status"] == "done", info
+    result = client.get(f"/api/v1/jobs/{job_id}/result").json()
+    assert [(p["method"], p["options"]["trust_radius"]) for p in result["points"]] == [
+        ("dls", 0.01),
+        ("dls", 0.02),
+        ("cost3", 0.01),
+        ("cost3", 0.02),
+    ]
+    assert all(p["converged_fraction"] == 1.0 for p in result["points"])
+    assert result["n_targets"] == 12
+    png = client.get(f"/api/v1/jobs/{job_id}/result?format=png")
+    assert png.headers["content-type"] == "image/png" and png.content[:8] == b"\x89PNG\r\n\x1a\n"
+    table = list(
+        csv.DictReader(io.StringIO(client.get(f"/api/v1/jobs/{job_id}/result?format=csv").text))
+    )
+    assert [r["method"] for r in table] == ["dls", "dls", "cost3", "cost3"]
+
+
+def test_cancel_a_running_job(client: httpx.Client, wait_for_job: Wait) -> None:
+    # 'previous' chains the targets one by one: slow enough to cancel in the middle.
+    job_id = _submit(client, "ik_batch", {"targets": _targets(10_000), "warm_start": "previous"})
+    while client.get(f"/api/v1/jobs/{job_id}").json()["status"] == "queued":
+        time.sleep(0.02)
+    cancelled = client.delete(f"/api/v1/jobs/{job_id}")
+    assert cancelled.status_code == 200 and cancelled.json()["status"] == "cancelled"
+    assert client.get(f"/api/v1/jobs/{job_id}/result").status_code == 409
+    assert client.delete(f"/api/v1/jobs/{job_id}").status_code == 409
+    time.sleep(0.5)
+    info = client.get(f"/api/v1/jobs/{job_id}").json()
+    assert info["status"] == "cancelled" and info["progress"] < 1
+    # the runner moved on: a new job still completes
+    quick = _submit(client, "ik_batch", {"targets": _targets(6), "initial_tendons": INITIAL})
+    assert wait_for_job(client, quick)["status"] == "done"
+
+
+def test_list_filters_and_unknown_ids(client: httpx.Client, wait_for_job: Wait) -> None:
+    job_id = _submit(client, "ik_batch", {"targets": _targets(6), "initial_tendons": INITIAL})
+    wait_for_job(client, job_id)
+    done = client.get("/api/v1/jobs", params={"status": "done"}).json()["jobs"]
+    assert job_id in [j["id"] for j in done] and {j["status"] for j in done} == {"done"}
+    both = client.get("/api/v1/jobs", params=[("status", "done"), ("status", "cancelled")])
+    assert {j["status"] for j in both.json()["jobs"]} <= {"done", "cancelled"}
+    assert client.get("/api/v1/jobs", params={"status": "sleeping"}).status_code == 422
+    assert client.get("/api/v1/jobs", params={"kind": "sweep"}).status_code == 200
+    assert client.get("/api/v1/jobs/nope").status_code == 404
+    assert client.get("/api/v1/jobs/nope/result").status_code == 404
+    assert client.delete("/api/v1/jobs/nope").status_code == 404
+
+
+@pytest.mark.parametrize(
+    ("job", "words"),
+    [
+        ({"kind": "teleport", "params": {}}, ["kind"]),
+        ({"kind": "ik_batch", "params": {"targets": []}}, ["params.targets", "at least 1"]),
+        (
+            {"kind": "ik_batch", "params": {"targets": [{"position": [0, 0, 0.3]}] * 10_001}},
+            ["params.targets", "10000"],
+        ),
+        (
+            {
+                "kind": "ik_batch",
+                "params": {
+                    "targets": [{"position": [0, 0, 0.3]}],
+                    "initial_tendons": [[1, 0, 0]] * 3,
+                },
+            },
+            ["params.initial_tendons", "bounds"],
+        ),
+        (
+            {"kind": "sweep", "params": {"grid": {"trust_radius": [-1.0]}}},
+            ["trust_radius"],
+        ),
+        (
+            {"kind": "sweep", "params": {"methods": ["dls"] * 6}},
+            ["params.methods", "at most 5"],
+        ),
+        ({"kind": "ik_batch"}, ["params", "Field required"]),
+    ],
+)
+def test_bad_jobs_are_rejected(client: httpx.Client, job: Any, words: list[str]) -> None:
+    response = client.post("/api/v1/jobs", json=job)
+    assert response.status_code == 422, response.text
+    for word in words:
+        assert word in response.json()["message"]
+
+
+def test_concurrent_submissions_are_all_kept(client: httpx.Client, wait_for_job: Wait) -> None:
+    params = {"targets": _targets(6), "initial_tendons": INITIAL}
+
+    def submit(_: int) -> str:
+        with httpx.Client(base_url=str(client.base_url), timeout=60) as own:
+            return _submit(own, "ik_batch", params)
+
+    with ThreadPoolExecutor(max_workers=8) as pool:
+        ids = list(pool.map(submit, range(32)))
+    assert len(set(ids)) == 32
+    listed = {j["id"] for j in client.get("/api/v1/jobs", params={"limit": 1000}).json()["jobs"]}
+    assert set(ids) <= listed
+    assert {wait_for_job(client, i)["status"] for i in ids} == {"done"}
+
+
+def _expected_chained(targets: list[dict[str, Any]], chunk: int) -> list[np.ndarray]:
+    robot, out = Robot(), []
+    for start in range(0, len(targets), chunk):
+        q = None
+        for raw in targets[start : start + chunk]:
+            solution = solve_ik(robot, target_from_dict(raw), initial=q)
+            out.append(solution.tendons)
+            q = solution.tendons
+    return out
+
+
+def test_jobs_survive_a_restart_mid_run(tmp_path: Path, wait_for_job: Wait) -> None:
+    from app.jobs.kind import CHUNK_TARGETS
+
+    db = tmp_path / "studio.db"
+    jobs = [_targets(3000), _targets(1400), _targets(1300)]
+    app = create_api(robot=Robot(), db_path=db, max_workers=1)
+    with serve_in_thread(app) as url, httpx.Client(base_url=url, timeout=60) as client:
+        ids = [_submit(client, "ik_batch", {"targets": t, "warm_start": "previous"}) for t in jobs]
+        deadline = time.monotonic() + 60
+        while client.get(f"/api/v1/jobs/{ids[0]}").json()["chunks_done"] == 0:
+            assert time.monotonic() < deadline
+            time.sleep(0.02)
+    # the server is gone; the jobs are still on disk, unfinished
+    with sqlite3.connect(db) as con:
+        statuses = dict(con.execute("SELECT id, status FROM jobs").fetchall())
+    assert set(statuses) == set(ids)
+    unfinished = [i for i in ids if statuses[i] in ("queued", "running")]
+    assert ids[2] in unfinished and statuses[ids[0]] != "done"
+
+    app = create_api(robot=Robot(), db_path=db, max_workers=1)  # a new server, same file
+    with serve_in_thread(app) as url, httpx.Client(base_url=url, timeout=60) as client:
+        infos = [wait_for_job(client, i, timeout=120) for i in ids]
+        assert [i["status"] for i in infos] == ["done"] * 3
+        for info in infos:  # jobs interrupted while running were picked up again
+            assert info["attempts"] == (2 if statuses[info["id"]] == "running" else 1)
+        for job_id, targets in zip(ids, jobs, strict=True):
+            results = client.get(f"/api/v1/jobs/{job_id}/result").json()["results"]
+            expected = _expected_chained(targets, CHUNK_TARGETS)
+            assert len(results) == len(targets)
+            for got, want in zip(results, expected, strict=True):
+                assert np.allclose(got["tendons"], want, atol=1e-12)

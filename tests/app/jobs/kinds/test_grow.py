@@ -1,0 +1,29 @@
+import pytest
+
+from app.jobs.kinds.grow import grow_job
+from core.errors import InvalidInput
+
+PATH = [
+    {"length": 0.16, "curvature": 4.9087, "direction": 0.0},
+    {"length": 0.16, "curvature": 4.9087, "direction": 3.141592653589793},
+    {"length": 0.16, "curvature": 4.9087, "direction": 3.141592653589793},
+]
+
+
+def test_grow_job_reports_progress_and_steps() -> None:
+    seen: list[float] = []
+    out = grow_job({"path": PATH, "steps": 8}, seen.append)
+    assert seen[0] == 0.0 and seen[-1] == 1.0
+    assert len(out["steps"]) == 8
+    assert {"modules", "tendons", "tip_error", "path_error", "solve_time"} <= set(out["steps"][0])
+
+
+def test_grow_job_refuses_bad_params_naming_the_field() -> None:
+    with pytest.raises(InvalidInput, match="stepz") as unknown:
+        grow_job({"path": PATH, "stepz": 3}, lambda f: None)
+    assert unknown.value.field == "stepz"
+    with pytest.raises(InvalidInput, match=r"path\[0\]") as missing:
+        grow_job({"path": [{"length": 0.1}]}, lambda f: None)
+    assert missing.value.root == "path"
+    with pytest.raises(InvalidInput, match="steps"):
+        grow_job({"path": PATH, "steps": 5000}, lambda f: None)

@@ -1,0 +1,55 @@
+"""``python -m app batch``: in-process and against a running server."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import httpx
+import pytest
+
+from app.http import create_api
+from app.http.local_server import serve_in_thread
+from app.jobs.cli import main
+from core import Robot
+
+SWEEP = {"kind": "sweep", "params": {"preset_steps": 8, "methods": ["cost3"]}}
+
+
+def test_in_process_run_writes_the_result(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    job_file = tmp_path / "sweep.json"
+    job_file.write_text(json.dumps(SWEEP))
+    db = tmp_path / "jobs.db"
+    assert main([str(job_file), "--db", str(db)]) == 0
+    result = json.loads((tmp_path / "sweep.result.json").read_text())
+    assert [p["method"] for p in result["points"]] == ["cost3"]
+    err = capsys.readouterr().err
+    assert "100.0%" in err and "result written" in err
+    assert db.exists()
+
+
+def test_bad_job_files_exit_2_with_a_message(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    job_file = tmp_path / "bad.json"
+    job_file.write_text(json.dumps({"kind": "ik_batch", "params": {"targets": []}}))
+    assert main([str(job_file), "--db", str(tmp_path / "jobs.db")]) == 2
+    assert "params.targets" in capsys.readouterr().err
+    job_file.write_text("{oops")
+    assert main([str(job_file)]) == 2
+    assert "cannot read job file" in capsys.readouterr().err
+
+
+def test_server_run_writes_csv_and_png(tmp_path: Path) -> None:
+    job_file = tmp_path / "sweep.json"
+    job_file.write_text(json.dumps(SWEEP))
+    app = create_api(robot=Robot(), db_path=tmp_path / "server.db", max_workers=1)
+    with serve_in_thread(app) as url:
+        assert main([str(job_file), "--server", url, "--out", str(tmp_path / "s.csv")]) == 0
+        assert main([str(job_file), "--server", url, "--format", "png"]) == 0
+        jobs = httpx.get(f"{url}/api/v1/jobs").json()["jobs"]
+    assert (tmp_path / "s.csv").read_text().startswith("method,")
+    assert (tmp_path / "sweep.result.png").read_bytes()[:4] == b"\x89PNG"
+    assert len(jobs) == 2 and {j["status"] for j in jobs} == {"done"}

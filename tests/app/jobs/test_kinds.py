@@ -1,0 +1,80 @@
+"""Job kinds in-process: chunk plans are fixed by the params, chunks combine into the same
+result as the endpoints, and a one-function kind is one entry."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from app.jobs.kind import CHUNK_TARGETS, single_step_kind
+from app.jobs.kinds import IK_BATCH
+from app.jobs.registry import JOB_KINDS
+from app.jobs.worker import execute_chunk
+from app.schemas.ik_results import solve_trajectory_dict, target_from_dict
+from core import Robot, pick_and_place_targets, robot_to_dict, solve_ik
+
+ROBOT = Robot()
+ROBOT_JSON = json.dumps(robot_to_dict(ROBOT))
+
+
+def _targets(steps: int) -> list[dict[str, object]]:
+    return [
+        {"position": t.position.tolist(), "axis": t.axis.tolist()}  # type: ignore[union-attr]
+        for t in pick_and_place_targets(ROBOT, steps=steps)
+    ]
+
+
+def test_every_kind_is_registered_by_name() -> None:
+    assert {"ik_batch", "ik_trajectory", "sweep"} <= set(JOB_KINDS)
+    assert all(name == kind.name for name, kind in JOB_KINDS.items())
+
+
+def test_ik_batch_chunks_equal_solve_ik_and_combine_in_order() -> None:
+    targets = _targets(CHUNK_TARGETS + 7)
+    params = {"targets": targets, "method": "cost3", "initial_tendons": None, "options": None}
+    payloads = IK_BATCH.plan(ROBOT, params)
+    assert [len(p["targets"]) for p in payloads] == [CHUNK_TARGETS, 7]
+    texts = [execute_chunk("ik_batch", ROBOT_JSON, p, None) for p in payloads]
+    assert IK_BATCH.combine_json is not None
+    results = json.loads(IK_BATCH.combine_json(texts))["results"]
+    assert len(results) == len(targets)
+    for i in (0, CHUNK_TARGETS, len(targets) - 1):
+        expected = solve_ik(ROBOT, target_from_dict(targets[i]))
+        assert np.allclose(results[i]["tendons"], expected.tendons, atol=1e-12)
+        assert results[i]["status"] == expected.status
+
+
+def test_mixed_target_kinds_are_solved_one_by_one() -> None:
+    mixed = [{"position": [0.0, 0.0, 0.3]}, {"position": [0.0, 0.0, 0.3], "axis": [0, 0, 1]}]
+    text = execute_chunk("ik_batch", ROBOT_JSON, {"targets": mixed, "method": "dls"}, None)
+    assert [r["status"] for r in json.loads(text)["results"]] == ["converged"] * 2
+
+
+def test_trajectory_chunks_carry_the_last_tendons() -> None:
+    targets = _targets(CHUNK_TARGETS + 30)
+    kind = JOB_KINDS["ik_trajectory"]
+    params = {"targets": targets, "method": "cost3", "mode": "stepwise"}
+    first, second = kind.plan(ROBOT, params)
+    a = execute_chunk("ik_trajectory", ROBOT_JSON, first, None)
+    b = execute_chunk("ik_trajectory", ROBOT_JSON, second, a)
+    combined = kind.combine(ROBOT, params, [json.loads(a), json.loads(b)])
+    whole = solve_trajectory_dict(ROBOT, params)
+    assert np.allclose(combined["tendons"], whole["tendons"], atol=1e-12)
+    assert combined["smoothness"] == whole["smoothness"]
+    assert kind.to_csv is not None and kind.to_csv(combined).count("\n") == len(targets) + 1
+
+
+def test_a_one_function_kind() -> None:
+    seen = []
+
+    def double(params: dict[str, object], progress: object) -> dict[str, object]:
+        seen.append(params)
+        return {"twice": 2 * int(params["x"])}  # type: ignore[call-overload]
+
+    kind = single_step_kind(name="double", description="2x", run=double)
+    (payload,) = kind.plan(ROBOT, {"x": 21})
+    result = kind.combine(ROBOT, {"x": 21}, [kind.run_chunk(ROBOT, payload, None)])
+    # The function runs for the server's robot unless the params name one.
+    assert result == {"twice": 42} and seen == [{"robot": robot_to_dict(ROBOT), "x": 21}]
+    assert kind.params_model.model_validate({"x": 21}).model_dump() == {"x": 21}

@@ -1,0 +1,96 @@
+"""The job runner on the local process pool and on a real Dask cluster (LocalCluster on
+loopback, worker processes): same results, failures reported, unknown kinds refused."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from app.jobs.kinds import SweepParams
+from app.jobs.runner import JobRunner
+from app.jobs.store import JobStore
+from core import Robot, robot_to_dict
+
+ROBOT = Robot()
+
+
+def _wait(store: JobStore, job_id: str, timeout: float = 120.0) -> str:
+    deadline = time.monotonic() + timeout
+    while True:
+        record = store.get(job_id)
+        assert record is not None
+        if record.status in ("done", "failed", "cancelled"):
+            return record.status
+        assert time.monotonic() < deadline, f"job still {record.status}"
+        time.sleep(0.05)
+
+
+def _sweep_params() -> dict[str, Any]:
+    return SweepParams.model_validate(
+        {
+            "preset_steps": 10,
+            "methods": ["cost3"],
+            "grid": {"trust_radius": [0.005, 0.01, 0.03], "tolerance": [0.01, 0.001]},
+        }
+    ).model_dump(mode="json")
+
+
+def _without_timing(result: dict[str, Any]) -> list[dict[str, Any]]:
+    return [{k: v for k, v in p.items() if k != "solve_time_per_step"} for p in result["points"]]
+
+
+def _run_sweep(store: JobStore, runner: JobRunner) -> dict[str, Any]:
+    job_id = store.submit("sweep", _sweep_params(), robot_to_dict(ROBOT))
+    with runner:
+        runner.wake()
+        assert _wait(store, job_id) == "done", store.get(job_id)
+    result = json.loads(store.result_json(job_id) or "null")
+    assert store.artifact(job_id, "png") is not None
+    return result
+
+
+def test_a_sweep_on_dask_equals_the_local_pool(tmp_path: Path) -> None:
+    distributed = pytest.importorskip("distributed")
+    store = JobStore(tmp_path / "jobs.db")
+    local = _run_sweep(store, JobRunner(store, robot=ROBOT, max_workers=1))
+    with distributed.LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=None,
+        silence_logs=40,
+    ) as cluster:
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+        on_dask = _run_sweep(
+            store, JobRunner(store, robot=ROBOT, dask_scheduler=cluster.scheduler_address)
+        )
+        with distributed.Client(cluster.scheduler_address) as client:
+            assert len(client.scheduler_info()["workers"]) == 2
+        prefix = cluster.scheduler.task_prefixes["execute_chunk"]  # the chunks ran on Dask
+        assert sum(prefix.state_counts.values()) >= 6
+    assert len(local["points"]) == 6
+    assert _without_timing(on_dask) == _without_timing(local)
+
+
+def test_a_failing_chunk_fails_the_job_with_its_error(tmp_path: Path) -> None:
+    store = JobStore(tmp_path / "jobs.db")
+    robot = robot_to_dict(ROBOT)
+    # Params that bypassed validation (as from an older server): the worker's error is kept.
+    broken = store.submit("ik_batch", {"targets": [{"position": [0, 0]}], "method": "cost3"}, robot)
+    unknown = store.submit("teleport", {}, robot)
+    good = store.submit(
+        "ik_batch", {"targets": [{"position": [0.0, 0.0, 0.3]}], "method": "cost3"}, robot
+    )
+    with JobRunner(store, robot=ROBOT, max_workers=1) as runner:
+        runner.wake()
+        assert _wait(store, broken) == "failed"
+        assert _wait(store, unknown) == "failed"
+        assert _wait(store, good) == "done", store.get(good)
+    error = store.get(broken).error  # type: ignore[union-attr]
+    assert error is not None and error.startswith("chunk 0: InvalidInput: targets.positions")
+    assert "unknown job kind 'teleport'" in (store.get(unknown).error or "")  # type: ignore[union-attr]

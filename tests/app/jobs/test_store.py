@@ -1,0 +1,119 @@
+"""The SQLite job store: lifecycle, resume after a restart, cancellation, concurrent writers."""
+
+from __future__ import annotations
+
+import sqlite3
+import threading
+from pathlib import Path
+
+from app.jobs.store import JobStore
+
+ROBOT = {"name": "r"}
+
+
+def test_a_job_goes_from_queued_to_done(tmp_path: Path) -> None:
+    store = JobStore(tmp_path / "d" / "jobs.db")
+    job_id = store.submit("ik_batch", {"targets": [1, 2]}, ROBOT)
+    assert store.get(job_id).status == "queued"  # type: ignore[union-attr]
+    claimed = store.claim_next()
+    assert claimed is not None and claimed.record.id == job_id
+    assert claimed.params == {"targets": [1, 2]} and claimed.robot == ROBOT
+    assert store.claim_next() is None
+    store.set_plan(job_id, 2)
+    assert store.save_chunk(job_id, 0, '{"r": 0}')
+    record = store.get(job_id)
+    assert record is not None and record.status == "running"
+    assert record.progress == 0.5 and record.chunks_done == 1 and record.attempts == 1
+    assert store.save_chunk(job_id, 1, '{"r": 1}')
+    assert store.get(job_id).progress < 1  # type: ignore[union-attr]
+    assert store.finish(job_id, '{"ok": true}', {"png": ("image/png", b"\x89PNG")})
+    record = store.get(job_id)
+    assert record is not None and record.status == "done" and record.progress == 1.0
+    assert record.finished_at is not None and record.started_at is not None
+    assert store.result_json(job_id) == '{"ok": true}'
+    assert store.artifact(job_id, "png") == ("image/png", b"\x89PNG")
+    assert store.artifact(job_id, "svg") is None
+
+
+def test_interrupted_jobs_resume_with_their_finished_chunks(tmp_path: Path) -> None:
+    path = tmp_path / "jobs.db"
+    first = JobStore(path)
+    job_id = first.submit("sweep", {}, ROBOT)
+    first.claim_next()
+    first.set_plan(job_id, 3)
+    first.save_chunk(job_id, 0, '{"point": 0}')
+    first.save_chunk(job_id, 2, '{"point": 2}')
+    first.close()
+
+    second = JobStore(path)  # a new server on the same file
+    assert second.requeue_interrupted() == 1
+    claimed = second.claim_next()
+    assert claimed is not None
+    assert claimed.chunks == {0: '{"point": 0}', 2: '{"point": 2}'}
+    assert claimed.record.attempts == 2
+
+
+def test_cancel_stops_a_job_and_keeps_finished_ones(tmp_path: Path) -> None:
+    store = JobStore(tmp_path / "jobs.db")
+    running = store.submit("ik_batch", {}, ROBOT)
+    store.claim_next()
+    assert store.cancel(running)
+    assert not store.save_chunk(running, 0, "{}")  # chunks arriving later are dropped
+    assert not store.finish(running, "{}")
+    assert store.get(running).status == "cancelled"  # type: ignore[union-attr]
+    done = store.submit("ik_batch", {}, ROBOT)
+    store.claim_next()
+    store.finish(done, "{}")
+    assert not store.cancel(done)
+    assert store.get(done).status == "done"  # type: ignore[union-attr]
+    assert store.statuses([running, done, "missing"]) == {running: "cancelled", done: "done"}
+
+
+def test_failed_jobs_keep_their_error(tmp_path: Path) -> None:
+    store = JobStore(tmp_path / "jobs.db")
+    job_id = store.submit("ik_batch", {}, ROBOT)
+    store.claim_next()
+    store.fail(job_id, "chunk 0: ValueError: target.position: expected 3 numbers")
+    record = store.get(job_id)
+    assert record is not None and record.status == "failed"
+    assert record.error is not None and "target.position" in record.error
+
+
+def test_list_filters_newest_first(tmp_path: Path) -> None:
+    store = JobStore(tmp_path / "jobs.db")
+    a = store.submit("ik_batch", {}, ROBOT)
+    b = store.submit("sweep", {}, ROBOT)
+    c = store.submit("sweep", {}, ROBOT)
+    store.claim_next()  # a
+    assert [r.id for r in store.list_jobs()] == [c, b, a]
+    assert [r.id for r in store.list_jobs(statuses=["queued"])] == [c, b]
+    assert [r.id for r in store.list_jobs(kind="sweep", limit=1)] == [c]
+    assert [r.id for r in store.list_jobs(kind="sweep", offset=1)] == [b]
+
+
+def test_concurrent_submissions_from_threads_and_connections(tmp_path: Path) -> None:
+    path = tmp_path / "jobs.db"
+    stores = [JobStore(path), JobStore(path)]  # two "servers" on one file
+    ids: list[str] = []
+    lock = threading.Lock()
+
+    def submit(k: int) -> None:
+        store = stores[k % 2]
+        for i in range(25):
+            job_id = store.submit("ik_batch", {"k": k, "i": i}, ROBOT)
+            with lock:
+                ids.append(job_id)
+
+    threads = [threading.Thread(target=submit, args=(k,)) for k in range(8)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(ids) == len(set(ids)) == 200
+    with sqlite3.connect(path) as con:
+        assert con.execute("SELECT COUNT(*) FROM jobs").fetchone()[0] == 200
+        assert con.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+    claimed = set()
+    while (job := stores[0].claim_next()) is not None:
+        claimed.add(job.record.id)
+    assert claimed == set(ids)

@@ -1,0 +1,119 @@
+"""The control loop: latest target -> IK -> safety layer -> device, and playback."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from app.devices.safety import SafetyLayer
+from app.devices.simulator import SimulatorDevice
+from app.live.control_loop import ControlLoop
+from app.live.playback import TrajectoryPlayback
+from core import Robot, Target, forward_kinematics
+
+
+class Clock:
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def make(start: float = 0.05) -> tuple[Robot, SimulatorDevice, ControlLoop, Clock]:
+    robot = Robot()
+    clock = Clock()
+    sim = SimulatorDevice(robot, initial=robot.straight_tendons(extension=start))
+    loop = ControlLoop(robot, SafetyLayer(sim, robot, clock=clock), clock=clock)
+    return robot, sim, loop, clock
+
+
+def run(loop: ControlLoop, sim: SimulatorDevice, clock: Clock, seconds: float) -> None:
+    dt = 1.0 / 30.0
+    for _ in range(round(seconds / dt)):
+        clock.now += dt
+        loop.step()
+        for _ in range(4):
+            sim.step(dt / 4)
+
+
+def test_the_arm_follows_a_moved_target() -> None:
+    robot, sim, loop, clock = make()
+    start_tip = forward_kinematics(robot, sim.read_state().measured_tendons)[:3, 3]
+    goal = start_tip + np.array([0.04, -0.02, -0.03])
+    loop.set_target(Target(position=goal, axis=[0.0, 0.0, 1.0]))
+    frame = loop.step()
+    assert frame.solved and frame.solution is not None
+    assert frame.solution.status == "converged"
+    run(loop, sim, clock, 4.0)
+    frame = loop.step()
+    assert not frame.solved  # the target did not change: no new solve
+    tip = forward_kinematics(robot, frame.measured)[:3, 3]
+    assert np.linalg.norm(tip - goal) < 2e-3
+    np.testing.assert_allclose(sim.read_state().commanded_tendons, frame.commanded)
+
+
+def test_only_the_latest_target_is_solved() -> None:
+    robot, _, loop, _ = make()
+    tip = forward_kinematics(robot, robot.straight_tendons(extension=0.05))[:3, 3]
+    for dx in np.linspace(0.0, 0.03, 10):
+        loop.set_target(Target(position=tip + np.array([dx, 0.0, 0.0]), axis=[0.0, 0.0, 1.0]))
+    frame = loop.step()
+    assert frame.solution is not None
+    assert np.linalg.norm(frame.solution.T_base_tip[:3, 3] - (tip + np.array([0.03, 0, 0]))) < 1e-4
+
+
+def test_unreachable_target_gets_best_effort_within_bounds() -> None:
+    robot, sim, loop, clock = make()
+    loop.set_target(Target(position=[0.6, 0.0, 0.1], axis=[0.0, 0.0, 1.0]))
+    frame = loop.step()
+    assert frame.solution is not None and frame.solution.status != "converged"
+    run(loop, sim, clock, 1.0)
+    commanded = sim.read_state().commanded_tendons
+    assert np.all(commanded >= robot.tendon_lower) and np.all(commanded <= robot.tendon_upper)
+
+
+def test_commands_are_rate_limited_on_the_way_to_the_device() -> None:
+    robot, _, loop, clock = make(start=0.0)
+    tip = forward_kinematics(robot, robot.straight_tendons(extension=0.1))[:3, 3]
+    loop.set_target(Target(position=tip, axis=[0.0, 0.0, 1.0]))
+    loop.step()
+    clock.now += 0.1
+    frame = loop.step()
+    assert frame.planned.max() > 0.09
+    assert frame.commanded.max() <= robot.actuation.max_tendon_speed * 0.1 + 1e-9
+
+
+def test_playback_drives_the_device_and_estop_halts_it() -> None:
+    _, sim, loop, clock = make(start=0.0)
+    path = np.linspace(0.0, 0.02, 11)[:, None, None] * np.ones((1, 3, 3))
+    playback = TrajectoryPlayback(path, dt=0.1)
+    loop.set_playback(playback)
+    run(loop, sim, clock, 2.0)
+    status = playback.status()
+    assert status.finished and not status.playing
+    np.testing.assert_allclose(sim.read_state().commanded_tendons, 0.02)
+    loop.safety.estop()
+    held = sim.read_state().commanded_tendons
+    playback.seek(0)
+    playback.play()
+    run(loop, sim, clock, 0.5)
+    np.testing.assert_allclose(sim.read_state().commanded_tendons, held)
+
+
+def test_thread_runs_and_stops() -> None:
+    _, _, loop, _ = make()
+    frames = []
+    loop.on_frame = frames.append
+    loop.start()
+    try:
+        deadline = time.monotonic() + 10.0
+        while len(frames) < 5 and time.monotonic() < deadline:
+            time.sleep(0.05)
+    finally:
+        loop.stop()
+    assert len(frames) >= 5
+    count = len(frames)
+    time.sleep(0.2)
+    assert len(frames) == count

@@ -1,0 +1,104 @@
+"""The feedback panel in-process (no browser): mocap tracking shows the open-loop error of the
+mismatched simulated arm, feedback removes it, the plot updates and an e-stop switches it off."""
+
+from __future__ import annotations
+
+import socket
+import time
+from collections.abc import Callable, Iterator
+
+import numpy as np
+import pytest
+
+from app.devices.simulator import SimulatorDevice
+from app.live.controller import StudioController
+from app.studio import Studio
+from app.studio.panels.feedback import FeedbackPanel
+from core import Robot, Target
+
+TARGET = Target(position=np.array([0.02, 0.0, 0.33]), axis=np.array([0.0, 0.0, 1.0]))
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@pytest.fixture
+def studio() -> Iterator[Studio]:
+    robot = Robot()
+    controller = StudioController(robot, SimulatorDevice(robot))
+    studio = Studio(controller, port=free_port())
+    controller.start()
+    yield studio
+    studio.feedback_panel.close()
+    controller.close()
+    studio.stop()
+
+
+def wait_for(condition: Callable[[], bool], *, timeout: float, what: str) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if condition():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+def recent_position_error(panel: FeedbackPanel, seconds: float = 0.3) -> float:
+    loop = panel.feedback_loop
+    assert loop is not None
+    history = loop.error_history()
+    if len(history) == 0:
+        return np.inf
+    recent = history[history[:, 0] >= history[-1, 0] - seconds]
+    return float(np.median(recent[:, 1]))
+
+
+def test_feedback_toggle_removes_the_open_loop_error_and_plots_it(studio: Studio) -> None:
+    panel = studio.feedback_panel
+    controller = studio.controller
+    controller.set_target(TARGET)
+    wait_for(
+        lambda: (
+            np.abs(
+                np.asarray(controller.state()["measured_tendons"])
+                - np.asarray(controller.state()["planned_tendons"])
+            ).max()
+            < 1e-4
+        ),
+        timeout=20.0,
+        what="the arm to reach the IK solution",
+    )
+    panel.tracking.value = True  # the GUI toggle
+    assert panel.feedback_loop is not None
+    assert controller.loop.command_route is not None
+    time.sleep(0.8)
+    open_loop = recent_position_error(panel)
+    assert open_loop > 0.004  # the mismatched arm misses by millimetres without feedback
+    panel.feedback.value = True
+    assert panel.feedback_loop.enabled
+    wait_for(
+        lambda: recent_position_error(panel) < 0.001, timeout=10.0, what="feedback to converge"
+    )
+    assert np.abs(panel.feedback_loop.offset).max() > 0.0
+    wait_for(lambda: len(panel.plot.data[0]) > 50, timeout=5.0, what="the error plot")
+    assert "feedback **on**" in panel.readout.content
+    assert panel.feedback_loop.last_error is None
+
+    controller.stop()  # e-stop: tracking and feedback switch off
+    wait_for(lambda: panel.feedback_loop is None, timeout=5.0, what="tracking off")
+    assert controller.loop.command_route is None
+    assert not panel.tracking.value and not panel.feedback.value
+    controller.reset_estop()
+
+
+def test_feedback_alone_starts_tracking_and_off_stops_streaming(studio: Studio) -> None:
+    panel = studio.feedback_panel
+    panel.set_feedback(True)
+    loop = panel.feedback_loop
+    assert loop is not None and loop.enabled and panel.tracking.value
+    panel.set_tracking(False)
+    assert panel.feedback_loop is None and not panel.feedback.value
+    assert studio.controller.loop.command_route is None

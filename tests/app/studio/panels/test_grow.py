@@ -1,0 +1,142 @@
+"""The "Grow to shape" panel (in-process viser server, no browser)."""
+
+from __future__ import annotations
+
+import socket
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+
+from app.devices.simulator import SimulatorDevice
+from app.live.controller import StudioController
+from app.scenes.scene import load_scene
+from app.studio import Studio
+from app.studio.panels.grow import GrowPanel
+from core import Robot, forward_kinematics
+
+WALL_B_BACK = 0.43
+"""World x of the back face of wall_two_holes' second wall (m)."""
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def studio() -> Iterator[Studio]:
+    robot = Robot()
+    controller = StudioController(robot, SimulatorDevice(robot))
+    studio = Studio(controller, port=free_port())
+    yield studio
+    studio.stop()
+
+
+@pytest.fixture(scope="module")
+def panel(studio: Studio) -> GrowPanel:
+    return studio.grow_panel
+
+
+def test_switching_the_scene_redraws_obstacles_and_resets_the_goal(panel: GrowPanel) -> None:
+    panel.scene_dropdown.value = "maze"  # as a user choosing it
+    assert panel.obstacles.n_obstacles == 4
+    np.testing.assert_allclose(panel.goal.value, [540.0, 300.0, 100.0])
+    panel.scene_dropdown.value = "wall_two_holes"
+    assert panel.obstacles.n_obstacles == 16
+    np.testing.assert_allclose(panel.goal.value, [500.0, 0.0, 470.0])
+    assert panel.plan is None and panel.play_button.disabled
+
+
+def test_heuristic_plan_through_two_walls_reaches_beyond_them(panel: GrowPanel) -> None:
+    panel.select_scene("wall_two_holes")
+    panel.method_dropdown.value = "heuristic"
+    worker = panel.start_plan()
+    assert worker is not None
+    worker.join(timeout=120)
+    plan = panel.plan
+    assert plan is not None, panel.status.content
+    assert plan.status == "ok" and "collision-free" in panel.status.content
+    assert plan.steps > 10 and not plan.collides.any()
+    assert plan.min_clearance > 0.0
+    T = panel.obstacles.T_world_stage_base
+    tip_world = T[:3, :3] @ plan.backbones[-1, -1] + T[:3, 3]
+    assert tip_world[0] > WALL_B_BACK
+    goal = load_scene("wall_two_holes").goal
+    assert goal is not None
+    np.testing.assert_allclose(tip_world, goal, atol=0.005)
+    # Drawn: the desired path and one trace per module tip P1..P3.
+    assert panel.server.scene.get_handle_by_name("/grow/path") is not None
+    for i in (1, 2, 3):
+        assert panel.server.scene.get_handle_by_name(f"/grow/traces/P{i}") is not None
+    assert plan.module_tips(3).shape == (3, plan.steps, 3)
+    assert not panel.play_button.disabled and panel.step_slider.max == plan.steps - 1
+
+
+def test_scrubbing_drives_the_controller_and_the_readout(studio: Studio, panel: GrowPanel) -> None:
+    plan = panel.plan
+    assert plan is not None
+    panel.seek(plan.steps - 1)  # loads the growth, paused at its end
+    playback = studio.controller.loop.playback
+    assert playback is not None and playback is panel.playback
+    assert not playback.status().playing
+    panel._last_check = -np.inf  # report on this frame
+    frame = studio.controller.loop.step()
+    np.testing.assert_allclose(frame.planned, plan.tendons[-1], atol=1e-12)
+    tip_base = forward_kinematics(studio.robot, frame.planned)[:3, 3]
+    tip_world = studio.T_world_base @ np.append(tip_base, 1.0)
+    assert tip_world[0] > WALL_B_BACK  # the ghost (plan) is beyond the wall
+    assert f"{plan.steps - 1} / {plan.steps - 1}" in panel.readout.content
+    assert "Actual arm" in panel.readout.content
+    panel.play()  # at the end: back to the first step, waiting for the arm to get there
+    assert panel.awaiting_start and not playback.status().playing
+    assert playback.status().step == 0.0
+    panel.play()  # again: start at once
+    assert playback.status().playing and not panel.awaiting_start
+    panel.pause()
+    assert not playback.status().playing
+
+
+def test_the_maze_growth_rides_the_base_stage(studio: Studio, panel: GrowPanel) -> None:
+    panel.select_scene("maze")
+    worker = panel.start_plan()
+    assert worker is not None
+    worker.join(timeout=120)
+    plan = panel.plan
+    assert plan is not None and plan.status == "ok", panel.status.content
+    assert plan.stages[0] == 0.0 and plan.stages[-1] > 0.2  # the stage inserts the arm
+    panel.seek(plan.steps - 1)
+    studio.controller.loop.step()
+    scene = load_scene("maze")
+    expected = scene.base_position + plan.stages[-1] * scene.base_axis
+    robot_node = studio.server.scene.get_handle_by_name("/robot")
+    assert robot_node is not None
+    np.testing.assert_allclose(robot_node.position, expected, atol=1e-9)
+    np.testing.assert_allclose(studio.T_world_base[:3, 3], expected, atol=1e-9)
+    panel.select_scene("wall_two_holes")  # leaving the scene puts the stage back
+    np.testing.assert_allclose(robot_node.position, [0.0, 0.0, 0.4], atol=1e-9)
+
+
+def test_an_actual_arm_through_a_wall_is_reported_and_highlighted_red() -> None:
+    robot = Robot()
+    # Straight and fully extended at the height of wall_a's hole: it runs into wall_b, whose
+    # hole is 5 cm higher.
+    device = SimulatorDevice(robot, initial=robot.straight_tendons(extension=0.1))
+    studio = Studio(StudioController(robot, device), port=free_port(), scene_name="wall_two_holes")
+    try:
+        panel = studio.grow_panel
+        studio.controller.loop.step()
+        content = panel.readout.content
+        assert "COLLISION" in content and "wall_b" in content
+        assert panel.obstacles.highlighted and all(
+            n.startswith("wall_b/") for n in panel.obstacles.highlighted
+        )
+        assert panel.contact.visible  # the touching body segments are marked
+    finally:
+        studio.stop()
+
+
+def test_unknown_scene_is_reported_not_raised(panel: GrowPanel) -> None:
+    assert panel.select_scene("no_such_scene") is None
+    assert "not shown" in panel.status.content

@@ -1,0 +1,71 @@
+"""Batch IK gives what single solves give, for many targets at once."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from core.ik import TargetBatch, solve_ik, solve_ik_batch
+from core.kinematics import forward_kinematics
+from core.robot import Robot
+from core.targets import Target
+
+ROBOT = Robot()
+
+
+def _batch(count: int, seed: int) -> tuple[np.ndarray, TargetBatch]:
+    rng = np.random.default_rng(seed)
+    Q = rng.uniform(0, 0.1, (count, 3, 3))
+    T = np.stack([forward_kinematics(ROBOT, q) for q in Q])
+    return Q, TargetBatch(positions=T[:, :3, 3], axes=T[:, :3, 2])
+
+
+def test_batch_reaches_every_reachable_target() -> None:
+    _, targets = _batch(150, seed=3)
+    sol = solve_ik_batch(ROBOT, targets)
+    assert sol.tendons.shape == (150, 3, 3)
+    assert sol.statuses.count("converged") >= 149
+    for i in range(0, 150, 10):
+        T = forward_kinematics(ROBOT, sol.tendons[i])
+        np.testing.assert_allclose(T, sol.tip_transforms[i], atol=1e-9)
+        if sol.statuses[i] == "converged":
+            np.testing.assert_allclose(T[:3, 3], targets.positions[i], atol=1e-4)
+
+
+def test_batch_with_warm_starts_matches_single_solves() -> None:
+    Q, targets = _batch(40, seed=4)
+    initial = np.clip(Q + 0.003, 0.0, 0.1)
+    batch = solve_ik_batch(ROBOT, targets, initial=initial)
+    for i in range(0, 40, 8):
+        single = solve_ik(ROBOT, targets.target(i), initial=initial[i])
+        assert single.status == batch.statuses[i] == "converged"
+        np.testing.assert_allclose(batch.tendons[i], single.tendons, atol=1e-5)
+
+
+def test_batch_keeps_unreachable_targets_apart() -> None:
+    targets = [
+        Target(position=[0, 0, 0.3]),
+        Target(position=[0, 0, 0.9]),
+        Target(position=[0.1, 0, 0.3]),
+    ]
+    sol = solve_ik_batch(ROBOT, targets)
+    assert sol.statuses == ("converged", "unreachable", "converged")
+
+
+@pytest.mark.parametrize(
+    ("build", "message"),
+    [
+        (lambda: TargetBatch(positions=np.zeros((0, 3))), "positions"),
+        (lambda: TargetBatch(positions=np.full((2, 3), np.nan)), "finite"),
+        (lambda: TargetBatch(positions=np.zeros((2, 3)), axes=np.zeros((2, 3))), "non-zero"),
+        (lambda: TargetBatch(positions=np.zeros((2, 3)), rotations=np.ones((2, 3, 3))), "rotation"),
+        (
+            lambda: solve_ik_batch(ROBOT, [Target(position=[0, 0, 0.3])], initial=np.zeros((5, 9))),
+            "initial",
+        ),
+        (lambda: solve_ik_batch(ROBOT, [Target(position=[0, 0, 0.3])], method="x"), "method"),  # pyright: ignore[reportArgumentType]
+    ],
+)
+def test_bad_input(build, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        build()

@@ -2,7 +2,7 @@
 same-run baseline: a one-at-a-time in-process ``core.solve_ik`` loop.
 
 Run: ``.venv/bin/python benchmarks/api_throughput.py [--poses 20000] [--requests 1000]``.
-Goals (issue 4): ik_batch >= 20,000 poses/s for position+axis targets from a warm start on a
+Goals: ik_batch >= 20,000 poses/s for position+axis targets from a warm start on a
 2-core machine; /ik p50 <= 2 ms with a concurrent client.
 """
 
@@ -35,7 +35,7 @@ from core import Robot, pick_and_place_targets, robot_to_dict, solve_ik
 
 
 def _targets(robot: Robot, count: int) -> list[dict[str, Any]]:
-    """``count`` position+axis targets along the seed's pick-and-place motion."""
+    """``count`` position+axis targets along the paper's pick-and-place motion."""
     return [
         {"position": t.position.tolist(), "axis": t.axis.tolist()}  # type: ignore[union-attr]
         for t in pick_and_place_targets(robot, steps=count)

@@ -1,4 +1,4 @@
-"""Seed Fig. 6: straight-line multi-pose tracking, end plate parallel to the ground.
+"""Paper Fig. 6: straight-line multi-pose tracking, end plate parallel to the ground.
 
 The plant is the model with realistic mismatch (core.control.plant_mismatch: radius errors, tendon
 slack, gravity sag), its motors follow core.control.motor_model, and its tip is seen by simulated
@@ -187,7 +187,7 @@ def main() -> None:
     a, b = rows["open-loop IK"], rows["IK + feedback"]
     print(
         f"{'ratio open/fb':16s} {a[0] / b[0]:12.1f}x {a[1] / b[1]:13.1f}x {a[2] / b[2]:10.1f}x "
-        f"{a[3] / b[3]:10.1f}x   (seed: ~5x position, ~2.5x orientation)"
+        f"{a[3] / b[3]:10.1f}x   (paper: ~5x position, ~2.5x orientation)"
     )
     times = convergence_times(
         traces["IK + feedback"],
@@ -197,7 +197,7 @@ def main() -> None:
     )
     shown = ", ".join("never" if math.isnan(t) else f"{t:.2f}" for t in times)
     print(f"feedback convergence to 1 mm / 0.25 deg after each pose change (s): {shown}")
-    print("  (seed: converges within 2 s)")
+    print("  (paper: converges within 2 s)")
 
 
 if __name__ == "__main__":

@@ -1,9 +1,9 @@
-"""The seed's pick-and-place task (Fig. 4/5) with every IK method, against a naive baseline.
+"""The paper's pick-and-place task (Fig. 4/5) with every IK method, against a naive baseline.
 
 Run: ``.venv/bin/python benchmarks/ik_pick_and_place.py [--steps 100]``
 
 Prints per method: median and p95 per-step solve time, smoothness (sum of |tendon change|
-between steps, seed Fig. 4C) and the worst position/orientation error; then the same task
+between steps, paper Fig. 4C) and the worst position/orientation error; then the same task
 solved the way a Python user of fmincon would (scipy SLSQP on Cost 3 with finite-difference
 gradients), in the same process, and the speed ratios against it. JIT compilation is warmed
 up before timing and reported separately.
@@ -76,7 +76,7 @@ def main() -> None:
     args = parser.parse_args()
     robot = Robot()
     targets = pick_and_place_targets(robot, steps=args.steps)
-    untuned = IKOptions()  # dls_fixed_lambda = 5: the seed's badly chosen damping
+    untuned = IKOptions()  # dls_fixed_lambda = 5: the paper's badly chosen damping
     t0 = time.perf_counter()
     for method in ("dls", "dls_fixed", "cost1", "cost2", "cost3"):
         solve_trajectory(robot, targets[:3], method=method)
@@ -129,7 +129,7 @@ def main() -> None:
     )
     ratio = np.median(results["dls_fixed"].solve_times) / np.median(results["dls"].solve_times)
     print(
-        f"untuned fixed damping is {ratio:.1f}x slower per step than Chiaverini damping (seed: 13x)"
+        f"untuned fixed damping is {ratio:.1f}x slower per step than Chiaverini damping (paper 13x)"
     )
 
 

@@ -3,7 +3,7 @@ planned and simulated deviation from the path.
 
 Run: ``.venv/bin/python -m benchmarks.led_paths`` (or ``python benchmarks/led_paths.py``).
 
-Figures (issue 6): wall time text -> timed trajectory (goal <= 1 s, JIT warm-up and the
+Figures: wall time text -> timed trajectory (goal <= 1 s, JIT warm-up and the
 one-off reachable-region sampling excluded and printed separately); smoothness of the plan vs
 stepwise Cost 3 on the same targets in the same run (ratio); max and RMS deviation of the
 planned tip (FK of the planned tendons) from the desired path; the same for the simulated

@@ -55,7 +55,7 @@ def segment_sx(length: ca.SX, u: ca.SX, v: ca.SX) -> tuple[ca.SX, ca.SX]:
 
 
 def _bending_sx(robot: Robot, q: ca.SX) -> list[tuple[ca.SX, ca.SX, ca.SX]]:
-    """(S, u, v) per module from the flat tendon vector (seed A1.3, linear form)."""
+    """(S, u, v) per module from the flat tendon vector (paper A1.3, linear form)."""
     out = []
     for i, module in enumerate(robot.modules):
         l1, l2, l3 = q[3 * i], q[3 * i + 1], q[3 * i + 2]

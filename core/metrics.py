@@ -1,4 +1,4 @@
-"""Trajectory quality metrics (seed Fig. 4C/D)."""
+"""Trajectory quality metrics (paper Fig. 4C/D)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from core.errors import InvalidInput
 
 
 def smoothness(tendons: ArrayLike, *, initial: ArrayLike | None = None) -> float:
-    """Sum over steps of all |tendon change| (m) — the seed's smoothness metric (lower is
+    """Sum over steps of all |tendon change| (m) — the paper's smoothness metric (lower is
     smoother).
 
     Args:

@@ -1,4 +1,4 @@
-"""Built-in task presets: the seed's pick-and-place motion (Fig. 5)."""
+"""Built-in task presets: the paper's pick-and-place motion (Fig. 5)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from core.targets import Target
 
 
 def pick_and_place_targets(robot: Robot, *, steps: int = 100) -> list[Target]:
-    """The seed's pick-and-place task as position + axis targets (base frame, m).
+    """The paper's pick-and-place task as position + axis targets (base frame, m).
 
     The tip descends towards an object, transports it to another place with the end plate
     parallel to the ground (tip axis along the base z axis), and descends again. Targets are

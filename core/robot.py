@@ -1,4 +1,4 @@
-"""Robot model: an N-module tendon-driven extensible continuum arm (seed Table 1)."""
+"""Robot model: an N-module tendon-driven extensible continuum arm (paper Table 1)."""
 
 from __future__ import annotations
 

@@ -1,6 +1,8 @@
-"""Small rotation helpers (axis-angle errors) on numpy arrays."""
+"""Small rotation helpers on numpy arrays: axis-angle errors, frames with a given z axis."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -34,3 +36,38 @@ def axis_angle_between(a: ArrayLike, b: ArrayLike) -> float:
     """Angle (rad) between two 3-vectors."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     return float(np.arctan2(np.linalg.norm(np.cross(a, b)), np.dot(a, b)))
+
+
+def frame_with_z(z: ArrayLike) -> NDArray[np.float64]:
+    """A rotation (3, 3) whose z column is the unit vector ``z``; x is ``helper × z``
+    normalized, with helper the base x axis (the y axis when ``z`` is near x)."""
+    zx, zy, zz = (float(c) for c in np.asarray(z, dtype=float))
+    x = np.array([0.0, -zz, zy]) if abs(zx) < 0.9 else np.array([zz, 0.0, -zx])
+    x /= math.sqrt(float(x @ x))
+    R = np.empty((3, 3))
+    R[:, 0] = x
+    R[:, 1] = (zy * x[2] - zz * x[1], zz * x[0] - zx * x[2], zx * x[1] - zy * x[0])
+    R[:, 2] = (zx, zy, zz)
+    return R
+
+
+def frames_with_z(z: ArrayLike) -> NDArray[np.float64]:
+    """:func:`frame_with_z` of each row of ``z`` (B, 3) -> (B, 3, 3), vectorized."""
+    z = np.asarray(z, dtype=float)
+    zx, zy, zz = z[:, 0], z[:, 1], z[:, 2]
+    near_x = np.abs(zx) >= 0.9
+    zero = np.zeros_like(zx)
+    x = np.stack(
+        [np.where(near_x, zz, zero), np.where(near_x, zero, -zz), np.where(near_x, -zx, zy)],
+        axis=1,
+    )
+    x /= np.sqrt(np.sum(x * x, axis=1, keepdims=True))
+    y = np.stack(
+        [
+            zy * x[:, 2] - zz * x[:, 1],
+            zz * x[:, 0] - zx * x[:, 2],
+            zx * x[:, 1] - zy * x[:, 0],
+        ],
+        axis=1,
+    )
+    return np.stack([x, y, z], axis=2)

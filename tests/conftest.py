@@ -1,13 +1,67 @@
-"""Shared fixtures."""
+"""Shared fixtures: the paper's robot, free ports, and a running studio."""
 
 from __future__ import annotations
 
+import socket
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import TYPE_CHECKING, Any
+
 import pytest
+from origami_testing import RunningStudio
 
 from core.robot import Robot
+
+if TYPE_CHECKING:
+    from app.studio import Studio
 
 
 @pytest.fixture(scope="session")
 def robot() -> Robot:
-    """The default seed robot (Table 1)."""
+    """The paper's robot (Santoso & Onal, Table 1)."""
     return Robot()
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="session")
+def free_port() -> Callable[[], int]:
+    """``free_port()`` -> a TCP port that is free on 127.0.0.1 now."""
+    return _free_port
+
+
+@contextmanager
+def _running_studio(
+    *,
+    robot: Robot | None = None,
+    device: Any = None,
+    scene_name: str = "default",
+    start: bool = False,
+) -> Iterator[Studio]:
+    from app.devices.simulator import SimulatorDevice
+    from app.live import StudioController
+    from app.studio import Studio
+
+    robot = robot or Robot()
+    controller = StudioController(robot, device or SimulatorDevice(robot))
+    studio = Studio(controller, port=_free_port(), scene_name=scene_name)
+    if start:
+        controller.start()
+    try:
+        yield studio
+    finally:
+        studio.feedback_panel.close()
+        controller.close()
+        studio.stop()
+
+
+@pytest.fixture(scope="session")
+def running_studio() -> RunningStudio:
+    """``with running_studio(robot=..., device=..., scene_name=..., start=...) as studio:`` a
+    real viser studio on a free port, on the simulator unless ``device`` is given; ``start``
+    runs its control loop. Everything is stopped on exit."""
+    return _running_studio

@@ -56,6 +56,7 @@ from app.protocol.messages import (
     decode_payload,
     encode_payload,
 )
+from app.threads import StoppableThread
 from core.control import MotorParams, MotorState, motor_step
 from core.robot import Robot
 
@@ -202,8 +203,7 @@ class EmulatedBridge:
         self._outbox: list[tuple[float, bytes]] = []
         self._decoder = FrameDecoder()
         self._pty: _Pty | None = None
-        self._running = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._worker = StoppableThread(self._run, name="emulated-bridge")
         self.stats = EmulatorStats()
 
     # -- lifecycle -------------------------------------------------------------------------
@@ -221,22 +221,16 @@ class EmulatedBridge:
     def start(self) -> EmulatedBridge:
         """Open the pty and start serving (idempotent); returns self."""
         with self._lock:
-            if self._thread is not None:
+            if self._worker.running:
                 return self
             self._plug()
-            self._running.set()
-            self._thread = threading.Thread(target=self._run, name="emulated-bridge", daemon=True)
-            self._thread.start()
+            self._worker.start()
         return self
 
     def close(self) -> None:
         """Stop serving and release the pty."""
-        self._running.clear()
-        thread = self._thread
-        if thread is not None:
-            thread.join(timeout=2.0)
+        self._worker.stop()
         with self._lock:
-            self._thread = None
             self._unplug()
 
     def __enter__(self) -> EmulatedBridge:
@@ -298,9 +292,9 @@ class EmulatedBridge:
 
     # -- the serving loop ------------------------------------------------------------------
 
-    def _run(self) -> None:
+    def _run(self, stop: threading.Event) -> None:
         last = self._clock()
-        while self._running.is_set():
+        while not stop.is_set():
             with self._lock:
                 fd = self._pty.master if self._pty is not None else None
             data = b""
@@ -496,7 +490,7 @@ def main(argv: list[str] | None = None) -> int:
         prog="python -m app emulator",
         description="Emulated bridge + module boards on a pseudo-terminal (docs/protocol.md).",
     )
-    parser.add_argument("--robot", help="robot file (JSON); default the seed robot")
+    parser.add_argument("--robot", help="robot file (JSON); default the paper's robot")
     parser.add_argument("--link", help="also serve at this stable symlink path")
     parser.add_argument("--watchdog", type=float, default=0.15, help="heartbeat timeout (s)")
     parser.add_argument("--drop-rate", type=float, default=0.0, help="byte drop probability")

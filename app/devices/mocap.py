@@ -17,7 +17,6 @@ Poses are given in the tracker frame and mapped by ``T_base_tracker``.
 from __future__ import annotations
 
 import abc
-import contextlib
 import ipaddress
 import json
 import math
@@ -31,6 +30,8 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from app.threads import PeriodicThread, StoppableThread
 
 MAX_DATAGRAM = 4096
 
@@ -78,7 +79,7 @@ class SimulatedMocap(PoseSource):
     ``rate_hz`` grid and become available ``latency`` seconds later.
 
     Args:
-        rate_hz: Capture rate (Hz); OptiTrack as in the seed: 120.
+        rate_hz: Capture rate (Hz); OptiTrack as in the paper: 120.
         latency: Capture-to-delivery delay (s).
         position_noise: Standard deviation of position noise per axis (m).
         orientation_noise: Standard deviation of the rotation-noise vector per axis (rad).
@@ -114,8 +115,7 @@ class SimulatedMocap(PoseSource):
         self._lock = threading.Lock()
         self._next_frame: float | None = None
         self._frames: deque[PoseSample] = deque(maxlen=1024)
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._worker: PeriodicThread | None = None
 
     def observe(self, T_true: ArrayLike, *, t: float | None = None) -> None:
         """Report the true tip pose at time ``t``; captures every frame due by ``t``."""
@@ -157,26 +157,20 @@ class SimulatedMocap(PoseSource):
 
     def start(self, truth: Callable[[], ArrayLike]) -> SimulatedMocap:
         """Poll ``truth()`` (a 4x4 pose) at the capture rate in a daemon thread; returns self."""
-        if self._thread is not None:
-            return self
-        self._stop.clear()
-
-        def run() -> None:
-            period = 1.0 / self.rate_hz
-            while not self._stop.wait(period / 2):
-                with contextlib.suppress(ValueError):  # a bad truth sample is skipped
-                    self.observe(truth())
-
-        self._thread = threading.Thread(target=run, name="simulated-mocap", daemon=True)
-        self._thread.start()
+        if self._worker is None:
+            self._worker = PeriodicThread(
+                lambda: self.observe(truth()),
+                period=0.5 / self.rate_hz,
+                name="simulated-mocap",
+                skip=(ValueError,),  # a bad truth sample is skipped
+            )
+        self._worker.start()
         return self
 
     def close(self) -> None:
         """Stop the polling thread, if any."""
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
-            self._thread = None
+        if self._worker is not None:
+            self._worker.stop()
 
 
 def _parse_pose(data: Any) -> NDArray[np.float64]:
@@ -261,17 +255,16 @@ class UdpPoseReceiver(PoseSource):
         self._socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self._socket.bind((host, port))
         self._socket.settimeout(0.1)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="udp-pose-receiver", daemon=True)
-        self._thread.start()
+        self._worker = StoppableThread(self._run, name="udp-pose-receiver")
+        self._worker.start()
 
     @property
     def port(self) -> int:
         """The bound UDP port."""
         return int(self._socket.getsockname()[1])
 
-    def _run(self) -> None:
-        while not self._stop.is_set():
+    def _run(self, stop: threading.Event) -> None:
+        while not stop.is_set():
             try:
                 data, _ = self._socket.recvfrom(MAX_DATAGRAM)
             except TimeoutError:
@@ -297,6 +290,5 @@ class UdpPoseReceiver(PoseSource):
 
     def close(self) -> None:
         """Stop receiving and close the socket."""
-        self._stop.set()
-        self._thread.join(timeout=2.0)
+        self._worker.stop()
         self._socket.close()

@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.devices.base import Device, DeviceState
+from app.threads import StoppableThread
 from core.control import MotorParams, MotorState, encoder_reading, motor_step
 from core.robot import Robot
 
@@ -57,8 +58,7 @@ class SimulatorDevice(Device):
         self._led = False
         self._faults: list[str] = []
         self.commands_received = 0
-        self._stop_event = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._worker = StoppableThread(self._run, name="simulator-device")
 
     def _read_encoders(self, position: NDArray[np.float64]) -> NDArray[np.float64]:
         return encoder_reading(position, metres_per_count=self.params.metres_per_count)
@@ -66,18 +66,16 @@ class SimulatorDevice(Device):
     def connect(self) -> None:
         """Start the simulation thread (idempotent)."""
         with self._lock:
-            if self._thread is not None:
+            if self._worker.running:
                 return
             self._connected = True
-            self._stop_event.clear()
             self._timestamp = self._clock()
-            self._thread = threading.Thread(target=self._run, name="simulator-device", daemon=True)
-            self._thread.start()
+            self._worker.start()
 
-    def _run(self) -> None:
+    def _run(self, stop: threading.Event) -> None:
         period = 1.0 / self.rate_hz
         last = self._clock()
-        while not self._stop_event.wait(period):
+        while not stop.wait(period):
             now = self._clock()
             self.step(min(now - last, 10 * period))
             last = now
@@ -147,12 +145,8 @@ class SimulatorDevice(Device):
     def close(self) -> None:
         """Halt the motors and stop the simulation thread."""
         self.stop()
-        self._stop_event.set()
-        thread = self._thread
-        if thread is not None:
-            thread.join(timeout=2.0)
+        self._worker.stop()
         with self._lock:
-            self._thread = None
             self._connected = False
 
     def _add_fault(self, message: str) -> None:

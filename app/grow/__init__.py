@@ -1,5 +1,6 @@
 """Grow-to-shape for the studio, REST and jobs: requests as dicts, scene colliders, plots."""
 
+from app.grow.plan import GrowPlan, plan_from_result
 from app.grow.plots import sweep_png
 from app.grow.service import (
     path_from_arcs,
@@ -11,8 +12,10 @@ from app.grow.service import (
 )
 
 __all__ = [
+    "GrowPlan",
     "path_from_arcs",
     "path_to_arcs",
+    "plan_from_result",
     "run_grow",
     "run_plan",
     "scene_collider",

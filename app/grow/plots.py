@@ -28,7 +28,7 @@ _XLABEL = {
 def sweep_png(sweeps: Sequence[GrowSweep], *, title: str = "Grow-to-shape, inverted S") -> bytes:
     """PNG bytes: one column per swept parameter, rows tip error (mm) and solve time (µs).
 
-    Solid lines are the seed's bounds, dashed the physical (tendon) bounds.
+    Solid lines are the paper's bounds, dashed the physical (tendon) bounds.
     """
     if not sweeps:
         raise InvalidInput("sweeps", "need at least one sweep")

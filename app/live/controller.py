@@ -210,7 +210,7 @@ class StudioController:
         return target
 
     def pick_and_place(self, *, steps: int = 100) -> tuple[NDArray[np.float64], str]:
-        """The seed's pick-and-place preset, solved once (cached).
+        """The paper's pick-and-place preset, solved once (cached).
 
         Returns:
             Tendons (K, N, 3) (m) and how many steps converged, e.g. "100/100".

@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 from app.devices.base import Device
 from app.devices.mocap import PoseSource
 from app.devices.safety import SafetyLayer
+from app.threads import PeriodicThread
 from core.control import (
     FeedbackGains,
     ModelMismatch,
@@ -76,8 +77,7 @@ class PoseFeedbackLoop:
         self._enabled = False
         self._last_capture: float | None = None
         self._history: deque[tuple[float, float, float]] = deque(maxlen=history)
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._worker: PeriodicThread | None = None
         self.last_error: str | None = None
 
     def set_target(self, target: Target, feed_forward: ArrayLike) -> None:
@@ -147,24 +147,22 @@ class PoseFeedbackLoop:
 
     def start(self, *, poll_period: float = 0.002) -> PoseFeedbackLoop:
         """Run :meth:`step` in a daemon thread every ``poll_period`` seconds; returns self."""
-        if self._thread is not None:
-            return self
-        self._stop.clear()
+        if self._worker is None:
 
-        def run() -> None:
-            while not self._stop.wait(poll_period):
-                try:
-                    self.step()
-                except ValueError as exc:  # keep serving; the error is shown to the user
-                    self.last_error = str(exc)
+            def keep(exc: Exception) -> None:  # keep serving; the error is shown to the user
+                self.last_error = str(exc)
 
-        self._thread = threading.Thread(target=run, name="pose-feedback-loop", daemon=True)
-        self._thread.start()
+            self._worker = PeriodicThread(
+                self.step,
+                period=poll_period,
+                name="pose-feedback-loop",
+                skip=(ValueError,),
+                on_error=keep,
+            )
+        self._worker.start()
         return self
 
     def close(self) -> None:
         """Stop the thread (the device keeps its last command)."""
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
-            self._thread = None
+        if self._worker is not None:
+            self._worker.stop()

@@ -21,7 +21,7 @@ DEFAULT_FONT = "futural"
 """Hershey "Futura light": a clean single-stroke sans serif."""
 
 TEXT_PRESETS: dict[str, str] = {"WPI": "WPI"}
-"""Named texts offered in the UI (the seed's Fig. 8E letters)."""
+"""Named texts offered in the UI (the paper's Fig. 8E letters)."""
 
 MAX_TEXT_LENGTH = 200
 

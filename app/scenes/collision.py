@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from app.scenes.scene import Box, Cylinder, Scene, Shape, Sphere
 from core.errors import InvalidInput
+from core.rotations import frame_with_z
 
 _AXIS_ROTATION = {
     "x": np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]),
@@ -47,11 +48,7 @@ def _segment_transform(a: NDArray[np.float64], b: NDArray[np.float64]) -> fcl.Tr
     d = b - a
     length = float(np.linalg.norm(d))
     z = d / length if length > 1e-12 else np.array([0.0, 0.0, 1.0])
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    R = np.column_stack([x, np.cross(z, x), z])
-    return fcl.Transform(R, 0.5 * (a + b))
+    return fcl.Transform(frame_with_z(z), 0.5 * (a + b))
 
 
 @dataclass(frozen=True, eq=False)

@@ -41,7 +41,7 @@ Status = Literal["converged", "unreachable", "failed"]
 METHOD_DESCRIPTION = (
     "IK method: 'dls' (damped least squares, Chiaverini variable damping), 'dls_fixed' "
     "(fixed damping), 'cost1' (weighted pose error), 'cost2' (curvature, pose equality), "
-    "'cost3' (smallest tendon change, pose equality; the seed's choice)."
+    "'cost3' (smallest tendon change, pose equality; the paper's choice)."
 )
 
 

@@ -201,7 +201,7 @@ class TrajectoryRequest(StrictModel):
     method: Method = Field(default="cost3", description=METHOD_DESCRIPTION)
     mode: Literal["stepwise", "whole"] = Field(
         default="stepwise",
-        description="'stepwise': each step warm-started from the previous (the seed); "
+        description="'stepwise': each step warm-started from the previous (as in the paper); "
         "'whole': then minimize the sum of squared tendon changes over all steps.",
     )
     initial_tendons: Tendons | None = Field(

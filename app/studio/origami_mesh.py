@@ -22,7 +22,7 @@ from core.kinematics import arc_parameters
 from core.robot import TENDONS_PER_MODULE, Robot
 
 TENDON_ANGLES = 2.0 * np.pi * np.arange(TENDONS_PER_MODULE) / TENDONS_PER_MODULE
-"""sigma_j of the three tendons of a module (rad), seed A1.3."""
+"""sigma_j of the three tendons of a module (rad), paper A1.3."""
 
 
 @dataclass(frozen=True, eq=False)

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Collection, Sequence
-from typing import TYPE_CHECKING
 
 import numpy as np
 import trimesh
@@ -20,15 +19,13 @@ from numpy.typing import NDArray
 
 from app.scenes.scene import Box, Cylinder, Scene, Shape, Sphere, load_scene
 from app.studio.arm_drawing import wxyz_from_matrices
-
-if TYPE_CHECKING:
-    from app.studio.studio import Studio
+from app.studio.context import StudioContext
 
 _log = logging.getLogger(__name__)
 
 ROOT = "/scene"
 OBSTACLE_COLOUR = (196, 176, 140)
-"""Cardboard colour of obstacles (the seed's mock walls)."""
+"""Cardboard colour of obstacles (the paper's mock walls)."""
 COLLISION_COLOUR = (230, 30, 30)
 OBJECT_COLOUR = (240, 150, 40)
 OUTLINE_COLOUR = (95, 75, 45)
@@ -149,13 +146,14 @@ class SceneObstacles:
     """Draws one scene at a time under ``/scene`` and mounts the studio's arm for it.
 
     Args:
-        studio: The studio whose arm (scene node ``/robot``) and gizmo follow the mounting.
+        context: The studio's shared state; its arm (scene node ``/robot``) and gizmo follow the
+            mounting.
     """
 
-    def __init__(self, studio: Studio) -> None:
-        self.studio = studio
-        self.server: viser.ViserServer = studio.server
-        self.default_T_world_base = np.array(studio.T_world_base, dtype=np.float64)
+    def __init__(self, context: StudioContext) -> None:
+        self.context = context
+        self.server: viser.ViserServer = context.server
+        self.default_T_world_base = np.array(context.T_world_base, dtype=np.float64)
         self.scene: Scene | None = None
         self.T_world_stage_base = self.default_T_world_base.copy()
         """Where the arm's base is at zero stage insertion (world, 4x4)."""
@@ -206,21 +204,15 @@ class SceneObstacles:
         """
         T = self.T_world_stage_base.copy()
         T[:3, 3] += stage * T[:3, 2]
-        studio = self.studio
-        if np.allclose(T, studio.T_world_base, atol=1e-9) and not camera:
+        if np.allclose(T, self.context.T_world_base, atol=1e-9) and not camera:
             return
-        studio.T_world_base = T
-        robot = self.server.scene.get_handle_by_name("/robot")
-        if robot is not None:
-            robot.wxyz = wxyz_from_matrices(T[:3, :3])
-            robot.position = T[:3, 3]
-        studio._move_gizmo(studio.controller.loop.target)
+        self.context.mount(T)
         if camera:
             self._aim_camera()
 
     def _aim_camera(self) -> None:
         T = self.T_world_stage_base
-        reach = self.studio.robot.max_reach
+        reach = self.context.robot.max_reach
         centre = (T @ np.array([0.0, 0.0, 0.5 * reach, 1.0]))[:3]
         if self.scene is not None and self.scene.stage is not None:
             centre = centre + 0.5 * self.scene.stage * T[:3, 2]
@@ -325,7 +317,7 @@ class SceneObstacles:
         if np.linalg.norm(down) < 1e-6:
             down = T[:3, 1].copy()
         down /= np.linalg.norm(down)
-        r = float(self.studio.robot.radii.max())
+        r = float(self.context.robot.radii.max())
         start, end = -0.06, max_insertion + 0.02
         centre = T[:3, 3] + 0.5 * (start + end) * axis + (1.6 * r) * down
         R = np.column_stack([np.cross(down, axis), down, axis])
@@ -340,11 +332,11 @@ class SceneObstacles:
         )
 
 
-def add_scene_obstacles(studio: Studio) -> SceneObstacles:
-    """Draw the studio's scene (``studio.scene_name``) and mount its arm for it."""
-    obstacles = SceneObstacles(studio)
+def add_scene_obstacles(context: StudioContext) -> SceneObstacles:
+    """Draw the studio's scene (``context.scene_name``) and mount its arm for it."""
+    obstacles = SceneObstacles(context)
     try:
-        obstacles.show(studio.scene_name)
+        obstacles.show(context.scene_name)
     except (KeyError, ValueError) as exc:  # keep serving the studio without the scene
-        _log.error("scene %r not shown: %s", studio.scene_name, exc)
+        _log.error("scene %r not shown: %s", context.scene_name, exc)
     return obstacles

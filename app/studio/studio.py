@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from app.live.control_loop import ControlFrame
 from app.live.controller import StudioController
 from app.studio.arm_drawing import ArmDrawing, wxyz_from_matrices
+from app.studio.context import StudioContext
 from app.studio.origami_mesh import base_parts, origami_arm_mesh
 from app.studio.panels.feedback import add_feedback_panel
 from app.studio.panels.grow import add_grow_panel
@@ -93,7 +94,14 @@ class Studio:
         self.robot = controller.robot
         self.scene_name = scene_name
         self.server = viser.ViserServer(host=host, port=port, label="Origami Studio", verbose=False)
-        self.T_world_base = base_pose(self.robot.mounting, self.robot.max_reach)
+        self.context = StudioContext(
+            server=self.server,
+            controller=controller,
+            robot=self.robot,
+            scene_name=scene_name,
+            T_world_base=base_pose(self.robot.mounting, self.robot.max_reach),
+            _gizmo_mover=self._move_gizmo,
+        )
         self._gizmo_lock = threading.Lock()
         self._last_readout = -np.inf
         self._reachable: bool | None = None
@@ -102,6 +110,11 @@ class Studio:
         self.server.on_client_connect(self._on_client_connect)
         controller.add_frame_listener(self.push_frame)
         controller.add_target_listener(self._on_target_moved)
+
+    @property
+    def T_world_base(self) -> NDArray[np.float64]:
+        """Where the arm's base is mounted in the viser world (4, 4) (m)."""
+        return self.context.T_world_base
 
     @property
     def port(self) -> int:
@@ -201,7 +214,9 @@ class Studio:
         centre = T @ np.array([0.0, 0.0, 0.5 * reach, 1.0])
         self.server.initial_camera.look_at = centre[:3]
         self.server.initial_camera.position = centre[:3] + np.array([0.42, -0.56, 0.16])
-        self.scene_obstacles = add_scene_obstacles(self)  # the scene's shapes; remounts the arm
+        self.scene_obstacles = add_scene_obstacles(
+            self.context
+        )  # the scene's shapes; remounts the arm
 
     def _target_world(self, target: Target) -> NDArray[np.float64]:
         T_base_target = np.eye(4)
@@ -262,9 +277,9 @@ class Studio:
             self.scrub = gui.add_slider("Step", min=0, max=99, step=1, initial_value=0)
             self.speed = gui.add_slider("Speed", min=0.25, max=4.0, step=0.25, initial_value=1.0)
             self.playback_readout = gui.add_markdown("No trajectory loaded.")
-        self.paths_panel = add_paths_panel(self)
-        self.feedback_panel = add_feedback_panel(self)
-        self.grow_panel = add_grow_panel(self)
+        self.paths_panel = add_paths_panel(self.context)
+        self.feedback_panel = add_feedback_panel(self.context)
+        self.grow_panel = add_grow_panel(self.context, obstacles=self.scene_obstacles)
 
         @self.method.on_update
         def _(event: viser.GuiEvent) -> None:

@@ -1,4 +1,4 @@
-"""Tendon extensions (m) <-> spool encoder counts (seed: LS7366R quadrature counters).
+"""Tendon extensions (m) <-> spool encoder counts (paper: LS7366R quadrature counters).
 
 Count 0 is the homed position, tendon extension 0 (straight, fully compressed module); one
 count is ``2 pi spool_radius / counts_per_revolution`` metres of tendon.

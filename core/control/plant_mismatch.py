@@ -1,7 +1,7 @@
 """A "real" arm that differs from the model: radius errors, tendon slack, gravity sag.
 
-Used as the plant of the feedback experiment (seed Fig. 6) so open-loop IK has realistic
-error. Hand-made origami modules differ from the nominal design (the seed: "small variations
+Used as the plant of the feedback experiment (paper Fig. 6) so open-loop IK has realistic
+error. Hand-made origami modules differ from the nominal design (the paper: "small variations
 in the manual manufacturing process"); the three effects modelled are
 
 - tendon-circle radius errors per module (r_true = r * radius_scale),

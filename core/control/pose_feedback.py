@@ -1,15 +1,15 @@
-"""Jacobian-based pose feedback on top of the IK feed-forward (seed "Feedback control", Fig. 6).
+"""Jacobian-based pose feedback on top of the IK feed-forward (paper "Feedback control", Fig. 6).
 
-The seed multiplies the measured tip-pose error by the robot Jacobian to drive the error to
+The paper multiplies the measured tip-pose error by the robot Jacobian to drive the error to
 zero in configuration space. Here that correction is integrated into a tendon offset, so a
 constant model error (radius errors, slack, gravity sag) is removed at steady state:
 
     e      = task error between the desired and the *measured* tip pose
-    dq     = J^T (J J^T + lambda^2 I)^-1 K e          (damped least squares, seed A1.5)
+    dq     = J^T (J J^T + lambda^2 I)^-1 K e          (damped least squares, paper A1.5)
     offset = clip(offset + dt * dq)                    (anti-windup: bounds and a limit)
     command = feed_forward + offset
 
-J is evaluated on the model at the commanded tendons. For a position + axis target (the seed's
+J is evaluated on the model at the commanded tendons. For a position + axis target (the paper's
 "end plate parallel to the ground") the orientation rows act on the tip axis only, so the
 uncontrollable twist is never asked for. Pure numpy.
 """

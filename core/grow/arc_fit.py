@@ -1,6 +1,6 @@
 """Fitting an arbitrary 3D polyline with a chain of constant-curvature arcs within limits.
 
-The seed leaves this as future work ("convert them first into constant curvature segments by
+The paper leaves this as future work ("convert them first into constant curvature segments by
 using some distance metrics"). We fit a G1 chain (each arc starts where and how the previous
 one ends) starting at the polyline's first point along its first direction, matching polyline
 points to the chain at equal (proportional) arc length, for n = ceil(L / max_length) arcs and
@@ -18,6 +18,7 @@ from scipy.optimize import least_squares
 
 from core.errors import InvalidInput
 from core.grow.arc_path import ArcPath, arc_transforms
+from core.rotations import frame_with_z
 
 
 @dataclass(frozen=True)
@@ -71,11 +72,8 @@ def start_frame(points: NDArray[np.float64]) -> NDArray[np.float64]:
     """Frame at the polyline's first point with z along its first segment."""
     z = points[1] - points[0]
     z = z / np.linalg.norm(z)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
     T = np.eye(4)
-    T[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    T[:3, :3] = frame_with_z(z)
     T[:3, 3] = points[0]
     return T
 

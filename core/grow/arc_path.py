@@ -1,7 +1,7 @@
 """A desired robot path: a G1-continuous chain of constant-curvature arcs {S_i, K_i, Phi_i}.
 
 The path starts at the origin of its frame with tangent +z, exactly like the arm's base
-(seed A1.2): segment i bends by theta_i = K_i S_i about the axis (-sin Phi_i, cos Phi_i, 0) of
+(paper A1.2): segment i bends by theta_i = K_i S_i about the axis (-sin Phi_i, cos Phi_i, 0) of
 its start frame, so a robot whose module i makes the arc (S_i, K_i S_i, Phi_i) lies on the path.
 """
 
@@ -205,7 +205,7 @@ class ArcPath:
 
 
 def inverted_s() -> ArcPath:
-    """The seed's inverted S: S = 0.16 m each, K = 4.9087 1/m, Phi = 0, pi, pi."""
+    """The paper's inverted S: S = 0.16 m each, K = 4.9087 1/m, Phi = 0, pi, pi."""
     return ArcPath(
         lengths=np.full(3, 0.16),
         curvatures=np.full(3, 4.9087),

@@ -1,8 +1,8 @@
 """Grow-to-shape: follow-the-leader growth of the arm along a path of constant-curvature arcs.
 
 Entry point :func:`grow_to_shape`. The growth order and the step-to-path matching are in
-:mod:`core.grow.schedule`; the three methods in :mod:`core.grow.heuristic` (seed A2),
-:mod:`core.grow.optimization` (seed eq. 3, "full") and :mod:`core.grow.selective`.
+:mod:`core.grow.schedule`; the three methods in :mod:`core.grow.heuristic` (paper A2),
+:mod:`core.grow.optimization` (paper eq. 3, "full") and :mod:`core.grow.selective`.
 All positions are in the path frame: the base of the stage (or of the arm without a stage),
 z along the unbent arm.
 """
@@ -116,7 +116,7 @@ class GrowthResult:
 
 
 def hypothetical_robot(robot: Robot, min_module_length: float) -> Robot:
-    """``robot`` with every module's minimum length L0 replaced (the seed's Fig. 7A study).
+    """``robot`` with every module's minimum length L0 replaced (the paper's Fig. 7A study).
 
     Raises:
         ValueError: the length is not positive or not below every module's maximum length.
@@ -184,9 +184,9 @@ def _starting_points(
 
 
 def seed_min_curvature(path: ArcPath) -> float:
-    """Lower curvature bound of the seed's q_Smin (1/m).
+    """Lower curvature bound of the paper's q_Smin (1/m).
 
-    min{K_i} as printed, except 0 when consecutive arcs bend more than pi/2 apart: the seed's
+    min{K_i} as printed, except 0 when consecutive arcs bend more than pi/2 apart: the paper's
     own transition (A2.1-A2.2, the pi flip) passes through zero curvature there, and with
     K >= min K > 0 the inverted S could only turn its bending plane out of the plane.
     """
@@ -201,7 +201,7 @@ def seed_min_curvature(path: ArcPath) -> float:
 def _seed_bounds(
     path: ArcPath, lengths: NDArray[np.float64], K_lo: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Bounds of (S, K, Phi) per module: S fixed at the scheduled length, seed's K/Phi ranges."""
+    """Bounds of (S, K, Phi) per module: S fixed at the scheduled length, paper's K/Phi ranges."""
     n = lengths.size
     lower = np.empty((n, 3))
     upper = np.empty((n, 3))
@@ -228,7 +228,7 @@ def grow_to_shape(
     Args:
         robot: The robot.
         path: Desired path (its frame is the stage base, z along the unbent arm).
-        method: "heuristic" (seed A2), "full" (seed eq. 3 on every module) or "selective"
+        method: "heuristic" (paper A2), "full" (paper eq. 3 on every module) or "selective"
             (eq. 3 only on modules straddling two desired arcs, the rest heuristic).
         bounds: "physical" (tendon bounds: every command is executable) or "paper" (the paper's
             K/Phi ranges of the path; arcs may need tendons outside the bounds).

@@ -1,16 +1,16 @@
-"""Heuristic grow-to-shape: arc interpolation across path-segment boundaries (seed A2).
+"""Heuristic grow-to-shape: arc interpolation across path-segment boundaries (paper A2).
 
 A module lying inside one desired arc takes that arc's curvature and direction. A module that
 straddles the boundary between arcs i and i+1 interpolates them linearly, weighted by the share
-w of its length still in arc i (seed A2.3, A2.4):
+w of its length still in arc i (paper A2.3, A2.4):
 
     phi = w Phi_i + (1 - w) Phi_{i+1},      kappa = w K_i + (1 - w) K_{i+1},
 
 and, when |Phi_i - Phi_{i+1}| > pi/2, with arc i written as the same bend the other way,
-(-K_i, Phi_i + pi) (seed A2.1, A2.2, "the pi flip"): the curvature passes through zero instead
+(-K_i, Phi_i + pi) (paper A2.1, A2.2, "the pi flip"): the curvature passes through zero instead
 of swinging the bending plane round.
 
-Two deliberate refinements of the printed formulas, both identical to them for the seed's
+Two deliberate refinements of the printed formulas, both identical to them for the paper's
 cases (Phi in [0, pi]): the direction difference is compared and interpolated on the circle
 (Phi_{i+1} is taken within pi of Phi_i), so 170 deg and -170 deg are 20 deg apart; and a
 straight arc (K = 0) has no direction of its own, so it takes its neighbour's. A module longer
@@ -40,7 +40,7 @@ def interpolate_arcs(
 ) -> tuple[float, float]:
     """(kappa, phi) of a module with share ``weight`` in arc i and the rest in arc i+1.
 
-    kappa may come out negative (a bend towards phi + pi), exactly as in seed A2.2.
+    kappa may come out negative (a bend towards phi + pi), exactly as in paper A2.2.
     """
     if K_i <= STRAIGHT_CURVATURE:
         Phi_i = Phi_next

@@ -1,6 +1,6 @@
 """Insertion planner: a collision-free path of constant-curvature arcs to a goal, then growth.
 
-The seed assumes the path "is predetermined by some other path-planning algorithm"; this is
+The paper assumes the path "is predetermined by some other path-planning algorithm"; this is
 one. The path is a straight stage insertion d (when the scene has a base linear stage) followed
 by one arc per module, parametrized by the module tendon extensions, so every arc is within
 the module limits (curvature, length range) by construction. Obstacles come in as a clearance

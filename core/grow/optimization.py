@@ -1,4 +1,4 @@
-"""Optimization grow-to-shape (seed eq. 3), compiled with casadi.
+"""Optimization grow-to-shape (paper eq. 3), compiled with casadi.
 
 Per growth step we minimize
 
@@ -6,12 +6,12 @@ Per growth step we minimize
 
 e_path = mean squared distance of the N*M backbone points to the path points at equal arc
 length, e_tip = squared distance of the tip to the path point where it should be (m^2). The
-seed does not say whether it squares; squares make each step a bounded nonlinear least-squares
+paper does not say whether it squares; squares make each step a bounded nonlinear least-squares
 problem, solved by Levenberg-Marquardt (Gauss-Newton with damping, bounds by an active set)
 in one compiled kernel per (N, M, bounds), warm-started from the previous step.
 
 Two variable sets ("bounds"):
-- "paper": per module (S_i, K_i, Phi_i) with S_i fixed by the growth schedule and the seed's
+- "paper": per module (S_i, K_i, Phi_i) with S_i fixed by the growth schedule and the paper's
   bounds q_Smin = {min K, min Phi}, q_Smax = {max K, max Phi} over the path's arcs.
 - "physical": the 3N tendon extensions within [0, Lmax - L0]: every module can make its arc.
 """
@@ -55,7 +55,7 @@ def check_bounds(bounds: str) -> GrowBounds:
 
 
 LAMBDA_PATH = 0.8
-"""Seed's weight of the path error (lambda_tip = 1 - lambda_path)."""
+"""Paper's weight of the path error (lambda_tip = 1 - lambda_path)."""
 
 DISTANCE_SMOOTHING = 0.0
 """Unused slot of the kernel's weight vector (kept for a smoothed-norm variant)."""
@@ -82,7 +82,7 @@ def _bending_of_variables(z: ca.SX, params: ca.SX, bounds: GrowBounds, n: int) -
 
 @functools.lru_cache(maxsize=16)
 def grow_step_function(n_modules: int, points_per_module: int, bounds: GrowBounds) -> ca.Function:
-    """One reweighted, damped, bounded Gauss-Newton step of seed eq. 3.
+    """One reweighted, damped, bounded Gauss-Newton step of paper eq. 3.
 
     Inputs (z, lb, ub, free, D, params, w): variables (3N), their bounds, a 0/1 mask of the
     variables that may move (3N), the desired points D (3 x (N*M + 1)), params = [L0 (N),
@@ -184,7 +184,7 @@ def optimize_step(
     relative_tolerance: float = 1e-4,
     scout_iterations: int = _SCOUT_ITERATIONS,
 ) -> StepOptimum:
-    """Minimize seed eq. 3 for one growth step.
+    """Minimize paper eq. 3 for one growth step.
 
     Args:
         kernel: From :func:`compiled_grow_step`.
@@ -234,7 +234,7 @@ def optimize_step(
                     run.out = evaluate(run.z, run.mu)
         return run
 
-    # The seed's Phi bounds make the problem multimodal: a few iterations from every start,
+    # The paper's Phi bounds make the problem multimodal: a few iterations from every start,
     # then the best one to convergence.
     runs = []
     for start in candidates:

@@ -1,6 +1,6 @@
 """The growth schedule of grow-to-shape: which length each module has at each growth step.
 
-The arm grows from the base to the tip (seed "Grow-to-shape algorithm"): an optional base
+The arm grows from the base to the tip (paper "Grow-to-shape algorithm"): an optional base
 linear stage first inserts the whole compressed arm along the path's leading straight part,
 then module 1 extends from its minimum to its final length, then module 2, and so on. At every
 step module m occupies the path interval [d + sum_{k<m} s_k, d + sum_{k<=m} s_k] (d = stage

@@ -1,6 +1,6 @@
 """Selective optimization grow-to-shape: which modules the optimizer may move at a step.
 
-The seed's observation: only a module that straddles the boundary between two desired arcs
+The paper's observation: only a module that straddles the boundary between two desired arcs
 needs optimizing; a module inside one arc simply takes that arc (the heuristic). Steps with no
 straddling module cost no optimization at all, which is where the speed comes from; with
 modules longer than the arcs nearly every step straddles and this becomes full optimization.

@@ -1,4 +1,4 @@
-"""The seed's Fig. 7A study: tip error and solve time of the three grow-to-shape methods as the
+"""The paper's Fig. 7A study: tip error and solve time of the three grow-to-shape methods as the
 minimum module length shrinks and as the desired segment length grows."""
 
 from __future__ import annotations
@@ -132,7 +132,7 @@ def sweep_segment_length(
     """Grow inverted-S paths (K = 4.9087 1/m, Phi = 0, pi, pi) with longer and longer arcs.
 
     Modules are given a maximum length at least the arc length (a hypothetical robot, like
-    the seed's simulation), and the minimum length ``min_module_length``.
+    the paper's simulation), and the minimum length ``min_module_length``.
     """
     _check_methods(methods)
     v = _values(segment_lengths, "segment_lengths")

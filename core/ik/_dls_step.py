@@ -1,4 +1,4 @@
-"""One damped least-squares iteration (seed eq. 1) with Chiaverini's variable damping (A1.5),
+"""One damped least-squares iteration (paper eq. 1) with Chiaverini's variable damping (A1.5),
 compiled with casadi.
 
     dq = J' (J J' + lambda² I)^-1 e,   lambda² = 0 if sigma_min > eps,

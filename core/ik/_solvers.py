@@ -1,5 +1,5 @@
-"""The iterative IK solvers: damped least squares (seed eq. 1, A1.5) and optimization IK
-(seed eq. 2 with Costs 1-3, A1.6). Both run on compiled casadi kernels."""
+"""The iterative IK solvers: damped least squares (paper eq. 1, A1.5) and optimization IK
+(paper eq. 2 with Costs 1-3, A1.6). Both run on compiled casadi kernels."""
 
 from __future__ import annotations
 
@@ -20,6 +20,7 @@ from core.ik._sqp_step import OptimizationCost, sqp_step_function
 from core.ik.types import IKMethod, IKOptions, IKSolution, IKStatus, error_norm
 from core.kinematics import arc_parameters_unchecked
 from core.robot import Robot
+from core.rotations import frame_with_z
 from core.targets import Target, TargetKind
 
 
@@ -27,12 +28,6 @@ from core.targets import Target, TargetKind
 def compiled_sqp_step(robot: Robot, kind: TargetKind, cost: OptimizationCost) -> CompiledFunction:
     """The JIT-compiled SQP iteration for ``robot``, ``kind`` and ``cost`` (memoized)."""
     return CompiledFunction(sqp_step_function(robot, kind, cost))
-
-
-@functools.lru_cache(maxsize=64)
-def compiled_residual(robot: Robot, kind: TargetKind) -> CompiledFunction:
-    """The JIT-compiled residual + Jacobian for ``robot`` and ``kind`` (memoized)."""
-    return CompiledFunction(residual_function(robot, kind))
 
 
 @functools.lru_cache(maxsize=64)
@@ -55,14 +50,7 @@ def target_rotation(target: Target) -> NDArray[np.float64]:
         return target.rotation
     if target.axis is None:
         return np.eye(3)
-    zx, zy, zz = (float(c) for c in target.axis)
-    # x = normalize(helper × z) with a helper axis far from z; y = z × x.
-    x = np.array([0.0, -zz, zy]) if abs(zx) < 0.9 else np.array([zz, 0.0, -zx])
-    x /= math.sqrt(float(x @ x))
-    y = np.array([zy * x[2] - zz * x[1], zz * x[0] - zx * x[2], zx * x[1] - zy * x[0]])
-    R = np.empty((3, 3))
-    R[:, 0], R[:, 1], R[:, 2] = x, y, (zx, zy, zz)
-    return R
+    return frame_with_z(target.axis)
 
 
 @functools.lru_cache(maxsize=64)
@@ -73,8 +61,8 @@ def restart_seeds(robot: Robot, count: int) -> tuple[NDArray[np.float64], ...]:
     seeds = [0.5 * upper]
     while len(seeds) < count:
         seeds.append(rng.uniform(0.0, 1.0, upper.shape) * upper)
-    for seed in seeds:
-        seed.setflags(write=False)
+    for paper in seeds:
+        paper.setflags(write=False)
     return tuple(seeds[:count])
 
 

@@ -1,4 +1,4 @@
-"""One bounded SQP iteration of the optimization IK (seed eq. 2), compiled with casadi.
+"""One bounded SQP iteration of the optimization IK (paper eq. 2), compiled with casadi.
 
 Each iteration solves the local quadratic program
 

@@ -19,6 +19,7 @@ from core.errors import InvalidInput
 from core.ik._solvers import compiled_sqp_step_batch, solve_checked
 from core.ik.types import IKMethod, IKOptions, IKStatus, check_method
 from core.robot import Robot
+from core.rotations import frames_with_z
 from core.targets import Target, TargetKind
 
 MAX_BATCH = 100_000
@@ -118,11 +119,7 @@ class TargetBatch:
             return self.rotations.transpose(0, 2, 1).reshape(B, 9)
         R: NDArray[np.float64] = np.tile(np.eye(3), (B, 1, 1))
         if self.axes is not None:
-            z = self.axes
-            helper = np.where(np.abs(z[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
-            x = np.cross(helper, z)
-            x /= np.linalg.norm(x, axis=1, keepdims=True)
-            R = np.stack([x, np.cross(z, x), z], axis=2).astype(float)
+            R = frames_with_z(self.axes)
         return R.transpose(0, 2, 1).reshape(B, 9)
 
     @classmethod

@@ -27,7 +27,7 @@ def solve_ik(
         target: Desired tip pose, position + axis, or position (base frame, m).
         method: "dls" (Chiaverini variable damping), "dls_fixed" (fixed damping),
             "cost1" (weighted pose error), "cost2" (curvature, pose equality) or
-            "cost3" (change from ``previous``, pose equality; the seed's choice).
+            "cost3" (change from ``previous``, pose equality; the paper's choice).
         initial: Start tendons (N, 3) or (3N,) (m); default ``previous`` or a straight arm.
         previous: The previous solution for Cost 3 (and Cost 2's tie-break); default
             ``initial``.

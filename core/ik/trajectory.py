@@ -1,4 +1,4 @@
-"""Trajectory IK: step by step with warm start (the seed), or one smooth whole-trajectory solve."""
+"""Trajectory IK: warm-started step by step (as in the paper), or one smooth whole solve."""
 
 from __future__ import annotations
 
@@ -83,7 +83,7 @@ def solve_trajectory(
         robot: The robot.
         targets: Desired tip targets per step (at most 10,000).
         method: IK method for each step ("stepwise"), or the warm start of "whole".
-        mode: "stepwise" solves each step warm-started from the previous one (the seed);
+        mode: "stepwise" solves each step warm-started from the previous one (as in the paper);
             "whole" then minimizes the sum of squared tendon changes over all steps subject to
             every step's target (its best effort where unreachable) and the bounds.
         initial: Tendons before the first step (N, 3) (m). Default: none — the first step

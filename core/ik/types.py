@@ -29,17 +29,17 @@ ORIENTATION_LENGTH_SCALE = 0.1
 
 @dataclass(frozen=True)
 class IKOptions:
-    """Solver settings. Defaults follow the seed where it gives them.
+    """Solver settings. Defaults follow the paper where it gives them.
 
     Attributes:
-        tolerance: Stop when sqrt((e_p / 1 mm)² + (e_o / 1 deg)²) < tolerance — the seed's
+        tolerance: Stop when sqrt((e_p / 1 mm)² + (e_o / 1 deg)²) < tolerance — the paper's
             0.01, read in millimetres and degrees.
-        max_iterations: Iteration cap (seed: 5000).
+        max_iterations: Iteration cap (paper: 5000).
         dls_epsilon: Chiaverini singular-region size epsilon_lambda (A1.5).
         dls_lambda_max: Chiaverini lambda_max (A1.5).
         dls_fixed_lambda: Damping of the fixed-damping DLS variant ("dls_fixed"). The
             default 5 is deliberately untuned (large against the Jacobian's position
-            singular values, ~1) to reproduce the seed's slow untuned case (Fig. 4D).
+            singular values, ~1) to reproduce the paper's slow untuned case (Fig. 4D).
         trust_radius: Largest tendon change per iteration (m).
         restarts: Extra starts tried when the first start does not converge (0 = none).
         position_weight: w_p of Cost 1 (w_p + w_o = 1).

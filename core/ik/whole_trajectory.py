@@ -4,7 +4,7 @@
 
 The weights come from iteratively reweighted least squares: the first pass is the plain sum
 of squared tendon changes (w = 1); later passes set w = 1 / sqrt(change² + eps²), so the
-weighted sum of squares approaches the seed's smoothness metric, the sum of |tendon change|
+weighted sum of squares approaches the paper's smoothness metric, the sum of |tendon change|
 (Fig. 4C). (The plain sum of squares is already nearly minimized by greedy Cost 3 steps on
 finely sampled paths; the reweighting is what buys a smoother L1 trajectory.)
 

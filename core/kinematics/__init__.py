@@ -3,6 +3,7 @@
 Frames: the robot base frame has z along the unbent arm; SI units (m, rad).
 """
 
+from core._symbolic import KinematicModel, kinematic_model
 from core.kinematics.arc_backbone import arc_backbone_points
 from core.kinematics.arcs import (
     arc_parameters,
@@ -21,6 +22,7 @@ from core.kinematics.forward import (
 from core.kinematics.module_limits import clamp_arcs, max_bend_angle
 
 __all__ = [
+    "KinematicModel",
     "arc_backbone_points",
     "arc_parameters",
     "arc_parameters_unchecked",
@@ -30,6 +32,7 @@ __all__ = [
     "clamp_arcs",
     "forward_kinematics",
     "jacobian",
+    "kinematic_model",
     "max_bend_angle",
     "module_frames",
     "segment_transform",

@@ -1,6 +1,6 @@
 """Backbone points of a chain of module arcs given directly as (S, theta, phi) (no tendons).
 
-Grow-to-shape works in arc parameters (seed eq. 3 optimizes "forward kinematics as a function
+Grow-to-shape works in arc parameters (paper eq. 3 optimizes "forward kinematics as a function
 of arc parameters"), and the sweep uses hypothetical robots with other minimum lengths. To get
 kernels that depend only on the number of modules, arcs are written as the tendon extensions
 of a *canonical* robot (L0 = 1 m, r = 1 m), for which l_j = (S - 1) - (u cos sigma_j +

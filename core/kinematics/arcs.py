@@ -1,4 +1,4 @@
-"""Tendon extensions <-> constant-curvature arc parameters (seed A1.3).
+"""Tendon extensions <-> constant-curvature arc parameters (paper A1.3).
 
 Module i has three tendons at angles sigma_j = 2 pi (j - 1) / 3 on radius r; ``l_j >= 0`` is
 the extension beyond the minimum module length L0. The map to the *bending coordinates*
@@ -41,7 +41,7 @@ def bending_coordinates(robot: Robot, tendons: ArrayLike) -> NDArray[np.float64]
 
 
 def arc_parameters(robot: Robot, tendons: ArrayLike) -> NDArray[np.float64]:
-    """Arc parameters (S, theta, phi) per module from tendon extensions (seed A1.3).
+    """Arc parameters (S, theta, phi) per module from tendon extensions (paper A1.3).
 
     Args:
         robot: The robot.
@@ -56,7 +56,7 @@ def arc_parameters(robot: Robot, tendons: ArrayLike) -> NDArray[np.float64]:
 
 def arc_parameters_unchecked(robot: Robot, tendons: NDArray[np.float64]) -> NDArray[np.float64]:
     """:func:`arc_parameters` for tendons already known to be valid, shape (..., N, 3)."""
-    # Columns: 3·mean extension, 3r·u and 3r·v (seed A1.3 in linear form).
+    # Columns: 3·mean extension, 3r·u and 3r·v (paper A1.3 in linear form).
     euv = tendons @ _TENDONS_TO_BENDING
     u = euv[..., 1] / (3.0 * robot.radii)
     v = euv[..., 2] / (3.0 * robot.radii)

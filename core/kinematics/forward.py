@@ -1,4 +1,4 @@
-"""Forward kinematics, backbone and Jacobian of the arm (seed A1.2, A1.4), numpy in/out."""
+"""Forward kinematics, backbone and Jacobian of the arm (paper A1.2, A1.4), numpy in/out."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ def _segment_function() -> ca.Function:
 
 
 def segment_transform(length: float, theta: float, phi: float) -> NDArray[np.float64]:
-    """T(s, theta, phi) of one module (seed A1.2), exact and smooth through theta = 0.
+    """T(s, theta, phi) of one module (paper A1.2), exact and smooth through theta = 0.
 
     Args:
         length: Arc length s (m).
@@ -45,7 +45,7 @@ def _flat(robot: Robot, tendons: ArrayLike) -> NDArray[np.float64]:
 
 
 def forward_kinematics(robot: Robot, tendons: ArrayLike) -> NDArray[np.float64]:
-    """T_base_tip (4x4) from tendon extensions (N, 3) or (3N,) (m) (seed A1.4)."""
+    """T_base_tip (4x4) from tendon extensions (N, 3) or (3N,) (m) (paper A1.4)."""
     p, R = kinematic_model(robot).tip(_flat(robot, tendons))
     T = np.eye(4)
     T[:3, :3] = R.full()

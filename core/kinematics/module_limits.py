@@ -1,4 +1,4 @@
-"""What bend a module can physically make at a given length (tendon bounds, seed A1.3).
+"""What bend a module can physically make at a given length (tendon bounds, paper A1.3).
 
 With l_j = e - r theta cos(phi - sigma_j) and 0 <= l_j <= E (e = S - L0, E = Lmax - L0), a
 module of length S bending towards phi reaches at most

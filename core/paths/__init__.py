@@ -11,6 +11,7 @@ from core.paths.led_plan import DEFAULT_SPACING, LedPathPlan, plan_led_path, tip
 from core.paths.stroke_resample import resample_stroke, resample_strokes
 from core.paths.strokes import (
     check_strokes,
+    distances_to_strokes,
     join_connected_strokes,
     self_crossings,
     stroke_length,
@@ -25,6 +26,7 @@ __all__ = [
     "ReachableRegion",
     "check_strokes",
     "default_drawing_plane",
+    "distances_to_strokes",
     "join_connected_strokes",
     "place_strokes",
     "plan_led_path",

@@ -70,6 +70,17 @@ class DrawingPlane:
         """A hashable identity (for caches)."""
         return (*self.origin.tolist(), *self.normal.tolist(), *self.up.tolist())
 
+    def intersect_ray(self, origin: ArrayLike, direction: ArrayLike) -> NDArray[np.float64] | None:
+        """Where the ray ``origin + s * direction`` (s >= 0, base frame, m) meets the plane,
+        or None (parallel, or pointing away)."""
+        o = np.asarray(origin, dtype=float)
+        d = np.asarray(direction, dtype=float)
+        denominator = float(d @ self.normal)
+        if abs(denominator) < 1e-9:
+            return None
+        s = float((self.origin - o) @ self.normal) / denominator
+        return None if s < 0 else o + s * d
+
     def to_plane(self, points: ArrayLike) -> NDArray[np.float64]:
         """Plane coordinates (K, 2) (m) of base-frame points (K, 3), projected onto the plane."""
         p = np.asarray(points, dtype=float)
@@ -92,7 +103,7 @@ class DrawingPlane:
 
 
 def default_drawing_plane(robot: Robot) -> DrawingPlane:
-    """A vertical plane in front of the arm (the seed's Fig. 8E set-up), scaled to its reach.
+    """A vertical plane in front of the arm (the paper's Fig. 8E set-up), scaled to its reach.
 
     The plane faces the arm at 45% of the fully extended length along base +x and is centred
     30% of that length along the arm (base +z); the LED points along +x. "Up" is the world's
@@ -206,13 +217,13 @@ def _region_cached(
     def point(i: int, j: int) -> NDArray[np.float64]:
         return plane.origin + coords[j] * plane.right + coords[i] * plane.up
 
-    def solve(i: int, j: int, seed: NDArray[np.float64] | None) -> NDArray[np.float64] | None:
+    def solve(i: int, j: int, paper: NDArray[np.float64] | None) -> NDArray[np.float64] | None:
         attempts[i, j] += 1
         p = point(i, j)
         if np.linalg.norm(p) > robot.max_reach:
             attempts[i, j] = _MAX_ATTEMPTS
             return None
-        sol = solve_ik(robot, Target(position=p, axis=axis), initial=seed, options=options)
+        sol = solve_ik(robot, Target(position=p, axis=axis), initial=paper, options=options)
         if sol.status != "converged":
             return None
         reachable[i, j] = True

@@ -53,7 +53,7 @@ class LedPathPlan:
             tendons) of LED-on segments (m).
         max_deviation: Largest of ``deviations`` (m). rms_deviation: Their RMS (m).
         max_axis_error: Largest angle between tip axis and ``axis`` at LED-on samples (rad).
-        smoothness: The seed's smoothness (sum of |tendon change|) of the plan (m).
+        smoothness: The paper's smoothness (sum of |tendon change|) of the plan (m).
         stepwise_smoothness: Smoothness of stepwise Cost 3 on the same targets, same run (m),
             or None when not compared.
         smoothness_ratio: smoothness / stepwise_smoothness (None when not compared).

@@ -172,3 +172,22 @@ def join_connected_strokes(
         else:
             out.append(s.copy())
     return tuple(out)
+
+
+def distances_to_strokes(
+    points: ArrayLike, strokes: Sequence[NDArray[np.float64]]
+) -> NDArray[np.float64]:
+    """Distance (M,) (m) of each point (M, 3) to the nearest segment of the strokes."""
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    segments = [
+        np.stack([s[:-1], s[1:]], axis=1) if len(s) > 1 else np.stack([s, s], axis=1)
+        for s in strokes
+    ]
+    if not len(p) or not segments:
+        return np.zeros(len(p))
+    seg = np.concatenate(segments)  # (S, 2, 3)
+    a, ab = seg[:, 0], seg[:, 1] - seg[:, 0]
+    length2 = np.maximum((ab**2).sum(axis=1), 1e-18)
+    t = np.clip(((p[:, None, :] - a[None]) * ab[None]).sum(axis=2) / length2, 0.0, 1.0)
+    nearest = a[None] + t[..., None] * ab[None]
+    return np.sqrt(((p[:, None, :] - nearest) ** 2).sum(axis=2).min(axis=1))

@@ -3,7 +3,7 @@
 // the bridge (docs/protocol.md §6). Build: `make -C firmware sync`, then
 // `arduino-cli compile -b arduino:avr:leonardo firmware/module` (a 32U4 at 16 MHz).
 //
-// Pin map: the seed's PCB is not published; the pins below are an example and must match the
+// Pin map: the paper's PCB is not published; the pins below are an example and must match the
 // board. The module address is OP_MODULE_BASE_ADDRESS + the index set on ADDR0..ADDR2.
 
 #include <SPI.h>

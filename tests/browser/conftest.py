@@ -21,8 +21,8 @@ CHROMIUM_ARGS = [
     "--use-angle=swiftshader",
     "--enable-unsafe-swiftshader",
 ]
-"""Flags that render WebGL through SwiftShader with no GPU and no network (see
-shared/notes/browser-testing.md); --disable-gpu would break WebGL."""
+"""Flags that render WebGL through SwiftShader with no GPU and no network (CONTRIBUTING.md,
+"Browser tests"); --disable-gpu would break WebGL."""
 
 
 @pytest.fixture(scope="module")

@@ -7,20 +7,18 @@ screenshot ``docs/grow.png``.
 
 from __future__ import annotations
 
-import socket
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from origami_testing import RunningStudio, wait_for
 
-from app.devices.simulator import SimulatorDevice
-from app.live.controller import StudioController
 from app.scenes.scene import load_scene
 from app.studio import Studio
-from core import Robot, forward_kinematics
+from core import forward_kinematics
 
 playwright_sync = pytest.importorskip("playwright.sync_api")
 
@@ -34,32 +32,10 @@ WALL_B_BACK = 0.43
 """World x of the back face of the second wall (m)."""
 
 
-def wait_for(condition: Callable[[], Any], *, timeout: float = 20.0, what: str) -> Any:
-    """Poll ``condition`` until it returns something truthy."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        value = condition()
-        if value:
-            return value
-        time.sleep(0.1)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture(scope="module")
-def studio() -> Iterator[Studio]:
-    robot = Robot()
-    controller = StudioController(robot, SimulatorDevice(robot))
-    studio = Studio(controller, port=free_port())
-    controller.start()
-    yield studio
-    controller.close()
-    studio.stop()
+def studio(running_studio: RunningStudio) -> Iterator[Studio]:
+    with running_studio(start=True) as studio:
+        yield studio
 
 
 @pytest.fixture(scope="module")

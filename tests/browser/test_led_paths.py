@@ -7,20 +7,17 @@ Headless Chromium (SwiftShader WebGL) drives the real studio in-process. The fin
 from __future__ import annotations
 
 import io
-import socket
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from origami_testing import RunningStudio, wait_for
 
-from app.devices.simulator import SimulatorDevice
-from app.live.controller import StudioController
 from app.studio import Studio
-from core import Robot
 
 playwright_sync = pytest.importorskip("playwright.sync_api")
 
@@ -30,22 +27,6 @@ pytestmark = [
 
 VIEWPORT = {"width": 1400, "height": 760}  # wide: the drawing shows left of the GUI
 SCREENSHOT = Path(__file__).resolve().parents[2] / "docs" / "led_trail.png"
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def wait_for(condition: Callable[[], Any], *, timeout: float = 20.0, what: str) -> Any:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        value = condition()
-        if value:
-            return value
-        time.sleep(0.1)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
 def trail_pixels(image: np.ndarray) -> int:
@@ -64,17 +45,11 @@ def screenshot_pixels(page: Any) -> int:
 
 
 @pytest.fixture(scope="module")
-def studio() -> Iterator[Studio]:
-    robot = Robot()
-    controller = StudioController(robot, SimulatorDevice(robot))
-    studio = Studio(controller, port=free_port())
-    controller.start()
-    # Sample the plane's reachable region while the browser starts (memoized).
-    threading.Thread(target=studio.paths_panel.region, daemon=True).start()
-    yield studio
-    studio.feedback_panel.close()
-    controller.close()
-    studio.stop()
+def studio(running_studio: RunningStudio) -> Iterator[Studio]:
+    with running_studio(start=True) as studio:
+        # Sample the plane's reachable region while the browser starts (memoized).
+        threading.Thread(target=studio.paths_panel.region, daemon=True).start()
+        yield studio
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,7 @@ keeps the robot's state. The drag test saves the screenshot ``docs/studio.png``.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 import viser.transforms as vtf
 from numpy.typing import NDArray
+from origami_testing import RunningStudio, wait_for
 
 from app.devices.simulator import SimulatorDevice
-from app.live.controller import StudioController
 from app.studio import Studio
-from core import Robot, forward_kinematics
+from core import forward_kinematics
 
 playwright_sync = pytest.importorskip("playwright.sync_api")
 
@@ -30,17 +30,6 @@ pytestmark = [
 
 VIEWPORT = {"width": 1200, "height": 760}
 SCREENSHOT = Path(__file__).resolve().parents[2] / "docs" / "studio.png"
-
-
-def wait_for(condition: Callable[[], Any], *, timeout: float = 20.0, what: str) -> Any:
-    """Poll ``condition`` until it returns something truthy."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        value = condition()
-        if value:
-            return value
-        time.sleep(0.1)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
 def arm_pixels(png: bytes) -> int:
@@ -57,14 +46,10 @@ def arm_pixels(png: bytes) -> int:
 
 
 @pytest.fixture(scope="module")
-def studio() -> Iterator[Studio]:
-    robot = Robot()
-    controller = StudioController(robot, SimulatorDevice(robot))
-    studio = Studio(controller, port=18080)
-    controller.start()  # the first IK solve compiles the solver while the browser starts
-    yield studio
-    controller.close()
-    studio.stop()
+def studio(running_studio: RunningStudio) -> Iterator[Studio]:
+    # The first IK solve compiles the solver while the browser starts.
+    with running_studio(start=True) as studio:
+        yield studio
 
 
 @pytest.fixture(scope="module")

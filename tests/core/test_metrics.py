@@ -1,4 +1,4 @@
-"""Smoothness metric (seed Fig. 4C)."""
+"""Smoothness metric (paper Fig. 4C)."""
 
 from __future__ import annotations
 

@@ -88,7 +88,7 @@ class SweepParams(StrictModel):
         default=None,
         min_length=1,
         max_length=MAX_TARGETS,
-        description="Trajectory targets, all of one kind; default the seed's pick-and-place.",
+        description="Trajectory targets, all of one kind; default the paper's pick-and-place.",
     )
     preset_steps: int = Field(
         default=50,

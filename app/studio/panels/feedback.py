@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import threading
 import time
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,12 +21,10 @@ from viser import uplot
 from app.devices.mocap import SimulatedMocap
 from app.live.control_loop import ControlFrame
 from app.live.pose_feedback_loop import PoseFeedbackLoop, mismatched_truth
+from app.studio.context import StudioContext
 from core.control import ModelMismatch
 from core.kinematics import forward_kinematics
 from core.targets import Target
-
-if TYPE_CHECKING:
-    from app.studio.studio import Studio
 
 MOCAP_COLOUR = (250, 200, 40)
 
@@ -36,7 +33,7 @@ class FeedbackPanel:
     """Mocap tracking and feedback toggles with a live error plot.
 
     Args:
-        studio: The studio (its controller's device must be the simulator).
+        context: The studio's shared state (its controller's device must be the simulator).
         mismatch: How the simulated arm differs from the model; default a fixed random one
             (5% radius errors, up to 3 mm slack, gravity sag).
         window: Seconds of error history plotted.
@@ -45,16 +42,16 @@ class FeedbackPanel:
 
     def __init__(
         self,
-        studio: Studio,
+        context: StudioContext,
         *,
         mismatch: ModelMismatch | None = None,
         window: float = 10.0,
         push_period: float = 0.25,
     ) -> None:
-        self.studio = studio
-        self.server = studio.server
-        self.controller = studio.controller
-        self.robot = studio.robot
+        self.context = context
+        self.server = context.server
+        self.controller = context.controller
+        self.robot = context.robot
         self.mismatch = mismatch or ModelMismatch.random(
             self.robot, max_slack=0.003, sag_compliance=0.08, seed=5
         )
@@ -206,6 +203,6 @@ class FeedbackPanel:
         self.set_tracking(False)
 
 
-def add_feedback_panel(studio: Studio) -> FeedbackPanel:
-    """Add the "Feedback (mocap)" folder to ``studio``."""
-    return FeedbackPanel(studio)
+def add_feedback_panel(context: StudioContext) -> FeedbackPanel:
+    """Add the "Feedback (mocap)" folder to the studio."""
+    return FeedbackPanel(context)

@@ -7,7 +7,7 @@ the ghost shows the plan; a base linear stage (the maze) moves the drawn arm alo
 The growth is timed so that at speed 1 no tendon needs more than 90% of its speed limit, and
 it starts once the measured arm has reached the growth's first (compressed) state.
 Drawn under ``/grow`` (the stage base frame): the desired path and the traces of the module
-tips P1..Pn over the growth (seed Fig. 7C/D). The actual arm is checked against the obstacles
+tips P1..Pn over the growth (paper Fig. 7C/D). The actual arm is checked against the obstacles
 a few times a second; collisions turn the obstacle red and mark the touching body segments.
 """
 
@@ -18,24 +18,21 @@ import logging
 import os
 import threading
 import time
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import viser
 from numpy.typing import NDArray
 
-from app.grow.service import path_from_arcs, path_to_arcs, run_grow, run_plan, scene_collider
+from app.grow.plan import SAMPLE_DT, GrowPlan, plan_from_result
+from app.grow.service import path_to_arcs, run_grow, run_plan, scene_collider
 from app.live.control_loop import ControlFrame
 from app.live.playback import TrajectoryPlayback
 from app.scenes.scene import Scene, scene_names
 from app.studio.arm_drawing import wxyz_from_matrices
+from app.studio.context import StudioContext
 from app.studio.scene_obstacles import SceneObstacles
-from core.grow import GROW_METHODS, ArcPath, GrowMethod, compiled_grow_step
+from core.grow import GROW_METHODS, GrowMethod, compiled_grow_step
 from core.kinematics import backbone_points
-
-if TYPE_CHECKING:
-    from app.studio.studio import Studio
 
 _log = logging.getLogger(__name__)
 
@@ -57,118 +54,6 @@ CONTACT_COLOUR = (255, 0, 0)
 _COMPILE_LOCK = threading.Lock()
 START_TOLERANCE = 0.002
 """Largest tendon distance (m) of the measured arm to the growth's first state to start it."""
-SPEED_MARGIN = 0.9
-"""Fraction of the tendon speed limit a growth uses at speed 1 (the device keeps up)."""
-STAGE_SPEED = 0.05
-"""Base stage speed of a growth at speed 1 (m/s)."""
-MIN_STEP_TIME = 0.05
-"""Shortest time of one growth step at speed 1 (s)."""
-SAMPLE_DT = 0.05
-"""Time between playback samples (s)."""
-
-
-@dataclass(frozen=True, eq=False)
-class GrowPlan:
-    """A planned growth, as the panel shows and plays it.
-
-    Attributes:
-        scene: Scene name.
-        method: Grow-to-shape method.
-        status: "ok", "collision", "unreachable" (planner) or "grown" (along the scene path).
-        path: Desired path in the stage base frame.
-        tendons: Tendon extensions per step (K, N, 3) (m).
-        stages: Stage insertion per step (K,) (m).
-        backbones: Backbone per step (K, N*M + 1, 3), stage base frame (m).
-        tip_errors: Tip distance to its path point per step (K,) (m).
-        path_errors: Mean backbone distance to the path per step (K,) (m).
-        clearance: Body clearance to the obstacles per step (K,) (m); +inf without obstacles.
-        collides: Whether the planned body touches an obstacle per step (K,).
-        goal_error: Final tip distance to the goal (m); NaN without a goal.
-        min_clearance: Smallest clearance along the path and the growth (m).
-        solve_time: Planning time (s).
-    """
-
-    scene: str
-    method: GrowMethod
-    status: str
-    path: ArcPath
-    tendons: NDArray[np.float64]
-    stages: NDArray[np.float64]
-    backbones: NDArray[np.float64]
-    tip_errors: NDArray[np.float64]
-    path_errors: NDArray[np.float64]
-    clearance: NDArray[np.float64]
-    collides: NDArray[np.bool_]
-    goal_error: float
-    min_clearance: float
-    solve_time: float
-
-    @property
-    def steps(self) -> int:
-        """Number of growth steps K."""
-        return len(self.tendons)
-
-    def module_tips(self, n_modules: int) -> NDArray[np.float64]:
-        """Tip P_i of every module over the growth (N, K, 3), stage base frame (m)."""
-        m = (self.backbones.shape[1] - 1) // n_modules
-        return np.swapaxes(self.backbones[:, m::m][:, :n_modules], 0, 1)
-
-    def stage_at(self, step: float) -> float:
-        """Stage insertion (m) at a fractional step."""
-        return float(np.interp(step, np.arange(self.steps), self.stages))
-
-    def timeline(
-        self, max_tendon_speed: float, *, sample_dt: float = SAMPLE_DT
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The growth resampled in time so that, at speed 1, the device keeps up.
-
-        Each step lasts as long as its largest tendon change needs at ``SPEED_MARGIN`` of the
-        tendon speed limit (and its stage move at ``STAGE_SPEED``), at least ``MIN_STEP_TIME``.
-
-        Returns:
-            Tendon samples (T, N, 3) (m) every ``sample_dt`` s, and the fractional plan step of
-            each sample (T,), increasing from 0 to K - 1.
-        """
-        change = np.abs(np.diff(self.tendons, axis=0)).max(axis=(1, 2))
-        durations = np.maximum.reduce(
-            [
-                change / (SPEED_MARGIN * max_tendon_speed),
-                np.abs(np.diff(self.stages)) / STAGE_SPEED,
-                np.full(change.shape, MIN_STEP_TIME),
-            ]
-        )
-        times = np.concatenate([[0.0], np.cumsum(durations)])
-        t = np.append(np.arange(0.0, times[-1], sample_dt), times[-1])
-        steps = np.interp(t, times, np.arange(self.steps, dtype=float))
-        lo = np.minimum(np.floor(steps).astype(int), self.steps - 1)
-        hi = np.minimum(lo + 1, self.steps - 1)
-        w = (steps - lo)[:, None, None]
-        return (1.0 - w) * self.tendons[lo] + w * self.tendons[hi], steps
-
-
-def plan_from_result(
-    result: dict[str, Any], *, scene: str, method: GrowMethod, status: str
-) -> GrowPlan:
-    """A :class:`GrowPlan` from :func:`run_plan`'s output or :func:`run_grow`'s (backbones)."""
-    growth = result.get("growth", result)
-    steps = growth["steps"]
-    clearance = np.array([s.get("clearance", np.inf) for s in steps], dtype=float)
-    return GrowPlan(
-        scene=scene,
-        method=method,
-        status=status,
-        path=path_from_arcs(result.get("path", growth["path"])),
-        tendons=np.array([s["tendons"] for s in steps], dtype=float),
-        stages=np.array([s["stage"] for s in steps], dtype=float),
-        backbones=np.array([s["backbone"] for s in steps], dtype=float),
-        tip_errors=np.array([s["tip_error"] for s in steps], dtype=float),
-        path_errors=np.array([s["path_error"] for s in steps], dtype=float),
-        clearance=clearance,
-        collides=np.array([bool(s.get("collides", False)) for s in steps], dtype=bool),
-        goal_error=float(result.get("tip_error", np.nan)) if "growth" in result else np.nan,
-        min_clearance=float(result.get("min_clearance", clearance.min())),
-        solve_time=float(result.get("solve_time", sum(s["solve_time"] for s in steps))),
-    )
 
 
 def _polyline(points: NDArray[np.float64]) -> NDArray[np.float32]:
@@ -184,18 +69,24 @@ class GrowPanel:
     """The "Grow to shape" GUI folder and its drawings.
 
     Args:
-        studio: The studio (its server, controller and :class:`SceneObstacles`).
+        context: The studio's shared state.
+        obstacles: The scene's obstacles (drawn and checked); default a new :class:`SceneObstacles`.
         warm_up: Compile the full/selective grow kernel in a background thread now.
     """
 
-    def __init__(self, studio: Studio, *, warm_up: bool = True) -> None:
-        self.studio = studio
-        self.server: viser.ViserServer = studio.server
-        self.controller = studio.controller
-        self.robot = studio.robot
-        obstacles = getattr(studio, "scene_obstacles", None)
+    def __init__(
+        self,
+        context: StudioContext,
+        *,
+        obstacles: SceneObstacles | None = None,
+        warm_up: bool = True,
+    ) -> None:
+        self.context = context
+        self.server: viser.ViserServer = context.server
+        self.controller = context.controller
+        self.robot = context.robot
         self.obstacles: SceneObstacles = (
-            obstacles if isinstance(obstacles, SceneObstacles) else SceneObstacles(studio)
+            obstacles if obstacles is not None else SceneObstacles(context)
         )
         self.plan: GrowPlan | None = None
         self.playback: TrajectoryPlayback | None = None
@@ -650,7 +541,7 @@ class GrowPanel:
             backbone = backbone_points(
                 self.robot, measured, points_per_module=CHECK_POINTS_PER_MODULE
             )
-            T = self.studio.T_world_base
+            T = self.context.T_world_base
             world = backbone @ T[:3, :3].T + T[:3, 3]
             check = scene_collider(scene.name).check_body(world, float(self.robot.radii.max()))
             hit = check.colliding_segments
@@ -684,6 +575,6 @@ class GrowPanel:
         self.readout.content = "\n\n".join(lines)
 
 
-def add_grow_panel(studio: Studio) -> GrowPanel:
-    """Add the "Grow to shape" folder to ``studio``'s GUI (warms up the grow kernel)."""
-    return GrowPanel(studio)
+def add_grow_panel(context: StudioContext, *, obstacles: SceneObstacles | None = None) -> GrowPanel:
+    """Add the "Grow to shape" folder to the studio's GUI (warms up the grow kernel)."""
+    return GrowPanel(context, obstacles=obstacles)

@@ -14,7 +14,7 @@ import io
 import threading
 import time
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import viser
@@ -26,6 +26,7 @@ from app.paths.exports import plan_to_csv, plan_to_json
 from app.paths.playback import LedPlayback
 from app.paths.svg_strokes import svg_strokes
 from app.paths.text_strokes import DEFAULT_FONT, TEXT_FONTS, TEXT_PRESETS, text_strokes
+from app.studio.context import StudioContext
 from app.studio.led_trail import LedTrail
 from core.kinematics import forward_kinematics
 from core.paths import (
@@ -33,12 +34,10 @@ from core.paths import (
     LedPathPlan,
     ReachableRegion,
     default_drawing_plane,
+    distances_to_strokes,
     plan_led_path,
     reachable_region,
 )
-
-if TYPE_CHECKING:
-    from app.studio.studio import Studio
 
 PLANE_COLOUR = (120, 170, 230)
 PLANE_OPACITY = 0.12
@@ -51,38 +50,6 @@ CAMERA_FOV = np.radians(45.0)
 """Vertical field of view of the camera-side view and render (rad)."""
 RENDER_SIZE = (720, 960)
 """Largest (height, width) of the exported trail PNG (px); at most the browser's view."""
-
-
-def ray_plane_point(
-    plane: DrawingPlane, origin: ArrayLike, direction: ArrayLike
-) -> NDArray[np.float64] | None:
-    """Where the ray ``origin + s * direction`` (s >= 0, base frame) meets ``plane``, or None."""
-    o = np.asarray(origin, dtype=float)
-    d = np.asarray(direction, dtype=float)
-    denominator = float(d @ plane.normal)
-    if abs(denominator) < 1e-9:
-        return None
-    s = float((plane.origin - o) @ plane.normal) / denominator
-    return None if s < 0 else o + s * d
-
-
-def distances_to_strokes(
-    points: ArrayLike, strokes: Sequence[NDArray[np.float64]]
-) -> NDArray[np.float64]:
-    """Distance (M,) (m) of each point (M, 3) to the nearest segment of the strokes."""
-    p = np.asarray(points, dtype=float).reshape(-1, 3)
-    segments = [
-        np.stack([s[:-1], s[1:]], axis=1) if len(s) > 1 else np.stack([s, s], axis=1)
-        for s in strokes
-    ]
-    if not len(p) or not segments:
-        return np.zeros(len(p))
-    seg = np.concatenate(segments)  # (S, 2, 3)
-    a, ab = seg[:, 0], seg[:, 1] - seg[:, 0]
-    length2 = np.maximum((ab**2).sum(axis=1), 1e-18)
-    t = np.clip(((p[:, None, :] - a[None]) * ab[None]).sum(axis=2) / length2, 0.0, 1.0)
-    nearest = a[None] + t[..., None] * ab[None]
-    return np.sqrt(((p[:, None, :] - nearest) ** 2).sum(axis=2).min(axis=1))
 
 
 def look_at_wxyz(
@@ -101,15 +68,15 @@ class PathsPanel:
     """The LED-paths GUI folder and its scene nodes.
 
     Args:
-        studio: The studio (server, controller, base pose).
+        context: The studio's shared state (server, controller, base pose).
         plane: The drawing plane; default :func:`core.paths.drawing_plane.default_drawing_plane`.
     """
 
-    def __init__(self, studio: Studio, *, plane: DrawingPlane | None = None) -> None:
-        self.studio = studio
-        self.server = studio.server
-        self.controller = studio.controller
-        self.robot = studio.robot
+    def __init__(self, context: StudioContext, *, plane: DrawingPlane | None = None) -> None:
+        self.context = context
+        self.server = context.server
+        self.controller = context.controller
+        self.robot = context.robot
         self.plane = plane or default_drawing_plane(self.robot)
         self._lock = threading.RLock()
         self._region_lock = threading.Lock()
@@ -390,11 +357,11 @@ class PathsPanel:
             self.draw_mode.value = on  # echoes into this method, which returns at once
 
     def _on_scene_click(self, event: viser.SceneClickEvent) -> None:
-        T = self.studio.T_world_base
+        T = self.context.T_world_base
         R, t = T[:3, :3], T[:3, 3]
         origin = R.T @ (np.asarray(event.ray_origin) - t)
         direction = R.T @ np.asarray(event.ray_direction)
-        point = ray_plane_point(self.plane, origin, direction)
+        point = self.plane.intersect_ray(origin, direction)
         h = PLANE_HALF_SIZE * self.robot.max_reach
         if point is None or np.abs(self.plane.to_plane(point[None])).max() > h:
             self._notify(event.client, "Missed the plane", "Click on the blue drawing plane.")
@@ -601,7 +568,7 @@ class PathsPanel:
         centre = self.plane.from_plane(((lo + hi) / 2)[None])[0]
         half = max(0.5 * float(np.max(hi - lo)), 0.02) * 1.25
         distance = half / np.tan(0.5 * CAMERA_FOV)
-        T = self.studio.T_world_base
+        T = self.context.T_world_base
         position = (T @ np.append(centre + distance * self.plane.normal, 1.0))[:3]
         look_at = (T @ np.append(centre, 1.0))[:3]
         return position, look_at, T[:3, :3] @ self.plane.up
@@ -691,6 +658,6 @@ class PathsPanel:
         client.send_file_download("led_run.viser", self._recording)
 
 
-def add_paths_panel(studio: Studio) -> PathsPanel:
-    """Add the "LED paths" folder and its scene nodes to ``studio``."""
-    return PathsPanel(studio)
+def add_paths_panel(context: StudioContext) -> PathsPanel:
+    """Add the "LED paths" folder and its scene nodes to the studio."""
+    return PathsPanel(context)

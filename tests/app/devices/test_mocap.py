@@ -10,6 +10,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from origami_testing import wait_for
 
 from app.devices.mocap import SimulatedMocap, UdpPoseReceiver
 
@@ -78,13 +79,6 @@ def receiver() -> Iterator[UdpPoseReceiver]:
 def send(rx: UdpPoseReceiver, payload: bytes) -> None:
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as tx:
         tx.sendto(payload, ("127.0.0.1", rx.port))
-
-
-def wait_for(condition, timeout: float = 2.0) -> bool:  # type: ignore[no-untyped-def]
-    end = time.monotonic() + timeout
-    while time.monotonic() < end and not condition():
-        time.sleep(0.005)
-    return bool(condition())
 
 
 def test_udp_stream_quaternion_pose(receiver: UdpPoseReceiver) -> None:

@@ -221,7 +221,7 @@ def test_jobs_survive_a_restart_mid_run(tmp_path: Path, wait_for_job: Wait) -> N
     from app.jobs.kind import CHUNK_TARGETS
 
     db = tmp_path / "studio.db"
-    jobs = [_targets(3000), _targets(1400), _targets(1300)]
+    jobs = [_targets(6000), _targets(1400), _targets(1300)]  # job 0: six chunks
     app = create_api(robot=Robot(), db_path=db, max_workers=1)
     with serve_in_thread(app) as url, httpx.Client(base_url=url, timeout=60) as client:
         ids = [_submit(client, "ik_batch", {"targets": t, "warm_start": "previous"}) for t in jobs]

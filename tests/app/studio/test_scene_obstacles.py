@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import socket
 from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from origami_testing import RunningStudio
 
-from app.devices.simulator import SimulatorDevice
-from app.live.controller import StudioController
 from app.scenes.scene import load_scene
 from app.studio import Studio
 from app.studio.scene_obstacles import (
@@ -18,22 +16,12 @@ from app.studio.scene_obstacles import (
     canvas_corners,
     wall_outlines,
 )
-from core import Robot
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.fixture(scope="module")
-def studio() -> Iterator[Studio]:
-    robot = Robot()
-    controller = StudioController(robot, SimulatorDevice(robot))
-    studio = Studio(controller, port=free_port(), scene_name="wall_two_holes")
-    yield studio
-    studio.stop()
+def studio(running_studio: RunningStudio) -> Iterator[Studio]:
+    with running_studio(scene_name="wall_two_holes") as studio:
+        yield studio
 
 
 def test_the_chosen_scene_is_drawn_and_the_arm_mounted_there(studio: Studio) -> None:

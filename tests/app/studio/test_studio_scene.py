@@ -7,21 +7,17 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 import viser.transforms as vtf
+from origami_testing import RunningStudio
 
-from app.devices.simulator import SimulatorDevice
-from app.live.controller import StudioController
 from app.studio import Studio
 from app.studio.origami_mesh import bone_transforms
 from core import Robot, Target
 
 
 @pytest.fixture(params=["upright", "hanging"])
-def studio(request: pytest.FixtureRequest) -> Iterator[Studio]:
-    robot = Robot(mounting=request.param)
-    controller = StudioController(robot, SimulatorDevice(robot))
-    studio = Studio(controller, port=18580)
-    yield studio
-    studio.stop()
+def studio(request: pytest.FixtureRequest, running_studio: RunningStudio) -> Iterator[Studio]:
+    with running_studio(robot=Robot(mounting=request.param)) as studio:
+        yield studio
 
 
 def test_mounting_puts_the_base_on_the_ground_or_the_ceiling(studio: Studio) -> None:

@@ -5,7 +5,7 @@ from core.grow import ArcPath, heuristic_arcs, interpolate_arcs, inverted_s
 
 
 def seed_a2(w: float, K_i: float, P_i: float, K_n: float, P_n: float) -> tuple[float, float]:
-    """Seed A2.1-A2.4 exactly as printed."""
+    """Paper A2.1-A2.4 exactly as printed."""
     if abs(P_i - P_n) > np.pi / 2:
         return w * (-K_i) + (1 - w) * K_n, w * (P_i + np.pi) + (1 - w) * P_n
     return w * K_i + (1 - w) * K_n, w * P_i + (1 - w) * P_n

@@ -9,7 +9,7 @@ def test_recovers_a_reachable_shape_from_a_straight_start() -> None:
     path = inverted_s()
     lengths = np.full(3, 0.16)
     desired = desired_backbone(path, 0.0, lengths, points_per_module=10)
-    kernel = compiled_grow_step(3, 10, "seed")
+    kernel = compiled_grow_step(3, 10, "paper")
     lower = np.ravel(np.stack([lengths, np.zeros(3), np.zeros(3)], 1))
     upper = np.ravel(np.stack([lengths, np.full(3, 4.9087), np.full(3, np.pi)], 1))
     start = np.ravel(np.stack([lengths, np.full(3, 2.0), [0.3, 2.8, 2.8]], 1))

@@ -134,7 +134,7 @@ def test_straight_target_is_solved_exactly() -> None:
 
 
 def test_untuned_fixed_damping_is_slower_than_variable_damping() -> None:
-    # The seed's Fig. 4D: a badly chosen fixed damping needs many more iterations per step.
+    # The paper's Fig. 4D: a badly chosen fixed damping needs many more iterations per step.
     targets = pick_and_place_targets(ROBOT, steps=30)
     tuned = solve_trajectory(ROBOT, targets, method="dls")
     untuned = solve_trajectory(ROBOT, targets, method="dls_fixed")
@@ -183,10 +183,10 @@ def test_bad_options_raise_value_error() -> None:
 
 
 def test_cost3_finds_the_constrained_minimum_ipopt_finds() -> None:
-    """Reference: the same Cost 3 problem (seed eq. 2) solved by IPOPT through casadi."""
+    """Reference: the same Cost 3 problem (paper eq. 2) solved by IPOPT through casadi."""
     import casadi as ca
 
-    from core._symbolic import kinematic_model
+    from core.kinematics import kinematic_model
 
     previous = np.array([0.02, 0.05, 0.04, 0.05, 0.05, 0.02, 0.03, 0.01, 0.06])
     T = forward_kinematics(ROBOT, previous)

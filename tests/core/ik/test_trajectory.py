@@ -1,4 +1,4 @@
-"""Trajectory IK: stepwise (the seed) and the whole-trajectory smooth solve."""
+"""Trajectory IK: stepwise (the paper) and the whole-trajectory smooth solve."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Tendon extensions <-> arc parameters against the seed's closed forms (A1.3)."""
+"""Tendon extensions <-> arc parameters against the paper's closed forms (A1.3)."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ extension = st.floats(min_value=0.0, max_value=0.1, allow_nan=False)
 
 
 def seed_arc(l1: float, l2: float, l3: float, *, L0: float, r: float) -> tuple[float, float, float]:
-    """Seed A1.3 as printed (with its l1²+l1²+l1² typo corrected to l1²+l2²+l3²)."""
+    """Paper A1.3 as printed (with its l1²+l1²+l1² typo corrected to l1²+l2²+l3²)."""
     S = (3 * L0 + l1 + l2 + l3) / 3
     theta = 2 * math.sqrt(max(l1**2 + l2**2 + l3**2 - l1 * l2 - l1 * l3 - l2 * l3, 0.0)) / (3 * r)
     phi = math.atan2(math.sqrt(3) * (l3 - l2), l2 + l3 - 2 * l1)

@@ -24,7 +24,7 @@ ROBOT = Robot()
 
 
 def seed_segment(s: float, theta: float, phi: float) -> np.ndarray:
-    """Seed A1.2 with T11 = cos²(phi) cos(theta) + sin²(phi) (the printed T11 is a typo)."""
+    """Paper A1.2 with T11 = cos²(phi) cos(theta) + sin²(phi) (the printed T11 is a typo)."""
     cp, sp, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
     r = s / theta  # 1 / kappa
     return np.array(

@@ -21,7 +21,7 @@ def test_max_bend_is_the_largest_in_bound_bend() -> None:
 def test_compressed_module_cannot_bend_and_seed_max_bend_is_reached() -> None:
     robot = Robot()
     assert max_bend_angle(robot, np.full(3, 0.08), np.zeros(3)) == pytest.approx(0.0)
-    # Largest bend over all lengths is the seed's 95.5 degrees (S = L0 + 2E/3, phi = 0).
+    # Largest bend over all lengths is the paper's 95.5 degrees (S = L0 + 2E/3, phi = 0).
     S = np.full(3, 0.08 + 2 * 0.1 / 3)
     assert np.degrees(max_bend_angle(robot, S, np.zeros(3))[0]) == pytest.approx(95.49, abs=0.01)
 

@@ -3,47 +3,24 @@ mismatched simulated arm, feedback removes it, the plot updates and an e-stop sw
 
 from __future__ import annotations
 
-import socket
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from origami_testing import RunningStudio, wait_for
 
-from app.devices.simulator import SimulatorDevice
-from app.live.controller import StudioController
 from app.studio import Studio
 from app.studio.panels.feedback import FeedbackPanel
-from core import Robot, Target
+from core import Target
 
 TARGET = Target(position=np.array([0.02, 0.0, 0.33]), axis=np.array([0.0, 0.0, 1.0]))
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 @pytest.fixture
-def studio() -> Iterator[Studio]:
-    robot = Robot()
-    controller = StudioController(robot, SimulatorDevice(robot))
-    studio = Studio(controller, port=free_port())
-    controller.start()
-    yield studio
-    studio.feedback_panel.close()
-    controller.close()
-    studio.stop()
-
-
-def wait_for(condition: Callable[[], bool], *, timeout: float, what: str) -> None:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return
-        time.sleep(0.05)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+def studio(running_studio: RunningStudio) -> Iterator[Studio]:
+    with running_studio(start=True) as studio:
+        yield studio
 
 
 def recent_position_error(panel: FeedbackPanel, seconds: float = 0.3) -> float:

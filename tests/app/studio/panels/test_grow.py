@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import socket
 from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from origami_testing import RunningStudio
 
 from app.devices.simulator import SimulatorDevice
-from app.live.controller import StudioController
 from app.scenes.scene import load_scene
 from app.studio import Studio
 from app.studio.panels.grow import GrowPanel
@@ -19,19 +18,10 @@ WALL_B_BACK = 0.43
 """World x of the back face of wall_two_holes' second wall (m)."""
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture(scope="module")
-def studio() -> Iterator[Studio]:
-    robot = Robot()
-    controller = StudioController(robot, SimulatorDevice(robot))
-    studio = Studio(controller, port=free_port())
-    yield studio
-    studio.stop()
+def studio(running_studio: RunningStudio) -> Iterator[Studio]:
+    with running_studio() as studio:
+        yield studio
 
 
 @pytest.fixture(scope="module")
@@ -118,13 +108,14 @@ def test_the_maze_growth_rides_the_base_stage(studio: Studio, panel: GrowPanel) 
     np.testing.assert_allclose(robot_node.position, [0.0, 0.0, 0.4], atol=1e-9)
 
 
-def test_an_actual_arm_through_a_wall_is_reported_and_highlighted_red() -> None:
+def test_an_actual_arm_through_a_wall_is_reported_and_highlighted_red(
+    running_studio: RunningStudio,
+) -> None:
     robot = Robot()
     # Straight and fully extended at the height of wall_a's hole: it runs into wall_b, whose
     # hole is 5 cm higher.
     device = SimulatorDevice(robot, initial=robot.straight_tendons(extension=0.1))
-    studio = Studio(StudioController(robot, device), port=free_port(), scene_name="wall_two_holes")
-    try:
+    with running_studio(robot=robot, device=device, scene_name="wall_two_holes") as studio:
         panel = studio.grow_panel
         studio.controller.loop.step()
         content = panel.readout.content
@@ -133,8 +124,6 @@ def test_an_actual_arm_through_a_wall_is_reported_and_highlighted_red() -> None:
             n.startswith("wall_b/") for n in panel.obstacles.highlighted
         )
         assert panel.contact.visible  # the touching body segments are marked
-    finally:
-        studio.stop()
 
 
 def test_unknown_scene_is_reported_not_raised(panel: GrowPanel) -> None:

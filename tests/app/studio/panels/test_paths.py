@@ -4,49 +4,27 @@ simulator, the long-exposure trail, refusal of out-of-reach plans, SVG, clicks a
 from __future__ import annotations
 
 import json
-import socket
 import threading
-import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from origami_testing import RunningStudio, wait_for
 
 from app.devices.simulator import SimulatorDevice
 from app.live.control_loop import ControlFrame
-from app.live.controller import StudioController
 from app.studio import Studio
-from app.studio.panels.paths import PathsPanel, distances_to_strokes, ray_plane_point
-from core import Robot
+from app.studio.panels.paths import PathsPanel
+from core.paths import distances_to_strokes
 
 SQUARE_SVG = b"""<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10">
 <polyline points="1,1 9,1 9,9 1,9" fill="none"/></svg>"""
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 @pytest.fixture
-def studio() -> Iterator[Studio]:
-    robot = Robot()
-    controller = StudioController(robot, SimulatorDevice(robot))
-    studio = Studio(controller, port=free_port())
-    yield studio
-    studio.feedback_panel.close()
-    controller.close()
-    studio.stop()
-
-
-def wait_for(condition: Callable[[], bool], *, timeout: float, what: str) -> None:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return
-        time.sleep(0.02)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+def studio(running_studio: RunningStudio) -> Iterator[Studio]:
+    with running_studio() as studio:
+        yield studio
 
 
 def small_wpi(panel: PathsPanel) -> None:
@@ -152,10 +130,10 @@ def test_clicks_on_the_plane_add_waypoints_and_the_draw_page_hook_shows_strokes(
     panel.set_draw_mode(True)  # idempotent: one callback
     assert len(scene._scene_pointer_cb) == before + 1
     origin = plane.origin + 0.3 * plane.normal + 0.01 * plane.up
-    hit = ray_plane_point(plane, origin, -plane.normal)
+    hit = plane.intersect_ray(origin, -plane.normal)
     assert hit is not None
     np.testing.assert_allclose(hit, plane.origin + 0.01 * plane.up, atol=1e-12)
-    assert ray_plane_point(plane, origin, plane.normal) is None  # pointing away
+    assert plane.intersect_ray(origin, plane.normal) is None  # pointing away
     panel.add_waypoint(hit)
     panel.add_waypoint(hit + 0.02 * plane.right)
     panel.start_new_stroke()

@@ -4,7 +4,9 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint typecheck unit bench clean
+KERNELS := $(VENV)/.kernels
+
+.PHONY: run test lint typecheck unit bench kernels clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -12,7 +14,15 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test,dev]' --config-settings editable_mode=compat
 	touch $(STAMP)
 
-run: $(STAMP)
+# The default robot's compiled kernels, built once after install and after edits of core/.
+$(KERNELS): $(STAMP) $(shell find core -name '*.py')
+	$(BIN)/python -m app kernels build
+	touch $(KERNELS)
+
+kernels: $(STAMP)
+	$(BIN)/python -m app kernels build
+
+run: $(KERNELS)
 	$(BIN)/python -m app serve
 
 lint: $(STAMP)
@@ -22,7 +32,7 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(BIN)/pyright
 
-unit: $(STAMP)
+unit: $(KERNELS)
 	$(BIN)/python -m pytest -q
 
 test: lint typecheck unit

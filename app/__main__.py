@@ -11,11 +11,13 @@ def main(argv: list[str] | None = None) -> int:
     commands = {
         "serve": "app.serve",
         "batch": "app.jobs.cli",
+        "kernels": "app.kernels.cli",
         "emulator": "app.devices.emulator",
     }
     if not args or args[0] in ("-h", "--help") or args[0] not in commands:
         print(
-            "usage: python -m app {serve,batch,emulator} [options]   (python -m app serve --help)"
+            "usage: python -m app {serve,batch,kernels,emulator} [options]"
+            "   (python -m app serve --help)"
         )
         return 0 if args and args[0] in ("-h", "--help") else 2
     import importlib

@@ -20,6 +20,7 @@ from fastapi import FastAPI
 from app.devices.base import Device
 from app.scenes.robots import DEFAULT_ROBOT_FILE, load_robot
 from app.scenes.scene import load_scene
+from core._kernel_cache import CACHE_ENV
 from core.errors import SceneNotFound
 from core.robot import Robot
 
@@ -49,6 +50,12 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--dask-scheduler", default=None, help="Dask scheduler URL for jobs")
     parser.add_argument(
         "--api-token", default=None, help=f"require this bearer token (or set {TOKEN_ENV})"
+    )
+    parser.add_argument(
+        "--kernel-cache",
+        metavar="DIR",
+        default=None,
+        help=f"compiled-kernel cache directory, or 'off' (sets {CACHE_ENV}; default per user)",
     )
     return parser
 
@@ -98,6 +105,8 @@ def _port_free(host: str, port: int) -> bool:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the server until interrupted; returns the exit code."""
     args = _parser().parse_args(list(argv) if argv is not None else None)
+    if args.kernel_cache:
+        os.environ[CACHE_ENV] = args.kernel_cache  # read by every kernel load and job worker
     token = args.api_token or os.environ.get(TOKEN_ENV) or None
     if not is_loopback(args.host) and not token:
         print(

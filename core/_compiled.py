@@ -1,54 +1,45 @@
-"""Fast numeric evaluation of casadi functions: JIT-compiled C behind zero-copy buffers.
+"""Fast numeric evaluation of casadi functions: compiled C behind zero-copy buffers.
 
 Calling a casadi Function from Python with numpy arrays costs ~50 µs of conversions; through
-``Function.buffer()`` on a JIT-compiled function a call costs a few µs. A batched variant maps
-the function over ``chunk`` columns so one call evaluates many problems. Compilation uses the
-system C compiler once per function and process, in a private temporary directory (the one
-place where core touches the file system); without a compiler we fall back to casadi's
-virtual machine (same results, slower).
+``Function.buffer()`` on a compiled function a call costs a few µs. A batched variant maps
+the function over ``chunk`` columns so one call evaluates many problems. Kernels are compiled
+with the system C compiler once per machine and stored in the persistent kernel cache
+(:mod:`core._kernel_cache`); without a compiler we fall back to casadi's virtual machine
+(same results, slower).
 """
 
 from __future__ import annotations
 
-import functools
-import shutil
-import tempfile
+import hashlib
 import threading
+from collections.abc import Callable, Mapping
+from typing import Any
 
 import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from core._kernel_cache import load_kernel
 from core.errors import InvalidInput
 
 
-@functools.cache
-def _build_directory() -> str:
-    """A private temporary directory for this process's generated C and shared objects."""
-    return tempfile.mkdtemp(prefix="origami-jit-")
-
-
 def _jit(function: ca.Function) -> ca.Function:
-    if shutil.which("gcc") is None:
-        return function
-    inputs = function.mx_in()
-    return ca.Function(
-        function.name() + "_jit",
-        inputs,
-        function.call(inputs),
-        {
-            "jit": True,
-            "compiler": "shell",
-            "jit_name": function.name(),
-            "jit_temp_suffix": True,
-            "jit_options": {
-                "flags": ["-O2"],
-                "verbose": False,
-                "compiler": "gcc",
-                "directory": _build_directory(),
-            },
-        },
-    )
+    """``function`` compiled, keyed by its serialized form (the graph is already built)."""
+    digest = hashlib.sha256(function.serialize().encode()).hexdigest()
+    return load_kernel(_identifier(function.name()), {"serialized": digest}, lambda: function)
+
+
+def _identifier(name: str) -> str:
+    cleaned = "".join(c if c.isalnum() or c == "_" else "_" for c in name)
+    return cleaned if cleaned[:1].isalpha() else "k_" + cleaned
+
+
+def _mapped(function: ca.Function, chunk: int) -> ca.Function:
+    """``function`` with vector inputs/output, mapped serially over ``chunk`` columns."""
+    vec_in = [ca.MX.sym(f"x{i}", function.nnz_in(i)) for i in range(function.n_in())]
+    args = [ca.reshape(x, function.size_in(i)) for i, x in enumerate(vec_in)]
+    vec_fn = ca.Function(function.name() + "_vec", vec_in, [ca.vec(function(*args))])
+    return vec_fn.map(chunk, "serial")
 
 
 class CompiledFunction:
@@ -61,6 +52,24 @@ class CompiledFunction:
         if function.n_out() != 1:
             raise InvalidInput("CompiledFunction", "expected exactly one output")
         self.function = _jit(function) if jit else function
+        self._setup()
+
+    @classmethod
+    def cached(
+        cls, name: str, spec: Mapping[str, Any], build: Callable[[], ca.Function]
+    ) -> CompiledFunction:
+        """The kernel ``name`` with structure parameters ``spec`` from the kernel cache.
+
+        ``build`` (returning the casadi Function) is only called when the kernel is not cached.
+        """
+        self = cls.__new__(cls)
+        self.function = load_kernel(name, spec, build)
+        if self.function.n_out() != 1:
+            raise InvalidInput("CompiledFunction", "expected exactly one output")
+        self._setup()
+        return self
+
+    def _setup(self) -> None:
         f = self.function
         self._inputs = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
         self._output = np.zeros(f.nnz_out(0))
@@ -92,14 +101,34 @@ class CompiledBatchFunction:
     def __init__(self, function: ca.Function, *, chunk: int = 64, jit: bool = True) -> None:
         if function.n_out() != 1:
             raise InvalidInput("CompiledBatchFunction", "expected exactly one output")
+        mapped = _mapped(function, chunk)
+        self._setup(_jit(mapped) if jit else mapped, chunk)
+
+    @classmethod
+    def cached(
+        cls,
+        name: str,
+        spec: Mapping[str, Any],
+        build: Callable[[], ca.Function],
+        *,
+        chunk: int = 64,
+    ) -> CompiledBatchFunction:
+        """The kernel ``name`` (``spec``) mapped over ``chunk`` problems, from the kernel cache.
+
+        ``build`` returns the unmapped casadi Function; it is only called on a cache miss.
+        """
+        self = cls.__new__(cls)
+        mapped = load_kernel(name, {**spec, "mapped_chunk": chunk}, lambda: _mapped(build(), chunk))
+        if mapped.n_out() != 1:
+            raise InvalidInput("CompiledBatchFunction", "expected exactly one output")
+        self._setup(mapped, chunk)
+        return self
+
+    def _setup(self, mapped: ca.Function, chunk: int) -> None:
         self.chunk = chunk
-        self.in_dims = [function.nnz_in(i) for i in range(function.n_in())]
-        self.out_dim = function.nnz_out(0)
-        vec_in = [ca.MX.sym(f"x{i}", d) for i, d in enumerate(self.in_dims)]
-        args = [ca.reshape(x, function.size_in(i)) for i, x in enumerate(vec_in)]
-        vec_fn = ca.Function(function.name() + "_vec", vec_in, [ca.vec(function(*args))])
-        mapped = vec_fn.map(chunk, "serial")
-        self.function = _jit(mapped) if jit else mapped
+        self.in_dims = [mapped.nnz_in(i) // chunk for i in range(mapped.n_in())]
+        self.out_dim = mapped.nnz_out(0) // chunk
+        self.function = mapped
         # (chunk, d) C-ordered arrays are (d, chunk) column-major: casadi's layout.
         self._inputs = [np.zeros((chunk, d)) for d in self.in_dims]
         self._output = np.zeros((chunk, self.out_dim))

@@ -1,7 +1,8 @@
 """The job runner: takes queued jobs from the store and runs their chunks on an executor.
 
 By default chunks run on a local process pool sized to the cores (workers are spawned and
-warmed up so the IK kernels' JIT compile is paid once per worker, not per chunk); with
+warmed up: they load the IK kernels from the shared kernel cache, or compile them once per
+worker, not per chunk); with
 ``dask_scheduler="tcp://HOST:PORT"`` they run on an existing Dask distributed cluster. One
 dispatcher thread plans jobs, keeps a bounded window of chunks in flight, stores each finished
 chunk (progress) and notices cancellations between chunks.
@@ -65,7 +66,7 @@ class JobRunner:
             process pool.
         max_workers: Local pool size; default the number of cores.
         max_active_jobs: Jobs run side by side (their chunks share the workers).
-        warm_up_combos: (target kind, method) pairs each worker compiles at start.
+        warm_up_combos: (target kind, method) pairs each worker loads at start.
         poll_interval: Seconds between checks for new jobs and cancellations.
     """
 

@@ -45,8 +45,9 @@ DEFAULT_WARM_UP: tuple[tuple[str, IKMethod], ...] = (("position_axis", "cost3"),
 
 
 def warm_up(robot_json: str, combos: Sequence[tuple[str, IKMethod]] = DEFAULT_WARM_UP) -> None:
-    """JIT-compile the IK kernels of (target kind, method) pairs in this process (~1-2 s each),
-    so the first chunk a worker runs does not pay for it."""
+    """Load the IK kernels of (target kind, method) pairs into this process, so the first chunk
+    a worker runs does not pay for it: from the shared kernel cache (milliseconds; workers
+    inherit ``ORIGAMI_KERNEL_CACHE``), else compiled here (~1-2 s each)."""
     robot = robot_from_json(robot_json)
     T = forward_kinematics(robot, robot.straight_tendons(extension=0.03))
     full = Target.from_transform(T)

@@ -135,8 +135,13 @@ def grow_step_function(n_modules: int, points_per_module: int, bounds: GrowBound
 def compiled_grow_step(
     n_modules: int, points_per_module: int, bounds: GrowBounds
 ) -> CompiledFunction:
-    """The JIT-compiled :func:`grow_step_function` (memoized per process)."""
-    return CompiledFunction(grow_step_function(n_modules, points_per_module, bounds))
+    """The compiled :func:`grow_step_function` (memoized per process, cached on disk)."""
+    bounds = check_bounds(bounds)
+    return CompiledFunction.cached(
+        "grow_step",
+        {"n_modules": n_modules, "points_per_module": points_per_module, "bounds": bounds},
+        lambda: grow_step_function(n_modules, points_per_module, bounds),
+    )
 
 
 _SCOUT_ITERATIONS = 4

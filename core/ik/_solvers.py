@@ -8,6 +8,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,30 +24,58 @@ from core.robot import Robot
 from core.targets import Target, TargetKind
 
 
+def robot_spec(robot: Robot) -> dict[str, Any]:
+    """What of ``robot`` the IK kernels bake into their code: per module [L0, Lmax, r] (m).
+
+    Part of the kernels' cache keys (see :mod:`core._kernel_cache`).
+    """
+    return {
+        "modules": [
+            [float(m.min_length), float(m.max_length), float(m.radius)] for m in robot.modules
+        ]
+    }
+
+
 @functools.lru_cache(maxsize=64)
 def compiled_sqp_step(robot: Robot, kind: TargetKind, cost: OptimizationCost) -> CompiledFunction:
-    """The JIT-compiled SQP iteration for ``robot``, ``kind`` and ``cost`` (memoized)."""
-    return CompiledFunction(sqp_step_function(robot, kind, cost))
+    """The compiled SQP iteration for ``robot``, ``kind`` and ``cost`` (memoized, cached)."""
+    return CompiledFunction.cached(
+        "ik_sqp_step",
+        {"robot": robot_spec(robot), "kind": kind, "cost": cost},
+        lambda: sqp_step_function(robot, kind, cost),
+    )
 
 
 @functools.lru_cache(maxsize=64)
 def compiled_residual(robot: Robot, kind: TargetKind) -> CompiledFunction:
-    """The JIT-compiled residual + Jacobian for ``robot`` and ``kind`` (memoized)."""
-    return CompiledFunction(residual_function(robot, kind))
+    """The compiled residual + Jacobian for ``robot`` and ``kind`` (memoized, cached)."""
+    return CompiledFunction.cached(
+        "ik_residual",
+        {"robot": robot_spec(robot), "kind": kind},
+        lambda: residual_function(robot, kind),
+    )
 
 
 @functools.lru_cache(maxsize=64)
 def compiled_residual_batch(robot: Robot, kind: TargetKind) -> CompiledBatchFunction:
-    """The residual + Jacobian mapped over many problems per call (memoized)."""
-    return CompiledBatchFunction(residual_function(robot, kind))
+    """The residual + Jacobian mapped over many problems per call (memoized, cached)."""
+    return CompiledBatchFunction.cached(
+        "ik_residual_batch",
+        {"robot": robot_spec(robot), "kind": kind},
+        lambda: residual_function(robot, kind),
+    )
 
 
 @functools.lru_cache(maxsize=64)
 def compiled_sqp_step_batch(
     robot: Robot, kind: TargetKind, cost: OptimizationCost
 ) -> CompiledBatchFunction:
-    """The SQP iteration mapped over many problems per call (memoized)."""
-    return CompiledBatchFunction(sqp_step_function(robot, kind, cost))
+    """The SQP iteration mapped over many problems per call (memoized, cached)."""
+    return CompiledBatchFunction.cached(
+        "ik_sqp_step_batch",
+        {"robot": robot_spec(robot), "kind": kind, "cost": cost},
+        lambda: sqp_step_function(robot, kind, cost),
+    )
 
 
 def target_rotation(target: Target) -> NDArray[np.float64]:
@@ -150,8 +179,12 @@ def _sqp_stepper(
 
 @functools.lru_cache(maxsize=64)
 def compiled_dls_step(robot: Robot, kind: TargetKind, *, fixed: bool) -> CompiledFunction:
-    """The JIT-compiled damped least-squares iteration (memoized)."""
-    return CompiledFunction(dls_step_function(robot, kind, fixed=fixed))
+    """The compiled damped least-squares iteration (memoized, cached)."""
+    return CompiledFunction.cached(
+        "ik_dls_step",
+        {"robot": robot_spec(robot), "kind": kind, "fixed": fixed},
+        lambda: dls_step_function(robot, kind, fixed=fixed),
+    )
 
 
 def _dls_stepper(robot: Robot, target: Target, *, fixed: bool, options: IKOptions) -> _Step:

@@ -48,9 +48,14 @@ def backbone_of_bending_sx(bending: ca.SX, points_per_module: int) -> ca.SX:
 @functools.lru_cache(maxsize=16)
 def arc_backbone_function(n_modules: int, points_per_module: int) -> CompiledFunction:
     """Compiled (S_i, u_i, v_i) stacked (3N) -> backbone points, flat column-major."""
-    y = ca.SX.sym("y", 3 * n_modules)
-    points = backbone_of_bending_sx(y, points_per_module)
-    return CompiledFunction(ca.Function("arc_backbone", [y], [ca.vec(points)], {"cse": True}))
+
+    def build() -> ca.Function:
+        y = ca.SX.sym("y", 3 * n_modules)
+        points = backbone_of_bending_sx(y, points_per_module)
+        return ca.Function("arc_backbone", [y], [ca.vec(points)], {"cse": True})
+
+    spec = {"n_modules": n_modules, "points_per_module": points_per_module}
+    return CompiledFunction.cached("arc_backbone", spec, build)
 
 
 def bending_from_arcs(arcs: ArrayLike) -> NDArray[np.float64]:

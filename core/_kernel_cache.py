@@ -1,0 +1,379 @@
+"""Persistent cache of compiled casadi kernels: the one place where core touches the file system.
+
+A kernel is a casadi Function generated as C and compiled with gcc into a shared object, loaded
+with :func:`casadi.external`. Each one is stored once per user under
+
+    $ORIGAMI_KERNEL_CACHE, else $XDG_CACHE_HOME/origami-studio/kernels,
+    else ~/.cache/origami-studio/kernels
+
+(``ORIGAMI_KERNEL_CACHE=off`` disables the cache: kernels are then compiled in a temporary
+directory that is removed as soon as the kernel is loaded). A kernel is named by a key that
+covers everything that changes its code: the kernel's name and structure parameters (given by
+the caller, so no symbolic graph is built when the kernel is cached), the package version, a
+digest of core's sources, casadi's version, the compiler's version and flags, and the machine.
+
+Next to ``NAME-DIGEST.so`` lies ``NAME-DIGEST.json`` with the full key, the shared object's
+sha256, its exported symbol and its input/output sizes. A kernel is only loaded when all of
+them match; otherwise it is rebuilt (one :class:`KernelCacheWarning` per file). Writers build
+in a private directory inside the cache and move the files in place with :func:`os.replace`,
+so concurrent processes never see a half-written kernel. Without gcc, kernels stay casadi
+functions evaluated by its virtual machine (same results, slower).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import hashlib
+import json
+import os
+import platform
+import re
+import shutil
+import subprocess
+import tempfile
+import threading
+import time
+import warnings
+from collections.abc import Callable, Mapping
+from importlib import metadata
+from pathlib import Path
+from typing import Any, Literal
+
+import casadi as ca
+
+from core.errors import InvalidInput
+
+CACHE_ENV = "ORIGAMI_KERNEL_CACHE"
+"""Environment variable: the cache directory, or "off" to disable the cache."""
+
+FORMAT = 1
+"""Version of the cache's file layout (part of every key)."""
+
+COMPILER = "gcc"
+FLAGS: tuple[str, ...] = ("-O2", "-fPIC", "-shared")
+"""Compiler flags of every kernel (part of every key)."""
+LIBRARIES: tuple[str, ...] = ("-lm",)
+
+_BUILD_PREFIX = ".build-"
+
+
+class KernelCacheWarning(RuntimeWarning):
+    """A cached kernel was unusable (corrupt, foreign or unloadable) and was rebuilt, or the
+    cache directory could not be written."""
+
+
+@dataclasses.dataclass(frozen=True)
+class CachedKernel:
+    """One kernel in the cache directory.
+
+    Attributes:
+        name: Kernel name given by its builder (e.g. "ik_sqp_step").
+        path: Its shared object.
+        size: Size of the shared object (bytes).
+        modified: Time it was written (seconds since the epoch).
+        spec: The kernel's structure parameters, as stored in its key.
+    """
+
+    name: str
+    path: Path
+    size: int
+    modified: float
+    spec: Mapping[str, Any]
+
+
+CacheDirectory = Path | str | Literal["off"] | None
+"""A cache directory, "off" (no cache) or None (from the environment, see the module doc)."""
+
+
+def cache_directory(directory: CacheDirectory = None) -> Path | None:
+    """The cache directory in use, or None when the cache is disabled.
+
+    Args:
+        directory: An explicit directory or "off"; None reads ``ORIGAMI_KERNEL_CACHE``, then
+            ``XDG_CACHE_HOME``, then ``~/.cache``.
+    """
+    if directory is None:
+        directory = os.environ.get(CACHE_ENV) or None
+    if directory is None:
+        base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+        return Path(base) / "origami-studio" / "kernels"
+    if str(directory).strip().lower() == "off":
+        return None
+    return Path(directory).expanduser()
+
+
+@functools.cache
+def compiler_version() -> str | None:
+    """First line of ``gcc --version``, or None when there is no usable gcc."""
+    if shutil.which(COMPILER) is None:
+        return None
+    try:
+        done = subprocess.run(
+            [COMPILER, "--version"], capture_output=True, text=True, timeout=30, check=True
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    lines = done.stdout.strip().splitlines()
+    return lines[0] if lines else None
+
+
+@functools.cache
+def _package_version() -> str:
+    try:
+        return metadata.version("origami-studio")
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
+@functools.cache
+def _core_digest() -> str:
+    """sha256 of core's Python sources: any edit of the numerics invalidates every kernel."""
+    root = Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode())
+        digest.update(b"\0")
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def kernel_key(name: str, spec: Mapping[str, Any]) -> dict[str, Any]:
+    """The full key of a kernel (JSON-compatible), without building it.
+
+    Args:
+        name: Kernel name, a C identifier such as "ik_dls_step".
+        spec: Structure parameters the kernel's code depends on (JSON values only).
+
+    Raises:
+        InvalidInput: ``name`` is not an identifier or ``spec`` is not JSON (field ``kernel``).
+    """
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
+        raise InvalidInput("kernel", f"name must be a C identifier, got {name!r}")
+    try:
+        canonical_spec = json.loads(json.dumps(dict(spec), sort_keys=True, allow_nan=False))
+    except (TypeError, ValueError) as exc:
+        raise InvalidInput("kernel", f"{name}: spec must be plain JSON ({exc})") from exc
+    return {
+        "format": FORMAT,
+        "kernel": name,
+        "spec": canonical_spec,
+        "package": _package_version(),
+        "core_sources": _core_digest(),
+        "casadi": ca.CasadiMeta.version(),
+        "compiler": compiler_version(),
+        "flags": [*FLAGS, *LIBRARIES],
+        "machine": platform.machine(),
+    }
+
+
+def _digest(key: Mapping[str, Any]) -> str:
+    return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:24]
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _sizes(function: ca.Function) -> dict[str, list[int]]:
+    return {
+        "in": [int(function.nnz_in(i)) for i in range(function.n_in())],
+        "out": [int(function.nnz_out(i)) for i in range(function.n_out())],
+    }
+
+
+_built = 0
+_built_lock = threading.Lock()
+
+
+def kernels_built() -> int:
+    """How many kernels this process has compiled (cache misses), for progress reports."""
+    return _built
+
+
+_reported: set[str] = set()
+_reported_lock = threading.Lock()
+
+
+def _report(where: Path | str, message: str) -> None:
+    """Warn once per file (or directory) and process."""
+    with _reported_lock:
+        if str(where) in _reported:
+            return
+        _reported.add(str(where))
+    warnings.warn(f"kernel cache: {message}", KernelCacheWarning, stacklevel=4)
+
+
+def _load_cached(so_path: Path, meta_path: Path, key: Mapping[str, Any]) -> ca.Function | str:
+    """The cached kernel, or why it cannot be used."""
+    try:
+        meta = json.loads(meta_path.read_text())
+    except (OSError, ValueError) as exc:
+        return f"unreadable {meta_path.name} ({exc})"
+    if not isinstance(meta, dict) or meta.get("key") != key:
+        return f"{meta_path.name} describes another kernel"
+    try:
+        if _sha256(so_path) != meta.get("sha256"):
+            return f"{so_path.name} does not match its recorded sha256"
+    except OSError as exc:
+        return f"unreadable {so_path.name} ({exc})"
+    try:
+        function = ca.external(str(meta["symbol"]), str(so_path))
+    except Exception as exc:
+        return f"{so_path.name} failed to load ({exc})"
+    if _sizes(function) != meta.get("sizes"):
+        return f"{so_path.name} has other inputs/outputs than recorded"
+    return function
+
+
+def _compile(function: ca.Function, build_dir: Path) -> Path:
+    """Generate C for ``function`` and compile it in ``build_dir``; returns the shared object."""
+    generator = ca.CodeGenerator("kernel.c", {})
+    generator.add(function)
+    generator.generate(str(build_dir) + os.sep)
+    so_path = build_dir / "kernel.so"
+    subprocess.run(
+        [COMPILER, *FLAGS, str(build_dir / "kernel.c"), "-o", str(so_path), *LIBRARIES],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    return so_path
+
+
+def _write_atomically(path: Path, data: bytes) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=_BUILD_PREFIX)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _build(
+    function: ca.Function, key: Mapping[str, Any], directory: Path | None, stem: str
+) -> ca.Function:
+    """Compile ``function``, load it, and store it under ``directory`` (None: do not store)."""
+    build_dir: Path | None = None
+    if directory is not None:
+        try:
+            directory.mkdir(parents=True, exist_ok=True)
+            build_dir = Path(tempfile.mkdtemp(dir=directory, prefix=_BUILD_PREFIX))
+        except OSError as exc:
+            _report(directory, f"cannot write {directory} ({exc}); kernels are not cached")
+            directory = None
+    if build_dir is None:
+        build_dir = Path(tempfile.mkdtemp(prefix="origami-kernel-"))
+    try:
+        try:
+            so_path = _compile(function, build_dir)
+        except (OSError, subprocess.CalledProcessError) as exc:
+            detail = getattr(exc, "stderr", "") or exc
+            _report(f"compile:{stem}", f"gcc failed for {stem} ({detail}); using casadi's VM")
+            return function
+        # Load from the private path: the name is unique, so the dynamic loader cannot hand
+        # back another library loaded earlier under the final name.
+        loaded = ca.external(function.name(), str(so_path))
+        if directory is not None:
+            meta = {
+                "key": dict(key),
+                "sha256": _sha256(so_path),
+                "symbol": function.name(),
+                "sizes": _sizes(loaded),
+                "created": time.time(),
+            }
+            os.replace(so_path, directory / f"{stem}.so")
+            _write_atomically(
+                directory / f"{stem}.json", json.dumps(meta, indent=1, sort_keys=True).encode()
+            )
+            (directory / f"{stem}.json").chmod(0o644)
+        return loaded
+    finally:
+        shutil.rmtree(build_dir, ignore_errors=True)
+
+
+def load_kernel(
+    name: str,
+    spec: Mapping[str, Any],
+    build: Callable[[], ca.Function],
+    *,
+    directory: CacheDirectory = None,
+) -> ca.Function:
+    """A compiled kernel from the cache, built (and stored) on a miss.
+
+    Args:
+        name: Kernel name (a C identifier).
+        spec: Structure parameters that, with ``name``, determine the function ``build``
+            returns (JSON values only).
+        build: Returns the casadi Function; only called when the kernel is not cached (or
+            there is no compiler).
+        directory: Cache directory, "off", or None (from the environment).
+
+    Returns:
+        The loaded shared object as a casadi Function, or ``build()`` itself without gcc.
+    """
+    key = kernel_key(name, spec)
+    if key["compiler"] is None:
+        return build()
+    where = cache_directory(directory)
+    stem = f"{name}-{_digest(key)}"
+    if where is not None:
+        so_path, meta_path = where / f"{stem}.so", where / f"{stem}.json"
+        if meta_path.exists() or so_path.exists():
+            cached = _load_cached(so_path, meta_path, key)
+            if not isinstance(cached, str):
+                return cached
+            _report(so_path, f"{cached}; rebuilding it")
+    global _built
+    with _built_lock:
+        _built += 1
+    return _build(build(), key, where, stem)
+
+
+def cached_kernels(directory: CacheDirectory = None) -> list[CachedKernel]:
+    """The kernels stored in the cache directory (empty when disabled or missing), by name."""
+    where = cache_directory(directory)
+    if where is None or not where.is_dir():
+        return []
+    found = []
+    for meta_path in sorted(where.glob("*.json")):
+        so_path = meta_path.with_suffix(".so")
+        try:
+            meta = json.loads(meta_path.read_text())
+            stat = so_path.stat()
+            key = meta["key"]
+            found.append(
+                CachedKernel(
+                    name=str(key["kernel"]),
+                    path=so_path,
+                    size=stat.st_size,
+                    modified=stat.st_mtime,
+                    spec=key.get("spec", {}),
+                )
+            )
+        except (OSError, ValueError, KeyError, TypeError):
+            continue
+    return found
+
+
+def clear_cache(directory: CacheDirectory = None) -> int:
+    """Remove every cached kernel (and leftover build directories); returns the count removed.
+
+    Only files this module writes (``*.so``, ``*.json``, ``.build-*``) are removed.
+    """
+    where = cache_directory(directory)
+    if where is None or not where.is_dir():
+        return 0
+    removed = 0
+    for path in where.iterdir():
+        if path.name.startswith(_BUILD_PREFIX):
+            if path.is_dir():
+                shutil.rmtree(path, ignore_errors=True)
+            else:
+                path.unlink(missing_ok=True)
+        elif path.suffix in (".so", ".json"):
+            removed += path.suffix == ".so"
+            path.unlink(missing_ok=True)
+    return removed

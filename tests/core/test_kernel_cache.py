@@ -1,0 +1,182 @@
+"""The persistent kernel cache: cached kernels are bit-identical to fresh builds, a hit does not
+build the graph, corrupt or foreign files are rebuilt with a warning, "off" stores nothing."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from core._compiled import CompiledBatchFunction, CompiledFunction
+from core._kernel_cache import (
+    CACHE_ENV,
+    KernelCacheWarning,
+    cache_directory,
+    cached_kernels,
+    clear_cache,
+    compiler_version,
+    kernel_key,
+    load_kernel,
+)
+from core.errors import InvalidInput
+from core.kinematics.arc_backbone import backbone_of_bending_sx
+
+pytestmark = pytest.mark.skipif(compiler_version() is None, reason="needs gcc")
+
+N_MODULES, POINTS = 2, 4
+SPEC = {"n_modules": N_MODULES, "points_per_module": POINTS}
+
+
+class _Builder:
+    """A real core graph (the arc backbone), counting how often it is built."""
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def __call__(self) -> ca.Function:
+        self.calls += 1
+        y = ca.SX.sym("y", 3 * N_MODULES)
+        points = backbone_of_bending_sx(y, POINTS)
+        return ca.Function("test_backbone", [y], [ca.vec(points)], {"cse": True})
+
+
+def _inputs(count: int = 40) -> np.ndarray:
+    rng = np.random.default_rng(7)
+    rows = rng.uniform(-1.0, 1.0, (count, 3 * N_MODULES))
+    rows[:, 0::3] = rng.uniform(0.08, 0.18, (count, N_MODULES))  # lengths S (m)
+    rows[:3, 1::3] = rows[:3, 2::3] = 0.0  # straight modules: the series branch
+    return rows
+
+
+def _outputs(kernel: CompiledFunction) -> np.ndarray:
+    return np.stack([kernel(row) for row in _inputs()])
+
+
+def _files(directory: Path) -> list[str]:
+    return sorted(p.name for p in directory.iterdir())
+
+
+def test_cache_hit_is_bit_identical_and_does_not_build(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    build = _Builder()
+    first = tmp_path / "first"
+    monkeypatch.setenv(CACHE_ENV, str(first))
+    fresh = CompiledFunction.cached("test_backbone", SPEC, build)
+    assert build.calls == 1
+    assert [p.suffix for p in map(Path, _files(first))] == [".json", ".so"]
+    # A copy under another path: the dynamic loader really opens the stored file again.
+    second = tmp_path / "second"
+    shutil.copytree(first, second)
+    monkeypatch.setenv(CACHE_ENV, str(second))
+    cached = CompiledFunction.cached("test_backbone", SPEC, build)
+    assert build.calls == 1
+    expected, got = _outputs(fresh), _outputs(cached)
+    assert got.tobytes() == expected.tobytes()
+    vm = CompiledFunction(_Builder()(), jit=False)
+    np.testing.assert_allclose(got, _outputs(vm), rtol=0, atol=1e-15)
+
+
+def test_batch_function_cached_round_trip(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    build = _Builder()
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path / "a"))
+    fresh = CompiledBatchFunction.cached("test_backbone_map", SPEC, build, chunk=4)
+    shutil.copytree(tmp_path / "a", tmp_path / "b")
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path / "b"))
+    cached = CompiledBatchFunction.cached("test_backbone_map", SPEC, build, chunk=4)
+    assert build.calls == 1
+    rows = _inputs(10)
+    assert cached(rows).tobytes() == fresh(rows).tobytes()
+    assert np.array_equal(cached(rows)[3], CompiledFunction(_Builder()(), jit=False)(rows[3]))
+
+
+@pytest.mark.parametrize(
+    "damage", ["garbage_so", "truncated_so", "unloadable_so", "foreign_json", "bad_json"]
+)
+def test_corrupt_or_foreign_file_is_rebuilt_with_one_warning(tmp_path: Path, damage: str) -> None:
+    build = _Builder()
+    source, damaged = tmp_path / "source", tmp_path / "damaged"
+    reference = _outputs(
+        CompiledFunction(load_kernel("test_backbone", SPEC, build, directory=source), jit=False)
+    )
+    shutil.copytree(source, damaged)
+    so_path = next(damaged.glob("*.so"))
+    meta_path = so_path.with_suffix(".json")
+    if damage == "garbage_so":
+        so_path.write_bytes(b"\x7fELF not really a shared object")
+    elif damage == "truncated_so":
+        so_path.write_bytes(so_path.read_bytes()[:4096])
+    elif damage == "unloadable_so":  # the sidecar vouches for it, yet it does not load
+        so_path.write_bytes(b"\x7fELF not really a shared object")
+        meta = json.loads(meta_path.read_text())
+        meta["sha256"] = hashlib.sha256(so_path.read_bytes()).hexdigest()
+        meta_path.write_text(json.dumps(meta))
+    elif damage == "foreign_json":
+        meta = json.loads(meta_path.read_text())
+        meta["key"]["spec"]["points_per_module"] = 99
+        meta_path.write_text(json.dumps(meta))
+    else:
+        meta_path.write_text("{not json")
+    with pytest.warns(KernelCacheWarning, match="rebuilding"):
+        rebuilt = load_kernel("test_backbone", SPEC, build, directory=damaged)
+    assert build.calls == 2
+    kernel = CompiledFunction(rebuilt, jit=False)
+    assert _outputs(kernel).tobytes() == reference.tobytes()
+    # The damaged files were replaced: the next load is a clean hit.
+    assert _files(damaged) == _files(source)
+    load_kernel("test_backbone", SPEC, build, directory=damaged)
+    assert build.calls == 2
+
+
+def test_disabled_cache_builds_every_time_and_leaves_no_files(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv(CACHE_ENV, "off")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert cache_directory() is None
+    before = {p.name for p in Path(tempfile.gettempdir()).glob("origami-kernel-*")}
+    build = _Builder()
+    a = CompiledFunction.cached("test_backbone", SPEC, build)
+    b = CompiledFunction.cached("test_backbone", SPEC, build)
+    assert build.calls == 2
+    assert _outputs(a).tobytes() == _outputs(b).tobytes()
+    after = {p.name for p in Path(tempfile.gettempdir()).glob("origami-kernel-*")}
+    assert after <= before
+    assert not (tmp_path / "xdg").exists()
+    assert cached_kernels() == []
+
+
+def test_default_directory_follows_xdg(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv(CACHE_ENV, raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert cache_directory() == tmp_path / "origami-studio" / "kernels"
+    assert cache_directory(tmp_path / "x") == tmp_path / "x"
+    assert cache_directory("off") is None
+
+
+def test_key_covers_spec_and_toolchain_without_building() -> None:
+    key = kernel_key("k", {"b": 1, "a": [0.08, 0.18]})
+    assert key == kernel_key("k", {"a": [0.08, 0.18], "b": 1})
+    assert key != kernel_key("k", {"b": 2, "a": [0.08, 0.18]})
+    assert key["compiler"] == compiler_version()
+    assert {"casadi", "package", "core_sources", "flags", "machine"} <= key.keys()
+    with pytest.raises(InvalidInput):
+        kernel_key("not an identifier", {})
+    with pytest.raises(InvalidInput):
+        kernel_key("k", {"x": object()})
+
+
+def test_list_and_clear(tmp_path: Path) -> None:
+    load_kernel("test_backbone", SPEC, _Builder(), directory=tmp_path)
+    (tmp_path / "unrelated.txt").write_text("kept")
+    listed = cached_kernels(tmp_path)
+    assert [(k.name, dict(k.spec)) for k in listed] == [("test_backbone", SPEC)]
+    assert listed[0].size == listed[0].path.stat().st_size > 0
+    assert clear_cache(tmp_path) == 1
+    assert _files(tmp_path) == ["unrelated.txt"]

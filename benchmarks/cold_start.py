@@ -1,0 +1,195 @@
+"""First use in a fresh process, with the kernel cache disabled vs warm.
+
+Every figure is one fresh Python process (``ORIGAMI_KERNEL_CACHE=off``, then a temporary cache
+directory that a first, unmeasured run of the same scenario filled). "first call" is the time
+of the operation inside the process after its imports; "process" is the whole process from
+launch to exit, imports included.
+
+Run: ``.venv/bin/python benchmarks/cold_start.py [--skip-batch-cli]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+_PRELUDE = """
+import json, time
+from app.scenes.robots import load_robot
+robot = load_robot()
+"""
+
+_IK = """
+from core import Target, solve_ik
+target = Target(position=[0.05, 0.0, 0.40], axis=[0.0, 0.0, 1.0])
+t0 = time.perf_counter()
+solve_ik(robot, target, method={method!r})
+first = time.perf_counter() - t0
+"""
+
+_GROW = """
+from core import grow_to_shape
+from core.grow import inverted_s
+t0 = time.perf_counter()
+grow_to_shape(robot, inverted_s(), method="full", steps=60)
+first = time.perf_counter() - t0
+"""
+
+_WPI = """
+from app.paths.text_strokes import text_strokes
+from core import plan_led_path
+from core.paths import default_drawing_plane, reachable_region
+t0 = time.perf_counter()
+plane = default_drawing_plane(robot)
+strokes = text_strokes("WPI", reachable_region(robot, plane), height=0.08)
+plan_led_path(robot, strokes, plane=plane)
+first = time.perf_counter() - t0
+"""
+
+_IK_BATCH = """
+import tempfile
+from pathlib import Path
+from app.jobs.kinds import IkBatchParams
+from app.jobs.runner import JobRunner
+from app.jobs.store import JobStore
+from core import pick_and_place_targets, robot_to_dict
+targets = [
+    {{"position": t.position.tolist(), "axis": t.axis.tolist()}}
+    for t in pick_and_place_targets(robot, steps={count})
+]
+with tempfile.TemporaryDirectory() as tmp:
+    t0 = time.perf_counter()
+    store = JobStore(Path(tmp) / "bench.db")
+    with JobRunner(store, robot=robot) as runner:
+        params = IkBatchParams.model_validate({{"targets": targets}}).model_dump(mode="json")
+        job = store.submit("ik_batch", params, robot_to_dict(robot))
+        runner.wake()
+        while (record := store.get(job)) is not None and record.status not in (
+            "done", "failed", "cancelled"
+        ):
+            time.sleep(0.005)
+        first = time.perf_counter() - t0
+    assert record is not None and record.status == "done", record
+"""
+
+_EPILOGUE = """
+print("RESULT " + json.dumps({"first": first}))
+"""
+
+
+def _env(cache: str) -> dict[str, str]:
+    env = dict(os.environ)
+    env["ORIGAMI_KERNEL_CACHE"] = cache
+    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    return env
+
+
+def _run_snippet(code: str, cache: str) -> tuple[float, float]:
+    """(first call s, process s) of ``code`` in a fresh interpreter."""
+    source = textwrap.dedent(_PRELUDE) + textwrap.dedent(code) + textwrap.dedent(_EPILOGUE)
+    t0 = time.perf_counter()
+    done = subprocess.run(
+        [sys.executable, "-c", source],
+        cwd=ROOT,
+        env=_env(cache),
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    wall = time.perf_counter() - t0
+    if done.returncode != 0:
+        raise RuntimeError(done.stderr[-2000:])
+    line = next(s for s in done.stdout.splitlines() if s.startswith("RESULT "))
+    return float(json.loads(line.removeprefix("RESULT "))["first"]), wall
+
+
+def _run_batch_cli(job_file: Path, db: Path, cache: str) -> tuple[float, float]:
+    """``python -m app batch`` end to end (no in-process split: both figures are the process)."""
+    db.unlink(missing_ok=True)
+    command = [sys.executable, "-m", "app", "batch", str(job_file), "--db", str(db)]
+    t0 = time.perf_counter()
+    done = subprocess.run(command, cwd=ROOT, env=_env(cache), capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if done.returncode != 0:
+        raise RuntimeError(done.stderr[-2000:])
+    return wall, wall
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description="First use in a fresh process: kernel cache off vs warm."
+    )
+    parser.add_argument("--skip-batch-cli", action="store_true", help="skip app batch (1,000)")
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory(prefix="cold-start-") as tmp:
+        cache = str(Path(tmp) / "kernels")
+        job_file = Path(tmp) / "job.json"
+        targets_code = (
+            "from app.scenes.robots import load_robot; from core import pick_and_place_targets;"
+            "import json; r = load_robot(); print(json.dumps([{'position': t.position.tolist(),"
+            " 'axis': t.axis.tolist()} for t in pick_and_place_targets(r, steps=1000)]))"
+        )
+        targets = subprocess.run(
+            [sys.executable, "-c", targets_code],
+            cwd=ROOT,
+            env=_env("off"),
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+        job_file.write_text(
+            json.dumps({"kind": "ik_batch", "params": {"targets": json.loads(targets)}})
+        )
+        db = Path(tmp) / "batch.db"
+
+        scenarios: list[tuple[str, object]] = [
+            (f"solve_ik {m} (position+axis)", _IK.format(method=m))
+            for m in ("dls", "cost3", "cost2")
+        ]
+        scenarios += [
+            ("grow_to_shape full, 60 steps", _GROW),
+            ('"WPI" LED plan (plan_led_path)', _WPI),
+            ("ik_batch job, 400 targets (JobRunner)", _IK_BATCH.format(count=400)),
+        ]
+        if not args.skip_batch_cli:
+            scenarios.append(("python -m app batch, 1,000 targets", None))
+
+        rows = []
+        for label, code in scenarios:
+
+            def run(cache_setting: str, code: object = code) -> tuple[float, float]:
+                if code is None:
+                    return _run_batch_cli(job_file, db, cache_setting)
+                assert isinstance(code, str)
+                return _run_snippet(code, cache_setting)
+
+            cold = run("off")
+            run(cache)  # fills the cache (unmeasured)
+            warm = run(cache)
+            rows.append((label, cold, warm))
+            print(f"  {label:<40} off {cold[0]:7.3f} s   cached {warm[0]:7.3f} s", flush=True)
+
+    print("\nFirst use in a fresh process (2-core machine), kernel cache off vs warm:")
+    header = (
+        f"{'scenario':<40} {'first call, off':>16} {'first call, cached':>19} "
+        f"{'process, off':>13} {'process, cached':>16}"
+    )
+    print(header)
+    print("-" * len(header))
+    for label, cold, warm in rows:
+        print(
+            f"{label:<40} {cold[0]:14.3f} s {warm[0]:17.3f} s {cold[1]:11.2f} s {warm[1]:14.2f} s"
+        )
+
+
+if __name__ == "__main__":
+    main()

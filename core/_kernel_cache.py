@@ -22,6 +22,7 @@ functions evaluated by its virtual machine (same results, slower).
 
 from __future__ import annotations
 
+import atexit
 import dataclasses
 import functools
 import hashlib
@@ -266,6 +267,7 @@ def _build(
             directory = None
     if build_dir is None:
         build_dir = Path(tempfile.mkdtemp(prefix="origami-kernel-"))
+        atexit.register(shutil.rmtree, build_dir, True)  # also if a daemon thread is cut off
     try:
         try:
             so_path = _compile(function, build_dir)

@@ -1,6 +1,7 @@
-"""The compiled kernels the studio, the REST API and the jobs use, built ahead of time into the
-persistent kernel cache (``python -m app kernels build|list|clear``)."""
+"""``python -m app kernels build|list|clear``: the compiled kernels the studio, the REST API and
+the jobs use, built ahead of time into the persistent kernel cache (:mod:`core.kernel_cache`;
+which kernels a robot needs: :mod:`core.kernel_catalog`)."""
 
-from app.kernels.catalog import KernelEntry, default_kernels
+from app.kernels.cli import main
 
-__all__ = ["KernelEntry", "default_kernels"]
+__all__ = ["main"]

@@ -16,7 +16,6 @@ import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-from app.kernels.catalog import default_kernels
 from app.scenes.robots import DEFAULT_ROBOT_FILE, load_robot
 from core.kernel_cache import (
     CACHE_ENV,
@@ -26,6 +25,7 @@ from core.kernel_cache import (
     compiler_version,
     kernels_built,
 )
+from core.kernel_catalog import default_kernels
 from core.robot import robot_from_dict, robot_to_dict
 
 

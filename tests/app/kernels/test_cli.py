@@ -8,9 +8,9 @@ import casadi as ca
 import pytest
 
 from app.__main__ import main as app_main
-from app.kernels import default_kernels
 from app.kernels.cli import main
 from core.kernel_cache import CACHE_ENV, compiler_version, load_kernel
+from core.kernel_catalog import default_kernels
 from core.robot import Robot
 
 

@@ -19,7 +19,7 @@ from fastapi import FastAPI
 
 from app.devices.base import Device
 from app.scenes.robots import DEFAULT_ROBOT_FILE, load_robot
-from app.scenes.scene import load_scene
+from app.scenes.scene import Scene, load_scene
 from core.errors import SceneNotFound
 from core.kernel_cache import CACHE_ENV
 from core.robot import Robot
@@ -44,7 +44,15 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--device",
         default="sim",
-        help="'sim' (default) or 'serial:PORT' (the module-board bridge, e.g. serial:/dev/ttyACM0)",
+        help="'sim' (default), 'physics' (the MuJoCo twin: gravity, payload, contact) or "
+        "'serial:PORT' (the module-board bridge, e.g. serial:/dev/ttyACM0)",
+    )
+    parser.add_argument(
+        "--payload",
+        type=float,
+        default=0.0,
+        metavar="GRAMS",
+        help="tip payload of --device physics (g, default 0)",
     )
     parser.add_argument("--db", type=Path, default=Path("data/studio.db"), help="job database")
     parser.add_argument("--dask-scheduler", default=None, help="Dask scheduler URL for jobs")
@@ -70,17 +78,31 @@ def is_loopback(host: str) -> bool:
         return False
 
 
-def make_device(spec: str, robot: Robot) -> Device:
+def make_device(
+    spec: str, robot: Robot, *, scene: Scene | None = None, payload: float = 0.0
+) -> Device:
     """The device named by ``--device``.
 
+    Args:
+        spec: "sim", "physics" or "serial:PORT".
+        robot: The robot file.
+        scene: The scene (the physics twin collides with its obstacles, gravity along its base).
+        payload: Tip payload of the physics twin (g).
+
     Raises:
-        ValueError: an unknown device, or a serial port that cannot be opened or whose bridge
-            does not answer the handshake.
+        ValueError: an unknown device, bad physics parameters (the field named), or a serial
+            port that cannot be opened or whose bridge does not answer the handshake.
     """
     if spec == "sim":
         from app.devices.simulator import SimulatorDevice
 
         return SimulatorDevice(robot)
+    if spec == "physics":
+        from app.devices.physics import PhysicsDevice, twin_options
+
+        options = twin_options(robot, scene, payload_grams=payload)
+        start = robot.straight_tendons(extension=min(0.05, float(robot.tendon_upper.min())))
+        return PhysicsDevice(robot, options=options, initial=start)
     if spec.startswith("serial:") and len(spec) > len("serial:"):
         from app.devices.serial_link import LinkError, SerialLinkDevice
 
@@ -90,7 +112,7 @@ def make_device(spec: str, robot: Robot) -> Device:
         except LinkError as exc:
             raise ValueError(f"--device {spec}: {exc}") from exc
         return device
-    raise ValueError(f"--device {spec!r}: expected 'sim' or 'serial:PORT'")
+    raise ValueError(f"--device {spec!r}: expected 'sim', 'physics' or 'serial:PORT'")
 
 
 def _port_free(host: str, port: int) -> bool:
@@ -124,8 +146,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         robot = load_robot(args.robot)
-        load_scene(args.scene)  # a typo or a broken scene file stops here, not in the studio
-        device = make_device(args.device, robot)
+        scene = load_scene(args.scene)  # a typo or a broken scene stops here, not in the studio
+        if args.payload and args.device != "physics":
+            raise ValueError("--payload: only the physics twin (--device physics) carries one")
+        device = make_device(args.device, robot, scene=scene, payload=args.payload)
     except SceneNotFound as exc:
         print(f"error: --scene: {exc}", file=sys.stderr)
         return 2

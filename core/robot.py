@@ -12,6 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from core.errors import InvalidInput
+from core.physics_params import PhysicsParams, physics_from_dict, physics_to_dict
 
 Mounting = Literal["upright", "hanging"]
 
@@ -86,12 +87,14 @@ class Robot:
         modules: Module specs, base (index 0) to tip.
         mounting: "upright" (base on the ground, z up) or "hanging" (base on the ceiling).
         actuation: Motor/spool/encoder parameters.
+        physics: Parameters of the physics twin only (stiffness, damping, mass placement).
     """
 
     name: str = "origami3"
     modules: tuple[ModuleSpec, ...] = field(default_factory=lambda: (ModuleSpec(),) * 3)
     mounting: Mounting = "upright"
     actuation: Actuation = field(default_factory=Actuation)
+    physics: PhysicsParams = field(default_factory=PhysicsParams)
 
     def __post_init__(self) -> None:
         if not self.modules:
@@ -248,7 +251,7 @@ def robot_from_dict(data: Mapping[str, Any]) -> Robot:
     """
     if not isinstance(data, Mapping):
         raise InvalidInput("robot", f"expected a JSON object, got {type(data).__name__}")
-    unknown = set(data) - {"name", "modules", "mounting", "actuation", "description"}
+    unknown = set(data) - {"name", "modules", "mounting", "actuation", "physics", "description"}
     if unknown:
         raise InvalidInput("robot", f"unknown keys {sorted(unknown)}")
     name = data.get("name", "robot")
@@ -296,16 +299,22 @@ def robot_from_dict(data: Mapping[str, Any]) -> Robot:
     mounting = data.get("mounting", "upright")
     if mounting not in ("upright", "hanging"):
         raise InvalidInput("robot.mounting", f"must be 'upright' or 'hanging', got {mounting!r}")
+    physics = physics_from_dict(data["physics"]) if "physics" in data else PhysicsParams()
     return Robot(
         name=name,
         modules=tuple(modules),
         mounting=mounting,
         actuation=Actuation(**act_values),
+        physics=physics,
     )
 
 
 def robot_to_dict(robot: Robot) -> dict[str, Any]:
-    """The JSON form of a robot (inverse of :func:`robot_from_dict`)."""
+    """The JSON form of a robot (inverse of :func:`robot_from_dict`).
+
+    The ``physics`` block is written only when it differs from the defaults.
+    """
+    extra = {} if robot.physics == PhysicsParams() else {"physics": physics_to_dict(robot.physics)}
     return {
         "name": robot.name,
         "mounting": robot.mounting,
@@ -327,4 +336,5 @@ def robot_to_dict(robot: Robot) -> dict[str, Any]:
             "max_tendon_acceleration": robot.actuation.max_tendon_acceleration,
             "motor_time_constant": robot.actuation.motor_time_constant,
         },
+        **extra,
     }

@@ -13,7 +13,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from app.devices.base import Device
+from app.devices.base import Device, DeviceState
+from app.devices.measurements import MeasuresTip, ReportsExtras, tip_to_dict
 from app.devices.safety import SafetyLayer
 from app.live.control_loop import ControlFrame, ControlLoop
 from app.live.playback import TrajectoryPlayback
@@ -139,15 +140,23 @@ class StudioController:
                 "speed": status.speed,
                 "dt": status.dt,
             },
-            "device": {
-                "kind": self.device.kind,
-                "connected": device.connected,
-                "estopped": device.estopped,
-                "led": device.led,
-                "faults": list(device.faults),
-                "timestamp": device.timestamp,
-            },
+            "device": self._device_block(device),
         }
+
+    def _device_block(self, device: DeviceState) -> dict[str, Any]:
+        block: dict[str, Any] = {
+            "kind": self.device.kind,
+            "connected": device.connected,
+            "estopped": device.estopped,
+            "led": device.led,
+            "faults": list(device.faults),
+            "timestamp": device.timestamp,
+        }
+        if isinstance(self.device, MeasuresTip):
+            block["measured_tip"] = tip_to_dict(self.device.measured_tip())
+        if isinstance(self.device, ReportsExtras):
+            block.update(self.device.extra_state())
+        return block
 
     def set_target(self, target: Target, *, source: str = "api") -> None:
         """Move the teleop target; the control loop solves and drives the device."""

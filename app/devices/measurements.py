@@ -1,0 +1,36 @@
+"""What some devices measure beyond their tendons: the tip pose, and device-specific readouts.
+
+Optional capabilities next to :class:`app.devices.base.Device` (whose interface every device
+shares): the physics twin measures its tip and reports contacts; others do not.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+@runtime_checkable
+class MeasuresTip(Protocol):
+    """A device that sees its own tip pose."""
+
+    def measured_tip(self) -> NDArray[np.float64]:
+        """T_base_tip (4, 4) of the latest measurement, base frame (m)."""
+        ...
+
+
+@runtime_checkable
+class ReportsExtras(Protocol):
+    """A device with readouts of its own for the studio state (JSON-ready, SI units)."""
+
+    def extra_state(self) -> dict[str, Any]:
+        """Device-specific readouts, e.g. contacts and payload."""
+        ...
+
+
+def tip_to_dict(T_base_tip: NDArray[np.float64]) -> dict[str, Any]:
+    """JSON form of a tip pose: ``position`` (3,) (m) and ``rotation`` (3, 3), base frame."""
+    T = np.asarray(T_base_tip, dtype=float)
+    return {"position": T[:3, 3].tolist(), "rotation": T[:3, :3].tolist()}

@@ -1,0 +1,293 @@
+"""The physics device: the arm's MuJoCo twin, driven by the motor model, as a :class:`Device`.
+
+A daemon thread keeps the twin in step with the wall clock at its physics rate (1 kHz by
+default): each step advances every tendon motor (:func:`core.control.motor_step`), sets the
+tendons' rest lengths from the motor positions and steps MuJoCo once. Measurements are the
+motors' encoder readings, as on the hardware; the twin adds what the hardware does not report
+but a tracker would see: the tip pose, every link's pose and the contacts.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from app.devices.base import Device, DeviceState
+from app.devices.physics.twin import ArmTwin, Contact
+from app.threads import StoppableThread
+from core.control import MotorParams, MotorState, encoder_reading, motor_step
+from core.errors import InvalidInput
+from core.physics import TwinOptions
+from core.robot import Robot
+
+MAX_CATCH_UP = 0.05
+"""Most simulated time one loop iteration runs to catch up with the clock (s); beyond it the
+twin falls behind real time (counted in :attr:`PhysicsSnapshot.real_time_factor`)."""
+MAX_PAYLOAD_GRAMS = 5000.0
+
+
+@dataclass(frozen=True, eq=False)
+class PhysicsSnapshot:
+    """What the twin looked like after its latest step.
+
+    Attributes:
+        time: Simulated time (s).
+        T_base_tip: Tip pose (4, 4), base frame (m).
+        link_poses: Every link then every end plate (B, 4, 4), base frame (m).
+        contacts: Arm-obstacle contacts.
+        tendon_tensions: Tension of every tendon (N, 3) (N).
+        payload: Tip payload (kg).
+        real_time_factor: Simulated over wall time since connect (1 = real time).
+        step_cost: Mean wall time of one physics step, motor model included (s).
+    """
+
+    time: float
+    T_base_tip: NDArray[np.float64]
+    link_poses: NDArray[np.float64]
+    contacts: tuple[Contact, ...]
+    tendon_tensions: NDArray[np.float64]
+    payload: float
+    real_time_factor: float
+    step_cost: float
+
+
+class PhysicsDevice(Device):
+    """The arm simulated in MuJoCo behind the motor model.
+
+    Args:
+        robot: The robot file (modules, actuation, physics block).
+        options: Gravity (base frame), payload, time step and obstacles of the twin.
+        initial: Starting tendon extensions (N, 3) (m); default the straight, compressed arm.
+        clock: Monotonic clock (s).
+
+    Raises:
+        InvalidInput: bad robot physics parameters or options (the field is named).
+    """
+
+    kind = "physics"
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        options: TwinOptions | None = None,
+        initial: NDArray[np.float64] | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.robot = robot
+        self.params = MotorParams.from_actuation(robot.actuation)
+        start = robot.check_tendons(
+            robot.straight_tendons() if initial is None else initial, name="initial"
+        )
+        self.twin = ArmTwin(robot, options=options, tendons=start)
+        self.twin.settle(max_time=1.0)
+        self._clock = clock
+        self._lock = threading.Lock()
+        self._motors = MotorState.at_rest(start)
+        self._target = start.copy()
+        self._measured = self._read_encoders(start)
+        self._pending_payload: float | None = None
+        self._pending_stage: float | None = None
+        self._timestamp = clock()
+        self._connected = False
+        self._estopped = False
+        self._led = False
+        self._faults: list[str] = []
+        self._wall_start = 0.0
+        self._sim_start = 0.0
+        self._step_time = 0.0
+        self._steps = 0
+        self._snapshot = self._take_snapshot(real_time_factor=0.0)
+        self.commands_received = 0
+        self._worker = StoppableThread(self._run, name="physics-device")
+
+    def _read_encoders(self, position: NDArray[np.float64]) -> NDArray[np.float64]:
+        return encoder_reading(position, metres_per_count=self.params.metres_per_count)
+
+    # Device.
+    def connect(self) -> None:
+        """Start the physics thread (idempotent)."""
+        with self._lock:
+            if self._worker.running:
+                return
+            self._connected = True
+            self._timestamp = self._clock()
+            self._wall_start, self._sim_start = self._clock(), self.twin.time
+            self._worker.start()
+
+    def _run(self, stop: threading.Event) -> None:
+        dt = self.twin.timestep
+        wall_origin, sim_origin = self._clock(), self.twin.time
+        while not stop.wait(0.002):
+            behind = (self._clock() - wall_origin) - (self.twin.time - sim_origin)
+            n = min(math.floor(behind / dt), round(MAX_CATCH_UP / dt))
+            if behind > MAX_CATCH_UP:  # too far behind: give up the lost time
+                wall_origin += behind - MAX_CATCH_UP
+            if n > 0:
+                self.advance(n)
+
+    def advance(self, steps: int) -> None:
+        """Run ``steps`` physics steps now (the thread does this; callable without it)."""
+        dt = self.twin.timestep
+        with self._lock:
+            target = self._motors.position if self._estopped else self._target
+            payload, self._pending_payload = self._pending_payload, None
+            stage, self._pending_stage = self._pending_stage, None
+        if payload is not None:
+            self.twin.set_payload(payload)
+        if stage is not None:
+            self.twin.set_stage(stage)
+        motors = self._motors
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            motors = motor_step(
+                motors,
+                target,
+                dt,
+                params=self.params,
+                lower=self.robot.tendon_lower,
+                upper=self.robot.tendon_upper,
+            )
+            self.twin.set_valid_tendons(motors.position)
+            self.twin.step()
+        elapsed = time.perf_counter() - t0
+        wall = self._clock() - self._wall_start
+        rtf = (self.twin.time - self._sim_start) / wall if wall > 0 else 0.0
+        with self._lock:
+            self._steps += steps
+            self._step_time += elapsed
+            if self._estopped:  # stopped while stepping: halt where the motors got to
+                motors = MotorState.at_rest(motors.position)
+                self._target = motors.position.copy()
+            self._motors = motors
+            self._measured = self._read_encoders(motors.position)
+            self._timestamp = self._clock()
+            self._snapshot = self._take_snapshot(real_time_factor=rtf)
+
+    def _take_snapshot(self, *, real_time_factor: float) -> PhysicsSnapshot:
+        return PhysicsSnapshot(
+            time=self.twin.time,
+            T_base_tip=self.twin.tip_pose(),
+            link_poses=self.twin.link_poses(),
+            contacts=tuple(self.twin.contacts()),
+            tendon_tensions=self.twin.tendon_tensions(),
+            payload=self.twin.payload,
+            real_time_factor=real_time_factor,
+            step_cost=self._step_time / self._steps if self._steps else math.nan,
+        )
+
+    def send_tendon_targets(self, tendons: NDArray[np.float64]) -> None:
+        """Accept new targets (N, 3) (m); ignored (and logged as a fault) while e-stopped.
+
+        Raises:
+            ValueError: wrong shape, non-finite or out-of-bound targets; nothing changes.
+        """
+        target = self.robot.check_tendons(tendons, name="tendon targets")
+        with self._lock:
+            if self._estopped:
+                self._add_fault("command ignored: e-stop is active")
+                return
+            self._target = target
+            self.commands_received += 1
+
+    def read_state(self) -> DeviceState:
+        """The latest encoder measurement."""
+        with self._lock:
+            return DeviceState(
+                measured_tendons=self._measured.copy(),
+                commanded_tendons=self._target.copy(),
+                timestamp=self._timestamp,
+                connected=self._connected,
+                estopped=self._estopped,
+                led=self._led,
+                faults=tuple(self._faults),
+            )
+
+    def set_led(self, on: bool) -> None:
+        """Switch the tip LED."""
+        with self._lock:
+            self._led = bool(on)
+
+    def stop(self) -> None:
+        """E-stop: the motors halt where they are (the arm still sags); targets refused."""
+        with self._lock:
+            self._estopped = True
+            self._motors = MotorState.at_rest(self._motors.position)
+            self._target = self._motors.position.copy()
+
+    def reset_stop(self) -> None:
+        """Clear the e-stop; the target becomes the current motor position."""
+        with self._lock:
+            self._estopped = False
+            self._target = np.clip(
+                self._motors.position, self.robot.tendon_lower, self.robot.tendon_upper
+            )
+
+    def close(self) -> None:
+        """Halt the motors and stop the physics thread."""
+        self.stop()
+        self._worker.stop()
+        with self._lock:
+            self._connected = False
+
+    # What the twin adds.
+    def measured_tip(self) -> NDArray[np.float64]:
+        """T_base_tip (4, 4) of the twin's tip after the latest step (m)."""
+        with self._lock:
+            return self._snapshot.T_base_tip.copy()
+
+    def snapshot(self) -> PhysicsSnapshot:
+        """Link poses, contacts, tensions and timing after the latest step."""
+        with self._lock:
+            return self._snapshot
+
+    def extra_state(self) -> dict[str, Any]:
+        """The twin's readouts for the studio state: payload, contacts, real-time factor."""
+        snap = self.snapshot()
+        return {
+            "payload": snap.payload,
+            "simulated_time": snap.time,
+            "real_time_factor": snap.real_time_factor,
+            "contacts": [
+                {
+                    "obstacle": c.obstacle,
+                    "module": c.module,
+                    "link": c.link,
+                    "position": list(c.position),
+                    "force": c.force,
+                }
+                for c in snap.contacts
+            ],
+        }
+
+    def set_payload(self, grams: float) -> None:
+        """Hang ``grams`` at the tip from the next step on (0 removes it).
+
+        Raises:
+            InvalidInput: not a number in [0, 5000] g (field ``payload``).
+        """
+        if not math.isfinite(grams) or not 0.0 <= grams <= MAX_PAYLOAD_GRAMS:
+            raise InvalidInput("payload", f"must be in [0, {MAX_PAYLOAD_GRAMS:g}] g, got {grams}")
+        with self._lock:
+            self._pending_payload = grams / 1000.0
+        if not self._worker.running:
+            self.advance(1)
+
+    def set_stage(self, insertion: float) -> None:
+        """Move the base stage to ``insertion`` (m) along the base axis from the next step."""
+        if not math.isfinite(insertion):
+            raise InvalidInput("stage", f"must be finite, got {insertion}")
+        with self._lock:
+            self._pending_stage = float(insertion)
+
+    def _add_fault(self, message: str) -> None:
+        if not self._faults or self._faults[-1] != message:
+            self._faults.append(message)
+            del self._faults[:-20]

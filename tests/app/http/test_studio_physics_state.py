@@ -1,0 +1,42 @@
+"""/api/v1/studio/state on the physics twin: its kind and the tip it measures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import httpx
+import numpy as np
+from origami_testing import wait_for
+
+from app.devices.physics import PhysicsDevice
+from app.http import create_api
+from app.http.local_server import serve_in_thread
+from app.live.controller import StudioController
+from core import Robot
+from core.kinematics import forward_kinematics
+
+
+def test_state_carries_the_physics_kind_and_the_measured_tip(tmp_path: Path, robot: Robot) -> None:
+    start = robot.straight_tendons(extension=0.05)
+    controller = StudioController(robot, PhysicsDevice(robot, initial=start))
+    controller.start()
+    app = create_api(robot=robot, db_path=tmp_path / "s.db", studio=controller)
+    try:
+        with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+            device = wait_for(
+                lambda: (
+                    (d := client.get("/api/v1/studio/state").json()["device"])["connected"] and d
+                ),
+                what="the physics device to connect",
+            )
+            assert device["kind"] == "physics"
+            tip = device["measured_tip"]
+            rotation = np.array(tip["rotation"])
+            assert rotation.shape == (3, 3)
+            assert np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-6)
+            model = forward_kinematics(robot, start)
+            # Upright under gravity: within a few millimetres of the model's straight arm.
+            assert np.linalg.norm(np.array(tip["position"]) - model[:3, 3]) < 0.005
+            assert device["contacts"] == [] and device["payload"] == 0.0
+    finally:
+        controller.close()

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from app.devices.base import Device
+from app.devices.measurements import MeasuresTip
 from app.devices.mocap import PoseSource
 from app.devices.safety import SafetyLayer
 from app.threads import PeriodicThread
@@ -41,6 +42,16 @@ def mismatched_truth(
         return true_tip_transform(robot, mismatch, device.read_state().measured_tendons)
 
     return truth
+
+
+def device_truth(
+    robot: Robot, mismatch: ModelMismatch, device: Device
+) -> Callable[[], NDArray[np.float64]]:
+    """What simulated mocap sees: the tip a device measures (the physics twin), else the
+    simulated arm under the hand-made ``mismatch`` (the fallback without MuJoCo)."""
+    if isinstance(device, MeasuresTip):
+        return device.measured_tip
+    return mismatched_truth(robot, mismatch, device)
 
 
 class PoseFeedbackLoop:

@@ -25,6 +25,7 @@ from app.studio.origami_mesh import base_parts, origami_arm_mesh
 from app.studio.panels.feedback import add_feedback_panel
 from app.studio.panels.grow import add_grow_panel
 from app.studio.panels.paths import add_paths_panel
+from app.studio.physics_arm import add_physics_arm
 from app.studio.scene_obstacles import add_scene_obstacles
 from app.studio.tendon_chart import TendonChart
 from core.ik import IKMethod
@@ -279,6 +280,7 @@ class Studio:
             self.playback_readout = gui.add_markdown("No trajectory loaded.")
         self.paths_panel = add_paths_panel(self.context)
         self.feedback_panel = add_feedback_panel(self.context)
+        self.physics_arm = add_physics_arm(self.context)  # only with --device physics
         self.grow_panel = add_grow_panel(self.context, obstacles=self.scene_obstacles)
 
         @self.method.on_update

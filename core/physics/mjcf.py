@@ -263,8 +263,11 @@ def arm_mjcf(robot: Robot, *, options: TwinOptions | None = None) -> str:
                     f'{indent}  <joint name="{name}_twist" type="hinge" axis="0 0 1" '
                     f'stiffness="{_f(k_twist)}" damping="{_f(tau * k_twist)}"{armature}/>'
                 )
+            # Capsules collide fast and analytically; their round ends overlap the next link,
+            # except at the arm's tip, which is a flat cylinder like the plate it ends at.
+            shape = "cylinder" if i == robot.n_modules - 1 and k == K - 1 else "capsule"
             lines.append(
-                f'{indent}  <geom name="{name}_body" type="cylinder" '
+                f'{indent}  <geom name="{name}_body" type="{shape}" '
                 f'size="{_f(n.radius)} {_f(piece / 2)}" pos="0 0 {_f(piece / 2)}" '
                 f'contype="{ARM_GROUP}" conaffinity="{OBSTACLE_GROUP}" mass="0" '
                 'rgba="0.59 0.7 0.84 0.5"/>'

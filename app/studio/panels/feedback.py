@@ -20,7 +20,7 @@ from viser import uplot
 
 from app.devices.mocap import SimulatedMocap
 from app.live.control_loop import ControlFrame
-from app.live.pose_feedback_loop import PoseFeedbackLoop, mismatched_truth
+from app.live.pose_feedback_loop import PoseFeedbackLoop, device_truth
 from app.studio.context import StudioContext
 from core.control import ModelMismatch
 from core.kinematics import forward_kinematics
@@ -61,7 +61,7 @@ class FeedbackPanel:
         self._mocap: SimulatedMocap | None = None
         self._loop: PoseFeedbackLoop | None = None
         self._last_push = -np.inf
-        self.simulated = self.controller.device.kind == "sim"
+        self.simulated = self.controller.device.kind in ("sim", "physics")
         self._build()
         self.controller.add_frame_listener(self._on_frame)
 
@@ -112,7 +112,7 @@ class FeedbackPanel:
         with self._lock:
             if on and self._loop is None and self.simulated:
                 mocap = SimulatedMocap().start(
-                    mismatched_truth(self.robot, self.mismatch, self.controller.device)
+                    device_truth(self.robot, self.mismatch, self.controller.device)
                 )
                 loop = PoseFeedbackLoop(self.controller.safety, self.robot, mocap)
                 planned = np.asarray(self.controller.state()["planned_tendons"])

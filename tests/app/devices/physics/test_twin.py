@@ -87,11 +87,13 @@ def test_pushing_into_a_wall_is_reported_as_contact(robot: Robot) -> None:
     device.send_tendon_targets(np.array([[0.0, 0.1, 0.1], [0.08] * 3, [0.08] * 3]))
     device.advance(4000)
     contacts = device.extra_state()["contacts"]
-    assert contacts, "the bent, extended arm should press on the first wall"
-    assert {c["obstacle"].split("/")[0] for c in contacts} == {"wall_a"}
+    assert contacts, "the bent, extended arm should press on a wall"
+    walls = {"wall_a": 0.27, "wall_b": 0.42}  # wall centres along the base axis (m)
+    for contact in contacts:
+        wall = contact["obstacle"].split("/")[0]
+        assert wall in walls
+        assert abs(contact["position"][2] - walls[wall]) < 0.02  # on the wall, base frame
     assert max(c["force"] for c in contacts) > 0.05
-    first = contacts[0]
-    assert abs(first["position"][2] - 0.27) < 0.02  # on the wall's face, base frame
 
 
 def test_the_device_follows_its_motors_in_real_time(robot: Robot) -> None:

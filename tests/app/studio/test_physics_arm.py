@@ -1,0 +1,39 @@
+"""The physics twin in a real viser studio: its links drawn, contact coloured, readouts."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from app.devices.physics import PhysicsDevice, twin_options
+from app.live.controller import StudioController
+from app.scenes.scene import load_scene
+from app.studio import Studio
+from app.studio.physics_arm import CONTACT_COLOUR, PHYSICS_COLOUR
+from core import Robot
+
+
+def test_the_twin_is_drawn_and_a_wall_contact_turns_red(
+    robot: Robot, free_port: Callable[[], int]
+) -> None:
+    device = PhysicsDevice(robot, options=twin_options(robot, load_scene("wall_two_holes")))
+    controller = StudioController(robot, device)
+    studio = Studio(controller, port=free_port(), scene_name="wall_two_holes")
+    try:
+        view = studio.physics_arm
+        assert view is not None
+        assert "No contact" in view.readout.content
+        colours = np.asarray(view.links.batched_colors)
+        assert (colours == PHYSICS_COLOUR).all()
+        device.send_tendon_targets(np.array([[0.0, 0.1, 0.1], [0.08] * 3, [0.08] * 3]))
+        device.advance(4000)
+        view.update(device.snapshot())
+        colours = np.asarray(view.links.batched_colors)
+        assert (colours == CONTACT_COLOUR).all(axis=1).any()
+        assert "Contact" in view.readout.content and " on wall_" in view.readout.content
+        positions = np.asarray(view.links.batched_positions)
+        assert np.isclose(positions[:, 2].max(), device.snapshot().T_base_tip[2, 3], atol=0.02)
+    finally:
+        controller.close()
+        studio.stop()

@@ -43,7 +43,7 @@ class PhysicsParams:
 
     links_per_module: int = 8
     bending_stiffness: float | None = None
-    damping_time: float = 0.01
+    damping_time: float = 0.1
     tendon_stiffness: float = 20000.0
     tendon_damping: float = 100.0
     mass_split: tuple[tuple[str, float], ...] = PAPER_MASS_SPLIT

@@ -7,35 +7,25 @@ plans uses :mod:`app.scenes.collision` (fcl cylinders along the backbone at ever
 from __future__ import annotations
 
 import functools
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
+from app.grow.arcs import path_from_arcs, path_to_arcs
+from app.grow.centreline import centreline_fit, centreline_to_dict
 from app.scenes.collision import SceneCollider
 from app.scenes.scene import Scene, load_scene, shape_to_dict
 from core.errors import InvalidInput
 from core.grow import (
-    ArcPath,
     GrowthResult,
     InsertionPlan,
     PlannerOptions,
     grow_to_shape,
+    growable_path,
     plan_insertion,
 )
 from core.robot import Robot
-
-
-def path_from_arcs(arcs: Sequence[Mapping[str, float]]) -> ArcPath:
-    """ArcPath from [{"length": S, "curvature": K, "direction": Phi}, ...] (m, 1/m, rad)."""
-    return ArcPath.from_rows(
-        np.array([[a["length"], a["curvature"], a.get("direction", 0.0)] for a in arcs], float)
-    )
-
-
-def path_to_arcs(path: ArcPath) -> list[dict[str, float]]:
-    """Inverse of :func:`path_from_arcs`."""
-    return [{"length": S, "curvature": K, "direction": P} for S, K, P in path.rows().tolist()]
 
 
 def growth_to_dict(result: GrowthResult, *, backbones: bool = False) -> dict[str, Any]:
@@ -64,14 +54,23 @@ def growth_to_dict(result: GrowthResult, *, backbones: bool = False) -> dict[str
 
 
 def run_grow(robot: Robot, request: Mapping[str, Any]) -> dict[str, Any]:
-    """Grow along ``request["path"]`` with the request's method and options.
+    """Grow along ``request["path"]`` (or the arcs fitted to the centreline
+    ``request["points"]``, base frame) with the request's method and options.
 
     Raises:
-        ValueError: the path or options are invalid for this robot (message names why).
+        ValueError: the path, the centreline or options are invalid for this robot (the
+            message names why; a centreline the modules cannot follow names ``points``).
     """
+    fit = None
+    if request.get("points") is not None:
+        centreline = centreline_fit(robot, request)
+        path = growable_path(centreline)
+        fit = centreline_to_dict(centreline)
+    else:
+        path = path_from_arcs(request["path"])
     result = grow_to_shape(
         robot,
-        path_from_arcs(request["path"]),
+        path,
         method=request.get("method", "heuristic"),
         bounds=request.get("bounds", "physical"),
         min_module_length=request.get("min_module_length"),
@@ -79,7 +78,10 @@ def run_grow(robot: Robot, request: Mapping[str, Any]) -> dict[str, Any]:
         base_stage=request.get("base_stage"),
         points_per_module=int(request.get("points_per_module", 10)),
     )
-    return growth_to_dict(result, backbones=bool(request.get("backbones", False)))
+    out = growth_to_dict(result, backbones=bool(request.get("backbones", False)))
+    if fit is not None:
+        out["fit"] = fit
+    return out
 
 
 @functools.lru_cache(maxsize=16)

@@ -26,12 +26,26 @@ def build_router(context: ApiContext) -> APIRouter:
 
     @router.post("/grow", response_model=GrowResponse, summary="Grow-to-shape along a path")
     def grow(body: GrowRequest) -> dict[str, Any]:
-        """Per growth step: module arcs, tendons, tip and path errors (m), solve time (s)."""
+        """Per growth step: module arcs, tendons, tip and path errors (m), solve time (s).
+
+        Give ``path`` (arcs), or ``points``: a centreline from the arm's base (base frame, m),
+        fitted with arcs first (the fit is in ``fit``; refused naming ``points`` when the
+        modules cannot bend or reach as it asks)."""
         try:
             return run_grow(robot, body.model_dump())
         except InvalidInput as exc:
             invalid_input(
-                exc, known=("path", "min_module_length", "base_stage", "steps"), default="path"
+                exc,
+                known=(
+                    "path",
+                    "points",
+                    "limits",
+                    "bounds",
+                    "min_module_length",
+                    "base_stage",
+                    "steps",
+                ),
+                default="path" if body.path is not None else "points",
             )
 
     not_found: dict[int | str, dict[str, Any]] = {404: {"description": "No scene of that name."}}

@@ -1,7 +1,8 @@
 """LED paths over REST: text, SVG and freehand drawings -> strokes; strokes -> a timed plan.
 
 Mounted by the API under ``/api/v1``: ``POST /paths/text``, ``POST /paths/svg``,
-``GET /drawings/canvas``, ``POST /drawings``, ``POST /paths/plan``. ``build_pages_router`` serves
+``GET /drawings/canvas``, ``POST /drawings``, ``POST /paths/plan``, and ``POST /paths/fit-arcs``
+(a 3D centreline from the arm's base -> arcs for ``POST /grow``). ``build_pages_router`` serves
 the drawing page ``GET /draw`` (``static/draw.html``).
 
 Strokes are ``[[[x, y, z], ...], ...]`` in the robot base frame (m), on the drawing plane
@@ -24,12 +25,15 @@ import numpy as np
 from fastapi import APIRouter, Query, Request
 from fastapi.responses import FileResponse, PlainTextResponse
 
+from app.grow import run_fit_arcs
 from app.http.context import ApiContext
 from app.http.errors import invalid, invalid_input
 from app.paths import MAX_SVG_BYTES, plan_to_csv, plan_to_dict, svg_strokes, text_strokes
 from app.resources import STATIC_DIR
 from app.schemas import (
     DrawingRequest,
+    FitArcsRequest,
+    FitArcsResponse,
     LedPlanRequest,
     PlaneIn,
     StrokesResponse,
@@ -213,6 +217,19 @@ def build_router(context: ApiContext) -> APIRouter:
         if format == "csv":
             return PlainTextResponse(plan_to_csv(plan), media_type="text/csv")
         return plan_to_dict(plan)
+
+    @router.post(
+        "/paths/fit-arcs", response_model=FitArcsResponse, summary="Fit a centreline with arcs"
+    )
+    def post_fit_arcs(body: FitArcsRequest) -> dict[str, Any]:
+        """Fit a polyline from the arm's base (robot base frame, m) with a G1 chain of arcs
+        starting along the arm's axis. ``arcs`` feed ``POST /grow``'s ``path`` unchanged;
+        ``within_limits`` and ``reasons`` tell whether the modules can bend and reach that far
+        (per arc in ``arc_checks``); ``max_error``/``rms_error`` are point distances (m)."""
+        try:
+            return run_fit_arcs(robot, body.model_dump())
+        except InvalidInput as exc:
+            invalid_input(exc, known=("points", "limits", "base_stage"), default="points")
 
     return router
 

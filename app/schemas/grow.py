@@ -4,11 +4,11 @@ and the params of the ``grow`` and ``grow_sweep`` jobs (SI units: m, 1/m, rad, s
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import Field
+from pydantic import Field, ValidationInfo, field_validator
 
-from app.schemas.base import MAX_MODULES, StrictModel
+from app.schemas.base import MAX_MODULES, StrictModel, Vector3
 from core.grow import GROW_METHODS
 
 MAX_ARCS = 32
@@ -17,12 +17,25 @@ MAX_ARCS = 32
 MAX_STEPS = 1000
 """Most growth steps of one growth (REST and jobs alike)."""
 
+MAX_CENTRELINE_POINTS = 5000
+"""Most points of a centreline polyline."""
+
 GrowMethodIn = Literal["heuristic", "full", "selective"]
-BoundsIn = Literal["physical", "paper", "seed"]
+BoundsIn = Literal["physical", "paper", "free", "seed"]
 BOUNDS_DESCRIPTION = (
     "'physical': tendon bounds (every command executable); 'paper': the paper's K/Phi ranges "
-    "of the path; 'seed' is an older name of 'paper'."
+    "of the path; 'free': curvature unbounded (a simulation study, e.g. the paper's Fig. 7A); "
+    "'seed' is an older name of 'paper'."
 )
+CentrelinePoints = Annotated[
+    list[Vector3],
+    Field(
+        min_length=1,
+        max_length=MAX_CENTRELINE_POINTS,
+        description="Centreline polyline [[x, y, z], ...] from the arm's base, robot base frame "
+        "(m); the fitted arcs start at the base along the arm's axis.",
+    ),
+]
 
 
 class ArcIn(StrictModel):
@@ -35,10 +48,61 @@ class ArcIn(StrictModel):
     )
 
 
-class GrowRequest(StrictModel):
-    """A grow-to-shape problem (``POST /api/v1/grow``)."""
+class ArcLimitsIn(StrictModel):
+    """Limits of the fitted arcs; each one left out is the robot's (its modules' bend and
+    length, enough arcs for its reach)."""
 
-    path: list[ArcIn] = Field(min_length=1, max_length=MAX_ARCS)
+    max_curvature: float | None = Field(default=None, gt=0.0, le=200.0, description="1/m")
+    min_length: float | None = Field(default=None, gt=0.0, le=5.0, description="Shortest arc (m)")
+    max_length: float | None = Field(default=None, gt=0.0, le=5.0, description="Longest arc (m)")
+    max_arcs: int | None = Field(default=None, ge=1, le=MAX_ARCS, description="Most arcs")
+
+
+class FitArcsRequest(StrictModel):
+    """A centreline to fit with arcs (``POST /api/v1/paths/fit-arcs``)."""
+
+    points: CentrelinePoints
+    limits: ArcLimitsIn | None = None
+    base_stage: float | None = Field(
+        default=None, ge=0.0, le=2.0, description="Largest base-stage insertion (m) in the reach"
+    )
+    tolerance: float = Field(
+        default=1e-3, gt=0.0, le=0.1, description="Fit error (m) that is good enough"
+    )
+
+
+class ArcCheckOut(StrictModel):
+    """One fitted arc against the modules."""
+
+    within_limits: bool
+    curvature_limit: float = Field(description="Most curvature a module makes that way (1/m)")
+    reason: str | None = None
+
+
+class FitArcsResponse(StrictModel):
+    """Fitted arcs (they feed ``POST /api/v1/grow``'s ``path`` unchanged) and the fit."""
+
+    arcs: list[ArcIn]
+    max_error: float = Field(description="Largest point distance to the arcs (m)")
+    rms_error: float = Field(description="RMS point distance to the arcs (m)")
+    within_limits: bool = Field(description="Whether the arm can grow along the arcs")
+    reasons: list[str] = Field(description="Why not (empty when it can)")
+    arc_checks: list[ArcCheckOut]
+    length: float = Field(description="Total length of the arcs (m)")
+    reach: list[float] = Field(description="Shortest and longest path the arm covers (m)")
+
+
+class GrowRequest(StrictModel):
+    """A grow-to-shape problem (``POST /api/v1/grow``): a path of arcs, or a centreline
+    polyline (``points``) that is fitted with arcs first."""
+
+    path: list[ArcIn] | None = Field(
+        default=None, min_length=1, max_length=MAX_ARCS, description="Desired arcs"
+    )
+    points: CentrelinePoints | None = Field(default=None, validate_default=True)
+    limits: ArcLimitsIn | None = Field(
+        default=None, description="Arc limits of the fit of ``points``"
+    )
     method: GrowMethodIn = "heuristic"
     bounds: BoundsIn = Field(default="physical", description=BOUNDS_DESCRIPTION)
     min_module_length: float | None = Field(
@@ -50,6 +114,23 @@ class GrowRequest(StrictModel):
     )
     points_per_module: int = Field(default=10, ge=1, le=50)
     backbones: bool = Field(default=False, description="Include backbone points per step")
+
+    @field_validator("points")
+    @classmethod
+    def _path_or_points(cls, points: list[list[float]] | None, info: ValidationInfo) -> Any:
+        has_path = info.data.get("path") is not None
+        if points is None and not has_path and "path" in info.data:
+            raise ValueError("give a path of arcs or the centreline points (one of them)")
+        if points is not None and has_path:
+            raise ValueError("give a path of arcs or the centreline points, not both")
+        return points
+
+    @field_validator("limits")
+    @classmethod
+    def _limits_with_points(cls, limits: ArcLimitsIn | None, info: ValidationInfo) -> Any:
+        if limits is not None and info.data.get("points") is None:
+            raise ValueError("limits apply to the fit of points; give points")
+        return limits
 
 
 class RobotParam(StrictModel):
@@ -94,6 +175,9 @@ class GrowResponse(StrictModel):
     min_module_length: float
     path: list[ArcIn]
     steps: list[GrowStepOut]
+    fit: FitArcsResponse | None = Field(
+        default=None, description="The fit of the centreline points, when they were given"
+    )
 
 
 class InsertionPlanRequest(StrictModel):

@@ -1,9 +1,21 @@
 """Grow-to-shape: desired arc paths, follow-the-leader growth (heuristic, full and selective
-optimization), arc fitting, parameter sweeps and insertion planning through obstacles.
+optimization), arc fitting, centrelines to grow along, parameter sweeps and insertion planning
+through obstacles.
 """
 
 from core.grow.arc_fit import ArcLimits, fit_arcs
 from core.grow.arc_path import ArcPath, arc_transforms, inverted_s
+from core.grow.centreline import (
+    ArcCheck,
+    CentrelineFit,
+    arm_reach,
+    centreline_limits,
+    check_centreline,
+    fit_centreline,
+    growable_path,
+    module_curvature_limit,
+    with_limits,
+)
 from core.grow.growth import (
     GROW_METHODS,
     GrowMethod,
@@ -35,8 +47,10 @@ __all__ = [
     "DEFAULT_MIN_LENGTHS",
     "DEFAULT_SEGMENT_LENGTHS",
     "GROW_METHODS",
+    "ArcCheck",
     "ArcLimits",
     "ArcPath",
+    "CentrelineFit",
     "GrowBounds",
     "GrowMethod",
     "GrowSweep",
@@ -44,21 +58,28 @@ __all__ = [
     "InsertionPlan",
     "PlannerOptions",
     "arc_transforms",
+    "arm_reach",
+    "centreline_limits",
     "check_bounds",
+    "check_centreline",
     "compiled_grow_step",
     "desired_backbone",
     "final_configuration",
     "fit_arcs",
+    "fit_centreline",
     "grow_to_shape",
+    "growable_path",
     "growth_schedule",
     "heuristic_arcs",
     "hypothetical_robot",
     "interpolate_arcs",
     "inverted_s",
+    "module_curvature_limit",
     "optimize_step",
     "optimized_modules",
     "plan_insertion",
     "straddling_modules",
     "sweep_min_module_length",
     "sweep_segment_length",
+    "with_limits",
 ]

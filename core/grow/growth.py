@@ -48,7 +48,7 @@ class GrowthStep:
         path_error: Mean distance of the N*M backbone points to their path points (m).
         solve_time: Time to compute this step's command (s).
         feasible: Whether the module arcs are within the tendon bounds (always true for
-            "physical" bounds; "paper" bounds ignore them).
+            "physical" bounds; "paper" and "free" bounds ignore them).
     """
 
     arcs: NDArray[np.float64]
@@ -68,7 +68,8 @@ class GrowthResult:
         robot: The robot grown (a hypothetical one when ``min_module_length`` was given).
         path: The desired path.
         method: "heuristic", "full" or "selective".
-        bounds: "paper" (the paper's K/Phi bounds) or "physical" (tendon bounds).
+        bounds: "paper" (the paper's K/Phi bounds), "physical" (tendon bounds) or "free"
+            (curvature unbounded).
         schedule: Scheduled stage insertion and module lengths per step.
         steps: The growth steps.
         backbones: Backbone points per step (K, N*M + 1, 3) in the path frame (m).
@@ -144,6 +145,10 @@ def _variables_of_arcs(
         S = arcs[:, 0]
         K = np.where(S > 0.0, arcs[:, 1] / S, 0.0)
         return np.stack([S, K, arcs[:, 2]], axis=1).ravel()
+    if bounds == "free":
+        S = arcs[:, 0]
+        K = np.where(S > 0.0, arcs[:, 1] / S, 0.0)
+        return np.stack([S, K * np.cos(arcs[:, 2]), K * np.sin(arcs[:, 2])], axis=1).ravel()
     return np.minimum(np.maximum(tendons_from_arcs(robot, arcs).ravel(), lower), upper)
 
 
@@ -157,6 +162,9 @@ def _arcs_of_variables(
         arcs[flip, 1] *= -1.0
         arcs[flip, 2] += np.pi
         return arcs
+    if bounds == "free":
+        K = np.hypot(v[:, 1], v[:, 2])
+        return np.stack([v[:, 0], K * v[:, 0], np.arctan2(v[:, 2], v[:, 1])], axis=1)
     return arc_parameters(robot, v)
 
 
@@ -198,6 +206,16 @@ def seed_min_curvature(path: ArcPath) -> float:
     return float(K.min())
 
 
+def _free_bounds(lengths: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Bounds of (S, K cos Phi, K sin Phi) per module: S fixed at the scheduled length, the
+    curvature unbounded."""
+    n = lengths.size
+    lower = np.full((n, 3), -np.inf)
+    upper = np.full((n, 3), np.inf)
+    lower[:, 0] = upper[:, 0] = lengths
+    return lower.ravel(), upper.ravel()
+
+
 def _seed_bounds(
     path: ArcPath, lengths: NDArray[np.float64], K_lo: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -230,8 +248,9 @@ def grow_to_shape(
         path: Desired path (its frame is the stage base, z along the unbent arm).
         method: "heuristic" (paper A2), "full" (paper eq. 3 on every module) or "selective"
             (eq. 3 only on modules straddling two desired arcs, the rest heuristic).
-        bounds: "physical" (tendon bounds: every command is executable) or "paper" (the paper's
-            K/Phi ranges of the path; arcs may need tendons outside the bounds).
+        bounds: "physical" (tendon bounds: every command is executable), "paper" (the paper's
+            K/Phi ranges of the path; arcs may need tendons outside the bounds) or "free"
+            (curvature unbounded, module lengths as scheduled; a simulation study).
         min_module_length: Grow a hypothetical robot with this L0 (m) instead (Fig. 7A).
         steps: Number of growth states K >= 2 (start and final shape included).
         base_stage: Largest insertion (m) of a base linear stage along the path's leading
@@ -280,9 +299,12 @@ def grow_to_shape(
             if free_modules.any():
                 desired_world = desired_backbone(path, stage, lengths, points_per_module=M)
                 desired = desired_world - np.array([0.0, 0.0, stage])
-                lower, upper = (
-                    tendon_bounds if bounds == "physical" else _seed_bounds(path, lengths, K_lo)
-                )
+                if bounds == "physical":
+                    lower, upper = tendon_bounds
+                elif bounds == "free":
+                    lower, upper = _free_bounds(lengths)
+                else:
+                    lower, upper = _seed_bounds(path, lengths, K_lo)
                 initial = _variables_of_arcs(arcs, bounds, robot, lower, upper)
                 free = np.repeat(free_modules, 3).astype(float)
                 initial = _starting_points(initial, previous, free, lower, upper, bounds)

@@ -10,10 +10,13 @@ paper does not say whether it squares; squares make each step a bounded nonlinea
 problem, solved by Levenberg-Marquardt (Gauss-Newton with damping, bounds by an active set)
 in one compiled kernel per (N, M, bounds), warm-started from the previous step.
 
-Two variable sets ("bounds"):
+Three variable sets ("bounds"):
 - "paper": per module (S_i, K_i, Phi_i) with S_i fixed by the growth schedule and the paper's
   bounds q_Smin = {min K, min Phi}, q_Smax = {max K, max Phi} over the path's arcs.
 - "physical": the 3N tendon extensions within [0, Lmax - L0]: every module can make its arc.
+- "free": per module (S_i, K_i cos Phi_i, K_i sin Phi_i) with S_i fixed by the schedule and the
+  curvature unbounded (simulation studies such as the paper's Fig. 7A; arcs may need tendons
+  outside the bounds). Cartesian in the bend, so no Phi-bound stationary points.
 """
 
 from __future__ import annotations
@@ -30,9 +33,10 @@ from core._compiled import CompiledFunction
 from core.errors import InvalidInput
 from core.kinematics.arc_backbone import backbone_of_bending_sx
 
-GrowBounds = Literal["paper", "physical"]
+GrowBounds = Literal["paper", "physical", "free"]
 """Variables of the growth optimization: "paper" bounds the arcs (S, K, Phi) by the ranges of
-the desired path, as the paper does; "physical" bounds the tendons (every command executable)."""
+the desired path, as the paper does; "physical" bounds the tendons (every command executable);
+"free" leaves the curvature unbounded."""
 
 BOUNDS_ALIASES: dict[str, GrowBounds] = {"seed": "paper"}
 """Older names of the bounds: "seed" is "paper"."""
@@ -42,15 +46,17 @@ def check_bounds(bounds: str) -> GrowBounds:
     """``bounds`` as a :data:`GrowBounds` (aliases resolved).
 
     Raises:
-        InvalidInput: not "paper", "physical" or an alias (field ``bounds``).
+        InvalidInput: not "paper", "physical", "free" or an alias (field ``bounds``).
     """
     bounds = BOUNDS_ALIASES.get(bounds, bounds)
     if bounds == "paper":
         return "paper"
     if bounds == "physical":
         return "physical"
+    if bounds == "free":
+        return "free"
     raise InvalidInput(
-        "bounds", f"must be 'paper' or 'physical' ('seed' = 'paper'), got {bounds!r}"
+        "bounds", f"must be 'paper', 'physical' or 'free' ('seed' = 'paper'), got {bounds!r}"
     )
 
 
@@ -70,6 +76,9 @@ def _bending_of_variables(z: ca.SX, params: ca.SX, bounds: GrowBounds, n: int) -
         if bounds == "paper":
             S, K, Phi = a, b, c
             rows += [S, K * S * ca.cos(Phi), K * S * ca.sin(Phi)]
+        elif bounds == "free":
+            S, Kx, Ky = a, b, c
+            rows += [S, Kx * S, Ky * S]
         else:
             L0, r = params[i], params[n + i]
             rows += [

@@ -1,5 +1,5 @@
-"""Job kind ``grow``: grow-to-shape along a path of arcs; params and result are those of
-``POST /api/v1/grow`` (plus an optional ``robot``)."""
+"""Job kind ``grow``: grow-to-shape along a path of arcs or a centreline (``points``, fitted with
+arcs first); params and result are those of ``POST /api/v1/grow`` (plus an optional ``robot``)."""
 
 from __future__ import annotations
 
@@ -27,7 +27,8 @@ def grow_job(params: dict[str, Any], progress: Progress) -> dict[str, Any]:
 
 GROW = single_step_kind(
     name="grow",
-    description="Grow-to-shape along a path of arcs (the result is POST /grow's).",
+    description="Grow-to-shape along a path of arcs or a centreline's points (the result is "
+    "POST /grow's).",
     run=grow_job,
     params_model=GrowJobParams,
 )

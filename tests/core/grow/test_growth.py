@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from core import Robot, forward_kinematics
+from core.errors import InvalidInput
 from core.grow import ArcPath, grow_to_shape, hypothetical_robot, inverted_s
 
 
@@ -66,3 +67,19 @@ def test_bad_options_are_rejected() -> None:
         grow_to_shape(Robot(), inverted_s(), method="magic")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="min_module_length"):
         hypothetical_robot(Robot(), 0.2)
+
+
+def test_free_bounds_follow_the_inverted_s_closer_than_the_papers() -> None:
+    robot, path = Robot(), inverted_s()
+    free = grow_to_shape(robot, path, method="full", bounds="free", steps=30)
+    paper = grow_to_shape(robot, path, method="full", bounds="paper", steps=30)
+    assert free.bounds == "free"
+    assert free.tip_errors.max() < 0.5 * paper.tip_errors.max()
+    assert free.tip_errors.max() < 1e-3
+    np.testing.assert_allclose(free.arcs[:, :, 0], free.schedule.lengths, atol=1e-12)
+
+
+def test_unknown_bounds_name_the_field() -> None:
+    with pytest.raises(InvalidInput) as info:
+        grow_to_shape(Robot(), inverted_s(), bounds="loose")  # type: ignore[arg-type]
+    assert info.value.field == "bounds" and "'free'" in str(info.value)

@@ -1,7 +1,9 @@
+import numpy as np
 import pytest
 
 from app.jobs.kinds.grow import grow_job
 from core.errors import InvalidInput
+from core.grow import inverted_s
 
 PATH = [
     {"length": 0.16, "curvature": 4.9087, "direction": 0.0},
@@ -27,3 +29,20 @@ def test_grow_job_refuses_bad_params_naming_the_field() -> None:
     assert missing.value.root == "path"
     with pytest.raises(InvalidInput, match="steps"):
         grow_job({"path": PATH, "steps": 5000}, lambda f: None)
+
+
+def test_grow_job_takes_centreline_points_instead_of_a_path() -> None:
+    path = inverted_s()
+    points = path.points_at(np.linspace(0.0, path.total_length, 40)).tolist()
+    out = grow_job({"points": points, "steps": 6, "bounds": "free"}, lambda f: None)
+    assert out["fit"]["within_limits"] and out["bounds"] == "free"
+    assert len(out["path"]) == len(out["fit"]["arcs"])
+    with pytest.raises(InvalidInput) as info:
+        grow_job({"points": points, "path": PATH}, lambda f: None)
+    assert info.value.field == "points" and "not both" in str(info.value)
+    with pytest.raises(InvalidInput) as info:
+        grow_job({"steps": 6}, lambda f: None)
+    assert info.value.field == "points"
+    with pytest.raises(InvalidInput) as info:
+        grow_job({"points": [[0, 0, 0.3], [0, 0, 0.9]]}, lambda f: None)
+    assert info.value.field == "points" and "too long" in str(info.value)

@@ -22,6 +22,7 @@ from app.live.controller import StudioController
 from app.studio.arm_drawing import ArmDrawing, wxyz_from_matrices
 from app.studio.context import StudioContext
 from app.studio.origami_mesh import base_parts, origami_arm_mesh
+from app.studio.panels.centreline import add_centreline_panel
 from app.studio.panels.feedback import add_feedback_panel
 from app.studio.panels.grow import add_grow_panel
 from app.studio.panels.paths import add_paths_panel
@@ -280,6 +281,7 @@ class Studio:
         self.paths_panel = add_paths_panel(self.context)
         self.feedback_panel = add_feedback_panel(self.context)
         self.grow_panel = add_grow_panel(self.context, obstacles=self.scene_obstacles)
+        self.centreline_panel = add_centreline_panel(self.context)
 
         @self.method.on_update
         def _(event: viser.GuiEvent) -> None:

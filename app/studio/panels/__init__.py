@@ -1,7 +1,8 @@
 """The studio's GUI panels, one file each; every panel gets a :class:`StudioContext`."""
 
+from app.studio.panels.centreline import CentrelinePanel
 from app.studio.panels.feedback import FeedbackPanel
 from app.studio.panels.grow import GrowPanel
 from app.studio.panels.paths import PathsPanel
 
-__all__ = ["FeedbackPanel", "GrowPanel", "PathsPanel"]
+__all__ = ["CentrelinePanel", "FeedbackPanel", "GrowPanel", "PathsPanel"]

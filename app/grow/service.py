@@ -21,6 +21,7 @@ from core.grow import (
     GrowthResult,
     InsertionPlan,
     PlannerOptions,
+    check_bounds,
     grow_to_shape,
     growable_path,
     plan_insertion,
@@ -59,12 +60,15 @@ def run_grow(robot: Robot, request: Mapping[str, Any]) -> dict[str, Any]:
 
     Raises:
         ValueError: the path, the centreline or options are invalid for this robot (the
-            message names why; a centreline the modules cannot follow names ``points``).
+            message names why; a centreline out of reach, or with "physical" bounds one whose
+            arcs bend more than a module can, names ``points``).
     """
     fit = None
     if request.get("points") is not None:
         centreline = centreline_fit(robot, request)
-        path = growable_path(centreline)
+        path = growable_path(
+            centreline, bend_limits=check_bounds(request.get("bounds", "physical")) == "physical"
+        )
         fit = centreline_to_dict(centreline)
     else:
         path = path_from_arcs(request["path"])

@@ -164,7 +164,7 @@ def _chord_start(
     return np.array(x)
 
 
-SOLVER_POINTS = 48
+SOLVER_POINTS = 32
 """Most polyline points the solver matches (evenly spread by arc length); the reported errors
 are taken at every point."""
 

@@ -13,6 +13,7 @@ lengths, and a module spanning two arcs bends between them.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 
@@ -22,6 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 from core.errors import InvalidInput
 from core.grow.arc_fit import ArcFit, ArcLimits, fit_arcs
 from core.grow.arc_path import ArcPath
+from core.grow.schedule import final_configuration
 from core.kinematics.module_limits import max_bend_angle
 from core.robot import Robot
 
@@ -61,8 +63,9 @@ def module_curvature_limit(robot: Robot, directions: ArrayLike) -> NDArray[np.fl
     return out
 
 
+@functools.lru_cache(maxsize=16)
 def best_curvature_limit(robot: Robot) -> float:
-    """Largest curvature (1/m) the modules can make in their best direction."""
+    """Largest curvature (1/m) the modules can make in their best direction (memoized)."""
     return float(
         module_curvature_limit(robot, np.linspace(0.0, np.pi / 3, DIRECTION_SAMPLES)).max()
     )
@@ -144,21 +147,33 @@ class CentrelineFit:
 def check_centreline(
     robot: Robot, path: ArcPath, *, base_stage: float | None = None
 ) -> tuple[tuple[ArcCheck, ...], tuple[float, float], str | None]:
-    """Per-arc checks, the arm's reach and the length reason (or None) of ``path``."""
+    """Per-arc checks, the arm's reach and the length reason (or None) of ``path``.
+
+    When the final shape gives each arc its own module (N arcs within the module lengths, no
+    stage), an arc is checked at that module's length; otherwise at the module's best length.
+    """
     limits = module_curvature_limit(robot, path.directions)
+    reach = arm_reach(robot, base_stage=base_stage)
+    length_reason = _length_reason(robot, path.total_length, reach, base_stage)
+    at_length = ""
+    if length_reason is None and path.n_segments == robot.n_modules:
+        stage, lengths = final_configuration(robot, path, base_stage=base_stage)
+        if stage == 0.0 and np.allclose(lengths, path.lengths, atol=1e-9):
+            limits = max_bend_angle(robot, lengths, path.directions) / lengths
+            at_length = " at its length"
     checks = []
     for i, (K, limit) in enumerate(zip(path.curvatures.tolist(), limits.tolist(), strict=True)):
         ok = limit * (1.0 + 1e-9) >= K
+        radius = f" (radius {1e3 / limit:.0f} mm)" if limit > 0 else ""
         reason = (
             None
             if ok
-            else f"arc {i + 1} bends too tightly for the module: curvature {K:.3g} 1/m "
-            f"(radius {1e3 / K:.0f} mm) where a module makes at most {limit:.3g} 1/m "
-            f"(radius {1e3 / limit:.0f} mm) in its direction"
+            else f"arc {i + 1} bends too tightly for the module{at_length}: curvature "
+            f"{K:.3g} 1/m (radius {1e3 / K:.0f} mm) where a module makes at most "
+            f"{limit:.3g} 1/m{radius} in its direction"
         )
         checks.append(ArcCheck(within_limits=ok, curvature_limit=limit, reason=reason))
-    reach = arm_reach(robot, base_stage=base_stage)
-    return tuple(checks), reach, _length_reason(robot, path.total_length, reach, base_stage)
+    return tuple(checks), reach, length_reason
 
 
 def _length_reason(
@@ -226,15 +241,22 @@ def fit_centreline(
     )
 
 
-def growable_path(fit: CentrelineFit) -> ArcPath:
+def growable_path(fit: CentrelineFit, *, bend_limits: bool = True) -> ArcPath:
     """The fitted path, if the arm can grow along it.
+
+    Args:
+        fit: The fit.
+        bend_limits: Refuse arcs bending more than a module can (growth within the tendon
+            bounds); False refuses only a length out of reach ("paper" and "free" bounds
+            ignore the tendon bounds).
 
     Raises:
         InvalidInput: an arc bends too tightly or the length is out of reach (field
             ``points``; the message gives every reason).
     """
-    if not fit.within_limits:
-        raise InvalidInput("points", "; ".join(fit.reasons))
+    reasons = fit.reasons if bend_limits else tuple(r for r in (fit.length_reason,) if r)
+    if reasons:
+        raise InvalidInput("points", "; ".join(reasons))
     return fit.path
 
 

@@ -5,7 +5,7 @@ import pytest
 from fastapi import FastAPI
 from fastapi.testclient import TestClient
 
-from core.grow import inverted_s
+from core.grow import ArcPath
 
 
 @pytest.fixture(scope="module")
@@ -14,7 +14,8 @@ def client(api_app: FastAPI) -> TestClient:
 
 
 def centreline() -> list[list[float]]:
-    path = inverted_s()
+    """A gentle 3D curve from the base that the modules can make (base frame, m)."""
+    path = ArcPath.from_rows([[0.12, 3.0, 0.0], [0.13, 3.0, 1.0], [0.13, 2.0, 2.0]])
     return path.points_at(np.linspace(0.0, path.total_length, 50)).tolist()
 
 
@@ -30,15 +31,15 @@ def test_fitted_arcs_feed_grow_unchanged_and_the_tip_ends_at_the_last_point(
     assert len(fit["arc_checks"]) == len(fit["arcs"])
     r = client.post(
         "/api/v1/grow",
-        json={"path": fit["arcs"], "method": "heuristic", "bounds": "paper", "steps": 10},
+        json={"path": fit["arcs"], "method": "heuristic", "steps": 10},
     )
     assert r.status_code == 200, r.text
     steps = r.json()["steps"]
-    assert steps[-1]["tip_error"] < 1e-6
+    assert steps[-1]["tip_error"] < 1e-6 and all(s["feasible"] for s in steps)
     # The same growth straight from the points: the fit comes back with it.
     r = client.post(
         "/api/v1/grow",
-        json={"points": centreline(), "method": "heuristic", "bounds": "paper", "steps": 10},
+        json={"points": centreline(), "method": "heuristic", "steps": 10},
     )
     assert r.status_code == 200, r.text
     assert r.json()["fit"]["max_error"] == pytest.approx(fit["max_error"])

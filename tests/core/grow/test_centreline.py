@@ -24,14 +24,27 @@ def test_the_bend_limit_is_the_papers_maximum_bending_angle() -> None:
     assert centreline_limits(robot).max_curvature == pytest.approx(between)
 
 
-def test_the_inverted_s_from_the_base_is_fitted_and_within_limits() -> None:
-    path = inverted_s()
+def test_a_gentle_curve_from_the_base_is_fitted_and_within_limits() -> None:
+    path = ArcPath.from_rows([[0.12, 3.0, 0.0], [0.13, 3.0, 1.0], [0.13, 2.0, 2.0]])
     points = path.points_at(np.linspace(0.0, path.total_length, 80))
     fit = fit_centreline(Robot(), points)
     assert fit.fit.max_error < 1e-3
     assert fit.within_limits and fit.reasons == ()
     assert all(c.within_limits for c in fit.checks)
     assert growable_path(fit) is fit.path
+
+
+def test_the_inverted_s_bends_too_tightly_for_the_modules_at_their_lengths() -> None:
+    path = inverted_s()
+    points = path.points_at(np.linspace(0.0, path.total_length, 80))
+    fit = fit_centreline(Robot(), points)
+    assert fit.fit.max_error < 1e-3
+    # At S = 0.16 a module cannot bend 45 degrees towards pi (the paper's arcs 2 and 3).
+    assert [c.within_limits for c in fit.checks] == [True, False, False]
+    assert "at its length" in fit.reasons[0]
+    with pytest.raises(InvalidInput):
+        growable_path(fit)
+    assert growable_path(fit, bend_limits=False) is fit.path  # "paper"/"free" bounds
 
 
 def test_too_tight_a_bend_is_reported_and_refused_for_growing() -> None:

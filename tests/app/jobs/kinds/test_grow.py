@@ -34,9 +34,15 @@ def test_grow_job_refuses_bad_params_naming_the_field() -> None:
 def test_grow_job_takes_centreline_points_instead_of_a_path() -> None:
     path = inverted_s()
     points = path.points_at(np.linspace(0.0, path.total_length, 40)).tolist()
+    # The inverted S bends more than the modules can: "free" bounds grow along it anyway ...
     out = grow_job({"points": points, "steps": 6, "bounds": "free"}, lambda f: None)
-    assert out["fit"]["within_limits"] and out["bounds"] == "free"
+    assert not out["fit"]["within_limits"] and out["bounds"] == "free"
     assert len(out["path"]) == len(out["fit"]["arcs"])
+    assert out["steps"][-1]["tip_error"] < 1e-3
+    # ... "physical" bounds refuse it with the reason.
+    with pytest.raises(InvalidInput) as info:
+        grow_job({"points": points, "steps": 6}, lambda f: None)
+    assert info.value.field == "points" and "bends too tightly" in str(info.value)
     with pytest.raises(InvalidInput) as info:
         grow_job({"points": points, "path": PATH}, lambda f: None)
     assert info.value.field == "points" and "not both" in str(info.value)

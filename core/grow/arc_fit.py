@@ -238,7 +238,7 @@ def fit_arcs(
             over = np.maximum(np.hypot(x[1::3], x[2::3]) - K, 0.0)
             return np.concatenate([(fit - local_solver).ravel(), 10.0 * over])
 
-        sol = least_squares(residual, x0, bounds=(lo, hi), xtol=1e-10, max_nfev=60)
+        sol = least_squares(residual, x0, bounds=(lo, hi), xtol=1e-10, ftol=1e-4, max_nfev=60)
         v = sol.x.reshape(n, 3)
         norm = np.hypot(v[:, 1], v[:, 2])
         scale = np.where(norm > K, K / np.maximum(norm, 1e-300), 1.0)

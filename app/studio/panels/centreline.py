@@ -212,7 +212,8 @@ class CentrelinePanel:
 
     # Waypoints.
     def set_draw_mode(self, on: bool) -> None:
-        """While on, clicks in the scene add waypoints (orbiting is off meanwhile)."""
+        """While on, clicks in the scene add waypoints (orbiting and the drag gizmos are off
+        meanwhile)."""
         with self._lock:
             if on == self._draw_mode_on:
                 return
@@ -222,6 +223,8 @@ class CentrelinePanel:
                 scene.on_click()(self._on_scene_click)
             else:
                 scene.remove_click_callback(self._on_scene_click)
+            for handle in self._handles:  # a click must not land on a drag gizmo
+                handle.visible = not on
         if self.draw_mode.value != on:
             self.draw_mode.value = on
 
@@ -302,9 +305,10 @@ class CentrelinePanel:
     def _add_handle(self, index: int, p: NDArray[np.float64]) -> viser.TransformControlsHandle:
         handle = self.server.scene.add_transform_controls(
             f"{ROOT}/handles/w{index}",
-            scale=0.05,
+            scale=0.03,
             disable_rotations=True,
             position=tuple(p),
+            visible=not self._draw_mode_on,
         )
 
         @handle.on_update

@@ -81,11 +81,6 @@ def click(page: Any, pixel: np.ndarray) -> None:
     page.mouse.up()
 
 
-@pytest.mark.xfail(
-    reason="the click aimed at the fifth waypoint adds none (something in the scene, probably "
-    "the teleop gizmo at the arm's tip, takes it); the in-process panel test covers the rest",
-    strict=False,
-)
 def test_click_six_waypoints_fit_grow_play_and_the_tip_ends_at_the_last(
     studio: Studio, page: Any
 ) -> None:
@@ -118,7 +113,7 @@ def test_click_six_waypoints_fit_grow_play_and_the_tip_ends_at_the_last(
                 pixel + project(studio, world) - project(studio, studio.context.world_point(landed))
             )
         assert len(panel.waypoints) == i + 1, f"no waypoint {i + 1} from clicking the scene"
-        np.testing.assert_allclose(panel.waypoints[i], point, atol=0.012)
+        np.testing.assert_allclose(panel.waypoints[i], point, atol=3e-3)
     panel.set_draw_mode(False)
     page.get_by_role("button", name="Fit arcs").click()
     fit = wait_for(lambda: panel.fit_result, timeout=20.0, what="the fit")

@@ -55,6 +55,8 @@ WAYPOINT_COLOUR = (255, 200, 0)
 MAX_HANDLES = 24
 """Most waypoints given a drag gizmo (a long imported polyline is drawn without them)."""
 DEFAULT_HEIGHT_MM = 250.0
+TELEOP_GIZMO = "/target"
+"""The studio's teleop gizmo: hidden while clicks add waypoints (it would take them)."""
 READOUT_PERIOD = 0.25
 """Least time between readout updates of the measured tip (s)."""
 
@@ -225,6 +227,9 @@ class CentrelinePanel:
                 scene.remove_click_callback(self._on_scene_click)
             for handle in self._handles:  # a click must not land on a drag gizmo
                 handle.visible = not on
+            teleop = scene.get_handle_by_name(TELEOP_GIZMO)  # nor on the teleop gizmo
+            if teleop is not None:
+                teleop.visible = not on
         if self.draw_mode.value != on:
             self.draw_mode.value = on
 

@@ -5,14 +5,9 @@ from __future__ import annotations
 import io
 from collections.abc import Sequence
 
-import matplotlib
 import numpy as np
 
 from core.errors import InvalidInput
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
-
 from core.grow import GrowSweep
 
 _ERROR_FLOOR_MM = 1e-4
@@ -32,6 +27,11 @@ def sweep_png(sweeps: Sequence[GrowSweep], *, title: str = "Grow-to-shape, inver
     """
     if not sweeps:
         raise InvalidInput("sweeps", "need at least one sweep")
+    import matplotlib  # ~0.5 s to import: only when a plot is drawn
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     parameters = list(dict.fromkeys(s.parameter for s in sweeps))
     fig, axes = plt.subplots(2, len(parameters), figsize=(5.5 * len(parameters), 7), squeeze=False)
     for col, parameter in enumerate(parameters):

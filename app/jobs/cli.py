@@ -12,9 +12,8 @@ import json
 import sys
 import time
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
-import httpx
 from pydantic import TypeAdapter, ValidationError
 
 from app.jobs.registry import JOB_KINDS
@@ -24,6 +23,9 @@ from app.jobs.store import JobStore
 from app.scenes.robots import DEFAULT_ROBOT_FILE, load_robot
 from app.schemas import field_path
 from core import Robot, robot_to_dict
+
+if TYPE_CHECKING:
+    import httpx
 
 _FINAL = ("done", "failed", "cancelled")
 
@@ -44,7 +46,9 @@ def _parser() -> argparse.ArgumentParser:
         "--out", type=Path, help="result file (default FILE.result.json / .csv / .png)"
     )
     parser.add_argument("--format", choices=("json", "csv", "png"), default=None)
-    parser.add_argument("--poll", type=float, default=0.2, help="seconds between polls")
+    parser.add_argument(
+        "--poll", type=float, default=None, help="seconds between polls (default 0.2; 0.02 local)"
+    )
     return parser
 
 
@@ -108,6 +112,8 @@ class _LocalBackend:
         self.store = store
         self.robot = robot
         self.request = TypeAdapter(job_request_model(JOB_KINDS))
+        self.chunk_counts: dict[str, int] = {}
+        """Chunks each job submitted here plans into."""
 
     def submit(self, job: Any) -> str:
         try:
@@ -122,7 +128,9 @@ class _LocalBackend:
                 kind.check(self.robot, params)
             except ValueError as exc:
                 raise _RejectedError(f"invalid job file: params.{exc}") from exc
-        return self.store.submit(kind.name, params, robot_to_dict(self.robot))
+        job_id = self.store.submit(kind.name, params, robot_to_dict(self.robot))
+        self.chunk_counts[job_id] = len(kind.plan(self.robot, params))
+        return job_id
 
     def status(self, job_id: str) -> dict[str, Any]:
         record = self.store.get(job_id)
@@ -164,9 +172,12 @@ def main(argv: list[str] | None = None) -> int:
     fmt = _format_of(args)
     out = args.out or args.file.with_suffix(f".result.{fmt}")
     if args.server:
+        import httpx  # only for a server: a local run starts faster without it
+
         headers = {"Authorization": f"Bearer {args.api_token}"} if args.api_token else {}
         with httpx.Client(base_url=args.server.rstrip("/"), headers=headers, timeout=60) as client:
-            return _run(_HttpBackend(client), job, out=out, fmt=fmt, poll=args.poll)
+            poll = 0.2 if args.poll is None else args.poll
+            return _run(_HttpBackend(client), job, out=out, fmt=fmt, poll=poll)
     try:
         robot = load_robot(args.robot)
     except ValueError as exc:
@@ -179,9 +190,15 @@ def main(argv: list[str] | None = None) -> int:
     except _RejectedError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    with JobRunner(store, robot=robot, dask_scheduler=args.dask_scheduler) as runner:
+    # A job of one chunk would get one pool worker anyway: run it here, without spawning
+    # (and warming up) worker processes.
+    in_process = args.dask_scheduler is None and backend.chunk_counts[job_id] == 1
+    poll = 0.02 if args.poll is None else args.poll
+    with JobRunner(
+        store, robot=robot, dask_scheduler=args.dask_scheduler, in_process=in_process
+    ) as runner:
         runner.wake()
-        return _run(backend, job, out=out, fmt=fmt, poll=args.poll, job_id=job_id)
+        return _run(backend, job, out=out, fmt=fmt, poll=poll, job_id=job_id)
 
 
 def _run(

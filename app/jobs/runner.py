@@ -17,7 +17,14 @@ import os
 import threading
 import time
 from collections.abc import Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
+from concurrent.futures import (
+    FIRST_COMPLETED,
+    Executor,
+    Future,
+    ProcessPoolExecutor,
+    ThreadPoolExecutor,
+    wait,
+)
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from typing import Any
@@ -68,6 +75,8 @@ class JobRunner:
         max_active_jobs: Jobs run side by side (their chunks share the workers).
         warm_up_combos: (target kind, method) pairs each worker loads at start.
         poll_interval: Seconds between checks for new jobs and cancellations.
+        in_process: Run chunks one at a time on a thread of this process instead of a worker
+            pool (no process spawn or warm-up; for small local jobs such as a CLI run).
     """
 
     def __init__(
@@ -81,6 +90,7 @@ class JobRunner:
         max_active_jobs: int = 2,
         warm_up_combos: Sequence[tuple[str, IKMethod]] = DEFAULT_WARM_UP,
         poll_interval: float = 0.1,
+        in_process: bool = False,
     ) -> None:
         self.store = store
         self.robot = robot
@@ -90,6 +100,7 @@ class JobRunner:
         self.max_active_jobs = max_active_jobs
         self.warm_up_combos = tuple(warm_up_combos)
         self.poll_interval = poll_interval
+        self.in_process = in_process
         self._robot_json = json.dumps(robot_to_dict(robot))
         self._executor: Executor | None = None
         self._client: Any = None
@@ -148,6 +159,8 @@ class JobRunner:
         self.stop()
 
     def _make_executor(self) -> Executor:
+        if self.in_process:
+            return ThreadPoolExecutor(max_workers=1, thread_name_prefix="job-chunk")
         if self.dask_scheduler is not None:
             from distributed import Client
 

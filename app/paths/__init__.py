@@ -1,7 +1,8 @@
 """LED paths for the studio, REST and jobs: text and SVG to strokes, plan exports, LED playback."""
 
+from typing import TYPE_CHECKING, Any
+
 from app.paths.exports import led_at, plan_to_csv, plan_to_dict, plan_to_json, timed_commands
-from app.paths.playback import SPEED_MARGIN, LedPlayback
 from app.paths.svg_strokes import MAX_SVG_BYTES, svg_strokes, svg_strokes_2d
 from app.paths.text_strokes import (
     DEFAULT_FONT,
@@ -11,6 +12,20 @@ from app.paths.text_strokes import (
     text_strokes,
     text_strokes_2d,
 )
+
+if TYPE_CHECKING:
+    from app.paths.playback import SPEED_MARGIN, LedPlayback
+
+
+def __getattr__(name: str) -> Any:
+    # The playback pulls in the live control loop and the devices: loaded when first asked for,
+    # so the schemas, jobs and CLI that only need strokes start without them.
+    if name in ("SPEED_MARGIN", "LedPlayback"):
+        from app.paths import playback
+
+        return getattr(playback, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "DEFAULT_FONT",

@@ -14,7 +14,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import least_squares
 
 from core.errors import InvalidInput
 from core.grow.arc_path import ArcPath, arc_transforms
@@ -106,6 +105,8 @@ def _sequential_start(
                 arc_transforms(t, np.full(t.size, k), np.full(t.size, phi))[:, :3, 3] - target
             ).ravel()
 
+        from scipy.optimize import least_squares  # ~0.5 s to import: only when fitting
+
         c = least_squares(residual, np.array([1e-3, 0.0]), bounds=([-K, -K], [K, K])).x
         k, phi = float(np.hypot(c[0], c[1])), float(np.arctan2(c[1], c[0]))
         T = T @ arc_transforms([b - a], [k], [phi])[0]
@@ -128,6 +129,8 @@ def fit_arcs(
         ValueError: fewer than 2 distinct points, non-finite values, or a polyline longer than
             max_arcs * max_length or shorter than min_length.
     """
+    from scipy.optimize import least_squares  # ~0.5 s to import: only when fitting
+
     limits = ArcLimits() if limits is None else limits
     P = np.asarray(points, dtype=float)
     if P.ndim != 2 or P.shape[1] != 3 or P.shape[0] < 2 or not np.all(np.isfinite(P)):

@@ -20,10 +20,9 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
 from core.ik._solvers import compiled_residual_batch, target_rotation
@@ -31,6 +30,9 @@ from core.ik.types import IKOptions, TrajectorySolution
 from core.metrics import smoothness
 from core.robot import Robot
 from core.targets import TASK_DOF, Target
+
+if TYPE_CHECKING:  # scipy.sparse costs ~0.5 s to import: loaded on the first whole solve
+    import scipy.sparse as sp
 
 _PASSES = 8
 _ACTIVE_SET_PASSES = 4
@@ -84,6 +86,8 @@ def _weighted_hessian(w: NDArray[np.float64], *, anchored: bool) -> sp.csc_matri
     With ``anchored`` the first difference is from the fixed initial state (w has K rows);
     otherwise w has K - 1 rows.
     """
+    import scipy.sparse as sp
+
     n = w.shape[1]
     K = w.shape[0] if anchored else w.shape[0] + 1
     d = w if not anchored else w[1:]  # weights of differences between free steps
@@ -122,6 +126,9 @@ def _qp_step(
     upper: NDArray[np.float64],
 ) -> NDArray[np.float64]:
     """The bounded equality-constrained QP step dQ (K, n)."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
     K, n = Q.shape
     x = Q.reshape(-1)
     A = sp.block_diag(list(J), format="csc")

@@ -53,3 +53,38 @@ def test_server_run_writes_csv_and_png(tmp_path: Path) -> None:
     assert (tmp_path / "s.csv").read_text().startswith("method,")
     assert (tmp_path / "sweep.result.png").read_bytes()[:4] == b"\x89PNG"
     assert len(jobs) == 2 and {j["status"] for j in jobs} == {"done"}
+
+
+def test_a_one_chunk_job_runs_in_this_process(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import multiprocessing
+    import threading
+
+    from core import pick_and_place_targets
+
+    robot = Robot()
+    targets = [
+        {"position": t.position.tolist(), "axis": t.axis.tolist()}
+        for t in pick_and_place_targets(robot, steps=30)
+    ]
+    job_file = tmp_path / "batch.json"
+    job_file.write_text(json.dumps({"kind": "ik_batch", "params": {"targets": targets}}))
+    seen_children: list[int] = []
+    done = threading.Event()
+
+    def watch() -> None:
+        while not done.wait(0.01):
+            seen_children.append(len(multiprocessing.active_children()))
+
+    watcher = threading.Thread(target=watch, daemon=True)
+    watcher.start()
+    try:
+        assert main([str(job_file), "--db", str(tmp_path / "jobs.db")]) == 0
+    finally:
+        done.set()
+        watcher.join()
+    assert max(seen_children, default=0) == 0  # no worker pool was spawned
+    result = json.loads((tmp_path / "batch.result.json").read_text())
+    assert len(result["results"]) == 30
+    assert "result written" in capsys.readouterr().err

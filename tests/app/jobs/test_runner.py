@@ -94,3 +94,26 @@ def test_a_failing_chunk_fails_the_job_with_its_error(tmp_path: Path) -> None:
     error = store.get(broken).error  # type: ignore[union-attr]
     assert error is not None and error.startswith("chunk 0: InvalidInput: targets.positions")
     assert "unknown job kind 'teleport'" in (store.get(unknown).error or "")  # type: ignore[union-attr]
+
+
+def test_an_in_process_runner_runs_a_job_without_worker_processes(tmp_path: Path) -> None:
+    import multiprocessing
+
+    from app.jobs.kinds import IkBatchParams
+    from core import pick_and_place_targets
+
+    targets = [
+        {"position": t.position.tolist(), "axis": t.axis.tolist()}
+        for t in pick_and_place_targets(ROBOT, steps=40)
+    ]
+    params = IkBatchParams.model_validate({"targets": targets}).model_dump(mode="json")
+    store = JobStore(tmp_path / "jobs.db")
+    job_id = store.submit("ik_batch", params, robot_to_dict(ROBOT))
+    with JobRunner(store, robot=ROBOT, in_process=True) as runner:
+        assert multiprocessing.active_children() == []
+        runner.wake()
+        assert _wait(store, job_id) == "done"
+        assert multiprocessing.active_children() == []
+    result = json.loads(store.result_json(job_id) or "null")
+    assert len(result["results"]) == 40
+    assert all(r["status"] == "converged" for r in result["results"])

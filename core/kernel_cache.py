@@ -363,7 +363,8 @@ def cached_kernels(directory: CacheDirectory = None) -> list[CachedKernel]:
 def clear_cache(directory: CacheDirectory = None) -> int:
     """Remove every cached kernel (and leftover build directories); returns the count removed.
 
-    Only files this module writes (``*.so``, ``*.json``, ``.build-*``) are removed.
+    Only files written here (``*.so``, ``*.json``, ``.build-*``) and the stored reachable
+    regions of ``app.paths.regions`` (``*.npz``) are removed.
     """
     where = cache_directory(directory)
     if where is None or not where.is_dir():
@@ -375,6 +376,8 @@ def clear_cache(directory: CacheDirectory = None) -> int:
                 shutil.rmtree(path, ignore_errors=True)
             else:
                 path.unlink(missing_ok=True)
+        elif path.suffix == ".npz":
+            path.unlink(missing_ok=True)
         elif path.suffix in (".so", ".json"):
             removed += path.suffix == ".so"
             path.unlink(missing_ok=True)

@@ -27,6 +27,7 @@ from fastapi.responses import FileResponse, PlainTextResponse
 from app.http.context import ApiContext
 from app.http.errors import invalid, invalid_input
 from app.paths import MAX_SVG_BYTES, plan_to_csv, plan_to_dict, svg_strokes, text_strokes
+from app.paths.regions import stored_reachable_region
 from app.resources import STATIC_DIR
 from app.schemas import (
     DrawingRequest,
@@ -42,7 +43,6 @@ from core.paths import (
     ReachableRegion,
     default_drawing_plane,
     plan_led_path,
-    reachable_region,
     self_crossings,
 )
 
@@ -64,7 +64,7 @@ def _plane(body_plane: PlaneIn | None, robot: Robot) -> DrawingPlane:
 
 
 def _region(plane: DrawingPlane, robot: Robot) -> ReachableRegion:
-    region = reachable_region(robot, plane)
+    region = stored_reachable_region(robot, plane)
     if not region.reachable.any():
         invalid(("body", "plane"), "no point of this plane is reachable with the LED facing it")
     return region

@@ -18,12 +18,9 @@ from typing import Any
 import numpy as np
 
 from app.jobs.kind import Progress, single_step_kind
-from app.paths.exports import plan_to_dict
-from app.paths.svg_strokes import svg_strokes
-from app.paths.text_strokes import text_strokes
 from app.scenes import job_robot
 from app.schemas import DrawJobParams, validated
-from core.paths import default_drawing_plane, plan_led_path, reachable_region
+from core.paths import default_drawing_plane, plan_led_path
 
 """Called with the fraction done, 0..1."""
 
@@ -35,11 +32,16 @@ def draw_job(params: dict[str, Any], progress: Progress) -> dict[str, Any]:
         InvalidInput: params that do not fit :class:`DrawJobParams`, or strokes the arm cannot
             draw (the field is named).
     """
+    # The LED-path code (fonts, SVG parsing, scipy) is imported by the first draw job only, so
+    # every other job and CLI run starts without it.
+    from app.paths import plan_to_dict, svg_strokes, text_strokes
+    from app.paths.regions import stored_reachable_region
+
     request = validated(DrawJobParams, params)
     robot = job_robot(request.robot)
     progress(0.0)
     plane = default_drawing_plane(robot)
-    region = reachable_region(robot, plane)
+    region = stored_reachable_region(robot, plane)
     progress(0.2)
     if request.text is not None:
         strokes = text_strokes(request.text, region, height=request.height, font=request.font)

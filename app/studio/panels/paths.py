@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 from app.live.control_loop import ControlFrame
 from app.paths.exports import plan_to_csv, plan_to_json
 from app.paths.playback import LedPlayback
+from app.paths.regions import stored_reachable_region
 from app.paths.svg_strokes import svg_strokes
 from app.paths.text_strokes import DEFAULT_FONT, TEXT_FONTS, TEXT_PRESETS, text_strokes
 from app.studio.context import StudioContext
@@ -36,7 +37,6 @@ from core.paths import (
     default_drawing_plane,
     distances_to_strokes,
     plan_led_path,
-    reachable_region,
 )
 
 PLANE_COLOUR = (120, 170, 230)
@@ -266,9 +266,9 @@ class PathsPanel:
         return self._strokes
 
     def region(self) -> ReachableRegion:
-        """The drawing plane's reachable region (computed once, about a second)."""
+        """The drawing plane's reachable region (sampled once per machine)."""
         with self._region_lock:
-            region = reachable_region(self.robot, self.plane)
+            region = stored_reachable_region(self.robot, self.plane)
         self._draw_region(region)
         return region
 

@@ -151,11 +151,27 @@ class ControlLoop:
             self._revision += 1
 
     def set_method(self, method: IKMethod) -> None:
-        """Switch the IK method."""
+        """Switch the IK method once its kernels are loaded: they load on a background thread
+        (:mod:`app.live.kernel_preload`) and the loop keeps the old method until then."""
         self._check_method(method)
+
+        def switch() -> None:
+            with self._lock:
+                self._method = method
+                self._revision += 1
+
+        from app.live.kernel_preload import switch_when_loaded
+
         with self._lock:
-            self._method = method
-            self._revision += 1
+            goal = self.effective_target(self._target, self._kind)
+        switch_when_loaded(
+            owner=self,
+            robot=self.robot,
+            method=method,
+            target=goal,
+            options=self.options,
+            switch=switch,
+        )
 
     def set_target_kind(self, kind: TargetKind) -> None:
         """Switch which part of the target IK meets."""

@@ -5,7 +5,13 @@ directory that a first, unmeasured run of the same scenario filled). "first call
 of the operation inside the process after its imports; "process" is the whole process from
 launch to exit, imports included.
 
-Run: ``.venv/bin/python benchmarks/cold_start.py [--skip-batch-cli]``.
+The server figures come from ``python -m app serve`` on the simulator, used over REST as a user
+would: launch until the API answers, the first ``POST /ik``, the studio's first IK readout
+(its solve time), and an ``ik_batch`` job of 400 targets submitted to the running server
+(submit to result; the server started its worker pool at launch). The method switch and the
+studio's first paint are :mod:`method_switch` and :mod:`studio_first_paint`, run the same way.
+
+Run: ``.venv/bin/python benchmarks/cold_start.py [--skip-batch-cli] [--skip-browser]``.
 """
 
 from __future__ import annotations
@@ -13,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import socket
 import subprocess
 import sys
 import tempfile
@@ -81,6 +88,8 @@ with tempfile.TemporaryDirectory() as tmp:
     assert record is not None and record.status == "done", record
 """
 
+_FINAL = ("done", "failed", "cancelled")
+
 _EPILOGUE = """
 print("RESULT " + json.dumps({"first": first}))
 """
@@ -124,11 +133,100 @@ def _run_batch_cli(job_file: Path, db: Path, cache: str) -> tuple[float, float]:
     return wall, wall
 
 
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _run_server(job_file: Path, tmp: Path, cache: str) -> dict[str, float]:
+    """Figures of a fresh ``python -m app serve`` (s): up, first /ik, readout, ik_batch job."""
+    import httpx
+
+    api, studio_port = _free_port(), _free_port()
+    db = tmp / f"serve-{api}.db"
+    command = [sys.executable, "-m", "app", "serve", "--api-port", str(api)]
+    command += ["--viser-port", str(studio_port), "--db", str(db)]
+    job = json.loads(job_file.read_text())
+    job["params"]["targets"] = job["params"]["targets"][:400]
+    figures: dict[str, float] = {}
+    t0 = time.perf_counter()
+    server = subprocess.Popen(
+        command, cwd=ROOT, env=_env(cache), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
+    )
+    try:
+        with httpx.Client(base_url=f"http://127.0.0.1:{api}/api/v1", timeout=300) as client:
+            while True:
+                try:
+                    if client.get("/robot").status_code == 200:
+                        break
+                except httpx.HTTPError:
+                    pass
+                if server.poll() is not None or time.perf_counter() - t0 > 600:
+                    raise RuntimeError("server did not start")
+                time.sleep(0.02)
+            figures["up"] = time.perf_counter() - t0
+            body = {"target": {"position": [0.05, 0.0, 0.40], "axis": [0, 0, 1]}}
+            t1 = time.perf_counter()
+            client.post("/ik", json={**body, "method": "cost3"}).raise_for_status()
+            figures["ik"] = time.perf_counter() - t1
+            figures["ik_after_start"] = time.perf_counter() - t0
+            deadline = time.perf_counter() + 300
+            while (state := client.get("/studio/state").json()).get("ik") is None:
+                if time.perf_counter() > deadline:
+                    raise RuntimeError("the studio never solved")
+                time.sleep(0.05)
+            figures["readout"] = float(state["ik"]["solve_time"])
+            t1 = time.perf_counter()
+            job_id = client.post("/jobs", json=job).json()["id"]
+            while client.get(f"/jobs/{job_id}").json()["status"] not in _FINAL:
+                time.sleep(0.005)
+            client.get(f"/jobs/{job_id}/result").raise_for_status()
+            figures["job"] = time.perf_counter() - t1
+    finally:
+        server.terminate()
+        try:
+            server.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            server.kill()
+    return figures
+
+
+def _run_benchmark(script: str, args: list[str], cache: str) -> str:
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / script), *args],
+        cwd=ROOT,
+        env=_env(cache),
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    if done.returncode != 0:
+        raise RuntimeError(done.stderr[-2000:])
+    return done.stdout
+
+
+def _first_paint(cache: str) -> tuple[float, float]:
+    """(studio, bare scene) median first paint (s) of one ``studio_first_paint`` run."""
+    out = _run_benchmark("studio_first_paint.py", ["--rounds", "1"], cache)
+    medians = {}
+    for line in out.splitlines():
+        parts = line.split()
+        if "median" in parts:
+            medians[" ".join(parts[: parts.index("median")])] = float(
+                parts[parts.index("median") + 1]
+            )
+    return medians["studio"], medians["bare viser scene"]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(
         description="First use in a fresh process: kernel cache off vs warm."
     )
     parser.add_argument("--skip-batch-cli", action="store_true", help="skip app batch (1,000)")
+    parser.add_argument(
+        "--skip-browser", action="store_true", help="skip the studio's first paint (Chromium)"
+    )
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="cold-start-") as tmp:
         cache = str(Path(tmp) / "kernels")
@@ -158,7 +256,7 @@ def main() -> None:
         scenarios += [
             ("grow_to_shape full, 60 steps", _GROW),
             ('"WPI" LED plan (plan_led_path)', _WPI),
-            ("ik_batch job, 400 targets (JobRunner)", _IK_BATCH.format(count=400)),
+            ("ik_batch 400, new JobRunner (pool spawn)", _IK_BATCH.format(count=400)),
         ]
         if not args.skip_batch_cli:
             scenarios.append(("python -m app batch, 1,000 targets", None))
@@ -178,6 +276,55 @@ def main() -> None:
             rows.append((label, cold, warm))
             print(f"  {label:<40} off {cold[0]:7.3f} s   cached {warm[0]:7.3f} s", flush=True)
 
+        # The server as a user meets it.
+        server_off = _run_server(job_file, Path(tmp), "off")
+        _run_server(job_file, Path(tmp), cache)  # fills the cache (unmeasured)
+        server_cached = _run_server(job_file, Path(tmp), cache)
+        extra = [
+            ("serve: launch -> API answers", "up"),
+            ("serve: first POST /ik cost3", "ik"),
+            ("serve: launch -> first /ik answered", "ik_after_start"),
+            ("studio: first IK readout (solve time)", "readout"),
+            ("serve: ik_batch 400 job (REST)", "job"),
+        ]
+        for label, key in extra:
+            cold, warm = server_off[key], server_cached[key]
+            rows.append((label, (cold, float("nan")), (warm, float("nan"))))
+            print(f"  {label:<40} off {cold:7.3f} s   cached {warm:7.3f} s", flush=True)
+
+        sys.path.insert(0, str(ROOT / "benchmarks"))
+        import method_switch
+
+        switch_off = method_switch.measure("off")
+        method_switch.measure(cache)  # fills the cache (unmeasured)
+        switch_cached = method_switch.measure(cache)
+        for label, key in (
+            ("studio: longest frame, method switch", "switch"),
+            ("studio: longest frame, no switch", "baseline"),
+        ):
+            cold, warm = (
+                (max(s["longest"] for s in run["switches"]) if key == "switch" else run[key])
+                for run in (switch_off, switch_cached)
+            )
+            rows.append((label, (cold, float("nan")), (warm, float("nan"))))
+            print(f"  {label:<40} off {cold:7.3f} s   cached {warm:7.3f} s", flush=True)
+
+        if not args.skip_browser:
+            paint_off = _first_paint("off")
+            _first_paint(cache)  # fills the cache (unmeasured)
+            paint_cached = _first_paint(cache)
+            for label, index in (("studio: first paint", 0), ("bare viser scene: first paint", 1)):
+                cold, warm = paint_off[index], paint_cached[index]
+                rows.append((label, (cold, float("nan")), (warm, float("nan"))))
+                print(f"  {label:<40} off {cold:7.3f} s   cached {warm:7.3f} s", flush=True)
+            rows.append(
+                (
+                    "studio / bare first paint (ratio)",
+                    (paint_off[0] / paint_off[1], float("nan")),
+                    (paint_cached[0] / paint_cached[1], float("nan")),
+                )
+            )
+
     print("\nFirst use in a fresh process (2-core machine), kernel cache off vs warm:")
     header = (
         f"{'scenario':<40} {'first call, off':>16} {'first call, cached':>19} "
@@ -186,9 +333,11 @@ def main() -> None:
     print(header)
     print("-" * len(header))
     for label, cold, warm in rows:
-        print(
-            f"{label:<40} {cold[0]:14.3f} s {warm[0]:17.3f} s {cold[1]:11.2f} s {warm[1]:14.2f} s"
+        unit = "x" if "ratio" in label else "s"
+        process = (
+            f"{cold[1]:11.2f} s {warm[1]:14.2f} s" if cold[1] == cold[1] else f"{'':13} {'':16}"
         )
+        print(f"{label:<40} {cold[0]:14.3f} {unit} {warm[0]:17.3f} {unit} {process}")
 
 
 if __name__ == "__main__":

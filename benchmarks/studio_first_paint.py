@@ -1,0 +1,135 @@
+"""Studio first paint in headless Chromium vs a bare viser scene with the same camera.
+
+Both servers run in this process on free ports; one headless Chromium (SwiftShader WebGL, the
+flags of ``tests/browser/conftest.py``) opens each in a fresh page, alternately, ``--rounds``
+times. First paint is the time from navigation to the first screenshot whose 3D view shows the
+arm's blue-grey colour (the studio's arm; in the bare scene one box of the same colour where
+the arm stands). Baseline, same run: the bare scene.
+
+    .venv/bin/python benchmarks/studio_first_paint.py [--rounds 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import socket
+import statistics
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from app.devices.simulator import SimulatorDevice
+from app.live.controller import StudioController
+from app.scenes.robots import load_robot
+from app.studio import Studio
+from app.studio.studio import ACTUAL_COLOUR
+
+CHROMIUM = Path("/usr/bin/chromium")
+VIEWPORT = {"width": 1200, "height": 760}
+TARGET_RATIO = 1.2
+
+
+def _chromium_args() -> list[str]:
+    """The browser tests' launch flags (one list, in ``tests/browser/conftest.py``)."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parent.parent / "tests" / "browser" / "conftest.py"
+    spec = importlib.util.spec_from_file_location("browser_conftest", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return list(module.CHROMIUM_ARGS)
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def arm_pixels(png: bytes) -> int:
+    """Pixels of the arm's blue-grey colour in the central crop of the 3D view."""
+    from PIL import Image
+
+    image = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+    h, w, _ = image.shape
+    crop = image[h // 5 : 4 * h // 5, w // 4 : w // 2 + w // 8]  # left of the GUI panel
+    r, b = crop[..., 0], crop[..., 2]
+    return int(np.count_nonzero((b - r > 25) & (b > 120)))
+
+
+def bare_scene(studio: Studio) -> Any:
+    """A viser server with only the studio's camera and one arm-coloured box where the arm is."""
+    import viser
+
+    server = viser.ViserServer(host="127.0.0.1", port=_free_port(), verbose=False)
+    server.scene.set_up_direction("+z")
+    reach = studio.robot.max_reach
+    centre = studio.T_world_base @ np.array([0.0, 0.0, 0.5 * reach, 1.0])
+    server.scene.add_box(
+        "/arm",
+        color=ACTUAL_COLOUR,
+        dimensions=(0.05, 0.05, reach),
+        position=tuple(centre[:3]),
+    )
+    server.initial_camera.look_at = studio.server.initial_camera.look_at
+    server.initial_camera.position = studio.server.initial_camera.position
+    return server
+
+
+def first_paint(browser: Any, url: str, *, timeout: float = 120.0) -> float:
+    """Seconds from navigation to the first screenshot showing the arm colour."""
+    context = browser.new_context(viewport=VIEWPORT)
+    page = context.new_page()
+    try:
+        t0 = time.perf_counter()
+        page.goto(url)
+        while time.perf_counter() - t0 < timeout:
+            if arm_pixels(page.screenshot(timeout=120_000)) > 1500:
+                return time.perf_counter() - t0
+        raise TimeoutError(f"{url}: nothing painted in {timeout} s")
+    finally:
+        context.close()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--rounds", type=int, default=3)
+    args = parser.parse_args()
+    from playwright.sync_api import sync_playwright
+
+    robot = load_robot()
+    controller = StudioController(robot, SimulatorDevice(robot))
+    studio = Studio(controller, port=_free_port())
+    controller.start()
+    bare = bare_scene(studio)
+    bare_url = f"http://127.0.0.1:{bare.get_port()}/"
+    times: dict[str, list[float]] = {"bare viser scene": [], "studio": []}
+    try:
+        with sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=_chromium_args())
+            first_paint(browser, bare_url)  # unmeasured: Chromium's own first start
+            for _ in range(args.rounds):
+                times["bare viser scene"].append(first_paint(browser, bare_url))
+                times["studio"].append(first_paint(browser, studio.url))
+            browser.close()
+    finally:
+        bare.stop()
+        controller.close()
+        studio.stop()
+    print(f"First paint in headless Chromium (SwiftShader), {args.rounds} rounds, alternating:")
+    for name, samples in times.items():
+        print(
+            f"  {name:<18} median {statistics.median(samples):6.2f} s   "
+            f"({', '.join(f'{s:.2f}' for s in samples)})"
+        )
+    ratio = statistics.median(times["studio"]) / statistics.median(times["bare viser scene"])
+    verdict = "met" if ratio <= TARGET_RATIO else "NOT met"
+    print(f"  studio / bare scene: {ratio:.2f}x (target <= {TARGET_RATIO}x: {verdict})")
+
+
+if __name__ == "__main__":
+    main()

@@ -65,7 +65,7 @@ def test_a_one_chunk_job_runs_in_this_process(
 
     robot = Robot()
     targets = [
-        {"position": t.position.tolist(), "axis": t.axis.tolist()}
+        {"position": t.position.tolist(), "axis": list(t.axis if t.axis is not None else ())}
         for t in pick_and_place_targets(robot, steps=30)
     ]
     job_file = tmp_path / "batch.json"

@@ -103,7 +103,7 @@ def test_an_in_process_runner_runs_a_job_without_worker_processes(tmp_path: Path
     from core import pick_and_place_targets
 
     targets = [
-        {"position": t.position.tolist(), "axis": t.axis.tolist()}
+        {"position": t.position.tolist(), "axis": list(t.axis if t.axis is not None else ())}
         for t in pick_and_place_targets(ROBOT, steps=40)
     ]
     params = IkBatchParams.model_validate({"targets": targets}).model_dump(mode="json")

@@ -52,12 +52,13 @@ first = time.perf_counter() - t0
 """
 
 _WPI = """
+from app.paths.regions import stored_reachable_region
 from app.paths.text_strokes import text_strokes
 from core import plan_led_path
-from core.paths import default_drawing_plane, reachable_region
+from core.paths import default_drawing_plane
 t0 = time.perf_counter()
 plane = default_drawing_plane(robot)
-strokes = text_strokes("WPI", reachable_region(robot, plane), height=0.08)
+strokes = text_strokes("WPI", stored_reachable_region(robot, plane), height=0.08)
 plan_led_path(robot, strokes, plane=plane)
 first = time.perf_counter() - t0
 """

@@ -6,10 +6,10 @@ of the operation inside the process after its imports; "process" is the whole pr
 launch to exit, imports included.
 
 The server figures come from ``python -m app serve`` on the simulator, used over REST as a user
-would: launch until the API answers, the first ``POST /ik``, the studio's first IK readout
-(its solve time), and an ``ik_batch`` job of 400 targets submitted to the running server
-(submit to result; the server started its worker pool at launch). The method switch and the
-studio's first paint are :mod:`method_switch` and :mod:`studio_first_paint`, run the same way.
+would: launch until the API answers, the first ``POST /ik``, and an ``ik_batch`` job of 400
+targets submitted to the running server (submit to result; the server started its worker
+pool at launch). The method switch and the studio's first paint are :mod:`method_switch`
+and :mod:`studio_first_paint`, run the same way.
 
 Run: ``.venv/bin/python benchmarks/cold_start.py [--skip-batch-cli] [--skip-browser]``.
 """
@@ -141,7 +141,7 @@ def _free_port() -> int:
 
 
 def _run_server(job_file: Path, tmp: Path, cache: str) -> dict[str, float]:
-    """Figures of a fresh ``python -m app serve`` (s): up, first /ik, readout, ik_batch job."""
+    """Figures of a fresh ``python -m app serve`` (s): up, first /ik, an ik_batch job."""
     import httpx
 
     api, studio_port = _free_port(), _free_port()
@@ -151,9 +151,10 @@ def _run_server(job_file: Path, tmp: Path, cache: str) -> dict[str, float]:
     job = json.loads(job_file.read_text())
     job["params"]["targets"] = job["params"]["targets"][:400]
     figures: dict[str, float] = {}
+    log = (tmp / f"serve-{api}.log").open("w")  # a file: a full pipe would stall the server
     t0 = time.perf_counter()
     server = subprocess.Popen(
-        command, cwd=ROOT, env=_env(cache), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
+        command, cwd=ROOT, env=_env(cache), stdout=subprocess.DEVNULL, stderr=log
     )
     try:
         with httpx.Client(base_url=f"http://127.0.0.1:{api}/api/v1", timeout=300) as client:
@@ -172,12 +173,6 @@ def _run_server(job_file: Path, tmp: Path, cache: str) -> dict[str, float]:
             client.post("/ik", json={**body, "method": "cost3"}).raise_for_status()
             figures["ik"] = time.perf_counter() - t1
             figures["ik_after_start"] = time.perf_counter() - t0
-            deadline = time.perf_counter() + 300
-            while (state := client.get("/studio/state").json()).get("ik") is None:
-                if time.perf_counter() > deadline:
-                    raise RuntimeError("the studio never solved")
-                time.sleep(0.05)
-            figures["readout"] = float(state["ik"]["solve_time"])
             t1 = time.perf_counter()
             job_id = client.post("/jobs", json=job).json()["id"]
             while client.get(f"/jobs/{job_id}").json()["status"] not in _FINAL:
@@ -190,6 +185,7 @@ def _run_server(job_file: Path, tmp: Path, cache: str) -> dict[str, float]:
             server.wait(timeout=30)
         except subprocess.TimeoutExpired:
             server.kill()
+        log.close()
     return figures
 
 
@@ -285,7 +281,6 @@ def main() -> None:
             ("serve: launch -> API answers", "up"),
             ("serve: first POST /ik cost3", "ik"),
             ("serve: launch -> first /ik answered", "ik_after_start"),
-            ("studio: first IK readout (solve time)", "readout"),
             ("serve: ik_batch 400 job (REST)", "job"),
         ]
         for label, key in extra:

@@ -15,7 +15,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import least_squares
 
 from core.errors import InvalidInput
 from core.grow.arc_path import ArcPath, arc_transforms
@@ -195,6 +194,8 @@ def fit_arcs(
             (field ``points``/``fixed_start``), or a polyline longer than max_arcs * max_length
             or shorter than min_length (``points``).
     """
+    from scipy.optimize import least_squares  # ~0.5 s to import: only when fitting
+
     limits = ArcLimits() if limits is None else limits
     P = np.asarray(points, dtype=float)
     if P.ndim != 2 or P.shape[1] != 3 or P.shape[0] < 2 or not np.all(np.isfinite(P)):

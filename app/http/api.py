@@ -22,6 +22,7 @@ from app.http import (
     routes_robot,
     routes_studio,
 )
+from app.http.compute import ComputePool
 from app.http.context import ApiContext
 from app.http.errors import validation_error_handler
 from app.http.limits import MAX_BODY_BYTES, BodySizeLimit, bearer_guard
@@ -58,6 +59,7 @@ def create_api(
     api_token: str | None = None,
     lifespan: Lifespan | None = None,
     max_workers: int | None = None,
+    compute: ComputePool | None = None,
 ) -> FastAPI:
     """The FastAPI app. Its lifespan runs the job runner (and ``lifespan``, inside it).
 
@@ -71,8 +73,12 @@ def create_api(
         lifespan: Optional factory app -> async context manager entered after the job runner
             starts and left before it stops (e.g. the viser studio).
         max_workers: Local process-pool size; default the number of cores.
+        compute: The pool running CPU-heavy requests; default one thread per core, 30 s
+            timeout.
     """
-    context = ApiContext(robot=robot, store=JobStore(db_path), studio=studio)
+    context = ApiContext(
+        robot=robot, store=JobStore(db_path), studio=studio, compute=compute or ComputePool()
+    )
     context.kinds = dict(JOB_KINDS)
 
     @asynccontextmanager
@@ -91,6 +97,7 @@ def create_api(
         finally:
             context.runner = None
             await anyio.to_thread.run_sync(runner.stop)
+            context.compute.shutdown()
 
     app = FastAPI(
         title="Origami Studio API",

@@ -10,6 +10,7 @@ import numpy as np
 from fastapi import Depends, HTTPException, Request
 from numpy.typing import NDArray
 
+from app.http.compute import ComputePool
 from app.jobs.kind import JobKind
 from app.jobs.registry import JOB_KINDS
 from app.jobs.runner import JobRunner
@@ -27,6 +28,8 @@ class ApiContext:
     studio: StudioPort | None = None
     kinds: dict[str, JobKind] = field(default_factory=lambda: dict(JOB_KINDS))
     runner: JobRunner | None = None
+    compute: ComputePool = field(default_factory=ComputePool)
+    """Runs the CPU-heavy work of requests off the event loop."""
     on_drawing: Callable[[tuple[NDArray[np.float64], ...]], None] | None = None
     """Called with the strokes of every ``POST /drawings`` (the studio shows them at once)."""
     latest_drawing: dict[str, Any] | None = None

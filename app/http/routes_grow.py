@@ -7,9 +7,9 @@ insertion planning in a scene, and the scene files. SI units: m, 1/m, rad, s.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Annotated, Any
 
-from fastapi import APIRouter, HTTPException
+from fastapi import APIRouter, HTTPException, Path
 
 from app.grow import run_grow, run_plan, scene_to_dict
 from app.http.context import ApiContext
@@ -18,6 +18,9 @@ from app.scenes import load_scene, scene_names
 from app.schemas import GrowRequest, GrowResponse, InsertionPlanRequest
 from core.errors import InvalidInput, SceneNotFound
 
+SCENE_NAME_MAX = 64
+"""Longest scene name (as in ``InsertionPlanRequest.scene``); longer ones answer 422."""
+
 
 def build_router(context: ApiContext) -> APIRouter:
     """The grow-to-shape routes: growth along a path, insertion planning, the scene files."""
@@ -25,10 +28,10 @@ def build_router(context: ApiContext) -> APIRouter:
     robot = context.robot
 
     @router.post("/grow", response_model=GrowResponse, summary="Grow-to-shape along a path")
-    def grow(body: GrowRequest) -> dict[str, Any]:
+    async def grow(body: GrowRequest) -> dict[str, Any]:
         """Per growth step: module arcs, tendons, tip and path errors (m), solve time (s)."""
         try:
-            return run_grow(robot, body.model_dump())
+            return await context.compute.run(run_grow, robot, body.model_dump())
         except InvalidInput as exc:
             invalid_input(
                 exc, known=("path", "min_module_length", "base_stage", "steps"), default="path"
@@ -37,12 +40,12 @@ def build_router(context: ApiContext) -> APIRouter:
     not_found: dict[int | str, dict[str, Any]] = {404: {"description": "No scene of that name."}}
 
     @router.post("/plan", summary="Plan a collision-free insertion in a scene", responses=not_found)
-    def plan(body: InsertionPlanRequest) -> dict[str, Any]:
+    async def plan(body: InsertionPlanRequest) -> dict[str, Any]:
         """Path of arcs to the goal, growth along it, clearance and collisions per step."""
         if body.approach is not None and math.hypot(*body.approach) < 1e-9:
             invalid(("body", "approach"), "must be a non-zero direction")
         try:
-            return run_plan(robot, body.model_dump())
+            return await context.compute.run(run_plan, robot, body.model_dump())
         except SceneNotFound as exc:
             raise HTTPException(status_code=404, detail=str(exc)) from exc
         except InvalidInput as exc:
@@ -54,7 +57,7 @@ def build_router(context: ApiContext) -> APIRouter:
         return {"scenes": scene_names()}
 
     @router.get("/scenes/{name}", summary="One scene", responses=not_found)
-    def scene(name: str) -> dict[str, Any]:
+    def scene(name: Annotated[str, Path(max_length=SCENE_NAME_MAX)]) -> dict[str, Any]:
         """The validated scene: base, obstacles (walls as boxes), objects, path, goal, canvas."""
         try:
             return scene_to_dict(load_scene(name))

@@ -102,21 +102,48 @@ def canvas_rectangle(
     return cu - W / 2, cu + W / 2, cv - H / 2, cv + H / 2
 
 
+def _map_drawing(
+    body: DrawingRequest, robot: Robot
+) -> tuple[dict[str, Any], tuple[np.ndarray, ...]]:
+    """The response of ``POST /drawings`` and its strokes (base frame, m)."""
+    for i, stroke in enumerate(body.strokes):
+        crossings = [] if body.allow_self_crossing else self_crossings(np.array(stroke))
+        if crossings:
+            a, b = crossings[0]
+            invalid(
+                ("body", "strokes", i),
+                f"stroke crosses itself (segments {a} and {b}); split it into separate strokes "
+                "or set allow_self_crossing",
+            )
+    plane = _plane(body.plane, robot)
+    region = _region(plane, robot)
+    u0, u1, v0, v1 = canvas_rectangle(region, body.aspect)
+    strokes = tuple(
+        plane.from_plane(np.column_stack([u0 + s[:, 0] * (u1 - u0), v1 - s[:, 1] * (v1 - v0)]))
+        for s in (np.asarray(st, dtype=float) for st in body.strokes)
+    )
+    return _strokes_response(strokes, region), strokes
+
+
 def build_router(context: ApiContext) -> APIRouter:
     """The LED-path routes: text, SVG and drawings to strokes; strokes to a plan."""
     router = APIRouter(tags=["paths"])
     robot = context.robot
 
     @router.post("/paths/text", response_model=StrokesResponse, summary="Text to strokes")
-    def post_text(body: TextRequest) -> dict[str, Any]:
+    async def post_text(body: TextRequest) -> dict[str, Any]:
         """Single-stroke Hershey glyphs for ``text``, centred on the drawing plane."""
         plane = _plane(body.plane, robot)
-        region = _region(plane, robot)
-        try:
-            strokes = text_strokes(body.text, region, height=body.height, font=body.font)
-        except InvalidInput as exc:
-            invalid_input(exc, known=("text", "font", "height"), default="text")
-        return _strokes_response(strokes, region)
+
+        def work() -> dict[str, Any]:
+            region = _region(plane, robot)
+            try:
+                strokes = text_strokes(body.text, region, height=body.height, font=body.font)
+            except InvalidInput as exc:
+                invalid_input(exc, known=("text", "font", "height"), default="text")
+            return _strokes_response(strokes, region)
+
+        return await context.compute.run(work)
 
     @router.post("/paths/svg", response_model=StrokesResponse, summary="SVG to strokes")
     async def post_svg(
@@ -128,12 +155,16 @@ def build_router(context: ApiContext) -> APIRouter:
         data = await request.body()
         if len(data) > MAX_SVG_BYTES:
             invalid(("body", "svg"), f"at most {MAX_SVG_BYTES} bytes, got {len(data)}")
-        region = _region(default_drawing_plane(robot), robot)
-        try:
-            strokes = svg_strokes(data, region, height=height)
-        except InvalidInput as exc:
-            invalid_input(exc, known=("svg",), default="svg")
-        return _strokes_response(strokes, region)
+
+        def work() -> dict[str, Any]:
+            region = _region(default_drawing_plane(robot), robot)
+            try:
+                strokes = svg_strokes(data, region, height=height)
+            except InvalidInput as exc:
+                invalid_input(exc, known=("svg",), default="svg")
+            return _strokes_response(strokes, region)
+
+        return await context.compute.run(work)
 
     @router.get("/drawings/canvas", summary="Canvas size that fits the drawing plane")
     def get_canvas() -> dict[str, Any]:
@@ -147,28 +178,12 @@ def build_router(context: ApiContext) -> APIRouter:
         }
 
     @router.post("/drawings", response_model=StrokesResponse, summary="Freehand drawing")
-    def post_drawing(body: DrawingRequest) -> dict[str, Any]:
+    async def post_drawing(body: DrawingRequest) -> dict[str, Any]:
         """Freehand strokes from the drawing page, mapped onto the drawing plane."""
-        for i, stroke in enumerate(body.strokes):
-            crossings = [] if body.allow_self_crossing else self_crossings(np.array(stroke))
-            if crossings:
-                a, b = crossings[0]
-                invalid(
-                    ("body", "strokes", i),
-                    f"stroke crosses itself (segments {a} and {b}); split it into separate strokes "
-                    "or set allow_self_crossing",
-                )
-        plane = _plane(body.plane, robot)
-        region = _region(plane, robot)
-        u0, u1, v0, v1 = canvas_rectangle(region, body.aspect)
-        strokes = tuple(
-            plane.from_plane(np.column_stack([u0 + s[:, 0] * (u1 - u0), v1 - s[:, 1] * (v1 - v0)]))
-            for s in (np.asarray(st, dtype=float) for st in body.strokes)
-        )
-        result = _strokes_response(strokes, region)
+        result, strokes = await context.compute.run(_map_drawing, body, robot)
         context.latest_drawing = result
         if context.on_drawing is not None:
-            context.on_drawing(strokes)
+            await context.compute.run(context.on_drawing, strokes)
         return result
 
     @router.post(
@@ -184,7 +199,7 @@ def build_router(context: ApiContext) -> APIRouter:
             }
         },
     )
-    def post_plan(
+    async def post_plan(
         body: LedPlanRequest,
         format: Annotated[Literal["json", "csv"], Query(description="json or csv")] = "json",
     ) -> Any:
@@ -197,22 +212,26 @@ def build_router(context: ApiContext) -> APIRouter:
                 initial = robot.check_tendons(body.initial_tendons, name="initial_tendons")
             except InvalidInput as exc:
                 invalid_input(exc)
-        try:
-            plan = plan_led_path(
-                robot,
-                [np.asarray(s, dtype=float) for s in body.strokes],
-                tip_speed=body.tip_speed,
-                travel_speed=body.travel_speed,
-                plane=plane,
-                spacing=body.spacing,
-                initial=initial,
-                mode=body.mode,
-            )
-        except InvalidInput as exc:
-            invalid_input(exc, known=("strokes",), default="strokes")
-        if format == "csv":
-            return PlainTextResponse(plan_to_csv(plan), media_type="text/csv")
-        return plan_to_dict(plan)
+
+        def work() -> Any:
+            try:
+                plan = plan_led_path(
+                    robot,
+                    [np.asarray(s, dtype=float) for s in body.strokes],
+                    tip_speed=body.tip_speed,
+                    travel_speed=body.travel_speed,
+                    plane=plane,
+                    spacing=body.spacing,
+                    initial=initial,
+                    mode=body.mode,
+                )
+            except InvalidInput as exc:
+                invalid_input(exc, known=("strokes",), default="strokes")
+            if format == "csv":
+                return PlainTextResponse(plan_to_csv(plan), media_type="text/csv")
+            return plan_to_dict(plan)
+
+        return await context.compute.run(work)
 
     return router
 

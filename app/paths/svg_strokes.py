@@ -18,6 +18,9 @@ from core.paths import ReachableRegion, place_strokes
 
 MAX_SVG_BYTES = 2_000_000
 MAX_SVG_STROKES = 500
+"""Most strokes (subpaths) of one SVG; checked before any curve is flattened."""
+MAX_SVG_SEGMENTS = 20_000
+"""Most path segments (lines, curves, arcs) of one SVG; bounds the flattening work."""
 CURVE_STEPS_PER_DIAGONAL = 400
 """Curves are flattened with chords of about 1/400 of the drawing's diagonal."""
 
@@ -47,8 +50,17 @@ def svg_strokes_2d(data: bytes | str) -> tuple[NDArray[np.float64], ...]:
                 element = Path(element)
             if isinstance(element, Path):
                 paths.extend(Path(sub) for sub in element.as_subpaths())
+            if len(paths) > MAX_SVG_STROKES:
+                raise InvalidInput(
+                    "svg", f"at most {MAX_SVG_STROKES} paths (subpaths), got more than that"
+                )
+        segments = sum(len(p) for p in paths)
+    except InvalidInput:
+        raise
     except Exception as exc:  # svgelements raises many types on bad attributes
         raise InvalidInput("svg", f"malformed SVG ({type(exc).__name__}: {exc})") from None
+    if segments > MAX_SVG_SEGMENTS:
+        raise InvalidInput("svg", f"at most {MAX_SVG_SEGMENTS} path segments, got {segments}")
     strokes = _flatten(paths)
     if not strokes:
         raise InvalidInput("svg", "no drawable paths, lines, polylines or shapes found")

@@ -382,7 +382,11 @@ def load_scene(name: str, directory: Path = SCENES_DIR) -> Scene:
     if not name.replace("_", "").replace("-", "").isalnum():
         raise SceneNotFound(name, f"scene {name!r}: names are letters, digits, '_' and '-'")
     p = directory / f"{name}.json"
-    if not p.is_file():
+    try:
+        found = p.is_file()
+    except OSError:  # e.g. a name longer than the file system allows
+        found = False
+    if not found:
         raise SceneNotFound(name, f"scene {name!r} not found; scenes are {scene_names(directory)}")
     try:
         data = json.loads(p.read_text(encoding="utf-8"))

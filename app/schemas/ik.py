@@ -48,6 +48,11 @@ class TargetIn(StrictModel):
         return self._core
 
 
+MAX_IK_ITERATIONS = 40_000
+"""Most solver iterations one IK solve may spend over all its starts (the defaults spend
+5000 x 7 = 35,000 at worst)."""
+
+
 class IKOptionsIn(StrictModel):
     """Solver settings; omitted fields keep the core defaults."""
 
@@ -120,7 +125,13 @@ class IKOptionsIn(StrictModel):
     def _valid_options(self) -> IKOptionsIn:
         from app.schemas.ik_results import options_from_dict
 
-        options_from_dict(self.model_dump())  # ValueError (e.g. weights) -> 422
+        options = options_from_dict(self.model_dump())  # ValueError (e.g. weights) -> 422
+        work = options.max_iterations * (1 + options.restarts)
+        if work > MAX_IK_ITERATIONS:
+            raise ValueError(
+                f"max_iterations x (1 + restarts) = {options.max_iterations} x "
+                f"{1 + options.restarts} = {work} iterations; at most {MAX_IK_ITERATIONS}"
+            )
         return self
 
 

@@ -5,11 +5,18 @@ warmed up: they load the IK kernels from the shared kernel cache, or compile the
 worker, not per chunk); with
 ``dask_scheduler="tcp://HOST:PORT"`` they run on an existing Dask distributed cluster. One
 dispatcher thread plans jobs, keeps a bounded window of chunks in flight, stores each finished
-chunk (progress) and notices cancellations between chunks.
+chunk (progress) and notices cancellations.
+
+One runner per database (:mod:`app.jobs.db_lock`). Local workers die with the server, have a
+memory cap, and are killed when the job of a chunk they run is cancelled (the pool is replaced
+and the other jobs' chunks in flight are queued again). When the Dask scheduler is lost, the
+chunks in flight are queued again, the jobs show "waiting for the Dask scheduler", and the
+runner reconnects with backoff.
 """
 
 from __future__ import annotations
 
+import functools
 import json
 import logging
 import multiprocessing
@@ -22,13 +29,21 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from typing import Any
 
+from app.jobs.db_lock import DatabaseLock
 from app.jobs.kind import JobKind, Payload
 from app.jobs.registry import JOB_KINDS
 from app.jobs.store import ClaimedJob, JobStore
 from app.jobs.worker import DEFAULT_WARM_UP, encode_json, execute_chunk, robot_from_json, warm_up
+from app.jobs.worker_process import DEFAULT_MEMORY_LIMIT_MB, prepare_worker, run_chunk
 from core import IKMethod, Robot, robot_to_dict
 
 log = logging.getLogger(__name__)
+
+WAITING_FOR_DASK = "waiting for the Dask scheduler"
+"""The note a running job shows while the Dask scheduler is unreachable."""
+
+_RECONNECT_DELAYS = (0.5, 1.0, 2.0, 4.0, 8.0)
+"""Seconds between reconnection attempts to a lost Dask scheduler (then the last, repeated)."""
 
 
 @dataclass
@@ -68,6 +83,8 @@ class JobRunner:
         max_active_jobs: Jobs run side by side (their chunks share the workers).
         warm_up_combos: (target kind, method) pairs each worker loads at start.
         poll_interval: Seconds between checks for new jobs and cancellations.
+        memory_limit_mb: Data-segment cap of each local worker (MiB); a chunk that needs more
+            fails its job with a message saying so. None: no cap.
     """
 
     def __init__(
@@ -81,6 +98,7 @@ class JobRunner:
         max_active_jobs: int = 2,
         warm_up_combos: Sequence[tuple[str, IKMethod]] = DEFAULT_WARM_UP,
         poll_interval: float = 0.1,
+        memory_limit_mb: int | None = DEFAULT_MEMORY_LIMIT_MB,
     ) -> None:
         self.store = store
         self.robot = robot
@@ -90,6 +108,12 @@ class JobRunner:
         self.max_active_jobs = max_active_jobs
         self.warm_up_combos = tuple(warm_up_combos)
         self.poll_interval = poll_interval
+        self.memory_limit_mb = memory_limit_mb
+        self._lock = DatabaseLock(store.path)
+        self._ready = threading.Event()
+        self._start_error: BaseException | None = None
+        self._reconnect_attempt = 0
+        self._reconnect_at = 0.0
         self._robot_json = json.dumps(robot_to_dict(robot))
         self._executor: Executor | None = None
         self._client: Any = None
@@ -102,16 +126,33 @@ class JobRunner:
     # --- lifecycle ------------------------------------------------------------------------
 
     def start(self) -> None:
-        """Requeue jobs a previous run left running, start the executor and the dispatcher."""
+        """Take the database lock, requeue jobs a previous run left running, start the
+        dispatcher and its executor.
+
+        Raises:
+            DatabaseInUseError: another runner (server) runs this database's jobs.
+        """
         if self._thread is not None:
             return
-        requeued = self.store.requeue_interrupted()
-        if requeued:
-            log.info("requeued %d interrupted job(s)", requeued)
-        self._executor = self._make_executor()
-        self._stop.clear()
-        self._thread = threading.Thread(target=self._loop, name="job-runner", daemon=True)
-        self._thread.start()
+        self._lock.acquire()
+        try:
+            requeued = self.store.requeue_interrupted()
+            if requeued:
+                log.info("requeued %d interrupted job(s)", requeued)
+            self._stop.clear()
+            self._ready.clear()
+            self._start_error = None
+            # The dispatcher thread spawns every worker: they die with it (parent-death signal).
+            self._thread = threading.Thread(target=self._loop, name="job-runner", daemon=True)
+            self._thread.start()
+            self._ready.wait()
+            if self._start_error is not None:
+                self._thread.join()
+                self._thread = None
+                raise self._start_error
+        except BaseException:
+            self._lock.release()
+            raise
 
     def stop(self) -> None:
         """Stop at once; running jobs stay 'running' in the store and resume on the next start."""
@@ -123,18 +164,12 @@ class JobRunner:
         executor, self._executor = self._executor, None
         if isinstance(executor, ProcessPoolExecutor):
             # Chunks in flight are redone after a restart, so the workers need not finish them.
-            processes = list(getattr(executor, "_processes", {}).values())
-            executor.shutdown(wait=False, cancel_futures=True)
-            for process in processes:
-                process.terminate()
-            for process in processes:
-                process.join(timeout=5.0)
+            _terminate_pool(executor)
         elif executor is not None:  # Dask's ClientExecutor cancels pending futures itself
             executor.shutdown(wait=False)
-        if self._client is not None:
-            self._client.close()
-            self._client = None
+        self._close_client()
         self._active.clear()
+        self._lock.release()
 
     def wake(self) -> None:
         """Look at the queue now (call after submitting)."""
@@ -156,21 +191,34 @@ class JobRunner:
         executor = ProcessPoolExecutor(
             max_workers=self.max_workers,
             mp_context=multiprocessing.get_context("spawn"),
-            initializer=warm_up,
+            initializer=functools.partial(
+                prepare_worker, parent_pid=os.getpid(), memory_limit_mb=self.memory_limit_mb
+            ),
             initargs=(self._robot_json, self.warm_up_combos),
         )
         for _ in range(self.max_workers):  # spawn (and warm up) every worker now
             executor.submit(os.getpid)
         return executor
 
+    def _close_client(self) -> None:
+        client, self._client = self._client, None
+        if client is not None:
+            try:
+                client.close(timeout=2)
+            except Exception as exc:  # a client whose scheduler is gone may fail to close
+                log.debug("closing the Dask client: %s", _describe(exc))
+
     # --- dispatcher -----------------------------------------------------------------------
 
     def _loop(self) -> None:
-        if self._client is not None:
-            try:
-                self._client.run(warm_up, self._robot_json, self.warm_up_combos)
-            except Exception as exc:  # a worker without the kernels still works, slower
-                log.warning("dask warm-up failed: %s", _describe(exc))
+        try:
+            self._executor = self._make_executor()
+        except BaseException as exc:
+            self._start_error = exc
+            self._ready.set()
+            return
+        self._ready.set()
+        self._warm_up_dask()
         while not self._stop.is_set():
             try:
                 self._step()
@@ -178,8 +226,20 @@ class JobRunner:
                 log.exception("job runner step failed")
                 self._stop.wait(1.0)
 
+    def _warm_up_dask(self) -> None:
+        if self._client is not None:
+            try:
+                self._client.run(warm_up, self._robot_json, self.warm_up_combos)
+            except Exception as exc:  # a worker without the kernels still works, slower
+                log.warning("dask warm-up failed: %s", _describe(exc))
+
     def _step(self) -> None:
         self._claim()
+        if self.dask_scheduler is not None and not self._dask_connected():
+            self._wake.wait(self.poll_interval)
+            self._wake.clear()
+            self._drop_cancelled()
+            return
         self._submit()
         futures = [f for job in self._active.values() for f in job.in_flight]
         if futures:
@@ -190,10 +250,50 @@ class JobRunner:
             done = set()
         for future in done:
             self._collect(future)
-        if time.monotonic() - self._last_cancel_check > 0.25:
+        if time.monotonic() - self._last_cancel_check > 0.25 or self._wake.is_set():
             self._drop_cancelled()
         for job in [j for j in self._active.values() if j.complete()]:
             self._finish(job)
+
+    # --- the Dask scheduler ---------------------------------------------------------------
+
+    def _dask_connected(self) -> bool:
+        """Whether chunks can go to Dask now; notices a lost scheduler and reconnects."""
+        client = self._client
+        if client is not None and client.status == "running" and self._executor is not None:
+            return True
+        if self._executor is not None:
+            self._lose_scheduler()
+        if time.monotonic() < self._reconnect_at:
+            return False
+        from distributed import Client
+
+        try:
+            client = Client(self.dask_scheduler, timeout="3s", set_as_default=False)
+        except Exception as exc:
+            delay = _RECONNECT_DELAYS[min(self._reconnect_attempt, len(_RECONNECT_DELAYS) - 1)]
+            self._reconnect_attempt += 1
+            self._reconnect_at = time.monotonic() + delay
+            log.info("Dask scheduler %s unreachable (%s)", self.dask_scheduler, _describe(exc))
+            return False
+        log.warning("reconnected to the Dask scheduler %s", self.dask_scheduler)
+        self._client = client
+        self._executor = client.get_executor(pure=False)
+        self._reconnect_attempt = 0
+        self._warm_up_dask()
+        self.store.set_note(list(self._active), None)
+        return True
+
+    def _lose_scheduler(self) -> None:
+        log.warning(
+            "lost the Dask scheduler %s; chunks in flight are queued again", self.dask_scheduler
+        )
+        for job in self._active.values():
+            job.in_flight.clear()  # their chunks are pending again
+        self._executor = None
+        self._close_client()
+        self._reconnect_at = 0.0
+        self.store.set_note(list(self._active), WAITING_FOR_DASK)
 
     def _claim(self) -> None:
         while len(self._active) < self.max_active_jobs and not self._stop.is_set():
@@ -225,6 +325,8 @@ class JobRunner:
             payloads=payloads,
             results={i: r for i, r in claimed.chunks.items() if i < len(payloads)},
         )
+        if self.dask_scheduler is not None and self._executor is None:
+            self.store.set_note([job_id], WAITING_FOR_DASK)
 
     def _submit(self) -> None:
         assert self._executor is not None
@@ -245,9 +347,10 @@ class JobRunner:
                 carry = None
                 if job.kind.sequential and index > 0:
                     carry = job.results[index - 1]
+                chunk_function = execute_chunk if self.dask_scheduler is not None else run_chunk
                 try:
                     future = self._executor.submit(
-                        execute_chunk, job.kind.name, job.robot_json, job.payloads[index], carry
+                        chunk_function, job.kind.name, job.robot_json, job.payloads[index], carry
                     )
                 except BrokenProcessPool as exc:
                     self._abandon(job, error=f"worker pool broken: {_describe(exc)}")
@@ -268,6 +371,8 @@ class JobRunner:
         if exc is not None:
             if isinstance(exc, BrokenProcessPool):
                 self._restart_pool()
+            if self.dask_scheduler is not None and self._scheduler_lost(future):
+                return  # queued again by _lose_scheduler on the next step
             self._abandon(job, error=f"chunk {index}: {_describe(exc)}")
             return
         job.results[index] = future.result()
@@ -294,12 +399,24 @@ class JobRunner:
         self.store.finish(job.id, text, artifacts)
         self._active.pop(job.id, None)
 
+    def _scheduler_lost(self, future: Future[str]) -> bool:
+        """Whether ``future`` failed because the scheduler went away (not the chunk)."""
+        client = self._client
+        status = getattr(future, "status", None)
+        return client is None or client.status != "running" or status in ("lost", "cancelled")
+
     def _drop_cancelled(self) -> None:
         self._last_cancel_check = time.monotonic()
         statuses = self.store.statuses(list(self._active))
+        running_chunks = False
         for job_id, status in statuses.items():
             if status != "running":
-                self._abandon(self._active[job_id], error=None)
+                job = self._active[job_id]
+                running_chunks |= not all(f.cancel() for f in job.in_flight)
+                self._abandon(job, error=None)
+        if running_chunks and isinstance(self._executor, ProcessPoolExecutor):
+            # A process pool cannot stop one task: replace the pool, killing its workers.
+            self._restart_pool(requeue=True)
 
     def _abandon(self, job: _ActiveJob, *, error: str | None) -> None:
         for future in job.in_flight:
@@ -308,13 +425,31 @@ class JobRunner:
         if error is not None:
             self.store.fail(job.id, error)
 
-    def _restart_pool(self) -> None:
+    def _restart_pool(self, *, requeue: bool = False) -> None:
+        """Replace the local pool (its workers are killed). Chunks in flight are queued again
+        (``requeue``) or fail their jobs (a worker died under them)."""
         if self.dask_scheduler is not None or self._stop.is_set():
             return
         old = self._executor
         self._executor = self._make_executor()
-        if old is not None:
-            old.shutdown(wait=False, cancel_futures=True)
+        if isinstance(old, ProcessPoolExecutor):
+            _terminate_pool(old)
         for job in list(self._active.values()):
-            if job.in_flight:
+            if not job.in_flight:
+                continue
+            if requeue:
+                job.in_flight.clear()
+            else:
                 self._abandon(job, error="a worker process died")
+
+
+def _terminate_pool(executor: ProcessPoolExecutor) -> None:
+    """Shut a process pool down without waiting for its tasks: its workers are terminated."""
+    processes = list((getattr(executor, "_processes", None) or {}).values())
+    executor.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        process.terminate()
+    for process in processes:
+        process.join(timeout=5.0)
+        if process.is_alive():
+            process.kill()

@@ -74,6 +74,10 @@ class JobInfo(BaseModel):
     finished_at: datetime | None = Field(description="End time (UTC).")
     elapsed: float | None = Field(description="Seconds from first start to end (or to now).")
     error: str | None = Field(description="Why the job failed.")
+    note: str | None = Field(
+        default=None,
+        description="What a running job waits for, e.g. 'waiting for the Dask scheduler'.",
+    )
 
     @classmethod
     def from_record(cls, record: JobRecord, *, now: float) -> JobInfo:
@@ -92,6 +96,7 @@ class JobInfo(BaseModel):
             finished_at=_time(record.finished_at),
             elapsed=None if record.started_at is None else max(end - record.started_at, 0.0),
             error=record.error,
+            note=record.note,
         )
 
 

@@ -38,7 +38,8 @@ CREATE TABLE IF NOT EXISTS jobs (
     started_at REAL,
     finished_at REAL,
     error TEXT,
-    result TEXT
+    result TEXT,
+    note TEXT
 );
 CREATE INDEX IF NOT EXISTS jobs_status ON jobs (status, created_at);
 CREATE TABLE IF NOT EXISTS chunks (
@@ -58,7 +59,7 @@ CREATE TABLE IF NOT EXISTS artifacts (
 
 _INFO_COLUMNS = (
     "id, kind, status, progress, chunks_done, chunks_total, attempts, created_at, started_at, "
-    "finished_at, error"
+    "finished_at, error, note"
 )
 
 
@@ -75,6 +76,7 @@ class JobRecord:
         attempts: How many times a runner picked the job up (> 1 after a restart).
         created_at, started_at, finished_at: Unix times (s); None until reached.
         error: Error message of a failed job.
+        note: What a running job waits for ("waiting for the Dask scheduler"), else None.
     """
 
     id: str
@@ -88,6 +90,7 @@ class JobRecord:
     started_at: float | None
     finished_at: float | None
     error: str | None
+    note: str | None = None
 
 
 @dataclass(frozen=True)
@@ -111,7 +114,11 @@ class JobStore:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._local = threading.local()
-        self._connection().executescript(_SCHEMA)
+        db = self._connection()
+        db.executescript(_SCHEMA)
+        columns = {row["name"] for row in db.execute("PRAGMA table_info(jobs)")}
+        if "note" not in columns:  # a database written before notes existed
+            db.execute("ALTER TABLE jobs ADD COLUMN note TEXT")
 
     def _connection(self) -> sqlite3.Connection:
         db: sqlite3.Connection | None = getattr(self._local, "db", None)
@@ -211,7 +218,7 @@ class JobStore:
         """Cancel a queued or running job; False if it had already finished."""
         with self._transaction() as db:
             cur = db.execute(
-                "UPDATE jobs SET status = 'cancelled', finished_at = ? "
+                "UPDATE jobs SET status = 'cancelled', note = NULL, finished_at = ? "
                 "WHERE id = ? AND status IN ('queued', 'running')",
                 (time.time(), job_id),
             )
@@ -224,7 +231,9 @@ class JobStore:
     def requeue_interrupted(self) -> int:
         """Put jobs left 'running' by a stopped runner back in the queue (chunks kept)."""
         with self._transaction() as db:
-            return db.execute("UPDATE jobs SET status = 'queued' WHERE status = 'running'").rowcount
+            return db.execute(
+                "UPDATE jobs SET status = 'queued', note = NULL WHERE status = 'running'"
+            ).rowcount
 
     def claim_next(self) -> ClaimedJob | None:
         """Take the oldest queued job and mark it running; None if the queue is empty."""
@@ -299,7 +308,8 @@ class JobStore:
         text = result_json
         with self._transaction() as db:
             cur = db.execute(
-                "UPDATE jobs SET status = 'done', progress = 1, result = ?, finished_at = ? "
+                "UPDATE jobs SET status = 'done', progress = 1, result = ?, note = NULL, "
+                "finished_at = ? "
                 "WHERE id = ? AND status = 'running'",
                 (text, time.time(), job_id),
             )
@@ -318,11 +328,22 @@ class JobStore:
         """Mark a running job failed with ``error``."""
         with self._transaction() as db:
             db.execute(
-                "UPDATE jobs SET status = 'failed', error = ?, finished_at = ? "
+                "UPDATE jobs SET status = 'failed', error = ?, note = NULL, finished_at = ? "
                 "WHERE id = ? AND status = 'running'",
                 (error, time.time(), job_id),
             )
             db.execute("DELETE FROM chunks WHERE job_id = ?", (job_id,))
+
+    def set_note(self, job_ids: Sequence[str], note: str | None) -> None:
+        """Show ``note`` (None: nothing) on the running jobs among ``job_ids``."""
+        if not job_ids:
+            return
+        with self._transaction() as db:
+            db.execute(
+                f"UPDATE jobs SET note = ? WHERE status = 'running' "
+                f"AND id IN ({', '.join('?' * len(job_ids))})",
+                (note, *job_ids),
+            )
 
     def statuses(self, job_ids: Sequence[str]) -> dict[str, JobStatus]:
         """Current status of each of ``job_ids`` (missing ids are left out)."""

@@ -1,0 +1,102 @@
+"""How a local job-worker process lives: it dies with the server, ignores Ctrl-C (the server
+stops it), leaves no build directories behind when terminated, and has a memory cap.
+
+:func:`prepare_worker` is the process pool's initializer (before the kernel warm-up);
+:func:`run_chunk` wraps :func:`app.jobs.worker.execute_chunk` so that hitting the cap fails the
+chunk with a message that says so.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import gc
+import os
+import resource
+import signal
+import sys
+from collections.abc import Sequence
+from types import FrameType
+
+from app.jobs.kind import Payload
+from app.jobs.worker import DEFAULT_WARM_UP, execute_chunk, warm_up
+from core import IKMethod
+
+DEFAULT_MEMORY_LIMIT_MB = 2048
+"""Default cap of a worker's data segment (heap and anonymous mappings), MiB."""
+
+_PR_SET_PDEATHSIG = 1
+
+_memory_limit_mb: int | None = None
+
+
+class WorkerMemoryLimitError(MemoryError):
+    """A chunk needed more memory than a worker may use."""
+
+
+def die_with_parent(parent_pid: int) -> None:
+    """Have the kernel SIGKILL this process when its parent dies (Linux ``prctl``); exit at
+    once if the parent is already gone."""
+    libc_name = ctypes.util.find_library("c")
+    if sys.platform.startswith("linux") and libc_name:
+        libc = ctypes.CDLL(libc_name, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    if os.getppid() != parent_pid:  # the parent died before prctl took effect
+        os._exit(1)
+
+
+def _exit_on_sigterm(signum: int, frame: FrameType | None) -> None:
+    raise SystemExit(128 + signum)  # unwinds, so build directories are removed on the way out
+
+
+def limit_memory(limit_mb: int | None) -> None:
+    """Cap this process's data segment (``RLIMIT_DATA``) at ``limit_mb`` MiB; None: no cap."""
+    global _memory_limit_mb
+    _memory_limit_mb = limit_mb
+    if limit_mb is None:
+        return
+    limit = limit_mb * 1024 * 1024
+    _, hard = resource.getrlimit(resource.RLIMIT_DATA)
+    if hard != resource.RLIM_INFINITY:
+        limit = min(limit, hard)
+    resource.setrlimit(resource.RLIMIT_DATA, (limit, hard))
+
+
+def prepare_worker(
+    robot_json: str,
+    combos: Sequence[tuple[str, IKMethod]] = DEFAULT_WARM_UP,
+    *,
+    parent_pid: int,
+    memory_limit_mb: int | None = DEFAULT_MEMORY_LIMIT_MB,
+) -> None:
+    """Initializer of a local worker process: tie it to the server, then warm up the kernels
+    and cap its memory.
+
+    Args:
+        robot_json: The server's robot (robot-file JSON).
+        combos: (target kind, method) pairs to warm up.
+        parent_pid: The server's process id.
+        memory_limit_mb: Data-segment cap (MiB); None for none.
+    """
+    die_with_parent(parent_pid)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the server, which stops us
+    signal.signal(signal.SIGTERM, _exit_on_sigterm)
+    warm_up(robot_json, combos)
+    limit_memory(memory_limit_mb)
+
+
+def run_chunk(kind: str, robot_json: str, payload: Payload, carry_json: str | None) -> str:
+    """:func:`app.jobs.worker.execute_chunk`, with the memory cap reported by name.
+
+    Raises:
+        WorkerMemoryLimitError: the chunk needed more than the worker's cap.
+    """
+    try:
+        return execute_chunk(kind, robot_json, payload, carry_json)
+    except MemoryError:
+        gc.collect()
+        limit = "" if _memory_limit_mb is None else f" of {_memory_limit_mb} MiB"
+        raise WorkerMemoryLimitError(
+            f"the job needs more memory than a worker may use (limit{limit}); "
+            "ask for less (fewer modules, steps or targets)"
+        ) from None

@@ -352,9 +352,10 @@ class JobRunner:
                     future = self._executor.submit(
                         chunk_function, job.kind.name, job.robot_json, job.payloads[index], carry
                     )
-                except BrokenProcessPool as exc:
-                    self._abandon(job, error=f"worker pool broken: {_describe(exc)}")
-                    self._restart_pool()
+                except BrokenProcessPool:
+                    error = self._worker_death()
+                    self._abandon(job, error=error)
+                    self._restart_pool(error=error)
                     return
                 job.in_flight[future] = index
                 in_flight += 1
@@ -369,11 +370,13 @@ class JobRunner:
             return
         exc = future.exception()
         if exc is not None:
+            error = f"chunk {index}: {_describe(exc)}"
             if isinstance(exc, BrokenProcessPool):
-                self._restart_pool()
+                error = f"chunk {index}: {self._worker_death()}"
+                self._restart_pool(error=error)
             if self.dask_scheduler is not None and self._scheduler_lost(future):
                 return  # queued again by _lose_scheduler on the next step
-            self._abandon(job, error=f"chunk {index}: {_describe(exc)}")
+            self._abandon(job, error=error)
             return
         job.results[index] = future.result()
         if not self.store.save_chunk(job.id, index, job.results[index]):
@@ -425,9 +428,23 @@ class JobRunner:
         if error is not None:
             self.store.fail(job.id, error)
 
-    def _restart_pool(self, *, requeue: bool = False) -> None:
+    def _worker_death(self) -> str:
+        """Why the local pool broke: a worker's exit, and the memory cap when one is set."""
+        processes = (getattr(self._executor, "_processes", None) or {}).values()
+        codes = sorted({p.exitcode for p in processes if p.exitcode is not None})
+        how = "a worker process died"
+        if codes:
+            how += f" (exit code {', '.join(str(c) for c in codes)})"
+        if self.memory_limit_mb is not None:
+            how += (
+                f"; most likely the job needed more than a worker's memory limit of "
+                f"{self.memory_limit_mb} MiB: ask for less (fewer modules, steps or targets)"
+            )
+        return how
+
+    def _restart_pool(self, *, requeue: bool = False, error: str | None = None) -> None:
         """Replace the local pool (its workers are killed). Chunks in flight are queued again
-        (``requeue``) or fail their jobs (a worker died under them)."""
+        (``requeue``) or fail their jobs with ``error`` (a worker died under them)."""
         if self.dask_scheduler is not None or self._stop.is_set():
             return
         old = self._executor
@@ -440,7 +457,7 @@ class JobRunner:
             if requeue:
                 job.in_flight.clear()
             else:
-                self._abandon(job, error="a worker process died")
+                self._abandon(job, error=error or self._worker_death())
 
 
 def _terminate_pool(executor: ProcessPoolExecutor) -> None:

@@ -23,7 +23,7 @@ from app.jobs.worker import DEFAULT_WARM_UP, execute_chunk, warm_up
 from core import IKMethod
 
 DEFAULT_MEMORY_LIMIT_MB = 2048
-"""Default cap of a worker's data segment (heap and anonymous mappings), MiB."""
+"""Default memory a job's chunk may use in a worker on top of the warmed-up worker, MiB."""
 
 _PR_SET_PDEATHSIG = 1
 
@@ -49,13 +49,23 @@ def _exit_on_sigterm(signum: int, frame: FrameType | None) -> None:
     raise SystemExit(128 + signum)  # unwinds, so build directories are removed on the way out
 
 
+def data_segment_bytes() -> int:
+    """This process's data segment now (``VmData``: heap and anonymous mappings), bytes."""
+    with open("/proc/self/status", encoding="ascii") as status:
+        for line in status:
+            if line.startswith("VmData:"):
+                return int(line.split()[1]) * 1024
+    return 0
+
+
 def limit_memory(limit_mb: int | None) -> None:
-    """Cap this process's data segment (``RLIMIT_DATA``) at ``limit_mb`` MiB; None: no cap."""
+    """Let this process's data segment (``RLIMIT_DATA``) grow by at most ``limit_mb`` MiB
+    beyond what it uses now (a warmed-up worker: ~300 MiB of libraries' heaps); None: no cap."""
     global _memory_limit_mb
     _memory_limit_mb = limit_mb
     if limit_mb is None:
         return
-    limit = limit_mb * 1024 * 1024
+    limit = data_segment_bytes() + limit_mb * 1024 * 1024
     _, hard = resource.getrlimit(resource.RLIMIT_DATA)
     if hard != resource.RLIM_INFINITY:
         limit = min(limit, hard)
@@ -95,7 +105,7 @@ def run_chunk(kind: str, robot_json: str, payload: Payload, carry_json: str | No
         return execute_chunk(kind, robot_json, payload, carry_json)
     except MemoryError:
         gc.collect()
-        limit = "" if _memory_limit_mb is None else f" of {_memory_limit_mb} MiB"
+        limit = "" if _memory_limit_mb is None else f" of {_memory_limit_mb} MiB per worker"
         raise WorkerMemoryLimitError(
             f"the job needs more memory than a worker may use (limit{limit}); "
             "ask for less (fewer modules, steps or targets)"

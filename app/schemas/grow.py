@@ -6,13 +6,18 @@ from __future__ import annotations
 import math
 from typing import Any, Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
-from app.schemas.base import MAX_MODULES, StrictModel
+from app.schemas.base import StrictModel
+from core import robot_from_dict
 from core.grow import GROW_METHODS
 
 MAX_ARCS = 32
 """Most arcs in a desired path."""
+
+MAX_JOB_MODULES = 8
+"""Most modules of a robot a job brings in its params (the paper's arm has 3); a job's memory
+and time grow with the module count."""
 
 MAX_STEPS = 1000
 """Most growth steps of one growth (REST and jobs alike)."""
@@ -57,8 +62,24 @@ class RobotParam(StrictModel):
 
     robot: dict[str, Any] | None = Field(
         default=None,
-        description=f"Robot JSON as in scenes/robots/*.json (at most {MAX_MODULES} modules).",
+        description=f"Robot JSON as in scenes/robots/*.json (at most {MAX_JOB_MODULES} modules).",
     )
+
+    @field_validator("robot")
+    @classmethod
+    def _bounded_robot(cls, value: dict[str, Any] | None) -> dict[str, Any] | None:
+        if value is None:
+            return None
+        modules = value.get("modules")
+        count = modules.get("count") if isinstance(modules, dict) else None
+        if isinstance(modules, list):
+            count = len(modules)
+        if isinstance(count, int) and count > MAX_JOB_MODULES:
+            raise ValueError(f"at most {MAX_JOB_MODULES} modules, got {count}")
+        robot = robot_from_dict(value)  # its ValueError names the field
+        if robot.n_modules > MAX_JOB_MODULES:
+            raise ValueError(f"at most {MAX_JOB_MODULES} modules, got {robot.n_modules}")
+        return value
 
 
 class GrowJobParams(GrowRequest, RobotParam):

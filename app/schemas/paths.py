@@ -7,6 +7,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, Field, model_validator
 
+from app.paths.svg_strokes import MAX_SVG_BYTES
 from app.paths.text_strokes import DEFAULT_FONT, MAX_TEXT_LENGTH, TEXT_FONTS
 from app.schemas.base import FiniteFloat, StrictModel
 from app.schemas.grow import RobotParam
@@ -109,7 +110,12 @@ class DrawJobParams(RobotParam):
     font: str = Field(
         default=DEFAULT_FONT, description=f"Hershey font: one of {', '.join(TEXT_FONTS)}."
     )
-    svg: str | None = Field(default=None, min_length=1, description="An SVG document.")
+    svg: str | None = Field(
+        default=None,
+        min_length=1,
+        max_length=MAX_SVG_BYTES,
+        description=f"An SVG document (at most {MAX_SVG_BYTES} characters).",
+    )
     strokes: list[Stroke3] | None = Field(
         default=None, min_length=1, max_length=MAX_STROKES, description="Strokes (base frame, m)."
     )

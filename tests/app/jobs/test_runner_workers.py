@@ -21,6 +21,10 @@ from app.jobs.store import JobRecord, JobStore
 from core import Robot, pick_and_place_targets, robot_to_dict
 
 ROBOT = Robot()
+QUICK = {
+    "targets": [{"position": t.position.tolist()} for t in pick_and_place_targets(ROBOT, steps=6)],
+    "method": "cost3",
+}
 REPO = Path(__file__).resolve().parents[3]
 
 
@@ -112,7 +116,7 @@ def test_cancelling_stops_the_running_chunk(tmp_path: Path) -> None:
         runner.wake()
         # The worker computing the chunk is stopped, not left to finish it.
         wait_for(lambda: not any(_alive(p) for p in workers), timeout=30, what="the worker")
-        quick = store.submit("ik_batch", {"targets": _targets(6), "method": "cost3"}, robot_to_dict(ROBOT))
+        quick = store.submit("ik_batch", QUICK, robot_to_dict(ROBOT))
         runner.wake()
         wait_for(lambda: _record(store, quick).status == "done", timeout=120, what="a new job")
     assert _record(store, job_id).status == "cancelled"
@@ -131,7 +135,7 @@ def test_a_job_over_the_memory_cap_fails_saying_so(tmp_path: Path) -> None:
 
 def test_a_second_runner_on_one_database_is_refused(tmp_path: Path) -> None:
     store = JobStore(tmp_path / "jobs.db")
-    running = store.submit("ik_batch", {"targets": _targets(6), "method": "cost3"}, robot_to_dict(ROBOT))
+    running = store.submit("ik_batch", QUICK, robot_to_dict(ROBOT))
     with JobRunner(store, robot=ROBOT, max_workers=1):
         second = JobRunner(JobStore(tmp_path / "jobs.db"), robot=ROBOT, max_workers=1)
         with pytest.raises(DatabaseInUseError, match=f"pid {os.getpid()}"):

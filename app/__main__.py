@@ -28,3 +28,9 @@ def main(argv: list[str] | None = None) -> int:
 
 if __name__ == "__main__":
     raise SystemExit(main())
+elif __name__ == "__mp_main__":
+    # A job worker process starting (multiprocessing imports this module first): Ctrl-C in the
+    # terminal reaches the whole process group, and the server stops its workers itself.
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)

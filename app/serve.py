@@ -103,8 +103,32 @@ def _port_free(host: str, port: int) -> bool:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the server until interrupted; returns the exit code."""
+    """Run the server until interrupted; returns the exit code (130 after Ctrl-C)."""
     args = _parser().parse_args(list(argv) if argv is not None else None)
+    try:
+        return _serve(args)
+    except KeyboardInterrupt:  # Ctrl-C while loading or warming up: no traceback
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+def _check_database(db_path: Path) -> str | None:
+    """Why ``db_path`` cannot be this server's job database, or None."""
+    from app.jobs.db_lock import DatabaseInUseError, check_database_free
+    from app.jobs.store import JobStore, JobStoreError
+
+    try:
+        store = JobStore(db_path)
+        store.close()
+        check_database_free(db_path)
+    except (JobStoreError, DatabaseInUseError) as exc:
+        return str(exc)
+    except OSError as exc:
+        return f"cannot use the job database {db_path}: {exc}"
+    return None
+
+
+def _serve(args: argparse.Namespace) -> int:
     if args.kernel_cache:
         os.environ[CACHE_ENV] = args.kernel_cache  # read by every kernel load and job worker
     token = args.api_token or os.environ.get(TOKEN_ENV) or None
@@ -132,13 +156,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    if not _port_free(args.host, args.api_port):
-        print(f"error: port {args.api_port} on {args.host} is in use", file=sys.stderr)
+    for name, port in (("--api-port", args.api_port), ("--viser-port", args.viser_port)):
+        if not _port_free(args.host, port):
+            print(f"error: {name} {port} on {args.host} is in use", file=sys.stderr)
+            return 2
+    problem = _check_database(args.db)
+    if problem is not None:
+        print(f"error: --db: {problem}", file=sys.stderr)
         return 2
 
     import uvicorn
 
     from app.http import create_api
+    from app.http.server_limits import uvicorn_limits
     from app.live.controller import StudioController
     from app.studio import Studio
 
@@ -173,5 +203,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         workers=1,
         reload=False,
         log_level="warning",
+        **uvicorn_limits(),
     )
     return 0

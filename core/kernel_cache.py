@@ -57,6 +57,8 @@ FLAGS: tuple[str, ...] = ("-O2", "-fPIC", "-shared")
 LIBRARIES: tuple[str, ...] = ("-lm",)
 
 _BUILD_PREFIX = ".build-"
+_TEMP_PREFIX = "origami-kernel-"
+"""Build directories in the system temp directory (cache off) are ``origami-kernel-<pid>-*``."""
 
 
 class KernelCacheWarning(RuntimeWarning):
@@ -243,7 +245,7 @@ def _compile(function: ca.Function, build_dir: Path) -> Path:
 
 
 def _write_atomically(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=_BUILD_PREFIX)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f"{_BUILD_PREFIX}{os.getpid()}-")
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
@@ -261,12 +263,14 @@ def _build(
     if directory is not None:
         try:
             directory.mkdir(parents=True, exist_ok=True)
-            build_dir = Path(tempfile.mkdtemp(dir=directory, prefix=_BUILD_PREFIX))
+            build_dir = Path(
+                tempfile.mkdtemp(dir=directory, prefix=f"{_BUILD_PREFIX}{os.getpid()}-")
+            )
         except OSError as exc:
             _report(directory, f"cannot write {directory} ({exc}); kernels are not cached")
             directory = None
     if build_dir is None:
-        build_dir = Path(tempfile.mkdtemp(prefix="origami-kernel-"))
+        build_dir = Path(tempfile.mkdtemp(prefix=f"{_TEMP_PREFIX}{os.getpid()}-"))
         atexit.register(shutil.rmtree, build_dir, True)  # also if a daemon thread is cut off
     try:
         try:
@@ -378,4 +382,45 @@ def clear_cache(directory: CacheDirectory = None) -> int:
         elif path.suffix in (".so", ".json"):
             removed += path.suffix == ".so"
             path.unlink(missing_ok=True)
+    return removed
+
+
+def _owner_alive(name: str, prefix: str) -> bool:
+    pid = name.removeprefix(prefix).split("-", 1)[0]
+    if not pid.isdigit():
+        return True  # not one of ours (or an older name): leave it
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def remove_orphaned_builds(directory: CacheDirectory = None) -> int:
+    """Remove build directories and files left by processes that were killed mid-build (in the
+    system temp directory and the cache directory); returns how many were removed.
+
+    Only ``origami-kernel-<pid>-*`` and ``.build-<pid>-*`` entries whose process is gone are
+    touched.
+    """
+    places = [(Path(tempfile.gettempdir()), _TEMP_PREFIX)]
+    where = cache_directory(directory)
+    if where is not None:
+        places.append((where, _BUILD_PREFIX))
+    removed = 0
+    for place, prefix in places:
+        try:
+            entries = [p for p in place.iterdir() if p.name.startswith(prefix)]
+        except OSError:
+            continue
+        for path in entries:
+            if _owner_alive(path.name, prefix):
+                continue
+            if path.is_dir():
+                shutil.rmtree(path, ignore_errors=True)
+            else:
+                path.unlink(missing_ok=True)
+            removed += 1
     return removed

@@ -3,6 +3,7 @@ LED paths. Every router is ``build_router(context)`` in :data:`ROUTERS`."""
 
 from __future__ import annotations
 
+import sqlite3
 from collections.abc import AsyncIterator, Callable
 from contextlib import AbstractAsyncContextManager, asynccontextmanager
 from pathlib import Path
@@ -24,8 +25,9 @@ from app.http import (
 )
 from app.http.compute import ComputePool
 from app.http.context import ApiContext
-from app.http.errors import validation_error_handler
+from app.http.errors import database_error_handler, validation_error_handler
 from app.http.limits import MAX_BODY_BYTES, BodySizeLimit, bearer_guard
+from app.http.server_limits import BODY_TIMEOUT, BodyDeadline
 from app.jobs.registry import JOB_KINDS
 from app.jobs.runner import JobRunner
 from app.jobs.store import JobStore
@@ -60,6 +62,7 @@ def create_api(
     lifespan: Lifespan | None = None,
     max_workers: int | None = None,
     compute: ComputePool | None = None,
+    body_timeout: float = BODY_TIMEOUT,
 ) -> FastAPI:
     """The FastAPI app. Its lifespan runs the job runner (and ``lifespan``, inside it).
 
@@ -75,6 +78,7 @@ def create_api(
         max_workers: Local process-pool size; default the number of cores.
         compute: The pool running CPU-heavy requests; default one thread per core, 30 s
             timeout.
+        body_timeout: Seconds a request may take to send its body (then 408).
     """
     context = ApiContext(
         robot=robot, store=JobStore(db_path), studio=studio, compute=compute or ComputePool()
@@ -108,7 +112,9 @@ def create_api(
     )
     app.state.context = context
     app.add_middleware(BodySizeLimit, max_bytes=MAX_BODY_BYTES)
+    app.add_middleware(BodyDeadline, timeout=body_timeout)
     app.add_exception_handler(RequestValidationError, validation_error_handler)
+    app.add_exception_handler(sqlite3.Error, database_error_handler)
     guards = [Depends(bearer_guard(api_token))] if api_token else []
     responses: dict[int | str, dict[str, Any]] = {
         413: {"model": ErrorMessage, "description": "Request body too large."}

@@ -83,3 +83,12 @@ async def validation_error_handler(request: Request, exc: Exception) -> JSONResp
         status_code=422,
         content=jsonable_encoder({"detail": errors, "message": message}),
     )
+
+
+async def database_error_handler(request: Request, exc: Exception) -> JSONResponse:
+    """503 with one line when the job database cannot be read or written (read-only, full,
+    removed, locked for too long)."""
+    return JSONResponse(
+        status_code=503,
+        content={"detail": f"job database unavailable: {exc}"},
+    )

@@ -11,10 +11,17 @@ from contextlib import contextmanager
 import uvicorn
 from fastapi import FastAPI
 
+from app.http.server_limits import HEADER_TIMEOUT, uvicorn_limits
+
 
 @contextmanager
 def serve_in_thread(
-    app: FastAPI, *, port: int = 0, lifespan: bool = True, startup_timeout: float = 60.0
+    app: FastAPI,
+    *,
+    port: int = 0,
+    lifespan: bool = True,
+    startup_timeout: float = 60.0,
+    header_timeout: float = HEADER_TIMEOUT,
 ) -> Iterator[str]:
     """Serve ``app`` with uvicorn on 127.0.0.1 until the block ends; yields the base URL.
 
@@ -23,6 +30,7 @@ def serve_in_thread(
         port: TCP port; 0 picks a free one.
         lifespan: Run the app's lifespan (the job runner); False serves requests only.
         startup_timeout: Seconds to wait for the server (and lifespan) to start.
+        header_timeout: Seconds a connection may take to send a request's headers.
     """
     sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
@@ -30,7 +38,11 @@ def serve_in_thread(
     sock.bind(("127.0.0.1", port))
     url = f"http://127.0.0.1:{sock.getsockname()[1]}"
     config = uvicorn.Config(
-        app, log_level="warning", lifespan="on" if lifespan else "off", access_log=False
+        app,
+        log_level="warning",
+        lifespan="on" if lifespan else "off",
+        access_log=False,
+        **uvicorn_limits(header_timeout=header_timeout),
     )
     server = uvicorn.Server(config)
     thread = threading.Thread(

@@ -36,6 +36,7 @@ from app.jobs.store import ClaimedJob, JobStore
 from app.jobs.worker import DEFAULT_WARM_UP, encode_json, execute_chunk, robot_from_json, warm_up
 from app.jobs.worker_process import DEFAULT_MEMORY_LIMIT_MB, prepare_worker, run_chunk
 from core import IKMethod, Robot, robot_to_dict
+from core.kernel_cache import remove_orphaned_builds
 
 log = logging.getLogger(__name__)
 
@@ -136,6 +137,7 @@ class JobRunner:
             return
         self._lock.acquire()
         try:
+            remove_orphaned_builds()  # left by workers killed while compiling
             requeued = self.store.requeue_interrupted()
             if requeued:
                 log.info("requeued %d interrupted job(s)", requeued)

@@ -103,22 +103,38 @@ class ClaimedJob:
     chunks: dict[int, str]
 
 
+class JobStoreError(RuntimeError):
+    """The job database cannot be opened or written (read-only, not a database, no space)."""
+
+    def __init__(self, path: Path, cause: BaseException) -> None:
+        self.path = path
+        reason = str(cause) or type(cause).__name__
+        super().__init__(f"cannot use the job database {path}: {reason}")
+
+
 class JobStore:
     """Jobs persisted in a SQLite database file.
 
     Args:
         path: Database file; created (with its directory) if missing.
+
+    Raises:
+        JobStoreError: the file cannot be created, read or written as a job database.
     """
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
         self._local = threading.local()
-        db = self._connection()
-        db.executescript(_SCHEMA)
-        columns = {row["name"] for row in db.execute("PRAGMA table_info(jobs)")}
-        if "note" not in columns:  # a database written before notes existed
-            db.execute("ALTER TABLE jobs ADD COLUMN note TEXT")
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            db = self._connection()
+            db.executescript(_SCHEMA)
+            columns = {row["name"] for row in db.execute("PRAGMA table_info(jobs)")}
+            if "note" not in columns:  # a database written before notes existed
+                db.execute("ALTER TABLE jobs ADD COLUMN note TEXT")
+        except (sqlite3.Error, OSError) as exc:
+            self.close()
+            raise JobStoreError(self.path, exc) from None
 
     def _connection(self) -> sqlite3.Connection:
         db: sqlite3.Connection | None = getattr(self._local, "db", None)

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import os
+import signal
+import socket
 import subprocess
 import sys
-from collections.abc import Iterator
+import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +16,7 @@ import pytest
 
 from app.devices.emulator import EmulatedBridge
 from app.devices.serial_link import SerialLinkDevice
+from app.jobs.db_lock import DatabaseLock
 from app.serve import main, make_device
 from core.robot import Robot
 
@@ -66,3 +71,66 @@ def test_unknown_scene_is_refused_before_anything_starts(
     assert main(["--scene", "wall_three_holes", "--db", "/dev/null/never"]) == 2
     err = capsys.readouterr().err
     assert "wall_three_holes" in err and "wall_two_holes" in err
+
+
+def _serve_args(free_port: Callable[[], int], db: Path) -> list[str]:
+    return ["--api-port", str(free_port()), "--viser-port", str(free_port()), "--db", str(db)]
+
+
+def test_a_busy_studio_port_is_refused(
+    tmp_path: Path, free_port: Callable[[], int], capsys: pytest.CaptureFixture[str]
+) -> None:
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        args = ["--viser-port", str(port), "--api-port", str(free_port())]
+        assert main([*args, "--db", str(tmp_path / "jobs.db")]) == 2
+    assert f"--viser-port {port} on 127.0.0.1 is in use" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("problem", ["not a database", "not a directory", "in use"])
+def test_an_unusable_database_is_one_clear_line(
+    tmp_path: Path,
+    free_port: Callable[[], int],
+    capsys: pytest.CaptureFixture[str],
+    problem: str,
+) -> None:
+    db = tmp_path / "jobs.db"
+    lock = DatabaseLock(db)
+    if problem == "not a database":
+        db.write_bytes(b"this is not SQLite" * 100)
+    elif problem == "not a directory":
+        (tmp_path / "file").write_text("")
+        db = tmp_path / "file" / "jobs.db"
+    else:
+        lock.acquire()
+    try:
+        assert main(_serve_args(free_port, db)) == 2
+    finally:
+        lock.release()
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: --db: ") and "\n" not in err and "Traceback" not in err
+    assert str(db) in err
+    if problem == "in use":
+        assert "in use by another server" in err
+
+
+def test_ctrl_c_during_start_up_prints_no_traceback(
+    tmp_path: Path, free_port: Callable[[], int]
+) -> None:
+    server = subprocess.Popen(
+        [sys.executable, "-m", "app", "serve", *_serve_args(free_port, tmp_path / "jobs.db")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,  # a terminal's Ctrl-C: SIGINT to the whole process group
+    )
+    time.sleep(4.0)  # imports done; the job workers are starting and warming up
+    os.killpg(server.pid, signal.SIGINT)
+    try:
+        _, err = server.communicate(timeout=120)
+    finally:
+        server.kill()
+    assert "Traceback" not in err, err
+    assert "KeyboardInterrupt" not in err, err

@@ -1,0 +1,90 @@
+"""Heavy requests run in the bounded compute pool: cheap routes keep answering while one runs,
+a request that takes too long or finds the pool full answers 503, and the server keeps
+serving."""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
+from typing import Any
+
+import httpx
+import pytest
+from origami_testing import wait_for
+
+from app.http import create_api
+from app.http.compute import ComputePool
+from app.http.local_server import serve_in_thread
+from core import Robot, pick_and_place_targets
+
+ROBOT = Robot()
+IK = {"target": {"position": [0.05, 0.0, 0.40], "axis": [0, 0, 1]}, "method": "cost3"}
+
+
+def _trajectory(steps: int) -> dict[str, Any]:
+    targets = [
+        {"position": t.position.tolist(), "axis": t.axis.tolist()}  # type: ignore[union-attr]
+        for t in pick_and_place_targets(ROBOT, steps=steps)
+    ]
+    return {"targets": targets, "mode": "stepwise", "method": "cost3"}
+
+
+@pytest.fixture
+def serve(tmp_path: Any) -> Iterator[Any]:
+    """serve(compute) -> (client, pool): the API on a loopback port with that pool."""
+    stack: list[Any] = []
+
+    def start(pool: ComputePool) -> tuple[httpx.Client, ComputePool]:
+        app = create_api(robot=ROBOT, db_path=tmp_path / "jobs.db", compute=pool)
+        server = serve_in_thread(app, lifespan=False)
+        url = server.__enter__()
+        stack.append(server)
+        client = httpx.Client(base_url=url, timeout=300)
+        stack.append(client)
+        return client, pool
+
+    yield start
+    for item in reversed(stack):
+        item.__exit__(None, None, None)
+
+
+def test_cheap_routes_answer_while_a_heavy_request_runs(serve: Any) -> None:
+    client, pool = serve(ComputePool(workers=2))
+    assert client.post("/api/v1/ik", json=IK).status_code == 200  # kernels loaded
+    with ThreadPoolExecutor(1) as background:
+        heavy: Future[httpx.Response] = background.submit(
+            client.post, "/api/v1/ik/trajectory", json=_trajectory(3000)
+        )
+        wait_for(lambda: pool.pending >= 1, what="the heavy request to start")
+        robot = client.get("/api/v1/robot")
+        ik = client.post("/api/v1/ik", json=IK)
+        still_running = not heavy.done()
+        assert robot.status_code == 200 and robot.json()["n_modules"] == 3
+        assert ik.status_code == 200 and ik.json()["status"] == "converged"
+        assert still_running, "the heavy request ended before the cheap ones were asked"
+        assert heavy.result().status_code == 200
+
+
+def test_a_request_over_the_time_limit_answers_503_and_the_server_serves_on(serve: Any) -> None:
+    client, _ = serve(ComputePool(workers=1, timeout=0.2))
+    response = client.post("/api/v1/ik/trajectory", json=_trajectory(3000))
+    assert response.status_code == 503
+    assert "took longer than 0.2 s" in response.json()["detail"]
+    assert client.get("/api/v1/robot").status_code == 200
+
+
+def test_a_full_pool_answers_503_busy(serve: Any) -> None:
+    client, pool = serve(ComputePool(workers=1, max_waiting=0))
+    started = threading.Event()
+    with ThreadPoolExecutor(1) as background:
+        heavy = background.submit(
+            lambda: (started.set(), client.post("/api/v1/ik/trajectory", json=_trajectory(2000)))
+        )
+        started.wait()
+        wait_for(lambda: pool.pending >= 1, what="the heavy request to start")
+        busy = client.post("/api/v1/ik", json=IK)
+        assert busy.status_code == 503 and "server busy" in busy.json()["detail"]
+        assert busy.headers["retry-after"] == "1"
+        assert heavy.result()[1].status_code == 200
+    assert client.post("/api/v1/ik", json=IK).status_code == 200

@@ -1,0 +1,59 @@
+"""Slow clients against the real uvicorn server: headers that never finish close the
+connection, a body that arrives too slowly answers 408, and others are served meanwhile."""
+
+from __future__ import annotations
+
+import socket
+import time
+from pathlib import Path
+
+import httpx
+
+from app.http import create_api
+from app.http.local_server import serve_in_thread
+from core import Robot
+
+
+def _connect(url: str) -> socket.socket:
+    host, port = url.removeprefix("http://").split(":")
+    sock = socket.create_connection((host, int(port)), timeout=30)
+    return sock
+
+
+def _read_all(sock: socket.socket) -> bytes:
+    data = b""
+    while chunk := sock.recv(65536):
+        data += chunk
+    return data
+
+
+def test_slow_headers_are_cut_off_and_others_are_served(tmp_path: Path) -> None:
+    app = create_api(robot=Robot(), db_path=tmp_path / "jobs.db")
+    with serve_in_thread(app, lifespan=False, header_timeout=1.0) as url:
+        slow = _connect(url)
+        slow.sendall(b"GET /api/v1/robot HTTP/1.1\r\nHost: x\r\n")  # never finished
+        assert httpx.get(f"{url}/api/v1/robot").status_code == 200
+        started = time.monotonic()
+        while time.monotonic() - started < 5:  # a header line now and then does not help
+            try:
+                slow.sendall(b"X-Slow: 1\r\n")
+            except OSError:
+                break
+            time.sleep(0.3)
+        assert _read_all(slow) == b""  # closed without an answer
+        slow.close()
+
+
+def test_a_slow_body_answers_408(tmp_path: Path) -> None:
+    app = create_api(robot=Robot(), db_path=tmp_path / "jobs.db", body_timeout=1.0)
+    with serve_in_thread(app, lifespan=False) as url:
+        slow = _connect(url)
+        slow.sendall(
+            b"POST /api/v1/ik HTTP/1.1\r\nHost: x\r\ncontent-type: application/json\r\n"
+            b'content-length: 1000\r\n\r\n{"target":'
+        )
+        reply = _read_all(slow).decode()
+        slow.close()
+        assert reply.startswith("HTTP/1.1 408"), reply
+        assert "request body too slow" in reply
+        assert httpx.get(f"{url}/api/v1/robot").status_code == 200

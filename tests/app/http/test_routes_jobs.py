@@ -248,3 +248,34 @@ def test_jobs_survive_a_restart_mid_run(tmp_path: Path, wait_for_job: Wait) -> N
             assert len(results) == len(targets)
             for got, want in zip(results, expected, strict=True):
                 assert np.allclose(got["tendons"], want, atol=1e-12)
+
+
+def _robot_of(modules: int) -> dict[str, Any]:
+    module = {
+        "min_length": 0.08,
+        "max_length": 0.18,
+        "radius": 0.04,
+        "mass": 0.135,
+        "axial_stiffness": 261.25,
+        "torsional_stiffness": 25.668,
+    }
+    return {"name": "long", "modules": {"count": modules, "module": module}}
+
+
+@pytest.mark.parametrize(
+    ("kind", "params"),
+    [
+        ("grow", {"path": [{"length": 0.3, "curvature": 2.0}], "robot": _robot_of(64)}),
+        ("grow_sweep", {"robot": _robot_of(9)}),
+        ("draw", {"text": "WPI", "robot": _robot_of(64)}),
+        ("draw", {"svg": "<svg>" + " " * 2_000_001 + "</svg>"}),
+        ("grow", {"path": [{"length": 0.3, "curvature": 2.0}], "steps": 100_000}),
+    ],
+)
+def test_every_kind_validates_its_params_at_submission(
+    client: httpx.Client, kind: str, params: dict[str, Any]
+) -> None:
+    response = client.post("/api/v1/jobs", json={"kind": kind, "params": params})
+    assert response.status_code == 422, response.text
+    message = response.json()["message"]
+    assert "params." in message and ("at most" in message or "less than" in message), message

@@ -237,3 +237,13 @@ def test_api_token_is_required_when_set(tmp_path: Path) -> None:
         assert posted.status_code == 401
         schema = httpx.get(f"{url}/openapi.json").json()
         assert "HTTPBearer" in json.dumps(schema["components"].get("securitySchemes", {}))
+
+
+def test_ik_iterations_times_restarts_are_bounded(client: httpx.Client) -> None:
+    body = {
+        "target": {"position": [0.05, 0.0, 0.40], "axis": [0, 0, 1]},
+        "options": {"max_iterations": 20_000, "restarts": 16},
+    }
+    r = client.post("/api/v1/ik", json=body)
+    assert r.status_code == 422
+    assert "options" in r.json()["message"] and "at most 40000" in r.json()["message"]

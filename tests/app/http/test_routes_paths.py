@@ -174,3 +174,11 @@ def test_draw_page_is_served(client: TestClient) -> None:
     assert r.status_code == 200
     assert r.headers["content-type"].startswith("text/html")
     assert "/drawings" in r.text and "<canvas" in r.text
+
+
+def test_an_svg_with_too_many_paths_is_a_quick_422(client: TestClient) -> None:
+    paths = "".join(f'<path d="M{i % 90} {i // 90} C1 2 3 4 5 6"/>' for i in range(2000))
+    svg = f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100">{paths}</svg>'
+    r = client.post("/api/v1/paths/svg", content=svg.encode())
+    assert r.status_code == 422
+    assert "svg: at most 500 paths" in _message(r)

@@ -95,6 +95,9 @@ def make_device(spec: str, robot: Robot) -> Device:
 
 def _port_free(host: str, port: int) -> bool:
     with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET) as s:
+        # As the servers bind: a port with connections of a stopped server still in TIME_WAIT
+        # is free, one with a listener is not.
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             s.bind((host, port))
         except OSError:

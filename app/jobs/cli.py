@@ -17,6 +17,7 @@ from typing import Any, Protocol
 import httpx
 from pydantic import TypeAdapter, ValidationError
 
+from app.jobs.db_lock import DatabaseInUseError
 from app.jobs.registry import JOB_KINDS
 from app.jobs.runner import JobRunner
 from app.jobs.schemas import job_request_model
@@ -179,7 +180,13 @@ def main(argv: list[str] | None = None) -> int:
     except _RejectedError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    with JobRunner(store, robot=robot, dask_scheduler=args.dask_scheduler) as runner:
+    runner = JobRunner(store, robot=robot, dask_scheduler=args.dask_scheduler)
+    try:
+        runner.start()
+    except DatabaseInUseError as exc:
+        print(f"error: {exc}; or submit to it with --server URL", file=sys.stderr)
+        return 2
+    with runner:
         runner.wake()
         return _run(backend, job, out=out, fmt=fmt, poll=args.poll, job_id=job_id)
 

@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import shutil
+import subprocess
 import tempfile
 from pathlib import Path
 
@@ -24,6 +26,7 @@ from core.kernel_cache import (
     compiler_version,
     kernel_key,
     load_kernel,
+    remove_orphaned_builds,
 )
 from core.kinematics.arc_backbone import backbone_of_bending_sx
 
@@ -180,3 +183,24 @@ def test_list_and_clear(tmp_path: Path) -> None:
     assert listed[0].size == listed[0].path.stat().st_size > 0
     assert clear_cache(tmp_path) == 1
     assert _files(tmp_path) == ["unrelated.txt"]
+
+
+def test_build_directories_of_killed_processes_are_removed(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path / "cache"))
+    (tmp_path / "cache").mkdir()
+    ended = subprocess.Popen(["true"])
+    ended.wait()  # a process that is gone, like a worker killed mid-build
+    orphan = Path(tempfile.mkdtemp(prefix=f"origami-kernel-{ended.pid}-"))
+    (orphan / "kernel.c").write_text("int x;")
+    in_cache = tmp_path / "cache" / f".build-{ended.pid}-abc"
+    in_cache.mkdir()
+    mine = Path(tempfile.mkdtemp(prefix=f"origami-kernel-{os.getpid()}-"))
+    try:
+        assert remove_orphaned_builds() >= 2
+        assert not orphan.exists() and not in_cache.exists()
+        assert mine.exists()  # a live process's build is left alone
+    finally:
+        shutil.rmtree(mine, ignore_errors=True)
+        shutil.rmtree(orphan, ignore_errors=True)

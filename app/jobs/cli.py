@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 from pydantic import TypeAdapter, ValidationError
 
+from app.jobs.db_lock import DatabaseInUseError
 from app.jobs.registry import JOB_KINDS
 from app.jobs.runner import JobRunner
 from app.jobs.schemas import job_request_model
@@ -194,9 +195,15 @@ def main(argv: list[str] | None = None) -> int:
     # (and warming up) worker processes.
     in_process = args.dask_scheduler is None and backend.chunk_counts[job_id] == 1
     poll = 0.02 if args.poll is None else args.poll
-    with JobRunner(
+    runner = JobRunner(
         store, robot=robot, dask_scheduler=args.dask_scheduler, in_process=in_process
-    ) as runner:
+    )
+    try:
+        runner.start()
+    except DatabaseInUseError as exc:
+        print(f"error: {exc}; or submit to it with --server URL", file=sys.stderr)
+        return 2
+    with runner:
         runner.wake()
         return _run(backend, job, out=out, fmt=fmt, poll=poll, job_id=job_id)
 

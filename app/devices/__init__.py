@@ -8,18 +8,28 @@ and an emulated bridge on a pseudo-terminal. Pose sources: simulated mocap and a
 from app.devices.base import Device, DeviceState
 from app.devices.emulator import EmulatedBridge, EmulatorStats, FaultInjection
 from app.devices.mocap import PoseSample, PoseSource, SimulatedMocap, UdpPoseReceiver
+from app.devices.motion_refused import (
+    ESTOP_MESSAGE,
+    CollisionRefused,
+    EStopActive,
+    MotionRefused,
+)
 from app.devices.safety import SafetyLayer
 from app.devices.serial_link import LinkError, LinkStats, SerialLinkDevice
 from app.devices.simulator import SimulatorDevice
 
 __all__ = [
+    "ESTOP_MESSAGE",
+    "CollisionRefused",
     "Device",
     "DeviceState",
+    "EStopActive",
     "EmulatedBridge",
     "EmulatorStats",
     "FaultInjection",
     "LinkError",
     "LinkStats",
+    "MotionRefused",
     "PoseSample",
     "PoseSource",
     "SafetyLayer",

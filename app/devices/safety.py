@@ -10,15 +10,23 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from app.devices.base import Device, DeviceState
+from app.devices.motion_refused import CollisionRefused, EStopActive
 from core.robot import Robot
+
+MotionGuard = Callable[[NDArray[np.float64], NDArray[np.float64]], str]
+"""``guard(command, previous)`` -> why ``command`` (N, 3) (m) must not be sent after
+``previous`` (the last command sent), or "" to send it (e.g. a collision check)."""
 
 
 class SafetyLayer:
-    """Clamps tendon commands to calibrated bounds and a tendon speed limit.
+    """Clamps tendon commands to calibrated bounds and a tendon speed limit; holds on e-stop.
 
-    Every command is (1) rejected if it has the wrong shape or non-finite values (nothing is
-    sent), (2) clamped into [lower, upper], (3) rate-limited so no tendon target moves faster
-    than ``max_speed`` from the previous command (the first command from the measured state).
+    Every command is (1) refused while the e-stop is active (:class:`EStopActive`, nothing is
+    sent), (2) rejected if it has the wrong shape or non-finite values, (3) clamped into
+    [lower, upper], (4) rate-limited so no tendon target moves faster than ``max_speed`` from
+    the previous command (the first command from the measured state), (5) refused if the
+    motion guard (:meth:`set_guard`, e.g. the scene's collision check) objects
+    (:class:`CollisionRefused`; the arm stays at the last command sent).
 
     Args:
         device: The device to protect.
@@ -63,13 +71,33 @@ class SafetyLayer:
         self._lock = threading.Lock()
         self._last: NDArray[np.float64] | None = None
         self._last_time = 0.0
+        self._stopped = False
+        self._guard: MotionGuard | None = None
+
+    @property
+    def estopped(self) -> bool:
+        """Whether the e-stop is active (ours or the device's): every command is refused."""
+        return self._stopped or self.device.read_state().estopped
+
+    def check_motion(self) -> None:
+        """Raise :class:`EStopActive` if nothing may move now."""
+        if self.estopped:
+            raise EStopActive()
+
+    def set_guard(self, guard: MotionGuard | None) -> None:
+        """Check every command with ``guard`` before it is sent (None: no check)."""
+        with self._lock:
+            self._guard = guard
 
     def command(self, tendons: ArrayLike) -> NDArray[np.float64]:
         """Send a tendon target after clamping; returns what was actually sent (N, 3) (m).
 
         Raises:
+            EStopActive: the e-stop is active; nothing is sent.
+            CollisionRefused: the guard refused the command; nothing is sent.
             ValueError: wrong shape or non-finite values; nothing is sent.
         """
+        self.check_motion()
         arr = np.asarray(tendons, dtype=float)
         n = self.robot.n_modules
         if arr.shape == (3 * n,):
@@ -88,6 +116,10 @@ class SafetyLayer:
             step = self.max_speed * max(now - self._last_time, 0.0)
             safe = np.clip(arr, self.lower, self.upper)
             safe = np.clip(safe, self._last - step, self._last + step)
+            reason = self._guard(safe, self._last) if self._guard is not None else ""
+            if reason:
+                self._last_time = now  # the next command is rate-limited from here, too
+                raise CollisionRefused(reason)
             self.device.send_tendon_targets(safe)
             self._last, self._last_time = safe, now
             return safe.copy()
@@ -95,6 +127,7 @@ class SafetyLayer:
     def estop(self) -> None:
         """Stop the device now; the next command restarts from the measured state."""
         with self._lock:
+            self._stopped = True
             self.device.stop()
             self._last = None
 
@@ -102,6 +135,7 @@ class SafetyLayer:
         """Clear an e-stop; commands resume, rate-limited from the measured state."""
         with self._lock:
             self.device.reset_stop()
+            self._stopped = False
             self._last = None
 
     def state(self) -> DeviceState:

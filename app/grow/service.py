@@ -126,8 +126,10 @@ def plan_to_dict(plan: InsertionPlan, collider: SceneCollider, radius: float) ->
         entry["collides"] = check.collides
         entry["colliding_segments"] = check.colliding_segments.tolist()
         entry["backbone_world"] = collider.to_world(backbone).tolist()
-    collides = any(c.collides for c in checks)
-    status = plan.status if not (plan.status == "ok" and collides) else "collision"
+    min_clearance = min(plan.path_clearance.min(), min(c.min_clearance for c in checks))
+    collides = any(c.collides for c in checks) or min_clearance < 0.0
+    # A plan whose body penetrates an obstacle collides, whether or not it reaches the goal.
+    status = "collision" if collides else plan.status
     return {
         "status": status,
         "stage": plan.stage,
@@ -136,7 +138,7 @@ def plan_to_dict(plan: InsertionPlan, collider: SceneCollider, radius: float) ->
         "tip_error": plan.tip_error,
         "approach_error": plan.approach_error,
         "path_clearance": plan.path_clearance.tolist(),
-        "min_clearance": min(plan.path_clearance.min(), min(c.min_clearance for c in checks)),
+        "min_clearance": min_clearance,
         "collision_free": status == "ok",
         "candidates": plan.candidates,
         "solve_time": plan.solve_time,

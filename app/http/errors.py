@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any, NoReturn
 
-from fastapi import Request
+from fastapi import HTTPException, Request
 from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
@@ -17,6 +17,11 @@ from core.errors import InvalidInput
 def invalid(loc: Sequence[str | int], message: str, *, kind: str = "value_error") -> NoReturn:
     """Raise a 422 for ``loc`` (e.g. ``("body", "initial_tendons")``) with ``message``."""
     raise RequestValidationError([{"loc": tuple(loc), "msg": message, "type": kind}])
+
+
+def motion_refused(exc: Exception) -> NoReturn:
+    """Raise a 409 whose ``detail`` is why a motion was refused (e.g. the e-stop message)."""
+    raise HTTPException(status_code=409, detail=str(exc))
 
 
 def invalid_input(

@@ -7,12 +7,16 @@ from typing import Any
 import numpy as np
 from fastapi import APIRouter
 
+from app.devices.motion_refused import MotionRefused
 from app.http.context import ApiContext, Context, Studio
-from app.http.errors import invalid
+from app.http.errors import invalid, motion_refused
 from app.schemas import ErrorMessage, PlayRequest, StudioAck, StudioState, TargetIn
 
 _NO_STUDIO: dict[int | str, dict[str, Any]] = {
     503: {"model": ErrorMessage, "description": "This server runs without a live studio."}
+}
+_REFUSED: dict[int | str, dict[str, Any]] = {
+    409: {"model": ErrorMessage, "description": "Motion refused: the e-stop is active."}
 }
 
 
@@ -31,19 +35,36 @@ def build_router(context: ApiContext) -> APIRouter:
             "device": raw.get("device") or {},
         }
 
-    @router.post("/target", response_model=StudioAck, summary="Move the teleop target")
+    @router.post(
+        "/target",
+        response_model=StudioAck,
+        summary="Move the teleop target",
+        responses=_REFUSED,
+    )
     def set_target(body: TargetIn, studio: Studio) -> StudioAck:
-        """The control loop solves IK towards the new target and drives the device."""
-        studio.set_target(body.to_core())
-        return StudioAck(status="ok")
+        """The control loop solves IK towards the new target and drives the device.
 
-    @router.post("/play", response_model=StudioAck, summary="Play a tendon trajectory")
+        The request decides what IK meets: a rotation makes it a full pose, an axis a
+        position + axis target, neither a position; ``target_kind`` in the answer says which
+        was used (the studio's "Target type" follows). 409 while the e-stop is active.
+        """
+        target = body.to_core()
+        try:
+            kind = studio.set_target(target, kind=target.kind)
+        except MotionRefused as exc:
+            motion_refused(exc)
+        return StudioAck(status="ok", target_kind=kind)
+
+    @router.post(
+        "/play", response_model=StudioAck, summary="Play a tendon trajectory", responses=_REFUSED
+    )
     def play(
         body: PlayRequest,
         studio: Studio,
         ctx: Context,
     ) -> StudioAck:
-        """Play tendons (K, N, 3) (m) at dt seconds per step on the studio's device."""
+        """Play tendons (K, N, 3) (m) at dt seconds per step on the studio's device (409 while
+        the e-stop is active)."""
         robot = ctx.robot
         steps = []
         for k, step in enumerate(body.tendons):
@@ -51,7 +72,10 @@ def build_router(context: ApiContext) -> APIRouter:
                 steps.append(robot.check_tendons(step, name=f"tendons[{k}]"))
             except ValueError as exc:
                 invalid(("body", "tendons", k), str(exc))
-        studio.play(np.stack(steps), dt=body.dt)
+        try:
+            studio.play(np.stack(steps), dt=body.dt)
+        except MotionRefused as exc:
+            motion_refused(exc)
         return StudioAck(status="playing", steps=len(steps), duration=len(steps) * body.dt)
 
     @router.post("/stop", response_model=StudioAck, summary="E-stop")

@@ -5,6 +5,16 @@ the loop thread picks it up at its own rate, solves IK warm-started from the pre
 commands the device through the :class:`~app.devices.safety.SafetyLayer` and hands a
 :class:`ControlFrame` to its listener (the studio pushes the scene inside ``server.atomic()``).
 While a trajectory plays, the playback supplies the plan instead of IK.
+
+The rules of motion live here and in the safety layer, not in the panels that start motion:
+
+- While the e-stop is active nothing moves: new targets and playbacks are refused with
+  :class:`~app.devices.motion_refused.EStopActive` (one message for every source), a playback
+  is paused and its clock does not run, and the plan is held at the measured arm ("held").
+- A command the safety layer's guard refuses (a collision with the loaded scene) is not sent:
+  the arm stays at the last safe configuration, the frame says why, and a playback pauses.
+- When a playback stops advancing (it ends, pauses or is refused) the target moves to the tip
+  of where the arm was sent, so teleop resumes from there instead of from a stale target.
 """
 
 from __future__ import annotations
@@ -19,6 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from app.devices.base import DeviceState
+from app.devices.motion_refused import ESTOP_MESSAGE, CollisionRefused, EStopActive
 from app.devices.safety import SafetyLayer
 from app.live.playback import PlaybackStatus, TrajectoryPlayback
 from core.errors import InvalidInput
@@ -52,6 +63,8 @@ class ControlFrame:
         device: The device's state.
         playback: Playback status, or None when teleoperating.
         rejected: Why the last command was refused, or "".
+        held: Whether the e-stop holds the arm (the plan is the measured arm).
+        blocked: Whether the last command was refused by the collision guard.
     """
 
     time: float
@@ -66,6 +79,8 @@ class ControlFrame:
     device: DeviceState
     playback: PlaybackStatus | None
     rejected: str = ""
+    held: bool = False
+    blocked: bool = False
 
 
 class ControlLoop:
@@ -80,6 +95,8 @@ class ControlLoop:
         initial_target: Starting target; default the tip of the measured arm.
         options: IK options for live solves.
         on_frame: Called with every :class:`ControlFrame`, in the loop thread.
+        on_target: Called with the new target when the loop itself moves it (a playback
+            stopped advancing), in the loop thread.
         clock: Monotonic clock (s).
     """
 
@@ -94,6 +111,7 @@ class ControlLoop:
         initial_target: Target | None = None,
         options: IKOptions = TELEOP_IK_OPTIONS,
         on_frame: Callable[[ControlFrame], None] | None = None,
+        on_target: Callable[[Target], None] | None = None,
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
         if not np.isfinite(rate_hz) or rate_hz < 1:
@@ -103,6 +121,7 @@ class ControlLoop:
         self.rate_hz = float(rate_hz)
         self.options = options
         self.on_frame = on_frame
+        self.on_target = on_target
         self._clock = clock
         self._check_method(method)
         self._check_kind(target_kind)
@@ -121,6 +140,8 @@ class ControlLoop:
         self._playback: TrajectoryPlayback | None = None
         self._last_time: float | None = None
         self._rejected = ""
+        self._blocked = False
+        self._synced_playback: tuple[int, float] | None = None  # (playback id, step) snapped to
         self._latest: ControlFrame | None = None
         self._led_driven = False  # whether a playback switched the LED on
         self.command_route: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None
@@ -142,9 +163,14 @@ class ControlLoop:
 
     # Inputs: cheap, thread-safe, latest wins.
     def set_target(self, target: Target) -> None:
-        """Track ``target`` from the next iteration on (stops any playback)."""
+        """Track ``target`` from the next iteration on (stops any playback).
+
+        Raises:
+            EStopActive: the e-stop is active; the target does not change.
+        """
         if not isinstance(target, Target):
             raise InvalidInput("target", f"expected a Target, got {type(target).__name__}")
+        self.safety.check_motion()
         with self._lock:
             self._target = target
             self._playback = None
@@ -175,11 +201,48 @@ class ControlLoop:
             self._revision += 1
 
     def set_playback(self, playback: TrajectoryPlayback | None) -> None:
-        """Play ``playback`` (None returns to teleop at the current target)."""
+        """Play ``playback`` (None returns to teleop at the current target).
+
+        Raises:
+            EStopActive: the e-stop is active and ``playback`` is not None; nothing changes.
+        """
+        if playback is not None:
+            self.safety.check_motion()
         with self._lock:
             self._playback = playback
             if playback is None:
                 self._revision += 1
+
+    def resume_playback(self) -> TrajectoryPlayback:
+        """Resume the active playback (from the start if it has ended); returns it.
+
+        Raises:
+            EStopActive: the e-stop is active.
+            InvalidInput: there is no playback to resume.
+        """
+        self.safety.check_motion()
+        playback = self._playback
+        if playback is None:
+            raise InvalidInput("playback", "no trajectory is loaded")
+        playback.play()
+        return playback
+
+    def hold_at(self, tendons: ArrayLike, *, target: Target) -> None:
+        """Plan to stay at ``tendons`` (N, 3) (m) with ``target`` and drop any playback.
+
+        Used by the e-stop reset: nothing is solved, so nothing moves until a new input.
+        """
+        plan = self.robot.check_tendons(
+            np.clip(tendons, self.robot.tendon_lower, self.robot.tendon_upper)
+        )
+        with self._lock:
+            self._planned = plan
+            self._commanded = plan.copy()
+            self._target = target
+            self._playback = None
+            self._solution = None
+            self._revision += 1
+            self._solved_revision = self._revision
 
     @property
     def playback(self) -> TrajectoryPlayback | None:
@@ -223,6 +286,8 @@ class ControlLoop:
             revision, playback = self._revision, self._playback
             planned = self._planned
         solved = False
+        if self.safety.estopped:
+            return self._hold(now, target, kind, method, playback)
         if playback is not None:
             playback.advance(elapsed)
             planned = self.robot.check_tendons(
@@ -246,13 +311,22 @@ class ControlLoop:
             if self._revision == revision or playback is not None:
                 self._planned = planned
         device = self.safety.state()
-        if not device.estopped:
-            try:
-                self._commanded = (self.command_route or self.safety.command)(planned)
-                self._rejected = ""
-            except ValueError as exc:
-                self._rejected = str(exc)
-            device = self.safety.state()
+        try:
+            self._commanded = (self.command_route or self.safety.command)(planned)
+            self._rejected, self._blocked = "", False
+        except CollisionRefused as exc:
+            self._rejected, self._blocked = exc.reason, True
+            if playback is not None:
+                playback.pause()  # stop at the last safe configuration
+        except EStopActive as exc:  # stopped between the check above and the command
+            self._rejected, self._blocked = exc.reason, False
+        except ValueError as exc:
+            self._rejected, self._blocked = str(exc), False
+        device = self.safety.state()
+        if playback is not None:
+            self._snap_target_when_stopped(playback)
+            with self._lock:
+                target = self._target
         led = playback.led_on() if playback is not None else None
         if (led is None and self._led_driven) or (led and device.estopped):
             led = False  # the playback that switched the LED on has ended, or the arm stopped
@@ -273,11 +347,71 @@ class ControlLoop:
             device=device,
             playback=playback.status() if playback is not None else None,
             rejected=self._rejected,
+            blocked=self._blocked,
         )
+        return self._publish(frame)
+
+    def _publish(self, frame: ControlFrame) -> ControlFrame:
         self._latest = frame
         if self.on_frame is not None:
             self.on_frame(frame)
         return frame
+
+    def _hold(
+        self,
+        now: float,
+        target: Target,
+        kind: TargetKind,
+        method: IKMethod,
+        playback: TrajectoryPlayback | None,
+    ) -> ControlFrame:
+        """One iteration under the e-stop: pause any playback, plan the measured arm."""
+        if playback is not None:
+            playback.pause()
+        if self._led_driven:
+            self.safety.device.set_led(False)
+            self._led_driven = False
+        device = self.safety.state()
+        measured = np.clip(
+            device.measured_tendons, self.robot.tendon_lower, self.robot.tendon_upper
+        )
+        with self._lock:
+            self._planned = measured
+            self._solved_revision = self._revision  # nothing queued is solved after the stop
+        self._rejected, self._blocked = ESTOP_MESSAGE, False
+        return self._publish(
+            ControlFrame(
+                time=now,
+                target=target,
+                target_kind=kind,
+                method=method,
+                planned=measured.copy(),
+                commanded=self._commanded.copy(),
+                measured=device.measured_tendons,
+                solution=self._solution,
+                solved=False,
+                device=device,
+                playback=playback.status() if playback is not None else None,
+                rejected=ESTOP_MESSAGE,
+                held=True,
+            )
+        )
+
+    def _snap_target_when_stopped(self, playback: TrajectoryPlayback) -> None:
+        """Once a playback stops advancing, put the target at the tip of where the arm went."""
+        status = playback.status()
+        key = (id(playback), status.step)
+        if status.playing or self._synced_playback == key:
+            return
+        self._synced_playback = key
+        sent = self._commanded if self._blocked else self._planned
+        target = Target.from_transform(forward_kinematics(self.robot, sent))
+        with self._lock:
+            if self._playback is not playback:
+                return
+            self._target = target
+        if self.on_target is not None:
+            self.on_target(target)
 
     def start(self) -> None:
         """Start the loop thread (idempotent)."""

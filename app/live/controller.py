@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from app.devices.base import Device
-from app.devices.safety import SafetyLayer
+from app.devices.safety import MotionGuard, SafetyLayer
 from app.live.control_loop import ControlFrame, ControlLoop
 from app.live.playback import TrajectoryPlayback
 from core.errors import InvalidInput
@@ -61,6 +61,7 @@ class StudioController:
             rate_hz=rate_hz,
             initial_target=self.tip_target(straight),
             on_frame=self._on_frame,
+            on_target=lambda target: self._announce_target(target, "playback"),
         )
         self.loop.reset_plan(straight, target=self.tip_target(straight))
         self._listeners_lock = threading.Lock()
@@ -149,17 +150,38 @@ class StudioController:
             },
         }
 
-    def set_target(self, target: Target, *, source: str = "api") -> None:
-        """Move the teleop target; the control loop solves and drives the device."""
+    def set_target(
+        self, target: Target, *, kind: TargetKind | None = None, source: str = "api"
+    ) -> TargetKind:
+        """Move the teleop target; the control loop solves and drives the device.
+
+        Args:
+            target: The new target (base frame).
+            kind: Which part of it IK meets from now on (e.g. the REST caller's own target's
+                kind); None keeps the studio's current target type.
+            source: Who moved it ("gizmo", "api", ...), for the listeners.
+
+        Returns:
+            The target kind IK meets.
+
+        Raises:
+            EStopActive: the e-stop is active; nothing changes.
+        """
+        self.safety.check_motion()
+        if kind is not None:
+            self.loop.set_target_kind(kind)
         self.loop.set_target(target)
         self._announce_target(target, source)
+        return self.loop.target_kind
 
     def play(self, tendons: ArrayLike, *, dt: float, name: str = "trajectory") -> None:
         """Play a tendon trajectory (K, N, 3) (m) at ``dt`` s per step.
 
         Raises:
+            EStopActive: the e-stop is active; nothing changes.
             ValueError: wrong shape, non-finite or out-of-bound tendons; nothing changes.
         """
+        self.safety.check_motion()
         samples = np.asarray(tendons, dtype=float)
         n = self.robot.n_modules
         if samples.ndim != 3 or samples.shape[1:] != (n, 3) or samples.shape[0] < 1:
@@ -175,10 +197,36 @@ class StudioController:
             playback.pause()
         self.safety.estop()
 
+    def resume_playback(self) -> None:
+        """Resume the loaded trajectory (from the start if it has ended).
+
+        Raises:
+            EStopActive: the e-stop is active.
+            InvalidInput: no trajectory is loaded.
+        """
+        self.loop.resume_playback()
+
     # Studio actions.
-    def reset_estop(self) -> None:
-        """Clear the e-stop; teleop resumes from the measured state."""
+    def reset_estop(self) -> Target:
+        """Clear the e-stop without moving: the target snaps to the measured tip.
+
+        Any playback is dropped and nothing queued during the stop is driven; the arm moves
+        again only on a new target or playback. Returns the new target.
+        """
+        measured = np.clip(
+            self.safety.state().measured_tendons, self.robot.tendon_lower, self.robot.tendon_upper
+        )
+        target = self.tip_target(measured)
+        self.loop.hold_at(measured, target=target)  # before the reset: no stale plan is sent
         self.safety.reset()
+        self.loop.hold_at(self.safety.state().measured_tendons, target=target)
+        self._announce_target(target, "reset-estop")
+        return target
+
+    def set_collision_guard(self, guard: MotionGuard | None) -> None:
+        """Check every command against ``guard`` (e.g. a scene's
+        :class:`~app.live.collision_guard.CollisionGuard`) before it is sent."""
+        self.safety.set_guard(guard)
 
     def set_method(self, method: IKMethod) -> None:
         """Switch the IK method."""
@@ -202,7 +250,12 @@ class StudioController:
         return target
 
     def reset_to_straight(self) -> Target:
-        """Plan a straight arm at the start extension and put the target at its tip."""
+        """Plan a straight arm at the start extension and put the target at its tip.
+
+        Raises:
+            EStopActive: the e-stop is active; nothing changes.
+        """
+        self.safety.check_motion()
         straight = self.robot.straight_tendons(extension=self._start_extension())
         target = self.tip_target(straight)
         self.loop.reset_plan(straight, target=target)

@@ -7,7 +7,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from core.targets import Target
+from core.targets import Target, TargetKind
 
 
 class StudioPort(Protocol):
@@ -18,12 +18,21 @@ class StudioPort(Protocol):
         "device": {"kind", "connected", "estopped", ...}} in SI units."""
         ...
 
-    def set_target(self, target: Target) -> None:
-        """Move the teleop target (the control loop solves IK and drives the device)."""
+    def set_target(self, target: Target, *, kind: TargetKind | None = None) -> TargetKind:
+        """Move the teleop target (the control loop solves IK and drives the device); IK
+        meets ``kind`` of it (None: the studio's current target type). Returns the kind used.
+
+        Raises:
+            EStopActive: the e-stop is active; nothing changes.
+        """
         ...
 
     def play(self, tendons: NDArray[np.float64], *, dt: float) -> None:
-        """Play a tendon trajectory (K, N, 3) (m) at ``dt`` seconds per step."""
+        """Play a tendon trajectory (K, N, 3) (m) at ``dt`` seconds per step.
+
+        Raises:
+            EStopActive: the e-stop is active; nothing changes.
+        """
         ...
 
     def stop(self) -> None:

@@ -47,3 +47,8 @@ class StudioAck(BaseModel):
     status: Literal["ok", "playing", "stopped"]
     steps: int | None = Field(default=None, description="Steps queued for playback.")
     duration: float | None = Field(default=None, description="Playback duration (s).")
+    target_kind: Literal["pose", "position_axis", "position"] | None = Field(
+        default=None,
+        description="Which part of the target IK meets: the request's own (a rotation: pose; "
+        "an axis: position_axis; neither: position).",
+    )

@@ -17,8 +17,12 @@ import viser
 import viser.transforms as vtf
 from numpy.typing import NDArray
 
+from app.devices.motion_refused import MotionRefused
+from app.grow.service import scene_collider
+from app.live.collision_guard import CollisionGuard
 from app.live.control_loop import ControlFrame
 from app.live.controller import StudioController
+from app.scenes.collision import SceneCollider
 from app.studio.arm_drawing import ArmDrawing, wxyz_from_matrices
 from app.studio.context import StudioContext
 from app.studio.origami_mesh import base_parts, origami_arm_mesh
@@ -43,6 +47,10 @@ KIND_LABELS: dict[str, TargetKind] = {
 }
 OK_COLOUR = (40, 190, 90)
 WARNING_COLOUR = (255, 110, 20)
+BLOCKED_COLOUR = (220, 20, 30)
+"""The target's colour while the collision guard holds the arm short of it."""
+HELD_COLOUR = (120, 120, 130)
+"""The target's colour while the e-stop holds the arm."""
 ACTUAL_COLOUR = (150, 178, 214)
 GHOST_COLOUR = (255, 150, 60)
 HANGING_CLEARANCE = 0.15
@@ -104,12 +112,24 @@ class Studio:
         )
         self._gizmo_lock = threading.Lock()
         self._last_readout = -np.inf
-        self._reachable: bool | None = None
+        self._marker_colour: tuple[int, int, int] | None = None
+        self._notice = ""
+        """A one-off refusal shown in Teleop's readout until the next frame that moves."""
         self._build_scene()
         self._build_gui()
+        self.collision_guard = CollisionGuard(
+            self.robot,
+            collider=self._scene_collider,
+            T_world_base=lambda: self.context.T_world_base,
+        )
+        controller.set_collision_guard(self.collision_guard)
         self.server.on_client_connect(self._on_client_connect)
         controller.add_frame_listener(self.push_frame)
         controller.add_target_listener(self._on_target_moved)
+
+    def _scene_collider(self) -> SceneCollider | None:
+        scene = self.scene_obstacles.scene
+        return scene_collider(scene.name) if scene is not None and scene.obstacles else None
 
     @property
     def T_world_base(self) -> NDArray[np.float64]:
@@ -209,6 +229,9 @@ class Studio:
         self.marker = scene.add_icosphere(
             "/target/marker", radius=0.009, color=OK_COLOUR, subdivisions=2
         )
+        self.held_label = scene.add_label(
+            "/target/held", "held (e-stop)", position=(0.0, 0.0, 0.03), visible=False
+        )
         self._move_gizmo(self.controller.loop.target)
         self.gizmo.on_update(self._on_gizmo_update)
         centre = T @ np.array([0.0, 0.0, 0.5 * reach, 1.0])
@@ -239,6 +262,9 @@ class Studio:
     def _on_target_moved(self, target: Target, source: str) -> None:
         if source != "gizmo":
             self._move_gizmo(target)
+        label = next(k for k, v in KIND_LABELS.items() if v == self.controller.loop.target_kind)
+        if self.kind.value != label:  # e.g. a REST target of another kind
+            self.kind.value = label
 
     def _on_gizmo_update(self, event: viser.TransformControlsEvent) -> None:
         # Only store the latest target: the control loop solves it.
@@ -247,7 +273,16 @@ class Studio:
         T_world_target[:3, :3] = vtf.SO3(np.asarray(self.gizmo.wxyz)).as_matrix()
         T_world_target[:3, 3] = self.gizmo.position
         T_base_target = np.linalg.inv(self.T_world_base) @ T_world_target
-        self.controller.set_target(Target.from_transform(T_base_target), source="gizmo")
+        try:
+            self.controller.set_target(Target.from_transform(T_base_target), source="gizmo")
+        except MotionRefused as exc:  # the e-stop: the gizmo goes back to the held target
+            self.refuse(exc)
+            self._move_gizmo(self.controller.loop.target)
+
+    def refuse(self, exc: MotionRefused) -> None:
+        """Show why a motion was refused in Teleop's readout."""
+        self._notice = f"⛔ {exc.reason}"
+        self.readout.content = self._notice
 
     # GUI.
     def _build_gui(self) -> None:
@@ -294,15 +329,25 @@ class Studio:
         @self.snap.on_click
         def _(event: viser.GuiEvent) -> None:
             del event
-            self.controller.snap_target_to_tip()
+            try:
+                self.controller.snap_target_to_tip()
+            except MotionRefused as exc:
+                self.refuse(exc)
 
         @self.reset.on_click
         def _(event: viser.GuiEvent) -> None:
             del event
-            self.controller.reset_to_straight()
+            try:
+                self.controller.reset_to_straight()
+            except MotionRefused as exc:
+                self.refuse(exc)
 
         self.estop.on_click(lambda _: self.controller.stop())
-        self.reset_estop.on_click(lambda _: self.controller.reset_estop())
+
+        @self.reset_estop.on_click
+        def _(event: viser.GuiEvent) -> None:
+            del event
+            self.controller.reset_estop()
 
         @self.show_ghost.on_update
         def _(event: viser.GuiEvent) -> None:
@@ -314,11 +359,14 @@ class Studio:
         @self.play.on_click
         def _(event: viser.GuiEvent) -> None:
             del event
-            playback = self.controller.loop.playback
-            if playback is not None:
-                playback.play()
-            else:
-                self._load_preset()
+            try:
+                if self.controller.loop.playback is not None:
+                    self.controller.resume_playback()
+                else:
+                    self._load_preset()
+            except MotionRefused as exc:
+                self.playback_readout.content = f"⛔ {exc.reason}"
+                self.refuse(exc)
 
         @self.pause.on_click
         def _(event: viser.GuiEvent) -> None:
@@ -353,6 +401,9 @@ class Studio:
             self.scrub.max = playback.steps - 1
             self.play.disabled = False
             self.pause.disabled = False
+        except MotionRefused as exc:
+            self.playback_readout.content = f"⛔ {exc.reason}"
+            self.refuse(exc)
         except ValueError as exc:
             self.playback_readout.content = f"Could not load the preset: {exc}"
         finally:
@@ -374,13 +425,23 @@ class Studio:
         """Show one control-loop frame: arms, target colour, readouts, chart."""
         solution = frame.solution
         reachable = frame.playback is not None or solution is None or solution.status == "converged"
+        colour = (
+            HELD_COLOUR
+            if frame.held
+            else BLOCKED_COLOUR
+            if frame.blocked
+            else OK_COLOUR
+            if reachable
+            else WARNING_COLOUR
+        )
         now = time.monotonic()
         with self.server.atomic():
             self.actual.update(frame.measured)
             self.ghost.update(frame.planned)
-            if reachable != self._reachable:
-                self._reachable = reachable
-                self.marker.color = OK_COLOUR if reachable else WARNING_COLOUR
+            if colour != self._marker_colour:
+                self._marker_colour = colour
+                self.marker.color = colour
+                self.held_label.visible = frame.held
             if now - self._last_readout > 0.2 or frame.solved:
                 self._last_readout = now
                 self._update_readouts(frame, reachable)
@@ -388,14 +449,25 @@ class Studio:
 
     def _update_readouts(self, frame: ControlFrame, reachable: bool) -> None:
         solution = frame.solution
-        if solution is not None:
-            lines = [
+        lines: list[str] = []
+        if frame.held:
+            lines.append(f"⛔ **{frame.rejected}**")
+        elif frame.blocked:
+            lines.append(f"⛔ **Collision ahead**: the arm {frame.rejected}.")
+        elif self._notice and not frame.solved:
+            lines.append(self._notice)
+        if not frame.held:
+            self._notice = ""
+        if solution is not None and not frame.held:
+            lines.append(
                 f"**Solve** {solution.solve_time * 1e3:.2f} ms · "
                 f"**pos err** {solution.position_error * 1e3:.2f} mm · "
-                f"**orient err** {np.degrees(solution.orientation_error):.2f} deg",
-            ]
+                f"**orient err** {np.degrees(solution.orientation_error):.2f} deg"
+                + (" (of the target; the arm is held short of it)" if frame.blocked else "")
+            )
             if not reachable:
                 lines.append("⚠️ **Target out of reach** — the arm shows its best effort.")
+        if lines:
             self.readout.content = "\n\n".join(lines)
         device = frame.device
         faults = f" · last fault: {device.faults[-1]}" if device.faults else ""

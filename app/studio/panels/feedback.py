@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 from viser import uplot
 
 from app.devices.mocap import SimulatedMocap
+from app.devices.motion_refused import ESTOP_MESSAGE
 from app.live.control_loop import ControlFrame
 from app.live.pose_feedback_loop import PoseFeedbackLoop, mismatched_truth
 from app.studio.context import StudioContext
@@ -108,7 +109,10 @@ class FeedbackPanel:
         return self._loop
 
     def set_tracking(self, on: bool) -> None:
-        """Start or stop mocap tracking; off also switches feedback off."""
+        """Start or stop mocap tracking; off also switches feedback off (refused while stopped)."""
+        if on and self.controller.safety.estopped:
+            self.readout.content = f"⛔ {ESTOP_MESSAGE}"
+            on = False
         with self._lock:
             if on and self._loop is None and self.simulated:
                 mocap = SimulatedMocap().start(
@@ -165,11 +169,12 @@ class FeedbackPanel:
         loop, mocap = self._loop, self._mocap
         if loop is None or mocap is None:
             return
-        if frame.device.estopped:
+        if frame.held:
             self.set_tracking(False)
+            self.readout.content = f"⛔ Tracking switched off. {ESTOP_MESSAGE}"
             for client in self.server.get_clients().values():
                 client.add_notification(
-                    "Feedback off", "E-stop: mocap tracking was switched off.", color="red"
+                    "Feedback off", f"Mocap tracking was switched off. {ESTOP_MESSAGE}", color="red"
                 )
             return
         sample = mocap.latest()

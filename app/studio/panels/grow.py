@@ -23,6 +23,7 @@ import numpy as np
 import viser
 from numpy.typing import NDArray
 
+from app.devices.motion_refused import MotionRefused
 from app.grow.plan import SAMPLE_DT, GrowPlan, plan_from_result
 from app.grow.service import path_to_arcs, run_grow, run_plan, scene_collider
 from app.live.control_loop import ControlFrame
@@ -167,7 +168,12 @@ class GrowPanel:
             self.goal_marker.position = np.asarray(self.goal.value, dtype=float) * 1e-3
 
         self.plan_button.on_click(lambda _: self._on_plan_click())
-        self.play_button.on_click(lambda _: self.play())
+
+        @self.play_button.on_click
+        def _(event: viser.GuiEvent) -> None:
+            del event
+            self.play()
+
         self.pause_button.on_click(lambda _: self.pause())
 
         @self.step_slider.on_update
@@ -409,12 +415,17 @@ class GrowPanel:
             self.step_slider.max = plan.steps - 1
             self.step_slider.value = 0
             self.step_slider.disabled = False
-            self.play_button.disabled = False
-            self.pause_button.disabled = False
+            self.play_button.disabled = plan.status == "collision"
+            self.pause_button.disabled = plan.status == "collision"
         with self._lock:
             self.plan = plan
             self.playback = None
-        self.readout.content = f"Planned {plan.steps} steps: press **Play growth**."
+        self.readout.content = (
+            f"⛔ This growth collides (min clearance {_mm(plan.min_clearance)} mm): it cannot "
+            "be played. Move the goal or pick another method and plan again."
+            if plan.status == "collision"
+            else f"Planned {plan.steps} steps: press **Play growth**."
+        )
 
     # Playback.
     def _active_playback(self) -> TrajectoryPlayback | None:
@@ -448,17 +459,33 @@ class GrowPanel:
         """The (fractional) plan step at playback sample ``sample``."""
         return float(np.interp(sample, self._sample_index, self._sample_steps))
 
-    def play(self) -> None:
+    def play(self) -> bool:
         """Play the growth: from the start (once the arm is there) if new or at the end.
 
         The growth's first state is the compressed arm; the device may be far from it, so the
         playback waits at step 0 until the measured arm arrives (pressing Play again while it
-        waits starts at once).
+        waits starts at once). Refused (False, with the reason in the readout) for a plan that
+        collides and while the e-stop is active.
         """
+        plan = self.plan
+        if plan is not None and plan.status == "collision":
+            self.readout.content = (
+                f"⛔ Refused: this growth collides (min clearance {_mm(plan.min_clearance)} mm)."
+            )
+            return False
+        try:
+            self._play()
+        except MotionRefused as exc:
+            self.awaiting_start = False
+            self.readout.content = f"⛔ {exc.reason}"
+            return False
+        return True
+
+    def _play(self) -> None:
         playback = self._active_playback()
         if playback is not None and self.awaiting_start:
             self.awaiting_start = False
-            playback.play()
+            self.controller.resume_playback()
             return
         playback = self._load()
         if playback is None:
@@ -469,7 +496,7 @@ class GrowPanel:
             playback.seek(0.0)
             self.awaiting_start = True
         else:
-            playback.play()
+            self.controller.resume_playback()
 
     def pause(self) -> None:
         """Hold the growth."""
@@ -491,15 +518,19 @@ class GrowPanel:
         if playback is not None:
             playback.pause()
             self.controller.loop.set_playback(None)
-            self.controller.snap_target_to_tip()
+            with contextlib.suppress(MotionRefused):  # stopped: the e-stop holds it already
+                self.controller.snap_target_to_tip()
 
     # Per frame (control loop thread).
     def _on_frame(self, frame: ControlFrame) -> None:
         plan, playback = self.plan, self._active_playback()
         if plan is not None and playback is not None and self.awaiting_start:
-            if np.abs(frame.measured - plan.tendons[0]).max() < START_TOLERANCE:
+            if frame.held:
+                self.awaiting_start = False  # the e-stop: Play must be pressed again
+            elif np.abs(frame.measured - plan.tendons[0]).max() < START_TOLERANCE:
                 self.awaiting_start = False
-                playback.play()
+                with contextlib.suppress(MotionRefused):
+                    self.controller.resume_playback()
         elif plan is not None and playback is not None and frame.playback is not None:
             stage = plan.stage_at(self.plan_step(frame.playback.step))
             if abs(stage - self.stage) > 1e-6:

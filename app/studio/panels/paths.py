@@ -10,6 +10,7 @@ the *measured* tip (FK of the device's reported tendons) while the device report
 
 from __future__ import annotations
 
+import contextlib
 import io
 import threading
 import time
@@ -21,6 +22,7 @@ import viser
 import viser.transforms as vtf
 from numpy.typing import ArrayLike, NDArray
 
+from app.devices.motion_refused import MotionRefused
 from app.live.control_loop import ControlFrame
 from app.paths.exports import plan_to_csv, plan_to_json
 from app.paths.playback import LedPlayback
@@ -470,15 +472,17 @@ class PathsPanel:
                     error=True,
                 )
                 return False
-            if self.controller.state()["device"]["estopped"]:
-                self._notify(client, "E-stop active", "Reset the e-stop first.", error=True)
+            try:
+                self.controller.safety.check_motion()
+                if playback is not None and playback is self.controller.loop.playback:
+                    status = playback.status()
+                    if not status.playing and not status.finished:
+                        self.trail.break_line()
+                        self.controller.resume_playback()
+                        return True
+            except MotionRefused as exc:
+                self._notify(client, "Refused", exc.reason, error=True)
                 return False
-            if playback is not None and playback is self.controller.loop.playback:
-                status = playback.status()
-                if not status.playing and not status.finished:
-                    self.trail.break_line()
-                    playback.play()
-                    return True
             measured = np.asarray(self.controller.state()["measured_tendons"])
             playback = LedPlayback.from_plan(
                 plan,
@@ -487,9 +491,13 @@ class PathsPanel:
                 start=np.clip(measured, self.robot.tendon_lower, self.robot.tendon_upper),
                 name="LED drawing",
             )
+            try:
+                self.controller.loop.set_playback(playback)
+            except MotionRefused as exc:
+                self._notify(client, "Refused", exc.reason, error=True)
+                return False
             self._playback = playback
             self._start_recording()
-            self.controller.loop.set_playback(playback)
         return True
 
     def pause(self) -> None:
@@ -502,7 +510,8 @@ class PathsPanel:
     def stop(self) -> None:
         """End the drawing: the arm holds where it is, the LED goes off."""
         if self._playback is not None and self._playback is self.controller.loop.playback:
-            self.controller.snap_target_to_tip()
+            with contextlib.suppress(MotionRefused):  # stopped: the e-stop holds it already
+                self.controller.snap_target_to_tip()
         self._finish_run()
 
     # Per frame (control loop thread).

@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 
 from app.http import create_api
 from core import Robot, Target
+from core.targets import TargetKind
 
 
 class RecordingStudio:
@@ -32,8 +33,9 @@ class RecordingStudio:
             "device": {"kind": "simulator", "connected": True, "estopped": self.stops > 0},
         }
 
-    def set_target(self, target: Target) -> None:
+    def set_target(self, target: Target, *, kind: TargetKind | None = None) -> TargetKind:
         self.targets.append(target)
+        return kind or target.kind
 
     def play(self, tendons: NDArray[np.float64], *, dt: float) -> None:
         self.played.append((tendons, dt))

@@ -1,4 +1,5 @@
-"""/api/v1/studio/*: 503 without a studio; commands reach the studio; bad input is 422."""
+"""/api/v1/studio/*: 503 without a studio; commands reach the studio; bad input is 422; the
+e-stop refuses motion with 409; the caller's target kind is used and reported."""
 
 from __future__ import annotations
 
@@ -9,8 +10,11 @@ import httpx
 import numpy as np
 import pytest
 
+from app.devices.motion_refused import ESTOP_MESSAGE
+from app.devices.simulator import SimulatorDevice
 from app.http import create_api
 from app.http.local_server import serve_in_thread
+from app.live import StudioController
 from core import Robot
 
 
@@ -46,7 +50,8 @@ def test_studio_commands_reach_the_studio(tmp_path: Path, recording_studio: Any)
 
         steps = [[[0.01 * k] * 3] * 3 for k in range(5)]
         play = client.post("/api/v1/studio/play", json={"tendons": steps, "dt": 0.05})
-        assert play.json() == {"status": "playing", "steps": 5, "duration": pytest.approx(0.25)}
+        assert play.json()["status"] == "playing"
+        assert play.json()["steps"] == 5 and play.json()["duration"] == pytest.approx(0.25)
         played, dt = recording_studio.played[-1]
         assert played.shape == (5, 3, 3) and dt == 0.05
 
@@ -66,3 +71,42 @@ def test_studio_rejects_bad_commands(tmp_path: Path, recording_studio: Any) -> N
         bad_target = client.post("/api/v1/studio/target", json={"position": [0, 0]})
         assert bad_target.status_code == 422
         assert recording_studio.played == [] and recording_studio.targets == []
+
+
+def test_a_full_rotation_is_honoured_whatever_the_studio_target_type(tmp_path: Path) -> None:
+    robot = Robot()
+    controller = StudioController(robot, SimulatorDevice(robot))
+    assert controller.loop.target_kind == "position_axis"  # the studio's default
+    app = create_api(robot=robot, db_path=tmp_path / "s.db", studio=controller)
+    rotation = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]  # 90 deg about z
+    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+        pose = client.post(
+            "/api/v1/studio/target", json={"position": [0.0, 0.0, 0.3], "rotation": rotation}
+        )
+        assert pose.status_code == 200 and pose.json()["target_kind"] == "pose"
+        assert controller.loop.target_kind == "pose"
+        frame = controller.loop.step()
+        assert frame.target_kind == "pose" and frame.target.rotation is not None
+        axis = client.post(
+            "/api/v1/studio/target", json={"position": [0.0, 0.0, 0.3], "axis": [0, 0, 1]}
+        )
+        assert axis.json()["target_kind"] == "position_axis"
+
+
+def test_the_estop_refuses_rest_motion_with_one_message(tmp_path: Path) -> None:
+    robot = Robot()
+    controller = StudioController(robot, SimulatorDevice(robot))
+    app = create_api(robot=robot, db_path=tmp_path / "s.db", studio=controller)
+    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+        assert client.post("/api/v1/studio/stop").json()["status"] == "stopped"
+        before = controller.state()["target"]
+        target = client.post("/api/v1/studio/target", json={"position": [0.02, 0.0, 0.3]})
+        play = client.post("/api/v1/studio/play", json={"tendons": [[[0.02] * 3] * 3]})
+        for response in (target, play):
+            assert response.status_code == 409
+            assert response.json()["detail"] == ESTOP_MESSAGE
+        assert controller.state()["target"] == before
+        assert controller.loop.playback is None
+        controller.reset_estop()
+        again = client.post("/api/v1/studio/target", json={"position": [0.02, 0.0, 0.3]})
+        assert again.status_code == 200

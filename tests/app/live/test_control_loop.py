@@ -5,7 +5,9 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import pytest
 
+from app.devices.motion_refused import ESTOP_MESSAGE, EStopActive
 from app.devices.safety import SafetyLayer
 from app.devices.simulator import SimulatorDevice
 from app.live.control_loop import ControlLoop
@@ -117,3 +119,49 @@ def test_thread_runs_and_stops() -> None:
     count = len(frames)
     time.sleep(0.2)
     assert len(frames) == count
+
+
+def test_the_estop_holds_every_source_of_motion() -> None:
+    robot, sim, loop, clock = make()
+    samples = np.linspace(robot.straight_tendons(extension=0.05), robot.tendon_upper * 0.8, 50)
+    playback = TrajectoryPlayback(samples, dt=0.05)
+    loop.set_playback(playback)
+    run(loop, sim, clock, 0.5)
+    loop.safety.estop()
+    step_at_stop = playback.status().step
+    measured_at_stop = sim.read_state().measured_tendons
+    for refused in (
+        lambda: loop.set_target(Target(position=[0.03, 0.0, 0.35])),
+        lambda: loop.set_playback(TrajectoryPlayback(samples, dt=0.05)),
+        loop.resume_playback,
+        lambda: loop.safety.command(samples[-1]),
+    ):
+        with pytest.raises(EStopActive, match="Reset the e-stop first"):
+            refused()
+    playback.play()  # a panel that bypasses the loop is held too
+    run(loop, sim, clock, 2.0)
+    frame = loop.step()
+    assert frame.held and frame.rejected == ESTOP_MESSAGE
+    assert playback.status().step == step_at_stop and not playback.status().playing
+    np.testing.assert_allclose(frame.planned, frame.measured)  # the ghost shows "held"
+    np.testing.assert_allclose(sim.read_state().measured_tendons, measured_at_stop, atol=1e-4)
+
+
+def test_a_playback_that_ends_moves_the_target_to_its_last_tip() -> None:
+    robot, sim, _, clock = make()
+    moved: list[Target] = []
+    loop = ControlLoop(
+        robot, SafetyLayer(sim, robot, clock=clock), clock=clock, on_target=moved.append
+    )
+    end = robot.straight_tendons(extension=0.05) + np.array([0.02, 0.0, 0.0])
+    loop.set_playback(
+        TrajectoryPlayback(np.linspace(sim.read_state().measured_tendons, end, 10), dt=0.05)
+    )
+    run(loop, sim, clock, 1.5)
+    assert moved, "no target announced at the end"
+    tip = forward_kinematics(robot, end)[:3, 3]
+    np.testing.assert_allclose(moved[-1].position, tip, atol=1e-9)
+    np.testing.assert_allclose(loop.target.position, tip, atol=1e-9)
+    loop.set_playback(None)  # back to teleop: IK from the end state meets its own tip
+    run(loop, sim, clock, 1.0)
+    np.testing.assert_allclose(sim.read_state().commanded_tendons, end, atol=1e-3)

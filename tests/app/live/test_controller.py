@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from app.devices.motion_refused import EStopActive
 from app.devices.simulator import SimulatorDevice
 from app.live.controller import StudioController
 from app.live.port import StudioPort
@@ -57,3 +58,28 @@ def test_reset_to_straight_and_snap() -> None:
     np.testing.assert_allclose(target.position, [0.0, 0.0, 0.39])
     snapped = controller.snap_target_to_tip()  # the simulator starts compressed: 0.24 m
     np.testing.assert_allclose(snapped.position, [0.0, 0.0, 0.24], atol=1e-4)
+
+
+def test_reset_estop_rearms_without_moving_the_arm() -> None:
+    controller = make()
+    robot = controller.robot
+    dt = 1.0 / 30.0
+    controller.play(np.linspace(robot.tendon_lower, robot.tendon_upper * 0.9, 40), dt=0.05)
+    for _ in range(15):
+        controller.loop.step()
+        controller.device.step(dt)  # type: ignore[attr-defined]
+    controller.stop()
+    with pytest.raises(EStopActive):
+        controller.set_target(Target(position=[0.05, 0.0, 0.3]), source="gizmo")
+    with pytest.raises(EStopActive):
+        controller.play(np.full((4, 3, 3), 0.02), dt=0.1)
+    held = controller.state()["measured_tendons"]
+    target = controller.reset_estop()
+    np.testing.assert_allclose(
+        target.position, controller.tip_target(np.asarray(held)).position, atol=1e-9
+    )
+    assert controller.loop.playback is None
+    for _ in range(60):
+        controller.loop.step()
+        controller.device.step(dt)  # type: ignore[attr-defined]
+    np.testing.assert_allclose(controller.state()["measured_tendons"], held, atol=5e-4)

@@ -1,0 +1,28 @@
+"""Why a motion was refused: one error type every motion source sees, with one e-stop message."""
+
+from __future__ import annotations
+
+ESTOP_MESSAGE = "E-stop active: motion is held. Reset the e-stop first."
+"""What every motion source (teleop, playback, growth, LED, REST, feedback) says while stopped."""
+
+
+class MotionRefused(ValueError):
+    """A motion was not started or a command not sent; ``reason`` says why (for the user).
+
+    A ``ValueError`` so that loops that skip bad commands keep running.
+    """
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+class EStopActive(MotionRefused):
+    """The e-stop is active: nothing may move until it is reset."""
+
+    def __init__(self) -> None:
+        super().__init__(ESTOP_MESSAGE)
+
+
+class CollisionRefused(MotionRefused):
+    """The command would put the arm's body into an obstacle of the loaded scene."""

@@ -1,0 +1,112 @@
+"""The scene collision check every tendon command passes before it is sent.
+
+Installed in the :class:`~app.devices.safety.SafetyLayer` (``safety.set_guard``), so teleop,
+playback, growth, LED paths, REST and feedback are all checked by the same rule: a command
+whose body (a tube of the module radius along the backbone) would penetrate an obstacle of the
+loaded scene is not sent, unless it penetrates less than the last command sent (moving out of
+a contact is allowed). The arm then stays at the last safe configuration.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from app.scenes.collision import BodyCheck, SceneCollider
+from core.kinematics import backbone_points
+from core.robot import Robot
+
+POINTS_PER_MODULE = 5
+"""Backbone points per module of the check (16 points, 15 tube segments for 3 modules)."""
+PENETRATION_TOLERANCE = 1e-3
+"""Penetration (m) still allowed: the tube approximation and a one-frame lag of a moving base
+stage are below it; a real push into a wall is tens of millimetres."""
+
+
+def obstacle_label(name: str) -> str:
+    """The scene's name of an obstacle: a wall's boxes ("wall/4") are the wall ("wall")."""
+    return name.split("/", 1)[0]
+
+
+@dataclass(frozen=True)
+class GuardVerdict:
+    """The last refusal of the guard.
+
+    Attributes:
+        obstacles: Scene names of the obstacles the refused command would hit.
+        clearance: The refused command's smallest body clearance (m, negative = penetration).
+    """
+
+    obstacles: tuple[str, ...]
+    clearance: float
+
+    @property
+    def reason(self) -> str:
+        """The user-facing sentence."""
+        return (
+            f"would hit {', '.join(self.obstacles)} (clearance {self.clearance * 1e3:.1f} mm): "
+            "held at the last safe configuration"
+        )
+
+
+class CollisionGuard:
+    """Refuses tendon commands that push the arm's body into the scene's obstacles.
+
+    Args:
+        robot: The robot.
+        collider: Returns the loaded scene's collider, or None (then every command passes);
+            called per check, so a scene change is followed.
+        T_world_base: Returns where the arm's base is now (4, 4) (world, m); called per check,
+            so a moving base stage is followed.
+        tolerance: Penetration (m) still allowed.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        collider: Callable[[], SceneCollider | None],
+        T_world_base: Callable[[], NDArray[np.float64]],
+        tolerance: float = PENETRATION_TOLERANCE,
+    ) -> None:
+        self.robot = robot
+        self.collider = collider
+        self.T_world_base = T_world_base
+        self.tolerance = float(tolerance)
+        self._lock = threading.Lock()
+        self._last_refusal: GuardVerdict | None = None
+
+    def check(self, tendons: NDArray[np.float64]) -> BodyCheck | None:
+        """The body at ``tendons`` (N, 3) (m) against the obstacles (None without a scene)."""
+        collider = self.collider()
+        if collider is None or not collider.scene.obstacles:
+            return None
+        clipped = np.clip(tendons, self.robot.tendon_lower, self.robot.tendon_upper)
+        backbone = backbone_points(self.robot, clipped, points_per_module=POINTS_PER_MODULE)
+        T = self.T_world_base()
+        world = backbone @ T[:3, :3].T + T[:3, 3]
+        return collider.check_body(world, float(self.robot.radii.max()))
+
+    def __call__(self, command: NDArray[np.float64], previous: NDArray[np.float64]) -> str:
+        """Why ``command`` must not follow ``previous`` (both (N, 3), m), or "" to send it."""
+        check = self.check(command)
+        if check is None or check.min_clearance >= -self.tolerance:
+            return ""
+        before = self.check(previous)
+        if before is not None and check.min_clearance > before.min_clearance:
+            return ""  # already in contact: moving out of it is allowed
+        hit = np.flatnonzero(check.segment_clearance < -self.tolerance)
+        names = tuple(sorted({obstacle_label(check.nearest_obstacle[i]) for i in hit}))
+        verdict = GuardVerdict(obstacles=names, clearance=check.min_clearance)
+        with self._lock:
+            self._last_refusal = verdict
+        return verdict.reason
+
+    @property
+    def last_refusal(self) -> GuardVerdict | None:
+        """The most recent refusal, if any."""
+        return self._last_refusal

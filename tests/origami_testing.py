@@ -34,3 +34,49 @@ def wait_for(
         if time.monotonic() > deadline:
             raise AssertionError(f"timed out after {timeout} s waiting for {what}")
         time.sleep(poll)
+
+
+def project_to_page(studio: Studio, point: Any) -> Any:
+    """Screen pixel (x, y) of a world point (3,), from the first browser's camera."""
+    import numpy as np
+    import viser.transforms as vtf
+
+    camera = next(iter(studio.server.get_clients().values())).camera
+    R_world_camera = vtf.SO3(np.asarray(camera.wxyz)).as_matrix()
+    p = R_world_camera.T @ (np.asarray(point) - camera.position)
+    f = 0.5 * camera.image_height / np.tan(0.5 * camera.fov)
+    return np.array(
+        [f * p[0] / p[2] + 0.5 * camera.image_width, f * p[1] / p[2] + 0.5 * camera.image_height]
+    )
+
+
+def drag_gizmo(
+    page: Any, studio: Studio, *, arrow: int = 0, moves: int = 12, pixels: float = 6.0
+) -> None:
+    """Drag the teleop gizmo by one of its arrows (0 = x, 1 = y, 2 = z) in the browser."""
+    import numpy as np
+    import viser.transforms as vtf
+
+    centre = np.asarray(studio.gizmo.position)
+    R = vtf.SO3(np.asarray(studio.gizmo.wxyz)).as_matrix()
+    origin_px = project_to_page(studio, centre)
+    handle_px = project_to_page(studio, centre + 0.8 * 0.12 * R[:, arrow])
+    direction = (handle_px - origin_px) / np.linalg.norm(handle_px - origin_px)
+    page.mouse.move(*handle_px)
+    page.mouse.down()
+    for k in range(1, moves + 1):
+        page.mouse.move(*(handle_px + direction * pixels * k))
+        time.sleep(0.04)
+    page.mouse.up()
+
+
+def dismiss_webgl_notice(page: Any, *, timeout: float = 5_000) -> None:
+    """Close viser's "Software WebGL rendering detected" notice (it would hide the view)."""
+    from playwright.sync_api import Error
+
+    close = page.locator(".mantine-Notification-root button")
+    try:
+        close.first.wait_for(timeout=timeout)
+        close.first.click()
+    except Error:
+        pass  # no notice shown

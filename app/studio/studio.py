@@ -391,8 +391,9 @@ class Studio:
 
     def _load_preset(self) -> None:
         self.load_preset.disabled = True
-        self.playback_readout.content = "Solving the pick-and-place trajectory …"
         try:
+            self.controller.safety.check_motion()  # before the solve: refused at once
+            self.playback_readout.content = "Solving the pick-and-place trajectory …"
             tendons, reached = self.controller.pick_and_place()
             self.controller.play(tendons, dt=0.1, name=f"pick-and-place ({reached} reached)")
             playback = self.controller.loop.playback

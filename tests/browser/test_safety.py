@@ -1,0 +1,203 @@
+"""The studio never moves the arm by surprise, in a real browser (headless Chromium).
+
+One in-process studio on the simulator, with its REST API on another free port, shared by the
+tests of this file in order: a REST target keeps its own kind; while the e-stop is active Play,
+REST targets and trajectories are refused with one message and a dragged gizmo springs back
+("held"); the reset moves nothing; a playback's end brings the gizmo to the tip; in
+``wall_one_hole`` a teleop drag into the wall stops at the last safe configuration and says
+why; a growth plan through the wall is "collides" and cannot be played. Saves the screenshots
+``docs/estop_held.png`` and ``docs/teleop_wall.png``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import httpx
+import numpy as np
+import pytest
+from origami_testing import RunningStudio, dismiss_webgl_notice, drag_gizmo, wait_for
+
+from app.devices.motion_refused import ESTOP_MESSAGE
+from app.http import create_api
+from app.http.local_server import serve_in_thread
+from app.studio import Studio
+from app.studio.studio import BLOCKED_COLOUR
+from core import forward_kinematics
+
+pytest.importorskip("playwright.sync_api")
+
+pytestmark = [pytest.mark.browser]
+
+VIEWPORT = {"width": 1300, "height": 800}
+DOCS = Path(__file__).resolve().parents[2] / "docs"
+
+
+@pytest.fixture(scope="module")
+def studio(running_studio: RunningStudio) -> Iterator[Studio]:
+    with running_studio(start=True) as studio:
+        yield studio
+
+
+@pytest.fixture(scope="module")
+def api(studio: Studio, tmp_path_factory: pytest.TempPathFactory) -> Iterator[httpx.Client]:
+    app = create_api(
+        robot=studio.robot,
+        studio=studio.controller,
+        db_path=tmp_path_factory.mktemp("safety") / "jobs.db",
+    )
+    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+        yield client
+
+
+@pytest.fixture(scope="module")
+def page(studio: Studio, chromium: Any) -> Iterator[Any]:
+    page = chromium.new_page(viewport=VIEWPORT)
+    page.goto(studio.url)
+    page.get_by_role("button", name="Snap target to tip").wait_for(timeout=30_000)
+    dismiss_webgl_notice(page)
+    yield page
+    page.close()
+
+
+def tip_world(studio: Studio, tendons: Any) -> np.ndarray:
+    tip = forward_kinematics(studio.robot, np.asarray(tendons))[:3, 3]
+    return (studio.T_world_base @ np.append(tip, 1.0))[:3]
+
+
+def measured(studio: Studio) -> np.ndarray:
+    return np.asarray(studio.controller.state()["measured_tendons"])
+
+
+def test_a_rest_target_keeps_its_full_rotation(
+    studio: Studio, api: httpx.Client, page: Any
+) -> None:
+    assert studio.kind.value == "Position + axis"  # the GUI's target type
+    rotation = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]  # 90 deg about z
+    response = api.post(
+        "/api/v1/studio/target", json={"position": [0.0, 0.0, 0.3], "rotation": rotation}
+    )
+    assert response.status_code == 200
+    assert response.json()["target_kind"] == "pose"
+    wait_for(lambda: studio.controller.loop.latest.target_kind == "pose", what="a pose solve")
+    kind = page.get_by_label("Target type")
+    wait_for(lambda: kind.input_value() == "Pose", what="the GUI showing the kind used")
+    page.get_by_role("button", name="Snap target to tip").click()
+
+
+def test_the_estop_refuses_play_rest_and_teleop_with_one_message(
+    studio: Studio, api: httpx.Client, page: Any
+) -> None:
+    controller = studio.controller
+    page.get_by_role("button", name="E-STOP", exact=True).click()
+    wait_for(lambda: controller.state()["device"]["estopped"], what="the e-stop")
+    page.get_by_role("button", name="Load pick-and-place").click()
+    page.get_by_text(ESTOP_MESSAGE).first.wait_for(timeout=30_000)
+    assert controller.loop.playback is None  # nothing loaded, no clock running
+    for response in (
+        api.post("/api/v1/studio/target", json={"position": [0.03, 0.0, 0.3]}),
+        api.post("/api/v1/studio/play", json={"tendons": [[[0.03] * 3] * 3]}),
+    ):
+        assert response.status_code == 409
+        assert response.json()["detail"] == ESTOP_MESSAGE
+    frame = controller.loop.latest
+    assert frame is not None and frame.held and frame.rejected == ESTOP_MESSAGE
+
+
+def test_a_gizmo_dragged_during_the_stop_springs_back_and_reset_moves_nothing(
+    studio: Studio, page: Any
+) -> None:
+    controller = studio.controller
+    assert controller.state()["device"]["estopped"]
+    held = measured(studio)
+    drag_gizmo(page, studio, arrow=0, moves=15, pixels=8.0)
+    time.sleep(0.5)
+    wait_for(
+        lambda: np.linalg.norm(np.asarray(studio.gizmo.position) - tip_world(studio, held)) < 1e-3,
+        what="the gizmo back on the held tip",
+    )
+    assert studio.held_label.visible
+    page.get_by_text(ESTOP_MESSAGE).first.wait_for(timeout=10_000)
+    DOCS.mkdir(exist_ok=True)
+    page.screenshot(path=str(DOCS / "estop_held.png"))
+    page.get_by_role("button", name="Reset e-stop").click()
+    wait_for(lambda: not controller.state()["device"]["estopped"], what="the reset")
+    np.testing.assert_allclose(
+        controller.state()["target"]["position"],
+        forward_kinematics(studio.robot, held)[:3, 3],
+        atol=1e-3,
+    )
+    deadline = time.monotonic() + 2.0
+    while time.monotonic() < deadline:  # nothing moves after the reset
+        assert np.abs(measured(studio) - held).max() < 5e-4
+        time.sleep(0.05)
+    wait_for(lambda: not studio.held_label.visible, what="the 'held' label gone")
+
+
+def test_the_gizmo_snaps_to_the_tip_when_a_playback_ends(studio: Studio, page: Any) -> None:
+    controller = studio.controller
+    page.get_by_role("button", name="Load pick-and-place").click()
+    playback = wait_for(lambda: controller.loop.playback, timeout=60.0, what="the preset")
+    playback.set_speed(4.0)
+    wait_for(lambda: playback.status().finished, timeout=30.0, what="the end of the playback")
+    last = tip_world(studio, playback.tendons[-1])
+    wait_for(
+        lambda: np.linalg.norm(np.asarray(studio.gizmo.position) - last) < 1e-4,
+        what="the gizmo at the trajectory's last tip",
+    )
+
+
+def body_clearance(studio: Studio) -> float:
+    check = studio.collision_guard.check(measured(studio))
+    return np.inf if check is None else check.min_clearance
+
+
+def test_teleop_stops_short_of_the_wall_and_says_why(studio: Studio, page: Any) -> None:
+    panel = studio.grow_panel
+    page.get_by_role("button", name="Reset to straight").click()
+    straight = studio.robot.straight_tendons(extension=0.05)
+    wait_for(lambda: np.abs(measured(studio) - straight).max() < 1e-3, what="a straight arm")
+    page.get_by_text("Grow to shape", exact=True).click()  # open the folder
+    page.get_by_role("combobox", name="Scene").click()
+    page.get_by_role("option", name="wall_one_hole", exact=True).click()
+    wait_for(lambda: panel.obstacles.scene and panel.obstacles.scene.name == "wall_one_hole")
+    page.get_by_role("button", name="Snap target to tip").click()
+    dismiss_webgl_notice(page, timeout=500)
+    time.sleep(1.0)
+    assert body_clearance(studio) > 0.0  # the straight arm passes the hole
+    start = np.asarray(studio.gizmo.position)
+    lowest = np.inf
+    for _ in range(10):  # drag the tip down, the body would sweep into the hole's edge
+        drag_gizmo(page, studio, arrow=0, moves=8, pixels=8.0)
+        for _ in range(10):
+            lowest = min(lowest, body_clearance(studio))
+            time.sleep(0.1)
+        frame = studio.controller.loop.latest
+        if (frame is not None and frame.blocked) or np.linalg.norm(
+            np.asarray(studio.gizmo.position) - start
+        ) > 0.2:
+            break
+    page.get_by_text("Collision ahead", exact=False).wait_for(timeout=15_000)
+    assert "wall" in studio.readout.content and "wall/" not in studio.readout.content
+    for _ in range(20):
+        lowest = min(lowest, body_clearance(studio))
+        time.sleep(0.1)
+    assert lowest > -2e-3  # never pushed into the wall
+    assert tuple(studio.marker.color) == BLOCKED_COLOUR
+    page.screenshot(path=str(DOCS / "teleop_wall.png"))
+    page.get_by_role("button", name="Snap target to tip").click()
+
+
+def test_a_growth_through_the_wall_collides_and_cannot_be_played(studio: Studio, page: Any) -> None:
+    panel = studio.grow_panel
+    panel.goal.value = (400.0, 0.0, 620.0)  # above the hole: the body must cross the wall
+    page.get_by_role("button", name="Plan").click()
+    page.get_by_text("collides", exact=False).first.wait_for(timeout=60_000)
+    plan = panel.plan
+    assert plan is not None and plan.status == "collision" and plan.min_clearance < 0
+    assert page.get_by_role("button", name="Play growth").is_disabled()
+    assert not panel.play()
+    assert panel.playback is None

@@ -82,7 +82,7 @@ def test_a_rest_target_keeps_its_full_rotation(
     )
     assert response.status_code == 200
     assert response.json()["target_kind"] == "pose"
-    wait_for(lambda: studio.controller.loop.latest.target_kind == "pose", what="a pose solve")
+    wait_for(lambda: studio.controller.state()["target_kind"] == "pose", what="a pose solve")
     kind = page.get_by_label("Target type")
     wait_for(lambda: kind.input_value() == "Pose", what="the GUI showing the kind used")
     page.get_by_role("button", name="Snap target to tip").click()

@@ -93,8 +93,14 @@ def make_device(spec: str, robot: Robot) -> Device:
     raise ValueError(f"--device {spec!r}: expected 'sim' or 'serial:PORT'")
 
 
-def _port_free(host: str, port: int) -> bool:
+def port_free(host: str, port: int) -> bool:
+    """Whether the API server could listen on ``host``:``port`` now.
+
+    Binds the way uvicorn does (SO_REUSEADDR), so the TIME-WAIT sockets a stopped server
+    leaves for a minute do not count as "in use"; a live listener does.
+    """
     with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             s.bind((host, port))
         except OSError:
@@ -132,7 +138,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    if not _port_free(args.host, args.api_port):
+    if not port_free(args.host, args.api_port):
         print(f"error: port {args.api_port} on {args.host} is in use", file=sys.stderr)
         return 2
 
@@ -149,6 +155,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     async def studio_lifespan(app: FastAPI) -> AsyncIterator[None]:
         studio = Studio(controller, host=args.host, port=args.viser_port, scene_name=args.scene)
         app.state.context.on_drawing = studio.paths_panel.show_drawing  # /draw strokes at once
+        app.state.studio_url = studio.url  # linked from the index page
         controller.start()
         print(f"Origami Studio: {studio.url}", flush=True)
         print(f"REST API:       {api_url}api/v1  (docs: {api_url}docs)", flush=True)

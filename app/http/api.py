@@ -23,6 +23,7 @@ from app.http import (
     routes_studio,
 )
 from app.http.context import ApiContext
+from app.http.docs_pages import add_docs_pages
 from app.http.errors import validation_error_handler
 from app.http.limits import MAX_BODY_BYTES, BodySizeLimit, bearer_guard
 from app.jobs.registry import JOB_KINDS
@@ -98,6 +99,8 @@ def create_api(
         summary="Kinematics, inverse kinematics, the live studio and batch jobs for the "
         "origami continuum robot (SI units: m, rad, s).",
         lifespan=app_lifespan,
+        docs_url=None,  # served offline by add_docs_pages
+        redoc_url=None,
     )
     app.state.context = context
     app.add_middleware(BodySizeLimit, max_bytes=MAX_BODY_BYTES)
@@ -113,6 +116,7 @@ def create_api(
             build(context), prefix=API_PREFIX, dependencies=guards, responses=responses
         )
     app.include_router(routes_paths.build_pages_router(context))  # GET /draw
+    add_docs_pages(app, api_prefix=API_PREFIX)  # /, /api/v1, /docs and /redoc, offline
     _document_job_results(app, context)
     return app
 

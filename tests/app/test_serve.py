@@ -2,17 +2,19 @@
 
 from __future__ import annotations
 
+import socket
 import subprocess
 import sys
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 
 from app.devices.emulator import EmulatedBridge
 from app.devices.serial_link import SerialLinkDevice
-from app.serve import main, make_device
+from app.serve import main, make_device, port_free
 from core.robot import Robot
 
 
@@ -66,3 +68,20 @@ def test_unknown_scene_is_refused_before_anything_starts(
     assert main(["--scene", "wall_three_holes", "--db", "/dev/null/never"]) == 2
     err = capsys.readouterr().err
     assert "wall_three_holes" in err and "wall_two_holes" in err
+
+
+def test_a_port_left_in_time_wait_by_a_stopped_server_counts_as_free(free_port: Any) -> None:
+    port = free_port()
+    server = socket.socket()
+    server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    server.bind(("127.0.0.1", port))
+    server.listen()
+    assert not port_free("127.0.0.1", port)  # a live listener is in use
+    client = socket.create_connection(("127.0.0.1", port))
+    accepted, _ = server.accept()
+    accepted.close()  # the server side closes first: its socket waits in TIME-WAIT
+    client.close()
+    server.close()
+    with socket.socket() as plain, pytest.raises(OSError):
+        plain.bind(("127.0.0.1", port))  # what the old check did: "port ... is in use"
+    assert port_free("127.0.0.1", port)

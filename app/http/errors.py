@@ -84,6 +84,12 @@ async def validation_error_handler(request: Request, exc: Exception) -> JSONResp
     message = "; ".join(_line(e) for e in first)
     if len(errors) > len(first):
         message += f"; and {len(errors) - len(first)} more"
+    content_type = request.headers.get("content-type", "")
+    if "json" not in content_type and any(tuple(e["loc"]) == ("body",) for e in errors):
+        message += (
+            f" (the body was sent as {content_type or 'no content type'}: send JSON with "
+            "'Content-Type: application/json', e.g. curl -H 'content-type: application/json')"
+        )
     return JSONResponse(
         status_code=422,
         content=jsonable_encoder({"detail": errors, "message": message}),

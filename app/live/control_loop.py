@@ -34,6 +34,7 @@ from app.devices.safety import SafetyLayer
 from app.live.playback import PlaybackStatus, TrajectoryPlayback
 from core.errors import InvalidInput
 from core.ik import IKMethod, IKOptions, IKSolution, check_method, solve_ik
+from core.kernel_cache import kernels_built
 from core.kinematics import forward_kinematics
 from core.robot import Robot
 from core.targets import Target, TargetKind
@@ -65,6 +66,9 @@ class ControlFrame:
         rejected: Why the last command was refused, or "".
         held: Whether the e-stop holds the arm (the plan is the measured arm).
         blocked: Whether the last command was refused by the collision guard.
+        first_use: How the latest solve's time was spent: "compiling" (it built a kernel:
+            the time is the compiler's), "loading" (the first solve of this loop: kernels
+            loaded), or "" (a plain solve).
     """
 
     time: float
@@ -81,6 +85,7 @@ class ControlFrame:
     rejected: str = ""
     held: bool = False
     blocked: bool = False
+    first_use: str = ""
 
 
 class ControlLoop:
@@ -141,6 +146,8 @@ class ControlLoop:
         self._last_time: float | None = None
         self._rejected = ""
         self._blocked = False
+        self._first_use = ""
+        self._solves = 0
         self._synced_playback: tuple[int, float] | None = None  # (playback id, step) snapped to
         self._latest: ControlFrame | None = None
         self._led_driven = False  # whether a playback switched the LED on
@@ -295,6 +302,7 @@ class ControlLoop:
             )
         elif revision != self._solved_revision:
             goal = self.effective_target(target, kind)
+            built = kernels_built()
             solution = solve_ik(
                 self.robot,
                 goal,
@@ -304,6 +312,10 @@ class ControlLoop:
                 options=self.options,
             )
             solved = True
+            self._first_use = (
+                "compiling" if kernels_built() > built else "loading" if self._solves == 0 else ""
+            )
+            self._solves += 1
             self._solved_revision = revision
             planned = solution.tendons
             self._solution = solution
@@ -348,6 +360,7 @@ class ControlLoop:
             playback=playback.status() if playback is not None else None,
             rejected=self._rejected,
             blocked=self._blocked,
+            first_use=self._first_use,
         )
         return self._publish(frame)
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, Field, PrivateAttr, model_validator
+from pydantic import BaseModel, Field, PrivateAttr, field_validator, model_validator
 
 from app.schemas.base import (
     MAX_TARGETS,
@@ -174,10 +174,26 @@ class IKResponse(BaseModel):
 class FKRequest(StrictModel):
     """POST /api/v1/fk."""
 
-    tendons: Tendons
+    tendons: Tendons = Field(
+        description="Tendon extensions beyond L0 (m): rows per module (N, 3), base to tip, "
+        "or the same flat (3N,)."
+    )
     points_per_module: int = Field(
         default=10, ge=1, le=200, description="Backbone samples per module."
     )
+
+    @field_validator("tendons", mode="before")
+    @classmethod
+    def _rows_from_flat(cls, value: object) -> object:
+        """Accept the flat (3N,) form the robot accepts: [l11, l12, l13, l21, ...]."""
+        if (
+            isinstance(value, list)
+            and value
+            and len(value) % 3 == 0
+            and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
+        ):
+            return [value[i : i + 3] for i in range(0, len(value), 3)]
+        return value
 
 
 class FKResponse(BaseModel):

@@ -460,8 +460,16 @@ class Studio:
         if not frame.held:
             self._notice = ""
         if solution is not None and not frame.held:
+            solve = (
+                f"**Compiling** the IK kernel (first use, once per machine): "
+                f"{solution.solve_time:.1f} s"
+                if frame.first_use == "compiling"
+                else f"**First solve** (kernels loaded) {solution.solve_time * 1e3:.0f} ms"
+                if frame.first_use == "loading"
+                else f"**Solve** {solution.solve_time * 1e3:.2f} ms"
+            )
             lines.append(
-                f"**Solve** {solution.solve_time * 1e3:.2f} ms · "
+                f"{solve} · "
                 f"**pos err** {solution.position_error * 1e3:.2f} mm · "
                 f"**orient err** {np.degrees(solution.orientation_error):.2f} deg"
                 + (" (of the target; the arm is held short of it)" if frame.blocked else "")

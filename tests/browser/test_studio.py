@@ -148,7 +148,7 @@ def test_playback_and_estop_buttons_drive_the_device(studio: Studio, page: Any) 
     page.get_by_role("button", name="E-STOP", exact=True).click()
     wait_for(lambda: controller.state()["device"]["estopped"], what="the e-stop")
     assert not playback.status().playing
-    page.get_by_text("ACTIVE").wait_for(timeout=10_000)
+    page.get_by_text("ACTIVE", exact=True).wait_for(timeout=10_000)
     page.get_by_role("button", name="Reset e-stop").click()
     wait_for(lambda: not controller.state()["device"]["estopped"], what="the e-stop reset")
 
@@ -162,7 +162,7 @@ def test_reload_keeps_the_robot_state(studio: Studio, page: Any) -> None:
     page.reload()
     page.get_by_role("button", name="Reset my view").wait_for(timeout=30_000)  # per client
     wait_for(lambda: set(studio.server.get_clients()) - clients_before, what="a new client")
-    page.get_by_text("ACTIVE").wait_for(timeout=10_000)  # the device readout came back
+    page.get_by_text("ACTIVE", exact=True).wait_for(timeout=10_000)  # the device readout came back
     state = controller.state()
     assert state["device"]["estopped"]
     np.testing.assert_allclose(state["target"]["position"], target)

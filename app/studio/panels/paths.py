@@ -355,6 +355,11 @@ class PathsPanel:
                 scene.on_click()(self._on_scene_click)
             else:
                 scene.remove_click_callback(self._on_scene_click)
+            # The teleop gizmo is drawn over everything: hidden, it cannot catch the clicks
+            # meant for the plane (it sits on the plane once a drawing has ended).
+            gizmo = scene.get_handle_by_name("/target")
+            if gizmo is not None:
+                gizmo.visible = not on
         if self.draw_mode.value != on:
             self.draw_mode.value = on  # echoes into this method, which returns at once
 

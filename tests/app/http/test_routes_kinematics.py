@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import httpx
 import numpy as np
@@ -237,3 +238,27 @@ def test_api_token_is_required_when_set(tmp_path: Path) -> None:
         assert posted.status_code == 401
         schema = httpx.get(f"{url}/openapi.json").json()
         assert "HTTPBearer" in json.dumps(schema["components"].get("securitySchemes", {}))
+
+
+def test_fk_accepts_the_flat_form_too(api_app: Any) -> None:
+    from fastapi.testclient import TestClient
+
+    client = TestClient(api_app)
+    rows = client.post("/api/v1/fk", json={"tendons": [[0.02, 0.0, 0.01]] * 3})
+    flat = client.post("/api/v1/fk", json={"tendons": [0.02, 0.0, 0.01] * 3})
+    assert rows.status_code == 200 and flat.status_code == 200
+    assert flat.json()["tip"] == rows.json()["tip"]
+    bad = client.post("/api/v1/fk", json={"tendons": [0.02, 0.0]})
+    assert bad.status_code == 422 and "tendons" in bad.json()["message"]
+
+
+def test_a_body_without_a_json_content_type_gets_a_hint(api_app: Any) -> None:
+    from fastapi.testclient import TestClient
+
+    client = TestClient(api_app)
+    body = b'{"target": {"position": [0.05, 0, 0.4]}}'
+    response = client.post("/api/v1/ik", content=body)
+    assert response.status_code == 422
+    assert "Content-Type: application/json" in response.json()["message"]
+    ok = client.post("/api/v1/ik", content=body, headers={"content-type": "application/json"})
+    assert ok.status_code == 200

@@ -165,3 +165,14 @@ def test_a_playback_that_ends_moves_the_target_to_its_last_tip() -> None:
     loop.set_playback(None)  # back to teleop: IK from the end state meets its own tip
     run(loop, sim, clock, 1.0)
     np.testing.assert_allclose(sim.read_state().commanded_tendons, end, atol=1e-3)
+
+
+def test_the_first_solve_says_it_loaded_kernels_and_later_ones_do_not() -> None:
+    _, _, loop, clock = make()
+    loop.set_target(Target(position=[0.02, 0.0, 0.3], axis=[0.0, 0.0, 1.0]))
+    first = loop.step()
+    assert first.solved and first.first_use in ("compiling", "loading")
+    loop.set_target(Target(position=[0.03, 0.0, 0.3], axis=[0.0, 0.0, 1.0]))
+    clock.now += 0.1
+    second = loop.step()
+    assert second.solved and second.first_use == ""

@@ -335,10 +335,6 @@ class ControlLoop:
         except ValueError as exc:
             self._rejected, self._blocked = str(exc), False
         device = self.safety.state()
-        if playback is not None:
-            self._snap_target_when_stopped(playback)
-            with self._lock:
-                target = self._target
         led = playback.led_on() if playback is not None else None
         if (led is None and self._led_driven) or (led and device.estopped):
             led = False  # the playback that switched the LED on has ended, or the arm stopped
@@ -346,6 +342,10 @@ class ControlLoop:
             self.safety.device.set_led(led)
             self._led_driven = led
             device = self.safety.state()
+        if playback is not None:  # after the LED: a finished drawing's LED goes off first
+            self._snap_target_when_stopped(playback)
+            with self._lock:
+                target = self._target
         frame = ControlFrame(
             time=now,
             target=target,

@@ -164,9 +164,13 @@ def test_teleop_stops_short_of_the_wall_and_says_why(studio: Studio, page: Any) 
     page.get_by_role("combobox", name="Scene").click()
     page.get_by_role("option", name="wall_one_hole", exact=True).click()
     wait_for(lambda: panel.obstacles.scene and panel.obstacles.scene.name == "wall_one_hole")
+    # A fresh page has the scene's initial camera, reported back in full before any drag (a
+    # camera moved by the server is not always reported back, which breaks projecting).
+    page.reload()
+    page.get_by_role("button", name="Snap target to tip").wait_for(timeout=30_000)
+    dismiss_webgl_notice(page)
     page.get_by_role("button", name="Snap target to tip").click()
-    dismiss_webgl_notice(page, timeout=500)
-    time.sleep(1.0)
+    time.sleep(1.5)
     assert body_clearance(studio) > 0.0  # the straight arm passes the hole
     start = np.asarray(studio.gizmo.position)
     lowest = np.inf
@@ -180,7 +184,12 @@ def test_teleop_stops_short_of_the_wall_and_says_why(studio: Studio, page: Any) 
             np.asarray(studio.gizmo.position) - start
         ) > 0.2:
             break
-    page.get_by_text("Collision ahead", exact=False).wait_for(timeout=15_000)
+    frame = studio.controller.loop.latest
+    assert frame is not None and frame.blocked, (
+        f"not blocked: gizmo moved {np.asarray(studio.gizmo.position) - start}, "
+        f"readout {studio.readout.content!r}"
+    )
+    page.get_by_text("Collision ahead", exact=False).first.wait_for(timeout=15_000)
     assert "wall" in studio.readout.content and "wall/" not in studio.readout.content
     for _ in range(20):
         lowest = min(lowest, body_clearance(studio))
@@ -194,6 +203,7 @@ def test_teleop_stops_short_of_the_wall_and_says_why(studio: Studio, page: Any) 
 def test_a_growth_through_the_wall_collides_and_cannot_be_played(studio: Studio, page: Any) -> None:
     panel = studio.grow_panel
     panel.goal.value = (400.0, 0.0, 620.0)  # above the hole: the body must cross the wall
+    page.get_by_text("Grow to shape", exact=True).click()  # open the folder (the page reloaded)
     page.get_by_role("button", name="Plan").click()
     page.get_by_text("collides", exact=False).first.wait_for(timeout=60_000)
     plan = panel.plan

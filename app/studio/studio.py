@@ -281,7 +281,7 @@ class Studio:
 
     def refuse(self, exc: MotionRefused) -> None:
         """Show why a motion was refused in Teleop's readout."""
-        self._notice = f"⛔ {exc.reason}"
+        self._notice = f"**Refused:** {exc.reason}"
         self.readout.content = self._notice
 
     # GUI.
@@ -365,7 +365,7 @@ class Studio:
                 else:
                     self._load_preset()
             except MotionRefused as exc:
-                self.playback_readout.content = f"⛔ {exc.reason}"
+                self.playback_readout.content = f"**Refused:** {exc.reason}"
                 self.refuse(exc)
 
         @self.pause.on_click
@@ -403,7 +403,7 @@ class Studio:
             self.play.disabled = False
             self.pause.disabled = False
         except MotionRefused as exc:
-            self.playback_readout.content = f"⛔ {exc.reason}"
+            self.playback_readout.content = f"**Refused:** {exc.reason}"
             self.refuse(exc)
         except ValueError as exc:
             self.playback_readout.content = f"Could not load the preset: {exc}"
@@ -452,9 +452,9 @@ class Studio:
         solution = frame.solution
         lines: list[str] = []
         if frame.held:
-            lines.append(f"⛔ **{frame.rejected}**")
+            lines.append(f"**{frame.rejected}**")
         elif frame.blocked:
-            lines.append(f"⛔ **Collision ahead**: the arm {frame.rejected}.")
+            lines.append(f"**Collision ahead**: the arm {frame.rejected}.")
         elif self._notice and not frame.solved:
             lines.append(self._notice)
         if not frame.held:

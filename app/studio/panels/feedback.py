@@ -111,7 +111,7 @@ class FeedbackPanel:
     def set_tracking(self, on: bool) -> None:
         """Start or stop mocap tracking; off also switches feedback off (refused while stopped)."""
         if on and self.controller.safety.estopped:
-            self.readout.content = f"⛔ {ESTOP_MESSAGE}"
+            self.readout.content = f"**Refused:** {ESTOP_MESSAGE}"
             on = False
         with self._lock:
             if on and self._loop is None and self.simulated:
@@ -171,7 +171,7 @@ class FeedbackPanel:
             return
         if frame.held:
             self.set_tracking(False)
-            self.readout.content = f"⛔ Tracking switched off. {ESTOP_MESSAGE}"
+            self.readout.content = f"Tracking switched off. {ESTOP_MESSAGE}"
             for client in self.server.get_clients().values():
                 client.add_notification(
                     "Feedback off", f"Mocap tracking was switched off. {ESTOP_MESSAGE}", color="red"

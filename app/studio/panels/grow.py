@@ -421,7 +421,7 @@ class GrowPanel:
             self.plan = plan
             self.playback = None
         self.readout.content = (
-            f"⛔ This growth collides (min clearance {_mm(plan.min_clearance)} mm): it cannot "
+            f"This growth collides (min clearance {_mm(plan.min_clearance)} mm): it cannot "
             "be played. Move the goal or pick another method and plan again."
             if plan.status == "collision"
             else f"Planned {plan.steps} steps: press **Play growth**."
@@ -470,14 +470,14 @@ class GrowPanel:
         plan = self.plan
         if plan is not None and plan.status == "collision":
             self.readout.content = (
-                f"⛔ Refused: this growth collides (min clearance {_mm(plan.min_clearance)} mm)."
+                f"Refused: this growth collides (min clearance {_mm(plan.min_clearance)} mm)."
             )
             return False
         try:
             self._play()
         except MotionRefused as exc:
             self.awaiting_start = False
-            self.readout.content = f"⛔ {exc.reason}"
+            self.readout.content = f"**Refused:** {exc.reason}"
             return False
         return True
 

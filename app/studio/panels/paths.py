@@ -419,7 +419,7 @@ class PathsPanel:
                 initial=initial,
             )
         except ValueError as exc:
-            self.plan_readout.content = f"⛔ Cannot plan: {exc}"
+            self.plan_readout.content = f"Cannot plan: {exc}"
             self._notify(client, "Cannot plan", str(exc), error=True)
             return None
         finally:
@@ -451,7 +451,7 @@ class PathsPanel:
         reach = (
             "✓ all within reach"
             if plan.reachable
-            else f"⛔ **{len(plan.out_of_reach)} samples out of reach** (red) — playing refused"
+            else f"**{len(plan.out_of_reach)} samples out of reach** (red) — playing refused"
         )
         return (
             f"**Duration** {plan.duration:.1f} s · **path** {plan.path_length * 1e3:.0f} mm "

@@ -115,10 +115,13 @@ def make_device(
     raise ValueError(f"--device {spec!r}: expected 'sim', 'physics' or 'serial:PORT'")
 
 
-def _port_free(host: str, port: int) -> bool:
+def port_free(host: str, port: int) -> bool:
+    """Whether the API server could listen on ``host``:``port`` now.
+
+    Binds the way uvicorn does (SO_REUSEADDR), so the TIME-WAIT sockets a stopped server
+    leaves for a minute do not count as "in use"; a live listener does.
+    """
     with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET) as s:
-        # As the servers bind: a port with connections of a stopped server still in TIME_WAIT
-        # is free, one with a listener is not.
         s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             s.bind((host, port))
@@ -184,7 +187,7 @@ def _serve(args: argparse.Namespace) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     for name, port in (("--api-port", args.api_port), ("--viser-port", args.viser_port)):
-        if not _port_free(args.host, port):
+        if not port_free(args.host, port):
             print(f"error: {name} {port} on {args.host} is in use", file=sys.stderr)
             return 2
     problem = _check_database(args.db)
@@ -206,6 +209,7 @@ def _serve(args: argparse.Namespace) -> int:
     async def studio_lifespan(app: FastAPI) -> AsyncIterator[None]:
         studio = Studio(controller, host=args.host, port=args.viser_port, scene_name=args.scene)
         app.state.context.on_drawing = studio.paths_panel.show_drawing  # /draw strokes at once
+        app.state.studio_url = studio.url  # linked from the index page
         controller.start()
         print(f"Origami Studio: {studio.url}", flush=True)
         print(f"REST API:       {api_url}api/v1  (docs: {api_url}docs)", flush=True)

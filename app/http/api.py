@@ -25,6 +25,7 @@ from app.http import (
 )
 from app.http.compute import ComputePool
 from app.http.context import ApiContext
+from app.http.docs_pages import add_docs_pages
 from app.http.errors import database_error_handler, validation_error_handler
 from app.http.limits import MAX_BODY_BYTES, BodySizeLimit, bearer_guard
 from app.http.server_limits import BODY_TIMEOUT, BodyDeadline
@@ -109,6 +110,8 @@ def create_api(
         summary="Kinematics, inverse kinematics, the live studio and batch jobs for the "
         "origami continuum robot (SI units: m, rad, s).",
         lifespan=app_lifespan,
+        docs_url=None,  # served offline by add_docs_pages
+        redoc_url=None,
     )
     app.state.context = context
     app.add_middleware(BodySizeLimit, max_bytes=MAX_BODY_BYTES)
@@ -126,6 +129,7 @@ def create_api(
             build(context), prefix=API_PREFIX, dependencies=guards, responses=responses
         )
     app.include_router(routes_paths.build_pages_router(context))  # GET /draw
+    add_docs_pages(app, api_prefix=API_PREFIX)  # /, /api/v1, /docs and /redoc, offline
     _document_job_results(app, context)
     return app
 

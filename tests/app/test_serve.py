@@ -10,6 +10,7 @@ import sys
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -17,7 +18,7 @@ import pytest
 from app.devices.emulator import EmulatedBridge
 from app.devices.serial_link import SerialLinkDevice
 from app.jobs.db_lock import DatabaseLock
-from app.serve import main, make_device
+from app.serve import main, make_device, port_free
 from core.robot import Robot
 
 
@@ -134,3 +135,20 @@ def test_ctrl_c_during_start_up_prints_no_traceback(
         server.kill()
     assert "Traceback" not in err, err
     assert "KeyboardInterrupt" not in err, err
+
+
+def test_a_port_left_in_time_wait_by_a_stopped_server_counts_as_free(free_port: Any) -> None:
+    port = free_port()
+    server = socket.socket()
+    server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    server.bind(("127.0.0.1", port))
+    server.listen()
+    assert not port_free("127.0.0.1", port)  # a live listener is in use
+    client = socket.create_connection(("127.0.0.1", port))
+    accepted, _ = server.accept()
+    accepted.close()  # the server side closes first: its socket waits in TIME-WAIT
+    client.close()
+    server.close()
+    with socket.socket() as plain, pytest.raises(OSError):
+        plain.bind(("127.0.0.1", port))  # what the old check did: "port ... is in use"
+    assert port_free("127.0.0.1", port)

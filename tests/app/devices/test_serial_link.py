@@ -15,6 +15,7 @@ import pytest
 import serial
 
 from app.devices.emulator import EmulatedBridge
+from app.devices.motion_refused import EStopActive
 from app.devices.safety import SafetyLayer
 from app.devices.serial_link import LinkError, SerialLinkDevice
 from app.protocol import Hello, Packet, SetTargets, encode_packet
@@ -94,10 +95,10 @@ def test_safety_layer_in_front_clamps_and_estops(
     safety.estop()
     assert device.read_state().estopped and bridge.stopped
     held = bridge.true_tendons()
-    safety.command(np.full((3, 3), 0.0))  # refused while stopped
+    with pytest.raises(EStopActive, match="Reset the e-stop first"):
+        safety.command(np.full((3, 3), 0.0))  # refused while stopped: never sent
     time.sleep(0.15)
     assert near(bridge.true_tendons(), held)
-    assert "e-stop is active" in device.read_state().faults[-1]
     safety.reset()
     assert not device.read_state().estopped
     for _ in range(10):  # rate-limited from the measured state

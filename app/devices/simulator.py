@@ -9,13 +9,13 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from app.devices.base import Device, DeviceState
+from app.devices.motor_device import MotorDevice
 from app.threads import StoppableThread
 from core.control import MotorParams, MotorState, encoder_reading, motor_step
 from core.robot import Robot
 
 
-class SimulatorDevice(Device):
+class SimulatorDevice(MotorDevice):
     """A tendon-driven arm simulated by :func:`core.control.motor_model.motor_step`.
 
     After :meth:`connect`, a daemon thread steps every tendon motor towards the latest accepted
@@ -94,62 +94,3 @@ class SimulatorDevice(Device):
             )
             self._measured = self._read_encoders(self._motors.position)
             self._timestamp = self._clock()
-
-    def send_tendon_targets(self, tendons: NDArray[np.float64]) -> None:
-        """Accept new targets (N, 3) (m); ignored (and logged as a fault) while e-stopped.
-
-        Raises:
-            ValueError: wrong shape, non-finite or out-of-bound targets; nothing changes.
-        """
-        target = self.robot.check_tendons(tendons, name="tendon targets")
-        with self._lock:
-            if self._estopped:
-                self._add_fault("command ignored: e-stop is active")
-                return
-            self._target = target
-            self.commands_received += 1
-
-    def read_state(self) -> DeviceState:
-        """The latest measurement."""
-        with self._lock:
-            return DeviceState(
-                measured_tendons=self._measured.copy(),
-                commanded_tendons=self._target.copy(),
-                timestamp=self._timestamp,
-                connected=self._connected,
-                estopped=self._estopped,
-                led=self._led,
-                faults=tuple(self._faults),
-            )
-
-    def set_led(self, on: bool) -> None:
-        """Switch the simulated tip LED."""
-        with self._lock:
-            self._led = bool(on)
-
-    def stop(self) -> None:
-        """E-stop: the motors halt where they are; targets are refused until reset."""
-        with self._lock:
-            self._estopped = True
-            self._motors = MotorState.at_rest(self._motors.position)
-            self._target = self._motors.position.copy()
-
-    def reset_stop(self) -> None:
-        """Clear the e-stop; the target becomes the current position."""
-        with self._lock:
-            self._estopped = False
-            self._target = np.clip(
-                self._motors.position, self.robot.tendon_lower, self.robot.tendon_upper
-            )
-
-    def close(self) -> None:
-        """Halt the motors and stop the simulation thread."""
-        self.stop()
-        self._worker.stop()
-        with self._lock:
-            self._connected = False
-
-    def _add_fault(self, message: str) -> None:
-        if not self._faults or self._faults[-1] != message:
-            self._faults.append(message)
-            del self._faults[:-20]

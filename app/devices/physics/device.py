@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from app.devices.base import Device, DeviceState
+from app.devices.motor_device import MotorDevice
 from app.devices.physics.twin import ArmTwin, Contact
 from app.threads import StoppableThread
 from core.control import MotorParams, MotorState, encoder_reading, motor_step
@@ -58,7 +58,7 @@ class PhysicsSnapshot:
     step_cost: float
 
 
-class PhysicsDevice(Device):
+class PhysicsDevice(MotorDevice):
     """The arm simulated in MuJoCo behind the motor model.
 
     Args:
@@ -183,60 +183,6 @@ class PhysicsDevice(Device):
             step_cost=self._step_time / self._steps if self._steps else math.nan,
         )
 
-    def send_tendon_targets(self, tendons: NDArray[np.float64]) -> None:
-        """Accept new targets (N, 3) (m); ignored (and logged as a fault) while e-stopped.
-
-        Raises:
-            ValueError: wrong shape, non-finite or out-of-bound targets; nothing changes.
-        """
-        target = self.robot.check_tendons(tendons, name="tendon targets")
-        with self._lock:
-            if self._estopped:
-                self._add_fault("command ignored: e-stop is active")
-                return
-            self._target = target
-            self.commands_received += 1
-
-    def read_state(self) -> DeviceState:
-        """The latest encoder measurement."""
-        with self._lock:
-            return DeviceState(
-                measured_tendons=self._measured.copy(),
-                commanded_tendons=self._target.copy(),
-                timestamp=self._timestamp,
-                connected=self._connected,
-                estopped=self._estopped,
-                led=self._led,
-                faults=tuple(self._faults),
-            )
-
-    def set_led(self, on: bool) -> None:
-        """Switch the tip LED."""
-        with self._lock:
-            self._led = bool(on)
-
-    def stop(self) -> None:
-        """E-stop: the motors halt where they are (the arm still sags); targets refused."""
-        with self._lock:
-            self._estopped = True
-            self._motors = MotorState.at_rest(self._motors.position)
-            self._target = self._motors.position.copy()
-
-    def reset_stop(self) -> None:
-        """Clear the e-stop; the target becomes the current motor position."""
-        with self._lock:
-            self._estopped = False
-            self._target = np.clip(
-                self._motors.position, self.robot.tendon_lower, self.robot.tendon_upper
-            )
-
-    def close(self) -> None:
-        """Halt the motors and stop the physics thread."""
-        self.stop()
-        self._worker.stop()
-        with self._lock:
-            self._connected = False
-
     # What the twin adds.
     def measured_tip(self) -> NDArray[np.float64]:
         """T_base_tip (4, 4) of the twin's tip after the latest step (m)."""
@@ -286,8 +232,3 @@ class PhysicsDevice(Device):
             raise InvalidInput("stage", f"must be finite, got {insertion}")
         with self._lock:
             self._pending_stage = float(insertion)
-
-    def _add_fault(self, message: str) -> None:
-        if not self._faults or self._faults[-1] != message:
-            self._faults.append(message)
-            del self._faults[:-20]

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
+import signal
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 STOP_TIMEOUT = 2.0
 """Seconds :meth:`StoppableThread.stop` waits for the worker to finish its current step."""
@@ -83,3 +85,21 @@ class PeriodicThread(StoppableThread):
                         on_error(exc)
 
         super().__init__(run, name=name)
+
+
+@contextlib.contextmanager
+def sigint_ignored() -> Iterator[None]:
+    """Ignore Ctrl-C (SIGINT) in this process for the duration, when called on the main thread.
+
+    Child processes started meanwhile inherit the ignored disposition from the start, so a
+    Ctrl-C that reaches the whole process group while they import cannot print their
+    tracebacks; the parent, which stops them, handles it again right after.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)

@@ -105,8 +105,8 @@ def run_chunk(kind: str, robot_json: str, payload: Payload, carry_json: str | No
         return execute_chunk(kind, robot_json, payload, carry_json)
     except MemoryError:
         gc.collect()
-        limit = "" if _memory_limit_mb is None else f" of {_memory_limit_mb} MiB per worker"
+        limit = "" if _memory_limit_mb is None else f" of {_memory_limit_mb} MiB"
         raise WorkerMemoryLimitError(
-            f"the job needs more memory than a worker may use (limit{limit}); "
+            f"the job needed more than a worker's memory limit{limit}: "
             "ask for less (fewer modules, steps or targets)"
         ) from None

@@ -1,12 +1,17 @@
-"""``python -m app serve``: the viser studio and the REST API in one process.
+"""``python -m app serve``: the viser studio and the REST API in one process, on one port.
 
-uvicorn runs the FastAPI app with one worker and no reload; the viser studio (its own port,
-its own thread) and the device's control loop are started and stopped in the API's lifespan.
+uvicorn runs the FastAPI app with one worker and no reload; it is the only public port (the
+front door: Host, Origin, token and content type are checked there, see
+:mod:`app.http.front_door`) and proxies the studio at ``/studio/``. viser runs in its own thread
+on an internal port of 127.0.0.1 that only answers the proxy (:mod:`app.studio.proxy_gate`);
+it and the device's control loop are started and stopped in the API's lifespan.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import ipaddress
 import os
 import socket
@@ -26,6 +31,9 @@ from core.robot import Robot
 
 TOKEN_ENV = "ORIGAMI_API_TOKEN"
 
+STUDIO_HOST = "127.0.0.1"
+"""viser's bind address: always loopback, whatever ``--host`` is (the proxy is the way in)."""
+
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
@@ -37,8 +45,21 @@ def _parser() -> argparse.ArgumentParser:
         default="127.0.0.1",
         help="bind address (default 127.0.0.1; other addresses need --api-token)",
     )
-    parser.add_argument("--api-port", type=int, default=8000, help="REST API port (default 8000)")
-    parser.add_argument("--viser-port", type=int, default=8080, help="studio port (default 8080)")
+    parser.add_argument(
+        "--port",
+        "--api-port",
+        dest="port",
+        type=int,
+        default=8000,
+        help="the one public port: studio, pages and REST API (default 8000)",
+    )
+    parser.add_argument(
+        "--viser-port",
+        type=int,
+        default=0,
+        help="internal port of the viser studio on 127.0.0.1, answering only this server's "
+        "proxy (default: any free port)",
+    )
     parser.add_argument("--robot", type=Path, default=DEFAULT_ROBOT_FILE, help="robot file (JSON)")
     parser.add_argument("--scene", default="default", help="scene name (default 'default')")
     parser.add_argument(
@@ -57,7 +78,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--db", type=Path, default=Path("data/studio.db"), help="job database")
     parser.add_argument("--dask-scheduler", default=None, help="Dask scheduler URL for jobs")
     parser.add_argument(
-        "--api-token", default=None, help=f"require this bearer token (or set {TOKEN_ENV})"
+        "--api-token",
+        default=None,
+        help=f"require this token: browsers log in at /login, raw clients send "
+        f"'Authorization: Bearer <token>' (or set {TOKEN_ENV})",
     )
     parser.add_argument(
         "--kernel-cache",
@@ -167,12 +191,14 @@ def _serve(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 2
-    for name, port in (("--api-port", args.api_port), ("--viser-port", args.viser_port)):
-        if not 1 <= port <= 65535:
-            print(f"error: {name} must be in 1..65535, got {port}", file=sys.stderr)
-            return 2
-    if args.api_port == args.viser_port:
-        print("error: --api-port and --viser-port must differ", file=sys.stderr)
+    if not 1 <= args.port <= 65535:
+        print(f"error: --port must be in 1..65535, got {args.port}", file=sys.stderr)
+        return 2
+    if not 0 <= args.viser_port <= 65535:
+        print(f"error: --viser-port must be in 0..65535, got {args.viser_port}", file=sys.stderr)
+        return 2
+    if args.port == args.viser_port:
+        print("error: --port and --viser-port must differ", file=sys.stderr)
         return 2
     try:
         robot = load_robot(args.robot)
@@ -186,10 +212,12 @@ def _serve(args: argparse.Namespace) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    for name, port in (("--api-port", args.api_port), ("--viser-port", args.viser_port)):
-        if not port_free(args.host, port):
-            print(f"error: {name} {port} on {args.host} is in use", file=sys.stderr)
-            return 2
+    if not port_free(args.host, args.port):
+        print(f"error: --port {args.port} on {args.host} is in use", file=sys.stderr)
+        return 2
+    if args.viser_port and not port_free(STUDIO_HOST, args.viser_port):
+        print(f"error: --viser-port {args.viser_port} on {STUDIO_HOST} is in use", file=sys.stderr)
+        return 2
     problem = _check_database(args.db)
     if problem is not None:
         print(f"error: --db: {problem}", file=sys.stderr)
@@ -198,24 +226,45 @@ def _serve(args: argparse.Namespace) -> int:
     import uvicorn
 
     from app.http import create_api
+    from app.http.front_door import LOGIN_PATH, loopback_hosts
     from app.http.server_limits import uvicorn_limits
+    from app.http.studio_proxy import STUDIO_PATH, StudioUpstream
     from app.live.controller import StudioController
     from app.studio import Studio
+    from app.studio.proxy_gate import new_proxy_secret, require_proxy_secret
 
     controller = StudioController(robot, device)
-    api_url = f"http://{args.host}:{args.api_port}/"
+    base_url = f"http://{args.host}:{args.port}/"
 
     @asynccontextmanager
     async def studio_lifespan(app: FastAPI) -> AsyncIterator[None]:
-        studio = Studio(controller, host=args.host, port=args.viser_port, scene_name=args.scene)
+        # viser prints its own (internal) URL, which browsers must not use: swallow it.
+        with contextlib.redirect_stdout(io.StringIO()):
+            studio = Studio(
+                controller, host=STUDIO_HOST, port=args.viser_port, scene_name=args.scene
+            )
+        try:
+            secret = new_proxy_secret()
+            require_proxy_secret(studio.server, secret)
+        except RuntimeError:
+            studio.stop()
+            raise
+        app.state.studio_upstream = StudioUpstream(port=studio.port, secret=secret)
         app.state.context.on_drawing = studio.paths_panel.show_drawing  # /draw strokes at once
-        app.state.studio_url = studio.url  # linked from the index page
+        app.state.studio_url = STUDIO_PATH  # linked from the index page
         controller.start()
-        print(f"Origami Studio: {studio.url}", flush=True)
-        print(f"REST API:       {api_url}api/v1  (docs: {api_url}docs)", flush=True)
+        print(f"Origami Studio: {base_url}{STUDIO_PATH.lstrip('/')}", flush=True)
+        print(f"REST API:       {base_url}api/v1  (docs: {base_url}docs)", flush=True)
+        if token:
+            print(
+                f"Log in:         {base_url}{LOGIN_PATH.lstrip('/')} with the API token "
+                "(raw clients: 'Authorization: Bearer <token>')",
+                flush=True,
+            )
         try:
             yield
         finally:
+            app.state.studio_upstream = None
             controller.close()
             studio.stop()
 
@@ -225,12 +274,13 @@ def _serve(args: argparse.Namespace) -> int:
         db_path=args.db,
         dask_scheduler=args.dask_scheduler,
         api_token=token,
+        trusted_hosts=loopback_hosts(args.port) if is_loopback(args.host) else None,
         lifespan=studio_lifespan,
     )
     uvicorn.run(
         api,
         host=args.host,
-        port=args.api_port,
+        port=args.port,
         workers=1,
         reload=False,
         log_level="warning",

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
-from contextlib import AbstractContextManager
+from collections.abc import Callable, Iterator
+from contextlib import AbstractContextManager, contextmanager
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
@@ -80,3 +81,32 @@ def dismiss_webgl_notice(page: Any, *, timeout: float = 5_000) -> None:
         close.first.click()
     except Error:
         pass  # no notice shown
+
+
+@contextmanager
+def front_door(
+    studio: Studio, *, db_path: Path, token: str | None, port: int, secret: str | None = None
+) -> Iterator[str]:
+    """Serve ``studio`` the way ``python -m app serve`` does: its viser port gated to the
+    proxy (``secret``, default a fresh one), the API with the front door on 127.0.0.1:``port``;
+    yields the base URL (no slash). After this the studio's own port answers only the proxy."""
+    from app.http import create_api
+    from app.http.front_door import loopback_hosts
+    from app.http.local_server import serve_in_thread
+    from app.http.studio_proxy import STUDIO_PATH, StudioUpstream
+    from app.studio.proxy_gate import new_proxy_secret, require_proxy_secret
+
+    secret = secret or new_proxy_secret()
+    require_proxy_secret(studio.server, secret)
+    app = create_api(
+        robot=studio.robot,
+        studio=studio.controller,
+        db_path=db_path,
+        api_token=token,
+        trusted_hosts=loopback_hosts(port),
+    )
+    app.state.studio_upstream = StudioUpstream(port=studio.port, secret=secret)
+    app.state.studio_url = STUDIO_PATH
+    app.state.context.on_drawing = studio.paths_panel.show_drawing
+    with serve_in_thread(app, port=port, lifespan=False) as url:
+        yield url.rstrip("/")

@@ -4,7 +4,7 @@ LED paths. Every router is ``build_router(context)`` in :data:`ROUTERS`."""
 from __future__ import annotations
 
 import sqlite3
-from collections.abc import AsyncIterator, Callable
+from collections.abc import AsyncIterator, Callable, Iterable
 from contextlib import AbstractAsyncContextManager, asynccontextmanager
 from pathlib import Path
 from typing import Any
@@ -27,8 +27,11 @@ from app.http.compute import ComputePool
 from app.http.context import ApiContext
 from app.http.docs_pages import add_docs_pages
 from app.http.errors import database_error_handler, validation_error_handler
+from app.http.front_door import FrontDoor
 from app.http.limits import MAX_BODY_BYTES, BodySizeLimit, bearer_guard
+from app.http.login import build_login_router
 from app.http.server_limits import BODY_TIMEOUT, BodyDeadline
+from app.http.studio_proxy import build_studio_proxy_router
 from app.jobs.registry import JOB_KINDS
 from app.jobs.runner import JobRunner
 from app.jobs.store import JobStore
@@ -61,6 +64,7 @@ def create_api(
     db_path: Path = Path("data/studio.db"),
     dask_scheduler: str | None = None,
     api_token: str | None = None,
+    trusted_hosts: Iterable[str] | None = None,
     lifespan: Lifespan | None = None,
     max_workers: int | None = None,
     compute: ComputePool | None = None,
@@ -74,7 +78,10 @@ def create_api(
         db_path: SQLite job database (created if missing).
         dask_scheduler: "tcp://HOST:PORT" to run jobs on a Dask cluster; None for local
             processes.
-        api_token: If set, every /api route requires ``Authorization: Bearer <token>``.
+        api_token: If set, every route but the login page requires
+            ``Authorization: Bearer <token>`` or the session cookie ``POST /login`` sets.
+        trusted_hosts: ``Host`` header values accepted (e.g.
+            :func:`app.http.front_door.loopback_hosts`); None accepts any.
         lifespan: Optional factory app -> async context manager entered after the job runner
             starts and left before it stops (e.g. the viser studio).
         max_workers: Local process-pool size; default the number of cores.
@@ -118,11 +125,15 @@ def create_api(
     app.state.context = context
     app.add_middleware(BodySizeLimit, max_bytes=MAX_BODY_BYTES)
     app.add_middleware(BodyDeadline, timeout=body_timeout)
+    # Outermost (added last): Host, Origin, credentials and content type before any body.
+    app.add_middleware(FrontDoor, token=api_token, trusted_hosts=trusted_hosts)
     app.add_exception_handler(RequestValidationError, validation_error_handler)
     app.add_exception_handler(sqlite3.Error, database_error_handler)
     guards = [Depends(bearer_guard(api_token))] if api_token else []
     responses: dict[int | str, dict[str, Any]] = {
-        413: {"model": ErrorMessage, "description": "Request body too large."}
+        403: {"model": ErrorMessage, "description": "Another origin, or an unknown Host."},
+        413: {"model": ErrorMessage, "description": "Request body too large."},
+        415: {"model": ErrorMessage, "description": "A body that is not JSON."},
     }
     if api_token:
         responses[401] = {"model": ErrorMessage, "description": "Missing or wrong API token."}
@@ -131,6 +142,9 @@ def create_api(
             build(context), prefix=API_PREFIX, dependencies=guards, responses=responses
         )
     app.include_router(routes_paths.build_pages_router(context))  # GET /draw
+    app.include_router(build_studio_proxy_router())  # /studio/: the page and its websocket
+    if api_token:
+        app.include_router(build_login_router(api_token))  # /login, /logout
     add_docs_pages(app, api_prefix=API_PREFIX)  # /, /api/v1, /docs and /redoc, offline
     _document_job_results(app, context)
     return app

@@ -1,14 +1,15 @@
-"""Request guards: the body size limit (413) and the optional bearer token (401)."""
+"""Request guards: the body size limit (413) and the optional API token (401)."""
 
 from __future__ import annotations
 
 import json
-import secrets
 from typing import Annotated, Any
 
-from fastapi import Depends, HTTPException
+from fastapi import Depends, HTTPException, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+from app.http.front_door import is_authenticated
 
 MAX_BODY_BYTES = 8 * 1024 * 1024
 """Largest request body (bytes): room for 10,000 full-pose targets."""
@@ -79,14 +80,17 @@ _bearer = HTTPBearer(auto_error=False, description="API token (set with --api-to
 
 
 def bearer_guard(token: str) -> Any:
-    """A dependency requiring ``Authorization: Bearer <token>``."""
+    """A dependency requiring ``Authorization: Bearer <token>`` or the login session cookie.
+
+    :class:`app.http.front_door.FrontDoor` already refused such requests before their body was
+    read; this keeps the bearer scheme in the OpenAPI document (the docs' "Authorize").
+    """
 
     async def require_token(
+        request: Request,
         credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)],
     ) -> None:
-        if credentials is None or not secrets.compare_digest(
-            credentials.credentials.encode(), token.encode()
-        ):
+        if not is_authenticated(request.headers, token):
             raise HTTPException(
                 status_code=401,
                 detail="missing or wrong API token: send 'Authorization: Bearer <token>'",

@@ -154,8 +154,8 @@ def build_router(context: ApiContext) -> APIRouter:
         request: Request,
         height: Annotated[float | None, Query(gt=0.0, le=1.0, description="Height (m).")] = None,
     ) -> dict[str, Any]:
-        """Upload an SVG document as the raw request body (``image/svg+xml`` or text); its paths,
-        lines, polylines and shapes become strokes fitted onto the drawing plane."""
+        """Upload an SVG document as the raw request body (``Content-Type: image/svg+xml``); its
+        paths, lines, polylines and shapes become strokes fitted onto the drawing plane."""
         data = await request.body()
         if len(data) > MAX_SVG_BYTES:
             invalid(("body", "svg"), f"at most {MAX_SVG_BYTES} bytes, got {len(data)}")

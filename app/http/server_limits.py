@@ -15,6 +15,7 @@ import asyncio
 import json
 from typing import Any
 
+import h11
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 from uvicorn.protocols.http.h11_impl import H11Protocol
 
@@ -54,6 +55,10 @@ class HeaderDeadlineProtocol(H11Protocol):
         super().data_received(data)
         if self.cycle is not None and not self.cycle.response_complete:
             self._cancel_header_timer()  # a request's headers are in
+
+    def handle_websocket_upgrade(self, event: h11.Request) -> None:
+        self._cancel_header_timer()  # the websocket protocol owns the connection from here
+        super().handle_websocket_upgrade(event)
 
     def on_response_complete(self) -> None:
         super().on_response_complete()
@@ -98,6 +103,8 @@ def uvicorn_limits(*, header_timeout: float = HEADER_TIMEOUT) -> dict[str, Any]:
         "backlog": BACKLOG,
         "h11_max_incomplete_event_size": MAX_HEADER_BYTES,
         "timeout_graceful_shutdown": GRACEFUL_SHUTDOWN,
+        # The proxied studio's frames are packed by viser already; deflate would only cost.
+        "ws_per_message_deflate": False,
     }
 
 

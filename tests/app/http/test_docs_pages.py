@@ -10,11 +10,11 @@ from fastapi.testclient import TestClient
 
 def test_index_pages_link_the_studio_docs_and_drawing_page(api_app: Any) -> None:
     client = TestClient(api_app)
-    api_app.state.studio_url = "http://127.0.0.1:8080/"
+    api_app.state.studio_url = "/studio/"
     for path in ("/", "/api/v1"):
         page = client.get(path)
         assert page.status_code == 200 and page.headers["content-type"].startswith("text/html")
-        for link in ('href="http://127.0.0.1:8080/"', 'href="/docs"', 'href="/draw"'):
+        for link in ('href="/studio/"', 'href="/docs"', 'href="/draw"'):
             assert link in page.text
     del api_app.state.studio_url
     assert "no live studio" in client.get("/").text

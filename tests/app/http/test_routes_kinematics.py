@@ -236,7 +236,9 @@ def test_api_token_is_required_when_set(tmp_path: Path) -> None:
         assert ok.status_code == 200
         posted = httpx.post(f"{url}/api/v1/jobs", json={"kind": "sweep", "params": {}})
         assert posted.status_code == 401
-        schema = httpx.get(f"{url}/openapi.json").json()
+        assert httpx.get(f"{url}/openapi.json").status_code == 401  # every page needs it too
+        bearer = {"Authorization": "Bearer s3cret"}
+        schema = httpx.get(f"{url}/openapi.json", headers=bearer).json()
         assert "HTTPBearer" in json.dumps(schema["components"].get("securitySchemes", {}))
 
 
@@ -268,7 +270,7 @@ def test_a_body_without_a_json_content_type_gets_a_hint(api_app: Any) -> None:
     client = TestClient(api_app)
     body = b'{"target": {"position": [0.05, 0, 0.4]}}'
     response = client.post("/api/v1/ik", content=body)
-    assert response.status_code == 422
-    assert "Content-Type: application/json" in response.json()["message"]
+    assert response.status_code == 415  # refused before the body is parsed
+    assert "Content-Type: application/json" in response.json()["detail"]
     ok = client.post("/api/v1/ik", content=body, headers={"content-type": "application/json"})
     assert ok.status_code == 200

@@ -13,6 +13,7 @@ from core.paths import default_drawing_plane
 SVG = """<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 40 20">
   <polyline points="0,20 10,0 20,20" fill="none"/><line x1="30" y1="0" x2="30" y2="20"/>
 </svg>"""
+SVG_TYPE = {"content-type": "image/svg+xml"}
 
 
 @pytest.fixture(scope="module")
@@ -66,7 +67,7 @@ def test_svg_upload_gives_strokes(client: TestClient) -> None:
 
 
 def test_malformed_svg_is_a_422(client: TestClient) -> None:
-    r = client.post("/api/v1/paths/svg", content=b"<svg><path d='M0 0 L1")
+    r = client.post("/api/v1/paths/svg", content=b"<svg><path d='M0 0 L1", headers=SVG_TYPE)
     assert r.status_code == 422
     assert "svg: malformed SVG" in _message(r)
 
@@ -179,6 +180,6 @@ def test_draw_page_is_served(client: TestClient) -> None:
 def test_an_svg_with_too_many_paths_is_a_quick_422(client: TestClient) -> None:
     paths = "".join(f'<path d="M{i % 90} {i // 90} C1 2 3 4 5 6"/>' for i in range(2000))
     svg = f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100">{paths}</svg>'
-    r = client.post("/api/v1/paths/svg", content=svg.encode())
+    r = client.post("/api/v1/paths/svg", content=svg.encode(), headers=SVG_TYPE)
     assert r.status_code == 422
     assert "svg: at most 500 paths" in _message(r)

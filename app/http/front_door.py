@@ -1,0 +1,224 @@
+"""The one front door: every request to the public port (API, pages, the proxied studio and its
+websocket) passes :class:`FrontDoor` before anything reads its body.
+
+In this order it refuses:
+
+1. a ``Host`` outside ``trusted_hosts`` (403; on a loopback bind this stops DNS rebinding);
+2. a websocket upgrade or a state-changing request (POST, PUT, PATCH, DELETE) whose ``Origin``
+   is not this server's own (403): no page from another origin can drive the arm, even one
+   served from another port of the same machine, to which the browser sends the same cookies.
+   Browsers always send ``Origin`` there, so a request without one comes from a non-browser
+   client;
+3. with a token configured, a request without ``Authorization: Bearer <token>`` or the session
+   cookie set by ``POST /login`` (401; for an HTML page the 401 is the login page);
+4. a state-changing ``/api`` request with a body that is not JSON (415 naming
+   ``Content-Type``): a form or ``text/plain`` body is what another site can send unasked.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import hmac
+import html
+import json
+from collections.abc import Iterable
+
+from starlette.datastructures import Headers
+from starlette.requests import cookie_parser
+from starlette.types import ASGIApp, Receive, Scope, Send
+
+SESSION_COOKIE = "origami_session"
+"""Name of the session cookie ``POST /login`` sets (HttpOnly, SameSite=Strict)."""
+
+LOGIN_PATH = "/login"
+"""The login page (GET) and form / JSON endpoint (POST)."""
+
+STATE_CHANGING = frozenset({"POST", "PUT", "PATCH", "DELETE"})
+"""Methods that may change something: their Origin must be this server's."""
+
+BODY_MEDIA_TYPES: dict[str, frozenset[str]] = {"/api/v1/paths/svg": frozenset({"image/svg+xml"})}
+"""State-changing API routes whose body is not JSON, and the media types they take."""
+
+JSON = frozenset({"application/json"})
+
+
+def session_value(token: str) -> str:
+    """The session cookie's value for ``token``: a keyed hash, so the cookie never carries the
+    token itself and stays valid across restarts with the same token."""
+    return hmac.new(token.encode(), b"origami-studio session", hashlib.sha256).hexdigest()
+
+
+def loopback_hosts(port: int) -> frozenset[str]:
+    """``Host`` header values that name this machine's ``port``."""
+    return frozenset(f"{name}:{port}" for name in ("127.0.0.1", "localhost", "[::1]"))
+
+
+def is_authenticated(headers: Headers, token: str) -> bool:
+    """Whether the request carries the bearer token or a valid session cookie (constant
+    time)."""
+    scheme, _, given = headers.get("authorization", "").partition(" ")
+    if scheme.lower() == "bearer" and hmac.compare_digest(given.strip().encode(), token.encode()):
+        return True
+    cookie = cookie_parser(headers.get("cookie", "")).get(SESSION_COOKIE, "")
+    return hmac.compare_digest(cookie.encode(), session_value(token).encode())
+
+
+def login_page(*, next_path: str, message: str = "") -> str:
+    """The login form; the token is POSTed in the body to :data:`LOGIN_PATH`, never in a URL."""
+    note = f'<p class="error" role="alert">{html.escape(message)}</p>' if message else ""
+    return f"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>Origami Studio — log in</title>
+<style>body{{font-family:system-ui,sans-serif;max-width:26rem;margin:4rem auto;padding:0 1rem;
+line-height:1.5}}input{{width:100%;padding:.4rem;margin:.3rem 0 .8rem}}
+.error{{color:#a00}}</style></head>
+<body><h1>Origami Studio</h1>
+<p>This server needs its API token (the one it was started with, <code>--api-token</code>).</p>
+{note}
+<form method="post" action="{LOGIN_PATH}">
+<label for="token">API token</label>
+<input id="token" name="token" type="password" autocomplete="current-password" autofocus>
+<input type="hidden" name="next" value="{html.escape(next_path)}">
+<button type="submit">Log in</button>
+</form></body></html>"""
+
+
+def safe_next(path: str) -> str:
+    """``path`` if it is a path on this server, else ``/`` (no open redirect)."""
+    if path.startswith("/") and not path.startswith("//") and "\\" not in path:
+        return path
+    return "/"
+
+
+class FrontDoor:
+    """ASGI middleware: Host, Origin, credentials and content type, before any body is read.
+
+    Args:
+        app: The ASGI app behind the door.
+        token: The API token; None serves without credentials (loopback only).
+        trusted_hosts: ``Host`` header values accepted (lower case); None accepts any.
+        public_paths: Paths that need no credentials (the login page).
+    """
+
+    def __init__(
+        self,
+        app: ASGIApp,
+        *,
+        token: str | None,
+        trusted_hosts: Iterable[str] | None = None,
+        public_paths: Iterable[str] = (LOGIN_PATH,),
+    ) -> None:
+        self.app = app
+        self.token = token
+        self.trusted_hosts = None if trusted_hosts is None else frozenset(trusted_hosts)
+        self.public_paths = frozenset(public_paths)
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        kind = scope["type"]
+        if kind not in ("http", "websocket"):
+            await self.app(scope, receive, send)
+            return
+        headers = Headers(scope=scope)
+        host = headers.get("host", "").lower()
+        method = scope.get("method", "GET")
+        path: str = scope["path"]
+        if self.trusted_hosts is not None and host not in self.trusted_hosts:
+            await _refuse(scope, receive, send, 403, f"unknown Host {host!r}: use {_one(self)}")
+            return
+        origin = headers.get("origin")
+        if (
+            (kind == "websocket" or method in STATE_CHANGING)
+            and origin is not None
+            and origin.lower() not in (f"http://{host}", f"https://{host}")
+        ):
+            message = f"cross-origin request refused: Origin {origin!r} is not this server"
+            await _refuse(scope, receive, send, 403, message)
+            return
+        if (
+            self.token is not None
+            and path not in self.public_paths
+            and not is_authenticated(headers, self.token)
+        ):
+            await _refuse_unauthenticated(scope, receive, send, headers)
+            return
+        if kind == "http" and method in STATE_CHANGING and path.startswith("/api/"):
+            problem = _body_type_problem(headers, BODY_MEDIA_TYPES.get(path, JSON))
+            if problem is not None:
+                await _send_json(send, 415, problem)
+                return
+        await self.app(scope, receive, send)
+
+
+def _one(door: FrontDoor) -> str:
+    return " or ".join(f"http://{h}/" for h in sorted(door.trusted_hosts or ()))
+
+
+def _body_type_problem(headers: Headers, allowed: frozenset[str]) -> str | None:
+    """Why this body's ``Content-Type`` is refused, or None. A request without a body needs
+    none (``curl -X POST .../studio/stop``)."""
+    declared = headers.get("content-type")
+    media_type = (declared or "").split(";", 1)[0].strip().lower()
+    if media_type in allowed:
+        return None
+    has_body = headers.get("content-length", "0") != "0" or "transfer-encoding" in headers
+    if declared is None and not has_body:
+        return None
+    wanted = " or ".join(f"'Content-Type: {m}'" for m in sorted(allowed))
+    got = f"'{declared}'" if declared is not None else "no Content-Type"
+    return f"unsupported Content-Type: send the body with {wanted} (got {got})"
+
+
+async def _refuse_unauthenticated(
+    scope: Scope, receive: Receive, send: Send, headers: Headers
+) -> None:
+    if (
+        scope["type"] == "http"
+        and scope["method"] == "GET"
+        and "text/html" in headers.get("accept", "")
+    ):
+        query = scope.get("query_string", b"").decode("latin-1")
+        wanted = scope["path"] + (f"?{query}" if query else "")
+        await _send(send, 401, login_page(next_path=wanted).encode(), b"text/html; charset=utf-8")
+        return
+    message = (
+        "missing or wrong API token: send 'Authorization: Bearer <token>' or log in at "
+        f"{LOGIN_PATH}"
+    )
+    await _refuse(scope, receive, send, 401, message)
+
+
+async def _refuse(scope: Scope, receive: Receive, send: Send, status: int, message: str) -> None:
+    if scope["type"] == "http":
+        await _send_json(send, status, message)
+        return
+    # A websocket refused before its handshake: uvicorn answers 403 (the ASGI
+    # ``websocket.http.response`` alternative makes uvicorn log a spurious error).
+    await receive()  # websocket.connect
+    await send({"type": "websocket.close", "code": 1008, "reason": message[:120]})
+
+
+async def _send_json(send: Send, status: int, message: str) -> None:
+    headers = [(b"www-authenticate", b"Bearer")] if status == 401 else []
+    body = json.dumps({"detail": message}).encode()
+    await _send(send, status, body, b"application/json", headers)
+
+
+async def _send(
+    send: Send,
+    status: int,
+    body: bytes,
+    content_type: bytes,
+    extra: list[tuple[bytes, bytes]] | None = None,
+) -> None:
+    await send(
+        {
+            "type": "http.response.start",
+            "status": status,
+            "headers": [
+                (b"content-type", content_type),
+                (b"content-length", str(len(body)).encode()),
+                (b"cache-control", b"no-store"),
+                *(extra or []),
+            ],
+        }
+    )
+    await send({"type": "http.response.body", "body": body})

@@ -5,10 +5,12 @@ from __future__ import annotations
 import socket
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import pytest
 from origami_testing import RunningStudio
+from simavr_bridge import FirmwareBuild, SimavrBridge, build_firmware, missing_toolchain
 
 from core.robot import Robot
 
@@ -65,3 +67,21 @@ def running_studio() -> RunningStudio:
     real viser studio on a free port, on the simulator unless ``device`` is given; ``start``
     runs its control loop. Everything is stopped on exit."""
     return _running_studio
+
+
+@pytest.fixture(scope="session")
+def firmware_build(tmp_path_factory: pytest.TempPathFactory) -> FirmwareBuild:
+    """Both sketches built for their MCUs (avr-gcc) and the simavr harness, once a session;
+    skips (with the missing packages named) where the AVR toolchain or simavr is absent."""
+    why = missing_toolchain()
+    if why is not None:
+        pytest.skip(why)
+    return build_firmware(tmp_path_factory.mktemp("avr-firmware"))
+
+
+@pytest.fixture
+def firmware_bridge(firmware_build: FirmwareBuild, tmp_path: Path) -> Iterator[SimavrBridge]:
+    """The compiled bridge firmware running in simavr, its UART on a pty behind
+    ``tmp_path / "ttyFW0"``, three module boards on its I2C bus."""
+    with SimavrBridge(firmware_build, Robot(), link_path=tmp_path / "ttyFW0") as bridge:
+        yield bridge

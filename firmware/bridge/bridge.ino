@@ -144,7 +144,10 @@ static void handle(const op_message *req) {
       break;
     case OP_ZERO:
       for (uint8_t i = 0; i < n_modules; ++i) {
-        if (req->value & (1u << i)) module_write(i, OP_MCMD_ZERO, 0, 0);
+        // The board acknowledged: report the new origin now, not at the next poll (5 ms).
+        if ((req->value & (1u << i)) && module_write(i, OP_MCMD_ZERO, 0, 0)) {
+          memset(&measured[3 * i], 0, 3 * sizeof measured[0]);
+        }
       }
       reply.type = OP_ACK;
       reply.value = OP_ZERO;

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from simavr_bridge import BridgeUnderTest
 
 from app.devices.emulator import EmulatedBridge
 from app.devices.serial_link import SerialLinkDevice
@@ -22,13 +23,17 @@ from app.serve import main, make_device, port_free
 from core.robot import Robot
 
 
-@pytest.fixture
-def bridge(tmp_path: Path) -> Iterator[EmulatedBridge]:
+@pytest.fixture(params=["emulator", "firmware"])
+def bridge(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[BridgeUnderTest]:
+    """The Python emulator, and the compiled bridge firmware running in simavr."""
+    if request.param == "firmware":
+        yield request.getfixturevalue("firmware_bridge")
+        return
     with EmulatedBridge(Robot(), link_path=tmp_path / "ttyEMU0") as emulated:
         yield emulated
 
 
-def test_serial_device_connects_through_the_emulated_bridge(bridge: EmulatedBridge) -> None:
+def test_serial_device_connects_through_the_bridge(bridge: BridgeUnderTest) -> None:
     device = make_device(f"serial:{bridge.port}", Robot())
     try:
         assert isinstance(device, SerialLinkDevice)

@@ -1,4 +1,5 @@
-"""The whole hardware path: SerialLinkDevice -> pyserial -> pty -> emulated bridge.
+"""The whole hardware path: SerialLinkDevice -> pyserial -> pty -> bridge, where the bridge is
+the Python emulator or the compiled bridge firmware running in simavr (``firmware``).
 
 Includes injected faults: dropped/corrupted bytes, slow replies, unplug/replug, a mute module,
 and link loss (the bridge watchdog must stop the modules within 200 ms).
@@ -13,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import serial
+from simavr_bridge import BridgeUnderTest
 
 from app.devices.emulator import EmulatedBridge
 from app.devices.motion_refused import EStopActive
@@ -36,14 +38,17 @@ def wait_until(condition: Callable[[], bool], timeout: float = 5.0) -> bool:
     return condition()
 
 
-@pytest.fixture
-def bridge(tmp_path: Path) -> Iterator[EmulatedBridge]:
+@pytest.fixture(params=["emulator", "firmware"])
+def bridge(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[BridgeUnderTest]:
+    if request.param == "firmware":
+        yield request.getfixturevalue("firmware_bridge")
+        return
     with EmulatedBridge(ROBOT, link_path=tmp_path / "ttyEMU0") as em:
         yield em
 
 
 @pytest.fixture
-def device(bridge: EmulatedBridge) -> Iterator[SerialLinkDevice]:
+def device(bridge: BridgeUnderTest) -> Iterator[SerialLinkDevice]:
     dev = SerialLinkDevice(ROBOT, port=bridge.port, reconnect_period=0.05)
     dev.connect()
     yield dev
@@ -63,7 +68,7 @@ def test_handshake_reports_firmware_and_modules(device: SerialLinkDevice) -> Non
 
 
 def test_targets_reach_the_motors_in_encoder_counts(
-    device: SerialLinkDevice, bridge: EmulatedBridge
+    device: SerialLinkDevice, bridge: BridgeUnderTest
 ) -> None:
     target = np.array([[0.01, 0.02, 0.03], [0.0, 0.005, 0.05], [0.07, 0.0, 0.001]])
     device.send_tendon_targets(target)
@@ -74,7 +79,7 @@ def test_targets_reach_the_motors_in_encoder_counts(
 
 
 def test_out_of_bound_targets_are_refused_and_nothing_moves(
-    device: SerialLinkDevice, bridge: EmulatedBridge
+    device: SerialLinkDevice, bridge: BridgeUnderTest
 ) -> None:
     with pytest.raises(ValueError, match="outside"):
         device.send_tendon_targets(np.full((3, 3), 0.5))
@@ -83,7 +88,7 @@ def test_out_of_bound_targets_are_refused_and_nothing_moves(
 
 
 def test_safety_layer_in_front_clamps_and_estops(
-    device: SerialLinkDevice, bridge: EmulatedBridge
+    device: SerialLinkDevice, bridge: BridgeUnderTest
 ) -> None:
     safety = SafetyLayer(device, ROBOT, upper=np.full((3, 3), 0.04))
     sent = [safety.command(np.full((3, 3), 0.09)) for _ in range(3)]
@@ -107,7 +112,7 @@ def test_safety_layer_in_front_clamps_and_estops(
     assert wait_until(lambda: bridge.true_tendons().max() < held.max() - 10 * MPC)
 
 
-def test_led_and_zero(device: SerialLinkDevice, bridge: EmulatedBridge) -> None:
+def test_led_and_zero(device: SerialLinkDevice, bridge: BridgeUnderTest) -> None:
     device.set_led(True)
     assert device.read_state().led
     device.send_tendon_targets(np.full((3, 3), 0.01))
@@ -117,7 +122,7 @@ def test_led_and_zero(device: SerialLinkDevice, bridge: EmulatedBridge) -> None:
 
 
 def test_dropped_and_corrupted_bytes_are_survived(
-    device: SerialLinkDevice, bridge: EmulatedBridge
+    device: SerialLinkDevice, bridge: BridgeUnderTest
 ) -> None:
     bridge.set_faults(drop_rate=0.0005, corrupt_rate=0.0005)
     rng = np.random.default_rng(0)
@@ -139,7 +144,7 @@ def test_dropped_and_corrupted_bytes_are_survived(
 
 
 def test_slow_replies_drop_the_link_and_it_recovers(
-    device: SerialLinkDevice, bridge: EmulatedBridge
+    device: SerialLinkDevice, bridge: BridgeUnderTest
 ) -> None:
     bridge.set_faults(reply_delay=0.02)
     device.send_tendon_targets(np.full((3, 3), 0.01))
@@ -153,7 +158,7 @@ def test_slow_replies_drop_the_link_and_it_recovers(
 
 
 def test_unplug_stops_the_arm_within_200_ms_and_replug_reconnects_stopped(
-    device: SerialLinkDevice, bridge: EmulatedBridge
+    device: SerialLinkDevice, bridge: BridgeUnderTest
 ) -> None:
     device.send_tendon_targets(np.full((3, 3), 0.09))
     time.sleep(0.05)
@@ -179,7 +184,7 @@ def test_unplug_stops_the_arm_within_200_ms_and_replug_reconnects_stopped(
     assert wait_until(lambda: near(bridge.true_tendons(), np.full((3, 3), 0.09)))
 
 
-def test_silent_host_trips_the_watchdog_within_200_ms(bridge: EmulatedBridge) -> None:
+def test_silent_host_trips_the_watchdog_within_200_ms(bridge: BridgeUnderTest) -> None:
     target = tendons_to_counts(ROBOT, np.full((3, 3), 0.09))
     with serial.Serial(bridge.port, timeout=0.2) as port:
         port.write(encode_packet(Packet(1, Hello())))
@@ -196,7 +201,7 @@ def test_silent_host_trips_the_watchdog_within_200_ms(bridge: EmulatedBridge) ->
     assert held.max() < 0.09 / 2
 
 
-def test_garbage_never_moves_the_arm(bridge: EmulatedBridge) -> None:
+def test_garbage_never_moves_the_arm(bridge: BridgeUnderTest) -> None:
     rng = np.random.default_rng(3)
     with serial.Serial(bridge.port, timeout=0.05) as port:
         for _ in range(50):
@@ -207,7 +212,7 @@ def test_garbage_never_moves_the_arm(bridge: EmulatedBridge) -> None:
 
 
 def test_mute_module_stops_the_arm_and_is_reported(
-    device: SerialLinkDevice, bridge: EmulatedBridge
+    device: SerialLinkDevice, bridge: BridgeUnderTest
 ) -> None:
     device.send_tendon_targets(np.full((3, 3), 0.03))
     bridge.set_faults(dead_modules={1})
@@ -223,7 +228,7 @@ def test_mute_module_stops_the_arm_and_is_reported(
     assert not device.read_state().estopped
 
 
-def test_module_count_mismatch_refuses_to_connect(bridge: EmulatedBridge) -> None:
+def test_module_count_mismatch_refuses_to_connect(bridge: BridgeUnderTest) -> None:
     two = Robot(modules=(ModuleSpec(),) * 2)
     dev = SerialLinkDevice(two, port=bridge.port)
     with pytest.raises(LinkError, match="found 3 module boards"):

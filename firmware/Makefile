@@ -7,7 +7,7 @@
 #                                (gcc-avr, avr-libc, arduino-core-avr), -Wall -Wextra -Werror on
 #                                our code; ELF/HEX + avr-size in $(BUILD)/{bridge,module}/
 #   make -C firmware simavr      the simavr harness that runs the bridge ELF with its UART on a pty
-#                                (gcc, libsimavr-dev, libelf-dev); see docs/protocol.md §8
+#                                (gcc, libsimavr-dev, libelf-dev); see docs/protocol.md §9
 PROTOCOL := protocol/origami_protocol.c protocol/origami_protocol.h protocol/module_bus.c protocol/module_bus.h
 PYTHON ?= ../.venv/bin/python
 
@@ -60,8 +60,9 @@ module_INC := -I$(WIRE_DIR) -I$(SPI_DIR)
 
 CORE_SOURCES := $(wildcard $(CORE_DIR)/*.c $(CORE_DIR)/*.cpp $(CORE_DIR)/*.S)
 
-# $(1): sketch name. Core and library code is compiled with the core's own flags (not ours
-# to fix); the sketch and the shared protocol code with warnings as errors.
+# $(1): sketch name. The sketch and the shared protocol code are compiled first, with warnings
+# as errors; the core and its libraries with the core's own flags (platform.txt; not ours to
+# fix: Debian's twi.c warns about its fallthrough attributes under avr-gcc 5).
 define avr_sketch
 $(BUILD)/$(1)/$(1).elf: $(1)/$(1).ino $(PROTOCOL) $(CORE_SOURCES) $($(1)_LIBS) Makefile
 	rm -rf $(BUILD)/$(1) && mkdir -p $(BUILD)/$(1)/src $(BUILD)/$(1)/obj
@@ -69,7 +70,14 @@ $(BUILD)/$(1)/$(1).elf: $(1)/$(1).ino $(PROTOCOL) $(CORE_SOURCES) $($(1)_LIBS) M
 	printf '#include <Arduino.h>\n#line 1 "$(1).ino"\n' > $(BUILD)/$(1)/$(1).cpp
 	cat $(1)/$(1).ino >> $(BUILD)/$(1)/$(1).cpp
 	set -e; inc="-I$(CORE_DIR) -I$(ARDUINO_AVR)/variants/$($(1)_VARIANT) $($(1)_INC)"; \
+	$(AVR_CXX) -c $(CXXFLAGS_AVR) $(OUR_WARNINGS) -mmcu=$($(1)_MCU) $($(1)_DEFS) $$$$inc \
+	  $(BUILD)/$(1)/$(1).cpp -o $(BUILD)/$(1)/obj/$(1).o; \
 	objs=""; \
+	for src in origami_protocol module_bus; do \
+	  $(AVR_CC) -c $(CFLAGS_AVR) $(OUR_WARNINGS) -mmcu=$($(1)_MCU) $($(1)_DEFS) $$$$inc \
+	    $(BUILD)/$(1)/src/$$$$src.c -o $(BUILD)/$(1)/obj/$$$$src.o; \
+	  objs="$$$$objs $(BUILD)/$(1)/obj/$$$$src.o"; \
+	done; \
 	for src in $(CORE_SOURCES) $($(1)_LIBS); do \
 	  obj=$(BUILD)/$(1)/obj/$$$$(basename $$$$src).o; objs="$$$$objs $$$$obj"; \
 	  case $$$$src in \
@@ -78,13 +86,7 @@ $(BUILD)/$(1)/$(1).elf: $(1)/$(1).ino $(PROTOCOL) $(CORE_SOURCES) $($(1)_LIBS) M
 	    *) $(AVR_CC) -c $(CFLAGS_AVR) -mmcu=$($(1)_MCU) $($(1)_DEFS) $$$$inc $$$$src -o $$$$obj ;; \
 	  esac; \
 	done; \
-	for src in origami_protocol module_bus; do \
-	  $(AVR_CC) -c $(CFLAGS_AVR) $(OUR_WARNINGS) -mmcu=$($(1)_MCU) $($(1)_DEFS) $$$$inc $(BUILD)/$(1)/src/$$$$src.c \
-	    -o $(BUILD)/$(1)/obj/$$$$src.o; objs="$$$$objs $(BUILD)/$(1)/obj/$$$$src.o"; \
-	done; \
-	$(AVR_CXX) -c $(CXXFLAGS_AVR) $(OUR_WARNINGS) -mmcu=$($(1)_MCU) $($(1)_DEFS) $$$$inc $(BUILD)/$(1)/$(1).cpp \
-	  -o $(BUILD)/$(1)/obj/$(1).o; \
-	$(AVR_CC) $(OUR_WARNINGS) -Os -g -flto -fuse-linker-plugin -Wl,--gc-sections -mmcu=$($(1)_MCU) $($(1)_DEFS) \
+	$(AVR_CC) $(OUR_WARNINGS) -Os -g -flto -fuse-linker-plugin -Wl,--gc-sections -mmcu=$($(1)_MCU) \
 	  -o $$@ $(BUILD)/$(1)/obj/$(1).o $$$$objs -lm
 	avr-objcopy -O ihex -R .eeprom $$@ $(BUILD)/$(1)/$(1).hex
 	avr-size --format=avr --mcu=$($(1)_MCU) $$@ | tee $(BUILD)/$(1)/size.txt

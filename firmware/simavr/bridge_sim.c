@@ -526,6 +526,7 @@ int main(int argc, char **argv) {
       poll(fds, nfds, ahead > 0.0 ? 1 + (int)(ahead * 1000.0) : 0);
       if (fds[0].revents & (POLLIN | POLLHUP)) read_commands();
       pump_pty();
+      feed_uart(); /* at once, not after the next slice */
       if (pace() <= 0.0005) break;
     }
   }

@@ -6,6 +6,8 @@ tests/app/devices/test_serial_link.py.)"""
 from __future__ import annotations
 
 import json
+import shutil
+import subprocess
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -14,7 +16,7 @@ import numpy as np
 import pytest
 import serial
 from origami_testing import RunningStudio, wait_for
-from simavr_bridge import BridgeUnderTest, FirmwareBuild, SimavrBridge
+from simavr_bridge import FIRMWARE_DIR, BridgeUnderTest, FirmwareBuild, SimavrBridge
 
 from app.devices.emulator import EmulatedBridge
 from app.devices.motion_refused import EStopActive
@@ -46,6 +48,25 @@ def test_both_sketches_build_for_their_mcu_and_fit(firmware_build: FirmwareBuild
         assert 0 < size.ram <= limit["ram"], f"{sketch}: too little RAM left for the stack"
     assert firmware_build.bridge_elf.read_bytes()[:4] == b"\x7fELF"
     assert firmware_build.module_elf.read_bytes()[:4] == b"\x7fELF"
+
+
+def test_a_warning_in_a_sketch_fails_the_avr_build(
+    firmware_build: FirmwareBuild, tmp_path: Path
+) -> None:
+    """-Wall -Wextra -Werror hold for the sketches as built for the MCU (compiled first)."""
+    copy = tmp_path / "firmware"
+    shutil.copytree(FIRMWARE_DIR, copy, ignore=shutil.ignore_patterns("build", "src"))
+    sketch = copy / "bridge" / "bridge.ino"
+    sketch.write_text(sketch.read_text() + "\nstatic int never_used_counter;\n")
+    done = subprocess.run(
+        ["make", "-C", str(copy), "avr-bridge", f"BUILD={tmp_path / 'build'}"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode != 0
+    assert "never_used_counter" in done.stderr and "-Werror=unused-variable" in done.stderr
+    assert not (tmp_path / "build" / "bridge" / "bridge.elf").exists()
 
 
 @pytest.fixture(params=["emulator", "firmware"])

@@ -146,9 +146,11 @@ def test_dropped_and_corrupted_bytes_are_survived(
 def test_slow_replies_drop_the_link_and_it_recovers(
     device: SerialLinkDevice, bridge: BridgeUnderTest
 ) -> None:
-    bridge.set_faults(reply_delay=0.02)
+    # Slower than usual, within the 30 ms reply timeout with room for the firmware's own
+    # exchange (UART at 500 kbaud + three I2C writes: about 5 ms, more when simavr runs behind).
+    bridge.set_faults(reply_delay=0.01)
     device.send_tendon_targets(np.full((3, 3), 0.01))
-    assert device.read_state().connected  # slower than usual, within the reply timeout
+    assert device.read_state().connected
     bridge.set_faults(reply_delay=0.5)
     assert wait_until(lambda: not device.read_state().connected)
     assert any("link lost" in f for f in device.read_state().faults)

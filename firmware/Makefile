@@ -1,6 +1,7 @@
 # Firmware: shared protocol code (plain C) + Arduino sketches.
 #   make -C firmware sync        copy protocol/ into each sketch's src/ (needed by arduino-cli)
-#   make -C firmware test        host build + shared test vectors + sketch syntax checks (pytest)
+#   make -C firmware test        host build + shared test vectors + sketch syntax checks, the AVR
+#                                build and the bridge ELF in simavr (pytest)
 #   make -C firmware bridge      arduino-cli compile for the Mega 2560   (needs arduino-cli)
 #   make -C firmware module      arduino-cli compile for the ATmega32U4  (needs arduino-cli)
 #   make -C firmware avr         avr-gcc build of both sketches against Debian's arduino-core-avr

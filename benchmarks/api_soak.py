@@ -101,6 +101,7 @@ class Soak:
     refused_while_down: int = 0
     server_down: bool = False
     rss: list[tuple[float, float]] = field(default_factory=list)
+    load: list[float] = field(default_factory=list)
     submitted: list[str] = field(default_factory=list)
     cancelled: set[str] = field(default_factory=set)
     events: list[tuple[float, str]] = field(default_factory=list)
@@ -192,7 +193,8 @@ class Cluster:
         self.start()
 
     def start(self) -> None:
-        quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+        env = {**os.environ, "PYTHONPATH": str(REPO)}  # the workers run this checkout's code
+        quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "env": env}
         scheduler = [DASK, "scheduler", "--host", "127.0.0.1", "--port", str(self.port)]
         self.processes = [subprocess.Popen([*scheduler, "--no-dashboard"], **quiet)]  # type: ignore[call-overload]
         worker = [DASK, "worker", self.address, "--nworkers", "1", "--nthreads", "1"]
@@ -271,6 +273,7 @@ async def _rss(server: Server, soak: Soak, until: float) -> None:
     while time.monotonic() < until:
         if server.process is not None and not soak.server_down:
             soak.rss.append((soak.now(), _tree_rss_mb(server.process.pid)))
+        soak.load.append(os.getloadavg()[0])
         await asyncio.sleep(5.0)
 
 
@@ -379,6 +382,12 @@ def _report(result: dict[str, Any], minutes: float, clients: int) -> None:
             f"({100 * (max(settled) / min(settled) - 1):.1f}% spread)"
         )
         print("  samples: " + ", ".join(f"{t:.0f}s:{r:.0f}" for t, r in soak.rss[::4]))
+    if soak.load:
+        print(
+            f"machine load average (1 min) during the soak: min {min(soak.load):.1f}, "
+            f"mean {sum(soak.load) / len(soak.load):.1f}, max {max(soak.load):.1f} "
+            f"on {os.cpu_count()} cores"
+        )
     print("jobs: " + json.dumps(result["jobs"]))
 
 

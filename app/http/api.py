@@ -78,13 +78,14 @@ def create_api(
         lifespan: Optional factory app -> async context manager entered after the job runner
             starts and left before it stops (e.g. the viser studio).
         max_workers: Local process-pool size; default the number of cores.
-        compute: The pool running CPU-heavy requests; default one thread per core, 30 s
-            timeout.
+        compute: The pool running CPU-heavy requests; default one process per core (kernels of
+            ``robot`` warm), 30 s timeout.
         body_timeout: Seconds a request may take to send its body (then 408).
     """
-    context = ApiContext(
-        robot=robot, store=JobStore(db_path), studio=studio, compute=compute or ComputePool()
-    )
+    compute = compute or ComputePool()
+    if compute.robot is None:
+        compute.robot = robot  # its workers warm up this robot's kernels
+    context = ApiContext(robot=robot, store=JobStore(db_path), studio=studio, compute=compute)
     context.kinds = dict(JOB_KINDS)
 
     @asynccontextmanager
@@ -95,6 +96,7 @@ def create_api(
         with sigint_ignored():  # the workers it spawns ignore Ctrl-C from their first line
             await anyio.to_thread.run_sync(runner.start)
         context.runner = runner
+        compute.start()  # workers spawn and warm up in the background
         try:
             if lifespan is None:
                 yield

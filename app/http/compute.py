@@ -1,30 +1,44 @@
-"""The bounded pool that runs the API's CPU-heavy work (IK, trajectories, FK batches, growth,
-insertion planning, SVG parsing, LED plans) off the event loop.
+"""The bounded process pool that runs the API's CPU-heavy work (IK, trajectories, FK batches,
+growth, insertion planning, SVG parsing, LED plans) away from the server's interpreter.
 
-Threads, not processes: each task spends its time in compiled kernels and numpy between short
-Python steps, so the event loop gets the interpreter back every switch interval (5 ms) and
-cheap routes (``GET /robot``) keep answering; a process per task would add pickling of the
-robot and results and a kernel load per worker. ``benchmarks/api_soak.py`` measures the
-latency of cheap routes while the pool is busy.
+Processes, not threads: request work spends much of its time in Python loops that hold the
+interpreter lock, so on threads it slowed every other route (the event loop waited for the
+lock). Each worker is a spawned process (:mod:`app.http.compute_worker`) with the server's
+IK kernels warm, a lower CPU priority than the server, a memory cap, and a parent-death signal
+so it dies with the server. ``benchmarks/api_soak.py`` measures the latency of cheap routes
+while the pool is busy.
 
 A task waits for a worker at most while ``max_waiting`` others wait (else 503 "busy"), and a
-request answers 503 after ``timeout`` seconds; the cost limits of the request models (SVG
-size, IK iterations x restarts, steps, targets) bound how long the abandoned work runs on.
+request answers 503 after ``timeout`` seconds from its arrival. A task that is still running
+then is stopped: its worker is killed and a fresh one spawned in its place, so abandoned work
+never keeps a core. Functions and arguments must pickle (module-level functions, plain data,
+robots); results come back by pickle.
 """
 
 from __future__ import annotations
 
 import asyncio
-import functools
+import json
+import logging
+import multiprocessing
 import os
+import queue
 import threading
+import time
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
+from multiprocessing.connection import Connection
+from multiprocessing.process import BaseProcess
 from typing import Any, TypeVar
 
 from fastapi import HTTPException
 
+from app.http.compute_worker import DEFAULT_MEMORY_LIMIT_MB, READY, HttpError, serve_requests
+from core import Robot, robot_to_dict
+
 T = TypeVar("T")
+
+log = logging.getLogger(__name__)
 
 DEFAULT_TIMEOUT = 30.0
 """Seconds a heavy request may take before it answers 503."""
@@ -32,14 +46,41 @@ DEFAULT_TIMEOUT = 30.0
 DEFAULT_MAX_WAITING = 64
 """Heavy requests that may wait for a worker before new ones answer 503."""
 
+SPAWN_TIMEOUT = 180.0
+"""Seconds a new worker may take to import and warm up before it counts as failed."""
+
+
+class ComputeTimeout(Exception):
+    """The task did not finish within the pool's timeout (its worker was replaced)."""
+
+
+class WorkerDied(Exception):
+    """The worker running the task exited (crash or out of memory); it was replaced."""
+
+
+class _Worker:
+    """One worker process and the server's end of its pipe."""
+
+    def __init__(self, process: BaseProcess, connection: Connection, pid: int) -> None:
+        self.process = process
+        self.connection = connection
+        self.pid = pid
+
+    def kill(self) -> None:
+        self.connection.close()
+        self.process.kill()
+        self.process.join(timeout=10.0)
+
 
 class ComputePool:
-    """A bounded thread pool for CPU-heavy request work.
+    """A bounded pool of worker processes for CPU-heavy request work.
 
     Args:
-        workers: Worker threads; default the number of cores (at least 2).
+        workers: Worker processes; default the number of cores (at least 2).
         max_waiting: Tasks allowed to wait for a worker; beyond that requests answer 503.
-        timeout: Seconds a request waits for its result before answering 503.
+        timeout: Seconds from a request's arrival to 503; its work is stopped then.
+        memory_limit_mb: Memory each worker may use above its warmed-up size (MiB); None: none.
+        robot: The robot whose kernels workers load at start (``create_api`` sets the API's).
     """
 
     def __init__(
@@ -48,25 +89,64 @@ class ComputePool:
         workers: int | None = None,
         max_waiting: int = DEFAULT_MAX_WAITING,
         timeout: float = DEFAULT_TIMEOUT,
+        memory_limit_mb: int | None = DEFAULT_MEMORY_LIMIT_MB,
+        robot: Robot | None = None,
     ) -> None:
         self.workers = workers or max(2, os.cpu_count() or 1)
         self.max_waiting = max_waiting
         self.timeout = timeout
-        self._executor = ThreadPoolExecutor(max_workers=self.workers, thread_name_prefix="compute")
+        self.memory_limit_mb = memory_limit_mb
+        self.robot = robot
         self._lock = threading.Lock()
         self._pending = 0  # submitted and not finished (running + waiting)
+        self._idle: queue.Queue[_Worker] = queue.Queue()
+        self._busy: set[_Worker] = set()
+        self._spawn_requests: queue.Queue[int | None] = queue.Queue()
+        self._spawner: threading.Thread | None = None
+        self._dispatch: ThreadPoolExecutor | None = None
+        self._closed = False
+        self.replaced = 0
+        """Workers killed and replaced because their task timed out or they died."""
 
     @property
     def pending(self) -> int:
         """Tasks submitted and not yet finished (running or waiting)."""
         return self._pending
 
+    def worker_pids(self) -> list[int]:
+        """Process ids of the workers that are up (idle or busy)."""
+        with self._lock:
+            busy = [w.pid for w in self._busy]
+        return sorted(busy + [w.pid for w in list(self._idle.queue)])
+
+    def start(self, *, wait: bool = False) -> None:
+        """Spawn the workers (idempotent); ``wait``: return when they are all ready.
+
+        Workers are spawned by one long-lived thread: the parent-death signal of a process is
+        tied to the thread that started it.
+        """
+        with self._lock:
+            if self._closed:
+                raise RuntimeError("the compute pool is shut down")
+            if self._spawner is None:
+                self._dispatch = ThreadPoolExecutor(self.workers, thread_name_prefix="compute")
+                self._spawner = threading.Thread(
+                    target=self._spawn_loop, name="compute-spawner", daemon=True
+                )
+                self._spawner.start()
+                for _ in range(self.workers):
+                    self._spawn_requests.put(1)
+        if wait:
+            deadline = time.monotonic() + SPAWN_TIMEOUT
+            while len(self.worker_pids()) < self.workers and time.monotonic() < deadline:
+                time.sleep(0.05)
+
     async def run(self, function: Callable[..., T], /, *args: Any, **kwargs: Any) -> T:
-        """``function(*args, **kwargs)`` on a worker thread; its exceptions propagate.
+        """``function(*args, **kwargs)`` in a worker process; its exceptions propagate.
 
         Raises:
-            HTTPException: 503 when too many tasks wait, or when the result takes longer than
-                ``timeout`` (the task runs on to its end; its result is dropped).
+            HTTPException: 503 when too many tasks wait, when the result takes longer than
+                ``timeout`` (the task is stopped) or when the worker died under it.
         """
         with self._lock:
             if self._pending >= self.workers + self.max_waiting:
@@ -76,34 +156,130 @@ class ComputePool:
                     headers={"Retry-After": "1"},
                 )
             self._pending += 1
-        loop = asyncio.get_running_loop()
         try:
-            future = loop.run_in_executor(
-                self._executor, functools.partial(function, *args, **kwargs)
-            )
-        except BaseException:
-            self._done()
-            raise
-        future.add_done_callback(lambda _: self._done())
-        try:
-            return await asyncio.wait_for(asyncio.shield(future), self.timeout)
-        except TimeoutError:
-            future.add_done_callback(_drop_result)
+            self.start()
+            assert self._dispatch is not None
+            deadline = time.monotonic() + self.timeout
+            future: Future[T] = self._dispatch.submit(self._call, function, args, kwargs, deadline)
+            return await asyncio.wrap_future(future)
+        except ComputeTimeout:
             raise HTTPException(
                 status_code=503,
-                detail=f"the computation took longer than {self.timeout:g} s; ask for less "
-                "(fewer targets, steps or iterations) or submit a batch job",
+                detail=f"the computation took longer than {self.timeout:g} s and was stopped; "
+                "ask for less (fewer targets, steps or iterations) or submit a batch job",
             ) from None
-
-    def _done(self) -> None:
-        with self._lock:
-            self._pending -= 1
+        except WorkerDied as exc:
+            raise HTTPException(status_code=503, detail=str(exc)) from None
+        finally:
+            with self._lock:
+                self._pending -= 1
 
     def shutdown(self) -> None:
-        """Stop taking tasks; running ones finish in the background."""
-        self._executor.shutdown(wait=False, cancel_futures=True)
+        """Stop taking tasks and kill the workers (running tasks are abandoned)."""
+        with self._lock:
+            self._closed = True
+            busy = list(self._busy)
+        self._spawn_requests.put(None)
+        if self._dispatch is not None:
+            self._dispatch.shutdown(wait=False, cancel_futures=True)
+        while True:
+            try:
+                worker = self._idle.get_nowait()
+            except queue.Empty:
+                break
+            worker.kill()
+        for worker in busy:
+            worker.kill()
+        if self._spawner is not None:
+            self._spawner.join(timeout=10.0)
 
+    # --- dispatcher threads ---------------------------------------------------------------
 
-def _drop_result(future: asyncio.Future[Any]) -> None:
-    if not future.cancelled():
-        future.exception()  # retrieved, so asyncio does not log it as never retrieved
+    def _call(
+        self,
+        function: Callable[..., T],
+        args: tuple[Any, ...],
+        kwargs: dict[str, Any],
+        deadline: float,
+    ) -> T:
+        if time.monotonic() >= deadline:  # waited in the queue past its time
+            raise ComputeTimeout
+        try:
+            worker = self._idle.get(timeout=max(0.0, deadline - time.monotonic()))
+        except queue.Empty:
+            raise ComputeTimeout from None
+        with self._lock:
+            self._busy.add(worker)
+        try:
+            worker.connection.send((function, args, kwargs))
+            if not worker.connection.poll(max(0.0, deadline - time.monotonic())):
+                self._replace(worker)
+                raise ComputeTimeout
+            outcome, value = worker.connection.recv()
+        except (EOFError, OSError):
+            code = worker.process.exitcode
+            self._replace(worker)
+            how = "" if code is None else f" (exit code {code})"
+            raise WorkerDied(
+                f"the worker computing this request died{how}; most likely it needed more "
+                "memory than a worker may use: ask for less"
+            ) from None
+        with self._lock:
+            self._busy.discard(worker)
+        self._idle.put(worker)
+        if outcome == "ok":
+            return value
+        if isinstance(value, HttpError):
+            raise value.to_exception()
+        raise value
+
+    def _replace(self, worker: _Worker) -> None:
+        with self._lock:
+            self._busy.discard(worker)
+            self.replaced += 1
+        worker.kill()
+        self._spawn_requests.put(1)
+
+    # --- the spawner thread ---------------------------------------------------------------
+
+    def _spawn_loop(self) -> None:
+        context = multiprocessing.get_context("spawn")
+        robot_json = None if self.robot is None else json.dumps(robot_to_dict(self.robot))
+        while self._spawn_requests.get() is not None:
+            if self._closed:
+                return
+            ours, theirs = context.Pipe()
+            process = context.Process(
+                target=serve_requests,
+                args=(theirs,),
+                kwargs={
+                    "parent_pid": os.getpid(),
+                    "robot_json": robot_json,
+                    "memory_limit_mb": self.memory_limit_mb,
+                },
+                name="compute-worker",
+                daemon=True,
+            )
+            try:
+                process.start()
+            except Exception:
+                log.exception("could not start a compute worker; trying again in 1 s")
+                ours.close()
+                theirs.close()
+                time.sleep(1.0)
+                self._spawn_requests.put(1)
+                continue
+            theirs.close()
+            worker = _Worker(process, ours, process.pid or 0)
+            try:
+                ready = ours.poll(SPAWN_TIMEOUT) and ours.recv()[0] == READY
+            except (EOFError, OSError):
+                ready = False
+            if not ready or self._closed:
+                worker.kill()
+                if not self._closed:
+                    log.warning("a compute worker did not start (exit code %s)", process.exitcode)
+                    time.sleep(1.0)
+                    self._spawn_requests.put(1)  # try again
+                continue
+            self._idle.put(worker)

@@ -23,7 +23,7 @@ from app.schemas.ik_results import (
     solution_to_dict,
     solve_trajectory_dict,
 )
-from core import Robot, arc_parameters, backbone_points, forward_kinematics, solve_ik
+from core import Robot, Target, arc_parameters, backbone_points, forward_kinematics, solve_ik
 
 
 def checked_tendons(robot: Robot, tendons: Any, field: str) -> np.ndarray:
@@ -56,12 +56,11 @@ def build_router(context: ApiContext) -> APIRouter:
         options = options_from_dict(body.options.model_dump() if body.options else None)
         target = body.target.to_core()
         try:
-            solution = await ctx.compute.run(
-                solve_ik, robot, target, method=body.method, initial=initial, options=options
+            return await ctx.compute.run(
+                _ik, robot, target, method=body.method, initial=initial, options=options
             )
         except ValueError as exc:  # input only the solver could judge
             invalid(("body",), str(exc))
-        return solution_to_dict(solution)
 
     @router.post("/ik/trajectory", response_model=TrajectoryResponse, summary="IK of a trajectory")
     async def ik_trajectory(body: TrajectoryRequest, ctx: Context) -> dict[str, Any]:
@@ -79,6 +78,10 @@ def build_router(context: ApiContext) -> APIRouter:
             invalid(("body",), str(exc))
 
     return router
+
+
+def _ik(robot: Robot, target: Target, **kwargs: Any) -> dict[str, Any]:
+    return solution_to_dict(solve_ik(robot, target, **kwargs))
 
 
 def _fk(robot: Robot, tendons: np.ndarray, *, points_per_module: int) -> dict[str, Any]:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
+import anyio.to_thread
 import numpy as np
 from fastapi import APIRouter, Query, Request
 from fastapi.responses import FileResponse, PlainTextResponse
@@ -129,6 +130,50 @@ def _map_drawing(
     return _strokes_response(strokes, region), strokes
 
 
+def _text_strokes(body: TextRequest, plane: DrawingPlane, robot: Robot) -> dict[str, Any]:
+    """The response of ``POST /paths/text`` (runs in a compute worker)."""
+    region = _region(plane, robot)
+    try:
+        strokes = text_strokes(body.text, region, height=body.height, font=body.font)
+    except InvalidInput as exc:
+        invalid_input(exc, known=("text", "font", "height"), default="text")
+    return _strokes_response(strokes, region)
+
+
+def _svg_strokes(data: bytes, height: float | None, robot: Robot) -> dict[str, Any]:
+    """The response of ``POST /paths/svg`` (runs in a compute worker)."""
+    region = _region(default_drawing_plane(robot), robot)
+    try:
+        strokes = svg_strokes(data, region, height=height)
+    except InvalidInput as exc:
+        invalid_input(exc, known=("svg",), default="svg")
+    return _strokes_response(strokes, region)
+
+
+def _led_plan(
+    body: LedPlanRequest,
+    plane: DrawingPlane,
+    initial: np.ndarray | None,
+    format: str,
+    robot: Robot,
+) -> Any:
+    """The plan of ``POST /paths/plan``: a JSON dict, or CSV text (runs in a compute worker)."""
+    try:
+        plan = plan_led_path(
+            robot,
+            [np.asarray(s, dtype=float) for s in body.strokes],
+            tip_speed=body.tip_speed,
+            travel_speed=body.travel_speed,
+            plane=plane,
+            spacing=body.spacing,
+            initial=initial,
+            mode=body.mode,
+        )
+    except InvalidInput as exc:
+        invalid_input(exc, known=("strokes",), default="strokes")
+    return plan_to_csv(plan) if format == "csv" else plan_to_dict(plan)
+
+
 def build_router(context: ApiContext) -> APIRouter:
     """The LED-path routes: text, SVG and drawings to strokes; strokes to a plan."""
     router = APIRouter(tags=["paths"])
@@ -138,16 +183,7 @@ def build_router(context: ApiContext) -> APIRouter:
     async def post_text(body: TextRequest) -> dict[str, Any]:
         """Single-stroke Hershey glyphs for ``text``, centred on the drawing plane."""
         plane = _plane(body.plane, robot)
-
-        def work() -> dict[str, Any]:
-            region = _region(plane, robot)
-            try:
-                strokes = text_strokes(body.text, region, height=body.height, font=body.font)
-            except InvalidInput as exc:
-                invalid_input(exc, known=("text", "font", "height"), default="text")
-            return _strokes_response(strokes, region)
-
-        return await context.compute.run(work)
+        return await context.compute.run(_text_strokes, body, plane, robot)
 
     @router.post("/paths/svg", response_model=StrokesResponse, summary="SVG to strokes")
     async def post_svg(
@@ -160,15 +196,7 @@ def build_router(context: ApiContext) -> APIRouter:
         if len(data) > MAX_SVG_BYTES:
             invalid(("body", "svg"), f"at most {MAX_SVG_BYTES} bytes, got {len(data)}")
 
-        def work() -> dict[str, Any]:
-            region = _region(default_drawing_plane(robot), robot)
-            try:
-                strokes = svg_strokes(data, region, height=height)
-            except InvalidInput as exc:
-                invalid_input(exc, known=("svg",), default="svg")
-            return _strokes_response(strokes, region)
-
-        return await context.compute.run(work)
+        return await context.compute.run(_svg_strokes, data, height, robot)
 
     @router.get("/drawings/canvas", summary="Canvas size that fits the drawing plane")
     def get_canvas() -> dict[str, Any]:
@@ -186,8 +214,8 @@ def build_router(context: ApiContext) -> APIRouter:
         """Freehand strokes from the drawing page, mapped onto the drawing plane."""
         result, strokes = await context.compute.run(_map_drawing, body, robot)
         context.latest_drawing = result
-        if context.on_drawing is not None:
-            await context.compute.run(context.on_drawing, strokes)
+        if context.on_drawing is not None:  # the studio, in this process
+            await anyio.to_thread.run_sync(context.on_drawing, strokes)
         return result
 
     @router.post(
@@ -217,25 +245,10 @@ def build_router(context: ApiContext) -> APIRouter:
             except InvalidInput as exc:
                 invalid_input(exc)
 
-        def work() -> Any:
-            try:
-                plan = plan_led_path(
-                    robot,
-                    [np.asarray(s, dtype=float) for s in body.strokes],
-                    tip_speed=body.tip_speed,
-                    travel_speed=body.travel_speed,
-                    plane=plane,
-                    spacing=body.spacing,
-                    initial=initial,
-                    mode=body.mode,
-                )
-            except InvalidInput as exc:
-                invalid_input(exc, known=("strokes",), default="strokes")
-            if format == "csv":
-                return PlainTextResponse(plan_to_csv(plan), media_type="text/csv")
-            return plan_to_dict(plan)
-
-        return await context.compute.run(work)
+        plan = await context.compute.run(_led_plan, body, plane, initial, format, robot)
+        if format == "csv":
+            return PlainTextResponse(plan, media_type="text/csv")
+        return plan
 
     @router.post(
         "/paths/fit-arcs", response_model=FitArcsResponse, summary="Fit a centreline with arcs"

@@ -11,7 +11,8 @@ One runner per database (:mod:`app.jobs.db_lock`). Local workers die with the se
 memory cap, and are killed when the job of a chunk they run is cancelled (the pool is replaced
 and the other jobs' chunks in flight are queued again). When the Dask scheduler is lost, the
 chunks in flight are queued again, the jobs show "waiting for the Dask scheduler", and the
-runner reconnects with backoff.
+runner reconnects with backoff. Cancelling a job stops its chunks running on Dask workers too
+(:mod:`app.jobs.dask_chunks`).
 """
 
 from __future__ import annotations
@@ -36,11 +37,12 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from typing import Any
 
+from app.jobs.dask_chunks import interrupt_job, run_interruptible
 from app.jobs.db_lock import DatabaseLock
 from app.jobs.kind import JobKind, Payload
 from app.jobs.registry import JOB_KINDS
 from app.jobs.store import ClaimedJob, JobStore
-from app.jobs.worker import DEFAULT_WARM_UP, encode_json, execute_chunk, robot_from_json, warm_up
+from app.jobs.worker import DEFAULT_WARM_UP, encode_json, robot_from_json, warm_up
 from app.jobs.worker_process import DEFAULT_MEMORY_LIMIT_MB, prepare_worker, run_chunk
 from core import IKMethod, Robot, robot_to_dict
 from core.kernel_cache import remove_orphaned_builds
@@ -362,11 +364,12 @@ class JobRunner:
                 carry = None
                 if job.kind.sequential and index > 0:
                     carry = job.results[index - 1]
-                chunk_function = execute_chunk if self.dask_scheduler is not None else run_chunk
+                chunk = (job.kind.name, job.robot_json, job.payloads[index], carry)
                 try:
-                    future = self._executor.submit(
-                        chunk_function, job.kind.name, job.robot_json, job.payloads[index], carry
-                    )
+                    if self.dask_scheduler is not None:
+                        future = self._executor.submit(run_interruptible, job.id, *chunk)
+                    else:
+                        future = self._executor.submit(run_chunk, *chunk)
                 except BrokenProcessPool:
                     error = self._worker_death()
                     self._abandon(job, error=error)
@@ -427,14 +430,28 @@ class JobRunner:
         self._last_cancel_check = time.monotonic()
         statuses = self.store.statuses(list(self._active))
         running_chunks = False
+        cancelled = []
         for job_id, status in statuses.items():
             if status != "running":
                 job = self._active[job_id]
                 running_chunks |= not all(f.cancel() for f in job.in_flight)
+                if job.in_flight:
+                    cancelled.append(job_id)
                 self._abandon(job, error=None)
         if running_chunks and isinstance(self._executor, ProcessPoolExecutor):
             # A process pool cannot stop one task: replace the pool, killing its workers.
             self._restart_pool(requeue=True)
+        if cancelled and self._client is not None:
+            self._interrupt_on_dask(cancelled)
+
+    def _interrupt_on_dask(self, job_ids: list[str]) -> None:
+        """Stop the cancelled jobs' chunks that Dask workers are running (cancelling a Dask
+        future only drops its result; the worker would compute on)."""
+        try:
+            for job_id in job_ids:
+                self._client.run(interrupt_job, job_id, on_error="ignore")
+        except Exception as exc:  # a lost scheduler is noticed (and handled) by the next step
+            log.warning("stopping cancelled chunks on Dask: %s", _describe(exc))
 
     def _abandon(self, job: _ActiveJob, *, error: str | None) -> None:
         for future in job.in_flight:

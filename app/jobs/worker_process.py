@@ -45,7 +45,8 @@ def die_with_parent(parent_pid: int) -> None:
         os._exit(1)
 
 
-def _exit_on_sigterm(signum: int, frame: FrameType | None) -> None:
+def exit_on_sigterm(signum: int, frame: FrameType | None) -> None:
+    """SIGTERM handler of a worker: exit by unwinding (``finally`` blocks run)."""
     raise SystemExit(128 + signum)  # unwinds, so build directories are removed on the way out
 
 
@@ -90,7 +91,7 @@ def prepare_worker(
     """
     die_with_parent(parent_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the server, which stops us
-    signal.signal(signal.SIGTERM, _exit_on_sigterm)
+    signal.signal(signal.SIGTERM, exit_on_sigterm)
     warm_up(robot_json, combos)
     limit_memory(memory_limit_mb)
 

@@ -4,9 +4,11 @@ serving."""
 
 from __future__ import annotations
 
+import os
 import threading
 from collections.abc import Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
+from pathlib import Path
 from typing import Any
 
 import httpx
@@ -88,3 +90,26 @@ def test_a_full_pool_answers_503_busy(serve: Any) -> None:
         assert busy.headers["retry-after"] == "1"
         assert heavy.result()[1].status_code == 200
     assert client.post("/api/v1/ik", json=IK).status_code == 200
+
+
+def test_a_timed_out_request_stops_its_work_and_its_worker_is_replaced(serve: Any) -> None:
+    pool = ComputePool(workers=1, timeout=0.5)
+    client, _ = serve(pool)
+    pool.start(wait=True)
+    (computing,) = pool.worker_pids()
+    assert computing != os.getpid()  # the work runs in another process
+    response = client.post("/api/v1/ik/trajectory", json=_trajectory(3000))
+    assert response.status_code == 503
+    assert "was stopped" in response.json()["detail"]
+    assert not Path(f"/proc/{computing}").exists(), "the timed-out work is still running"
+    wait_for(lambda: len(pool.worker_pids()) == 1, timeout=180, what="a fresh worker")
+    assert pool.worker_pids() != [computing]
+    assert client.post("/api/v1/ik", json=IK).json()["status"] == "converged"
+
+
+def test_errors_of_the_work_keep_their_status(serve: Any) -> None:
+    client, _ = serve(ComputePool(workers=1))
+    # A 422 raised inside the worker (the glyph check runs with the drawing plane's region).
+    response = client.post("/api/v1/paths/text", json={"text": "\u2603"})
+    assert response.status_code == 422, response.text
+    assert response.json()["detail"][0]["loc"][:2] == ["body", "text"]

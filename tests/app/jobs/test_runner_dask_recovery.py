@@ -6,6 +6,7 @@ them again, as this test does.)"""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from collections.abc import Callable, Iterator
@@ -22,6 +23,7 @@ pytest.importorskip("distributed")
 
 ROBOT = Robot()
 DASK = str(Path(sys.executable).with_name("dask"))
+REPO = Path(__file__).resolve().parents[3]
 
 
 def _scheduler(port: int) -> subprocess.Popen[bytes]:
@@ -38,6 +40,7 @@ def _worker(address: str) -> subprocess.Popen[bytes]:
         [DASK, "worker", address, *options],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
+        env={**os.environ, "PYTHONPATH": str(REPO)},  # the worker runs this checkout's code
     )
 
 

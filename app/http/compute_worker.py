@@ -1,0 +1,114 @@
+"""The process side of the compute pool: one spawned worker that runs request work it is sent.
+
+A worker ties itself to the server (parent-death signal), ignores Ctrl-C, lowers its CPU
+priority below the server's (the event loop answers cheap routes first), warms up the IK
+kernels of the server's robot, caps its memory, says it is ready, then runs
+``(function, args, kwargs)`` messages one at a time and answers ``("ok", result)`` or
+``("error", exception)``. Exceptions that do not pickle (``HTTPException``) travel as
+:class:`HttpError` and are raised again as what they were in the server.
+"""
+
+from __future__ import annotations
+
+import gc
+import os
+import pickle
+import signal
+import traceback
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from typing import Any
+
+from fastapi import HTTPException
+
+from app.jobs.worker import warm_up
+from app.jobs.worker_process import die_with_parent, exit_on_sigterm, limit_memory
+
+DEFAULT_MEMORY_LIMIT_MB = 1024
+"""Default memory one request may use in a worker on top of the warmed-up worker, MiB."""
+
+NICENESS = 5
+"""How much lower a worker's CPU priority is than the server's (``nice`` increment)."""
+
+READY = "ready"
+
+
+@dataclass(frozen=True)
+class HttpError:
+    """An ``HTTPException`` raised by request work, in a form that pickles."""
+
+    status_code: int
+    detail: Any
+    headers: Mapping[str, str] | None
+
+    def to_exception(self) -> HTTPException:
+        """The exception to raise in the server."""
+        headers = None if self.headers is None else dict(self.headers)
+        return HTTPException(self.status_code, detail=self.detail, headers=headers)
+
+
+class RequestMemoryLimitError(MemoryError):
+    """Request work needed more memory than a compute worker may use."""
+
+
+def serve_requests(
+    connection: Connection,
+    *,
+    parent_pid: int,
+    robot_json: str | None,
+    memory_limit_mb: int | None,
+) -> None:
+    """A compute worker's main function (the spawned process's target).
+
+    Args:
+        connection: Its end of the pipe to the server.
+        parent_pid: The server's process id.
+        robot_json: The server's robot (robot-file JSON) to warm the kernels up for; None: none.
+        memory_limit_mb: Data-segment cap above the warmed-up worker (MiB); None for none.
+    """
+    die_with_parent(parent_pid)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the server, which stops us
+    signal.signal(signal.SIGTERM, exit_on_sigterm)
+    os.nice(NICENESS)
+    if robot_json is not None:
+        warm_up(robot_json)
+    limit_memory(memory_limit_mb)
+    connection.send((READY, os.getpid()))
+    while True:
+        try:
+            function, args, kwargs = connection.recv()
+        except EOFError:  # the server closed the pipe: it is done with us
+            return
+        connection.send(_run(function, args, kwargs, memory_limit_mb))
+
+
+def _run(
+    function: Callable[..., Any],
+    args: tuple[Any, ...],
+    kwargs: dict[str, Any],
+    memory_limit_mb: int | None,
+) -> tuple[str, Any]:
+    try:
+        result = function(*args, **kwargs)
+    except HTTPException as exc:
+        return "error", HttpError(exc.status_code, exc.detail, exc.headers)
+    except MemoryError:
+        gc.collect()
+        limit = "" if memory_limit_mb is None else f" of {memory_limit_mb} MiB"
+        return "error", RequestMemoryLimitError(
+            f"the request needed more than a compute worker's memory limit{limit}: ask for less"
+        )
+    except Exception as exc:
+        return "error", _picklable(exc)
+    return "ok", result
+
+
+def _picklable(exc: Exception) -> Exception:
+    """``exc`` if it survives pickling, else a RuntimeError carrying its text and traceback."""
+    try:
+        pickle.loads(pickle.dumps(exc))
+    except Exception:
+        text = "".join(traceback.format_exception(exc)).strip()
+        return RuntimeError(f"{type(exc).__name__}: {exc}\n{text}")
+    return exc

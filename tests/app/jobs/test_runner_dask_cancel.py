@@ -1,0 +1,96 @@
+"""Cancelling a job on a real Dask cluster stops its chunk while the worker runs it: the worker
+is free for the next job at once instead of computing the cancelled chunk to its end."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import pytest
+from origami_testing import wait_for
+
+from app.jobs import dask_chunks
+from app.jobs.runner import JobRunner
+from app.jobs.store import JobRecord, JobStore
+from core import Robot, pick_and_place_targets, robot_to_dict
+
+distributed = pytest.importorskip("distributed")
+
+ROBOT = Robot()
+DASK = str(Path(sys.executable).with_name("dask"))
+REPO = Path(__file__).resolve().parents[3]
+
+
+@pytest.fixture
+def cluster(free_port: Callable[[], int]) -> Iterator[str]:
+    """A scheduler and one single-threaded worker running this checkout's code."""
+    port = free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "env": env}
+    scheduler = [DASK, "scheduler", "--host", "127.0.0.1", "--port", str(port)]
+    worker = [DASK, "worker", address, "--nworkers", "1", "--nthreads", "1", "--host", "127.0.0.1"]
+    processes = [
+        subprocess.Popen([*scheduler, "--no-dashboard"], **quiet),  # type: ignore[call-overload]
+        subprocess.Popen([*worker, "--no-dashboard"], **quiet),  # type: ignore[call-overload]
+    ]
+    try:
+        yield address
+    finally:
+        for process in processes:
+            process.kill()
+            process.wait(timeout=30)
+
+
+def _targets(steps: int) -> list[dict[str, list[float]]]:
+    return [
+        {"position": t.position.tolist(), "axis": t.axis.tolist()}  # type: ignore[union-attr]
+        for t in pick_and_place_targets(ROBOT, steps=steps)
+    ]
+
+
+def _record(store: JobStore, job_id: str) -> JobRecord:
+    record = store.get(job_id)
+    assert record is not None
+    return record
+
+
+def test_cancel_stops_the_chunk_a_dask_worker_is_running(tmp_path: Path, cluster: str) -> None:
+    store = JobStore(tmp_path / "jobs.db")
+    # One chunk of 1000 chained solves: many seconds of work in one Dask task.
+    long = {"targets": _targets(1000), "method": "cost3", "warm_start": "previous"}
+    job_id = store.submit("ik_batch", long, robot_to_dict(ROBOT))
+    with (
+        distributed.Client(cluster, timeout="60s", set_as_default=False) as client,
+        JobRunner(store, robot=ROBOT, dask_scheduler=cluster) as runner,
+    ):
+        client.wait_for_workers(1, timeout=120)
+
+        def on_worker(function: Callable[[], list[str]]) -> list[str]:
+            (answer,) = client.run(function).values()
+            return answer
+
+        runner.wake()
+        wait_for(
+            lambda: job_id in on_worker(dask_chunks.running_jobs),
+            timeout=180,
+            what="the job's chunk to run on the Dask worker",
+        )
+        assert store.cancel(job_id)
+        runner.wake()
+        wait_for(
+            lambda: job_id in on_worker(dask_chunks.interrupted_jobs),
+            timeout=60,
+            what="the running chunk to be interrupted",
+        )
+        assert on_worker(dask_chunks.running_jobs) == []
+        assert _record(store, job_id).status == "cancelled"
+
+        short = {"targets": _targets(6), "method": "cost3"}
+        next_id = store.submit("ik_batch", short, robot_to_dict(ROBOT))
+        runner.wake()
+        wait_for(lambda: _record(store, next_id).status == "done", timeout=120, what="next job")
+    assert _record(store, job_id).chunks_done == 0

@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import os
 import threading
 import time
 
@@ -178,17 +179,18 @@ def step_costs(robot: Robot, *, steps: int = 2000) -> tuple[float, float]:
     return cc, (time.process_time() - t0) / steps
 
 
-def real_time_factor(robot: Robot, *, seconds: float) -> float:
-    """The twin's real-time factor while the 30 Hz control loop plays pick-and-place."""
+def real_time_factor(robot: Robot, *, seconds: float) -> tuple[float, float]:
+    """The twin's real-time factor while the 30 Hz control loop plays pick-and-place: since
+    connect (planning the path in the same process included) and over the last 2 s."""
     device = PhysicsDevice(robot, initial=robot.straight_tendons(extension=0.05))
     controller = StudioController(robot, device)
     controller.start()
     tendons, _ = controller.pick_and_place()
     controller.play(tendons, dt=0.05)
     threading.Event().wait(seconds)
-    rtf = device.snapshot().real_time_factor
+    snap = device.snapshot()
     controller.close()
-    return rtf
+    return snap.real_time_factor, snap.recent_real_time_factor
 
 
 def main() -> None:
@@ -196,10 +198,19 @@ def main() -> None:
     parser.add_argument("--configs", type=int, default=200, help="random configurations")
     parser.add_argument("--hold", type=float, default=3.0, help="seconds per line pose")
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument(
+        "--realtime-seconds", type=float, default=6.0, help="seconds of the real-time run"
+    )
+    parser.add_argument(
+        "--only-realtime", action="store_true", help="run section 5 (real time) only"
+    )
     args = parser.parse_args()
     robot = Robot()
     print(f"robot: the paper's 3 modules; twin K = {robot.physics.links_per_module} links/module")
 
+    if args.only_realtime:
+        realtime(robot, args)
+        return
     print(f"\n1. consistency, gravity off, stiff tendons, {args.configs} random configurations")
     for links in (16, 8):
         t0 = time.perf_counter()
@@ -249,14 +260,23 @@ def main() -> None:
     for name in ("wall_two_holes", "maze"):
         print("   " + grow(robot, name))
 
+    realtime(robot, args)
+
+
+def realtime(robot: Robot, args: argparse.Namespace) -> None:
+    """Section 5: per-step cost against the CC simulator, and the real-time factor."""
     print("\n5. real time")
     cc, twin = step_costs(robot)
     print(
         f"   per 1 ms step (CPU): CC simulator {cc * 1e6:.0f} us, twin {twin * 1e6:.0f} us "
         f"({twin / cc:.0f}x the CC simulator), {twin / 1e-3 * 100:.0f}% of real time"
     )
-    rtf = real_time_factor(robot, seconds=4.0)
-    print(f"   real-time factor with the 30 Hz control loop playing pick-and-place: {rtf:.2f}x")
+    rtf, recent = real_time_factor(robot, seconds=args.realtime_seconds)
+    print(
+        f"   real-time factor with the 30 Hz control loop playing pick-and-place: {rtf:.2f}x "
+        f"since connect (path planning in the same process included), {recent:.2f}x over the "
+        f"last 2 s; machine load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores"
+    )
 
 
 if __name__ == "__main__":

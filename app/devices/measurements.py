@@ -6,10 +6,17 @@ shares): the physics twin measures its tip and reports contacts; others do not.
 
 from __future__ import annotations
 
-from typing import Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from app.scenes import Scene
+
+
+class NoPayload(Exception):
+    """The device carries no payload (only the physics twin does)."""
 
 
 @runtime_checkable
@@ -27,6 +34,28 @@ class ReportsExtras(Protocol):
 
     def extra_state(self) -> dict[str, Any]:
         """Device-specific readouts, e.g. contacts and payload."""
+        ...
+
+
+@runtime_checkable
+class CarriesPayload(Protocol):
+    """A device whose tip payload can be set (the physics twin)."""
+
+    def set_payload(self, grams: float) -> None:
+        """Hang ``grams`` at the tip (0 removes it)."""
+        ...
+
+
+@runtime_checkable
+class FollowsScene(Protocol):
+    """A device that collides with the studio's scene and rides its base stage."""
+
+    def set_scene(self, scene: Scene | None) -> None:
+        """Collide with ``scene``'s obstacles (None: none); the stage goes to 0."""
+        ...
+
+    def set_stage(self, insertion: float) -> None:
+        """Move the base stage to ``insertion`` (m) along the base axis."""
         ...
 
 

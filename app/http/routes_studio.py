@@ -1,16 +1,26 @@
-"""The live studio: /api/v1/studio/state, /target, /play, /stop (503 without a studio)."""
+"""The live studio: /api/v1/studio/state, /target, /play, /payload, /stop (503 without a
+studio)."""
 
 from __future__ import annotations
 
 from typing import Any
 
 import numpy as np
-from fastapi import APIRouter
+from fastapi import APIRouter, HTTPException
 
+from app.devices.measurements import NoPayload
 from app.devices.motion_refused import MotionRefused
 from app.http.context import ApiContext, Context, Studio
-from app.http.errors import invalid, motion_refused
-from app.schemas import ErrorMessage, PlayRequest, StudioAck, StudioState, TargetIn
+from app.http.errors import invalid, invalid_input, motion_refused
+from app.schemas import (
+    ErrorMessage,
+    PayloadRequest,
+    PlayRequest,
+    StudioAck,
+    StudioState,
+    TargetIn,
+)
+from core.errors import InvalidInput
 
 _NO_STUDIO: dict[int | str, dict[str, Any]] = {
     503: {"model": ErrorMessage, "description": "This server runs without a live studio."}
@@ -77,6 +87,23 @@ def build_router(context: ApiContext) -> APIRouter:
         except MotionRefused as exc:
             motion_refused(exc)
         return StudioAck(status="playing", steps=len(steps), duration=len(steps) * body.dt)
+
+    @router.post(
+        "/payload",
+        response_model=StudioAck,
+        summary="Set the tip payload",
+        responses={409: {"model": ErrorMessage, "description": "The device has no payload."}},
+    )
+    def set_payload(body: PayloadRequest, studio: Studio) -> StudioAck:
+        """Hang ``grams`` at the tip of the physics twin from its next step (0 removes it);
+        409 for a device that carries none."""
+        try:
+            studio.set_payload(body.grams)
+        except NoPayload as exc:
+            raise HTTPException(status_code=409, detail=str(exc)) from exc
+        except InvalidInput as exc:
+            invalid_input(exc, known=("grams",), default="grams")
+        return StudioAck(status="ok")
 
     @router.post("/stop", response_model=StudioAck, summary="E-stop")
     def stop(studio: Studio) -> StudioAck:

@@ -14,7 +14,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from app.devices.base import Device, DeviceState
-from app.devices.measurements import MeasuresTip, ReportsExtras, tip_to_dict
+from app.devices.measurements import (
+    CarriesPayload,
+    MeasuresTip,
+    NoPayload,
+    ReportsExtras,
+    tip_to_dict,
+)
 from app.devices.safety import MotionGuard, SafetyLayer
 from app.live.control_loop import ControlFrame, ControlLoop
 from app.live.playback import TrajectoryPlayback
@@ -198,6 +204,20 @@ class StudioController:
         for k, step in enumerate(samples):
             self.robot.check_tendons(step, name=f"tendons[{k}]")
         self.loop.set_playback(TrajectoryPlayback(samples, dt=dt, name=name))
+
+    def set_payload(self, grams: float) -> None:
+        """Hang ``grams`` at the device's tip (0 removes it).
+
+        Raises:
+            NoPayload: the device carries no payload (only the physics twin does).
+            InvalidInput: ``grams`` out of range (field ``payload``).
+        """
+        if not isinstance(self.device, CarriesPayload):
+            raise NoPayload(
+                f"the {self.device.kind!r} device carries no payload: start the server with "
+                "--device physics"
+            )
+        self.device.set_payload(grams)
 
     def stop(self) -> None:
         """E-stop: halt playback and the device at once."""

@@ -38,3 +38,12 @@ class StudioPort(Protocol):
     def stop(self) -> None:
         """E-stop: halt playback and the device at once."""
         ...
+
+    def set_payload(self, grams: float) -> None:
+        """Hang ``grams`` at the device's tip (0 removes it).
+
+        Raises:
+            NoPayload: the device carries no payload (only the physics twin does).
+            InvalidInput: ``grams`` out of range (field ``payload``).
+        """
+        ...

@@ -83,7 +83,7 @@ from app.schemas.paths import (
     TextRequest,
 )
 from app.schemas.robot import ActuationOut, ModuleOut, RobotOut
-from app.schemas.studio import PlayRequest, StudioAck, StudioState
+from app.schemas.studio import PayloadRequest, PlayRequest, StudioAck, StudioState
 
 __all__ = [
     "BOUNDS_DESCRIPTION",
@@ -127,6 +127,7 @@ __all__ = [
     "Method",
     "ModuleArcOut",
     "ModuleOut",
+    "PayloadRequest",
     "PlaneIn",
     "PlayRequest",
     "Point2",

@@ -28,6 +28,14 @@ class StudioState(BaseModel):
     )
 
 
+class PayloadRequest(StrictModel):
+    """POST /api/v1/studio/payload: the tip payload of a device that carries one."""
+
+    grams: float = Field(
+        ge=0, le=5000, allow_inf_nan=False, description="Tip payload (g); 0 removes it."
+    )
+
+
 class PlayRequest(StrictModel):
     """POST /api/v1/studio/play: a tendon trajectory."""
 

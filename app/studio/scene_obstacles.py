@@ -17,6 +17,7 @@ import viser
 import viser.transforms as vtf
 from numpy.typing import NDArray
 
+from app.devices.measurements import FollowsScene
 from app.scenes.scene import Box, Cylinder, Scene, Shape, Sphere, load_scene
 from app.studio.arm_drawing import wxyz_from_matrices
 from app.studio.context import StudioContext
@@ -194,6 +195,9 @@ class SceneObstacles:
             if scene.stage is not None:
                 self._draw_stage(scene.stage)
             self.mount(stage=0.0, camera=True)
+        device = self.context.controller.device
+        if isinstance(device, FollowsScene):  # the physics twin collides with the new scene
+            device.set_scene(scene)
         return scene
 
     def mount(self, *, stage: float, camera: bool = False) -> None:

@@ -20,7 +20,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.devices.motor_device import MotorDevice
+from app.devices.physics.scene_shapes import twin_options
 from app.devices.physics.twin import ArmTwin, Contact
+from app.scenes import Scene
 from app.threads import StoppableThread
 from core.control import MotorParams, MotorState, encoder_reading, motor_step
 from core.errors import InvalidInput
@@ -31,6 +33,14 @@ MAX_CATCH_UP = 0.05
 """Most simulated time one loop iteration runs to catch up with the clock (s); beyond it the
 twin falls behind real time (counted in :attr:`PhysicsSnapshot.real_time_factor`)."""
 MAX_PAYLOAD_GRAMS = 5000.0
+MOTOR_PERIOD_STEPS = 5
+"""Physics steps per motor-model update (5 ms at 1 kHz: the motor positions, and so the
+tendon rest lengths, are held for that long, as a 200 Hz motor controller would; MuJoCo runs
+those steps in one call)."""
+THREAD_PERIOD = 0.005
+"""Seconds between the physics thread's catch-ups with the wall clock."""
+RECENT_WINDOW = 2.0
+"""Wall time over which :attr:`PhysicsSnapshot.recent_real_time_factor` is measured (s)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,6 +56,8 @@ class PhysicsSnapshot:
         payload: Tip payload (kg).
         real_time_factor: Simulated over wall time since connect (1 = real time).
         step_cost: Mean wall time of one physics step, motor model included (s).
+        recent_real_time_factor: Simulated over wall time in the last ``RECENT_WINDOW``
+            seconds (the rate now, without start-up).
     """
 
     time: float
@@ -56,6 +68,7 @@ class PhysicsSnapshot:
     payload: float
     real_time_factor: float
     step_cost: float
+    recent_real_time_factor: float = math.nan
 
 
 class PhysicsDevice(MotorDevice):
@@ -95,6 +108,9 @@ class PhysicsDevice(MotorDevice):
         self._measured = self._read_encoders(start)
         self._pending_payload: float | None = None
         self._pending_stage: float | None = None
+        self._pending_options: TwinOptions | None = None
+        self._motor_clock = 0  # physics steps since the last motor update
+        self._progress: list[tuple[float, float]] = []  # (wall, simulated) time per advance
         self._timestamp = clock()
         self._connected = False
         self._estopped = False
@@ -125,7 +141,7 @@ class PhysicsDevice(MotorDevice):
     def _run(self, stop: threading.Event) -> None:
         dt = self.twin.timestep
         wall_origin, sim_origin = self._clock(), self.twin.time
-        while not stop.wait(0.002):
+        while not stop.wait(THREAD_PERIOD):
             behind = (self._clock() - wall_origin) - (self.twin.time - sim_origin)
             n = min(math.floor(behind / dt), round(MAX_CATCH_UP / dt))
             if behind > MAX_CATCH_UP:  # too far behind: give up the lost time
@@ -140,26 +156,43 @@ class PhysicsDevice(MotorDevice):
             target = self._motors.position if self._estopped else self._target
             payload, self._pending_payload = self._pending_payload, None
             stage, self._pending_stage = self._pending_stage, None
+            options, self._pending_options = self._pending_options, None
+        if options is not None:  # a new scene: rebuild the twin where the motors are
+            twin = ArmTwin(self.robot, options=options, tendons=self._motors.position)
+            twin.settle(max_time=0.5)
+            twin.data.time = self.twin.time  # the clock runs on
+            self.twin = twin
         if payload is not None:
             self.twin.set_payload(payload)
         if stage is not None:
             self.twin.set_stage(stage)
         motors = self._motors
         t0 = time.perf_counter()
-        for _ in range(steps):
-            motors = motor_step(
-                motors,
-                target,
-                dt,
-                params=self.params,
-                lower=self.robot.tendon_lower,
-                upper=self.robot.tendon_upper,
-            )
-            self.twin.set_valid_tendons(motors.position)
-            self.twin.step()
+        left = steps
+        while left > 0:
+            if self._motor_clock == 0:  # a motor update, held for MOTOR_PERIOD_STEPS steps
+                motors = motor_step(
+                    motors,
+                    target,
+                    dt * MOTOR_PERIOD_STEPS,
+                    params=self.params,
+                    lower=self.robot.tendon_lower,
+                    upper=self.robot.tendon_upper,
+                )
+                self.twin.set_valid_tendons(motors.position)
+            n = min(left, MOTOR_PERIOD_STEPS - self._motor_clock)
+            self.twin.step(n)
+            self._motor_clock = (self._motor_clock + n) % MOTOR_PERIOD_STEPS
+            left -= n
         elapsed = time.perf_counter() - t0
         wall = self._clock() - self._wall_start
         rtf = (self.twin.time - self._sim_start) / wall if wall > 0 else 0.0
+        now = self._clock()
+        self._progress.append((now, self.twin.time))
+        while len(self._progress) > 2 and now - self._progress[1][0] >= RECENT_WINDOW:
+            self._progress.pop(0)
+        (w0, s0), (w1, s1) = self._progress[0], self._progress[-1]
+        recent = (s1 - s0) / (w1 - w0) if w1 > w0 else math.nan
         with self._lock:
             self._steps += steps
             self._step_time += elapsed
@@ -169,9 +202,11 @@ class PhysicsDevice(MotorDevice):
             self._motors = motors
             self._measured = self._read_encoders(motors.position)
             self._timestamp = self._clock()
-            self._snapshot = self._take_snapshot(real_time_factor=rtf)
+            self._snapshot = self._take_snapshot(real_time_factor=rtf, recent=recent)
 
-    def _take_snapshot(self, *, real_time_factor: float) -> PhysicsSnapshot:
+    def _take_snapshot(
+        self, *, real_time_factor: float, recent: float = math.nan
+    ) -> PhysicsSnapshot:
         return PhysicsSnapshot(
             time=self.twin.time,
             T_base_tip=self.twin.tip_pose(),
@@ -181,6 +216,7 @@ class PhysicsDevice(MotorDevice):
             payload=self.twin.payload,
             real_time_factor=real_time_factor,
             step_cost=self._step_time / self._steps if self._steps else math.nan,
+            recent_real_time_factor=recent,
         )
 
     # What the twin adds.
@@ -201,6 +237,7 @@ class PhysicsDevice(MotorDevice):
             "payload": snap.payload,
             "simulated_time": snap.time,
             "real_time_factor": snap.real_time_factor,
+            "recent_real_time_factor": snap.recent_real_time_factor,
             "contacts": [
                 {
                     "obstacle": c.obstacle,
@@ -232,3 +269,17 @@ class PhysicsDevice(MotorDevice):
             raise InvalidInput("stage", f"must be finite, got {insertion}")
         with self._lock:
             self._pending_stage = float(insertion)
+
+    def set_scene(self, scene: Scene | None) -> None:
+        """Collide with ``scene``'s obstacles (None: none) and take its gravity, from the next
+        step; the twin is rebuilt where the motors are, the payload kept, the stage at 0."""
+        options = twin_options(self.robot, scene, payload_grams=self.twin.payload * 1000.0)
+        with self._lock:
+            self._pending_options = options
+            self._pending_stage = 0.0
+        if not self._worker.running:
+            self.advance(1)
+
+    def obstacle_names(self) -> list[str]:
+        """Names of the obstacles the twin collides with now."""
+        return self.twin.obstacle_names()

@@ -209,6 +209,10 @@ class ArmTwin:
             )
         return out
 
+    def obstacle_names(self) -> list[str]:
+        """Names of the scene obstacles in the model (sorted, each once)."""
+        return sorted(set(self._obstacle_geoms.values()))
+
     def _pose(self, body: int) -> NDArray[np.float64]:
         T = np.eye(4)
         T[:3, :3] = self.data.xmat[body].reshape(3, 3)

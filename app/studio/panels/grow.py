@@ -23,6 +23,7 @@ import numpy as np
 import viser
 from numpy.typing import NDArray
 
+from app.devices.measurements import FollowsScene
 from app.devices.motion_refused import MotionRefused
 from app.grow.plan import SAMPLE_DT, GrowPlan, plan_from_result
 from app.grow.service import path_to_arcs, run_grow, run_plan, scene_collider
@@ -536,6 +537,9 @@ class GrowPanel:
             if abs(stage - self.stage) > 1e-6:
                 self.stage = stage
                 self.obstacles.mount(stage=stage)
+                device = self.controller.device
+                if isinstance(device, FollowsScene):  # the physics twin's base rides along
+                    device.set_stage(stage)
         now = time.monotonic()
         if now - self._last_check < CHECK_PERIOD:
             return

@@ -11,6 +11,7 @@ import pytest
 from fastapi import FastAPI
 from numpy.typing import NDArray
 
+from app.devices.measurements import NoPayload
 from app.http import create_api
 from core import Robot, Target
 from core.targets import TargetKind
@@ -42,6 +43,9 @@ class RecordingStudio:
 
     def stop(self) -> None:
         self.stops += 1
+
+    def set_payload(self, grams: float) -> None:
+        raise NoPayload("the 'simulator' device carries no payload")
 
 
 def _wait_for_job(client: Any, job_id: str, *, timeout: float = 90.0) -> dict[str, Any]:

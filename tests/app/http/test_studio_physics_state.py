@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import httpx
 import numpy as np
@@ -40,3 +41,49 @@ def test_state_carries_the_physics_kind_and_the_measured_tip(tmp_path: Path, rob
             assert device["contacts"] == [] and device["payload"] == 0.0
     finally:
         controller.close()
+
+
+def test_the_payload_is_set_over_rest_and_sags_the_twin(tmp_path: Path, robot: Robot) -> None:
+    start = np.array([[0.0, 0.04, 0.04]] * 3)  # bent: the weight sags it
+    controller = StudioController(robot, PhysicsDevice(robot, initial=start))
+    controller.start()
+    app = create_api(robot=robot, db_path=tmp_path / "s.db", studio=controller)
+    try:
+        with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+            wait_for(
+                lambda: client.get("/api/v1/studio/state").json()["device"]["connected"],
+                what="the physics device to connect",
+            )
+            before = client.get("/api/v1/studio/state").json()["device"]["measured_tip"]
+            refused = client.post("/api/v1/studio/payload", json={"grams": 9000})
+            assert refused.status_code == 422
+            assert refused.json()["detail"][0]["loc"] == ["body", "grams"]
+            answer = client.post("/api/v1/studio/payload", json={"grams": 200})
+            assert answer.status_code == 200, answer.text
+            state = wait_for(
+                lambda: (
+                    (d := client.get("/api/v1/studio/state").json()["device"])["payload"] > 0 and d
+                ),
+                what="the twin to carry the payload",
+            )
+            assert state["payload"] == 0.2  # kg
+            wait_for(
+                lambda: (
+                    client.get("/api/v1/studio/state").json()["device"]["measured_tip"]["position"][
+                        2
+                    ]
+                    < before["position"][2] - 1e-3
+                ),
+                timeout=60,
+                what="the tip to sink under 200 g",
+            )
+    finally:
+        controller.close()
+
+
+def test_a_device_without_a_payload_answers_409(tmp_path: Path, recording_studio: Any) -> None:
+    app = create_api(robot=Robot(), db_path=tmp_path / "s.db", studio=recording_studio)
+    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+        answer = client.post("/api/v1/studio/payload", json={"grams": 50})
+    assert answer.status_code == 409
+    assert "carries no payload" in answer.json()["detail"]

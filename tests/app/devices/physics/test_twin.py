@@ -112,3 +112,34 @@ def test_the_device_follows_its_motors_in_real_time(robot: Robot) -> None:
     finally:
         device.close()
     assert not device.read_state().connected
+
+
+def test_switching_scenes_gives_the_twin_the_new_obstacles(robot: Robot) -> None:
+    device = PhysicsDevice(robot, options=twin_options(robot, None))
+    assert device.obstacle_names() == []
+    reach_into_the_wall = np.array([[0.0, 0.1, 0.1], [0.08] * 3, [0.08] * 3])
+    device.send_tendon_targets(reach_into_the_wall)
+    device.advance(4000)
+    assert device.extra_state()["contacts"] == []  # nothing there to touch
+    device.send_tendon_targets(robot.straight_tendons())  # back to the compressed arm
+    device.advance(4000)
+    device.set_scene(load_scene("wall_two_holes"))
+    assert {name.split("/")[0] for name in device.obstacle_names()} == {"wall_a", "wall_b"}
+    assert device.extra_state()["contacts"] == []  # short of the first wall
+    device.send_tendon_targets(reach_into_the_wall)
+    device.advance(4000)
+    assert device.extra_state()["contacts"], "the arm should now press on a wall"
+    device.set_scene(None)
+    assert device.obstacle_names() == []
+    device.advance(500)
+    assert device.extra_state()["contacts"] == []
+
+
+def test_the_base_stage_moves_the_twin_along_its_axis(robot: Robot) -> None:
+    device = PhysicsDevice(robot, options=dataclasses.replace(TwinOptions(), gravity=(0, 0, 0)))
+    device.advance(200)
+    before = device.measured_tip()[:3, 3]
+    device.set_stage(0.05)
+    device.advance(1000)
+    after = device.measured_tip()[:3, 3]
+    assert np.allclose(after - before, [0.0, 0.0, 0.05], atol=2e-3)

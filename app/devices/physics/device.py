@@ -26,7 +26,7 @@ from app.scenes import Scene
 from app.threads import StoppableThread
 from core.control import MotorParams, MotorState, encoder_reading, motor_step
 from core.errors import InvalidInput
-from core.physics import TwinOptions
+from core.physics import TwinOptions, arm_mjcf
 from core.robot import Robot
 
 MAX_CATCH_UP = 0.05
@@ -274,8 +274,10 @@ class PhysicsDevice(MotorDevice):
         """Collide with ``scene``'s obstacles (None: none) and take its gravity, from the next
         step; the twin is rebuilt where the motors are, the payload kept, the stage at 0."""
         options = twin_options(self.robot, scene, payload_grams=self.twin.payload * 1000.0)
+        same = arm_mjcf(self.robot, options=options) == self.twin.xml
         with self._lock:
-            self._pending_options = options
+            if not same:  # the scene the twin has already: nothing to rebuild
+                self._pending_options = options
             self._pending_stage = 0.0
         if not self._worker.running:
             self.advance(1)

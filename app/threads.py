@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import contextlib
+import multiprocessing.resource_tracker
 import signal
 import threading
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 
 STOP_TIMEOUT = 2.0
 """Seconds :meth:`StoppableThread.stop` waits for the worker to finish its current step."""
@@ -87,19 +87,14 @@ class PeriodicThread(StoppableThread):
         super().__init__(run, name=name)
 
 
-@contextlib.contextmanager
-def sigint_ignored() -> Iterator[None]:
-    """Ignore Ctrl-C (SIGINT) in this process for the duration, when called on the main thread.
+def hold_sigint_for_children() -> None:
+    """Block Ctrl-C (SIGINT) in the calling thread, so processes it spawns start with it held.
 
-    Child processes started meanwhile inherit the ignored disposition from the start, so a
-    Ctrl-C that reaches the whole process group while they import cannot print their
-    tracebacks; the parent, which stops them, handles it again right after.
+    A spawned worker inherits the mask: a Ctrl-C that reaches the whole process group while
+    the worker still imports stays pending until the worker ignores SIGINT, and is then
+    discarded, so it cannot print a traceback. The server's main thread still gets it.
+    Call at the start of a thread that spawns workers (never on the main thread).
     """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
+    # Launching the resource tracker unblocks SIGINT in the calling thread: launch it first.
+    multiprocessing.resource_tracker.ensure_running()
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})

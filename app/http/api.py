@@ -37,7 +37,6 @@ from app.jobs.runner import JobRunner
 from app.jobs.store import JobStore
 from app.live.port import StudioPort
 from app.schemas import ErrorMessage
-from app.threads import sigint_ignored
 from core import Robot
 
 API_PREFIX = "/api/v1"
@@ -100,8 +99,7 @@ def create_api(
         runner = JobRunner(
             context.store, robot=robot, dask_scheduler=dask_scheduler, max_workers=max_workers
         )
-        with sigint_ignored():  # the workers it spawns ignore Ctrl-C from their first line
-            await anyio.to_thread.run_sync(runner.start)
+        await anyio.to_thread.run_sync(runner.start)
         context.runner = runner
         compute.start()  # workers spawn and warm up in the background
         try:

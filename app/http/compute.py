@@ -34,6 +34,7 @@ from typing import Any, TypeVar
 from fastapi import HTTPException
 
 from app.http.compute_worker import DEFAULT_MEMORY_LIMIT_MB, READY, HttpError, serve_requests
+from app.threads import hold_sigint_for_children
 from core import Robot, robot_to_dict
 
 T = TypeVar("T")
@@ -243,6 +244,7 @@ class ComputePool:
     # --- the spawner thread ---------------------------------------------------------------
 
     def _spawn_loop(self) -> None:
+        hold_sigint_for_children()
         context = multiprocessing.get_context("spawn")
         robot_json = None if self.robot is None else json.dumps(robot_to_dict(self.robot))
         while self._spawn_requests.get() is not None:

@@ -23,7 +23,6 @@ from app.jobs.schemas import job_request_model
 from app.jobs.store import JobStore
 from app.scenes.robots import DEFAULT_ROBOT_FILE, load_robot
 from app.schemas import field_path
-from app.threads import sigint_ignored
 from core import Robot, robot_to_dict
 
 if TYPE_CHECKING:
@@ -200,8 +199,7 @@ def main(argv: list[str] | None = None) -> int:
         store, robot=robot, dask_scheduler=args.dask_scheduler, in_process=in_process
     )
     try:
-        with sigint_ignored():  # the workers it spawns ignore Ctrl-C from their first line
-            runner.start()
+        runner.start()
     except DatabaseInUseError as exc:
         print(f"error: {exc}; or submit to it with --server URL", file=sys.stderr)
         return 2

@@ -44,6 +44,7 @@ from app.jobs.registry import JOB_KINDS
 from app.jobs.store import ClaimedJob, JobStore
 from app.jobs.worker import DEFAULT_WARM_UP, encode_json, robot_from_json, warm_up
 from app.jobs.worker_process import DEFAULT_MEMORY_LIMIT_MB, prepare_worker, run_chunk
+from app.threads import hold_sigint_for_children
 from core import IKMethod, Robot, robot_to_dict
 from core.kernel_cache import remove_orphaned_builds
 
@@ -228,6 +229,7 @@ class JobRunner:
     # --- dispatcher -----------------------------------------------------------------------
 
     def _loop(self) -> None:
+        hold_sigint_for_children()
         try:
             self._executor = self._make_executor()
         except BaseException as exc:

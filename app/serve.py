@@ -104,14 +104,15 @@ def make_device(
         start = robot.straight_tendons(extension=min(0.05, float(robot.tendon_upper.min())))
         return PhysicsDevice(robot, options=options, initial=start)
     if spec.startswith("serial:") and len(spec) > len("serial:"):
-        from app.devices.serial_link import LinkError, SerialLinkDevice
+        from app.devices.link_process import LinkProcessDevice, probe_port
+        from app.devices.serial_link import LinkError
 
-        device = SerialLinkDevice(robot, port=spec.removeprefix("serial:"))
+        port = spec.removeprefix("serial:")
         try:
-            device.connect()  # fail here, with a clear message, rather than inside the server
+            probe_port(port)  # a missing or busy port fails here; the link connects when ready
         except LinkError as exc:
             raise ValueError(f"--device {spec}: {exc}") from exc
-        return device
+        return LinkProcessDevice(robot, port=port)
     raise ValueError(f"--device {spec!r}: expected 'sim', 'physics' or 'serial:PORT'")
 
 
@@ -197,6 +198,7 @@ def _serve(args: argparse.Namespace) -> int:
 
     import uvicorn
 
+    from app.devices.serial_link import LinkError
     from app.http import create_api
     from app.http.server_limits import uvicorn_limits
     from app.live.controller import StudioController
@@ -210,7 +212,12 @@ def _serve(args: argparse.Namespace) -> int:
         studio = Studio(controller, host=args.host, port=args.viser_port, scene_name=args.scene)
         app.state.context.on_drawing = studio.paths_panel.show_drawing  # /draw strokes at once
         app.state.studio_url = studio.url  # linked from the index page
-        controller.start()
+        try:
+            controller.start()  # a serial link connects now: the server is ready to serve
+        except LinkError as exc:
+            studio.stop()
+            print(f"error: --device {args.device}: {exc}", file=sys.stderr, flush=True)
+            raise
         print(f"Origami Studio: {studio.url}", flush=True)
         print(f"REST API:       {api_url}api/v1  (docs: {api_url}docs)", flush=True)
         try:

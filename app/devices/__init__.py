@@ -13,10 +13,12 @@ from app.devices.motion_refused import (
     CollisionRefused,
     EStopActive,
     MotionRefused,
+    ResetRefused,
 )
 from app.devices.safety import SafetyLayer
 from app.devices.serial_link import LinkError, LinkStats, SerialLinkDevice
 from app.devices.simulator import SimulatorDevice
+from app.devices.stop_reason import StopReason
 
 __all__ = [
     "ESTOP_MESSAGE",
@@ -32,9 +34,11 @@ __all__ = [
     "MotionRefused",
     "PoseSample",
     "PoseSource",
+    "ResetRefused",
     "SafetyLayer",
     "SerialLinkDevice",
     "SimulatedMocap",
     "SimulatorDevice",
+    "StopReason",
     "UdpPoseReceiver",
 ]

@@ -8,6 +8,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from app.devices.stop_reason import StopReason
+
 
 @dataclass(frozen=True, eq=False)
 class DeviceState:
@@ -21,6 +23,7 @@ class DeviceState:
         estopped: Whether the device is stopped and refusing motion.
         led: LED state at the tip.
         faults: Human-readable fault descriptions, newest last.
+        why: Why the device refuses motion (empty unless ``estopped``).
     """
 
     measured_tendons: NDArray[np.float64]
@@ -30,6 +33,7 @@ class DeviceState:
     estopped: bool
     led: bool = False
     faults: tuple[str, ...] = field(default_factory=tuple)
+    why: tuple[StopReason, ...] = field(default_factory=tuple)
 
 
 class Device(abc.ABC):

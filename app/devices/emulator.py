@@ -14,12 +14,15 @@ Faults can be injected live (:meth:`EmulatedBridge.set_faults`, :meth:`unplug`,
 from __future__ import annotations
 
 import argparse
+import collections
 import contextlib
 import dataclasses
+import json
 import os
 import random
 import select
 import signal
+import sys
 import threading
 import time
 import tty
@@ -56,12 +59,15 @@ from app.protocol.messages import (
     decode_payload,
     encode_payload,
 )
+from app.realtime import request_realtime
 from app.threads import StoppableThread
 from core.control import MotorParams, MotorState, motor_step
 from core.robot import Robot
 
 FIRMWARE_VERSION = (1, 0)
 FIRST_MODULE_ADDRESS = 0x10
+MAX_GAPS = 200_000
+"""Frame gaps the emulator keeps for its statistics (about 80 min of 40 ms heartbeats)."""
 MODULE_MISSES_TO_FAULT = 3
 """Consecutive unanswered I2C polls before the bridge declares a module lost (as bridge.ino)."""
 
@@ -112,6 +118,8 @@ class EmulatorStats:
         watchdog_latency: Last trip: time from the last valid frame to the stop (s).
         bytes_dropped: Bytes removed by fault injection.
         bytes_corrupted: Bytes altered by fault injection.
+        frame_gaps: Time between consecutive valid frames once armed (s), newest last (the
+            last ``MAX_GAPS`` kept); what the watchdog measures.
     """
 
     frames_ok: int = 0
@@ -121,6 +129,30 @@ class EmulatorStats:
     watchdog_latency: float | None = None
     bytes_dropped: int = 0
     bytes_corrupted: int = 0
+    frame_gaps: collections.deque[float] = field(
+        default_factory=lambda: collections.deque(maxlen=MAX_GAPS)
+    )
+
+    def gap_summary(self, *, watchdog: float | None = None) -> dict[str, float | int]:
+        """Frame gaps the bridge saw: ``n``, ``p50``, ``p99``, ``max`` (s), the trips, and
+        with ``watchdog`` (s) ``over_watchdog``: gaps that would trip it (a stopped arm does
+        not trip again, so trips alone undercount)."""
+        gaps = np.array(self.frame_gaps, dtype=float)
+        summary: dict[str, float | int] = {
+            "n": int(gaps.size),
+            "watchdog_trips": self.watchdog_trips,
+            "frames_ok": self.frames_ok,
+            "frames_bad": self.frames_bad,
+        }
+        if watchdog is not None:
+            summary["over_watchdog"] = int(np.count_nonzero(gaps > watchdog))
+        if gaps.size:
+            summary.update(
+                p50=float(np.percentile(gaps, 50)),
+                p99=float(np.percentile(gaps, 99)),
+                max=float(gaps.max()),
+            )
+        return summary
 
 
 class _Pty:
@@ -277,12 +309,24 @@ class EmulatedBridge:
             self._faults = dataclasses.replace(self._faults, **changes)  # type: ignore[arg-type]
             return self._faults
 
+    def send_noise(self, data: bytes) -> None:
+        """Put ``data`` on the line towards the host as it is (garbage, partial frames)."""
+        with self._lock:
+            if self._pty is not None:
+                with contextlib.suppress(OSError):
+                    os.write(self._pty.master, data)
+
     # -- inspection ------------------------------------------------------------------------
 
     def true_tendons(self) -> NDArray[np.float64]:
         """The motors' true tendon extensions (N, 3) (m)."""
         with self._lock:
             return self._motors.position.copy()
+
+    def gap_summary(self) -> dict[str, float | int]:
+        """:meth:`EmulatorStats.gap_summary`, taken while the serving thread waits."""
+        with self._lock:
+            return self.stats.gap_summary(watchdog=self.watchdog)
 
     @property
     def stopped(self) -> bool:
@@ -302,9 +346,13 @@ class EmulatedBridge:
                 time.sleep(self.period)
             else:
                 try:
-                    ready, _, _ = select.select([fd], [], [], self.period)
-                    if ready:
-                        data = os.read(fd, 4096)
+                    select.select([fd], [], [], self.period)
+                    # Read even after a timeout: bytes that arrived while this thread waited
+                    # for the CPU count as received before the watchdog looks (a UART
+                    # interrupt on the real bridge takes them at once).
+                    data = os.read(fd, 4096)
+                except BlockingIOError:
+                    data = b""
                 except OSError:
                     data = b""  # unplugged under our feet
             now = self._clock()
@@ -337,6 +385,8 @@ class EmulatedBridge:
                 continue
             if self._faults.mute:
                 continue
+            if self._armed:
+                self.stats.frame_gaps.append(now - self._last_rx)
             self._last_rx = now
             self._armed = True
             seq = item[2]
@@ -501,6 +551,18 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--seed", type=int, default=0, help="fault-injection random seed")
     parser.add_argument(
+        "--realtime",
+        action="store_true",
+        help="serve at real-time priority (as a microcontroller would keep time on a loaded host)",
+    )
+    parser.add_argument(
+        "--stats",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="write the frame gaps and watchdog trips seen (JSON) to FILE every second",
+    )
+    parser.add_argument(
         "--baud", type=int, default=None, help="emulate the wire time of this UART baud rate"
     )
     args = parser.parse_args(argv)
@@ -524,6 +586,10 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(str(exc))
     done = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: done.set())
+    if args.realtime:  # a microcontroller's timing: a loaded host must not delay the replies
+        refused = request_realtime()
+        if refused:
+            print(f"emulator: {refused}", file=sys.stderr, flush=True)
     with bridge:
         print(bridge.port, flush=True)
         print(
@@ -533,5 +599,17 @@ def main(argv: list[str] | None = None) -> int:
             flush=True,
         )
         with contextlib.suppress(KeyboardInterrupt):
-            done.wait()
+            while not done.wait(1.0):
+                if args.stats is not None:
+                    _write_stats(bridge, args.stats)
+        if args.stats is not None:
+            _write_stats(bridge, args.stats)
     return 0
+
+
+def _write_stats(bridge: EmulatedBridge, path: Path) -> None:
+    """Replace ``path`` with the bridge's gap summary (JSON, seconds)."""
+    summary = bridge.gap_summary()
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(summary))
+    tmp.replace(path)

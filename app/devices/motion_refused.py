@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from app.devices.stop_reason import StopReason
+
 ESTOP_MESSAGE = "E-stop active: motion is held. Reset the e-stop first."
 """What every motion source (teleop, playback, growth, LED, REST, feedback) says while stopped."""
 
@@ -22,6 +24,15 @@ class EStopActive(MotionRefused):
 
     def __init__(self) -> None:
         super().__init__(ESTOP_MESSAGE)
+
+
+class ResetRefused(MotionRefused):
+    """The e-stop could not be reset: a cause of the stop persists (``why`` says which)."""
+
+    def __init__(self, why: tuple[StopReason, ...]) -> None:
+        texts = " ".join(reason.text for reason in why) or "the device is still stopped."
+        super().__init__(f"E-stop not reset: {texts}")
+        self.why = why
 
 
 class CollisionRefused(MotionRefused):

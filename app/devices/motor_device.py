@@ -13,12 +13,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.devices.base import Device, DeviceState
+from app.devices.stop_reason import StopReason
 from app.threads import StoppableThread
 from core.control import MotorState
 from core.robot import Robot
 
 MAX_FAULTS = 20
 """Fault lines kept (oldest dropped)."""
+
+ESTOP_PRESSED = StopReason("estop", "E-stop pressed; reset the e-stop to move again.")
 
 
 class MotorDevice(Device):
@@ -67,6 +70,7 @@ class MotorDevice(Device):
                 estopped=self._estopped,
                 led=self._led,
                 faults=tuple(self._faults),
+                why=(ESTOP_PRESSED,) if self._estopped else (),
             )
 
     def set_led(self, on: bool) -> None:

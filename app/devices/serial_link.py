@@ -1,29 +1,41 @@
 """The hardware arm over USB serial: the link protocol of docs/protocol.md via pyserial.
 
 One request is in flight at a time; each waits ``reply_timeout`` for the reply carrying its
-sequence number and is retried ``retries`` times. When every attempt fails, or the port
-errors (cable pulled), the link is dropped and a background thread reopens it every
-``reconnect_period``. The same thread sends a HEARTBEAT whenever the link has been idle for
-``heartbeat_period``, which also refreshes the measured state. If the desktop side dies, the
-bridge's watchdog stops the modules (docs/protocol.md §5); after a reconnect that stop stays
-latched (``estopped``) until :meth:`reset_stop`.
+sequence number and is retried ``retries`` times. When no valid reply has arrived for
+``link_timeout`` (longer than the bridge watchdog, so the bridge has stopped the arm), or the
+port errors (cable pulled), the link is dropped and a background thread reopens it every
+``reconnect_period``; a request that merely lost its replies to line noise keeps the port open
+(its attempts still feed the watchdog). The same thread sends a HEARTBEAT whenever the link has
+been idle for ``heartbeat_period``, which also refreshes the measured state.
+
+Every stop is latched with its reason (:class:`~app.devices.stop_reason.StopReason`): the
+e-stop, the bridge watchdog, a module fault, and any link loss. After a reconnect the arm stays
+stopped (the host sends STOP to the bridge, whatever the bridge remembers) until
+:meth:`reset_stop`, which is refused while the link is down.
+
+The port is opened exclusively (``flock``): a second process on the same port gets a
+:class:`LinkError` naming it. In the server this class runs in a link process of its own
+(:mod:`app.devices.link_process`), so its timing never waits on the server's Python work.
 """
 
 from __future__ import annotations
 
 import collections
 import contextlib
+import dataclasses
 import select
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import serial
 from numpy.typing import NDArray
 
 from app.devices.base import Device, DeviceState
+from app.devices.stop_reason import StopCode, StopReason
 from app.protocol.errors import ProtocolError
 from app.protocol.messages import (
     PROTOCOL_VERSION,
@@ -55,6 +67,10 @@ class LinkError(RuntimeError):
     """The bridge did not answer, or the port failed."""
 
 
+class _Unanswered(LinkError):
+    """One request got no valid reply after every attempt (the port itself is fine)."""
+
+
 @dataclass
 class LinkStats:
     """Counters of what happened on the link.
@@ -67,6 +83,7 @@ class LinkStats:
         stale_replies: Valid replies with a stale sequence number (discarded).
         link_losses: Times the link was dropped.
         reconnects: Successful (re)connections.
+        unanswered: Requests that got no valid reply after every attempt (link kept open).
     """
 
     requests: int = 0
@@ -76,6 +93,7 @@ class LinkStats:
     stale_replies: int = 0
     link_losses: int = 0
     reconnects: int = 0
+    unanswered: int = 0
 
 
 SerialFactory = Callable[..., serial.Serial]
@@ -99,6 +117,8 @@ class SerialLinkDevice(Device):
         retries: Attempts per request before the link counts as lost.
         heartbeat_period: Longest idle time between requests (s); must stay well below the
             bridge watchdog (150 ms).
+        link_timeout: The link counts as lost when no valid reply arrived for this long (s);
+            longer than the bridge watchdog, so the bridge has stopped the arm by then.
         reconnect_period: Delay between reopen attempts while the link is down (s).
         serial_factory: Opens the port (``serial.Serial``); injectable.
         clock: Monotonic clock (s).
@@ -115,6 +135,7 @@ class SerialLinkDevice(Device):
         reply_timeout: float = 0.03,
         retries: int = 3,
         heartbeat_period: float = 0.04,
+        link_timeout: float = 0.5,
         reconnect_period: float = 0.25,
         serial_factory: SerialFactory = serial.Serial,
         clock: Callable[[], float] = time.monotonic,
@@ -131,6 +152,10 @@ class SerialLinkDevice(Device):
             raise ValueError(
                 f"serial link: heartbeat_period must be in [0.005, 0.1] s, got {heartbeat_period}"
             )
+        if not 0.05 <= link_timeout <= 30.0:
+            raise ValueError(
+                f"serial link: link_timeout must be in [0.05, 30] s, got {link_timeout}"
+            )
         if not 0.01 <= reconnect_period <= 60.0:
             raise ValueError(
                 f"serial link: reconnect_period must be in [0.01, 60] s, got {reconnect_period}"
@@ -142,6 +167,7 @@ class SerialLinkDevice(Device):
         self.retries = int(retries)
         self.heartbeat_period = float(heartbeat_period)
         self.reconnect_period = float(reconnect_period)
+        self.link_timeout = float(link_timeout)
         self.stats = LinkStats()
         self.firmware: HelloReply | None = None
         self.addresses: tuple[int, ...] = ()
@@ -153,13 +179,15 @@ class SerialLinkDevice(Device):
         self._reader = PacketReader()
         self._seq = 0
         self._last_request = 0.0
+        self._last_reply = 0.0
         zero = robot.straight_tendons()
         self._measured = zero.copy()
         self._commanded = zero.copy()
         self._timestamp = clock()
         self._connected = False
         self._bridge_stopped = False
-        self._local_stop = False
+        self._latched: dict[StopCode, str] = {}  # stops that hold until reset_stop
+        self._suspended = threading.Event()  # heartbeats paused: the bridge watchdog trips
         self._led = False
         self._flags = 0
         self._module_faults = [0] * robot.n_modules
@@ -198,7 +226,7 @@ class SerialLinkDevice(Device):
             if not self._connected:
                 self._fault("command dropped: serial link is down")
                 return
-            if self._local_stop or self._bridge_stopped:
+            if self._why():
                 self._fault("command ignored: e-stop is active")
                 return
         reply = self._request_or_drop(SetTargets(counts=tuple(int(c) for c in counts.ravel())))
@@ -214,10 +242,26 @@ class SerialLinkDevice(Device):
                 commanded_tendons=self._commanded.copy(),
                 timestamp=self._timestamp,
                 connected=self._connected,
-                estopped=self._local_stop or self._bridge_stopped or not self._connected,
+                estopped=bool(why := self._why()),
                 led=self._led,
                 faults=tuple(self._faults),
+                why=why,
             )
+
+    def extra_state(self) -> dict[str, Any]:
+        """Port, firmware version, module addresses and link counters (for the studio)."""
+        with self._lock:
+            hello = self.firmware
+            return {
+                "port": self.port,
+                "firmware": None
+                if hello is None
+                else f"{hello.firmware_major}.{hello.firmware_minor}",
+                "protocol_version": None if hello is None else hello.protocol_version,
+                "watchdog_ms": None if hello is None else hello.watchdog_ms,
+                "modules": [f"{a:#04x}" for a in self.addresses],
+                "link": dataclasses.asdict(self.stats),
+            }
 
     def set_led(self, on: bool) -> None:
         """Switch the tip LED (recorded as a fault if the bridge does not acknowledge)."""
@@ -233,14 +277,16 @@ class SerialLinkDevice(Device):
         bridge watchdog then stops the modules on link loss).
         """
         with self._lock:
-            self._local_stop = True
+            self._latch("estop", "E-stop pressed; reset the e-stop to move again.")
             self._commanded = self._measured.copy()
             connected = self._connected
         if connected:
             self._request_or_drop(Stop())
 
     def reset_stop(self) -> None:
-        """Clear the e-stop (also a watchdog or module-fault stop) if the bridge agrees."""
+        """Clear every latched stop (e-stop, watchdog, module fault, link loss) if the bridge
+        agrees; refused (recorded, ``why`` unchanged) while the link is down or a module is
+        missing."""
         with self._lock:
             if not self._connected:
                 self._fault("cannot reset the e-stop: serial link is down")
@@ -248,10 +294,34 @@ class SerialLinkDevice(Device):
         reply = self._request_or_drop(ResetStop())
         if isinstance(reply, Ack):
             with self._lock:
-                self._local_stop = False
+                self._latched.clear()
                 self._bridge_stopped = False
                 self._commanded = self._measured.copy()
             self._request_or_drop(Heartbeat())
+        elif reply is None:
+            with self._lock:
+                self._fault("cannot reset the e-stop: the bridge did not answer")
+
+    def suspend(self, text: str) -> None:
+        """Stop the arm and stop heartbeating (the port is released, so the bridge watchdog
+        trips even if the STOP frame is lost); latched as ``server_silent`` with ``text``.
+        :meth:`resume` lets the link reconnect (still stopped)."""
+        with self._lock:
+            self._latch("server_silent", text)
+            connected = self._connected
+        if connected:
+            self._request_or_drop(Stop())
+        self._suspended.set()
+        with self._io:
+            self._close_port()
+            with self._lock:
+                if self._connected:
+                    self.stats.link_losses += 1
+                self._connected = False
+
+    def resume(self) -> None:
+        """Undo :meth:`suspend`: reconnect (the stop stays latched until reset)."""
+        self._suspended.clear()
 
     def close(self) -> None:
         """Stop the arm (best effort), stop the thread and release the port."""
@@ -288,6 +358,8 @@ class SerialLinkDevice(Device):
             if not connected:
                 if self._closing.wait(self.reconnect_period):
                     break
+                if self._suspended.is_set():
+                    continue
                 with self._io, contextlib.suppress(LinkError):
                     self._open_and_handshake()
                 continue
@@ -303,8 +375,19 @@ class SerialLinkDevice(Device):
         """Open the port and run HELLO/DISCOVER/HEARTBEAT (holding ``_io``)."""
         self._close_port()
         try:
-            port = self._factory(self.port, baudrate=self.baudrate, timeout=0.0, write_timeout=0.5)
+            port = self._factory(
+                self.port,
+                baudrate=self.baudrate,
+                timeout=0.0,
+                write_timeout=0.5,
+                exclusive=True,
+            )
         except (serial.SerialException, OSError, ValueError) as exc:
+            if "exclusively lock" in str(exc):
+                raise LinkError(
+                    f"cannot open {self.port}: another process has it open (is a second "
+                    "server running on this port?)"
+                ) from None
             raise LinkError(f"cannot open {self.port}: {exc}") from None
         self._serial = port
         self._reader.reset()
@@ -328,8 +411,8 @@ class SerialLinkDevice(Device):
                     f"the robot has {self.robot.n_modules}"
                 )
             with self._lock:
-                stop_requested = self._local_stop
-            if stop_requested:  # an e-stop pressed while the link was down reaches the bridge
+                stop_requested = bool(self._latched)
+            if stop_requested:  # a stop latched while the link was down reaches the bridge
                 self._transact(Stop())
             state = self._transact(Heartbeat())
             if not isinstance(state, State):
@@ -350,6 +433,7 @@ class SerialLinkDevice(Device):
         with self._lock:
             was_lost = self.stats.link_losses > 0
             self._connected = True
+            self._last_reply = self._clock()
             self.stats.reconnects += 1
             self._apply_state(state)
             self._commanded = self._measured.copy()
@@ -372,22 +456,37 @@ class SerialLinkDevice(Device):
                 return None
             try:
                 reply = self._transact(message)
-            except LinkError as exc:
-                self._close_port()
-                with self._lock:
-                    if self._connected:
-                        self.stats.link_losses += 1
-                        self._fault(
-                            f"link lost ({exc}); reconnecting every {self.reconnect_period:g} s"
-                        )
-                    self._connected = False
+            except _Unanswered as exc:
+                silent = self._clock() - self._last_reply
+                self.stats.unanswered += 1
+                if silent < self.link_timeout:
+                    return None  # line noise: the port stays open, the next request retries
+                self._drop(f"{exc}; no valid reply for {silent * 1000:.0f} ms")
                 return None
+            except LinkError as exc:
+                self._drop(str(exc))
+                return None
+            self._last_reply = self._clock()
         with self._lock:
             if isinstance(reply, State):
                 self._apply_state(reply)
             elif isinstance(reply, ErrorReply):
                 self._apply_error(message, reply)
         return reply
+
+    def _drop(self, cause: str) -> None:
+        """Close the port and latch the link loss (holding ``_io``)."""
+        self._close_port()
+        with self._lock:
+            if self._connected:
+                self.stats.link_losses += 1
+                self._fault(f"link lost ({cause}); reconnecting every {self.reconnect_period:g} s")
+                self._latch(
+                    "link_lost",
+                    f"The link to the bridge on {self.port} was lost ({cause}); the arm stays "
+                    "stopped until the e-stop is reset.",
+                )
+            self._connected = False
 
     def _transact(self, message: Message) -> Message:
         """Send ``message`` and wait for the reply with its sequence number (holding ``_io``).
@@ -414,7 +513,7 @@ class SerialLinkDevice(Device):
             if reply is not None:
                 self.stats.replies += 1
                 return reply
-        raise LinkError(f"no reply to {message.TYPE.name} after {self.retries} attempts")
+        raise _Unanswered(f"no reply to {message.TYPE.name} after {self.retries} attempts")
 
     def _await(self, port: serial.Serial, seq: int) -> Message | None:
         deadline = self._clock() + self.reply_timeout
@@ -445,10 +544,17 @@ class SerialLinkDevice(Device):
         self._timestamp = self._clock()
         stopped = bool(state.flags & StateFlag.STOPPED)
         rising = state.flags & ~self._flags
-        if rising & StateFlag.WATCHDOG:
-            self._fault("bridge watchdog stopped the arm (no heartbeat); reset the e-stop")
-        if rising & StateFlag.FAULT:
-            self._fault("bridge stopped the arm after a module fault; reset the e-stop")
+        if state.flags & StateFlag.WATCHDOG:
+            if rising & StateFlag.WATCHDOG:
+                self._fault("bridge watchdog stopped the arm (no heartbeat); reset the e-stop")
+            self._latch(
+                "watchdog",
+                "The bridge watchdog stopped the arm: no valid frame reached it in time.",
+            )
+        if state.flags & StateFlag.FAULT:
+            if rising & StateFlag.FAULT:
+                self._fault("bridge stopped the arm after a module fault; reset the e-stop")
+            self._latch("module_fault", "The bridge stopped the arm after a module fault.")
         self._flags = state.flags
         self._bridge_stopped = stopped
         self._led = bool(state.flags & StateFlag.LED)
@@ -477,6 +583,44 @@ class SerialLinkDevice(Device):
             )
         else:
             self._fault(f"bridge refused {request.TYPE.name}: {code.name} (detail {reply.detail})")
+
+    def note(self, text: str) -> None:
+        """Add ``text`` to the fault log (e.g. a timing warning)."""
+        with self._lock:
+            self._fault(text)
+
+    def _latch(self, code: StopCode, text: str) -> None:
+        """Hold a stop for ``code`` until :meth:`reset_stop` (holding ``_lock``)."""
+        self._latched.setdefault(code, text)
+
+    def _why(self) -> tuple[StopReason, ...]:
+        """Every reason motion is refused now (holding ``_lock``)."""
+        missing = [i for i, f in enumerate(self._module_faults) if f & ModuleFault.NO_RESPONSE]
+        why = [
+            StopReason(code, text)
+            for code, text in self._latched.items()
+            if not (code == "module_fault" and missing)  # said below, with the module
+        ]
+        if not self._connected:
+            what = (
+                "heartbeats are suspended"
+                if self._suspended.is_set()
+                else f"reconnecting every {self.reconnect_period:g} s"
+            )
+            why.append(
+                StopReason("disconnected", f"The serial link to {self.port} is down ({what}).")
+            )
+        if missing:
+            why.append(
+                StopReason(
+                    "module_fault",
+                    f"Module {', '.join(map(str, missing))} is not responding on I2C; the "
+                    "e-stop cannot be reset until it is back.",
+                )
+            )
+        if self._bridge_stopped and not why:
+            why.append(StopReason("bridge_stopped", "The bridge reports the arm stopped."))
+        return tuple(why)
 
     def _fault(self, text: str) -> None:
         """Append a fault message unless it repeats the newest one (holding ``_lock``)."""

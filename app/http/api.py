@@ -16,6 +16,7 @@ from pydantic import BaseModel
 from pydantic.json_schema import JsonSchemaMode, models_json_schema
 
 from app.http import (
+    routes_device,
     routes_grow,
     routes_jobs,
     routes_kinematics,
@@ -45,6 +46,7 @@ ROUTERS: list[RouterFactory] = [
     routes_robot.build_router,
     routes_kinematics.build_router,
     routes_studio.build_router,
+    routes_device.build_router,
     routes_jobs.build_router,
     routes_grow.build_router,
     routes_paths.build_router,

@@ -8,41 +8,25 @@ chunk with a message that says so.
 
 from __future__ import annotations
 
-import ctypes
-import ctypes.util
 import gc
-import os
 import resource
 import signal
-import sys
 from collections.abc import Sequence
 from types import FrameType
 
 from app.jobs.kind import Payload
 from app.jobs.worker import DEFAULT_WARM_UP, execute_chunk, warm_up
+from app.parent_death import die_with_parent
 from core import IKMethod
 
 DEFAULT_MEMORY_LIMIT_MB = 2048
 """Default memory a job's chunk may use in a worker on top of the warmed-up worker, MiB."""
-
-_PR_SET_PDEATHSIG = 1
 
 _memory_limit_mb: int | None = None
 
 
 class WorkerMemoryLimitError(MemoryError):
     """A chunk needed more memory than a worker may use."""
-
-
-def die_with_parent(parent_pid: int) -> None:
-    """Have the kernel SIGKILL this process when its parent dies (Linux ``prctl``); exit at
-    once if the parent is already gone."""
-    libc_name = ctypes.util.find_library("c")
-    if sys.platform.startswith("linux") and libc_name:
-        libc = ctypes.CDLL(libc_name, use_errno=True)
-        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-    if os.getppid() != parent_pid:  # the parent died before prctl took effect
-        os._exit(1)
 
 
 def _exit_on_sigterm(signum: int, frame: FrameType | None) -> None:

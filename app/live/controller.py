@@ -15,6 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from app.devices.base import Device, DeviceState
 from app.devices.measurements import MeasuresTip, ReportsExtras, tip_to_dict
+from app.devices.motion_refused import ResetRefused
 from app.devices.safety import MotionGuard, SafetyLayer
 from app.live.control_loop import ControlFrame, ControlLoop
 from app.live.playback import TrajectoryPlayback
@@ -149,6 +150,7 @@ class StudioController:
             "kind": self.device.kind,
             "connected": device.connected,
             "estopped": device.estopped,
+            "why": [reason.to_dict() for reason in device.why],
             "led": device.led,
             "faults": list(device.faults),
             "timestamp": device.timestamp,
@@ -221,6 +223,10 @@ class StudioController:
 
         Any playback is dropped and nothing queued during the stop is driven; the arm moves
         again only on a new target or playback. Returns the new target.
+
+        Raises:
+            ResetRefused: a cause of the stop persists (e.g. the serial link is down, a module
+                is missing); the arm stays stopped.
         """
         measured = np.clip(
             self.safety.state().measured_tendons, self.robot.tendon_lower, self.robot.tendon_upper
@@ -228,7 +234,10 @@ class StudioController:
         target = self.tip_target(measured)
         self.loop.hold_at(measured, target=target)  # before the reset: no stale plan is sent
         self.safety.reset()
-        self.loop.hold_at(self.safety.state().measured_tendons, target=target)
+        state = self.safety.state()
+        self.loop.hold_at(state.measured_tendons, target=target)
+        if state.estopped:
+            raise ResetRefused(state.why)
         self._announce_target(target, "reset-estop")
         return target
 

@@ -38,3 +38,11 @@ class StudioPort(Protocol):
     def stop(self) -> None:
         """E-stop: halt playback and the device at once."""
         ...
+
+    def reset_estop(self) -> Any:
+        """Clear the e-stop without moving (the target snaps to the measured tip).
+
+        Raises:
+            ResetRefused: a cause of the stop persists; the arm stays stopped.
+        """
+        ...

@@ -19,6 +19,7 @@ from app.schemas.base import (
     field_path,
     validated,
 )
+from app.schemas.device import DeviceOut, LinkStatsOut, StopReasonOut
 from app.schemas.grow import (
     BOUNDS_DESCRIPTION,
     MAX_ARCS,
@@ -103,6 +104,7 @@ __all__ = [
     "BoundsIn",
     "CanvasCoordinate",
     "Coordinate",
+    "DeviceOut",
     "DrawJobParams",
     "DrawingRequest",
     "ErrorMessage",
@@ -122,6 +124,7 @@ __all__ = [
     "IKResponse",
     "InsertionPlanRequest",
     "LedPlanRequest",
+    "LinkStatsOut",
     "Matrix3",
     "MatrixEntry",
     "Method",
@@ -134,6 +137,7 @@ __all__ = [
     "RobotOut",
     "RobotParam",
     "Status",
+    "StopReasonOut",
     "StrictModel",
     "Stroke2",
     "Stroke3",

@@ -351,7 +351,10 @@ class Studio:
         @self.reset_estop.on_click
         def _(event: viser.GuiEvent) -> None:
             del event
-            self.controller.reset_estop()
+            try:
+                self.controller.reset_estop()
+            except MotionRefused as exc:
+                self.refuse(exc)
 
         @self.show_ghost.on_update
         def _(event: viser.GuiEvent) -> None:
@@ -484,11 +487,12 @@ class Studio:
             self.readout.content = "\n\n".join(lines)
         device = frame.device
         faults = f" · last fault: {device.faults[-1]}" if device.faults else ""
+        why = "".join(f"\n\n{reason.text} (`{reason.code}`)" for reason in device.why)
         self.device_readout.content = (
             f"**{self.controller.device.kind}** · "
             f"{'connected' if device.connected else 'disconnected'} · "
             f"e-stop **{'ACTIVE' if device.estopped else 'off'}** · "
-            f"LED {'on' if device.led else 'off'}{faults}"
+            f"LED {'on' if device.led else 'off'}{faults}{why}"
         )
         status = frame.playback
         if status is not None:

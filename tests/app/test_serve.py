@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from app.devices.emulator import EmulatedBridge
-from app.devices.serial_link import SerialLinkDevice
+from app.devices.link_process import LinkProcessDevice
 from app.jobs.db_lock import DatabaseLock
 from app.serve import main, make_device, port_free
 from core.robot import Robot
@@ -28,15 +28,23 @@ def bridge(tmp_path: Path) -> Iterator[EmulatedBridge]:
         yield emulated
 
 
-def test_serial_device_connects_through_the_emulated_bridge(bridge: EmulatedBridge) -> None:
+def test_serial_device_connects_through_the_emulated_bridge_only_when_started(
+    bridge: EmulatedBridge,
+) -> None:
     device = make_device(f"serial:{bridge.port}", Robot())
     try:
-        assert isinstance(device, SerialLinkDevice)
+        assert isinstance(device, LinkProcessDevice)
+        time.sleep(0.3)
+        assert bridge.stats.frames_ok == 0  # not armed before the server is ready
+        device.connect()
         state = device.read_state()
-        assert state.connected
+        assert state.connected and not state.estopped
         np.testing.assert_allclose(state.measured_tendons, 0.0, atol=1e-3)
+        with pytest.raises(ValueError, match="another process has it open"):
+            make_device(f"serial:{bridge.port}", Robot())  # a second server on the port
     finally:
         device.close()
+    assert bridge.stats.watchdog_trips == 0
 
 
 @pytest.mark.parametrize(

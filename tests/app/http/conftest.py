@@ -43,6 +43,9 @@ class RecordingStudio:
     def stop(self) -> None:
         self.stops += 1
 
+    def reset_estop(self) -> None:
+        self.stops = 0
+
 
 def _wait_for_job(client: Any, job_id: str, *, timeout: float = 90.0) -> dict[str, Any]:
     """Poll GET /jobs/{id} until the job is done, failed or cancelled; returns its info."""

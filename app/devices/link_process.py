@@ -1,0 +1,397 @@
+"""The serial link in a process of its own, so its heartbeats never wait on the server.
+
+The server's interpreter is busy with the studio build, the control loop, request handling and
+kernel loads, all sharing one GIL; a heartbeat thread in it waited up to 750 ms, beyond the
+bridge's 150 ms watchdog. :class:`LinkProcessDevice` instead spawns a link process that owns the
+port (a :class:`~app.devices.serial_link.SerialLinkDevice`, opened exclusively) and heartbeats
+on its own clock, at real-time priority where the system grants it (:mod:`app.realtime`), so
+neither the GIL nor a loaded CPU delays it; this side forwards commands and reads state over a
+pipe.
+
+The link process dies with the server (the kernel kills it, parent-death signal), which closes
+the port: the bridge watchdog then stops the arm. If the server is alive but says nothing for
+``server_silence`` seconds (hung), the link process stops the arm and stops heartbeating itself
+(latched as ``server_silent``); when the server talks again the link reconnects, still stopped.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from multiprocessing.connection import Connection
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import serial
+from numpy.typing import NDArray
+
+from app.devices.base import Device, DeviceState
+from app.devices.serial_link import LinkError, SerialLinkDevice
+from app.devices.stop_reason import StopReason
+from app.parent_death import die_with_parent
+from app.realtime import request_realtime
+from app.threads import PeriodicThread
+from core.robot import Robot, robot_from_dict, robot_to_dict
+
+SERVER_SILENCE = 3.0
+"""Default: the link process stops the arm when the server said nothing for this long (s);
+well above the longest pause of a busy server (under 1 s measured), far below a human's
+reaction to a hung screen."""
+
+KEEPALIVE_PERIOD = 0.25
+"""The server side says something at least this often (s)."""
+
+CALL_TIMEOUT = 5.0
+"""Longest wait for the link process to answer one call (s); a request takes < 0.3 s."""
+
+START_TIMEOUT = 60.0
+"""Longest wait for the link process to start and handshake (s; a loaded machine is slow)."""
+
+
+def probe_port(port: str) -> None:
+    """Check that ``port`` exists and nobody else holds it, without sending a byte (the
+    bridge's watchdog arms at the first frame, so the link connects only when the server is
+    ready).
+
+    Raises:
+        LinkError: the port cannot be opened, or another process holds it.
+    """
+    try:
+        handle = serial.Serial(port, timeout=0.0, exclusive=True)
+    except (serial.SerialException, OSError, ValueError) as exc:
+        if "exclusively lock" in str(exc):
+            raise LinkError(
+                f"cannot open {port}: another process has it open (is a second server running "
+                "on this port?)"
+            ) from None
+        raise LinkError(f"cannot open {port}: {exc}") from None
+    handle.close()
+
+
+class LinkProcessDevice(Device):
+    """The arm behind the bridge, driven through a link process that owns the serial port.
+
+    Args:
+        robot: The robot (module count, bounds, encoder resolution).
+        port: Serial port path, e.g. ``/dev/ttyACM0`` or the emulator's pty.
+        server_silence: The link process stops the arm when this side said nothing for this
+            long (s).
+        link_options: Keyword options of :class:`~app.devices.serial_link.SerialLinkDevice`
+            (``reply_timeout``, ``retries``, ``heartbeat_period``, ``link_timeout``,
+            ``reconnect_period``, ``baudrate``).
+    """
+
+    kind = "serial"
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        port: str,
+        server_silence: float = SERVER_SILENCE,
+        **link_options: Any,
+    ) -> None:
+        if not port:
+            raise ValueError("serial link: port must be a non-empty path")
+        if not 0.5 <= server_silence <= 60.0:
+            raise ValueError(
+                f"serial link: server_silence must be in [0.5, 60] s, got {server_silence}"
+            )
+        SerialLinkDevice(robot, port=port, **link_options)  # options checked here, not later
+        self.robot = robot
+        self.port = port
+        self.server_silence = float(server_silence)
+        self._options = dict(link_options)
+        self._call_lock = threading.Lock()
+        self._conn: Connection | None = None
+        self._process: subprocess.Popen[bytes] | None = None
+        self._last_call = 0.0
+        self._dead = ""  # why the link process is gone, once it is
+        self._keepalive = PeriodicThread(
+            self._keep_alive, period=KEEPALIVE_PERIOD, name="serial-link-keepalive"
+        )
+        zero = robot.straight_tendons()
+        self._last_state = DeviceState(
+            measured_tendons=zero,
+            commanded_tendons=zero.copy(),
+            timestamp=time.monotonic(),
+            connected=False,
+            estopped=True,
+            why=(StopReason("disconnected", f"The serial link to {port} is not started."),),
+        )
+        self._extras: dict[str, Any] = {"port": port}
+
+    @property
+    def pid(self) -> int | None:
+        """The link process's id (None before :meth:`connect`)."""
+        return None if self._process is None else self._process.pid
+
+    # -- Device interface ------------------------------------------------------------------
+
+    def connect(self) -> None:
+        """Start the link process; it opens the port and handshakes.
+
+        Raises:
+            LinkError: the port cannot be opened or the bridge is incompatible (the process
+                has exited).
+        """
+        if self._process is not None:
+            return
+        process, conn = start_link_process(
+            robot=self.robot,
+            port=self.port,
+            options=self._options,
+            server_silence=self.server_silence,
+        )
+        try:
+            ready = conn.recv() if conn.poll(START_TIMEOUT) else ("error", "no answer")
+        except (EOFError, OSError):
+            ready = ("error", f"the link process exited (code {process.poll()})")
+        if ready[0] != "ok":
+            conn.close()
+            _end(process)
+            raise LinkError(str(ready[1]))
+        self._conn, self._process = conn, process
+        self._last_call = time.monotonic()
+        self._keepalive.start()
+
+    def send_tendon_targets(self, tendons: NDArray[np.float64]) -> None:
+        """Send targets (N, 3) (m); dropped (and recorded) while stopped or disconnected.
+
+        Raises:
+            ValueError: wrong shape, non-finite or out-of-bound targets; nothing is sent.
+        """
+        checked = self.robot.check_tendons(tendons, name="tendon targets")
+        self._call("targets", checked)
+
+    def read_state(self) -> DeviceState:
+        """The link's latest state (the bridge's latest report)."""
+        self._call("state")
+        return self._last_state
+
+    def extra_state(self) -> dict[str, Any]:
+        """Port, firmware, module addresses and link counters, as of the last state read."""
+        return dict(self._extras)
+
+    def set_led(self, on: bool) -> None:
+        """Switch the tip LED."""
+        self._call("led", bool(on))
+
+    def stop(self) -> None:
+        """E-stop: the bridge holds every module; refuses targets until :meth:`reset_stop`."""
+        self._call("stop")
+
+    def reset_stop(self) -> None:
+        """Clear every latched stop if the link is up and the bridge agrees."""
+        self._call("reset")
+
+    def zero(self, *, modules: tuple[int, ...] | None = None) -> None:
+        """Home ``modules`` (all): the current position becomes count 0."""
+        self._call("zero", modules)
+
+    def close(self) -> None:
+        """Stop the arm, end the link process and release the port."""
+        self._keepalive.stop()
+        process = self._process
+        if process is None:
+            return
+        with contextlib.suppress(LinkError):
+            self._call("close")
+        _end(process)
+        with self._call_lock:
+            if self._conn is not None:
+                self._conn.close()
+            self._conn, self._process = None, None
+            self._mark_dead("the link process was closed")
+
+    # -- the pipe ----------------------------------------------------------------------------
+
+    def _keep_alive(self) -> None:
+        if time.monotonic() - self._last_call >= KEEPALIVE_PERIOD:
+            self._call("state")
+
+    def _call(self, op: str, *args: Any) -> Any:
+        """One call to the link process; refreshes the cached state. A dead link process is
+        reported in the state (``link_process``), not raised (except from ``close``)."""
+        with self._call_lock:
+            conn = self._conn
+            if conn is None or self._dead:
+                if op == "close":
+                    raise LinkError("link process not running")
+                return None
+            try:
+                conn.send((op, args))
+                if not conn.poll(CALL_TIMEOUT):
+                    raise TimeoutError(f"no answer to {op!r} in {CALL_TIMEOUT:g} s")
+                error, result, state, extras = conn.recv()
+            except (EOFError, OSError, TimeoutError) as exc:
+                self._mark_dead(f"the link process stopped answering ({exc})")
+                return None
+            self._last_call = time.monotonic()
+            self._last_state, self._extras = state, extras
+        if error:
+            raise ValueError(error)
+        return result
+
+    def _mark_dead(self, text: str) -> None:
+        """Report the link process as gone (holding ``_call_lock``)."""
+        self._dead = self._dead or text
+        state = self._last_state
+        reason = StopReason("link_process", f"{self._dead[:1].upper()}{self._dead[1:]}.")
+        self._last_state = DeviceState(
+            measured_tendons=state.measured_tendons,
+            commanded_tendons=state.commanded_tendons,
+            timestamp=state.timestamp,
+            connected=False,
+            estopped=True,
+            led=state.led,
+            faults=state.faults,
+            why=(*state.why, reason),
+        )
+
+
+def start_link_process(
+    *, robot: Robot, port: str, options: dict[str, Any], server_silence: float
+) -> tuple[subprocess.Popen[bytes], Connection]:
+    """Start a link process (``python -m app.devices.link_process``) for ``port``; returns it
+    and this side's end of its pipe, whose first message is ``("ok", None)`` once the link is
+    up or ``("error", text)``.
+
+    A fresh interpreter, not a fork (the server's threads and locks stay behind) and not a
+    ``multiprocessing`` spawn (which would re-run the caller's main script). Its own session,
+    so a Ctrl-C in the terminal reaches only the server, which closes it.
+    """
+    mine, theirs = socket.socketpair()
+    root = str(Path(__file__).resolve().parents[2])  # the directory holding ``app``
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join(filter(None, [root, os.environ.get("PYTHONPATH")])),
+    }
+    process = subprocess.Popen(
+        [sys.executable, "-m", "app.devices.link_process", str(theirs.fileno()), str(os.getpid())],
+        pass_fds=(theirs.fileno(),),
+        env=env,
+        stdin=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    theirs.close()
+    conn = Connection(mine.detach())
+    conn.send(
+        {
+            "robot_json": json.dumps(robot_to_dict(robot)),
+            "port": port,
+            "options": options,
+            "server_silence": server_silence,
+        }
+    )
+    return process, conn
+
+
+def _end(process: subprocess.Popen[bytes]) -> None:
+    """Wait for the link process to exit; kill it if it does not within 5 s."""
+    try:
+        process.wait(timeout=5.0)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait(timeout=5.0)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The link process's entry point: ``python -m app.devices.link_process FD PARENT_PID``."""
+    args = sys.argv[1:] if argv is None else argv
+    fd, parent_pid = int(args[0]), int(args[1])
+    die_with_parent(parent_pid)
+    conn = Connection(fd)
+    try:
+        config = conn.recv()
+    except (EOFError, OSError):
+        return 1
+    serve_link(conn=conn, **config)
+    return 0
+
+
+def serve_link(
+    *,
+    conn: Connection,
+    robot_json: str,
+    port: str,
+    options: dict[str, Any],
+    server_silence: float,
+) -> None:
+    """The link process: own the port, heartbeat, and answer the server's calls until it
+    closes the pipe or dies (then the port is released and the bridge watchdog trips)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the server, which stops us
+    priority = request_realtime()  # before the link thread starts: it inherits the policy
+    robot = robot_from_dict(json.loads(robot_json))
+    device = SerialLinkDevice(robot, port=port, **options)
+    if priority:
+        device.note(f"timing: {priority}")
+    try:
+        device.connect()
+    except LinkError as exc:
+        conn.send(("error", str(exc)))
+        return
+    conn.send(("ok", None))
+    try:
+        _answer_calls(conn, device, server_silence)
+    finally:
+        device.close()
+
+
+def _answer_calls(conn: Connection, device: SerialLinkDevice, server_silence: float) -> None:
+    while True:
+        if not conn.poll(server_silence):
+            device.suspend(
+                f"The server did not talk to its link process for {server_silence:g} s; the "
+                "link stopped the arm and let the bridge watchdog trip."
+            )
+            try:
+                conn.poll(None)  # wait for the server (EOF when it is gone)
+            except (EOFError, OSError):
+                return
+            device.resume()
+        try:
+            op, args = conn.recv()
+        except (EOFError, OSError):
+            return
+        error, result = "", None
+        try:
+            result = _dispatch(device, op, args)
+        except ValueError as exc:
+            error = str(exc)
+        try:
+            conn.send((error, result, device.read_state(), device.extra_state()))
+        except (OSError, BrokenPipeError):
+            return
+        if op == "close":
+            return
+
+
+def _dispatch(device: SerialLinkDevice, op: str, args: tuple[Any, ...]) -> Any:
+    if op == "targets":
+        device.send_tendon_targets(args[0])
+    elif op == "led":
+        device.set_led(args[0])
+    elif op == "stop":
+        device.stop()
+    elif op == "reset":
+        device.reset_stop()
+    elif op == "zero":
+        device.zero(modules=args[0])
+    elif op == "close":
+        device.close()
+    elif op != "state":
+        raise ValueError(f"link process: unknown call {op!r}")
+    return None
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,59 @@
+"""The studio's device: /api/v1/device (state, stop reasons, link), /device/stop, /device/reset.
+
+The same state the studio shows (both read the controller's device block).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter, HTTPException
+
+from app.devices.motion_refused import MotionRefused
+from app.http.context import ApiContext, Studio
+from app.schemas import DeviceOut, ErrorMessage
+
+_NO_STUDIO: dict[int | str, dict[str, Any]] = {
+    503: {"model": ErrorMessage, "description": "This server runs without a live studio."}
+}
+_RESET_REFUSED: dict[int | str, dict[str, Any]] = {
+    409: {
+        "model": ErrorMessage,
+        "description": "Reset refused: a cause of the stop persists (the reason is given).",
+    }
+}
+
+
+def build_router(context: ApiContext) -> APIRouter:
+    """The device routes."""
+    del context
+    router = APIRouter(prefix="/device", tags=["device"], responses=_NO_STUDIO)
+
+    def current(studio: Studio) -> DeviceOut:
+        return DeviceOut.from_block(studio.state().get("device") or {})
+
+    @router.get("", response_model=DeviceOut, summary="The arm's device")
+    def get_device(studio: Studio) -> DeviceOut:
+        """Kind, connection, e-stop and why (reason codes and text), firmware, module
+        boards and link counters."""
+        return current(studio)
+
+    @router.post("/stop", response_model=DeviceOut, summary="E-stop")
+    def stop(studio: Studio) -> DeviceOut:
+        """Halt playback and the arm at once; motion is refused until a reset."""
+        studio.stop()
+        return current(studio)
+
+    @router.post(
+        "/reset", response_model=DeviceOut, summary="Reset the e-stop", responses=_RESET_REFUSED
+    )
+    def reset(studio: Studio) -> DeviceOut:
+        """Clear the e-stop without moving (the target snaps to the measured tip). 409 with
+        the reason while a cause persists (link down, module missing)."""
+        try:
+            studio.reset_estop()
+        except MotionRefused as exc:
+            raise HTTPException(status_code=409, detail=str(exc)) from None
+        return current(studio)
+
+    return router

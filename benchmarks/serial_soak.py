@@ -1,0 +1,243 @@
+"""Soak of the hardware path: ``python -m app serve --device serial:PTY`` against
+``python -m app emulator`` (its own process, as the bridge is another computer) under load.
+
+The load, all at once: a fresh kernel cache (the server and its job workers compile kernels at
+start-up, REST IK with several methods compiles more), REST clients on /ik, /fk, /grow,
+/paths/svg and /paths/plan (LED plans), the studio target moved over REST (so the control loop
+streams SET_TARGETS), an ``ik_batch`` job every few seconds, and websocket clients on the
+viser studio (the studio streams its scene to each like a browser tab).
+
+The emulator records the time between consecutive valid frames (what the bridge watchdog
+measures, 150 ms); reported: gap p50/p99/max and watchdog trips, at start-up (until the server
+answers) and over the whole run. Goal: 0 trips, max gap <= 100 ms.
+
+    .venv/bin/python benchmarks/serial_soak.py [--seconds 600] [--clients 8] [--tabs 3] \
+        [--warm-kernels] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import json
+import os
+import random
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import httpx
+
+from core import Robot, pick_and_place_targets
+
+REPO = Path(__file__).resolve().parents[1]
+ROBOT = Robot()
+TARGETS = [
+    {"position": t.position.tolist(), "axis": t.axis.tolist()}  # type: ignore[union-attr]
+    for t in pick_and_place_targets(ROBOT, steps=40)
+]
+SVG = (
+    '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 40 20">'
+    '<path d="M2 18 L10 2 L18 18 M24 2 C40 2 40 18 24 18"/></svg>'
+)
+METHODS = ("cost3", "cost1", "cost2", "cost3")
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+async def _rest_client(client: httpx.AsyncClient, until: float, counts: dict[str, int]) -> None:
+    while time.monotonic() < until:
+        route = random.choice(("ik", "ik", "fk", "grow", "svg", "plan"))
+        try:
+            if route == "ik":
+                body = {"target": random.choice(TARGETS), "method": random.choice(METHODS)}
+                r = await client.post("/api/v1/ik", json=body)
+            elif route == "fk":
+                tendons = [[random.uniform(0, 0.05) for _ in range(3)] for _ in range(3)]
+                r = await client.post("/api/v1/fk", json={"tendons": tendons})
+            elif route == "grow":
+                path = [{"length": 0.25, "curvature": random.uniform(0.5, 4.0), "direction": 0.3}]
+                r = await client.post("/api/v1/grow", json={"path": path, "steps": 10})
+            elif route == "svg":
+                r = await client.post(
+                    "/api/v1/paths/svg", content=SVG, headers={"content-type": "image/svg+xml"}
+                )
+            else:
+                r = await client.post("/api/v1/paths/text", json={"text": "OS"})
+                if r.status_code == 200:
+                    strokes = r.json()["strokes"]
+                    r = await client.post("/api/v1/paths/plan", json={"strokes": strokes})
+            counts[f"{route} {r.status_code}"] = counts.get(f"{route} {r.status_code}", 0) + 1
+        except httpx.HTTPError as exc:
+            counts[f"{route} {type(exc).__name__}"] = counts.get(route, 0) + 1
+        await asyncio.sleep(random.uniform(0.0, 0.1))
+
+
+async def _teleop(client: httpx.AsyncClient, until: float, counts: dict[str, int]) -> None:
+    """Move the studio target along the pick-and-place path (the loop drives the arm)."""
+    k = 0
+    while time.monotonic() < until:
+        with contextlib.suppress(httpx.HTTPError):
+            r = await client.post("/api/v1/studio/target", json=TARGETS[k % len(TARGETS)])
+            counts[f"target {r.status_code}"] = counts.get(f"target {r.status_code}", 0) + 1
+        k += 1
+        await asyncio.sleep(0.2)
+
+
+async def _jobs(client: httpx.AsyncClient, until: float, counts: dict[str, int]) -> None:
+    while time.monotonic() < until:
+        params = {"targets": random.sample(TARGETS, 20), "method": random.choice(METHODS)}
+        with contextlib.suppress(httpx.HTTPError):
+            r = await client.post("/api/v1/jobs", json={"kind": "ik_batch", "params": params})
+            counts[f"job {r.status_code}"] = counts.get(f"job {r.status_code}", 0) + 1
+        await asyncio.sleep(3.0)
+
+
+async def _tab(url: str, until: float) -> None:
+    """A websocket client on the studio, reading everything it is sent (like a browser tab)."""
+    import websockets
+
+    while time.monotonic() < until:
+        try:
+            async with websockets.connect(url, max_size=None) as ws:
+                while time.monotonic() < until:
+                    with contextlib.suppress(TimeoutError):
+                        await asyncio.wait_for(ws.recv(), timeout=1.0)
+        except (OSError, websockets.WebSocketException):
+            await asyncio.sleep(1.0)
+
+
+async def _load(api: str, viser: str, *, seconds: float, clients: int, tabs: int) -> dict:
+    until = time.monotonic() + seconds
+    counts: dict[str, int] = {}
+    async with httpx.AsyncClient(base_url=api, timeout=60) as client:
+        tasks = [_rest_client(client, until, counts) for _ in range(clients)]
+        tasks += [_teleop(client, until, counts), _jobs(client, until, counts)]
+        tasks += [_tab(viser, until) for _ in range(tabs)]
+        await asyncio.gather(*tasks)
+    return counts
+
+
+def _read_stats(path: Path) -> dict[str, Any]:
+    for _ in range(50):
+        with contextlib.suppress(FileNotFoundError, json.JSONDecodeError):
+            return json.loads(path.read_text())
+        time.sleep(0.1)
+    return {}
+
+
+def soak(
+    *, seconds: float, clients: int, tabs: int, fresh_kernels: bool = True, log: Any = print
+) -> dict[str, Any]:
+    """Run the emulator, the server and the load; returns the emulator's view.
+
+    Args:
+        seconds: Load duration (s).
+        clients: Concurrent REST clients.
+        tabs: Websocket clients on the studio.
+        fresh_kernels: Start with an empty kernel cache (compiles at start-up and under
+            load); False uses the user's cache.
+        log: Prints a line.
+    """
+    tmp = Path(tempfile.mkdtemp(prefix="serial-soak-"))
+    stats_file = tmp / "emulator.json"
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    emulator = subprocess.Popen(
+        [sys.executable, "-m", "app", "emulator", "--realtime", "--stats", str(stats_file)],
+        cwd=REPO,
+        env=env,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    server: subprocess.Popen[str] | None = None
+    try:
+        assert emulator.stdout is not None
+        port = emulator.stdout.readline().strip()
+        api_port, viser_port = _free_port(), _free_port()
+        command = [
+            sys.executable, "-m", "app", "serve", "--device", f"serial:{port}",
+            "--api-port", str(api_port), "--viser-port", str(viser_port),
+            "--db", str(tmp / "studio.db"),
+        ]  # fmt: skip
+        if fresh_kernels:
+            command += ["--kernel-cache", str(tmp / "kernels")]
+        t0 = time.monotonic()
+        server = subprocess.Popen(command, cwd=REPO, env=env, stdout=subprocess.PIPE, text=True)
+        api = f"http://127.0.0.1:{api_port}"
+        while True:
+            if server.poll() is not None:
+                raise RuntimeError(f"server exited with {server.returncode}")
+            with contextlib.suppress(httpx.HTTPError):
+                if httpx.get(f"{api}/api/v1/studio/state", timeout=2).status_code == 200:
+                    break
+            time.sleep(0.2)
+        time.sleep(1.5)  # the emulator writes its statistics every second
+        startup = _read_stats(stats_file)
+        ready = time.monotonic() - t0
+        log(f"server ready after {ready:.1f} s; start-up: {_line(startup)}")
+        counts = asyncio.run(
+            _load(api, f"ws://127.0.0.1:{viser_port}", seconds=seconds, clients=clients, tabs=tabs)
+        )
+        time.sleep(1.5)
+        total = _read_stats(stats_file)
+        device = httpx.get(f"{api}/api/v1/studio/state", timeout=10).json()["device"]
+        log(f"after {seconds:.0f} s of load: {_line(total)}")
+        log("requests: " + ", ".join(f"{k}: {v}" for k, v in sorted(counts.items())))
+        log(f"device: connected={device.get('connected')} estopped={device.get('estopped')}")
+        return {"startup": startup, "total": total, "device": device, "requests": counts}
+    finally:
+        if server is not None:
+            server.send_signal(signal.SIGINT)
+            try:
+                server.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                server.kill()
+        emulator.terminate()
+        emulator.wait(timeout=10)
+
+
+def _line(stats: dict[str, Any]) -> str:
+    if not stats.get("n"):
+        return f"no frames yet, {stats.get('watchdog_trips', 0)} watchdog trips"
+    return (
+        f"{stats['watchdog_trips']} watchdog trips, {stats.get('over_watchdog', 0)} gaps over "
+        f"the watchdog; frame gaps p50 {stats['p50'] * 1e3:.1f} ms, "
+        f"p99 {stats['p99'] * 1e3:.1f} ms, max {stats['max'] * 1e3:.1f} ms (n={stats['n']})"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=600.0, help="load duration (s)")
+    parser.add_argument("--clients", type=int, default=8, help="concurrent REST clients")
+    parser.add_argument("--tabs", type=int, default=3, help="websocket clients on the studio")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON last")
+    parser.add_argument(
+        "--warm-kernels", action="store_true", help="use the user's kernel cache (no compiles)"
+    )
+    args = parser.parse_args()
+    result = soak(
+        seconds=args.seconds,
+        clients=args.clients,
+        tabs=args.tabs,
+        fresh_kernels=not args.warm_kernels,
+    )
+    total = result["total"]
+    ok = total.get("watchdog_trips", 1) == 0 and total.get("max", 1.0) <= 0.1
+    print(f"goal (0 trips, max gap <= 100 ms): {'met' if ok else 'NOT met'}")
+    if args.json:
+        print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    main()

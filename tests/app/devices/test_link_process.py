@@ -1,0 +1,216 @@
+"""The serial link in its own process, over a real pty to the emulated bridge: no watchdog
+trip at start-up, every link loss keeps the arm stopped until an explicit reset, the port is
+exclusive, garbage on the line neither crashes the link nor clears a stop, a silent or dead
+server stops the arm."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+from origami_testing import wait_for
+
+from app.devices.emulator import EmulatedBridge
+from app.devices.link_process import LinkProcessDevice, probe_port, start_link_process
+from app.devices.motion_refused import EStopActive, ResetRefused
+from app.devices.serial_link import LinkError
+from app.live import StudioController
+from core.robot import Robot
+
+ROBOT = Robot()
+REPO = Path(__file__).resolve().parents[3]
+
+
+def codes(device: LinkProcessDevice) -> set[str]:
+    return {reason.code for reason in device.read_state().why}
+
+
+@pytest.fixture
+def link(tmp_path: Path) -> Path:
+    return tmp_path / "ttyEMU0"
+
+
+@pytest.fixture
+def bridge(link: Path) -> Iterator[EmulatedBridge]:
+    with EmulatedBridge(ROBOT, link_path=link) as em:
+        yield em
+
+
+@pytest.fixture
+def device(bridge: EmulatedBridge) -> Iterator[LinkProcessDevice]:
+    dev = LinkProcessDevice(ROBOT, port=bridge.port, reconnect_period=0.05)
+    dev.connect()
+    yield dev
+    dev.close()
+
+
+def test_repeated_starts_of_the_studio_never_trip_the_watchdog(link: Path) -> None:
+    for _ in range(3):
+        with EmulatedBridge(ROBOT, link_path=link) as bridge:  # a bridge just powered on
+            device = LinkProcessDevice(ROBOT, port=bridge.port)
+            controller = StudioController(ROBOT, device)
+            controller.start()
+            try:
+                wait_for(lambda: bridge.stats.frames_ok > 20, what="heartbeats")
+                state = device.read_state()
+                assert state.connected and not state.estopped, state.why
+                assert device.extra_state()["firmware"] == "1.0"
+                assert bridge.stats.watchdog_trips == 0
+            finally:
+                controller.close()  # stops the arm (STOP), then releases the port
+
+
+def test_a_restarted_bridge_keeps_the_arm_stopped_and_drops_targets_until_reset(
+    link: Path,
+) -> None:
+    first = EmulatedBridge(ROBOT, link_path=link).start()
+    device = LinkProcessDevice(ROBOT, port=str(link), reconnect_period=0.05)
+    controller = StudioController(ROBOT, device)
+    controller.start()
+    second: EmulatedBridge | None = None
+    target = controller.tip_target(ROBOT.straight_tendons(extension=0.03))
+    try:
+        wait_for(lambda: device.read_state().connected, what="the link")
+        controller.set_target(target)
+        first.close()  # the bridge is killed
+        wait_for(lambda: not device.read_state().connected, what="the link loss")
+        assert {"link_lost", "disconnected"} <= codes(device)
+        with pytest.raises(EStopActive):
+            controller.set_target(target)  # posted while the link is down: refused
+        with pytest.raises(ResetRefused, match="is down"):
+            controller.reset_estop()
+        second = EmulatedBridge(ROBOT, link_path=link).start()  # restarted, remembers nothing
+        wait_for(lambda: device.read_state().connected, what="the reconnect")
+        state = device.read_state()
+        assert state.estopped and "link_lost" in codes(device), state.why
+        assert second.stopped, "the host must tell a fresh bridge to hold"
+        with pytest.raises(EStopActive):
+            controller.set_target(target)
+        held = second.true_tendons()
+        time.sleep(0.3)
+        assert np.array_equal(second.true_tendons(), held)
+        controller.reset_estop()
+        state = device.read_state()
+        assert not state.estopped and state.why == ()
+        time.sleep(0.3)  # a reset moves nothing: no target from before is driven
+        assert np.abs(second.true_tendons() - held).max() < 2 * ROBOT.actuation.metres_per_count
+    finally:
+        controller.close()
+        first.close()
+        if second is not None:
+            second.close()
+
+
+def test_a_second_open_of_the_port_is_refused_naming_it(
+    device: LinkProcessDevice, bridge: EmulatedBridge
+) -> None:
+    with pytest.raises(LinkError, match=f"cannot open {bridge.port}: another process"):
+        probe_port(bridge.port)
+    second = LinkProcessDevice(ROBOT, port=bridge.port)
+    with pytest.raises(LinkError, match=f"cannot open {bridge.port}: another process"):
+        second.connect()
+    assert device.read_state().connected and not device.read_state().estopped
+
+
+def test_garbage_on_the_line_neither_crashes_the_link_nor_clears_a_stop(
+    device: LinkProcessDevice, bridge: EmulatedBridge
+) -> None:
+    rng = np.random.default_rng(7)
+    device.stop()
+    held = bridge.true_tendons()
+    bridge.set_faults(corrupt_rate=0.05)
+    for _ in range(40):
+        bridge.send_noise(rng.integers(0, 256, 64, dtype=np.uint8).tobytes())
+        bridge.send_noise(b"\x00\x05\x01\x83\x01\x00")  # a truncated frame
+        time.sleep(0.02)
+    bridge.set_faults(corrupt_rate=0.0)
+    wait_for(lambda: device.read_state().connected, what="the link after the noise")
+    assert device.read_state().estopped and "estop" in codes(device)
+    assert np.array_equal(bridge.true_tendons(), held)
+    assert device.extra_state()["link"]["bad_frames"] > 0
+    device.reset_stop()
+    assert not device.read_state().estopped, device.read_state().why
+    device.send_tendon_targets(np.full((3, 3), 0.01))
+    wait_for(lambda: bridge.true_tendons().min() > 0.005, what="the arm to move again")
+
+
+def test_at_the_documented_noise_rate_the_link_holds_and_the_estop_resets(
+    device: LinkProcessDevice, bridge: EmulatedBridge
+) -> None:
+    bridge.set_faults(drop_rate=0.001, corrupt_rate=0.001)
+    device.stop()
+    for _ in range(5):  # a RESET_STOP whose reply is lost is simply asked again
+        device.reset_stop()
+        if not device.read_state().estopped:
+            break
+    assert not device.read_state().estopped, device.read_state().why
+    rng = np.random.default_rng(1)
+    for _ in range(100):
+        device.send_tendon_targets(rng.uniform(0.0, 0.05, (3, 3)))
+        time.sleep(0.03)
+    bridge.set_faults(drop_rate=0.0, corrupt_rate=0.0)
+    state = device.read_state()
+    assert state.connected and not state.estopped, state.why
+    assert bridge.stats.bytes_dropped + bridge.stats.bytes_corrupted > 0
+
+
+def test_a_silent_server_stops_the_arm_and_the_stop_stays_until_reset(
+    bridge: EmulatedBridge,
+) -> None:
+    process, server_end = start_link_process(
+        robot=ROBOT, port=bridge.port, options={"reconnect_period": 0.05}, server_silence=0.5
+    )
+    try:
+        assert server_end.poll(60) and server_end.recv() == ("ok", None)
+        server_end.send(("targets", (np.full((3, 3), 0.05),)))
+        assert server_end.recv()[0] == ""
+        wait_for(lambda: bridge.stopped, what="the stop after the server went silent")
+        server_end.send(("state", ()))
+        _, _, state, _ = server_end.recv()
+        assert state.estopped and "server_silent" in {r.code for r in state.why}
+        time.sleep(0.3)
+        server_end.send(("reset", ()))
+        server_end.recv()
+        server_end.send(("state", ()))
+        _, _, state, _ = server_end.recv()
+        assert not state.estopped, state.why
+    finally:
+        server_end.close()  # the link process sees EOF and exits
+        process.wait(timeout=10)
+
+
+def test_a_killed_server_takes_its_link_process_with_it_and_the_watchdog_stops_the_arm(
+    bridge: EmulatedBridge,
+) -> None:
+    script = (
+        "import sys, time\n"
+        "from app.devices.link_process import LinkProcessDevice\n"
+        "from core.robot import Robot\n"
+        "d = LinkProcessDevice(Robot(), port=sys.argv[1])\n"
+        "d.connect()\n"
+        "print(d.pid, flush=True)\n"
+        "time.sleep(600)\n"
+    )
+    server = subprocess.Popen(
+        [sys.executable, "-c", script, bridge.port], cwd=REPO, stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert server.stdout is not None
+        link_pid = int(server.stdout.readline())
+        wait_for(lambda: bridge.stats.frames_ok > 10, what="heartbeats")
+        assert not bridge.stopped
+        server.send_signal(signal.SIGKILL)
+        server.wait(timeout=10)
+        wait_for(lambda: bridge.stopped, what="the watchdog stop")
+        assert bridge.stats.watchdog_trips == 1
+        wait_for(lambda: not Path(f"/proc/{link_pid}").exists(), what="the link process to die")
+        probe_port(bridge.port)  # released
+    finally:
+        if server.poll() is None:
+            server.kill()

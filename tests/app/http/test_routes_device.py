@@ -1,0 +1,116 @@
+"""/api/v1/device: the studio's device over REST, on the real serial path (link process, pty,
+emulated bridge): state with reasons, stop, reset refused (409) while the cause persists, and
+the same state as the studio's."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import httpx
+import pytest
+from origami_testing import wait_for
+
+from app.devices.emulator import EmulatedBridge
+from app.devices.link_process import LinkProcessDevice
+from app.devices.simulator import SimulatorDevice
+from app.http import create_api
+from app.http.local_server import serve_in_thread
+from app.live import StudioController
+from core import Robot
+
+ROBOT = Robot()
+TARGET = {"position": [0.01, 0.0, 0.3]}
+
+
+def codes(body: dict) -> set[str]:
+    return {reason["code"] for reason in body["why"]}
+
+
+@pytest.fixture
+def bridge(tmp_path: Path) -> Iterator[EmulatedBridge]:
+    with EmulatedBridge(ROBOT, link_path=tmp_path / "ttyEMU0") as em:
+        yield em
+
+
+@pytest.fixture
+def client(tmp_path: Path, bridge: EmulatedBridge) -> Iterator[httpx.Client]:
+    device = LinkProcessDevice(ROBOT, port=bridge.port, reconnect_period=0.05)
+    controller = StudioController(ROBOT, device)
+    controller.start()
+    app = create_api(robot=ROBOT, db_path=tmp_path / "s.db", studio=controller)
+    try:
+        with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as c:
+            yield c
+    finally:
+        controller.close()
+
+
+def test_device_reports_kind_link_firmware_and_modules(client: httpx.Client) -> None:
+    body = client.get("/api/v1/device").json()
+    assert body["kind"] == "serial" and body["connected"] and not body["estopped"]
+    assert body["why"] == []
+    assert body["firmware"] == "1.0" and body["watchdog_ms"] == 150
+    assert body["modules"] == ["0x10", "0x11", "0x12"]
+    assert body["link"]["replies"] > 0 and body["link"]["link_losses"] == 0
+
+
+def test_stop_refuses_targets_and_reset_clears_it(client: httpx.Client) -> None:
+    stopped = client.post("/api/v1/device/stop")
+    assert stopped.status_code == 200
+    assert stopped.json()["estopped"] and codes(stopped.json()) == {"estop"}
+    studio = client.get("/api/v1/studio/state").json()["device"]
+    assert studio["estopped"] and studio["why"] == stopped.json()["why"]  # one state
+    refused = client.post("/api/v1/studio/target", json=TARGET)
+    assert refused.status_code == 409 and "E-stop active" in refused.json()["detail"]
+    reset = client.post("/api/v1/device/reset")
+    assert reset.status_code == 200 and not reset.json()["estopped"]
+    assert client.post("/api/v1/studio/target", json=TARGET).status_code == 200
+
+
+def test_reset_is_refused_while_the_link_is_down_and_needed_after_it_returns(
+    client: httpx.Client, bridge: EmulatedBridge
+) -> None:
+    bridge.unplug()
+    body = wait_for(
+        lambda: (b := client.get("/api/v1/device").json()) and not b["connected"] and b,
+        what="the link loss over REST",
+    )
+    assert body["estopped"] and {"link_lost", "disconnected"} <= codes(body)
+    assert client.post("/api/v1/studio/target", json=TARGET).status_code == 409
+    refused = client.post("/api/v1/device/reset")
+    assert refused.status_code == 409 and "is down" in refused.json()["detail"]
+    bridge.replug()
+    wait_for(lambda: client.get("/api/v1/device").json()["connected"], what="the reconnect")
+    body = client.get("/api/v1/device").json()
+    assert body["estopped"] and "link_lost" in codes(body)
+    assert client.post("/api/v1/studio/target", json=TARGET).status_code == 409
+    assert client.post("/api/v1/device/reset").status_code == 200
+    assert not client.get("/api/v1/device").json()["estopped"]
+
+
+def test_a_missing_module_refuses_the_reset_with_the_reason(
+    client: httpx.Client, bridge: EmulatedBridge
+) -> None:
+    bridge.set_faults(dead_modules={1})
+    wait_for(lambda: client.get("/api/v1/device").json()["estopped"], what="the fault stop")
+    refused = client.post("/api/v1/device/reset")
+    assert refused.status_code == 409 and "Module 1 is not responding" in refused.json()["detail"]
+    bridge.set_faults(dead_modules=set())
+    wait_for(
+        lambda: client.post("/api/v1/device/reset").status_code == 200, what="a reset to succeed"
+    )
+
+
+def test_the_simulator_and_no_studio(tmp_path: Path) -> None:
+    controller = StudioController(ROBOT, SimulatorDevice(ROBOT))
+    app = create_api(robot=ROBOT, db_path=tmp_path / "s.db", studio=controller)
+    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+        body = client.get("/api/v1/device").json()
+        assert body["kind"] == "sim" and not body["estopped"] and body["link"] is None
+        assert codes(client.post("/api/v1/device/stop").json()) == {"estop"}
+        assert not client.post("/api/v1/device/reset").json()["estopped"]
+    bare = create_api(robot=ROBOT, db_path=tmp_path / "b.db")
+    with serve_in_thread(bare, lifespan=False) as url, httpx.Client(base_url=url) as client:
+        assert client.get("/api/v1/device").status_code == 503
+        assert client.post("/api/v1/device/reset").status_code == 503

@@ -172,11 +172,15 @@ def soak(
         if fresh_kernels:
             command += ["--kernel-cache", str(tmp / "kernels")]
         t0 = time.monotonic()
-        server = subprocess.Popen(command, cwd=REPO, env=env, stdout=subprocess.PIPE, text=True)
+        server_log = (tmp / "server.log").open("w")  # never a pipe nobody reads
+        server = subprocess.Popen(
+            command, cwd=REPO, env=env, stdout=server_log, stderr=subprocess.STDOUT, text=True
+        )
         api = f"http://127.0.0.1:{api_port}"
         while True:
             if server.poll() is not None:
-                raise RuntimeError(f"server exited with {server.returncode}")
+                log_text = (tmp / "server.log").read_text()[-2000:]
+                raise RuntimeError(f"server exited with {server.returncode}:\n{log_text}")
             with contextlib.suppress(httpx.HTTPError):
                 if httpx.get(f"{api}/api/v1/studio/state", timeout=2).status_code == 200:
                     break
@@ -193,7 +197,11 @@ def soak(
         device = httpx.get(f"{api}/api/v1/studio/state", timeout=10).json()["device"]
         log(f"after {seconds:.0f} s of load: {_line(total)}")
         log("requests: " + ", ".join(f"{k}: {v}" for k, v in sorted(counts.items())))
-        log(f"device: connected={device.get('connected')} estopped={device.get('estopped')}")
+        log(
+            f"device: connected={device.get('connected')} estopped={device.get('estopped')} "
+            f"why={[r['code'] for r in device.get('why', [])]} link={device.get('link')}"
+        )
+        log("device log: " + " | ".join(device.get("faults", [])[-6:]))
         return {"startup": startup, "total": total, "device": device, "requests": counts}
     finally:
         if server is not None:

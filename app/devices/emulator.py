@@ -344,18 +344,18 @@ class EmulatedBridge:
             data = b""
             if fd is None:
                 time.sleep(self.period)
+                now = self._clock()
             else:
-                try:
+                with contextlib.suppress(OSError):
                     select.select([fd], [], [], self.period)
-                    # Read even after a timeout: bytes that arrived while this thread waited
-                    # for the CPU count as received before the watchdog looks (a UART
-                    # interrupt on the real bridge takes them at once).
+                # The clock is read before the line: bytes that arrived while this thread
+                # waited for the CPU count as received by then (a UART interrupt on the real
+                # bridge takes them at once), so a starved emulator never trips falsely.
+                now = self._clock()
+                try:
                     data = os.read(fd, 4096)
-                except BlockingIOError:
-                    data = b""
                 except OSError:
-                    data = b""  # unplugged under our feet
-            now = self._clock()
+                    data = b""  # nothing waiting (EAGAIN), or unplugged under our feet
             with self._lock:
                 if data:
                     self._receive(self._inject(data), now)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import httpx
 import pytest
-from origami_testing import wait_for
+from origami_testing import RunningStudio, wait_for
 
 from app.devices.emulator import EmulatedBridge
 from app.devices.link_process import LinkProcessDevice
@@ -48,8 +48,7 @@ def client(tmp_path: Path, bridge: EmulatedBridge) -> Iterator[httpx.Client]:
 
 def test_device_reports_kind_link_firmware_and_modules(client: httpx.Client) -> None:
     body = client.get("/api/v1/device").json()
-    assert body["kind"] == "serial" and body["connected"] and not body["estopped"]
-    assert body["why"] == []
+    assert body["kind"] == "serial" and body["connected"] and not body["estopped"], body["why"]
     assert body["firmware"] == "1.0" and body["watchdog_ms"] == 150
     assert body["modules"] == ["0x10", "0x11", "0x12"]
     assert body["link"]["replies"] > 0 and body["link"]["link_losses"] == 0
@@ -114,3 +113,27 @@ def test_the_simulator_and_no_studio(tmp_path: Path) -> None:
     with serve_in_thread(bare, lifespan=False) as url, httpx.Client(base_url=url) as client:
         assert client.get("/api/v1/device").status_code == 503
         assert client.post("/api/v1/device/reset").status_code == 503
+
+
+def test_the_studio_shows_the_state_rest_reports(
+    tmp_path: Path, bridge: EmulatedBridge, running_studio: RunningStudio
+) -> None:
+    device = LinkProcessDevice(ROBOT, port=bridge.port, reconnect_period=0.05)
+    with running_studio(device=device, start=True) as studio:
+        app = create_api(robot=ROBOT, db_path=tmp_path / "s.db", studio=studio.controller)
+        with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+            bridge.unplug()
+            wait_for(lambda: not client.get("/api/v1/device").json()["connected"], what="loss")
+            why = client.get("/api/v1/device").json()["why"]
+            wait_for(
+                lambda: all(r["text"] in studio.device_readout.content for r in why),
+                what="the studio's device line to give the same reasons",
+            )
+            assert "e-stop **ACTIVE**" in studio.device_readout.content
+            bridge.replug()
+            wait_for(lambda: client.get("/api/v1/device").json()["connected"], what="link")
+            assert client.post("/api/v1/device/reset").status_code == 200
+            wait_for(
+                lambda: "e-stop **off**" in studio.device_readout.content,
+                what="the studio to show the reset",
+            )

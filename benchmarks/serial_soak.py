@@ -47,6 +47,22 @@ SVG = (
     '<path d="M2 18 L10 2 L18 18 M24 2 C40 2 40 18 24 18"/></svg>'
 )
 METHODS = ("cost3", "cost1", "cost2", "cost3")
+PROBE = """
+import json, os, sys, time
+sys.path.insert(0, os.getcwd())
+from app.realtime import request_realtime
+request_realtime()
+late, end = [], time.monotonic() + float(sys.argv[1])
+while time.monotonic() < end:
+    t = time.monotonic()
+    time.sleep(0.01)
+    late.append(time.monotonic() - t - 0.01)
+late.sort()
+json.dump({"p50": late[len(late) // 2], "p99": late[int(len(late) * 0.99)], "max": late[-1]},
+          open(sys.argv[2], "w"))
+"""
+"""The baseline, measured in the same run: how late a real-time process's 10 ms sleeps wake
+on this machine under this load (the floor under any heartbeat gap)."""
 
 
 def _free_port() -> int:
@@ -189,6 +205,10 @@ def soak(
         startup = _read_stats(stats_file)
         ready = time.monotonic() - t0
         log(f"server ready after {ready:.1f} s; start-up: {_line(startup)}")
+        probe_file = tmp / "probe.json"
+        probe = subprocess.Popen(
+            [sys.executable, "-c", PROBE, str(seconds), str(probe_file)], cwd=REPO, env=env
+        )
         counts = asyncio.run(
             _load(api, f"ws://127.0.0.1:{viser_port}", seconds=seconds, clients=clients, tabs=tabs)
         )
@@ -196,13 +216,27 @@ def soak(
         total = _read_stats(stats_file)
         device = httpx.get(f"{api}/api/v1/studio/state", timeout=10).json()["device"]
         log(f"after {seconds:.0f} s of load: {_line(total)}")
+        probe.wait(timeout=60)
+        floor = json.loads(probe_file.read_text())
+        log(
+            f"baseline, same run: a real-time 10 ms sleeper woke late by p50 "
+            f"{floor['p50'] * 1e3:.1f} ms, p99 {floor['p99'] * 1e3:.1f} ms, max "
+            f"{floor['max'] * 1e3:.1f} ms; link max gap / (40 ms + sleeper max): "
+            f"{total.get('max', 0.0) / (0.04 + floor['max']):.2f}"
+        )
         log("requests: " + ", ".join(f"{k}: {v}" for k, v in sorted(counts.items())))
         log(
             f"device: connected={device.get('connected')} estopped={device.get('estopped')} "
             f"why={[r['code'] for r in device.get('why', [])]} link={device.get('link')}"
         )
         log("device log: " + " | ".join(device.get("faults", [])[-6:]))
-        return {"startup": startup, "total": total, "device": device, "requests": counts}
+        return {
+            "startup": startup,
+            "total": total,
+            "device": device,
+            "requests": counts,
+            "platform_lateness": floor,
+        }
     finally:
         if server is not None:
             server.send_signal(signal.SIGINT)

@@ -41,10 +41,10 @@ from app.realtime import request_realtime
 from app.threads import PeriodicThread
 from core.robot import Robot, robot_from_dict, robot_to_dict
 
-SERVER_SILENCE = 3.0
-"""Default: the link process stops the arm when the server said nothing for this long (s);
-well above the longest pause of a busy server (under 1 s measured), far below a human's
-reaction to a hung screen."""
+SERVER_SILENCE = 10.0
+"""Default: the link process stops the arm when the server said nothing for this long (s).
+A busy server's interpreter was measured silent for over 3 s on a loaded 2-core machine (a
+kernel compile holding the GIL); meanwhile the arm holds its last target, heartbeats go on."""
 
 KEEPALIVE_PERIOD = 0.25
 """The server side says something at least this often (s)."""

@@ -576,6 +576,11 @@ class SerialLinkDevice(Device):
             self._fault(f"bridge refused {request.TYPE.name}: arm is stopped")
         elif code == ErrorCode.MODULE_FAULT:
             self._fault(f"bridge refused {request.TYPE.name}: module {reply.detail} is faulty")
+            self._latch(
+                "module_fault",
+                f"Module {reply.detail} is not responding on I2C (the bridge refused the reset); "
+                "reset the e-stop once it is back.",
+            )
         elif code == ErrorCode.MODULE_COUNT:
             self._fault(
                 f"bridge refused {request.TYPE.name}: it drives {reply.detail} modules, "

@@ -23,7 +23,8 @@ from typing import Any
 from fastapi import HTTPException
 
 from app.jobs.worker import warm_up
-from app.jobs.worker_process import die_with_parent, exit_on_sigterm, limit_memory
+from app.jobs.worker_process import exit_on_sigterm, limit_memory
+from app.parent_death import die_with_parent
 
 DEFAULT_MEMORY_LIMIT_MB = 1024
 """Default memory one request may use in a worker on top of the warmed-up worker, MiB."""

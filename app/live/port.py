@@ -47,3 +47,11 @@ class StudioPort(Protocol):
             InvalidInput: ``grams`` out of range (field ``payload``).
         """
         ...
+
+    def reset_estop(self) -> Any:
+        """Clear the e-stop without moving (the target snaps to the measured tip).
+
+        Raises:
+            ResetRefused: a cause of the stop persists; the arm stays stopped.
+        """
+        ...

@@ -47,6 +47,9 @@ class RecordingStudio:
     def set_payload(self, grams: float) -> None:
         raise NoPayload("the 'simulator' device carries no payload")
 
+    def reset_estop(self) -> None:
+        self.stops = 0
+
 
 def _wait_for_job(client: Any, job_id: str, *, timeout: float = 90.0) -> dict[str, Any]:
     """Poll GET /jobs/{id} until the job is done, failed or cancelled; returns its info."""

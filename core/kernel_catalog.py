@@ -1,5 +1,6 @@
 """Which compiled kernels a robot needs: every IK method x target kind (single targets and
-batches), the trajectory residuals, the arc backbone and the grow steps of the studio/REST."""
+batches), the trajectory residuals, the arc backbone, the grow steps of the studio/REST and the
+workspace's batched tip kernel."""
 
 from __future__ import annotations
 
@@ -19,6 +20,7 @@ from core.ik._sqp_step import OptimizationCost
 from core.kinematics.arc_backbone import arc_backbone_function
 from core.robot import Robot
 from core.targets import TargetKind
+from core.workspace.tip_batch import compiled_tip_batch
 
 GROW_POINTS_PER_MODULE = 10
 """Backbone points per module of grow-to-shape in the studio and the REST API (their default)."""
@@ -74,6 +76,7 @@ def default_kernels(robot: Robot) -> list[KernelEntry]:
         )
     n, M = robot.n_modules, GROW_POINTS_PER_MODULE
     entries.append(KernelEntry(f"arc backbone N={n} M={M}", lambda: arc_backbone_function(n, M)))
+    entries.append(KernelEntry("workspace tip batch", lambda: compiled_tip_batch(robot)))
     bounds_kinds: tuple[GrowBounds, ...] = get_args(GrowBounds)
     for bounds in bounds_kinds:
         entries.append(

@@ -1,5 +1,6 @@
-"""The FastAPI app under ``/api/v1``: kinematics, the live studio, batch jobs, grow-to-shape and
-LED paths. Every router is ``build_router(context)`` in :data:`ROUTERS`."""
+"""The FastAPI app under ``/api/v1``: kinematics, the live studio, batch jobs, grow-to-shape,
+LED paths and the reachable workspace. Every router is ``build_router(context)`` in
+:data:`ROUTERS`."""
 
 from __future__ import annotations
 
@@ -22,6 +23,7 @@ from app.http import (
     routes_paths,
     routes_robot,
     routes_studio,
+    routes_workspace,
 )
 from app.http.compute import ComputePool
 from app.http.context import ApiContext
@@ -48,6 +50,7 @@ ROUTERS: list[RouterFactory] = [
     routes_jobs.build_router,
     routes_grow.build_router,
     routes_paths.build_router,
+    routes_workspace.build_router,
 ]
 """Every router of /api/v1, each built from the API context."""
 

@@ -23,7 +23,7 @@ from app.schemas import ErrorMessage
 from core import robot_to_dict
 
 _STATUS_FILTER = f"Only these statuses ({', '.join(JOB_STATUSES)})."
-_FORMAT = "json, csv, or png (kinds with a plot, e.g. sweep)."
+_FORMAT = "json, csv, png (kinds with a plot, e.g. sweep), or npz / ply (workspace)."
 _NOT_FOUND = {"model": ErrorMessage, "description": "No such job."}
 
 
@@ -130,14 +130,22 @@ def build_router(context: ApiContext) -> APIRouter:
                 + "; a result exists only when it is done",
             )
         name = f"{record.kind}-{job_id[:8]}"
-        if format == "png":
-            artifact = ctx.store.artifact(job_id, "png")
+        if format in ("png", "npz", "ply"):
+            artifact = ctx.store.artifact(job_id, format)
             if artifact is None:
                 invalid(
-                    ("query", "format"), f"a {record.kind} job has no png plot; use json or csv"
+                    ("query", "format"),
+                    f"a {record.kind} job has no {format} "
+                    + ("plot" if format == "png" else "export")
+                    + "; use json or csv",
                 )
             media_type, data = artifact
-            return Response(content=data, media_type=media_type)
+            headers = (
+                {}
+                if format == "png"
+                else {"Content-Disposition": f'attachment; filename="{name}.{format}"'}
+            )
+            return Response(content=data, media_type=media_type, headers=headers)
         text = ctx.store.result_json(job_id) or "null"
         if format == "csv":
             kind = ctx.kinds.get(record.kind)

@@ -45,9 +45,11 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--dask-scheduler", help="tcp://HOST:PORT of a Dask cluster (in-process)")
     parser.add_argument("--api-token", help="bearer token of the server")
     parser.add_argument(
-        "--out", type=Path, help="result file (default FILE.result.json / .csv / .png)"
+        "--out",
+        type=Path,
+        help="result file (default FILE.result.json; .csv, .png, .npz, .ply by suffix)",
     )
-    parser.add_argument("--format", choices=("json", "csv", "png"), default=None)
+    parser.add_argument("--format", choices=("json", "csv", "png", "npz", "ply"), default=None)
     parser.add_argument(
         "--poll", type=float, default=None, help="seconds between polls (default 0.2; 0.02 local)"
     )
@@ -63,7 +65,7 @@ def _bar(info: dict[str, Any], width: int = 30) -> str:
 def _format_of(args: argparse.Namespace) -> str:
     if args.format:
         return args.format
-    if args.out is not None and args.out.suffix.lower() in (".csv", ".png"):
+    if args.out is not None and args.out.suffix.lower() in (".csv", ".png", ".npz", ".ply"):
         return args.out.suffix.lower()[1:]
     return "json"
 
@@ -149,10 +151,10 @@ class _LocalBackend:
     def result(self, job_id: str, fmt: str) -> bytes:
         record = self.store.get(job_id)
         assert record is not None
-        if fmt == "png":
-            artifact = self.store.artifact(job_id, "png")
+        if fmt in ("png", "npz", "ply"):
+            artifact = self.store.artifact(job_id, fmt)
             if artifact is None:
-                raise _RejectedError(f"a {record.kind} job has no png plot; use json or csv")
+                raise _RejectedError(f"a {record.kind} job has no {fmt} file; use json or csv")
             return artifact[1]
         text = self.store.result_json(job_id) or "null"
         if fmt == "csv":

@@ -7,8 +7,8 @@ result on the local pool, on Dask, and after a restart that resumes it half-way.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 from pydantic import BaseModel, RootModel
@@ -45,6 +45,9 @@ class JobKind:
         sequential: Chunk i + 1 needs chunk i's result (run one at a time, in order).
         combine_json: Optional fast path for ``combine``: chunk results as JSON texts -> the
             result as JSON text (skips parsing and re-encoding large results).
+        exports: Files made from the result besides the PNG plot, by result format (``"npz"``,
+            ``"ply"``): (media type, result -> bytes); stored with the result and served at
+            ``/result?format=NAME``.
     """
 
     name: str
@@ -59,6 +62,9 @@ class JobKind:
     render_png: Callable[[dict[str, Any]], bytes] | None = None
     sequential: bool = False
     combine_json: Callable[[list[str]], str] | None = None
+    exports: Mapping[str, tuple[str, Callable[[dict[str, Any]], bytes]]] = field(
+        default_factory=dict
+    )
 
 
 Progress = Callable[[float], None]

@@ -403,7 +403,8 @@ class JobRunner:
             texts = [job.results[i] for i in range(len(job.payloads))]
             if kind.combine_json is not None:
                 text = kind.combine_json(texts)
-                result = json.loads(text) if kind.render_png is not None else None
+                needs_result = kind.render_png is not None or bool(kind.exports)
+                result = json.loads(text) if needs_result else None
             else:
                 result = kind.combine(job.robot, job.params, [json.loads(t) for t in texts])
                 text = encode_json(result)
@@ -411,6 +412,9 @@ class JobRunner:
             if kind.render_png is not None:
                 assert result is not None
                 artifacts["png"] = ("image/png", kind.render_png(result))
+            for name, (media_type, render) in kind.exports.items():
+                assert result is not None
+                artifacts[name] = (media_type, render(result))
         except Exception as exc:
             self._abandon(job, error=f"combining results: {_describe(exc)}")
             return

@@ -44,6 +44,7 @@ def job_result_schema(kinds: Mapping[str, JobKind]) -> dict[str, Any]:
         },
         "text/csv": {"schema": {"type": "string"}},
         "image/png": {"schema": {"type": "string", "format": "binary"}},
+        "application/octet-stream": {"schema": {"type": "string", "format": "binary"}},
     }
 
 
@@ -106,4 +107,4 @@ class JobList(BaseModel):
     jobs: list[JobInfo]
 
 
-ResultFormat = Literal["json", "csv", "png"]
+ResultFormat = Literal["json", "csv", "png", "npz", "ply"]

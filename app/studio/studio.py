@@ -30,6 +30,7 @@ from app.studio.panels.centreline import add_centreline_panel
 from app.studio.panels.feedback import add_feedback_panel
 from app.studio.panels.grow import add_grow_panel
 from app.studio.panels.paths import add_paths_panel
+from app.studio.panels.workspace import add_workspace_panel
 from app.studio.physics_arm import add_physics_arm
 from app.studio.scene_obstacles import add_scene_obstacles
 from app.studio.tendon_chart import TendonChart
@@ -319,6 +320,7 @@ class Studio:
         self.physics_arm = add_physics_arm(self.context)  # only with --device physics
         self.grow_panel = add_grow_panel(self.context, obstacles=self.scene_obstacles)
         self.centreline_panel = add_centreline_panel(self.context)
+        self.workspace_panel = add_workspace_panel(self.context)
 
         @self.method.on_update
         def _(event: viser.GuiEvent) -> None:

@@ -171,6 +171,7 @@ def solve_ik_batch(
     method: IKMethod = "cost3",
     initial: ArrayLike | None = None,
     options: IKOptions | None = None,
+    finish_unconverged: bool = True,
 ) -> BatchSolution:
     """Solve B independent targets (all of one kind).
 
@@ -182,6 +183,10 @@ def solve_ik_batch(
         initial: Start (and Cost 3 "previous") tendons: one (N, 3) for all, or (B, N, 3).
             Default a straight arm.
         options: Solver settings.
+        finish_unconverged: Finish the problems the lockstep phase did not converge one by
+            one with the full solver (backtracking, restarts), as :func:`solve_ik` would.
+            False: report them "unreachable" with their last lockstep errors (cheap; for
+            callers that only keep what converges, e.g. workspace sampling; Costs 1-3 only).
 
     Raises:
         ValueError: bad targets, method or initial tendons.
@@ -222,8 +227,16 @@ def solve_ik_batch(
             pos_err[hit], ori_err[hit] = pe[conv], oe[conv]
             poses[hit] = out[conv, n + 2 : n + 14]
             Q[active[~conv]] = out[~conv, :n]
+            if not finish_unconverged:
+                rest = active[~conv]
+                pos_err[rest], ori_err[rest] = pe[~conv], oe[~conv]
+                poses[rest] = out[~conv, n + 2 : n + 14]
             active = active[~conv]
     statuses: list[IKStatus] = ["converged"] * B
+    if not finish_unconverged and method in ("cost1", "cost2", "cost3"):
+        for i in np.flatnonzero(~done):
+            statuses[i] = "unreachable"
+        done[:] = True
     for i in np.flatnonzero(~done):
         sol = solve_checked(
             robot,

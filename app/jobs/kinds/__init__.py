@@ -1,5 +1,5 @@
 """The job kinds, one file each: IK batches, trajectories and sweeps; grow-to-shape and its
-sweep; LED drawings."""
+sweep; LED drawings; the reachable workspace."""
 
 from app.jobs.kinds.draw import DRAW
 from app.jobs.kinds.grow import GROW
@@ -7,6 +7,7 @@ from app.jobs.kinds.grow_sweep import GROW_SWEEP
 from app.jobs.kinds.ik_batch import IK_BATCH, IkBatchParams
 from app.jobs.kinds.ik_sweep import SWEEP, SweepParams
 from app.jobs.kinds.ik_trajectory import IK_TRAJECTORY
+from app.jobs.kinds.workspace import WORKSPACE
 
 __all__ = [
     "DRAW",
@@ -15,6 +16,7 @@ __all__ = [
     "IK_BATCH",
     "IK_TRAJECTORY",
     "SWEEP",
+    "WORKSPACE",
     "IkBatchParams",
     "SweepParams",
 ]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from core.ik import TargetBatch, solve_ik, solve_ik_batch
+from core.ik import IKOptions, TargetBatch, solve_ik, solve_ik_batch
 from core.kinematics import forward_kinematics
 from core.robot import Robot
 from core.targets import Target
@@ -69,3 +69,19 @@ def test_batch_keeps_unreachable_targets_apart() -> None:
 def test_bad_input(build, message: str) -> None:
     with pytest.raises(ValueError, match=message):
         build()
+
+
+def test_without_finishing_unconverged_targets_are_reported_unreachable() -> None:
+    _, reachable = _batch(20, seed=8)
+    far = np.vstack([reachable.positions, [[0.0, 0.0, 2.0]]])  # beyond the arm's length
+    assert reachable.axes is not None
+    targets = TargetBatch(positions=far, axes=np.vstack([reachable.axes, [[0.0, 0.0, 1.0]]]))
+    options = IKOptions(max_iterations=40, restarts=0)
+    quick = solve_ik_batch(ROBOT, targets, options=options, finish_unconverged=False)
+    assert quick.statuses[-1] == "unreachable" and quick.position_errors[-1] > 1.0
+    assert quick.iterations[-1] <= 40  # no single-target finish after the lockstep phase
+    full = solve_ik_batch(ROBOT, targets, options=options)
+    for i in range(20):
+        if quick.statuses[i] == "converged":
+            assert full.statuses[i] == "converged"
+            np.testing.assert_allclose(quick.tendons[i], full.tendons[i], atol=1e-12)

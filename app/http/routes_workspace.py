@@ -1,0 +1,32 @@
+"""POST /api/v1/workspace: where the tip reaches for a target kind (small, synchronous)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter
+
+from app.http.context import ApiContext
+from app.http.errors import invalid_input
+from app.schemas.workspace import WorkspaceRequest, WorkspaceResponse
+from app.workspace import run_workspace
+from core.errors import InvalidInput
+
+
+def build_router(context: ApiContext) -> APIRouter:
+    """The workspace route."""
+    router = APIRouter(tags=["workspace"])
+    robot = context.robot
+
+    @router.post("/workspace", response_model=WorkspaceResponse, summary="Reachable workspace")
+    async def workspace(body: WorkspaceRequest) -> dict[str, Any]:
+        """Tip positions reachable with in-bound tendons (target 'position'), or with the tip
+        axis along ``axis`` (target 'axis', each verified by IK), from ``samples`` random
+        configurations, with a dexterity per point (base frame, m). For more samples,
+        voxels and PLY/NPZ/PNG files submit a ``workspace`` job."""
+        try:
+            return await context.compute.run(run_workspace, robot, body.model_dump())
+        except InvalidInput as exc:
+            invalid_input(exc, known=("target", "axis", "samples", "axis_tolerance", "seed"))
+
+    return router

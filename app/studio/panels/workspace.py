@@ -1,0 +1,205 @@
+"""The "Workspace" panel: where the tip reaches, as a point cloud coloured by dexterity.
+
+"Compute" samples the loaded robot's tendon space (:func:`core.workspace.sample_workspace`) in a
+worker thread, for the chosen target kind: any tip axis, or the end plate parallel to the
+ground (tip axis along the base z axis, the paper's pick-and-place condition; every such point
+verified by IK). The reachable tips are tallied into voxels; the studio draws the voxels of the
+outer shell below the cut height plus the full cross-section at the cut, as one point cloud in
+the base frame (``/robot/workspace``), coloured by each voxel's best dexterity with a key.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+
+import numpy as np
+import viser
+
+from app.studio.context import StudioContext
+from app.workspace.colours import scale_colours, scale_key_image
+from core.workspace import (
+    DEFAULT_AXIS,
+    DEXTERITY_UNITS,
+    VoxelGrid,
+    Voxels,
+    VoxelTally,
+    WorkspaceTarget,
+    sample_workspace,
+)
+
+_log = logging.getLogger(__name__)
+
+NODE = "/robot/workspace"
+"""Scene node of the point cloud (a child of the arm's base frame)."""
+
+TARGET_LABELS: dict[str, WorkspaceTarget] = {
+    "Position (any tip axis)": "position",
+    "End plate level (axis +z)": "axis",
+}
+DEFAULT_SAMPLES = {"position": 100_000, "axis": 300_000}
+"""Samples per target kind: level end plates are about 1.5% of the samples."""
+VOXEL_SIZE = 0.01
+"""Voxel edge of the display (m)."""
+
+
+class WorkspacePanel:
+    """The "Workspace" GUI folder and its point cloud.
+
+    Args:
+        context: The studio's shared state.
+        voxel_size: Voxel edge of the display (m).
+    """
+
+    def __init__(self, context: StudioContext, *, voxel_size: float = VOXEL_SIZE) -> None:
+        self.context = context
+        self.server = context.server
+        self.robot = context.robot
+        self.grid = VoxelGrid.for_robot(self.robot, voxel_size=voxel_size)
+        self.voxels: Voxels | None = None
+        """The last computed voxels (base frame), or None."""
+        self.shown = 0
+        """Points in the drawn cloud (0 when hidden or not computed)."""
+        self._lock = threading.Lock()
+        self._worker: threading.Thread | None = None
+        self._node: viser.PointCloudHandle | None = None
+        self._build()
+
+    def _build(self) -> None:
+        gui = self.server.gui
+        reach = self.robot.max_reach
+        with gui.add_folder("Workspace", expand_by_default=False):
+            gui.add_markdown(
+                "Where the tip reaches with in-bound tendons: random configurations, "
+                "their tips in 1 cm voxels. Level end plates are verified by IK."
+            )
+            self.target = gui.add_dropdown(
+                "Reach target", tuple(TARGET_LABELS), initial_value=next(iter(TARGET_LABELS))
+            )
+            self.samples = gui.add_slider(
+                "Samples", min=10_000, max=1_000_000, step=10_000, initial_value=100_000
+            )
+            self.compute_button = gui.add_button("Compute workspace", icon=viser.Icon.CUBE)
+            self.visible = gui.add_checkbox("Show workspace", initial_value=True)
+            self.cut = gui.add_slider(
+                "Cut height z (m)",
+                min=round(-reach, 2),
+                max=round(reach, 2),
+                step=0.01,
+                initial_value=round(reach, 2),
+                disabled=True,
+            )
+            self.key = gui.add_image(scale_key_image(), label="Dexterity", format="png")
+            self.key_text = gui.add_markdown(self._key_text(None))
+            self.readout = gui.add_markdown("Not computed yet.")
+        self.target.on_update(lambda _: self._on_target_change())
+        self.compute_button.on_click(lambda _: self._on_compute_click())
+        self.visible.on_update(lambda _: self.draw())
+        self.cut.on_update(lambda _: self.draw())
+
+    @staticmethod
+    def _key_text(voxels: Voxels | None) -> str:
+        measure = (
+            "smallest singular value of the position Jacobian: tip metres per tendon "
+            f"metre in the least mobile direction ({DEXTERITY_UNITS})"
+        )
+        if voxels is None or len(voxels.dexterity) == 0:
+            return f"Colour: {measure}."
+        low, high = float(voxels.dexterity.min()), float(voxels.dexterity.max())
+        return f"Left **{low:.2f}**, right **{high:.2f} {DEXTERITY_UNITS}**: {measure}."
+
+    def _on_target_change(self) -> None:
+        kind = TARGET_LABELS[self.target.value]
+        self.samples.value = DEFAULT_SAMPLES[kind]
+
+    # Computing.
+    def _on_compute_click(self) -> None:
+        self.start_compute()
+
+    def start_compute(self) -> threading.Thread | None:
+        """Compute in a worker thread (one at a time); returns it, or None if one is running."""
+        with self._lock:
+            if self._worker is not None and self._worker.is_alive():
+                return None
+            kind = TARGET_LABELS[self.target.value]
+            samples = int(self.samples.value)
+            worker = threading.Thread(
+                target=self._compute, args=(kind, samples), name="workspace", daemon=True
+            )
+            self._worker = worker
+        self.compute_button.disabled = True
+        self.readout.content = f"Sampling {samples:,} configurations …"
+        worker.start()
+        return worker
+
+    def _compute(self, kind: WorkspaceTarget, samples: int) -> None:
+        started = time.perf_counter()
+        try:
+            found = sample_workspace(
+                self.robot,
+                target=kind,
+                samples=samples,
+                axis=DEFAULT_AXIS if kind == "axis" else None,
+            )
+            voxels = VoxelTally.of_points(self.grid, found.positions, found.dexterity).voxels()
+        except Exception as exc:  # shown, not raised: a GUI thread has no caller
+            _log.exception("workspace computation failed")
+            self.readout.content = f"**Failed:** {exc}"
+            self.compute_button.disabled = False
+            return
+        self.voxels = voxels
+        if len(voxels.count):
+            z = voxels.centres[:, 2]
+            half = 0.5 * self.grid.voxel_size
+            self.cut.min = round(float(z.min()) - half, 2)
+            self.cut.max = round(float(z.max()) + half, 2)
+            self.cut.value = self.cut.max
+            self.cut.disabled = False
+        self.key_text.content = self._key_text(voxels)
+        what = "positions" if kind == "position" else "positions with the end plate level"
+        verified = "" if kind == "position" else f", {found.candidates:,} verified by IK"
+        self.readout.content = (
+            f"{len(found.positions):,} reachable {what} of {samples:,} samples{verified}: "
+            f"**{len(voxels.count):,} voxels**, {voxels.volume * 1e3:.1f} litres "
+            f"({time.perf_counter() - started:.1f} s)."
+        )
+        self.draw()
+        self.compute_button.disabled = False
+
+    # Drawing.
+    def draw(self) -> None:
+        """Draw the shell below the cut height and the cross-section at it (or hide all)."""
+        voxels = self.voxels
+        if voxels is None:
+            return
+        z = voxels.centres[:, 2]
+        cut = float(self.cut.value)
+        below = z <= cut
+        section = below & (z > cut - self.grid.voxel_size)
+        chosen = (voxels.shell & below) | section
+        with self.server.atomic():
+            if self._node is not None:
+                self._node.remove()
+                self._node = None
+            self.shown = 0
+            if not self.visible.value or not chosen.any():
+                return
+            dexterity = voxels.dexterity
+            colours = scale_colours(
+                dexterity[chosen], low=float(dexterity.min()), high=float(dexterity.max())
+            )
+            self._node = self.server.scene.add_point_cloud(
+                NODE,
+                voxels.centres[chosen].astype(np.float32),
+                colours,
+                point_size=0.8 * self.grid.voxel_size,
+                point_shape="square",
+                precision="float32",
+            )
+            self.shown = int(chosen.sum())
+
+
+def add_workspace_panel(context: StudioContext) -> WorkspacePanel:
+    """Add the "Workspace" folder to the studio's GUI."""
+    return WorkspacePanel(context)

@@ -1,0 +1,56 @@
+"""Workspace requests as dicts: the synchronous sample (``POST /workspace``) and the voxel
+result of a job (base frame, m)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from core import Robot
+from core.workspace import Voxels, sample_workspace
+
+
+def run_workspace(robot: Robot, request: dict[str, Any]) -> dict[str, Any]:
+    """What ``POST /workspace`` answers for a validated :class:`WorkspaceRequest` dump."""
+    found = sample_workspace(
+        robot,
+        target=request["target"],
+        samples=int(request["samples"]),
+        axis=request.get("axis"),
+        axis_tolerance=float(request["axis_tolerance"]),
+        seed=int(request.get("seed", 0)),
+    )
+    return {
+        "target": found.target,
+        "axis": None if found.axis is None else found.axis.tolist(),
+        "points": np.round(found.positions, 7).tolist(),
+        "dexterity": np.round(found.dexterity, 6).tolist(),
+        "samples": found.samples,
+        "candidates": found.candidates,
+    }
+
+
+def voxel_result(
+    voxels: Voxels,
+    *,
+    target: str,
+    axis: list[float] | None,
+    samples: int,
+    candidates: int,
+    reachable: int,
+) -> dict[str, Any]:
+    """A ``workspace`` job's result (:class:`WorkspaceJobResult`) from its merged voxels."""
+    return {
+        "target": target,
+        "axis": axis,
+        "samples": int(samples),
+        "candidates": int(candidates),
+        "reachable": int(reachable),
+        "voxel_size": voxels.voxel_size,
+        "volume": voxels.volume,
+        "points": np.round(voxels.centres, 6).tolist(),
+        "dexterity": np.round(voxels.dexterity, 5).tolist(),
+        "count": voxels.count.tolist(),
+        "shell": voxels.shell.tolist(),
+    }

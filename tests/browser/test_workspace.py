@@ -1,0 +1,92 @@
+"""The "Workspace" panel in a real browser: open it, compute, see the coloured point cloud.
+
+Headless Chromium (SwiftShader WebGL) drives the real studio in-process. Saves the screenshot
+``docs/workspace.png``.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from origami_testing import RunningStudio, wait_for
+
+from app.studio import Studio
+
+playwright_sync = pytest.importorskip("playwright.sync_api")
+
+pytestmark = [
+    pytest.mark.browser,
+]
+
+VIEWPORT = {"width": 1400, "height": 800}
+SCREENSHOT = Path(__file__).resolve().parents[2] / "docs" / "workspace.png"
+
+
+def scale_pixels(page: Any) -> int:
+    """Pixels of the dexterity scale's violet-to-blue low end in the central crop (left of the
+    GUI panel) of a screenshot; the arm, grid and background have none."""
+    from PIL import Image
+
+    rgb = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB")).astype(int)
+    h, w, _ = rgb.shape
+    crop = rgb[h // 6 : 5 * h // 6, w // 6 : 7 * w // 10]
+    r, g, b = crop[..., 0], crop[..., 1], crop[..., 2]
+    return int(np.count_nonzero((b > g + 25) & (b > 70) & (r < 120)))
+
+
+@pytest.fixture(scope="module")
+def studio(running_studio: RunningStudio) -> Iterator[Studio]:
+    with running_studio() as studio:  # no control loop: nothing else moves the GUI
+        yield studio
+
+
+@pytest.fixture(scope="module")
+def page(studio: Studio, chromium: Any) -> Iterator[Any]:
+    page = chromium.new_page(viewport=VIEWPORT)
+    page.goto(studio.url)
+    page.get_by_text("Workspace", exact=True).wait_for(timeout=30_000)
+    dismiss_notifications(page, timeout=10_000)
+    yield page
+    page.close()
+
+
+def dismiss_notifications(page: Any, *, timeout: float = 2_000) -> None:
+    """Close viser's "Software WebGL rendering detected" notice (it would hide the view)."""
+    close = page.locator(".mantine-Notification-root button")
+    try:
+        close.first.wait_for(timeout=timeout)
+        close.first.click()
+    except playwright_sync.Error:
+        pass  # no notice shown
+
+
+def test_compute_shows_the_workspace_coloured_by_dexterity(studio: Studio, page: Any) -> None:
+    panel = studio.workspace_panel
+    page.get_by_text("Workspace", exact=True).click(timeout=60_000)  # open the folder
+    panel.samples.value = 30_000  # fewer points for the software renderer
+    page.get_by_role("button", name="Compute workspace").wait_for(timeout=10_000)
+    before = scale_pixels(page)
+    page.get_by_role("button", name="Compute workspace").click()
+    page.get_by_text("litres", exact=False).first.wait_for(timeout=60_000)  # the readout
+    voxels = panel.voxels
+    assert voxels is not None and len(voxels.count) > 1000
+    assert panel.shown > 1000
+    assert np.all(np.linalg.norm(voxels.centres, axis=1) <= studio.robot.max_reach + 0.01)
+    page.get_by_text("m/m", exact=False).first.wait_for(timeout=10_000)  # the colour key
+    wait_for(lambda: scale_pixels(page) > before + 2000, timeout=20.0, what="the cloud drawn")
+    dismiss_notifications(page)
+    # A cut through the middle shows the inside: fewer voxels, the cross-section among them.
+    everything = panel.shown
+    panel.cut.value = 0.25
+    panel.draw()
+    wait_for(lambda: 0 < panel.shown < everything, what="the cut applied")
+    page.screenshot(path=str(SCREENSHOT))
+
+    page.get_by_text("Show workspace", exact=True).click()  # hide it
+    wait_for(lambda: panel.shown == 0, what="the cloud hidden")
+    wait_for(lambda: scale_pixels(page) < before + 500, timeout=20.0, what="the cloud gone")

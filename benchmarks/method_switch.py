@@ -2,7 +2,8 @@
 
 Runs the real studio (a viser server on a free port, no browser) on the simulator with its
 control loop at the studio's rate, in a fresh process, while a driver moves the target like a
-drag. It switches the method cost3 -> dls -> cost2 -> cost1 -> dls_fixed -> cost3 through the
+drag. Once the studio's background preload of every method's kernels is done (its time is
+printed), it switches the method cost3 -> dls -> cost2 -> cost1 -> dls_fixed -> cost3 through the
 controller, as the studio's dropdown does, and prints the longest frame (the interval between
 two loop iterations) around each switch. Baseline, same run: the longest frame of a drag of the
 same length with no switch. Each process is run with the kernel cache off (every switch
@@ -60,6 +61,11 @@ deadline = time.monotonic() + 300.0
 while len(times) < 45 and time.monotonic() < deadline:  # the studio's first frames (the first
     time.sleep(0.05)  # cost3 solve, compiled when the cache is off; the first scene push)
 
+ready_at = time.monotonic()
+while not studio.kernels_ready and time.monotonic() < deadline:  # the background preload
+    time.sleep(0.05)
+preload = time.monotonic() - ready_at
+
 def longest(t0, t1):
     t = np.array([x for x in times if t0 <= x <= t1])
     return float(np.diff(t).max()) if t.size > 1 else float("nan")
@@ -81,7 +87,7 @@ stop.set()
 driver.join()
 controller.close()
 studio.stop()
-print("RESULT " + json.dumps({{"baseline": baseline, "switches": switches}}))
+print("RESULT " + json.dumps({{"baseline": baseline, "switches": switches, "preload": preload}}))
 """
 
 
@@ -124,6 +130,10 @@ def main() -> None:
             f"   ({a['applied']:.2f} s off, {b['applied']:.2f} s cached)"
         )
     print(f"{'no switch':<12} {1e3 * off['baseline']:15.1f} ms {1e3 * cached['baseline']:15.1f} ms")
+    print(
+        f"background preload of every method after start: {off['preload']:.1f} s cache off, "
+        f"{cached['preload']:.1f} s cached (switches are measured after it)"
+    )
     for name, run in (("cache off", off), ("cached", cached)):
         worst = max(s["longest"] for s in run["switches"])
         print(

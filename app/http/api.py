@@ -14,6 +14,7 @@ from fastapi import APIRouter, Depends, FastAPI
 from fastapi.exceptions import RequestValidationError
 from pydantic import BaseModel
 from pydantic.json_schema import JsonSchemaMode, models_json_schema
+from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.http import (
     routes_grow,
@@ -26,7 +27,11 @@ from app.http import (
 from app.http.compute import ComputePool
 from app.http.context import ApiContext
 from app.http.docs_pages import add_docs_pages
-from app.http.errors import database_error_handler, validation_error_handler
+from app.http.errors import (
+    database_error_handler,
+    http_error_handler,
+    validation_error_handler,
+)
 from app.http.limits import MAX_BODY_BYTES, BodySizeLimit, bearer_guard
 from app.http.server_limits import BODY_TIMEOUT, BodyDeadline
 from app.jobs.registry import JOB_KINDS
@@ -120,6 +125,7 @@ def create_api(
     app.add_middleware(BodyDeadline, timeout=body_timeout)
     app.add_exception_handler(RequestValidationError, validation_error_handler)
     app.add_exception_handler(sqlite3.Error, database_error_handler)
+    app.add_exception_handler(StarletteHTTPException, http_error_handler)
     guards = [Depends(bearer_guard(api_token))] if api_token else []
     responses: dict[int | str, dict[str, Any]] = {
         413: {"model": ErrorMessage, "description": "Request body too large."}

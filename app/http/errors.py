@@ -9,6 +9,7 @@ from fastapi import HTTPException, Request
 from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.schemas import field_path
 from core.errors import InvalidInput
@@ -99,7 +100,18 @@ async def validation_error_handler(request: Request, exc: Exception) -> JSONResp
 async def database_error_handler(request: Request, exc: Exception) -> JSONResponse:
     """503 with one line when the job database cannot be read or written (read-only, full,
     removed, locked for too long)."""
+    message = f"job database unavailable: {exc}"
+    return JSONResponse(status_code=503, content={"detail": message, "message": message})
+
+
+async def http_error_handler(request: Request, exc: Exception) -> JSONResponse:
+    """Any HTTP error (404, 409, 401, 503, ...) with its ``detail`` plus one readable
+    ``message``, as the 422s have."""
+    assert isinstance(exc, StarletteHTTPException)
+    detail = exc.detail
+    message = detail if isinstance(detail, str) else "; ".join(map(str, detail or ()))
     return JSONResponse(
-        status_code=503,
-        content={"detail": f"job database unavailable: {exc}"},
+        status_code=exc.status_code,
+        content={"detail": detail, "message": message or str(exc.status_code)},
+        headers=getattr(exc, "headers", None),
     )

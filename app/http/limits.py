@@ -59,9 +59,8 @@ class BodySizeLimit:
         await self.app(scope, limited_receive, guarded_send)
 
     async def _reject(self, send: Send) -> None:
-        body = json.dumps(
-            {"detail": f"request body too large: at most {self.max_bytes} bytes"}
-        ).encode()
+        message = f"request body too large: at most {self.max_bytes} bytes"
+        body = json.dumps({"detail": message, "message": message}).encode()
         await send(
             {
                 "type": "http.response.start",

@@ -145,9 +145,8 @@ class BodyDeadline:
 
 
 async def _send_408(send: Send, timeout: float) -> None:
-    body = json.dumps(
-        {"detail": f"request body too slow: it must arrive within {timeout:g} s"}
-    ).encode()
+    message = f"request body too slow: it must arrive within {timeout:g} s"
+    body = json.dumps({"detail": message, "message": message}).encode()
     await send(
         {
             "type": "http.response.start",

@@ -69,6 +69,11 @@ class StudioController:
         self._frame_listeners: list[FrameListener] = []
         self._target_listeners: list[TargetListener] = []
         self._preset: tuple[NDArray[np.float64], str] | None = None
+        self.led_drawing: dict[str, Any] | None = None
+        """What the studio's LED "Plan" uses now: ``tip_speed`` (m/s) and ``plane`` (origin,
+        normal, up; base frame, m); None without a studio."""
+        self.faults_at_reset: tuple[str, ...] = ()
+        """The device's faults at the last e-stop reset: dealt with, not shown again."""
 
     def _start_extension(self) -> float:
         return float(min(START_EXTENSION, self.robot.tendon_upper.min()))
@@ -142,6 +147,14 @@ class StudioController:
                 "dt": status.dt,
             },
             "device": self._device_block(device),
+            "led_drawing": None
+            if self.led_drawing is None
+            else {
+                **self.led_drawing,
+                "initial_tendons": np.clip(
+                    device.measured_tendons, self.robot.tendon_lower, self.robot.tendon_upper
+                ).tolist(),
+            },
         }
 
     def _device_block(self, device: DeviceState) -> dict[str, Any]:
@@ -228,7 +241,9 @@ class StudioController:
         target = self.tip_target(measured)
         self.loop.hold_at(measured, target=target)  # before the reset: no stale plan is sent
         self.safety.reset()
-        self.loop.hold_at(self.safety.state().measured_tendons, target=target)
+        state = self.safety.state()
+        self.loop.hold_at(state.measured_tendons, target=target)
+        self.faults_at_reset = state.faults
         self._announce_target(target, "reset-estop")
         return target
 

@@ -75,3 +75,64 @@ def switch_when_loaded(
             switch()
 
     StoppableThread(load, name=f"ik-kernels-{method}").start()
+
+
+def is_loaded(robot: Robot, method: IKMethod, kind: str) -> bool:
+    """Whether this process has loaded ``method``'s kernels for targets of ``kind``."""
+    with _lock:
+        return (robot, method, kind) in _loaded
+
+
+PreloadProgress = Callable[[int, int, "IKMethod | None"], None]
+"""``progress(done, total, loading)``: ``done`` of ``total`` methods are loaded, ``loading`` is
+the one being loaded now (None once all are)."""
+
+
+def preload_methods(
+    *,
+    robot: Robot,
+    methods: tuple[IKMethod, ...],
+    target: Target,
+    options: IKOptions,
+    progress: PreloadProgress | None = None,
+    pause: float = 0.05,
+) -> StoppableThread:
+    """Load every method's kernels on a background thread, one after the other.
+
+    Afterwards a switch to any of them is immediate (:func:`switch_when_loaded` finds it
+    loaded). Between two methods the thread sleeps ``pause`` s, so the control loop gets the
+    interpreter between the stretches of kernel loading.
+
+    Args:
+        robot: The robot.
+        methods: The methods to load, in order (the current one first: it is usually loaded).
+        target: A target of the kind the loop solves.
+        options: The loop's IK options.
+        progress: Called on the background thread before each method and once at the end.
+        pause: Sleep between two methods (s).
+
+    Returns:
+        The started thread (stop it to skip the methods not loaded yet).
+    """
+
+    def load(stop: threading.Event) -> None:
+        total = len(methods)
+        for done, method in enumerate(methods):
+            if stop.is_set():
+                return
+            if is_loaded(robot, method, target.kind):
+                continue
+            if progress is not None:
+                progress(done, total, method)
+            try:
+                solve_ik(robot, target, method=method, options=options)
+                _mark_loaded(robot, method, target.kind)
+            except Exception:  # the loop's own solve will report it
+                _log.exception("preloading the %s IK kernels failed", method)
+            stop.wait(pause)
+        if progress is not None:
+            progress(total, total, None)
+
+    thread = StoppableThread(load, name="ik-kernels-preload")
+    thread.start()
+    return thread

@@ -55,6 +55,7 @@ class ErrorMessage(BaseModel):
     """An error that is not a validation error."""
 
     detail: str = Field(description="What went wrong.")
+    message: str = Field(description="The same, as one readable line (as in 422 bodies).")
 
 
 def field_path(loc: Sequence[Any]) -> str:

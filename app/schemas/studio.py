@@ -26,6 +26,11 @@ class StudioState(BaseModel):
     device: dict[str, Any] = Field(
         description="Device status: kind, connected, estopped, ... (see the studio)."
     )
+    led_drawing: dict[str, Any] | None = Field(
+        default=None,
+        description="What the studio's LED Plan uses now: tip_speed (m/s), plane (origin, "
+        "normal, up; base frame, m) and initial_tendons (the measured arm, (N, 3) m).",
+    )
 
 
 class PlayRequest(StrictModel):

@@ -7,6 +7,7 @@ import viser
 import viser.transforms as vtf
 from numpy.typing import NDArray
 
+from app.studio.colour_key import ColourKey, tendon_colours
 from app.studio.origami_mesh import (
     SkinnedArmMesh,
     bone_transforms,
@@ -15,9 +16,6 @@ from app.studio.origami_mesh import (
     tendon_segments,
 )
 from core.robot import Robot
-
-TENDON_COLOURS = np.array([[214, 39, 40], [31, 119, 180], [44, 160, 44]], dtype=np.uint8)
-"""Tendon colour per tendon index j (red, blue, green), repeated for every module."""
 
 
 def wxyz_from_matrices(R: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -71,6 +69,7 @@ class ArmDrawing:
         opacity: Body opacity (None = opaque).
         tendons: Whether to draw the tendons.
         tendons_initial: Tendon extensions (N, 3) (m) to start from.
+        visible: Whether it is shown at first.
     """
 
     def __init__(
@@ -84,6 +83,7 @@ class ArmDrawing:
         opacity: float | None,
         tendons: bool,
         tendons_initial: NDArray[np.float64],
+        visible: bool = True,
     ) -> None:
         self.robot = robot
         self.mesh = mesh
@@ -101,9 +101,11 @@ class ArmDrawing:
             color=colour,
             opacity=opacity,
             flat_shading=True,
-            side="double",
-            cast_shadow=opacity is None,
-            receive_shadow=opacity is None,
+            # Front faces only: the inside of folded, compressed modules does not show through.
+            side="front",
+            cast_shadow=False,
+            receive_shadow=False,
+            visible=visible,
         )
         plate = end_plate_mesh(robot)
         n = robot.n_modules
@@ -116,6 +118,7 @@ class ArmDrawing:
             batched_colors=(170, 215, 235),
             opacity=0.55 if opacity is None else opacity,
             lod="off",
+            visible=visible,
         )
         self.tendons: viser.LineSegmentsHandle | None = None
         if tendons:
@@ -125,21 +128,26 @@ class ArmDrawing:
             self.tendons = server.scene.add_line_segments(
                 f"{name}/tendons",
                 segments,
-                self._tendon_colours(len(segments)),
+                self._tendon_colours(len(segments), "tendon"),
                 thickness=0.0025,
+                visible=visible,
             )
         self.update(tendons_initial, force=True)
 
     _points_per_module = 8
 
-    def _tendon_colours(self, n_segments: int) -> NDArray[np.uint8]:
+    def _tendon_colours(self, n_segments: int, key: ColourKey) -> NDArray[np.uint8]:
         # tendon_segments lists module i's tendon j as (i + 1) * points_per_module segments.
-        counts = [(i + 1) * self._points_per_module for i in range(self.robot.n_modules)]
-        colours = np.concatenate(
-            [np.repeat(TENDON_COLOURS[j][None], c, axis=0) for c in counts for j in range(3)]
-        )
+        per_tendon = tendon_colours(self.robot.n_modules, key)
+        counts = [(k // 3 + 1) * self._points_per_module for k in range(len(per_tendon))]
+        colours = np.repeat(per_tendon, counts, axis=0)
         assert len(colours) == n_segments
         return np.repeat(colours[:, None, :], 2, axis=1)
+
+    def set_colour_key(self, key: ColourKey) -> None:
+        """Recolour the tendons by tendon index or by module (as the tendon chart)."""
+        if self.tendons is not None:
+            self.tendons.colors = self._tendon_colours(len(self.tendons.points), key)
 
     def update(self, tendons: NDArray[np.float64], *, force: bool = False) -> bool:
         """Pose the arm for ``tendons`` (N, 3) (m); returns False if nothing changed.
@@ -174,8 +182,15 @@ class ArmDrawing:
         self._sent_wxyzs[moved] = wxyzs[moved]
         self._sent_positions[moved] = positions[moved]
 
+    @property
+    def visible(self) -> bool:
+        """Whether the drawing is shown."""
+        return bool(self.body.visible)
+
     def set_visible(self, visible: bool) -> None:
         """Show or hide the whole drawing."""
+        if visible == self.visible:
+            return
         self.body.visible = visible
         self.plates.visible = visible
         if self.tendons is not None:

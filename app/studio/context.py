@@ -30,6 +30,8 @@ class StudioContext:
         scene_name: The scene file shown (``scenes/<name>.json``).
         T_world_base: Where the arm's base is mounted in the viser world (4, 4) (m); changed
             only through :meth:`mount`.
+        collision_status: What the live collision check of the measured arm against the
+            scene says (markdown, "" when nothing is to say); shown in Teleop and Device.
     """
 
     server: viser.ViserServer
@@ -37,6 +39,7 @@ class StudioContext:
     robot: Robot
     scene_name: str
     T_world_base: NDArray[np.float64]
+    collision_status: str = ""
     _gizmo_mover: Callable[[Target], None] | None = field(default=None, repr=False)
 
     def mount(self, T_world_base: NDArray[np.float64]) -> None:

@@ -64,6 +64,12 @@ class LedTrail:
         self._dirty = False
         self._visible = True
 
+    def set_toward_camera(self, toward_camera: ArrayLike) -> None:
+        """Clear the trail and lift the next one along ``toward_camera`` (3,) (a new plane)."""
+        self.clear()
+        toward = np.asarray(toward_camera, dtype=float)
+        self._halo_lift, self._core_lift = HALO_LIFT * toward, CORE_LIFT * toward
+
     @property
     def points(self) -> NDArray[np.float64]:
         """LED-on tip positions (M, 3) (m), in order."""

@@ -9,7 +9,7 @@ slightly translucent so the arm stays visible through a wall.
 from __future__ import annotations
 
 import logging
-from collections.abc import Collection, Sequence
+from collections.abc import Callable, Collection, Sequence
 
 import numpy as np
 import trimesh
@@ -17,8 +17,10 @@ import viser
 import viser.transforms as vtf
 from numpy.typing import NDArray
 
+from app.grow.service import scene_collider
 from app.scenes.scene import Box, Cylinder, Scene, Shape, Sphere, load_scene
 from app.studio.arm_drawing import wxyz_from_matrices
+from app.studio.camera_framing import frame_points
 from app.studio.context import StudioContext
 
 _log = logging.getLogger(__name__)
@@ -33,10 +35,6 @@ CANVAS_COLOUR = (250, 250, 245)
 STAGE_COLOUR = (80, 84, 95)
 MOUNT_COLOUR = (150, 150, 155)
 OBSTACLE_OPACITY = 0.7
-CAMERA_OFFSET = np.array([-0.40, -0.70, 0.30])
-"""Camera position relative to the middle of the arm's reach for a remounted (scene) arm:
-from the base's side and above, so walls are seen at an angle and their holes open up."""
-
 _UNIT_BOX = trimesh.creation.box(extents=(1.0, 1.0, 1.0))
 _UNIT_SPHERE = trimesh.creation.icosphere(subdivisions=3, radius=1.0)
 _UNIT_CYLINDER = trimesh.creation.cylinder(radius=1.0, height=1.0, sections=32)
@@ -162,6 +160,11 @@ class SceneObstacles:
         self.obstacle_batches: dict[str, viser.BatchedMeshHandle] = {}
         self._handles: list[viser.SceneNodeHandle] = []
         self._highlighted: frozenset[str] = frozenset()
+        self._listeners: list[Callable[[Scene], None]] = []
+
+    def add_listener(self, listener: Callable[[Scene], None]) -> None:
+        """Call ``listener(scene)`` after every scene shown from now on."""
+        self._listeners.append(listener)
 
     @property
     def n_obstacles(self) -> int:
@@ -194,6 +197,8 @@ class SceneObstacles:
             if scene.stage is not None:
                 self._draw_stage(scene.stage)
             self.mount(stage=0.0, camera=True)
+        for listener in self._listeners:
+            listener(scene)
         return scene
 
     def mount(self, *, stage: float, camera: bool = False) -> None:
@@ -214,12 +219,10 @@ class SceneObstacles:
         T = self.T_world_stage_base
         reach = self.context.robot.max_reach
         centre = (T @ np.array([0.0, 0.0, 0.5 * reach, 1.0]))[:3]
-        if self.scene is not None and self.scene.stage is not None:
-            centre = centre + 0.5 * self.scene.stage * T[:3, 2]
-        if np.allclose(T, self.default_T_world_base):
+        if np.allclose(T, self.default_T_world_base) or self.scene is None:
             position = centre + np.array([0.42, -0.56, 0.16])  # the studio's own view
         else:
-            position = centre + CAMERA_OFFSET
+            position, centre = self.camera_pose()
         # Position first: a client camera's position setter drags its look-at point along.
         self.server.initial_camera.position = position
         self.server.initial_camera.look_at = centre
@@ -227,6 +230,21 @@ class SceneObstacles:
             with client.atomic():
                 client.camera.position = position
                 client.camera.look_at = centre
+
+    def camera_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Camera (position, look_at) (world, m) framing the arm's workspace in this scene
+        (its stage travel and goal included) from where no obstacle hides it, if possible."""
+        scene = self.scene
+        assert scene is not None
+        T = self.T_world_stage_base
+        reach = self.context.robot.max_reach
+        travel = scene.stage if scene.stage is not None else 0.0
+        z = np.linspace(0.0, reach + travel, 6)
+        points = [(T @ np.array([0.0, 0.0, zi, 1.0]))[:3] for zi in z]
+        if scene.goal is not None:
+            points.append(np.asarray(scene.goal, dtype=float))
+        clearance = scene_collider(scene.name).point_clearance if scene.obstacles else None
+        return frame_points(np.array(points), clearance=clearance)
 
     def highlight(self, names: Collection[str]) -> None:
         """Colour the named obstacles red (collisions), the others back to normal."""

@@ -22,8 +22,11 @@ from app.grow.service import scene_collider
 from app.live.collision_guard import CollisionGuard
 from app.live.control_loop import ControlFrame
 from app.live.controller import StudioController
+from app.live.kernel_preload import preload_methods
 from app.scenes.collision import SceneCollider
 from app.studio.arm_drawing import ArmDrawing, wxyz_from_matrices
+from app.studio.colour_key import COLOUR_KEY_LABELS, ColourKey, key_description
+from app.studio.colour_legend import COLOUR_LEGEND
 from app.studio.context import StudioContext
 from app.studio.origami_mesh import base_parts, origami_arm_mesh
 from app.studio.panels.centreline import add_centreline_panel
@@ -34,6 +37,7 @@ from app.studio.physics_arm import add_physics_arm
 from app.studio.scene_obstacles import add_scene_obstacles
 from app.studio.tendon_chart import TendonChart
 from core.ik import IKMethod
+from core.kernel_cache import kernels_built
 from core.targets import Target, TargetKind
 
 METHOD_LABELS: dict[str, IKMethod] = {
@@ -42,6 +46,8 @@ METHOD_LABELS: dict[str, IKMethod] = {
     "Cost 2": "cost2",
     "Cost 3": "cost3",
 }
+PRELOADED_METHODS: tuple[IKMethod, ...] = ("dls", "dls_fixed", "cost1", "cost2", "cost3")
+"""Every IK method the studio can switch to, loaded in the background after start."""
 KIND_LABELS: dict[str, TargetKind] = {
     "Position + axis": "position_axis",
     "Pose": "pose",
@@ -55,6 +61,12 @@ HELD_COLOUR = (120, 120, 130)
 """The target's colour while the e-stop holds the arm."""
 ACTUAL_COLOUR = (150, 178, 214)
 GHOST_COLOUR = (255, 150, 60)
+ACTUAL_OPACITY = 0.88
+"""Nearly opaque: solid-looking folds, the tendons inside still visible."""
+GHOST_OPACITY = 0.35
+GHOST_MIN_DIFFERENCE = 1e-3
+"""The ghost (plan) is drawn only where it differs from the measured arm: by more than this
+much of any tendon (m). Drawn on top of the arm it matches, it would only blot it."""
 HANGING_CLEARANCE = 0.15
 """Height of a hanging arm's base above its fully extended tip (m)."""
 UPRIGHT_BASE_HEIGHT = 0.045
@@ -117,6 +129,11 @@ class Studio:
         self._marker_colour: tuple[int, int, int] | None = None
         self._notice = ""
         """A one-off refusal shown in Teleop's readout until the next frame that moves."""
+        self._kernel_progress: tuple[int, int, IKMethod | None] = (0, 0, None)
+        self._kernels_built_mark = 0
+        self.loaded_preset: tuple[NDArray[np.float64], str] | None = None
+        """The pick-and-place trajectory and its name, loaded but not started (Play starts it)."""
+        self._planned = self._measured = np.zeros((self.robot.n_modules, 3))
         self._build_scene()
         self._build_gui()
         self.collision_guard = CollisionGuard(
@@ -128,6 +145,37 @@ class Studio:
         self.server.on_client_connect(self._on_client_connect)
         controller.add_frame_listener(self.push_frame)
         controller.add_target_listener(self._on_target_moved)
+        loop = controller.loop
+        current = loop.method
+        self.kernel_preload = preload_methods(
+            robot=self.robot,
+            methods=(*(m for m in PRELOADED_METHODS if m != current), current),
+            target=loop.effective_target(loop.target, loop.target_kind),
+            options=loop.options,
+            progress=self._on_kernel_progress,
+        )
+
+    def _on_kernel_progress(self, done: int, total: int, method: IKMethod | None) -> None:
+        self._kernels_built_mark = kernels_built()
+        self._kernel_progress = (done, total, method)
+
+    @property
+    def kernels_ready(self) -> bool:
+        """Whether every IK method's kernels are loaded (a switch is then immediate)."""
+        done, total, method = self._kernel_progress
+        return method is None and total > 0 and done == total
+
+    def kernel_progress_line(self) -> str:
+        """Teleop's line about the IK kernels being prepared ("" once all are)."""
+        done, total, method = self._kernel_progress
+        if method is None:
+            return ""
+        verb = "Compiling" if kernels_built() > self._kernels_built_mark else "Loading"
+        label = next((k for k, v in METHOD_LABELS.items() if v == method), method)
+        return (
+            f"**{verb} IK kernels** ({done + 1}/{total}: {label}) … "
+            "switching the method meanwhile waits for its kernels."
+        )
 
     def _scene_collider(self) -> SceneCollider | None:
         scene = self.scene_obstacles.scene
@@ -211,9 +259,10 @@ class Studio:
             mesh,
             name="/robot/planned",
             colour=GHOST_COLOUR,
-            opacity=0.22,
+            opacity=GHOST_OPACITY,
             tendons=False,
             tendons_initial=planned,
+            visible=False,
         )
         self.actual = ArmDrawing(
             self.server,
@@ -221,7 +270,7 @@ class Studio:
             mesh,
             name="/robot/actual",
             colour=ACTUAL_COLOUR,
-            opacity=0.82,
+            opacity=ACTUAL_OPACITY,
             tendons=True,
             tendons_initial=measured,
         )
@@ -306,7 +355,13 @@ class Studio:
             self.reset_estop = gui.add_button("Reset e-stop", icon=viser.Icon.PLAYER_PLAY)
             self.device_readout = gui.add_markdown("Device: …")
         with gui.add_folder("Tendons"):
-            self.chart = TendonChart(self.server, self.robot)
+            self.colour_by = gui.add_dropdown(
+                "Colour by", tuple(COLOUR_KEY_LABELS), initial_value="Tendon"
+            )
+            self.colour_key = gui.add_markdown(key_description(self.robot.n_modules, "tendon"))
+            self.chart = TendonChart(self.server, self.robot, key="tendon")
+        with gui.add_folder("Colour key", expand_by_default=False):
+            self.colour_legend = gui.add_markdown(COLOUR_LEGEND)
         with gui.add_folder("Trajectory playback", expand_by_default=True):
             self.load_preset = gui.add_button("Load pick-and-place")
             self.play = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY, disabled=True)
@@ -314,11 +369,16 @@ class Studio:
             self.scrub = gui.add_slider("Step", min=0, max=99, step=1, initial_value=0)
             self.speed = gui.add_slider("Speed", min=0.25, max=4.0, step=0.25, initial_value=1.0)
             self.playback_readout = gui.add_markdown("No trajectory loaded.")
-        self.paths_panel = add_paths_panel(self.context)
+        self.paths_panel = add_paths_panel(self.context, obstacles=self.scene_obstacles)
         self.feedback_panel = add_feedback_panel(self.context)
         self.physics_arm = add_physics_arm(self.context)  # only with --device physics
         self.grow_panel = add_grow_panel(self.context, obstacles=self.scene_obstacles)
         self.centreline_panel = add_centreline_panel(self.context)
+
+        @self.colour_by.on_update
+        def _(event: viser.GuiEvent) -> None:
+            del event
+            self.set_colour_key(COLOUR_KEY_LABELS[self.colour_by.value])
 
         @self.method.on_update
         def _(event: viser.GuiEvent) -> None:
@@ -356,7 +416,7 @@ class Studio:
         @self.show_ghost.on_update
         def _(event: viser.GuiEvent) -> None:
             del event
-            self.ghost.set_visible(self.show_ghost.value)
+            self._show_ghost_if_apart(self._planned, self._measured)
 
         self.load_preset.on_click(lambda _: self._load_preset())
 
@@ -364,10 +424,7 @@ class Studio:
         def _(event: viser.GuiEvent) -> None:
             del event
             try:
-                if self.controller.loop.playback is not None:
-                    self.controller.resume_playback()
-                else:
-                    self._load_preset()
+                self.start_playback()
             except MotionRefused as exc:
                 self.playback_readout.content = f"**Refused:** {exc.reason}"
                 self.refuse(exc)
@@ -393,19 +450,42 @@ class Studio:
             if playback is not None:
                 playback.set_speed(float(self.speed.value))
 
+    def start_playback(self) -> None:
+        """Play: start the loaded trajectory, or resume the paused playback.
+
+        Raises:
+            MotionRefused: the e-stop is active; nothing starts.
+        """
+        loaded = self.loaded_preset
+        if loaded is not None:
+            tendons, name = loaded
+            self.controller.play(tendons, dt=0.1, name=name)
+            self.loaded_preset = None
+            playback = self.controller.loop.playback
+            assert playback is not None
+            playback.set_speed(float(self.speed.value))
+            self.scrub.max = playback.steps - 1
+            self.pause.disabled = False
+        elif self.controller.loop.playback is not None:
+            self.controller.resume_playback()
+        else:
+            self._load_preset()
+
     def _load_preset(self) -> None:
+        """Solve the pick-and-place preset and load it; nothing moves until Play."""
         self.load_preset.disabled = True
         try:
             self.controller.safety.check_motion()  # before the solve: refused at once
             self.playback_readout.content = "Solving the pick-and-place trajectory …"
             tendons, reached = self.controller.pick_and_place()
-            self.controller.play(tendons, dt=0.1, name=f"pick-and-place ({reached} reached)")
-            playback = self.controller.loop.playback
-            assert playback is not None
-            playback.set_speed(float(self.speed.value))
-            self.scrub.max = playback.steps - 1
+            self.loaded_preset = (tendons, f"pick-and-place ({reached} reached)")
+            self.scrub.max = len(tendons) - 1
+            self.scrub.value = 0
             self.play.disabled = False
-            self.pause.disabled = False
+            self.playback_readout.content = (
+                f"**Loaded** pick-and-place ({reached} reached, {len(tendons)} steps): "
+                "press **Play** to move the arm."
+            )
         except MotionRefused as exc:
             self.playback_readout.content = f"**Refused:** {exc.reason}"
             self.refuse(exc)
@@ -413,6 +493,21 @@ class Studio:
             self.playback_readout.content = f"Could not load the preset: {exc}"
         finally:
             self.load_preset.disabled = False
+
+    def set_colour_key(self, key: ColourKey) -> None:
+        """Colour the chart's lines and the 3D tendons by tendon index or by module."""
+        self.chart.set_key(key)
+        self.actual.set_colour_key(key)
+        self.colour_key.content = key_description(self.robot.n_modules, key)
+        label = next(k for k, v in COLOUR_KEY_LABELS.items() if v == key)
+        if self.colour_by.value != label:
+            self.colour_by.value = label
+
+    def _show_ghost_if_apart(
+        self, planned: NDArray[np.float64], measured: NDArray[np.float64]
+    ) -> None:
+        apart = float(np.abs(planned - measured).max()) > GHOST_MIN_DIFFERENCE
+        self.ghost.set_visible(self.show_ghost.value and apart)
 
     def _on_client_connect(self, client: viser.ClientHandle) -> None:
         # Per-client state is lost on reconnect; rebuild it here.
@@ -440,9 +535,11 @@ class Studio:
             else WARNING_COLOUR
         )
         now = time.monotonic()
+        self._planned, self._measured = frame.planned, frame.measured
         with self.server.atomic():
             self.actual.update(frame.measured)
             self.ghost.update(frame.planned)
+            self._show_ghost_if_apart(frame.planned, frame.measured)
             if colour != self._marker_colour:
                 self._marker_colour = colour
                 self.marker.color = colour
@@ -455,6 +552,11 @@ class Studio:
     def _update_readouts(self, frame: ControlFrame, reachable: bool) -> None:
         solution = frame.solution
         lines: list[str] = []
+        preparing = self.kernel_progress_line()
+        if preparing:
+            lines.append(preparing)
+        if self.context.collision_status:
+            lines.append(self.context.collision_status)
         if frame.held:
             lines.append(f"**{frame.rejected}**")
         elif frame.blocked:
@@ -483,17 +585,31 @@ class Studio:
         if lines:
             self.readout.content = "\n\n".join(lines)
         device = frame.device
-        faults = f" · last fault: {device.faults[-1]}" if device.faults else ""
+        new_faults = self.new_faults(device.faults)
+        faults = f" · last fault: {new_faults[-1]}" if new_faults else ""
         self.device_readout.content = (
             f"**{self.controller.device.kind}** · "
             f"{'connected' if device.connected else 'disconnected'} · "
             f"e-stop **{'ACTIVE' if device.estopped else 'off'}** · "
             f"LED {'on' if device.led else 'off'}{faults}"
+            + (f"\n\n{self.context.collision_status}" if self.context.collision_status else "")
         )
         status = frame.playback
         if status is not None:
+            if self.scrub.max != status.steps - 1:  # e.g. an LED drawing's playback
+                self.scrub.max = status.steps - 1
             self.scrub.value = round(status.step)
             state = "playing" if status.playing else "paused"
             self.playback_readout.content = (
                 f"{status.name}: step {status.step:.0f} / {status.steps - 1} ({state})"
             )
+
+    def new_faults(self, faults: tuple[str, ...]) -> tuple[str, ...]:
+        """The device's ``faults`` since the last e-stop reset (older ones are not shown)."""
+        seen = self.controller.faults_at_reset
+        if faults == seen:
+            return ()
+        if faults[: len(seen)] == seen:
+            return faults[len(seen) :]
+        # The device keeps only its latest faults: drop the ones seen before the reset.
+        return tuple(f for f in faults if f not in seen) or faults[-1:]

@@ -1,4 +1,8 @@
-"""Live uPlot chart of the 3N tendon extensions, commanded and measured, over a time window."""
+"""Live uPlot chart of the 3N tendon extensions, commanded and measured, over a time window.
+
+Line colours follow the studio's colour key (:mod:`app.studio.colour_key`), the same as the 3D
+tendons; the legend names every line ("m2 t3": module 2, tendon 3).
+"""
 
 from __future__ import annotations
 
@@ -10,9 +14,11 @@ import viser
 from numpy.typing import NDArray
 from viser import uplot
 
+from app.studio.colour_key import ColourKey, hex_colour, tendon_colours, tendon_name
 from core.robot import Robot
 
-MODULE_COLOURS = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
+X_LABEL = "time (s, 0 = now)"
+Y_LABEL = "extension (mm)"
 
 
 class TendonChart:
@@ -21,6 +27,7 @@ class TendonChart:
     Args:
         gui: Where to add the chart (a folder of the shared GUI).
         robot: The robot (3N series each for commanded and measured).
+        key: What a line's hue stands for (tendon or module); see :meth:`set_key`.
         window: Seconds of history shown.
         push_rate_hz: How often the chart data are re-sent to browsers.
     """
@@ -30,6 +37,7 @@ class TendonChart:
         server: viser.ViserServer,
         robot: Robot,
         *,
+        key: ColourKey = "tendon",
         window: float = 6.0,
         push_rate_hz: float = 2.0,
     ) -> None:
@@ -41,30 +49,46 @@ class TendonChart:
         self._lock = threading.Lock()
         self._samples: collections.deque[tuple[float, NDArray, NDArray]] = collections.deque()
         n = robot.n_tendons
-        series: list[uplot.Series] = [{"label": "t (s)"}]
+        self.key: ColourKey = key
+        empty = tuple(np.zeros(2) for _ in range(1 + 2 * n))
+        self.handle = server.gui.add_uplot(
+            data=empty,
+            series=self._series(key),
+            title=f"Tendon {Y_LABEL} vs {X_LABEL}: dashed commanded, solid measured",
+            scales={
+                "x": {"time": False, "auto": True},
+                "y": {"range": (0.0, 1e3 * float(robot.tendon_upper.max()))},
+            },
+            axes=({"label": X_LABEL}, {"label": Y_LABEL}),
+            legend={"show": True, "live": False},
+            aspect=1.2,
+        )
+
+    def _series(self, key: ColourKey) -> tuple[uplot.Series, ...]:
+        colours = tendon_colours(self.robot.n_modules, key)
+        series: list[uplot.Series] = [{"label": X_LABEL}]
         for kind, dash in (("cmd", (4.0, 3.0)), ("meas", None)):
-            for k in range(n):
-                colour = MODULE_COLOURS[(k // 3) % len(MODULE_COLOURS)]
+            for k, rgb in enumerate(colours):
                 entry: uplot.Series = {
-                    "label": f"{kind} m{k // 3 + 1} t{k % 3 + 1}",
-                    "stroke": colour,
+                    "label": f"{tendon_name(k)} {kind}",
+                    "stroke": hex_colour(rgb),
                     "width": 1.0 if dash else 1.5,
                 }
                 if dash:
                     entry["dash"] = dash
                 series.append(entry)
-        empty = tuple(np.zeros(2) for _ in range(1 + 2 * n))
-        self.handle = server.gui.add_uplot(
-            data=empty,
-            series=tuple(series),
-            title="Tendon extensions (mm): dashed commanded, solid measured",
-            scales={
-                "x": {"time": False, "auto": True},
-                "y": {"range": (0.0, 1e3 * float(robot.tendon_upper.max()))},
-            },
-            legend={"show": False},
-            aspect=1.6,
-        )
+        return tuple(series)
+
+    def set_key(self, key: ColourKey) -> None:
+        """Recolour the lines: hue by tendon index or by module (the 3D tendons do the same)."""
+        if key != self.key:
+            self.key = key
+            self.handle.series = self._series(key)
+
+    def stroke_of(self, k: int, *, measured: bool = True) -> str:
+        """The chart's line colour (``#rrggbb``) of tendon k = 3 i + j."""
+        offset = 1 + (self.robot.n_tendons if measured else 0)
+        return str(self.handle.series[offset + k].get("stroke", ""))
 
     def add(self, t: float, commanded: NDArray[np.float64], measured: NDArray[np.float64]) -> None:
         """Record one sample (time s, tendons (N, 3) m) and re-send the chart if due.

@@ -35,3 +35,25 @@ def chromium() -> Iterator[Any]:
         browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
         yield browser
         browser.close()
+
+
+DEFAULT_VIEWPORT = {"width": 1300, "height": 800}
+
+
+@pytest.fixture(scope="module")
+def page(request: pytest.FixtureRequest, chromium: Any) -> Iterator[Any]:
+    """One page of the test file's ``studio`` fixture (which each file defines: its scene,
+    device and start-up differ), the GUI loaded and viser's WebGL notice closed.
+
+    The viewport is the file's ``VIEWPORT`` if it sets one.
+    """
+    from origami_testing import dismiss_webgl_notice
+
+    studio = request.getfixturevalue("studio")
+    viewport = getattr(request.module, "VIEWPORT", DEFAULT_VIEWPORT)
+    page = chromium.new_page(viewport=viewport)
+    page.goto(studio.url)
+    page.get_by_role("button", name="Snap target to tip").wait_for(timeout=60_000)
+    dismiss_webgl_notice(page, timeout=10_000)
+    yield page
+    page.close()

@@ -31,6 +31,7 @@ from app.live.playback import TrajectoryPlayback
 from app.scenes.scene import load_scene, scene_names
 from app.studio.arm_drawing import wxyz_from_matrices
 from app.studio.context import StudioContext
+from app.studio.scene_click_mode import SceneClickMode
 from core.grow import GROW_METHODS, CentrelineFit, GrowMethod
 from core.kinematics import forward_kinematics
 
@@ -55,7 +56,6 @@ WAYPOINT_COLOUR = (255, 200, 0)
 MAX_HANDLES = 24
 """Most waypoints given a drag gizmo (a long imported polyline is drawn without them)."""
 DEFAULT_HEIGHT_MM = 250.0
-TELEOP_GIZMO = "/target"
 """The studio's teleop gizmo: hidden while clicks add waypoints (it would take them)."""
 READOUT_PERIOD = 0.25
 """Least time between readout updates of the measured tip (s)."""
@@ -97,7 +97,6 @@ class CentrelinePanel:
         """Base-stage insertion (m) of an imported scene path; None otherwise."""
         self._lock = threading.RLock()
         self._worker: threading.Thread | None = None
-        self._draw_mode_on = False
         self._handles: list[viser.TransformControlsHandle] = []
         self._arc_nodes: list[viser.SceneNodeHandle] = []
         self._lead_in_samples = 0
@@ -159,7 +158,12 @@ class CentrelinePanel:
                 "Pause curve growth", icon=viser.Icon.PLAYER_PAUSE, disabled=True
             )
             self.readout = gui.add_markdown("")
-        self.draw_mode.on_update(lambda _: self.set_draw_mode(self.draw_mode.value))
+        self.click_mode = SceneClickMode(
+            self.server,
+            on_click=self._on_scene_click,
+            hidden_handles=lambda: tuple(self._handles),  # a click must not land on them
+            checkbox=self.draw_mode,
+        )
         self.remove_last.on_click(lambda _: self._remove_last())
         self.clear_button.on_click(lambda _: self.set_waypoints([]))
         self.upload.on_upload(lambda event: self._on_upload(event.client))
@@ -216,22 +220,7 @@ class CentrelinePanel:
     def set_draw_mode(self, on: bool) -> None:
         """While on, clicks in the scene add waypoints (orbiting and the drag gizmos are off
         meanwhile)."""
-        with self._lock:
-            if on == self._draw_mode_on:
-                return
-            self._draw_mode_on = on
-            scene = self.server.scene
-            if on:
-                scene.on_click()(self._on_scene_click)
-            else:
-                scene.remove_click_callback(self._on_scene_click)
-            for handle in self._handles:  # a click must not land on a drag gizmo
-                handle.visible = not on
-            teleop = scene.get_handle_by_name(TELEOP_GIZMO)  # nor on the teleop gizmo
-            if teleop is not None:
-                teleop.visible = not on
-        if self.draw_mode.value != on:
-            self.draw_mode.value = on
+        self.click_mode.set(on)
 
     def click_point(self, ray_origin: ArrayLike, ray_direction: ArrayLike) -> NDArray | None:
         """Where a click ray (world frame) meets the plane at the waypoint height (base frame,
@@ -313,7 +302,7 @@ class CentrelinePanel:
             scale=0.03,
             disable_rotations=True,
             position=tuple(p),
-            visible=not self._draw_mode_on,
+            visible=not self.click_mode.on,
         )
 
         @handle.on_update

@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 from app.devices.motion_refused import MotionRefused
 from app.grow.plan import SAMPLE_DT, GrowPlan, plan_from_result
 from app.grow.service import path_to_arcs, run_grow, run_plan, scene_collider
+from app.live.collision_guard import obstacle_label
 from app.live.control_loop import ControlFrame
 from app.live.playback import TrajectoryPlayback
 from app.scenes.scene import Scene, scene_names
@@ -260,9 +261,10 @@ class GrowPanel:
                 scene.goal if scene.goal is not None else (T @ np.append(DEFAULT_GOAL_BASE, 1))[:3]
             )
             self.goal.value = np.round(goal * 1e3, 1)
-            self.goal.disabled = scene.goal is None and scene.path is not None
+            along_path = scene.goal is None and scene.path is not None
+            self.goal.disabled = along_path
             self.goal_marker.position = goal
-            self.goal_marker.visible = scene.goal is not None
+            self.goal_marker.visible = not along_path  # the goal Plan plans to is always shown
         how = (
             "grows along the scene's path"
             if scene.goal is None and scene.path is not None
@@ -567,7 +569,9 @@ class GrowPanel:
                     + (" ⚠️ plan collides here" if plan.collides[k] else "")
                 )
         scene = self.obstacles.scene
-        if scene is not None and scene.obstacles:
+        if scene is None or not scene.obstacles:
+            self.context.collision_status = ""
+        else:
             measured = np.clip(frame.measured, self.robot.tendon_lower, self.robot.tendon_upper)
             backbone = backbone_points(
                 self.robot, measured, points_per_module=CHECK_POINTS_PER_MODULE
@@ -590,9 +594,16 @@ class GrowPanel:
                     self.contact.visible = False
             if playback is not None and check.collides and not self.awaiting_start:
                 self.collision_checks += 1
+            touched = ", ".join(sorted({obstacle_label(n) for n in names}))
+            self.context.collision_status = (
+                f"**COLLISION**: the arm touches {touched} · clearance "
+                f"{_mm(check.min_clearance)} mm"
+                if check.collides
+                else ""
+            )
             if check.collides:
                 lines.append(
-                    f"⚠️ **Actual arm in COLLISION** with {', '.join(sorted(names))} · "
+                    f"⚠️ **Actual arm in COLLISION** with {touched} · "
                     f"clearance {_mm(check.min_clearance)} mm"
                 )
             else:

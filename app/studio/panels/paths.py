@@ -11,10 +11,11 @@ the *measured* tip (FK of the device's reported tendons) while the device report
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -24,13 +25,17 @@ from numpy.typing import ArrayLike, NDArray
 
 from app.devices.motion_refused import MotionRefused
 from app.live.control_loop import ControlFrame
+from app.paths.canvas_plane import canvas_plane
 from app.paths.exports import plan_to_csv, plan_to_json
 from app.paths.playback import LedPlayback
 from app.paths.regions import stored_reachable_region
 from app.paths.svg_strokes import svg_strokes
 from app.paths.text_strokes import DEFAULT_FONT, TEXT_FONTS, TEXT_PRESETS, text_strokes
+from app.scenes.scene import Scene
 from app.studio.context import StudioContext
 from app.studio.led_trail import LedTrail
+from app.studio.scene_click_mode import SceneClickMode
+from app.studio.scene_obstacles import SceneObstacles
 from core.kinematics import forward_kinematics
 from core.paths import (
     DrawingPlane,
@@ -50,6 +55,20 @@ PLANE_HALF_SIZE = 0.45
 """Half-size of the drawn plane as a fraction of the arm's full length."""
 CAMERA_FOV = np.radians(45.0)
 """Vertical field of view of the camera-side view and render (rad)."""
+STROKE_EXPORT_FADE = 0.7
+"""How far toward white the strokes are drawn behind an exported trail (0 = as shown)."""
+TRAIL_EXPORT_HIDDEN = (
+    "/robot/actual",
+    "/robot/planned",
+    "/robot/base",
+    "/target",
+    "/gravity",
+    "/ground",
+    "/scene",
+    "/grow",
+    "/robot/led/plane",
+)
+"""Nodes an exported trail hides if viser's node table cannot be read."""
 RENDER_SIZE = (720, 960)
 """Largest (height, width) of the exported trail PNG (px); at most the browser's view."""
 
@@ -80,6 +99,9 @@ class PathsPanel:
         self.controller = context.controller
         self.robot = context.robot
         self.plane = plane or default_drawing_plane(self.robot)
+        h = PLANE_HALF_SIZE * self.robot.max_reach
+        self.half_size: tuple[float, float] = (h, h)
+        """Half-extents (u, v) (m) of the drawn plane around its origin (a canvas: its size)."""
         self._lock = threading.RLock()
         self._region_lock = threading.Lock()
         self._strokes: tuple[NDArray[np.float64], ...] = ()
@@ -93,17 +115,24 @@ class PathsPanel:
         self._record_time: float | None = None
         self._recording: bytes | None = None
         self._last_readout = -np.inf
-        self._draw_mode_on = False
         self._build_scene()
         self._build_gui()
+        self._publish_settings()
         self.controller.add_frame_listener(self._on_frame)
 
     # Scene.
     def _build_scene(self) -> None:
-        scene = self.server.scene
-        h = PLANE_HALF_SIZE * self.robot.max_reach
-        corners = self.plane.from_plane(np.array([[-h, -h], [h, -h], [h, h], [-h, h]]))
-        self.plane_node = scene.add_mesh_simple(
+        self._draw_plane()
+        self.trail = LedTrail(self.server, "/robot/led/trail", toward_camera=self.plane.normal)
+        self._strokes_node: viser.LineSegmentsHandle | None = None
+        self._waypoint_node: viser.PointCloudHandle | None = None
+        self._out_of_reach_node: viser.PointCloudHandle | None = None
+        self._rectangle_node: viser.LineSegmentsHandle | None = None
+
+    def _draw_plane(self) -> None:
+        hu, hv = self.half_size
+        corners = self.plane.from_plane(np.array([[-hu, -hv], [hu, -hv], [hu, hv], [-hu, hv]]))
+        self.plane_node = self.server.scene.add_mesh_simple(
             "/robot/led/plane",
             corners,
             np.array([[0, 1, 2], [0, 2, 3]]),
@@ -113,11 +142,47 @@ class PathsPanel:
             cast_shadow=False,
             receive_shadow=False,
         )
-        self.trail = LedTrail(self.server, "/robot/led/trail", toward_camera=self.plane.normal)
-        self._strokes_node: viser.LineSegmentsHandle | None = None
-        self._waypoint_node: viser.PointCloudHandle | None = None
-        self._out_of_reach_node: viser.PointCloudHandle | None = None
-        self._rectangle_node: viser.LineSegmentsHandle | None = None
+
+    def set_plane(self, plane: DrawingPlane, *, half_size: tuple[float, float]) -> None:
+        """Draw on ``plane`` (base frame) from now on, within ``half_size`` (u, v) (m) of its
+        origin: strokes, plan and trail of the old plane are dropped."""
+        with self._lock:
+            self.plane = plane
+            self.half_size = (float(half_size[0]), float(half_size[1]))
+            with self.server.atomic():
+                self._draw_plane()  # replaces the node of the same name
+                if self._rectangle_node is not None:
+                    self._rectangle_node.remove()
+                    self._rectangle_node = None
+            self.trail.set_toward_camera(plane.normal)
+            self._waypoints = []
+            self.set_strokes((), source="a new drawing plane")
+        self._publish_settings()
+
+    def use_scene(self, scene: Scene | None, T_world_base: NDArray[np.float64]) -> None:
+        """Draw on ``scene``'s canvas (its drawing plane) if it has one, else on the default
+        plane in front of the arm; ``T_world_base`` (4, 4) is where the scene mounts the arm."""
+        canvas = scene.canvas if scene is not None else None
+        if canvas is None:
+            plane = default_drawing_plane(self.robot)
+            h = PLANE_HALF_SIZE * self.robot.max_reach
+            half = (h, h)
+        else:
+            plane = canvas_plane(canvas, T_world_base)
+            half = (0.5 * float(canvas["size"][0]), 0.5 * float(canvas["size"][1]))
+        if plane.key() != self.plane.key() or half != self.half_size:
+            self.set_plane(plane, half_size=half)
+
+    def _publish_settings(self) -> None:
+        """Tell the controller what Plan uses now (the REST state shows it to /draw)."""
+        self.controller.led_drawing = {
+            "tip_speed": float(self.tip_speed.value) * 1e-3,
+            "plane": {
+                "origin": self.plane.origin.tolist(),
+                "normal": self.plane.normal.tolist(),
+                "up": self.plane.up.tolist(),
+            },
+        }
 
     def _draw_strokes(self) -> None:
         scene = self.server.scene
@@ -232,7 +297,12 @@ class PathsPanel:
             option.on_update(lambda event: self._on_text_option_changed(event.client))
         self.preset.on_click(lambda event: self._on_preset(event.client))
         self.svg.on_upload(lambda event: self._on_svg(event.client))
-        self.draw_mode.on_update(lambda _: self.set_draw_mode(self.draw_mode.value))
+        # The teleop gizmo is drawn over everything: hidden, it cannot catch the clicks meant
+        # for the plane (it sits on the plane once a drawing has ended).
+        self.tip_speed.on_update(lambda _: self._publish_settings())
+        self.click_mode = SceneClickMode(
+            self.server, on_click=self._on_scene_click, checkbox=self.draw_mode
+        )
         self.new_stroke.on_click(lambda _: self.start_new_stroke())
         self.clear_strokes.on_click(lambda _: self.set_strokes((), source=""))
 
@@ -268,10 +338,17 @@ class PathsPanel:
         return self._strokes
 
     def region(self) -> ReachableRegion:
-        """The drawing plane's reachable region (sampled once per machine)."""
+        """The drawing plane's reachable region (sampled once per machine), its rectangle
+        kept inside the drawn plane (a scene's canvas)."""
         with self._region_lock:
-            region = stored_reachable_region(self.robot, self.plane)
-        self._draw_region(region)
+            plane, (hu, hv) = self.plane, self.half_size
+            region = stored_reachable_region(self.robot, plane)
+        on_plane = (np.abs(region.u) <= hu)[None, :] & (np.abs(region.v) <= hv)[:, None]
+        if not on_plane.all():  # a canvas smaller than the sampled grid: only its part counts
+            region = dataclasses.replace(region, reachable=region.reachable & on_plane)
+            region = dataclasses.replace(region, rectangle=region.best_rectangle())
+        if plane is self.plane:
+            self._draw_region(region)
         return region
 
     def set_strokes(self, strokes: Sequence[ArrayLike], *, source: str) -> None:
@@ -346,22 +423,7 @@ class PathsPanel:
     # Draw mode.
     def set_draw_mode(self, on: bool) -> None:
         """Clicks on the plane add waypoints while on (orbiting is off meanwhile)."""
-        with self._lock:
-            if on == self._draw_mode_on:
-                return
-            self._draw_mode_on = on
-            scene = self.server.scene
-            if on:
-                scene.on_click()(self._on_scene_click)
-            else:
-                scene.remove_click_callback(self._on_scene_click)
-            # The teleop gizmo is drawn over everything: hidden, it cannot catch the clicks
-            # meant for the plane (it sits on the plane once a drawing has ended).
-            gizmo = scene.get_handle_by_name("/target")
-            if gizmo is not None:
-                gizmo.visible = not on
-        if self.draw_mode.value != on:
-            self.draw_mode.value = on  # echoes into this method, which returns at once
+        self.click_mode.set(on)
 
     def _on_scene_click(self, event: viser.SceneClickEvent) -> None:
         T = self.context.T_world_base
@@ -369,8 +431,9 @@ class PathsPanel:
         origin = R.T @ (np.asarray(event.ray_origin) - t)
         direction = R.T @ np.asarray(event.ray_direction)
         point = self.plane.intersect_ray(origin, direction)
-        h = PLANE_HALF_SIZE * self.robot.max_reach
-        if point is None or np.abs(self.plane.to_plane(point[None])).max() > h:
+        if point is None or np.any(
+            np.abs(self.plane.to_plane(point[None])[0]) > np.array(self.half_size)
+        ):
             self._notify(event.client, "Missed the plane", "Click on the blue drawing plane.")
             return
         self.add_waypoint(point)
@@ -596,6 +659,40 @@ class PathsPanel:
             client.camera.position = position
             client.camera.look_at = look_at
 
+    @contextlib.contextmanager
+    def trail_only(self) -> Iterator[None]:
+        """Meanwhile the scene shows the LED trail alone, the strokes faint behind it: the
+        arm, the gizmo, the plane, the scene's shapes and the gravity arrow are hidden (for
+        every browser, for the moment of a render)."""
+        scene = self.server.scene
+        nodes = getattr(scene, "_handle_from_node_name", None)  # viser's node table
+        names = list(nodes) if isinstance(nodes, dict) else list(TRAIL_EXPORT_HIDDEN)
+        kept = ("/robot/led/trail", "/robot/led/strokes", "/robot/led/waypoints")
+        hidden: list[viser.SceneNodeHandle] = []
+        strokes = self._strokes_node
+        colours = None if strokes is None else np.array(strokes.colors)
+        with self.server.atomic():
+            for name in names:
+                if name in ("", "/") or any(
+                    k.startswith(name + "/") or name.startswith(k) for k in kept
+                ):
+                    continue  # the trail, the strokes, or a frame above them
+                handle = scene.get_handle_by_name(name)
+                if handle is not None and handle.visible:
+                    handle.visible = False
+                    hidden.append(handle)
+            if strokes is not None and colours is not None:
+                faint = colours + (255 - colours.astype(float)) * STROKE_EXPORT_FADE
+                strokes.colors = faint.astype(np.uint8)
+        try:
+            yield
+        finally:
+            with self.server.atomic():
+                for handle in hidden:
+                    handle.visible = True
+                if strokes is not None and colours is not None:
+                    strokes.colors = colours
+
     def render_png(
         self,
         client: viser.ClientHandle,
@@ -616,15 +713,16 @@ class PathsPanel:
         camera = client.camera
         height = min(size[0], int(camera.image_height) or size[0])
         width = min(size[1], int(camera.image_width) or size[1])
-        image = client.get_render(
-            height,
-            width,
-            wxyz=look_at_wxyz(position, look_at, up),
-            position=position,
-            fov=float(CAMERA_FOV),
-            transport_format="png",
-            timeout=timeout,
-        )
+        with self.trail_only():
+            image = client.get_render(
+                height,
+                width,
+                wxyz=look_at_wxyz(position, look_at, up),
+                position=position,
+                fov=float(CAMERA_FOV),
+                transport_format="png",
+                timeout=timeout,
+            )
         buffer = io.BytesIO()
         matplotlib.image.imsave(buffer, image, format="png")
         return buffer.getvalue()
@@ -672,6 +770,13 @@ class PathsPanel:
         client.send_file_download("led_run.viser", self._recording)
 
 
-def add_paths_panel(context: StudioContext) -> PathsPanel:
-    """Add the "LED paths" folder and its scene nodes to the studio."""
-    return PathsPanel(context)
+def add_paths_panel(
+    context: StudioContext, *, obstacles: SceneObstacles | None = None
+) -> PathsPanel:
+    """Add the "LED paths" folder and its scene nodes to the studio; with the studio's
+    ``obstacles``, it draws on the shown scene's canvas (when it has one)."""
+    panel = PathsPanel(context)
+    if obstacles is not None:
+        obstacles.add_listener(lambda scene: panel.use_scene(scene, obstacles.T_world_stage_base))
+        panel.use_scene(obstacles.scene, obstacles.T_world_stage_base)
+    return panel

@@ -199,6 +199,7 @@ def test_oversized_body_is_413_and_the_server_keeps_serving(client: httpx.Client
     )
     assert response.status_code == 413
     assert "too large" in response.json()["detail"]
+    assert "too large" in response.json()["message"]  # every error body has a message
 
     def chunks() -> Iterator[bytes]:  # no Content-Length: counted while streaming
         for _ in range(MAX_BODY_BYTES // 65536 + 2):
@@ -209,6 +210,14 @@ def test_oversized_body_is_413_and_the_server_keeps_serving(client: httpx.Client
     )
     assert streamed.status_code == 413
     assert client.get("/api/v1/robot").status_code == 200
+
+
+def test_every_error_body_has_a_message(client: httpx.Client) -> None:
+    missing = client.get("/api/v1/jobs/no-such-job")
+    assert missing.status_code == 404
+    assert missing.json()["message"]
+    unknown = client.get("/api/v1/no-such-route")
+    assert unknown.status_code == 404 and unknown.json()["message"] == "Not Found"
 
 
 def test_openapi_documents_the_contract(client: httpx.Client) -> None:

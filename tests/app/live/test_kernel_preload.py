@@ -68,3 +68,26 @@ def test_an_unknown_method_is_refused_at_once() -> None:
         loop.set_method("newton")  # type: ignore[arg-type]
     assert info.value.field == "method"
     assert loop.method == "cost3" and not _loaders()
+
+
+def test_preloading_reports_progress_per_method_and_then_switches_at_once() -> None:
+    from app.live.kernel_preload import is_loaded, preload_methods
+
+    reports: list[tuple[int, int, str | None]] = []
+    tip = forward_kinematics(ROBOT, ROBOT.straight_tendons(extension=0.05))[:3, 3]
+    target = Target(position=tip, axis=[0, 0, 1])
+    loop = _loop()
+    methods = ("dls", "cost2")
+    preload_methods(
+        robot=ROBOT,
+        methods=methods,
+        target=target,
+        options=loop.options,
+        progress=lambda done, total, method: reports.append((done, total, method)),
+    )
+    wait_for(lambda: reports and reports[-1][2] is None, timeout=120.0, what="the preload")
+    assert reports[-1] == (2, 2, None)
+    assert all(total == 2 for _, total, _ in reports)
+    assert all(is_loaded(ROBOT, m, "position_axis") for m in methods)
+    loop.set_method("cost2")  # loaded: applied on this thread, no loader started
+    assert loop.method == "cost2"

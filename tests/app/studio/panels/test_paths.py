@@ -147,3 +147,17 @@ def test_clicks_on_the_plane_add_waypoints_and_the_draw_page_hook_shows_strokes(
     assert len(panel.strokes) == 1 and "drawing page" in panel.plan_readout.content
     d = distances_to_strokes(drawing[0], panel.strokes)
     assert d.max() < 1e-12
+
+
+def test_the_led_canvas_scene_draws_on_its_canvas(running_studio: RunningStudio) -> None:
+    with running_studio(scene_name="led_canvas") as studio:
+        panel = studio.paths_panel
+        np.testing.assert_allclose(panel.plane.origin, [0.25, 0.0, 0.355], atol=1e-9)
+        assert panel.half_size == (0.15, 0.15)
+        assert panel.set_text("WPI")
+        uv = panel.plane.to_plane(np.concatenate(panel.strokes))
+        assert np.abs(uv).max() <= 0.15  # "WPI" inside the 30 cm canvas
+        state = studio.controller.state()["led_drawing"]
+        np.testing.assert_allclose(state["plane"]["origin"], panel.plane.origin)
+        studio.grow_panel.select_scene("default")
+        assert panel.half_size[0] > 0.15 and panel.strokes == ()

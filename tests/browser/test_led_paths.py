@@ -52,21 +52,6 @@ def studio(running_studio: RunningStudio) -> Iterator[Studio]:
         yield studio
 
 
-@pytest.fixture(scope="module")
-def page(studio: Studio, chromium: Any) -> Iterator[Any]:
-    page = chromium.new_page(viewport=VIEWPORT)
-    page.goto(studio.url)
-    page.get_by_role("button", name="Snap target to tip").wait_for(timeout=30_000)
-    close = page.locator(".mantine-Notification-root button")
-    try:  # the "Software WebGL rendering detected" notice would hide the view
-        close.first.wait_for(timeout=5_000)
-        close.first.click()
-    except playwright_sync.Error:
-        pass
-    yield page
-    page.close()
-
-
 def test_type_wpi_plan_play_and_see_the_trail(studio: Studio, page: Any) -> None:
     panel = studio.paths_panel
     device = studio.controller.device
@@ -91,6 +76,9 @@ def test_type_wpi_plan_play_and_see_the_trail(studio: Studio, page: Any) -> None
     playback = wait_for(lambda: studio.controller.loop.playback, what="the playback")
     wait_for(lambda: device.read_state().led, what="the LED on at the device")
     wait_for(lambda: playback.status().finished, timeout=30.0, what="the drawing to finish")
+    steps = playback.status().steps
+    assert studio.scrub.max == steps - 1  # the step slider spans this playback, not 0-99
+    assert f"/ {steps - 1}" in studio.playback_readout.content
     assert not device.read_state().led
     assert len(panel.trail.points) > 20
     page.get_by_role("button", name="Camera-side view").click()
@@ -102,7 +90,13 @@ def test_type_wpi_plan_play_and_see_the_trail(studio: Studio, page: Any) -> None
 
     client = next(iter(studio.server.get_clients().values()))
     png = panel.render_png(client, size=(360, 480))  # the "Trail PNG" export
-    assert trail_pixels(np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))) > 100
+    exported = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
+    assert trail_pixels(exported) > 100
+    rgb = exported.astype(int)
+    arm = (rgb[..., 2] - rgb[..., 0] > 25) & (rgb[..., 2] > 120)
+    assert np.count_nonzero(arm) < 50  # the trail alone: no blue-grey arm in front of it
+    assert studio.actual.visible and studio.gizmo.visible  # shown again after the render
+    (SCREENSHOT.parent / "led_trail_export.png").write_bytes(png)
     assert SCREENSHOT.stat().st_size > 10_000
 
 

@@ -46,7 +46,13 @@ def test_studio_commands_reach_the_studio(tmp_path: Path, recording_studio: Any)
         state = client.get("/api/v1/studio/state").json()
         assert state["target"]["position"] == pytest.approx([0.01, 0.0, 0.3])
         assert state["device"]["kind"] == "simulator"
-        assert set(state) == {"target", "commanded_tendons", "measured_tendons", "device"}
+        assert set(state) == {
+            "target",
+            "commanded_tendons",
+            "measured_tendons",
+            "device",
+            "led_drawing",  # what the studio's LED Plan uses (None without a studio)
+        }
 
         steps = [[[0.01 * k] * 3] * 3 for k in range(5)]
         play = client.post("/api/v1/studio/play", json={"tendons": steps, "dt": 0.05})

@@ -140,6 +140,8 @@ def test_a_gizmo_dragged_during_the_stop_springs_back_and_reset_moves_nothing(
 def test_the_gizmo_snaps_to_the_tip_when_a_playback_ends(studio: Studio, page: Any) -> None:
     controller = studio.controller
     page.get_by_role("button", name="Load pick-and-place").click()
+    wait_for(lambda: studio.loaded_preset, timeout=60.0, what="the preset loaded")
+    page.get_by_role("button", name="Play", exact=True).click()  # loading alone moves nothing
     playback = wait_for(lambda: controller.loop.playback, timeout=60.0, what="the preset")
     playback.set_speed(4.0)
     wait_for(lambda: playback.status().finished, timeout=30.0, what="the end of the playback")

@@ -43,6 +43,7 @@ def build_router(context: ApiContext) -> APIRouter:
             "commanded_tendons": raw.get("commanded_tendons"),
             "measured_tendons": raw.get("measured_tendons"),
             "device": raw.get("device") or {},
+            "led_drawing": raw.get("led_drawing"),
         }
 
     @router.post(

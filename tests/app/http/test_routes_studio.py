@@ -116,3 +116,17 @@ def test_the_estop_refuses_rest_motion_with_one_message(tmp_path: Path) -> None:
         controller.reset_estop()
         again = client.post("/api/v1/studio/target", json={"position": [0.02, 0.0, 0.3]})
         assert again.status_code == 200
+
+
+def test_the_state_tells_what_the_studios_led_plan_uses(tmp_path: Path) -> None:
+    robot = Robot()
+    controller = StudioController(robot, SimulatorDevice(robot))
+    plane = {"origin": [0.25, 0.0, 0.3], "normal": [1.0, 0.0, 0.0], "up": [0.0, 0.0, 1.0]}
+    controller.led_drawing = {"tip_speed": 0.015, "plane": plane}  # as the LED panel sets it
+    app = create_api(robot=robot, db_path=tmp_path / "s.db", studio=controller)
+    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+        drawing = client.get("/api/v1/studio/state").json()["led_drawing"]
+    assert drawing is not None, "the /draw page would plan with the API's defaults"
+    assert drawing["tip_speed"] == 0.015 and drawing["plane"] == plane
+    measured = controller.state()["measured_tendons"]
+    np.testing.assert_allclose(drawing["initial_tendons"], measured, atol=1e-9)

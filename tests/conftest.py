@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import socket
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -16,6 +17,18 @@ from core.robot import Robot
 
 if TYPE_CHECKING:
     from app.studio import Studio
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _request_workers_end_with_their_module() -> Iterator[None]:
+    """An API used without its lifespan (a bare ``TestClient``) starts its request workers on
+    the first heavy request and never shuts them down: stop them when the test module ends,
+    so they neither pile up over the session nor count as a later test's worker processes."""
+    yield
+    for child in multiprocessing.active_children():
+        if child.name == "compute-worker":
+            child.kill()
+            child.join(timeout=5.0)
 
 
 @pytest.fixture(scope="session")

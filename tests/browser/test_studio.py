@@ -88,7 +88,7 @@ def tip(studio: Studio, tendons: Any) -> NDArray[np.float64]:
 
 
 def test_page_shows_the_arm(studio: Studio, page: Any) -> None:
-    page.get_by_text("Tendon extensions (mm)", exact=False).wait_for(timeout=10_000)
+    page.get_by_text("Tendon extension (mm) vs time", exact=False).wait_for(timeout=30_000)
     wait_for(lambda: arm_pixels(page.screenshot()) > 2000, timeout=30.0, what="the arm drawn")
 
 

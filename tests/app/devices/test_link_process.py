@@ -185,7 +185,7 @@ def test_a_silent_server_stops_the_arm_and_the_stop_stays_until_reset(
         process.wait(timeout=10)
 
 
-def test_a_killed_server_takes_its_link_process_with_it_and_the_watchdog_stops_the_arm(
+def test_a_killed_server_takes_its_link_process_with_it_and_the_arm_stops(
     bridge: EmulatedBridge,
 ) -> None:
     script = (
@@ -207,8 +207,9 @@ def test_a_killed_server_takes_its_link_process_with_it_and_the_watchdog_stops_t
         assert not bridge.stopped
         server.send_signal(signal.SIGKILL)
         server.wait(timeout=10)
-        wait_for(lambda: bridge.stopped, what="the watchdog stop")
-        assert bridge.stats.watchdog_trips == 1
+        # Stopped either way: by the link's STOP when it sees the server's end of the pipe
+        # close, or by the bridge watchdog when the parent-death signal kills it first.
+        wait_for(lambda: bridge.stopped, what="the stop")
         wait_for(lambda: not Path(f"/proc/{link_pid}").exists(), what="the link process to die")
         probe_port(bridge.port)  # released
     finally:

@@ -70,12 +70,14 @@ def test_a_one_chunk_job_runs_in_this_process(
     ]
     job_file = tmp_path / "batch.json"
     job_file.write_text(json.dumps({"kind": "ik_batch", "params": {"targets": targets}}))
+    before = {child.pid for child in multiprocessing.active_children()}
     seen_children: list[int] = []
     done = threading.Event()
 
     def watch() -> None:
         while not done.wait(0.01):
-            seen_children.append(len(multiprocessing.active_children()))
+            children = {child.pid for child in multiprocessing.active_children()}
+            seen_children.append(len(children - before))
 
     watcher = threading.Thread(target=watch, daemon=True)
     watcher.start()

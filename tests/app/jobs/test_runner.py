@@ -71,7 +71,7 @@ def test_a_sweep_on_dask_equals_the_local_pool(tmp_path: Path) -> None:
         )
         with distributed.Client(cluster.scheduler_address) as client:
             assert len(client.scheduler_info()["workers"]) == 2
-        prefix = cluster.scheduler.task_prefixes["execute_chunk"]  # the chunks ran on Dask
+        prefix = cluster.scheduler.task_prefixes["run_interruptible"]  # the chunks ran on Dask
         assert sum(prefix.state_counts.values()) >= 6
     assert len(local["points"]) == 6
     assert _without_timing(on_dask) == _without_timing(local)

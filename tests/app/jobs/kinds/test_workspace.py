@@ -89,7 +89,7 @@ def test_an_axis_job_on_dask_equals_the_local_pool(tmp_path: Path) -> None:
         dask_id = _run(
             store, JobRunner(store, robot=ROBOT, dask_scheduler=cluster.scheduler_address), params
         )
-        prefix = cluster.scheduler.task_prefixes["execute_chunk"]  # the chunks ran on Dask
+        prefix = cluster.scheduler.task_prefixes["run_interruptible"]  # the chunks ran on Dask
         assert sum(prefix.state_counts.values()) >= 2
     local = json.loads(store.result_json(local_id) or "null")
     on_dask = json.loads(store.result_json(dask_id) or "null")

@@ -1,5 +1,6 @@
 """The iterative IK solvers: damped least squares (paper eq. 1, A1.5) and optimization IK
-(paper eq. 2 with Costs 1-3, A1.6). Both run on compiled casadi kernels."""
+(paper eq. 2 with Costs 1-3, A1.6). Both run on compiled casadi kernels: each start's whole
+iteration loop is one compiled call (:mod:`core.ik._compiled_loop`); restarts stay here."""
 
 from __future__ import annotations
 
@@ -15,6 +16,14 @@ from numpy.typing import NDArray
 
 from core._compiled import CompiledBatchFunction, CompiledFunction
 from core.errors import InvalidInput
+from core.ik._compiled_loop import (
+    LOOP_CAPACITY,
+    STATUS_CONVERGED,
+    STATUS_FAILED,
+    LoopState,
+    initial_state,
+    loop_function,
+)
 from core.ik._dls_step import dls_step_function
 from core.ik._residual import residual_function
 from core.ik._sqp_step import OptimizationCost, sqp_step_function
@@ -171,11 +180,28 @@ def compiled_dls_step(robot: Robot, kind: TargetKind, *, fixed: bool) -> Compile
     )
 
 
-def _dls_stepper(robot: Robot, target: Target, *, fixed: bool, options: IKOptions) -> _Step:
-    fn = compiled_dls_step(robot, target.kind, fixed=fixed)
-    n = robot.n_tendons
-    R_des = target_rotation(target)
-    params = np.array(
+@functools.lru_cache(maxsize=64)
+def compiled_dls_loop(robot: Robot, kind: TargetKind, *, fixed: bool) -> CompiledFunction:
+    """The whole damped least-squares loop of one start, compiled (memoized, cached)."""
+    return CompiledFunction.cached(
+        "ik_dls_loop",
+        {"robot": robot_spec(robot), "kind": kind, "fixed": fixed},
+        lambda: loop_function(dls_step_function(robot, kind, fixed=fixed)),
+    )
+
+
+@functools.lru_cache(maxsize=64)
+def compiled_sqp_loop(robot: Robot, kind: TargetKind, cost: OptimizationCost) -> CompiledFunction:
+    """The whole SQP loop of one start, compiled (memoized, cached)."""
+    return CompiledFunction.cached(
+        "ik_sqp_loop",
+        {"robot": robot_spec(robot), "kind": kind, "cost": cost},
+        lambda: loop_function(sqp_step_function(robot, kind, cost)),
+    )
+
+
+def _dls_params(options: IKOptions) -> NDArray[np.float64]:
+    return np.array(
         [
             options.trust_radius,
             options.dls_epsilon,
@@ -183,6 +209,70 @@ def _dls_stepper(robot: Robot, target: Target, *, fixed: bool, options: IKOption
             options.dls_fixed_lambda,
         ]
     )
+
+
+# A loop runs one start q0 to its end (best point, status, iterations).
+_Loop = Callable[[NDArray[np.float64]], _Run]
+
+
+def _compiled_looper(
+    robot: Robot,
+    target: Target,
+    method: IKMethod,
+    previous: NDArray[np.float64],
+    options: IKOptions,
+) -> _Loop:
+    """:func:`_iterate` of ``method``'s step as calls of its compiled loop.
+
+    One call runs up to LOOP_CAPACITY iterations; longer solves call it again.
+    """
+    n = robot.n_tendons
+    R_des = target_rotation(target)
+    loop_params = np.array(
+        [options.tolerance, options.stall_iterations, options.max_iterations], dtype=float
+    )
+    if method in ("dls", "dls_fixed"):
+        fn = compiled_dls_loop(robot, target.kind, fixed=method == "dls_fixed")
+        rest: tuple[NDArray[np.float64], ...] = (target.position, R_des, _dls_params(options))
+    else:
+        fn = compiled_sqp_loop(robot, target.kind, method)  # type: ignore[arg-type]
+        params = np.array(
+            [options.trust_radius, options.position_weight, options.orientation_weight]
+        )
+        rest = (previous, target.position, R_des, params)
+    calls = -(-options.max_iterations // LOOP_CAPACITY)
+
+    def run(q0: NDArray[np.float64]) -> _Run:
+        state = initial_state(q0)
+        for _ in range(calls):
+            state = fn(state, *rest, loop_params)
+            if LoopState(state, n).done:
+                break
+        done = LoopState(state, n)
+        status: IKStatus = (
+            "converged"
+            if done.status == STATUS_CONVERGED
+            else "failed"
+            if done.status == STATUS_FAILED
+            else "unreachable"
+        )
+        return _Run(
+            done.best_q.copy(),
+            done.best_position_error,
+            done.best_orientation_error,
+            done.best_pose.copy(),
+            done.iterations,
+            status,
+        )
+
+    return run
+
+
+def _dls_stepper(robot: Robot, target: Target, *, fixed: bool, options: IKOptions) -> _Step:
+    fn = compiled_dls_step(robot, target.kind, fixed=fixed)
+    n = robot.n_tendons
+    R_des = target_rotation(target)
+    params = _dls_params(options)
 
     def step(
         q: NDArray[np.float64],
@@ -219,22 +309,34 @@ def solve_checked(
     initial: NDArray[np.float64],
     previous: NDArray[np.float64],
     options: IKOptions,
+    compiled_loop: bool = True,
 ) -> IKSolution:
     """Solve with already-validated flat (3N,) ``initial`` and ``previous`` tendon vectors.
 
     Tries ``initial`` first, then ``options.restarts`` deterministic restarts while no start
     has converged; returns the converged solution with the lowest cost, else the start with
-    the smallest error (status "unreachable").
+    the smallest error (status "unreachable"). ``compiled_loop`` runs each start as one
+    call of the compiled loop (:mod:`core.ik._compiled_loop`; the same iterates as the
+    Python loop over the compiled step, which ``compiled_loop=False`` selects).
     """
     t0 = time.perf_counter()
-    if method in ("cost1", "cost2", "cost3"):
-        step = _sqp_stepper(robot, target, method, previous, options)  # type: ignore[arg-type]
-    elif method in ("dls", "dls_fixed"):
-        step = _dls_stepper(robot, target, fixed=method == "dls_fixed", options=options)
-    else:
+    if method not in ("dls", "dls_fixed", "cost1", "cost2", "cost3"):
         raise InvalidInput(
             "method", f"must be one of dls, dls_fixed, cost1, cost2, cost3; got {method!r}"
         )
+    if compiled_loop:
+        loop = _compiled_looper(robot, target, method, previous, options)
+    else:
+        if method in ("cost1", "cost2", "cost3"):
+            step = _sqp_stepper(robot, target, method, previous, options)  # type: ignore[arg-type]
+        else:
+            step = _dls_stepper(robot, target, fixed=method == "dls_fixed", options=options)
+
+        def python_loop(q0: NDArray[np.float64]) -> _Run:
+            return _iterate(step, q0, options)
+
+        loop = python_loop
+
     total = 0
     best: _Run | None = None
     for attempt in range(options.restarts + 1):
@@ -244,13 +346,19 @@ def solve_checked(
             # Damped least squares is the most robust way onto the target from far away;
             # the optimization then continues from its solution.
             dls = solve_checked(
-                robot, target, method="dls", initial=initial, previous=previous, options=options
+                robot,
+                target,
+                method="dls",
+                initial=initial,
+                previous=previous,
+                options=options,
+                compiled_loop=compiled_loop,
             )
             total += dls.iterations
             q0 = dls.tendons.reshape(-1)
         else:
             q0 = restart_seeds(robot, options.restarts)[attempt - 1]
-        run = _iterate(step, q0, options)
+        run = loop(q0)
         total += run.iterations
         if best is None or _better(run, best):
             best = run

@@ -1,0 +1,133 @@
+"""Single IK solves of random reachable targets from the straight arm: the compiled DLS loop
+against the Python loop over the compiled step (today's solver), in the same run.
+
+Run: ``.venv/bin/python benchmarks/ik_random_targets.py [--count 1000] [--seed 7]``
+
+Targets are the tip positions (and tip axes) of random in-bound tendon vectors (fixed RNG
+seed), so every one is reachable. Prints per target kind and method: median and p90
+single-solve time in-process, success rate with restarts (the default options) and the
+single-start, no-restart success rate, for both loops and their speed ratio; then the
+largest tendon difference between the two loops where both converged. Kernels are loaded
+(and, on the first run after a change to core, compiled) before timing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+
+import numpy as np
+
+from core import IKOptions, Robot, Target, forward_kinematics
+from core.ik import IKMethod, IKSolution
+from core.ik._solvers import solve_checked
+from core.targets import TargetKind
+
+
+def random_targets(robot: Robot, *, count: int, seed: int, kind: TargetKind) -> list[Target]:
+    """Tips of ``count`` random in-bound tendon vectors (position or position + axis)."""
+    rng = np.random.default_rng(seed)
+    lower, upper = robot.tendon_lower.reshape(-1), robot.tendon_upper.reshape(-1)
+    targets = []
+    for _ in range(count):
+        T = forward_kinematics(robot, rng.uniform(lower, upper))
+        axis = T[:3, 2] if kind == "position_axis" else None
+        targets.append(Target(T[:3, 3], axis=axis))
+    return targets
+
+
+def solve_all(
+    robot: Robot,
+    targets: list[Target],
+    *,
+    method: IKMethod,
+    options: IKOptions,
+    compiled_loop: bool,
+) -> tuple[list[IKSolution], np.ndarray]:
+    """Solve every target from the straight arm; (solutions, wall time per solve (s))."""
+    straight = robot.straight_tendons().reshape(-1)
+    solutions, times = [], []
+    for target in targets:
+        t0 = time.perf_counter()
+        sol = solve_checked(
+            robot,
+            target,
+            method=method,
+            initial=straight,
+            previous=straight,
+            options=options,
+            compiled_loop=compiled_loop,
+        )
+        times.append(time.perf_counter() - t0)
+        solutions.append(sol)
+    return solutions, np.array(times)
+
+
+def _rate(solutions: list[IKSolution]) -> float:
+    return 100.0 * sum(s.status == "converged" for s in solutions) / len(solutions)
+
+
+def _max_difference(a: list[IKSolution], b: list[IKSolution]) -> tuple[float, int]:
+    """Largest tendon difference where both converged (m), and how many statuses differ."""
+    worst, mismatched = 0.0, 0
+    for x, y in zip(a, b, strict=True):
+        if x.status != y.status:
+            mismatched += 1
+        elif x.status == "converged":
+            worst = max(worst, float(np.abs(x.tendons - y.tendons).max()))
+    return worst, mismatched
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description="Single IK solves of random reachable targets")
+    parser.add_argument("--count", type=int, default=1000)
+    parser.add_argument("--seed", type=int, default=7)
+    args = parser.parse_args()
+    robot = Robot()
+    options = IKOptions()
+    single = dataclasses.replace(options, restarts=0)
+    methods: tuple[IKMethod, ...] = ("dls", "cost3")
+    kinds: tuple[TargetKind, ...] = ("position", "position_axis")
+    t0 = time.perf_counter()
+    for kind in kinds:
+        warm = random_targets(robot, count=2, seed=args.seed + 1, kind=kind)
+        for method in methods:
+            for compiled_loop in (False, True):
+                solve_all(robot, warm, method=method, options=options, compiled_loop=compiled_loop)
+    print(f"kernels loaded in {time.perf_counter() - t0:.1f} s")
+    print(f"{args.count} random reachable targets from straight (seed {args.seed})")
+    header = (
+        f"{'kind':14} {'method':6} {'loop':8} {'median us':>10} {'p90 us':>9}"
+        f" {'success %':>10} {'1-start %':>10}"
+    )
+    print(header)
+    for kind in kinds:
+        targets = random_targets(robot, count=args.count, seed=args.seed, kind=kind)
+        for method in methods:
+            results = {}
+            for compiled_loop in (False, True):
+                label = "compiled" if compiled_loop else "python"
+                sols, times = solve_all(
+                    robot, targets, method=method, options=options, compiled_loop=compiled_loop
+                )
+                ones, _ = solve_all(
+                    robot, targets, method=method, options=single, compiled_loop=compiled_loop
+                )
+                results[label] = (sols, times)
+                print(
+                    f"{kind:14} {method:6} {label:8} {np.median(times) * 1e6:10.1f}"
+                    f" {np.percentile(times, 90) * 1e6:9.1f} {_rate(sols):10.1f}"
+                    f" {_rate(ones):10.1f}"
+                )
+            (py, t_py), (cc, t_cc) = results["python"], results["compiled"]
+            worst, mismatched = _max_difference(py, cc)
+            print(
+                f"{'':14} {method:6} speed-up median x{np.median(t_py) / np.median(t_cc):.1f},"
+                f" total x{t_py.sum() / t_cc.sum():.1f}; max |dq| where both converged"
+                f" {worst:.1e} m, status differs on {mismatched}"
+            )
+
+
+if __name__ == "__main__":
+    main()

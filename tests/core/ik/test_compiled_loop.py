@@ -1,0 +1,102 @@
+"""The compiled IK loop gives exactly what the Python loop over the compiled step gives."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from core.ik import IKMethod, IKOptions, IKSolution
+from core.ik._compiled_loop import LOOP_CAPACITY
+from core.ik._solvers import solve_checked
+from core.kinematics import forward_kinematics
+from core.robot import Robot
+from core.targets import Target, TargetKind
+
+ROBOT = Robot()
+STRAIGHT = ROBOT.straight_tendons().reshape(-1)
+
+
+def random_targets(count: int, *, seed: int, kind: TargetKind) -> list[Target]:
+    """Tips of random in-bound tendon vectors: reachable by construction."""
+    rng = np.random.default_rng(seed)
+    lower, upper = ROBOT.tendon_lower.reshape(-1), ROBOT.tendon_upper.reshape(-1)
+    targets = []
+    for _ in range(count):
+        T = forward_kinematics(ROBOT, rng.uniform(lower, upper))
+        targets.append(Target(T[:3, 3], axis=T[:3, 2] if kind == "position_axis" else None))
+    return targets
+
+
+def solve(
+    target: Target, method: IKMethod, options: IKOptions, *, compiled_loop: bool
+) -> IKSolution:
+    return solve_checked(
+        ROBOT,
+        target,
+        method=method,
+        initial=STRAIGHT,
+        previous=STRAIGHT,
+        options=options,
+        compiled_loop=compiled_loop,
+    )
+
+
+def assert_same(compiled: IKSolution, python: IKSolution) -> None:
+    assert compiled.status == python.status
+    assert compiled.iterations == python.iterations
+    if python.status == "converged":
+        np.testing.assert_allclose(compiled.tendons, python.tendons, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(compiled.T_base_tip, python.T_base_tip, rtol=0, atol=1e-9)
+        assert compiled.position_error == pytest.approx(python.position_error, abs=1e-12)
+        assert compiled.orientation_error == pytest.approx(python.orientation_error, abs=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["position", "position_axis"])
+@pytest.mark.parametrize("method", ["dls", "cost3"])
+def test_compiled_loop_reproduces_the_python_loop_on_500_random_targets(
+    method: IKMethod, kind: TargetKind
+) -> None:
+    options = IKOptions()
+    statuses = set()
+    for target in random_targets(500, seed=11, kind=kind):
+        compiled = solve(target, method, options, compiled_loop=True)
+        python = solve(target, method, options, compiled_loop=False)
+        assert_same(compiled, python)
+        statuses.add(compiled.status)
+    assert statuses == {"converged"}
+
+
+@pytest.mark.parametrize("method", ["dls", "dls_fixed", "cost1", "cost2", "cost3"])
+def test_iteration_cap_and_no_restarts_end_the_same_way(method: IKMethod) -> None:
+    options = IKOptions(max_iterations=4, restarts=0)
+    for target in random_targets(20, seed=12, kind="position_axis"):
+        compiled = solve(target, method, options, compiled_loop=True)
+        python = solve(target, method, options, compiled_loop=False)
+        assert_same(compiled, python)
+        assert compiled.iterations <= 4
+
+
+def test_an_unreachable_target_stalls_the_same_way() -> None:
+    far = Target([0.0, 0.0, 10.0 * ROBOT.max_reach], axis=[1.0, 0.0, 0.0])
+    for method in ("dls", "cost3"):
+        compiled = solve(far, method, IKOptions(), compiled_loop=True)
+        python = solve(far, method, IKOptions(), compiled_loop=False)
+        assert compiled.status == python.status == "unreachable"
+        assert compiled.iterations == python.iterations
+        np.testing.assert_allclose(compiled.tendons, python.tendons, rtol=0, atol=1e-9)
+
+
+def test_a_solve_longer_than_one_compiled_call_continues_across_calls() -> None:
+    # An unreachable target that is never given up on runs to the iteration cap.
+    far = Target([0.0, 0.0, 10.0 * ROBOT.max_reach])
+    cap = LOOP_CAPACITY + 300
+    options = dataclasses.replace(
+        IKOptions(), max_iterations=cap, restarts=0, stall_iterations=100_000
+    )
+    compiled = solve(far, "dls", options, compiled_loop=True)
+    python = solve(far, "dls", options, compiled_loop=False)
+    assert python.iterations == compiled.iterations == cap
+    assert python.status == compiled.status == "failed"
+    np.testing.assert_allclose(compiled.tendons, python.tendons, rtol=0, atol=1e-9)

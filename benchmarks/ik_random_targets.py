@@ -7,7 +7,9 @@ Targets are the tip positions (and tip axes) of random in-bound tendon vectors (
 seed), so every one is reachable. Prints per target kind and method: median and p90
 single-solve time in-process, success rate with restarts (the default options) and the
 single-start, no-restart success rate, for both loops and their speed ratio; then the
-largest tendon difference between the two loops where both converged. Kernels are loaded
+largest tendon difference between the two loops where both converged; finally
+``solve_ik_batch`` (each first start's whole loop in a mapped compiled kernel, restarts one by
+one) against one-by-one solves with the Python loop, in poses/s. Kernels are loaded
 (and, on the first run after a change to core, compiled) before timing.
 """
 
@@ -20,7 +22,7 @@ import time
 import numpy as np
 
 from core import IKOptions, Robot, Target, forward_kinematics
-from core.ik import IKMethod, IKSolution
+from core.ik import IKMethod, IKSolution, TargetBatch, solve_ik_batch
 from core.ik._solvers import solve_checked
 from core.targets import TargetKind
 
@@ -126,6 +128,28 @@ def main() -> None:
                 f"{'':14} {method:6} speed-up median x{np.median(t_py) / np.median(t_cc):.1f},"
                 f" total x{t_py.sum() / t_cc.sum():.1f}; max |dq| where both converged"
                 f" {worst:.1e} m, status differs on {mismatched}"
+            )
+
+    print("solve_ik_batch, one process (poses/s)")
+    for kind in kinds:
+        batch = TargetBatch.from_targets(
+            random_targets(robot, count=args.count, seed=args.seed, kind=kind)
+        )
+        singles = [batch.target(i) for i in range(len(batch))]
+        for method in methods:
+            warm = TargetBatch(batch.positions[:2], None if batch.axes is None else batch.axes[:2])
+            solve_ik_batch(robot, warm, method=method)
+            t0 = time.perf_counter()
+            solved = solve_ik_batch(robot, batch, method=method)
+            t_batch = time.perf_counter() - t0
+            _, t_one = solve_all(
+                robot, singles, method=method, options=options, compiled_loop=False
+            )
+            rate = 100.0 * solved.statuses.count("converged") / len(batch)
+            print(
+                f"{kind:14} {method:6} batch {len(batch) / t_batch:8.0f} poses/s,"
+                f" one-by-one python loop {len(batch) / t_one.sum():8.0f} poses/s"
+                f" (x{t_one.sum() / t_batch:.1f}), batch success {rate:.1f} %"
             )
 
 

@@ -13,12 +13,14 @@ from core.grow.optimization import GrowBounds
 from core.ik._solvers import (
     compiled_dls_loop,
     compiled_dls_step,
+    compiled_loop_batch,
     compiled_residual_batch,
     compiled_sqp_loop,
     compiled_sqp_step,
     compiled_sqp_step_batch,
 )
 from core.ik._sqp_step import OptimizationCost
+from core.ik.types import IK_METHODS
 from core.kinematics.arc_backbone import arc_backbone_function
 from core.robot import Robot
 from core.targets import TargetKind
@@ -75,6 +77,13 @@ def default_kernels(robot: Robot) -> list[KernelEntry]:
                 )
             )
     for kind in kinds:
+        for method in IK_METHODS:
+            entries.append(
+                KernelEntry(
+                    f"ik batch {method} loop {kind}",
+                    lambda kind=kind, method=method: compiled_loop_batch(robot, kind, method),
+                )
+            )
         for cost in costs:
             entries.append(
                 KernelEntry(

@@ -45,13 +45,13 @@ def state_size(n_tendons: int) -> int:
 
 
 def initial_state(q0: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The loop state of a fresh start at tendons ``q0`` (3N,) (m)."""
-    n = q0.shape[0]
-    state = np.zeros(state_size(n))
-    state[:n] = q0
-    state[n : 2 * n] = q0
-    state[2 * n] = state[2 * n + 1] = np.inf  # best errors: none yet
-    state[2 * n + 2 + _POSE] = np.inf  # best_err
+    """The loop state of fresh starts at tendons ``q0`` (..., 3N) (m), shape (..., S)."""
+    n = q0.shape[-1]
+    state = np.zeros((*q0.shape[:-1], state_size(n)))
+    state[..., :n] = q0
+    state[..., n : 2 * n] = q0
+    state[..., 2 * n] = state[..., 2 * n + 1] = np.inf  # best errors: none yet
+    state[..., 2 * n + 2 + _POSE] = np.inf  # best_err
     return state
 
 

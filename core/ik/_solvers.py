@@ -200,6 +200,43 @@ def compiled_sqp_loop(robot: Robot, kind: TargetKind, cost: OptimizationCost) ->
     )
 
 
+@functools.lru_cache(maxsize=64)
+def compiled_loop_batch(robot: Robot, kind: TargetKind, method: IKMethod) -> CompiledBatchFunction:
+    """The whole loop of one start of ``method``, mapped over many problems (memoized, cached).
+
+    Inputs per problem: (state, [q_prev for Costs 1-3], p_des, R_des, step params, loop
+    params), as :func:`_compiled_looper` passes them.
+    """
+    spec = {"robot": robot_spec(robot), "kind": kind, "method": method}
+    if method in ("dls", "dls_fixed"):
+        fixed = method == "dls_fixed"
+        return CompiledBatchFunction.cached(
+            "ik_dls_loop_batch",
+            spec,
+            lambda: loop_function(dls_step_function(robot, kind, fixed=fixed)),
+        )
+    return CompiledBatchFunction.cached(
+        "ik_sqp_loop_batch",
+        spec,
+        lambda: loop_function(sqp_step_function(robot, kind, method)),  # type: ignore[arg-type]
+    )
+
+
+def loop_inputs(
+    method: IKMethod, options: IKOptions
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(step params, loop params) of the compiled loop of ``method``."""
+    loop_params = np.array(
+        [options.tolerance, options.stall_iterations, options.max_iterations], dtype=float
+    )
+    if method in ("dls", "dls_fixed"):
+        return _dls_params(options), loop_params
+    step_params = np.array(
+        [options.trust_radius, options.position_weight, options.orientation_weight]
+    )
+    return step_params, loop_params
+
+
 def _dls_params(options: IKOptions) -> NDArray[np.float64]:
     return np.array(
         [
@@ -228,18 +265,13 @@ def _compiled_looper(
     """
     n = robot.n_tendons
     R_des = target_rotation(target)
-    loop_params = np.array(
-        [options.tolerance, options.stall_iterations, options.max_iterations], dtype=float
-    )
+    step_params, loop_params = loop_inputs(method, options)
     if method in ("dls", "dls_fixed"):
         fn = compiled_dls_loop(robot, target.kind, fixed=method == "dls_fixed")
-        rest: tuple[NDArray[np.float64], ...] = (target.position, R_des, _dls_params(options))
+        rest: tuple[NDArray[np.float64], ...] = (target.position, R_des, step_params)
     else:
         fn = compiled_sqp_loop(robot, target.kind, method)  # type: ignore[arg-type]
-        params = np.array(
-            [options.trust_radius, options.position_weight, options.orientation_weight]
-        )
-        rest = (previous, target.position, R_des, params)
+        rest = (previous, target.position, R_des, step_params)
     calls = -(-options.max_iterations // LOOP_CAPACITY)
 
     def run(q0: NDArray[np.float64]) -> _Run:

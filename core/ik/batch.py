@@ -1,9 +1,11 @@
-"""Many independent IK problems at once: lockstep SQP iterations over a compiled batch kernel.
+"""Many independent IK problems at once, on mapped compiled kernels.
 
-Every problem iterates in lockstep through one mapped, JIT-compiled SQP step (a few µs per
-problem and iteration); problems that have not converged after a short lockstep phase are
-finished one by one by the full single-target solver (backtracking and restarts), so the
-batch returns exactly what :func:`core.ik.solve.solve_ik` would, only faster.
+Every problem's first start runs its whole iteration loop (the single-target loop of
+:mod:`core.ik._compiled_loop`, backtracking included) in one mapped kernel call per chunk of
+problems; the problems it does not converge are solved one by one by the full single-target
+solver (restarts), so the batch returns what :func:`core.ik.solve.solve_ik` would, only
+faster. Without finishing (workspace sampling), problems instead iterate in lockstep through
+a mapped SQP step for a short phase and whatever has not converged is reported unreachable.
 """
 
 from __future__ import annotations
@@ -16,7 +18,18 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from core.errors import InvalidInput
-from core.ik._solvers import compiled_sqp_step_batch, solve_checked
+from core.ik._compiled_loop import (
+    LOOP_CAPACITY,
+    STATUS_CONVERGED,
+    initial_state,
+)
+from core.ik._solvers import (
+    compiled_loop_batch,
+    compiled_sqp_step_batch,
+    loop_inputs,
+    solve_checked,
+    target_rotation,
+)
 from core.ik.types import IKMethod, IKOptions, IKStatus, check_method
 from core.robot import Robot
 from core.rotations import frames_with_z
@@ -164,6 +177,38 @@ def _initial_rows(robot: Robot, initial: ArrayLike | None, count: int) -> NDArra
     )
 
 
+def _first_starts(
+    robot: Robot,
+    targets: TargetBatch,
+    method: IKMethod,
+    Q0: NDArray[np.float64],
+    options: IKOptions,
+) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+    """Run each problem's first start (from its row of ``Q0``) in the compiled loop.
+
+    Returns (converged (B,), final loop states (B, S)).
+    """
+    fn = compiled_loop_batch(robot, targets.kind, method)
+    step_params, loop_params = loop_inputs(method, options)
+    state = initial_state(Q0)
+    P, R = targets.positions, targets.rotations_colmajor()
+    if targets.kind != "position":
+        # The rotation exactly as the single-target solver builds it: the iteration is
+        # sensitive to the last bit of the target frame (redundant arm, active bounds).
+        R = np.stack([target_rotation(targets.target(i)).ravel(order="F") for i in range(len(R))])
+    pending = np.arange(len(targets))
+    for _ in range(-(-options.max_iterations // LOOP_CAPACITY)):
+        rows = pending
+        if method in ("dls", "dls_fixed"):
+            state[rows] = fn(state[rows], P[rows], R[rows], step_params, loop_params)
+        else:
+            state[rows] = fn(state[rows], Q0[rows], P[rows], R[rows], step_params, loop_params)
+        pending = rows[state[rows, -3] == 0.0]
+        if pending.size == 0:
+            break
+    return state[:, -2] == STATUS_CONVERGED, state
+
+
 def solve_ik_batch(
     robot: Robot,
     targets: Sequence[Target] | TargetBatch,
@@ -179,7 +224,7 @@ def solve_ik_batch(
         robot: The robot.
         targets: The targets (at most 100,000), as :class:`Target` objects or a
             :class:`TargetBatch`.
-        method: IK method; "dls"/"dls_fixed" run target by target.
+        method: IK method.
         initial: Start (and Cost 3 "previous") tendons: one (N, 3) for all, or (B, N, 3).
             Default a straight arm.
         options: Solver settings.
@@ -207,7 +252,18 @@ def solve_ik_batch(
     ori_err = np.full(B, np.inf)
     iterations = np.zeros(B, dtype=np.int64)
     done = np.zeros(B, dtype=bool)
-    if method in ("cost1", "cost2", "cost3"):
+    if finish_unconverged:
+        # Every problem's first start runs its whole loop in the mapped compiled kernel: where
+        # it converges, that is exactly what solve_ik returns; the rest are solved by it.
+        converged, state = _first_starts(robot, targets, method, Q0, options)
+        best = state[:, n : 2 * n]
+        Q[converged] = best[converged]
+        pos_err[converged] = state[converged, 2 * n]
+        ori_err[converged] = state[converged, 2 * n + 1]
+        poses[converged] = state[converged, 2 * n + 2 : 2 * n + 14]
+        iterations[converged] = state[converged, -1].astype(np.int64)
+        done[converged] = True
+    elif method in ("cost1", "cost2", "cost3"):
         step = compiled_sqp_step_batch(robot, targets.kind, method)  # type: ignore[arg-type]
         P = targets.positions
         R = targets.rotations_colmajor()
@@ -250,7 +306,7 @@ def solve_ik_batch(
         pos_err[i], ori_err[i] = sol.position_error, sol.orientation_error
         poses[i, :3] = sol.T_base_tip[:3, 3]
         poses[i, 3:] = sol.T_base_tip[:3, :3].T.reshape(9)
-        iterations[i] += sol.iterations
+        iterations[i] = sol.iterations if finish_unconverged else iterations[i] + sol.iterations
         statuses[i] = sol.status
     T = np.tile(np.eye(4), (B, 1, 1))
     T[:, :3, 3] = poses[:, :3]

@@ -1,4 +1,5 @@
-"""The compiled IK loop gives exactly what the Python loop over the compiled step gives."""
+"""The compiled IK loop (single and batched) gives what the Python loop over the compiled step
+gives."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from core.ik import IKMethod, IKOptions, IKSolution
+from core.ik import IKMethod, IKOptions, IKSolution, TargetBatch, solve_ik_batch
 from core.ik._compiled_loop import LOOP_CAPACITY
 from core.ik._solvers import solve_checked
 from core.kinematics import forward_kinematics
@@ -100,3 +101,16 @@ def test_a_solve_longer_than_one_compiled_call_continues_across_calls() -> None:
     assert python.iterations == compiled.iterations == cap
     assert python.status == compiled.status == "failed"
     np.testing.assert_allclose(compiled.tendons, python.tendons, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("kind", ["position", "position_axis"])
+@pytest.mark.parametrize("method", ["dls", "cost3"])
+def test_a_batch_returns_what_single_solves_return(method: IKMethod, kind: TargetKind) -> None:
+    targets = TargetBatch.from_targets(random_targets(200, seed=14, kind=kind))
+    batch = solve_ik_batch(ROBOT, targets, method=method)
+    for i in range(len(targets)):
+        single = solve(targets.target(i), method, IKOptions(), compiled_loop=False)
+        assert batch.statuses[i] == single.status
+        assert batch.iterations[i] == single.iterations
+        if single.status == "converged":
+            np.testing.assert_allclose(batch.tendons[i], single.tendons, rtol=0, atol=1e-9)

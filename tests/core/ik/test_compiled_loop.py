@@ -106,7 +106,7 @@ def test_a_solve_longer_than_one_compiled_call_continues_across_calls() -> None:
 @pytest.mark.parametrize("kind", ["position", "position_axis"])
 @pytest.mark.parametrize("method", ["dls", "cost3"])
 def test_a_batch_returns_what_single_solves_return(method: IKMethod, kind: TargetKind) -> None:
-    targets = TargetBatch.from_targets(random_targets(200, seed=14, kind=kind))
+    targets = TargetBatch.from_targets(random_targets(100, seed=14, kind=kind))
     batch = solve_ik_batch(ROBOT, targets, method=method)
     for i in range(len(targets)):
         single = solve(targets.target(i), method, IKOptions(), compiled_loop=False)

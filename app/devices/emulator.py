@@ -17,6 +17,7 @@ import argparse
 import collections
 import contextlib
 import dataclasses
+import gc
 import json
 import os
 import random
@@ -591,6 +592,9 @@ def main(argv: list[str] | None = None) -> int:
         if refused:
             print(f"emulator: {refused}", file=sys.stderr, flush=True)
     with bridge:
+        # Full collections walked every start-up object, holding the GIL for 27-41 ms (measured
+        # under load) while the serving thread waited: freeze them (never walked again).
+        gc.freeze()
         print(bridge.port, flush=True)
         print(
             f"emulated bridge: {robot.n_modules} modules at I2C "

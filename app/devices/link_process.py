@@ -17,6 +17,7 @@ the port: the bridge watchdog then stops the arm. If the server is alive but say
 from __future__ import annotations
 
 import contextlib
+import gc
 import json
 import os
 import signal
@@ -339,6 +340,10 @@ def serve_link(
     except LinkError as exc:
         conn.send(("error", str(exc)))
         return
+    # Start-up left ~32 000 tracked objects (numpy, pyserial, the robot); every full
+    # collection walked them all, holding the GIL for 25-30 ms (measured every ~2.5 min under
+    # load) while the link thread waited to send its heartbeat. Frozen, they are never walked.
+    gc.freeze()
     conn.send(("ok", None))
     try:
         _answer_calls(conn, device, server_silence)

@@ -23,7 +23,6 @@ from __future__ import annotations
 import collections
 import contextlib
 import dataclasses
-import select
 import threading
 import time
 from collections.abc import Callable
@@ -61,6 +60,9 @@ from app.protocol.messages import (
 from app.protocol.stream import PacketReader, encode_packet
 from core.control import counts_to_tendons, tendons_to_counts
 from core.robot import Robot
+
+REPLY_POLL = 0.001
+"""Step of the wait for a reply (s): the input count is checked this often."""
 
 
 class LinkError(RuntimeError):
@@ -516,22 +518,33 @@ class SerialLinkDevice(Device):
         raise _Unanswered(f"no reply to {message.TYPE.name} after {self.retries} attempts")
 
     def _await(self, port: serial.Serial, seq: int) -> Message | None:
+        """Wait up to ``reply_timeout`` for the reply numbered ``seq``.
+
+        Polls the input count (TIOCINQ), sleeping ``REPLY_POLL`` between, and reads only
+        bytes already waiting: never ``select``/``read`` on an empty tty. The kernel hands tty
+        input over in deferred work at normal priority, and ``select``/``read`` on an empty
+        tty wait for that work without a timeout (``__flush_work``); on a loaded 2-core
+        machine it ran up to 230 ms late, and a link thread waiting in ``select`` (30 ms
+        timeout) slept 100-130 ms, sending no heartbeat meanwhile. Polling, a late reply only
+        costs a retry, and every retry is a frame that feeds the bridge watchdog.
+        """
         deadline = self._clock() + self.reply_timeout
         while True:
+            waiting = port.in_waiting
+            if waiting:
+                chunk = port.read(waiting)
+                for item in self._reader.feed(chunk):
+                    if isinstance(item, ProtocolError):
+                        self.stats.bad_frames += 1
+                    elif item.seq != seq:
+                        self.stats.stale_replies += 1
+                    else:
+                        return item.message
+                continue
             remaining = deadline - self._clock()
             if remaining <= 0:
                 return None
-            ready, _, _ = select.select([port.fileno()], [], [], remaining)
-            if not ready:
-                return None
-            chunk = port.read(max(1, port.in_waiting))
-            for item in self._reader.feed(chunk):
-                if isinstance(item, ProtocolError):
-                    self.stats.bad_frames += 1
-                elif item.seq != seq:
-                    self.stats.stale_replies += 1
-                else:
-                    return item.message
+            time.sleep(min(REPLY_POLL, remaining))
 
     def _apply_state(self, state: State) -> None:
         """Update the cache from a STATE report (holding ``_lock``)."""

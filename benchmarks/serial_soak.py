@@ -63,6 +63,31 @@ json.dump({"p50": late[len(late) // 2], "p99": late[int(len(late) * 0.99)], "max
 """
 """The baseline, measured in the same run: how late a real-time process's 10 ms sleeps wake
 on this machine under this load (the floor under any heartbeat gap)."""
+PTY_PROBE = """
+import json, os, select, sys, time, tty
+sys.path.insert(0, os.getcwd())
+from app.realtime import request_realtime
+request_realtime()
+master, slave = os.openpty()
+tty.setraw(slave)
+if os.fork() == 0:  # the writer, a process of its own like the link process: 25 lines a second
+    end = time.monotonic() + float(sys.argv[1])
+    while time.monotonic() < end:
+        os.write(slave, f"{time.monotonic():.6f}\\n".encode())
+        time.sleep(0.04)
+    os._exit(0)
+late, end, rest = [], time.monotonic() + float(sys.argv[1]) + 0.5, b""
+while time.monotonic() < end:
+    if select.select([master], [], [], 0.1)[0]:
+        now = time.monotonic()
+        *lines, rest = (rest + os.read(master, 4096)).split(b"\\n")
+        late += [now - float(line) for line in lines if line]
+late.sort()
+json.dump({"p50": late[len(late) // 2], "p99": late[int(len(late) * 0.99)], "max": late[-1]},
+          open(sys.argv[2], "w"))
+"""
+"""The second baseline, same run: how late a pty delivers a real-time process's line to another
+(the emulator's wire; a real bridge's UART takes the host's bytes at once)."""
 
 
 def _free_port() -> int:
@@ -209,6 +234,10 @@ def soak(
         probe = subprocess.Popen(
             [sys.executable, "-c", PROBE, str(seconds), str(probe_file)], cwd=REPO, env=env
         )
+        pty_file = tmp / "pty.json"
+        pty_probe = subprocess.Popen(
+            [sys.executable, "-c", PTY_PROBE, str(seconds), str(pty_file)], cwd=REPO, env=env
+        )
         counts = asyncio.run(
             _load(api, f"ws://127.0.0.1:{viser_port}", seconds=seconds, clients=clients, tabs=tabs)
         )
@@ -224,6 +253,13 @@ def soak(
             f"{floor['max'] * 1e3:.1f} ms; link max gap / (40 ms + sleeper max): "
             f"{total.get('max', 0.0) / (0.04 + floor['max']):.2f}"
         )
+        pty_probe.wait(timeout=60)
+        pty = json.loads(pty_file.read_text())
+        log(
+            f"baseline, same run: a pty delivered a real-time writer's lines late by p50 "
+            f"{pty['p50'] * 1e3:.1f} ms, p99 {pty['p99'] * 1e3:.1f} ms, max "
+            f"{pty['max'] * 1e3:.1f} ms (the emulator's wire)"
+        )
         log("requests: " + ", ".join(f"{k}: {v}" for k, v in sorted(counts.items())))
         log(
             f"device: connected={device.get('connected')} estopped={device.get('estopped')} "
@@ -236,6 +272,7 @@ def soak(
             "device": device,
             "requests": counts,
             "platform_lateness": floor,
+            "pty_delivery": pty,
         }
     finally:
         if server is not None:

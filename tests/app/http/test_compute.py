@@ -24,12 +24,14 @@ ROBOT = Robot()
 IK = {"target": {"position": [0.05, 0.0, 0.40], "axis": [0, 0, 1]}, "method": "cost3"}
 
 
-def _trajectory(steps: int) -> dict[str, Any]:
+def _trajectory(steps: int, *, mode: str = "whole") -> dict[str, Any]:
+    """A trajectory request of pick-and-place targets; "whole" makes it heavy enough that
+    the cheap requests of a test are answered while it still runs (10,000 steps: seconds)."""
     targets = [
         {"position": t.position.tolist(), "axis": t.axis.tolist()}  # type: ignore[union-attr]
         for t in pick_and_place_targets(ROBOT, steps=steps)
     ]
-    return {"targets": targets, "mode": "stepwise", "method": "cost3"}
+    return {"targets": targets, "mode": mode, "method": "cost3"}
 
 
 @pytest.fixture
@@ -70,7 +72,7 @@ def test_cheap_routes_answer_while_a_heavy_request_runs(serve: Any) -> None:
 
 def test_a_request_over_the_time_limit_answers_503_and_the_server_serves_on(serve: Any) -> None:
     client, _ = serve(ComputePool(workers=1, timeout=0.2))
-    response = client.post("/api/v1/ik/trajectory", json=_trajectory(3000))
+    response = client.post("/api/v1/ik/trajectory", json=_trajectory(10_000))
     assert response.status_code == 503
     assert "took longer than 0.2 s" in response.json()["detail"]
     assert client.get("/api/v1/robot").status_code == 200
@@ -81,7 +83,7 @@ def test_a_full_pool_answers_503_busy(serve: Any) -> None:
     started = threading.Event()
     with ThreadPoolExecutor(1) as background:
         heavy = background.submit(
-            lambda: (started.set(), client.post("/api/v1/ik/trajectory", json=_trajectory(2000)))
+            lambda: (started.set(), client.post("/api/v1/ik/trajectory", json=_trajectory(3000)))
         )
         started.wait()
         wait_for(lambda: pool.pending >= 1, what="the heavy request to start")
@@ -98,7 +100,7 @@ def test_a_timed_out_request_stops_its_work_and_its_worker_is_replaced(serve: An
     pool.start(wait=True)
     (computing,) = pool.worker_pids()
     assert computing != os.getpid()  # the work runs in another process
-    response = client.post("/api/v1/ik/trajectory", json=_trajectory(3000))
+    response = client.post("/api/v1/ik/trajectory", json=_trajectory(10_000))
     assert response.status_code == 503
     assert "was stopped" in response.json()["detail"]
     assert not Path(f"/proc/{computing}").exists(), "the timed-out work is still running"

@@ -591,7 +591,7 @@ class Studio:
             self.readout.content = "\n\n".join(lines)
         device = frame.device
         new_faults = self.new_faults(device.faults)
-        faults = f" · last fault: {new_faults[-1]}" if new_faults else ""
+        faults = f" · last event: {new_faults[-1]}" if new_faults else ""  # faults and notes
         why = "".join(f"\n\n{reason.text} (`{reason.code}`)" for reason in device.why)
         self.device_readout.content = (
             f"**{self.controller.device.kind}** · "

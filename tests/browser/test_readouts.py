@@ -94,12 +94,12 @@ def test_a_reset_clears_the_old_fault_lines(studio: Studio, page: Any) -> None:
     wait_for(lambda: studio.controller.safety.estopped, what="the e-stop")
     device = studio.controller.device
     device.send_tendon_targets(measured(studio).clip(0.0))  # the device logs a fault
-    page.get_by_text("last fault: command ignored", exact=False).wait_for(timeout=10_000)
+    page.get_by_text("last event: command ignored", exact=False).wait_for(timeout=10_000)
     page.get_by_role("button", name="Reset e-stop", exact=True).click()
     wait_for(lambda: not studio.controller.safety.estopped, what="the reset")
-    wait_for(lambda: "last fault" not in studio.device_readout.content, what="the fault line gone")
+    wait_for(lambda: "last event" not in studio.device_readout.content, what="the fault line gone")
     page.get_by_text("e-stop off", exact=False).wait_for(timeout=10_000)
-    assert page.get_by_text("last fault", exact=False).count() == 0
+    assert page.get_by_text("last event", exact=False).count() == 0
 
 
 def test_the_ghost_shows_only_while_the_plan_is_ahead(studio: Studio, page: Any) -> None:

@@ -3,10 +3,8 @@ is free for the next job at once instead of computing the cancelled chunk to its
 
 from __future__ import annotations
 
-import os
 import subprocess
-import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -20,29 +18,6 @@ from core import Robot, pick_and_place_targets, robot_to_dict
 distributed = pytest.importorskip("distributed")
 
 ROBOT = Robot()
-DASK = str(Path(sys.executable).with_name("dask"))
-REPO = Path(__file__).resolve().parents[3]
-
-
-@pytest.fixture
-def cluster(free_port: Callable[[], int]) -> Iterator[str]:
-    """A scheduler and one single-threaded worker running this checkout's code."""
-    port = free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "env": env}
-    scheduler = [DASK, "scheduler", "--host", "127.0.0.1", "--port", str(port)]
-    worker = [DASK, "worker", address, "--nworkers", "1", "--nthreads", "1", "--host", "127.0.0.1"]
-    processes = [
-        subprocess.Popen([*scheduler, "--no-dashboard"], **quiet),  # type: ignore[call-overload]
-        subprocess.Popen([*worker, "--no-dashboard"], **quiet),  # type: ignore[call-overload]
-    ]
-    try:
-        yield address
-    finally:
-        for process in processes:
-            process.kill()
-            process.wait(timeout=30)
 
 
 def _targets(steps: int) -> list[dict[str, list[float]]]:
@@ -58,7 +33,10 @@ def _record(store: JobStore, job_id: str) -> JobRecord:
     return record
 
 
-def test_cancel_stops_the_chunk_a_dask_worker_is_running(tmp_path: Path, cluster: str) -> None:
+def test_cancel_stops_the_chunk_a_dask_worker_is_running(
+    tmp_path: Path, dask_cluster: tuple[str, list[subprocess.Popen[bytes]]]
+) -> None:
+    cluster, _ = dask_cluster
     store = JobStore(tmp_path / "jobs.db")
     # One chunk of 1000 chained solves: many seconds of work in one Dask task.
     long = {"targets": _targets(1000), "method": "cost3", "warm_start": "previous"}

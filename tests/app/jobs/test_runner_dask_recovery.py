@@ -6,13 +6,11 @@ them again, as this test does.)"""
 from __future__ import annotations
 
 import json
-import os
 import subprocess
-import sys
-from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
+from dask_processes import start_dask_scheduler, start_dask_worker
 from origami_testing import wait_for
 
 from app.jobs.runner import WAITING_FOR_DASK, JobRunner
@@ -22,42 +20,6 @@ from core import Robot, pick_and_place_targets, robot_to_dict
 pytest.importorskip("distributed")
 
 ROBOT = Robot()
-DASK = str(Path(sys.executable).with_name("dask"))
-REPO = Path(__file__).resolve().parents[3]
-
-
-def _scheduler(port: int) -> subprocess.Popen[bytes]:
-    return subprocess.Popen(
-        [DASK, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-
-
-def _worker(address: str) -> subprocess.Popen[bytes]:
-    options = ["--nworkers", "1", "--nthreads", "1", "--no-dashboard", "--host", "127.0.0.1"]
-    return subprocess.Popen(
-        [DASK, "worker", address, *options],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        env={**os.environ, "PYTHONPATH": str(REPO)},  # the worker runs this checkout's code
-    )
-
-
-@pytest.fixture
-def cluster(
-    free_port: Callable[[], int],
-) -> Iterator[tuple[str, list[subprocess.Popen[bytes]]]]:
-    """A scheduler process and one worker process; the test may replace them."""
-    port = free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    processes = [_scheduler(port), _worker(address)]
-    try:
-        yield address, processes
-    finally:
-        for process in processes:
-            process.kill()
-            process.wait(timeout=30)
 
 
 def _targets(steps: int) -> list[dict[str, list[float]]]:
@@ -74,9 +36,9 @@ def _record(store: JobStore, job_id: str) -> JobRecord:
 
 
 def test_a_job_survives_a_scheduler_restart(
-    tmp_path: Path, cluster: tuple[str, list[subprocess.Popen[bytes]]]
+    tmp_path: Path, dask_cluster: tuple[str, list[subprocess.Popen[bytes]]]
 ) -> None:
-    address, processes = cluster
+    address, processes = dask_cluster
     port = int(address.rsplit(":", 1)[1])
     store = JobStore(tmp_path / "jobs.db")
     params = {"targets": _targets(4000), "method": "cost3", "warm_start": "previous"}
@@ -90,8 +52,8 @@ def test_a_job_survives_a_scheduler_restart(
         record = _record(store, job_id)
         assert record.status == "running" and record.error is None and record.progress < 1
         processes[1].wait(timeout=60)  # the worker leaves with its scheduler
-        processes[0] = _scheduler(port)
-        processes[1] = _worker(address)
+        processes[0] = start_dask_scheduler(port)
+        processes[1] = start_dask_worker(address)
         wait_for(lambda: _record(store, job_id).status != "running", timeout=240, what="the end")
     record = _record(store, job_id)
     assert record.status == "done", record

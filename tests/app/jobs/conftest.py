@@ -1,0 +1,27 @@
+"""Shared fixtures of the job tests."""
+
+from __future__ import annotations
+
+import subprocess
+from collections.abc import Callable, Iterator
+
+import pytest
+from dask_processes import start_dask_scheduler, start_dask_worker
+
+
+@pytest.fixture
+def dask_cluster(
+    free_port: Callable[[], int],
+) -> Iterator[tuple[str, list[subprocess.Popen[bytes]]]]:
+    """``(address, processes)``: a scheduler process and one worker process; a test may
+    replace them (the list is what is killed at the end)."""
+    pytest.importorskip("distributed")
+    port = free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    processes = [start_dask_scheduler(port), start_dask_worker(address)]
+    try:
+        yield address, processes
+    finally:
+        for process in processes:
+            process.kill()
+            process.wait(timeout=30)

@@ -15,20 +15,18 @@ from typing import Any
 import httpx
 import numpy as np
 import pytest
+from job_testing import pick_and_place_target_dicts, slow_ik_batch
 
 from app.http import create_api
 from app.http.local_server import serve_in_thread
-from app.schemas.ik_results import target_from_dict
-from core import Robot, pick_and_place_targets, solve_ik
+from app.schemas.ik_results import options_from_dict, target_from_dict
+from core import Robot, solve_ik
 
 Wait = Callable[..., dict[str, Any]]
 
 
 def _targets(steps: int) -> list[dict[str, Any]]:
-    return [
-        {"position": t.position.tolist(), "axis": t.axis.tolist()}  # type: ignore[union-attr]
-        for t in pick_and_place_targets(Robot(), steps=steps)
-    ]
+    return pick_and_place_target_dicts(Robot(), steps=steps)
 
 
 INITIAL = solve_ik(Robot(), target_from_dict(_targets(6)[0])).tendons.tolist()
@@ -124,8 +122,7 @@ def test_sweep_gives_points_csv_and_a_png(client: httpx.Client, wait_for_job: Wa
 
 
 def test_cancel_a_running_job(client: httpx.Client, wait_for_job: Wait) -> None:
-    # 'previous' chains the targets one by one: slow enough to cancel in the middle.
-    job_id = _submit(client, "ik_batch", {"targets": _targets(10_000), "warm_start": "previous"})
+    job_id = _submit(client, "ik_batch", slow_ik_batch(1000))  # one chunk of tens of seconds
     while client.get(f"/api/v1/jobs/{job_id}").json()["status"] == "queued":
         time.sleep(0.02)
     cancelled = client.delete(f"/api/v1/jobs/{job_id}")
@@ -206,12 +203,13 @@ def test_concurrent_submissions_are_all_kept(client: httpx.Client, wait_for_job:
     assert {wait_for_job(client, i)["status"] for i in ids} == {"done"}
 
 
-def _expected_chained(targets: list[dict[str, Any]], chunk: int) -> list[np.ndarray]:
-    robot, out = Robot(), []
+def _expected_chained(params: dict[str, Any], chunk: int) -> list[np.ndarray]:
+    robot, out, targets = Robot(), [], params["targets"]
+    options = options_from_dict(params.get("options"))
     for start in range(0, len(targets), chunk):
         q = None
         for raw in targets[start : start + chunk]:
-            solution = solve_ik(robot, target_from_dict(raw), initial=q)
+            solution = solve_ik(robot, target_from_dict(raw), initial=q, options=options)
             out.append(solution.tendons)
             q = solution.tendons
     return out
@@ -221,10 +219,11 @@ def test_jobs_survive_a_restart_mid_run(tmp_path: Path, wait_for_job: Wait) -> N
     from app.jobs.kind import CHUNK_TARGETS
 
     db = tmp_path / "studio.db"
-    jobs = [_targets(6000), _targets(1400), _targets(1300)]  # job 0: six chunks
+    chained = [{"targets": _targets(n), "warm_start": "previous"} for n in (1400, 1300)]
+    jobs = [slow_ik_batch(3000, stall_iterations=100), *chained]  # job 0: three chunks of seconds
     app = create_api(robot=Robot(), db_path=db, max_workers=1)
     with serve_in_thread(app) as url, httpx.Client(base_url=url, timeout=60) as client:
-        ids = [_submit(client, "ik_batch", {"targets": t, "warm_start": "previous"}) for t in jobs]
+        ids = [_submit(client, "ik_batch", params) for params in jobs]
         deadline = time.monotonic() + 60
         while client.get(f"/api/v1/jobs/{ids[0]}").json()["chunks_done"] == 0:
             assert time.monotonic() < deadline
@@ -242,10 +241,10 @@ def test_jobs_survive_a_restart_mid_run(tmp_path: Path, wait_for_job: Wait) -> N
         assert [i["status"] for i in infos] == ["done"] * 3
         for info in infos:  # jobs interrupted while running were picked up again
             assert info["attempts"] == (2 if statuses[info["id"]] == "running" else 1)
-        for job_id, targets in zip(ids, jobs, strict=True):
+        for job_id, params in zip(ids, jobs, strict=True):
             results = client.get(f"/api/v1/jobs/{job_id}/result").json()["results"]
-            expected = _expected_chained(targets, CHUNK_TARGETS)
-            assert len(results) == len(targets)
+            expected = _expected_chained(params, CHUNK_TARGETS)
+            assert len(results) == len(params["targets"])
             for got, want in zip(results, expected, strict=True):
                 assert np.allclose(got["tendons"], want, atol=1e-12)
 

@@ -6,23 +6,17 @@ from __future__ import annotations
 import json
 
 import numpy as np
+from job_testing import pick_and_place_target_dicts
 
 from app.jobs.kind import CHUNK_TARGETS, single_step_kind
 from app.jobs.kinds import IK_BATCH
 from app.jobs.registry import JOB_KINDS
 from app.jobs.worker import execute_chunk
 from app.schemas.ik_results import solve_trajectory_dict, target_from_dict
-from core import Robot, pick_and_place_targets, robot_to_dict, solve_ik
+from core import Robot, robot_to_dict, solve_ik
 
 ROBOT = Robot()
 ROBOT_JSON = json.dumps(robot_to_dict(ROBOT))
-
-
-def _targets(steps: int) -> list[dict[str, object]]:
-    return [
-        {"position": t.position.tolist(), "axis": t.axis.tolist()}  # type: ignore[union-attr]
-        for t in pick_and_place_targets(ROBOT, steps=steps)
-    ]
 
 
 def test_every_kind_is_registered_by_name() -> None:
@@ -31,7 +25,7 @@ def test_every_kind_is_registered_by_name() -> None:
 
 
 def test_ik_batch_chunks_equal_solve_ik_and_combine_in_order() -> None:
-    targets = _targets(CHUNK_TARGETS + 7)
+    targets = pick_and_place_target_dicts(ROBOT, steps=CHUNK_TARGETS + 7)
     params = {"targets": targets, "method": "cost3", "initial_tendons": None, "options": None}
     payloads = IK_BATCH.plan(ROBOT, params)
     assert [len(p["targets"]) for p in payloads] == [CHUNK_TARGETS, 7]
@@ -52,7 +46,7 @@ def test_mixed_target_kinds_are_solved_one_by_one() -> None:
 
 
 def test_trajectory_chunks_carry_the_last_tendons() -> None:
-    targets = _targets(CHUNK_TARGETS + 30)
+    targets = pick_and_place_target_dicts(ROBOT, steps=CHUNK_TARGETS + 30)
     kind = JOB_KINDS["ik_trajectory"]
     params = {"targets": targets, "method": "cost3", "mode": "stepwise"}
     first, second = kind.plan(ROBOT, params)

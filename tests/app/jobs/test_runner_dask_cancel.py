@@ -8,29 +8,17 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from job_testing import job_record, pick_and_place_target_dicts, slow_ik_batch
 from origami_testing import wait_for
 
 from app.jobs import dask_chunks
 from app.jobs.runner import JobRunner
-from app.jobs.store import JobRecord, JobStore
-from core import Robot, pick_and_place_targets, robot_to_dict
+from app.jobs.store import JobStore
+from core import Robot, robot_to_dict
 
 distributed = pytest.importorskip("distributed")
 
 ROBOT = Robot()
-
-
-def _targets(steps: int) -> list[dict[str, list[float]]]:
-    return [
-        {"position": t.position.tolist(), "axis": t.axis.tolist()}  # type: ignore[union-attr]
-        for t in pick_and_place_targets(ROBOT, steps=steps)
-    ]
-
-
-def _record(store: JobStore, job_id: str) -> JobRecord:
-    record = store.get(job_id)
-    assert record is not None
-    return record
 
 
 def test_cancel_stops_the_chunk_a_dask_worker_is_running(
@@ -38,8 +26,7 @@ def test_cancel_stops_the_chunk_a_dask_worker_is_running(
 ) -> None:
     cluster, _ = dask_cluster
     store = JobStore(tmp_path / "jobs.db")
-    # One chunk of 1000 chained solves: many seconds of work in one Dask task.
-    long = {"targets": _targets(1000), "method": "cost3", "warm_start": "previous"}
+    long = slow_ik_batch(1000)  # one chunk: tens of seconds of work in one Dask task
     job_id = store.submit("ik_batch", long, robot_to_dict(ROBOT))
     with (
         distributed.Client(cluster, timeout="60s", set_as_default=False) as client,
@@ -65,10 +52,10 @@ def test_cancel_stops_the_chunk_a_dask_worker_is_running(
             what="the running chunk to be interrupted",
         )
         assert on_worker(dask_chunks.running_jobs) == []
-        assert _record(store, job_id).status == "cancelled"
+        assert job_record(store, job_id).status == "cancelled"
 
-        short = {"targets": _targets(6), "method": "cost3"}
+        short = {"targets": pick_and_place_target_dicts(ROBOT, steps=6), "method": "cost3"}
         next_id = store.submit("ik_batch", short, robot_to_dict(ROBOT))
         runner.wake()
-        wait_for(lambda: _record(store, next_id).status == "done", timeout=120, what="next job")
-    assert _record(store, job_id).chunks_done == 0
+        wait_for(lambda: job_record(store, next_id).status == "done", timeout=120, what="next job")
+    assert job_record(store, job_id).chunks_done == 0

@@ -11,28 +11,16 @@ from pathlib import Path
 
 import pytest
 from dask_processes import start_dask_scheduler, start_dask_worker
+from job_testing import job_record, slow_ik_batch
 from origami_testing import wait_for
 
 from app.jobs.runner import WAITING_FOR_DASK, JobRunner
-from app.jobs.store import JobRecord, JobStore
-from core import Robot, pick_and_place_targets, robot_to_dict
+from app.jobs.store import JobStore
+from core import Robot, robot_to_dict
 
 pytest.importorskip("distributed")
 
 ROBOT = Robot()
-
-
-def _targets(steps: int) -> list[dict[str, list[float]]]:
-    return [
-        {"position": t.position.tolist(), "axis": t.axis.tolist()}  # type: ignore[union-attr]
-        for t in pick_and_place_targets(ROBOT, steps=steps)
-    ]
-
-
-def _record(store: JobStore, job_id: str) -> JobRecord:
-    record = store.get(job_id)
-    assert record is not None
-    return record
 
 
 def test_a_job_survives_a_scheduler_restart(
@@ -41,21 +29,22 @@ def test_a_job_survives_a_scheduler_restart(
     address, processes = dask_cluster
     port = int(address.rsplit(":", 1)[1])
     store = JobStore(tmp_path / "jobs.db")
-    params = {"targets": _targets(4000), "method": "cost3", "warm_start": "previous"}
+    params = slow_ik_batch(2000, stall_iterations=100)  # two chunks of seconds each
     job_id = store.submit("ik_batch", params, robot_to_dict(ROBOT))
     with JobRunner(store, robot=ROBOT, dask_scheduler=address) as runner:
         runner.wake()
-        wait_for(lambda: _record(store, job_id).chunks_done >= 1, timeout=120, what="a chunk")
+        wait_for(lambda: job_record(store, job_id).chunks_done >= 1, timeout=120, what="a chunk")
         processes[0].kill()
         processes[0].wait(timeout=30)
-        wait_for(lambda: _record(store, job_id).note == WAITING_FOR_DASK, timeout=60, what="note")
-        record = _record(store, job_id)
+        waiting = lambda: job_record(store, job_id).note == WAITING_FOR_DASK  # noqa: E731
+        wait_for(waiting, timeout=60, what="note")
+        record = job_record(store, job_id)
         assert record.status == "running" and record.error is None and record.progress < 1
         processes[1].wait(timeout=60)  # the worker leaves with its scheduler
         processes[0] = start_dask_scheduler(port)
         processes[1] = start_dask_worker(address)
-        wait_for(lambda: _record(store, job_id).status != "running", timeout=240, what="the end")
-    record = _record(store, job_id)
+        wait_for(lambda: job_record(store, job_id).status != "running", timeout=240, what="the end")
+    record = job_record(store, job_id)
     assert record.status == "done", record
     assert record.note is None
     on_dask = json.loads(store.result_json(job_id) or "null")
@@ -63,7 +52,7 @@ def test_a_job_survives_a_scheduler_restart(
     reference = store.submit("ik_batch", params, robot_to_dict(ROBOT))
     with JobRunner(store, robot=ROBOT, max_workers=1) as runner:
         runner.wake()
-        wait_for(lambda: _record(store, reference).status == "done", timeout=240, what="the end")
+        wait_for(lambda: job_record(store, reference).status == "done", timeout=240, what="the end")
     local = json.loads(store.result_json(reference) or "null")
     assert len(on_dask["results"]) == len(params["targets"])
     assert [r["tendons"] for r in on_dask["results"]] == [r["tendons"] for r in local["results"]]

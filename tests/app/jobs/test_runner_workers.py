@@ -10,14 +10,14 @@ import subprocess
 import sys
 import textwrap
 from pathlib import Path
-from typing import Any
 
 import pytest
+from job_testing import job_record, pick_and_place_target_dicts, slow_ik_batch
 from origami_testing import wait_for
 
 from app.jobs.db_lock import DatabaseInUseError
 from app.jobs.runner import JobRunner
-from app.jobs.store import JobRecord, JobStore
+from app.jobs.store import JobStore
 from core import Robot, pick_and_place_targets, robot_to_dict
 
 ROBOT = Robot()
@@ -26,12 +26,6 @@ QUICK = {
     "method": "cost3",
 }
 REPO = Path(__file__).resolve().parents[3]
-
-
-def _record(store: JobStore, job_id: str) -> JobRecord:
-    record = store.get(job_id)
-    assert record is not None
-    return record
 
 
 def _children(pid: int) -> set[int]:
@@ -68,13 +62,6 @@ def _alive(pid: int) -> bool:
     return state != "Z"
 
 
-def _targets(steps: int) -> list[dict[str, Any]]:
-    return [
-        {"position": t.position.tolist(), "axis": t.axis.tolist()}  # type: ignore[union-attr]
-        for t in pick_and_place_targets(ROBOT, steps=steps)
-    ]
-
-
 def test_workers_die_when_the_server_is_killed(tmp_path: Path) -> None:
     script = textwrap.dedent(
         f"""
@@ -105,31 +92,30 @@ def test_workers_die_when_the_server_is_killed(tmp_path: Path) -> None:
 
 def test_cancelling_stops_the_running_chunk(tmp_path: Path) -> None:
     store = JobStore(tmp_path / "jobs.db")
-    # One chunk of 1000 targets solved one after the other: seconds of work in one worker.
-    slow = {"targets": _targets(1000), "method": "cost3", "warm_start": "previous"}
+    slow = slow_ik_batch(1000)  # one chunk: tens of seconds of work in one worker
     with JobRunner(store, robot=ROBOT, max_workers=1) as runner:
         workers = wait_for(lambda: _pool_workers(os.getpid()), what="the worker")
         job_id = store.submit("ik_batch", slow, robot_to_dict(ROBOT))
         runner.wake()
-        wait_for(lambda: _record(store, job_id).status == "running")
+        wait_for(lambda: job_record(store, job_id).status == "running")
         assert store.cancel(job_id)
         runner.wake()
         # The worker computing the chunk is stopped, not left to finish it.
         wait_for(lambda: not any(_alive(p) for p in workers), timeout=30, what="the worker")
         quick = store.submit("ik_batch", QUICK, robot_to_dict(ROBOT))
         runner.wake()
-        wait_for(lambda: _record(store, quick).status == "done", timeout=120, what="a new job")
-    assert _record(store, job_id).status == "cancelled"
+        wait_for(lambda: job_record(store, quick).status == "done", timeout=120, what="a new job")
+    assert job_record(store, job_id).status == "cancelled"
 
 
 def test_a_job_over_the_memory_cap_fails_saying_so(tmp_path: Path) -> None:
     store = JobStore(tmp_path / "jobs.db")
-    big = {"targets": _targets(1000), "method": "cost3"}
+    big = {"targets": pick_and_place_target_dicts(ROBOT, steps=1000), "method": "cost3"}
     with JobRunner(store, robot=ROBOT, max_workers=1, memory_limit_mb=4) as runner:
         job_id = store.submit("ik_batch", big, robot_to_dict(ROBOT))
         runner.wake()
-        wait_for(lambda: _record(store, job_id).status == "failed", timeout=120, what="failure")
-    error = _record(store, job_id).error or ""
+        wait_for(lambda: job_record(store, job_id).status == "failed", timeout=120, what="failure")
+    error = job_record(store, job_id).error or ""
     assert "memory limit of 4 MiB" in error, error
 
 
@@ -140,7 +126,7 @@ def test_a_second_runner_on_one_database_is_refused(tmp_path: Path) -> None:
         second = JobRunner(JobStore(tmp_path / "jobs.db"), robot=ROBOT, max_workers=1)
         with pytest.raises(DatabaseInUseError, match=f"pid {os.getpid()}"):
             second.start()
-    assert _record(store, running).attempts <= 1  # the second never picked it up
+    assert job_record(store, running).attempts <= 1  # the second never picked it up
     with JobRunner(store, robot=ROBOT, max_workers=1) as runner:  # free again after stop
         runner.wake()
-        wait_for(lambda: _record(store, running).status == "done", timeout=120)
+        wait_for(lambda: job_record(store, running).status == "done", timeout=120)

@@ -30,8 +30,13 @@ from core.physics import TwinOptions, arm_mjcf
 from core.robot import Robot
 
 MAX_CATCH_UP = 0.05
-"""Most simulated time one loop iteration runs to catch up with the clock (s); beyond it the
-twin falls behind real time (counted in :attr:`PhysicsSnapshot.real_time_factor`)."""
+"""Most simulated time one loop iteration runs (s): a twin behind the clock catches up in
+pieces, so commands and snapshots are taken between them."""
+MAX_LAG = 1.0
+"""How far the twin may fall behind the clock and still catch up (s): a stall of the process
+(a garbage collection, a long plan holding the interpreter) is made up for at several times real
+time; beyond it the lost time is given up (counted in
+:attr:`PhysicsSnapshot.real_time_factor`)."""
 MAX_PAYLOAD_GRAMS = 5000.0
 MOTOR_PERIOD_STEPS = 5
 """Physics steps per motor-model update (5 ms at 1 kHz: the motor positions, and so the
@@ -143,9 +148,10 @@ class PhysicsDevice(MotorDevice):
         wall_origin, sim_origin = self._clock(), self.twin.time
         while not stop.wait(THREAD_PERIOD):
             behind = (self._clock() - wall_origin) - (self.twin.time - sim_origin)
+            if behind > MAX_LAG:  # too far behind: give up the lost time
+                wall_origin += behind - MAX_LAG
+                behind = MAX_LAG
             n = min(math.floor(behind / dt), round(MAX_CATCH_UP / dt))
-            if behind > MAX_CATCH_UP:  # too far behind: give up the lost time
-                wall_origin += behind - MAX_CATCH_UP
             if n > 0:
                 self.advance(n)
 

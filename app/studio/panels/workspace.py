@@ -1,11 +1,12 @@
 """The "Workspace" panel: where the tip reaches, as a point cloud coloured by dexterity.
 
 "Compute" samples the loaded robot's tendon space (:func:`core.workspace.sample_workspace`) in a
-worker thread, for the chosen target kind: any tip axis, or the end plate parallel to the
-ground (tip axis along the base z axis, the paper's pick-and-place condition; every such point
-verified by IK). The reachable tips are tallied into voxels; the studio draws the voxels of the
-outer shell below the cut height plus the full cross-section at the cut, as one point cloud in
-the base frame (``/robot/workspace``), coloured by each voxel's best dexterity with a key.
+worker thread, for the chosen target kind: any tip axis, the end plate parallel to the ground
+(tip axis along the base z axis, the paper's pick-and-place condition), or the tip along an
+axis the user types (base frame); every point of an axis target is verified by IK. The
+reachable tips are tallied into voxels; the studio draws the voxels of the outer shell below
+the cut height plus the full cross-section at the cut, as one point cloud in the base frame
+(``/robot/workspace``), coloured by each voxel's best dexterity with a key.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import viser
 
 from app.studio.context import StudioContext
 from app.workspace.colours import scale_colours, scale_key_image
+from core.errors import InvalidInput
 from core.workspace import (
     DEFAULT_AXIS,
     DEXTERITY_UNITS,
@@ -34,9 +36,11 @@ _log = logging.getLogger(__name__)
 NODE = "/robot/workspace"
 """Scene node of the point cloud (a child of the arm's base frame)."""
 
+CUSTOM_AXIS_LABEL = "Tip along the axis below"
 TARGET_LABELS: dict[str, WorkspaceTarget] = {
     "Position (any tip axis)": "position",
     "End plate level (axis +z)": "axis",
+    CUSTOM_AXIS_LABEL: "axis",
 }
 DEFAULT_SAMPLES = {"position": 100_000, "axis": 300_000}
 """Samples per target kind: level end plates are about 1.5% of the samples."""
@@ -77,6 +81,9 @@ class WorkspacePanel:
             self.target = gui.add_dropdown(
                 "Reach target", tuple(TARGET_LABELS), initial_value=next(iter(TARGET_LABELS))
             )
+            self.axis = gui.add_vector3(
+                "Tip axis (base)", initial_value=DEFAULT_AXIS, step=0.05, disabled=True
+            )
             self.samples = gui.add_slider(
                 "Samples", min=10_000, max=1_000_000, step=10_000, initial_value=100_000
             )
@@ -112,6 +119,15 @@ class WorkspacePanel:
     def _on_target_change(self) -> None:
         kind = TARGET_LABELS[self.target.value]
         self.samples.value = DEFAULT_SAMPLES[kind]
+        self.axis.disabled = self.target.value != CUSTOM_AXIS_LABEL
+
+    def chosen_axis(self) -> tuple[float, float, float] | None:
+        """The tip axis of the chosen target (base frame, any length), or None for position."""
+        if TARGET_LABELS[self.target.value] == "position":
+            return None
+        if self.target.value == CUSTOM_AXIS_LABEL:
+            return tuple(float(v) for v in self.axis.value)  # type: ignore[return-value]
+        return DEFAULT_AXIS
 
     # Computing.
     def _on_compute_click(self) -> None:
@@ -123,9 +139,19 @@ class WorkspacePanel:
             if self._worker is not None and self._worker.is_alive():
                 return None
             kind = TARGET_LABELS[self.target.value]
+            axis = self.chosen_axis()
+            if axis is None:
+                what = "positions"
+            elif self.target.value == CUSTOM_AXIS_LABEL:
+                what = "positions with the tip along ({:.2f}, {:.2f}, {:.2f})".format(*axis)
+            else:
+                what = "positions with the end plate level"
             samples = int(self.samples.value)
             worker = threading.Thread(
-                target=self._compute, args=(kind, samples), name="workspace", daemon=True
+                target=self._compute,
+                args=(kind, axis, samples, what),
+                name="workspace",
+                daemon=True,
             )
             self._worker = worker
         self.compute_button.disabled = True
@@ -133,16 +159,21 @@ class WorkspacePanel:
         worker.start()
         return worker
 
-    def _compute(self, kind: WorkspaceTarget, samples: int) -> None:
+    def _compute(
+        self,
+        kind: WorkspaceTarget,
+        axis: tuple[float, float, float] | None,
+        samples: int,
+        what: str,
+    ) -> None:
         started = time.perf_counter()
         try:
-            found = sample_workspace(
-                self.robot,
-                target=kind,
-                samples=samples,
-                axis=DEFAULT_AXIS if kind == "axis" else None,
-            )
+            found = sample_workspace(self.robot, target=kind, samples=samples, axis=axis)
             voxels = VoxelTally.of_points(self.grid, found.positions, found.dexterity).voxels()
+        except InvalidInput as exc:  # e.g. a zero axis: name the control
+            self.readout.content = f"**Tip axis (base):** {exc.message}"
+            self.compute_button.disabled = False
+            return
         except Exception as exc:  # shown, not raised: a GUI thread has no caller
             _log.exception("workspace computation failed")
             self.readout.content = f"**Failed:** {exc}"
@@ -157,7 +188,6 @@ class WorkspacePanel:
             self.cut.value = self.cut.max
             self.cut.disabled = False
         self.key_text.content = self._key_text(voxels)
-        what = "positions" if kind == "position" else "positions with the end plate level"
         verified = "" if kind == "position" else f", {found.candidates:,} verified by IK"
         self.readout.content = (
             f"{len(found.positions):,} reachable {what} of {samples:,} samples{verified}: "

@@ -1,0 +1,70 @@
+"""The "Workspace" panel (in-process viser server and simulator, no browser)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+from origami_testing import RunningStudio
+
+from app.studio import Studio
+from app.studio.panels.workspace import CUSTOM_AXIS_LABEL, WorkspacePanel
+from core.workspace import VoxelTally, sample_workspace
+
+SAMPLES = 20_000
+TILTED = (0.0, 0.4, 1.0)
+"""A tip axis tilted about 22 deg from the base z axis towards +y (base frame)."""
+
+
+@pytest.fixture(scope="module")
+def studio(running_studio: RunningStudio) -> Iterator[Studio]:
+    with running_studio() as studio:
+        yield studio
+
+
+@pytest.fixture(scope="module")
+def panel(studio: Studio) -> WorkspacePanel:
+    return studio.workspace_panel
+
+
+def _compute(panel: WorkspacePanel, label: str, axis: tuple[float, float, float]) -> None:
+    panel.target.value = label
+    panel.axis.value = axis
+    panel.samples.value = SAMPLES
+    worker = panel.start_compute()
+    assert worker is not None
+    worker.join(timeout=120)
+    assert not worker.is_alive()
+
+
+def test_the_axis_field_is_editable_only_for_a_typed_axis(panel: WorkspacePanel) -> None:
+    panel.target.value = "End plate level (axis +z)"
+    assert panel.axis.disabled
+    panel.target.value = CUSTOM_AXIS_LABEL
+    assert not panel.axis.disabled
+
+
+def test_a_typed_axis_gives_that_axis_workspace(panel: WorkspacePanel, studio: Studio) -> None:
+    _compute(panel, CUSTOM_AXIS_LABEL, TILTED)
+    tilted = panel.voxels
+    assert tilted is not None and len(tilted.count) > 0
+    assert "tip along (0.00, 0.40, 1.00)" in panel.readout.content
+
+    found = sample_workspace(studio.robot, target="axis", axis=TILTED, samples=SAMPLES)
+    expected = VoxelTally.of_points(panel.grid, found.positions, found.dexterity).voxels()
+    np.testing.assert_array_equal(tilted.centres, expected.centres)
+
+    _compute(panel, "End plate level (axis +z)", TILTED)  # the typed axis is not used
+    level = panel.voxels
+    assert level is not None and "end plate level" in panel.readout.content
+    assert {tuple(c) for c in level.centres.round(4)} != {tuple(c) for c in tilted.centres.round(4)}
+
+
+def test_a_zero_axis_is_refused_naming_the_field(panel: WorkspacePanel) -> None:
+    _compute(panel, CUSTOM_AXIS_LABEL, TILTED)
+    before = panel.voxels
+    _compute(panel, CUSTOM_AXIS_LABEL, (0.0, 0.0, 0.0))
+    assert "Tip axis (base)" in panel.readout.content and "non-zero" in panel.readout.content
+    assert panel.voxels is before  # the last workspace stays shown
+    assert not panel.compute_button.disabled

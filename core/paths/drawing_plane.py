@@ -155,6 +155,16 @@ class ReachableRegion:
         ok = r[i0, j0] & r[i0, j1] & r[i1, j0] & r[i1, j1]
         return inside & ok
 
+    def edge_margin(self) -> NDArray[np.float64]:
+        """(nv, nu) distance (m) from each reachable grid point to the nearest unreachable one,
+        0 where unreachable: how far a stroke there may move before it leaves the reach.
+        Beyond the sampled grid counts as unreachable."""
+        from scipy.ndimage import distance_transform_edt  # slow to import: only when asked
+
+        padded = np.pad(self.reachable, 1, constant_values=False)
+        distance = np.asarray(distance_transform_edt(padded), dtype=float)
+        return distance[1:-1, 1:-1] * self.spacing
+
     def best_rectangle(self, *, aspect: float | None = None) -> tuple[float, float, float, float]:
         """Largest all-reachable rectangle (u0, u1, v0, v1) (m).
 

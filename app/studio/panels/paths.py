@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import io
+import logging
 import threading
 import time
 from collections.abc import Iterator, Sequence
@@ -28,6 +29,7 @@ from app.live.control_loop import ControlFrame
 from app.paths.canvas_plane import canvas_plane
 from app.paths.exports import plan_to_csv, plan_to_json
 from app.paths.playback import LedPlayback
+from app.paths.reach_map import ReachMapBin, reach_map_bins
 from app.paths.regions import stored_reachable_region
 from app.paths.svg_strokes import svg_strokes
 from app.paths.text_strokes import DEFAULT_FONT, TEXT_FONTS, TEXT_PRESETS, text_strokes
@@ -36,6 +38,7 @@ from app.studio.context import StudioContext
 from app.studio.led_trail import LedTrail
 from app.studio.scene_click_mode import SceneClickMode
 from app.studio.scene_obstacles import SceneObstacles
+from app.workspace.colours import scale_colours
 from core.kinematics import forward_kinematics
 from core.paths import (
     DrawingPlane,
@@ -45,6 +48,8 @@ from core.paths import (
     distances_to_strokes,
     plan_led_path,
 )
+
+_log = logging.getLogger(__name__)
 
 PLANE_COLOUR = (120, 170, 230)
 PLANE_OPACITY = 0.12
@@ -67,8 +72,15 @@ TRAIL_EXPORT_HIDDEN = (
     "/scene",
     "/grow",
     "/robot/led/plane",
+    "/robot/led/reach_map",
 )
 """Nodes an exported trail hides if viser's node table cannot be read."""
+REACH_MAP_NODE = "/robot/led/reach_map"
+"""Scene node of the reach heat map on the drawing plane."""
+REACH_MAP_DEPTH = 0.002
+"""How far behind the plane (along -normal) the heat map lies (m): behind the strokes and the
+trail as the camera facing the LED sees them; from the arm's side they show through it."""
+REACH_MAP_OPACITY = 0.6
 RENDER_SIZE = (720, 960)
 """Largest (height, width) of the exported trail PNG (px); at most the browser's view."""
 
@@ -128,6 +140,10 @@ class PathsPanel:
         self._waypoint_node: viser.PointCloudHandle | None = None
         self._out_of_reach_node: viser.PointCloudHandle | None = None
         self._rectangle_node: viser.LineSegmentsHandle | None = None
+        self._reach_map_node: viser.FrameHandle | None = None
+        self._reach_map_thread: threading.Thread | None = None
+        self.reach_map_bins: tuple[ReachMapBin, ...] = ()
+        """The heat map's squares as drawn, by margin bin (see :attr:`reach_map`)."""
 
     def _draw_plane(self) -> None:
         hu, hv = self.half_size
@@ -154,10 +170,16 @@ class PathsPanel:
                 if self._rectangle_node is not None:
                     self._rectangle_node.remove()
                     self._rectangle_node = None
+                shown = self._reach_map_node is not None
+                if self._reach_map_node is not None:
+                    self._reach_map_node.remove()
+                    self._reach_map_node = None
             self.trail.set_toward_camera(plane.normal)
             self._waypoints = []
             self.set_strokes((), source="a new drawing plane")
         self._publish_settings()
+        if shown:  # the new plane's heat map, as the old one was shown
+            self._on_show_reach()
 
     def use_scene(self, scene: Scene | None, T_world_base: NDArray[np.float64]) -> None:
         """Draw on ``scene``'s canvas (its drawing plane) if it has one, else on the default
@@ -228,6 +250,8 @@ class PathsPanel:
                 )
 
     def _draw_region(self, region: ReachableRegion) -> None:
+        if self._reach_map_node is None:
+            self._draw_reach_map(region)
         if self._rectangle_node is not None:
             return
         u0, u1, v0, v1 = region.rectangle
@@ -238,6 +262,75 @@ class PathsPanel:
             PLANE_COLOUR,
             thickness=0.001,
         )
+
+    def _draw_reach_map(self, region: ReachableRegion) -> None:
+        """The reachable grid points as translucent squares behind the strokes, coloured by
+        how far each is from the edge of reach (dark: at the edge; bright: deep inside)."""
+        bins = reach_map_bins(region, depth=REACH_MAP_DEPTH)
+        if not bins:
+            self.reach_readout.content = "Reach heat map: nothing on this plane is reachable."
+            return
+        scene = self.server.scene
+        with self.server.atomic():
+            frame = scene.add_frame(
+                REACH_MAP_NODE, show_axes=False, visible=bool(self.show_reach.value)
+            )
+            for k, part in enumerate(bins):
+                (r, g, b), *_ = scale_colours([part.level], low=0.0, high=1.0).tolist()
+                scene.add_mesh_simple(
+                    f"{REACH_MAP_NODE}/bin_{k}",
+                    part.vertices,
+                    part.faces,
+                    color=(r, g, b),
+                    opacity=REACH_MAP_OPACITY,
+                    side="double",
+                    cast_shadow=False,
+                    receive_shadow=False,
+                )
+        self._reach_map_node = frame
+        self.reach_map_bins = bins
+        spacing, deepest = region.spacing * 1e3, bins[-1].margin[1] * 1e3
+        self.reach_readout.content = (
+            f"Reach heat map: {int(region.reachable.sum())} reachable points of the plane "
+            f"({spacing:.0f} mm grid, LED along the normal); colour = distance to the edge of "
+            f"reach, dark {spacing:.0f} mm to bright {deepest:.0f} mm."
+        )
+
+    @property
+    def reach_map(self) -> viser.FrameHandle | None:
+        """The drawn reach heat map's node (its bins' meshes are its children), or None
+        before the region is known."""
+        return self._reach_map_node
+
+    def show_reach_map(self) -> threading.Thread | None:
+        """Compute the plane's reachable region on a worker thread (if not yet shown) and draw
+        its heat map; returns the thread, or None when there is nothing to do."""
+        with self._region_lock:
+            if self._reach_map_node is not None or (
+                self._reach_map_thread is not None and self._reach_map_thread.is_alive()
+            ):
+                return None
+
+            def compute() -> None:
+                try:
+                    plane = None
+                    while plane is not self.plane:  # again if the plane changed meanwhile
+                        plane = self.plane
+                        self.region()
+                except Exception:  # shown, not raised: a GUI thread has no caller
+                    _log.exception("the drawing plane's reachable region failed")
+                    self.reach_readout.content = "Reach heat map: the region failed."
+
+            worker = threading.Thread(target=compute, name="led-reach-map", daemon=True)
+            self._reach_map_thread = worker
+        worker.start()
+        return worker
+
+    def _on_show_reach(self) -> None:
+        if self._reach_map_node is not None:
+            self._reach_map_node.visible = bool(self.show_reach.value)
+        elif self.show_reach.value:
+            self.show_reach_map()
 
     # GUI.
     def _build_gui(self) -> None:
@@ -262,6 +355,12 @@ class PathsPanel:
                 "Upload SVG", icon=viser.Icon.UPLOAD, mime_type="image/svg+xml,.svg"
             )
             self.draw_mode = gui.add_checkbox("Draw mode (click the plane)", initial_value=False)
+            self.show_reach = gui.add_checkbox(
+                "Reach heat map",
+                initial_value=True,
+                hint="Where on the plane the LED reaches, by distance to the edge of reach.",
+            )
+            self.reach_readout = gui.add_markdown("")
             self.new_stroke = gui.add_button("New stroke", icon=viser.Icon.PLUS)
             self.clear_strokes = gui.add_button("Clear strokes", icon=viser.Icon.ERASER)
             self.tip_speed = gui.add_number(
@@ -304,6 +403,10 @@ class PathsPanel:
             self.server, on_click=self._on_scene_click, checkbox=self.draw_mode
         )
         self.new_stroke.on_click(lambda _: self.start_new_stroke())
+        # The heat map appears with the first LED-path work (text, SVG, plan: they sample the
+        # region; draw mode: here), not over the teleop view of a user who never draws.
+        self.show_reach.on_update(lambda _: self._on_show_reach())
+        self.draw_mode.on_update(lambda _: self._on_show_reach() if self.draw_mode.value else None)
         self.clear_strokes.on_click(lambda _: self.set_strokes((), source=""))
 
         @self.plan_button.on_click

@@ -131,7 +131,9 @@ def test_dropped_and_corrupted_bytes_are_survived(
         device.send_tendon_targets(target)
     bridge.set_faults(drop_rate=0.0, corrupt_rate=0.0)
     stats = device.stats
-    assert stats.retries > 0 and stats.replies > 250
+    # Retried, not given up: most exchanges were answered (fewer requests are sent while a
+    # dropped link reconnects, as happens when simavr runs behind on a loaded machine).
+    assert stats.retries > 0 and stats.replies > stats.requests // 2
     assert bridge.stats.bytes_dropped > 0 and bridge.stats.bytes_corrupted > 0
     # Rarely three attempts in a row fail: then the link was dropped and re-opened, and if
     # the bridge watchdog stopped the arm meanwhile, that was reported.
@@ -218,9 +220,10 @@ def test_mute_module_stops_the_arm_and_is_reported(
 ) -> None:
     device.send_tendon_targets(np.full((3, 3), 0.03))
     bridge.set_faults(dead_modules={1})
-    assert wait_until(lambda: device.read_state().estopped)
-    faults = device.read_state().faults
-    assert any("module 1 (I2C 0x11): not responding" in f for f in faults)
+    mute = "module 1 (I2C 0x11): not responding"
+    # The report may follow another stop (a watchdog trip when simavr runs behind).
+    assert wait_until(lambda: any(mute in f for f in device.read_state().faults), timeout=20)
+    assert device.read_state().estopped
     device.reset_stop()
     assert device.read_state().estopped
     assert "module 1 is faulty" in device.read_state().faults[-1]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -105,3 +107,27 @@ def test_place_strokes_with_a_fixed_scale_flags_what_does_not_fit(region: Reacha
 def test_bad_region_requests_are_rejected(robot: Robot) -> None:
     with pytest.raises(ValueError, match="spacing"):
         reachable_region(robot, default_drawing_plane(robot), spacing=0.0001)
+
+
+def test_edge_margin_is_the_distance_to_the_nearest_unreachable_point(
+    region: ReachableRegion,
+) -> None:
+    reachable = np.zeros((7, 9), dtype=bool)
+    reachable[1:6, 1:8] = True  # a 5 x 7 block inside an unreachable rim
+    reachable[6, 4] = True  # one reachable point on the grid's edge
+    block = dataclasses.replace(
+        region,
+        u=np.arange(9) * 0.02,
+        v=np.arange(7) * 0.02,
+        reachable=reachable,
+        spacing=0.02,
+    )
+    margin = block.edge_margin()
+    assert margin.shape == (7, 9)
+    assert (margin[~reachable] == 0).all()
+    assert margin[3, 4] == pytest.approx(3 * 0.02)  # the block's centre: 3 points from the rim
+    assert margin[1, 1] == pytest.approx(0.02)  # a corner of the block touches the rim
+    assert margin[6, 4] == pytest.approx(0.02)  # beyond the sampled grid counts as unreachable
+    full = region.edge_margin()
+    assert (full[region.reachable] >= region.spacing - 1e-12).all()
+    assert (full[~region.reachable] == 0).all()

@@ -9,13 +9,14 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
+import viser
 from origami_testing import RunningStudio, wait_for
 
 from app.devices.simulator import SimulatorDevice
 from app.live.control_loop import ControlFrame
 from app.studio import Studio
-from app.studio.panels.paths import PathsPanel
-from core.paths import distances_to_strokes
+from app.studio.panels.paths import REACH_MAP_DEPTH, REACH_MAP_NODE, PathsPanel
+from core.paths import DrawingPlane, distances_to_strokes
 
 SQUARE_SVG = b"""<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10">
 <polyline points="1,1 9,1 9,9 1,9" fill="none"/></svg>"""
@@ -161,3 +162,43 @@ def test_the_led_canvas_scene_draws_on_its_canvas(running_studio: RunningStudio)
         np.testing.assert_allclose(state["plane"]["origin"], panel.plane.origin)
         studio.grow_panel.select_scene("default")
         assert panel.half_size[0] > 0.15 and panel.strokes == ()
+
+
+def test_the_reach_heat_map_shows_where_the_led_reaches_on_the_plane(studio: Studio) -> None:
+    panel = studio.paths_panel
+    worker = panel.show_reach_map()
+    if worker is not None:
+        worker.join(timeout=120)
+    heat_map = wait_for(lambda: panel.reach_map, timeout=120, what="the heat map")
+    region = panel.region()
+    bins = panel.reach_map_bins
+    assert sum(len(b.faces) for b in bins) == 2 * int(region.reachable.sum())  # 1 square each
+    centres = np.concatenate([b.vertices.reshape(-1, 4, 3).mean(axis=1) for b in bins])
+    np.testing.assert_allclose(region.plane.distance(centres), -REACH_MAP_DEPTH, atol=1e-9)
+    uv = region.plane.to_plane(centres)
+    j = np.rint((uv[:, 0] - region.u[0]) / region.spacing).astype(int)
+    i = np.rint((uv[:, 1] - region.v[0]) / region.spacing).astype(int)
+    assert region.reachable[i, j].all()  # a square on each reachable grid point, none else
+    margins = [b.margin for b in bins]
+    assert margins == sorted(margins) and margins[0][0] == pytest.approx(region.spacing)
+    scene = studio.server.scene
+    meshes = [scene.get_handle_by_name(f"{REACH_MAP_NODE}/bin_{k}") for k in range(len(bins))]
+    brightness = [sum(m.color) for m in meshes if isinstance(m, viser.MeshHandle)]
+    assert len(brightness) == len(bins) and brightness[-1] > brightness[0]  # deep is bright
+    assert "distance to the edge of reach" in panel.reach_readout.content
+
+    panel.show_reach.value = False
+    assert not heat_map.visible
+    panel.show_reach.value = True
+    assert heat_map.visible
+
+    old = region.plane
+    lower = DrawingPlane(origin=old.origin - 0.05 * old.up, normal=old.normal, up=old.up)
+    panel.set_plane(lower, half_size=panel.half_size)  # a new plane: a new heat map for it
+    wait_for(
+        lambda: panel.reach_map is not None and panel.reach_map_bins is not bins,
+        timeout=120,
+        what="the new plane's heat map",
+    )
+    moved = panel.reach_map_bins[0].vertices
+    np.testing.assert_allclose(lower.distance(moved), -REACH_MAP_DEPTH, atol=1e-9)

@@ -20,6 +20,7 @@ import argparse
 import dataclasses
 import math
 import os
+import socket
 import threading
 import time
 
@@ -180,16 +181,27 @@ def step_costs(robot: Robot, *, steps: int = 2000) -> tuple[float, float]:
 
 
 def real_time_factor(robot: Robot, *, seconds: float) -> tuple[float, float]:
-    """The twin's real-time factor while the 30 Hz control loop plays pick-and-place: since
+    """The twin's real-time factor while the 30 Hz control loop plays pick-and-place and the
+    studio (its viser server, drawing the twin every frame) runs in the same process: since
     connect (planning the path in the same process included) and over the last 2 s."""
+    from app.studio import Studio
+
     device = PhysicsDevice(robot, initial=robot.straight_tendons(extension=0.05))
     controller = StudioController(robot, device)
-    controller.start()
-    tendons, _ = controller.pick_and_place()
-    controller.play(tendons, dt=0.05)
-    threading.Event().wait(seconds)
-    snap = device.snapshot()
-    controller.close()
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    studio = Studio(controller, port=port)
+    controller.start()  # as ``serve`` does: the device connects once the studio is built
+    try:
+        tendons, _ = controller.pick_and_place()
+        controller.play(tendons, dt=0.05)
+        threading.Event().wait(seconds)
+        snap = device.snapshot()
+    finally:
+        studio.feedback_panel.close()
+        controller.close()
+        studio.stop()
     return snap.real_time_factor, snap.recent_real_time_factor
 
 
@@ -273,9 +285,9 @@ def realtime(robot: Robot, args: argparse.Namespace) -> None:
     )
     rtf, recent = real_time_factor(robot, seconds=args.realtime_seconds)
     print(
-        f"   real-time factor with the 30 Hz control loop playing pick-and-place: {rtf:.2f}x "
-        f"since connect (path planning in the same process included), {recent:.2f}x over the "
-        f"last 2 s; machine load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores"
+        f"   real-time factor with the studio and the 30 Hz control loop playing pick-and-place: "
+        f"{rtf:.2f}x since connect (path planning included), {recent:.2f}x over the last 2 s; "
+        f"machine load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores"
     )
 
 

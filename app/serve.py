@@ -66,7 +66,8 @@ def _parser() -> argparse.ArgumentParser:
         "--device",
         default="sim",
         help="'sim' (default), 'physics' (the MuJoCo twin: gravity, payload, contact) or "
-        "'serial:PORT' (the module-board bridge, e.g. serial:/dev/ttyACM0)",
+        "'serial:PORT' (the module-board bridge, e.g. serial:/dev/ttyACM0; PORT may be a "
+        "pyserial URL such as socket://127.0.0.1:5000, the emulator's --listen)",
     )
     parser.add_argument(
         "--payload",

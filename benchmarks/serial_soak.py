@@ -1,18 +1,25 @@
-"""Soak of the hardware path: ``python -m app serve --device serial:PTY`` against
+"""Soak of the hardware path: ``python -m app serve --device serial:PORT`` against
 ``python -m app emulator`` (its own process, as the bridge is another computer) under load.
+
+The emulator's wire (``--transport``): ``socket`` (default) serves the link protocol over TCP
+on 127.0.0.1 (``--device serial:socket://127.0.0.1:PORT``), which takes the link's bytes at
+once; ``pty`` serves it on a pseudo-terminal, which a loaded machine was measured delivering up
+to 230 ms late, so a watchdog trip there may be the emulator's wire rather than the link (the
+pty baseline below measures that lateness in the same run).
 
 The load, all at once: a fresh kernel cache (the server and its job workers compile kernels at
 start-up, REST IK with several methods compiles more), REST clients on /ik, /fk, /grow,
 /paths/svg and /paths/plan (LED plans), the studio target moved over REST (so the control loop
 streams SET_TARGETS), an ``ik_batch`` job every few seconds, and websocket clients on the
-viser studio (the studio streams its scene to each like a browser tab).
+studio through the front door (``/studio/``; the studio streams its scene to each like a
+browser tab).
 
 The emulator records the time between consecutive valid frames (what the bridge watchdog
 measures, 150 ms); reported: gap p50/p99/max and watchdog trips, at start-up (until the server
 answers) and over the whole run. Goal: 0 trips, max gap <= 100 ms.
 
     .venv/bin/python benchmarks/serial_soak.py [--seconds 600] [--clients 8] [--tabs 3] \
-        [--warm-kernels] [--json]
+        [--transport socket|pty] [--warm-kernels] [--json]
 """
 
 from __future__ import annotations
@@ -144,17 +151,21 @@ async def _jobs(client: httpx.AsyncClient, until: float, counts: dict[str, int])
         await asyncio.sleep(3.0)
 
 
-async def _tab(url: str, until: float) -> None:
+async def _tab(url: str, until: float, counts: dict[str, int]) -> None:
     """A websocket client on the studio, reading everything it is sent (like a browser tab)."""
+    import viser
     import websockets
 
+    protocol = [websockets.Subprotocol(f"viser-v{viser.__version__}")]
     while time.monotonic() < until:
         try:
-            async with websockets.connect(url, max_size=None) as ws:
+            async with websockets.connect(url, max_size=None, subprotocols=protocol) as ws:
                 while time.monotonic() < until:
                     with contextlib.suppress(TimeoutError):
                         await asyncio.wait_for(ws.recv(), timeout=1.0)
-        except (OSError, websockets.WebSocketException):
+                        counts["tab messages"] = counts.get("tab messages", 0) + 1
+        except (OSError, websockets.WebSocketException) as exc:
+            counts[f"tab {type(exc).__name__}"] = counts.get(f"tab {type(exc).__name__}", 0) + 1
             await asyncio.sleep(1.0)
 
 
@@ -164,7 +175,7 @@ async def _load(api: str, viser: str, *, seconds: float, clients: int, tabs: int
     async with httpx.AsyncClient(base_url=api, timeout=60) as client:
         tasks = [_rest_client(client, until, counts) for _ in range(clients)]
         tasks += [_teleop(client, until, counts), _jobs(client, until, counts)]
-        tasks += [_tab(viser, until) for _ in range(tabs)]
+        tasks += [_tab(viser, until, counts) for _ in range(tabs)]
         await asyncio.gather(*tasks)
     return counts
 
@@ -177,8 +188,18 @@ def _read_stats(path: Path) -> dict[str, Any]:
     return {}
 
 
+TRANSPORTS = ("socket", "pty")
+"""The emulator's wires: TCP on 127.0.0.1, or a pseudo-terminal."""
+
+
 def soak(
-    *, seconds: float, clients: int, tabs: int, fresh_kernels: bool = True, log: Any = print
+    *,
+    seconds: float,
+    clients: int,
+    tabs: int,
+    transport: str = "socket",
+    fresh_kernels: bool = True,
+    log: Any = print,
 ) -> dict[str, Any]:
     """Run the emulator, the server and the load; returns the emulator's view.
 
@@ -186,15 +207,19 @@ def soak(
         seconds: Load duration (s).
         clients: Concurrent REST clients.
         tabs: Websocket clients on the studio.
+        transport: The emulator's wire, ``socket`` or ``pty``.
         fresh_kernels: Start with an empty kernel cache (compiles at start-up and under
             load); False uses the user's cache.
         log: Prints a line.
     """
+    if transport not in TRANSPORTS:
+        raise ValueError(f"transport: expected one of {TRANSPORTS}, got {transport!r}")
     tmp = Path(tempfile.mkdtemp(prefix="serial-soak-"))
     stats_file = tmp / "emulator.json"
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    wire = ["--listen", "127.0.0.1:0"] if transport == "socket" else []
     emulator = subprocess.Popen(
-        [sys.executable, "-m", "app", "emulator", "--realtime", "--stats", str(stats_file)],
+        [sys.executable, "-m", "app", "emulator", "--realtime", "--stats", str(stats_file), *wire],
         cwd=REPO,
         env=env,
         stdout=subprocess.PIPE,
@@ -229,7 +254,9 @@ def soak(
         time.sleep(1.5)  # the emulator writes its statistics every second
         startup = _read_stats(stats_file)
         ready = time.monotonic() - t0
-        log(f"server ready after {ready:.1f} s; start-up: {_line(startup)}")
+        log(
+            f"{transport} wire {port}; server ready after {ready:.1f} s; start-up: {_line(startup)}"
+        )
         probe_file = tmp / "probe.json"
         probe = subprocess.Popen(
             [sys.executable, "-c", PROBE, str(seconds), str(probe_file)], cwd=REPO, env=env
@@ -239,7 +266,13 @@ def soak(
             [sys.executable, "-c", PTY_PROBE, str(seconds), str(pty_file)], cwd=REPO, env=env
         )
         counts = asyncio.run(
-            _load(api, f"ws://127.0.0.1:{viser_port}", seconds=seconds, clients=clients, tabs=tabs)
+            _load(
+                api,
+                f"ws://127.0.0.1:{api_port}/studio/",
+                seconds=seconds,
+                clients=clients,
+                tabs=tabs,
+            )
         )
         time.sleep(1.5)
         total = _read_stats(stats_file)
@@ -260,6 +293,7 @@ def soak(
             f"{pty['p50'] * 1e3:.1f} ms, p99 {pty['p99'] * 1e3:.1f} ms, max "
             f"{pty['max'] * 1e3:.1f} ms (the emulator's wire)"
         )
+        log("load average (1, 5, 15 min): " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
         log("requests: " + ", ".join(f"{k}: {v}" for k, v in sorted(counts.items())))
         log(
             f"device: connected={device.get('connected')} estopped={device.get('estopped')} "
@@ -267,6 +301,8 @@ def soak(
         )
         log("device log: " + " | ".join(device.get("faults", [])[-6:]))
         return {
+            "transport": transport,
+            "load_average": os.getloadavg(),
             "startup": startup,
             "total": total,
             "device": device,
@@ -302,6 +338,12 @@ def main() -> None:
     parser.add_argument("--tabs", type=int, default=3, help="websocket clients on the studio")
     parser.add_argument("--json", action="store_true", help="print the result as JSON last")
     parser.add_argument(
+        "--transport",
+        choices=TRANSPORTS,
+        default="socket",
+        help="the emulator's wire: TCP on 127.0.0.1 (default) or a pty",
+    )
+    parser.add_argument(
         "--warm-kernels", action="store_true", help="use the user's kernel cache (no compiles)"
     )
     args = parser.parse_args()
@@ -309,6 +351,7 @@ def main() -> None:
         seconds=args.seconds,
         clients=args.clients,
         tabs=args.tabs,
+        transport=args.transport,
         fresh_kernels=not args.warm_kernels,
     )
     total = result["total"]

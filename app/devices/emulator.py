@@ -1,11 +1,13 @@
-"""Emulated bridge (Arduino Mega) and module boards (ATmega32U4) on a pseudo-terminal.
+"""Emulated bridge (Arduino Mega) and module boards (ATmega32U4) on a pty or TCP.
 
 ``python -m app emulator`` serves the link protocol of docs/protocol.md on a pty and prints
 its path; open that path with :class:`app.devices.serial_link.SerialLinkDevice` (or any serial
-tool). It behaves like ``firmware/bridge/bridge.ino``: the same replies, the same watchdog
-(modules stop when no valid frame arrived for ``watchdog`` seconds), the same latched stops.
-The motors follow :func:`core.control.motor_model.motor_step` (the simulator's model) and report
-whole encoder counts.
+tool). ``--listen 127.0.0.1:PORT`` serves the same bytes over TCP instead (one host at a time)
+and prints ``socket://127.0.0.1:PORT``, which the link opens as a pyserial URL.
+It behaves like ``firmware/bridge/bridge.ino``: the same replies, the same watchdog (modules
+stop when no valid frame arrived for ``watchdog`` seconds), the same latched stops. The motors
+follow :func:`core.control.motor_model.motor_step` (the simulator's model) and report whole
+encoder counts.
 
 Faults can be injected live (:meth:`EmulatedBridge.set_faults`, :meth:`unplug`,
 :meth:`replug`): dropped and corrupted bytes, slow replies, module boards that stop answering.
@@ -26,14 +28,14 @@ import signal
 import sys
 import threading
 import time
-import tty
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
+from app.devices.emulator_wire import PtyWire, TcpWire, Wire
 from app.protocol.errors import ProtocolError
 from app.protocol.framing import FrameDecoder, encode_frame
 from app.protocol.messages import (
@@ -156,28 +158,15 @@ class EmulatorStats:
         return summary
 
 
-class _Pty:
-    """One pseudo-terminal; the emulator keeps the slave open so the master never sees EIO."""
-
-    def __init__(self) -> None:
-        self.master, self.slave = os.openpty()
-        tty.setraw(self.slave)
-        os.set_blocking(self.master, False)
-        self.path = os.ttyname(self.slave)
-
-    def close(self) -> None:
-        for fd in (self.master, self.slave):
-            with contextlib.suppress(OSError):
-                os.close(fd)
-
-
 class EmulatedBridge:
-    """The bridge and its module boards, served on a pty by a background thread.
+    """The bridge and its module boards, served on a pty (or TCP) by a background thread.
 
     Args:
         robot: Supplies the number of modules, tendon bounds and motor parameters.
         link_path: If given, a stable symlink to the current pty (survives unplug/replug,
             like ``/dev/ttyACM0``); else use the pty's own path.
+        listen: If given, ``(host, port)`` to serve on over TCP instead of a pty (port 0: a
+            free one, kept across unplug/replug); :attr:`port` is then ``socket://host:port``.
         watchdog: Heartbeat timeout after which the modules stop (s); the protocol promises
             a stop within 0.2 s of the last valid frame.
         rate_hz: Motor stepping rate (Hz).
@@ -194,6 +183,7 @@ class EmulatedBridge:
         robot: Robot,
         *,
         link_path: str | os.PathLike[str] | None = None,
+        listen: tuple[str, int] | None = None,
         watchdog: float = 0.15,
         rate_hz: float = 500.0,
         initial: NDArray[np.float64] | None = None,
@@ -204,6 +194,11 @@ class EmulatedBridge:
         if baudrate is not None and not 1200 <= baudrate <= 4_000_000:
             raise ValueError(f"emulator: baudrate must be in [1200, 4000000], got {baudrate}")
         self.baudrate = baudrate
+        if listen is not None and link_path is not None:
+            raise ValueError("emulator: a stable link path is for a pty, not with listen")
+        if listen is not None and not 0 <= listen[1] <= 65535:
+            raise ValueError(f"emulator: listen port must be in [0, 65535], got {listen[1]}")
+        self._listen = listen
         if not 0.01 <= watchdog <= 60.0:
             raise ValueError(f"emulator: watchdog must be in [0.01, 60] s, got {watchdog}")
         if not 10.0 <= rate_hz <= 10000.0:
@@ -235,7 +230,8 @@ class EmulatedBridge:
         self._faults = FaultInjection()
         self._outbox: list[tuple[float, bytes]] = []
         self._decoder = FrameDecoder()
-        self._pty: _Pty | None = None
+        self._wire: Wire | None = None
+        self._session = 0
         self._worker = StoppableThread(self._run, name="emulated-bridge")
         self.stats = EmulatorStats()
 
@@ -243,16 +239,17 @@ class EmulatedBridge:
 
     @property
     def port(self) -> str:
-        """The path to open: the stable link if configured, else the current pty."""
+        """The path to open: the stable link if configured, else the current pty, or the
+        ``socket://host:port`` URL when serving over TCP."""
         if self.link_path is not None:
             return str(self.link_path)
         with self._lock:
-            if self._pty is None:
+            if self._wire is None:
                 raise RuntimeError("emulator: not started or unplugged")
-            return self._pty.path
+            return self._wire.path
 
     def start(self) -> EmulatedBridge:
-        """Open the pty and start serving (idempotent); returns self."""
+        """Open the pty (or listen) and start serving (idempotent); returns self."""
         with self._lock:
             if self._worker.running:
                 return self
@@ -261,7 +258,7 @@ class EmulatedBridge:
         return self
 
     def close(self) -> None:
-        """Stop serving and release the pty."""
+        """Stop serving and release the wire."""
         self._worker.stop()
         with self._lock:
             self._unplug()
@@ -273,31 +270,40 @@ class EmulatedBridge:
         self.close()
 
     def unplug(self) -> None:
-        """Pull the USB cable: the pty disappears (the host sees I/O errors)."""
+        """Pull the USB cable: the pty (or the TCP connection and listener) disappears (the
+        host sees I/O errors)."""
         with self._lock:
             self._unplug()
 
     def replug(self) -> None:
-        """Plug the cable back in: a fresh pty (behind the same ``link_path``)."""
+        """Plug the cable back in: a fresh pty (behind the same ``link_path``), or listening
+        again on the same TCP port."""
         with self._lock:
             self._unplug()
             self._plug()
 
     def _plug(self) -> None:
-        self._pty = _Pty()
+        if self._listen is not None:
+            host, port = self._listen
+            wire = TcpWire(host=host, port=port)
+            self._listen = (host, wire.port)  # a replug listens on the same port
+            self._wire = wire
+        else:
+            self._wire = PtyWire()
+        self._session = self._wire.sessions
         self._decoder.reset()
         self._outbox.clear()
         if self.link_path is not None:
             tmp = self.link_path.with_name(self.link_path.name + ".tmp")
             with contextlib.suppress(FileNotFoundError):
                 tmp.unlink()
-            tmp.symlink_to(self._pty.path)
+            tmp.symlink_to(self._wire.path)
             tmp.replace(self.link_path)
 
     def _unplug(self) -> None:
-        if self._pty is not None:
-            self._pty.close()
-            self._pty = None
+        if self._wire is not None:
+            self._wire.close()
+            self._wire = None
         if self.link_path is not None:
             with contextlib.suppress(FileNotFoundError):
                 self.link_path.unlink()
@@ -313,9 +319,8 @@ class EmulatedBridge:
     def send_noise(self, data: bytes) -> None:
         """Put ``data`` on the line towards the host as it is (garbage, partial frames)."""
         with self._lock:
-            if self._pty is not None:
-                with contextlib.suppress(OSError):
-                    os.write(self._pty.master, data)
+            if self._wire is not None:
+                self._wire.send(data)
 
     # -- inspection ------------------------------------------------------------------------
 
@@ -341,22 +346,25 @@ class EmulatedBridge:
         last = self._clock()
         while not stop.is_set():
             with self._lock:
-                fd = self._pty.master if self._pty is not None else None
+                wire = self._wire
             data = b""
-            if fd is None:
+            if wire is None:
                 time.sleep(self.period)
                 now = self._clock()
             else:
-                with contextlib.suppress(OSError):
-                    select.select([fd], [], [], self.period)
+                ready: Sequence[object] = ()
+                with contextlib.suppress(OSError, ValueError):  # unplugged under our feet
+                    ready = select.select(wire.waitables(), [], [], self.period)[0]
                 # The clock is read before the line: bytes that arrived while this thread
                 # waited for the CPU count as received by then (a UART interrupt on the real
                 # bridge takes them at once), so a starved emulator never trips falsely.
                 now = self._clock()
-                try:
-                    data = os.read(fd, 4096)
-                except OSError:
-                    data = b""  # nothing waiting (EAGAIN), or unplugged under our feet
+                with self._lock:
+                    data = wire.receive(ready) if wire is self._wire else b""
+                    if wire.sessions != self._session:  # a new host: drop the old one's bytes
+                        self._session = wire.sessions
+                        self._decoder.reset()
+                        self._outbox.clear()
             with self._lock:
                 if data:
                     self._receive(self._inject(data), now)
@@ -523,26 +531,32 @@ class EmulatedBridge:
         self._outbox.append((due, wire))
 
     def _flush(self, now: float) -> None:
-        if self._pty is None:
+        if self._wire is None:
             self._outbox.clear()
             return
         due = [w for t, w in self._outbox if t <= now]
         if not due:
             return
         self._outbox = [(t, w) for t, w in self._outbox if t > now]
-        data = self._inject(b"".join(due))
-        with contextlib.suppress(OSError):  # nobody reading: the bytes are lost, as on USB
-            os.write(self._pty.master, data)
+        self._wire.send(self._inject(b"".join(due)))
 
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m app emulator``: serve an emulated bridge until Ctrl-C."""
     parser = argparse.ArgumentParser(
         prog="python -m app emulator",
-        description="Emulated bridge + module boards on a pseudo-terminal (docs/protocol.md).",
+        description="Emulated bridge + module boards on a pseudo-terminal or TCP "
+        "(docs/protocol.md).",
     )
     parser.add_argument("--robot", help="robot file (JSON); default the paper's robot")
-    parser.add_argument("--link", help="also serve at this stable symlink path")
+    parser.add_argument("--link", help="also serve at this stable symlink path (pty only)")
+    parser.add_argument(
+        "--listen",
+        metavar="HOST:PORT",
+        default=None,
+        help="serve over TCP on HOST:PORT instead of a pty (one host at a time; PORT 0 picks "
+        "one); prints socket://HOST:PORT for --device serial:socket://HOST:PORT",
+    )
     parser.add_argument("--watchdog", type=float, default=0.15, help="heartbeat timeout (s)")
     parser.add_argument("--drop-rate", type=float, default=0.0, help="byte drop probability")
     parser.add_argument("--corrupt-rate", type=float, default=0.0, help="byte corruption prob.")
@@ -573,9 +587,15 @@ def main(argv: list[str] | None = None) -> int:
         robot = load_robot(args.robot)
     else:
         robot = Robot()
+    listen = None if args.listen is None else _listen_address(parser, args.listen)
     try:
         bridge = EmulatedBridge(
-            robot, link_path=args.link, watchdog=args.watchdog, seed=args.seed, baudrate=args.baud
+            robot,
+            link_path=args.link,
+            listen=listen,
+            watchdog=args.watchdog,
+            seed=args.seed,
+            baudrate=args.baud,
         )
         bridge.set_faults(
             drop_rate=args.drop_rate,
@@ -591,6 +611,10 @@ def main(argv: list[str] | None = None) -> int:
         refused = request_realtime()
         if refused:
             print(f"emulator: {refused}", file=sys.stderr, flush=True)
+    try:
+        bridge.start()
+    except OSError as exc:
+        parser.error(f"--listen {args.listen}: {exc.strerror or exc}")
     with bridge:
         # Full collections walked every start-up object, holding the GIL for 27-41 ms (measured
         # under load) while the serving thread waited: freeze them (never walked again).
@@ -609,6 +633,14 @@ def main(argv: list[str] | None = None) -> int:
         if args.stats is not None:
             _write_stats(bridge, args.stats)
     return 0
+
+
+def _listen_address(parser: argparse.ArgumentParser, text: str) -> tuple[str, int]:
+    """``HOST:PORT`` of ``--listen`` (exits with an error naming the option if malformed)."""
+    host, sep, port = text.rpartition(":")
+    if not sep or not host or not port.isdigit() or not 0 <= int(port) <= 65535:
+        parser.error(f"--listen: expected HOST:PORT with PORT in 0..65535, got {text!r}")
+    return host, int(port)
 
 
 def _write_stats(bridge: EmulatedBridge, path: Path) -> None:

@@ -35,7 +35,7 @@ import serial
 from numpy.typing import NDArray
 
 from app.devices.base import Device, DeviceState
-from app.devices.serial_link import LinkError, SerialLinkDevice
+from app.devices.serial_link import LinkError, SerialLinkDevice, is_port_url, open_port
 from app.devices.stop_reason import StopReason
 from app.parent_death import die_with_parent
 from app.realtime import request_realtime
@@ -53,6 +53,9 @@ KEEPALIVE_PERIOD = 0.25
 CALL_TIMEOUT = 5.0
 """Longest wait for the link process to answer one call (s); a request takes < 0.3 s."""
 
+URL_PROBE_WAIT = 0.2
+"""How long :func:`probe_port` watches a URL port for being closed by a busy far end (s)."""
+
 START_TIMEOUT = 60.0
 """Longest wait for the link process to start and handshake (s; a loaded machine is slow)."""
 
@@ -60,21 +63,33 @@ START_TIMEOUT = 60.0
 def probe_port(port: str) -> None:
     """Check that ``port`` exists and nobody else holds it, without sending a byte (the
     bridge's watchdog arms at the first frame, so the link connects only when the server is
-    ready).
+    ready). A pyserial URL (``socket://HOST:PORT``) is connected to and watched for
+    ``URL_PROBE_WAIT``: its end closes the connection at once when another host holds it.
 
     Raises:
         LinkError: the port cannot be opened, or another process holds it.
     """
+    busy = LinkError(
+        f"cannot open {port}: another process has it open (is a second server running on this "
+        "port?)"
+    )
     try:
-        handle = serial.Serial(port, timeout=0.0, exclusive=True)
+        handle = open_port(port, timeout=0.0, exclusive=True)
     except (serial.SerialException, OSError, ValueError) as exc:
         if "exclusively lock" in str(exc):
-            raise LinkError(
-                f"cannot open {port}: another process has it open (is a second server running "
-                "on this port?)"
-            ) from None
+            raise busy from None
         raise LinkError(f"cannot open {port}: {exc}") from None
-    handle.close()
+    try:
+        if is_port_url(port):
+            deadline = time.monotonic() + URL_PROBE_WAIT
+            while time.monotonic() < deadline:
+                if handle.in_waiting:
+                    handle.read(4096)  # raises once the other end has closed
+                time.sleep(0.01)
+    except (serial.SerialException, OSError):
+        raise busy from None
+    finally:
+        handle.close()
 
 
 class LinkProcessDevice(Device):
@@ -82,7 +97,8 @@ class LinkProcessDevice(Device):
 
     Args:
         robot: The robot (module count, bounds, encoder resolution).
-        port: Serial port path, e.g. ``/dev/ttyACM0`` or the emulator's pty.
+        port: Serial port path, e.g. ``/dev/ttyACM0`` or the emulator's pty, or a pyserial URL
+            (``socket://127.0.0.1:PORT``, the emulator's TCP wire).
         server_silence: The link process stops the arm when this side said nothing for this
             long (s).
         link_options: Keyword options of :class:`~app.devices.serial_link.SerialLinkDevice`

@@ -14,8 +14,11 @@ stopped (the host sends STOP to the bridge, whatever the bridge remembers) until
 :meth:`reset_stop`, which is refused while the link is down.
 
 The port is opened exclusively (``flock``): a second process on the same port gets a
-:class:`LinkError` naming it. In the server this class runs in a link process of its own
-(:mod:`app.devices.link_process`), so its timing never waits on the server's Python work.
+:class:`LinkError` naming it. The port may also be a pyserial URL (``socket://HOST:PORT``, e.g.
+the emulator's TCP wire); that end serves one host at a time and closes any other connection,
+which the handshake reports as the same :class:`LinkError`. In the server this class runs in a
+link process of its own (:mod:`app.devices.link_process`), so its timing never waits on the
+server's Python work.
 """
 
 from __future__ import annotations
@@ -23,11 +26,12 @@ from __future__ import annotations
 import collections
 import contextlib
 import dataclasses
+import socket
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import serial
@@ -100,6 +104,32 @@ class LinkStats:
 
 SerialFactory = Callable[..., serial.Serial]
 
+
+def is_port_url(port: str) -> bool:
+    """Whether ``port`` is a pyserial URL (``socket://HOST:PORT``) rather than a device path."""
+    return "://" in port
+
+
+def _closed_by_far_end(exc: Exception) -> bool:
+    """Whether ``exc`` says the far end of a TCP port closed or reset the connection."""
+    return any(s in str(exc) for s in ("socket disconnected", "Connection reset", "Broken pipe"))
+
+
+def open_port(port: str, **options: Any) -> serial.Serial:
+    """Open a device path or a pyserial URL (``serial.serial_for_url``) with ``options``; a TCP
+    connection sends each request at once (no Nagle delay).
+
+    Raises:
+        serial.SerialException: the port cannot be opened.
+    """
+    handle = serial.serial_for_url(port, **options)
+    sock = getattr(handle, "_socket", None)  # pyserial's socket:// handler keeps it there
+    if isinstance(sock, socket.socket):
+        with contextlib.suppress(OSError):
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+    return cast(serial.Serial, handle)  # the URL handlers have the same interface
+
+
 _MODULE_FAULT_TEXT = {
     ModuleFault.NO_RESPONSE: "not responding on I2C",
     ModuleFault.DRIVER: "motor driver fault (DRV8801 nFAULT)",
@@ -113,8 +143,9 @@ class SerialLinkDevice(Device):
 
     Args:
         robot: Module count, tendon bounds, spool radius and encoder resolution.
-        port: Serial port path, e.g. ``/dev/ttyACM0`` or the emulator's pty.
-        baudrate: UART rate of the bridge (bridge.ino: 500000; ignored by ptys).
+        port: Serial port path, e.g. ``/dev/ttyACM0`` or the emulator's pty, or a pyserial
+            URL such as ``socket://127.0.0.1:PORT`` (the emulator's TCP wire).
+        baudrate: UART rate of the bridge (bridge.ino: 500000; ignored by ptys and TCP).
         reply_timeout: Wait for one reply (s).
         retries: Attempts per request before the link counts as lost.
         heartbeat_period: Longest idle time between requests (s); must stay well below the
@@ -122,7 +153,7 @@ class SerialLinkDevice(Device):
         link_timeout: The link counts as lost when no valid reply arrived for this long (s);
             longer than the bridge watchdog, so the bridge has stopped the arm by then.
         reconnect_period: Delay between reopen attempts while the link is down (s).
-        serial_factory: Opens the port (``serial.Serial``); injectable.
+        serial_factory: Opens the port (:func:`open_port`); injectable.
         clock: Monotonic clock (s).
     """
 
@@ -139,7 +170,7 @@ class SerialLinkDevice(Device):
         heartbeat_period: float = 0.04,
         link_timeout: float = 0.5,
         reconnect_period: float = 0.25,
-        serial_factory: SerialFactory = serial.Serial,
+        serial_factory: SerialFactory = open_port,
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
         if not port:
@@ -178,6 +209,7 @@ class SerialLinkDevice(Device):
         self._io = threading.Lock()  # one request in flight
         self._lock = threading.Lock()  # cached state
         self._serial: serial.Serial | None = None
+        self._read_size = 4096 if is_port_url(port) else 0  # 0: what the tty says is waiting
         self._reader = PacketReader()
         self._seq = 0
         self._last_request = 0.0
@@ -421,9 +453,14 @@ class SerialLinkDevice(Device):
                 raise LinkError(f"bridge answered HEARTBEAT with {state.TYPE.name}")
         except LinkError as exc:
             self._close_port()
+            if is_port_url(self.port) and _closed_by_far_end(exc):
+                exc = LinkError(
+                    f"cannot open {self.port}: it closed the connection at the handshake; "
+                    "another process has it open (is a second server running on this port?)"
+                )
             with self._lock:
                 self._fault(f"connect failed: {exc}")
-            raise
+            raise exc from None
         self.firmware, self.addresses = hello, modules.addresses
         budget = self.heartbeat_period + self.retries * self.reply_timeout
         if budget >= hello.watchdog_ms / 1000.0:
@@ -526,13 +563,14 @@ class SerialLinkDevice(Device):
         tty wait for that work without a timeout (``__flush_work``); on a loaded 2-core
         machine it ran up to 230 ms late, and a link thread waiting in ``select`` (30 ms
         timeout) slept 100-130 ms, sending no heartbeat meanwhile. Polling, a late reply only
-        costs a retry, and every retry is a frame that feeds the bridge watchdog.
+        costs a retry, and every retry is a frame that feeds the bridge watchdog. (A TCP
+        port's input count only says whether bytes wait; then everything waiting is read.)
         """
         deadline = self._clock() + self.reply_timeout
         while True:
             waiting = port.in_waiting
             if waiting:
-                chunk = port.read(waiting)
+                chunk = port.read(max(waiting, self._read_size))
                 for item in self._reader.feed(chunk):
                     if isinstance(item, ProtocolError):
                         self.stats.bad_frames += 1

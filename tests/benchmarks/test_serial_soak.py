@@ -1,6 +1,8 @@
 """A short run of benchmarks/serial_soak.py: the studio, its REST API and the emulated bridge
-(own process, real pty) under load; the bridge's watchdog must never stop the arm. The gaps it
-prints are for reading, not asserted (timing)."""
+(own process, on its TCP wire: a loaded machine delivers pty lines up to 230 ms late, which would
+measure the emulator's wire, not the link; the device tests run the link over a real pty) under
+load; the bridge's watchdog must never stop the arm. The gaps it prints are for reading, not
+asserted (timing)."""
 
 from __future__ import annotations
 
@@ -14,7 +16,8 @@ REPO = Path(__file__).resolve().parents[2]
 
 def test_half_a_minute_of_load_never_trips_the_bridge_watchdog() -> None:
     command = [sys.executable, "benchmarks/serial_soak.py", "--seconds", "30"]
-    command += ["--clients", "3", "--tabs", "1", "--warm-kernels", "--json"]
+    command += ["--clients", "3", "--tabs", "1", "--transport", "socket"]
+    command += ["--warm-kernels", "--json"]
     run = subprocess.run(
         command,
         cwd=REPO,
@@ -31,3 +34,5 @@ def test_half_a_minute_of_load_never_trips_the_bridge_watchdog() -> None:
     device = result["device"]
     assert device["connected"] and not device["estopped"], device["why"]
     assert any(k.startswith("target 200") for k in result["requests"])
+    assert result["transport"] == "socket"
+    assert result["requests"].get("tab messages", 0) > 0  # the studio tab really streamed

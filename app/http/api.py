@@ -40,6 +40,7 @@ from app.http.limits import MAX_BODY_BYTES, BodySizeLimit, bearer_guard
 from app.http.login import build_login_router
 from app.http.server_limits import BODY_TIMEOUT, BodyDeadline
 from app.http.studio_proxy import build_studio_proxy_router
+from app.http.token_attempts import TokenAttempts
 from app.jobs.registry import JOB_KINDS
 from app.jobs.runner import JobRunner
 from app.jobs.store import JobStore
@@ -78,6 +79,7 @@ def create_api(
     max_workers: int | None = None,
     compute: ComputePool | None = None,
     body_timeout: float = BODY_TIMEOUT,
+    token_attempts: TokenAttempts | None = None,
 ) -> FastAPI:
     """The FastAPI app. Its lifespan runs the job runner (and ``lifespan``, inside it).
 
@@ -97,7 +99,11 @@ def create_api(
         compute: The pool running CPU-heavy requests; default one process per core (kernels of
             ``robot`` warm), 30 s timeout.
         body_timeout: Seconds a request may take to send its body (then 408).
+        token_attempts: Failed token attempts per client address, which earn a growing wait
+            (429); default :class:`~app.http.token_attempts.TokenAttempts` (5 free, then 1 s
+            doubling to 300 s).
     """
+    attempts = token_attempts if token_attempts is not None else TokenAttempts()
     compute = compute or ComputePool()
     if compute.robot is None:
         compute.robot = robot  # its workers warm up this robot's kernels
@@ -136,7 +142,7 @@ def create_api(
     app.add_middleware(BodySizeLimit, max_bytes=MAX_BODY_BYTES)
     app.add_middleware(BodyDeadline, timeout=body_timeout)
     # Outermost (added last): Host, Origin, credentials and content type before any body.
-    app.add_middleware(FrontDoor, token=api_token, trusted_hosts=trusted_hosts)
+    app.add_middleware(FrontDoor, token=api_token, trusted_hosts=trusted_hosts, attempts=attempts)
     app.add_exception_handler(RequestValidationError, validation_error_handler)
     app.add_exception_handler(sqlite3.Error, database_error_handler)
     app.add_exception_handler(StarletteHTTPException, http_error_handler)
@@ -155,7 +161,7 @@ def create_api(
     app.include_router(routes_paths.build_pages_router(context))  # GET /draw
     app.include_router(build_studio_proxy_router())  # /studio/: the page and its websocket
     if api_token:
-        app.include_router(build_login_router(api_token))  # /login, /logout
+        app.include_router(build_login_router(api_token, attempts=attempts))  # /login, /logout
     add_docs_pages(app, api_prefix=API_PREFIX)  # /, /api/v1, /docs and /redoc, offline
     _document_job_results(app, context)
     return app

@@ -9,8 +9,12 @@ In this order it refuses:
    served from another port of the same machine, to which the browser sends the same cookies.
    Browsers always send ``Origin`` there, so a request without one comes from a non-browser
    client;
-3. with a token configured, a request without ``Authorization: Bearer <token>`` or the session
-   cookie set by ``POST /login`` (401; for an HTML page the 401 is the login page);
+3. with a token configured, a request that presents a token (bearer header, session cookie,
+   ``POST /login``) from a client address that sent too many wrong ones (429 with
+   ``Retry-After``, a wait that grows with each further failure; see
+   :mod:`app.http.token_attempts`), and a request without ``Authorization: Bearer <token>`` or
+   the session cookie set by ``POST /login`` (401; for an HTML page the 401 is the login page;
+   a wrong cookie is deleted, so a stale one counts as one wrong attempt);
 4. a state-changing ``/api`` request with a body that is not JSON (415 naming
    ``Content-Type``): a form or ``text/plain`` body is what another site can send unasked.
 """
@@ -26,6 +30,8 @@ from collections.abc import Iterable
 from starlette.datastructures import Headers
 from starlette.requests import cookie_parser
 from starlette.types import ASGIApp, Receive, Scope, Send
+
+from app.http.token_attempts import TokenAttempts
 
 SESSION_COOKIE = "origami_session"
 """Name of the session cookie ``POST /login`` sets (HttpOnly, SameSite=Strict)."""
@@ -63,6 +69,24 @@ def is_authenticated(headers: Headers, token: str) -> bool:
     return hmac.compare_digest(cookie.encode(), session_value(token).encode())
 
 
+def presents_token(headers: Headers) -> bool:
+    """Whether the request offers a token at all (a bearer header or a session cookie)."""
+    if headers.get("authorization", "").partition(" ")[0].lower() == "bearer":
+        return True
+    return SESSION_COOKIE in cookie_parser(headers.get("cookie", ""))
+
+
+def client_address(scope: Scope) -> str:
+    """The client's address (what failed token attempts are counted against)."""
+    client = scope.get("client")
+    return str(client[0]) if client else "unknown"
+
+
+def throttled_message(wait: int) -> str:
+    """What a client told to wait ``wait`` seconds after too many wrong tokens reads."""
+    return f"too many wrong API tokens from this address: try again in {wait} s"
+
+
 def login_page(*, next_path: str, message: str = "") -> str:
     """The login form; the token is POSTed in the body to :data:`LOGIN_PATH`, never in a URL."""
     note = f'<p class="error" role="alert">{html.escape(message)}</p>' if message else ""
@@ -97,6 +121,8 @@ class FrontDoor:
         token: The API token; None serves without credentials (loopback only).
         trusted_hosts: ``Host`` header values accepted (lower case); None accepts any.
         public_paths: Paths that need no credentials (the login page).
+        attempts: Failed token attempts per client address (shared with ``POST /login``);
+            default a fresh :class:`~app.http.token_attempts.TokenAttempts`.
     """
 
     def __init__(
@@ -106,9 +132,11 @@ class FrontDoor:
         token: str | None,
         trusted_hosts: Iterable[str] | None = None,
         public_paths: Iterable[str] = (LOGIN_PATH,),
+        attempts: TokenAttempts | None = None,
     ) -> None:
         self.app = app
         self.token = token
+        self.attempts = attempts if attempts is not None else TokenAttempts()
         self.trusted_hosts = None if trusted_hosts is None else frozenset(trusted_hosts)
         self.public_paths = frozenset(public_paths)
 
@@ -133,13 +161,19 @@ class FrontDoor:
             message = f"cross-origin request refused: Origin {origin!r} is not this server"
             await _refuse(scope, receive, send, 403, message)
             return
-        if (
-            self.token is not None
-            and path not in self.public_paths
-            and not is_authenticated(headers, self.token)
-        ):
-            await _refuse_unauthenticated(scope, receive, send, headers)
-            return
+        if self.token is not None:
+            client = client_address(scope)
+            offered = presents_token(headers)
+            if offered or (path == LOGIN_PATH and method == "POST"):
+                wait = self.attempts.retry_after(client)
+                if wait:  # the token is not even compared: no answer tells right from wrong
+                    await _refuse_throttled(scope, receive, send, headers, wait)
+                    return
+            if path not in self.public_paths and not is_authenticated(headers, self.token):
+                if offered:
+                    self.attempts.failed(client)
+                await _refuse_unauthenticated(scope, receive, send, headers)
+                return
         if kind == "http" and method in STATE_CHANGING and path.startswith("/api/"):
             problem = _body_type_problem(headers, BODY_MEDIA_TYPES.get(path, JSON))
             if problem is not None:
@@ -167,23 +201,59 @@ def _body_type_problem(headers: Headers, allowed: frozenset[str]) -> str | None:
     return f"unsupported Content-Type: send the body with {wanted} (got {got})"
 
 
+DELETE_SESSION_COOKIE = f"{SESSION_COOKIE}=; Max-Age=0; Path=/; HttpOnly; SameSite=Strict".encode()
+
+
+def _wants_html(scope: Scope, headers: Headers) -> bool:
+    return (
+        scope["type"] == "http"
+        and scope["method"] in ("GET", "POST")
+        and "text/html" in headers.get("accept", "")
+    )
+
+
+def _asked_path(scope: Scope) -> str:
+    query = scope.get("query_string", b"").decode("latin-1")
+    return scope["path"] + (f"?{query}" if query else "")
+
+
 async def _refuse_unauthenticated(
     scope: Scope, receive: Receive, send: Send, headers: Headers
 ) -> None:
-    if (
-        scope["type"] == "http"
-        and scope["method"] == "GET"
-        and "text/html" in headers.get("accept", "")
-    ):
-        query = scope.get("query_string", b"").decode("latin-1")
-        wanted = scope["path"] + (f"?{query}" if query else "")
-        await _send(send, 401, login_page(next_path=wanted).encode(), b"text/html; charset=utf-8")
+    stale = (
+        [(b"set-cookie", DELETE_SESSION_COOKIE)]
+        if SESSION_COOKIE in headers.get("cookie", "")
+        else []
+    )
+    if _wants_html(scope, headers) and scope["method"] == "GET":
+        page = login_page(next_path=_asked_path(scope)).encode()
+        await _send(send, 401, page, b"text/html; charset=utf-8", stale)
         return
     message = (
         "missing or wrong API token: send 'Authorization: Bearer <token>' or log in at "
         f"{LOGIN_PATH}"
     )
+    if scope["type"] == "http":
+        await _send_json(send, 401, message, stale)
+        return
     await _refuse(scope, receive, send, 401, message)
+
+
+async def _refuse_throttled(
+    scope: Scope, receive: Receive, send: Send, headers: Headers, wait: int
+) -> None:
+    """429 with ``Retry-After`` (the login page saying so, for a browser)."""
+    message = throttled_message(wait)
+    retry = [(b"retry-after", str(wait).encode())]
+    if _wants_html(scope, headers):
+        next_path = _asked_path(scope) if scope["method"] == "GET" else "/"
+        page = login_page(next_path=next_path, message=message[0].upper() + message[1:] + ".")
+        await _send(send, 429, page.encode(), b"text/html; charset=utf-8", retry)
+        return
+    if scope["type"] == "http":
+        await _send_json(send, 429, message, retry)
+        return
+    await _refuse(scope, receive, send, 429, message)
 
 
 async def _refuse(scope: Scope, receive: Receive, send: Send, status: int, message: str) -> None:
@@ -196,10 +266,12 @@ async def _refuse(scope: Scope, receive: Receive, send: Send, status: int, messa
     await send({"type": "websocket.close", "code": 1008, "reason": message[:120]})
 
 
-async def _send_json(send: Send, status: int, message: str) -> None:
+async def _send_json(
+    send: Send, status: int, message: str, extra: list[tuple[bytes, bytes]] | None = None
+) -> None:
     headers = [(b"www-authenticate", b"Bearer")] if status == 401 else []
     body = json.dumps({"detail": message}).encode()
-    await _send(send, status, body, b"application/json", headers)
+    await _send(send, status, body, b"application/json", headers + (extra or []))
 
 
 async def _send(

@@ -3,6 +3,11 @@
 The token is POSTed in the body (an HTML form or ``{"token": ...}``), never in a URL; the
 cookie holds a keyed hash of it (:func:`app.http.front_door.session_value`), is HttpOnly and
 SameSite=Strict. Raw clients send ``Authorization: Bearer <token>`` instead.
+
+Wrong tokens count against the client's address (:class:`~app.http.token_attempts.TokenAttempts`,
+shared with the front door, which answers 429 with ``Retry-After`` before reading the body of a
+login from an address that must wait); a right one resets the count. Every wrong token gets the
+same answer, compared in constant time.
 """
 
 from __future__ import annotations
@@ -14,14 +19,23 @@ from urllib.parse import parse_qs
 from fastapi import APIRouter, Request
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
 
-from app.http.front_door import LOGIN_PATH, SESSION_COOKIE, login_page, safe_next, session_value
+from app.http.front_door import (
+    LOGIN_PATH,
+    SESSION_COOKIE,
+    client_address,
+    login_page,
+    safe_next,
+    session_value,
+)
+from app.http.token_attempts import TokenAttempts
 
 MAX_LOGIN_BYTES = 4096
 """Largest login body (bytes)."""
 
 
-def build_login_router(token: str) -> APIRouter:
-    """The login and logout routes for a server whose API token is ``token``."""
+def build_login_router(token: str, *, attempts: TokenAttempts) -> APIRouter:
+    """The login and logout routes for a server whose API token is ``token``; wrong tokens
+    are counted in ``attempts`` (per client address)."""
     router = APIRouter(include_in_schema=False)
 
     @router.get(LOGIN_PATH)
@@ -40,11 +54,14 @@ def build_login_router(token: str) -> APIRouter:
             if len(body) > MAX_LOGIN_BYTES:
                 return _json(413, f"login body too large: at most {MAX_LOGIN_BYTES} bytes")
         given, next_path = _fields(bytes(body), as_json=as_json)
+        client = client_address(request.scope)
         if not hmac.compare_digest(given.encode(), token.encode()):
+            attempts.failed(client)
             if as_json:
                 return _json(401, "wrong API token")
             page = login_page(next_path=next_path, message="Wrong token, try again.")
             return HTMLResponse(page, status_code=401, headers=_no_store())
+        attempts.succeeded(client)
         response: Response = (
             JSONResponse({"detail": "logged in"}) if as_json else RedirectResponse(next_path, 303)
         )

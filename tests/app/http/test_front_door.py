@@ -53,7 +53,11 @@ def test_without_credentials_nothing_answers(url: str, path: str) -> None:
     r = httpx.get(url + path)
     assert r.status_code == 401, path
     assert "log in at /login" in r.json()["detail"]
-    assert httpx.get(url + path, headers={"authorization": "Bearer wrong"}).status_code == 401
+
+
+def test_a_wrong_bearer_token_is_refused(url: str) -> None:
+    r = httpx.get(url + "/api/v1/robot", headers={"authorization": "Bearer wrong"})
+    assert r.status_code == 401 and "wrong API token" in r.json()["detail"]
 
 
 def test_an_html_request_without_credentials_gets_the_login_form(url: str) -> None:

@@ -82,7 +82,16 @@ def _parser() -> argparse.ArgumentParser:
         "--api-token",
         default=None,
         help=f"require this token: browsers log in at /login, raw clients send "
-        f"'Authorization: Bearer <token>' (or set {TOKEN_ENV})",
+        f"'Authorization: Bearer <token>' (or set {TOKEN_ENV}; a command line is visible to "
+        "every user in 'ps', so prefer --api-token-file or the variable)",
+    )
+    parser.add_argument(
+        "--api-token-file",
+        type=Path,
+        default=None,
+        metavar="PATH",
+        help="read the API token from this file once at start (one line; the newline is "
+        "stripped); keeps the token out of 'ps'",
     )
     parser.add_argument(
         "--kernel-cache",
@@ -182,14 +191,47 @@ def _check_database(db_path: Path) -> str | None:
     return None
 
 
+def read_token_file(path: Path) -> str:
+    """The API token in ``path`` (read once; its trailing newline stripped).
+
+    Raises:
+        ValueError: the file cannot be read, is empty, or holds more than one line (the
+            message names ``--api-token-file``, never the token).
+    """
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise ValueError(f"--api-token-file {path}: cannot read it ({reason})") from None
+    token = text.removesuffix("\n").removesuffix("\r")
+    if not token.strip():
+        raise ValueError(f"--api-token-file {path}: the file is empty (write the token in it)")
+    if "\n" in token or "\r" in token:
+        raise ValueError(f"--api-token-file {path}: expected the token on one line")
+    return token
+
+
+def _token(args: argparse.Namespace) -> str | None:
+    """The API token from ``--api-token``, ``--api-token-file`` or the environment."""
+    if args.api_token and args.api_token_file is not None:
+        raise ValueError("--api-token-file: give the token once, not also as --api-token")
+    if args.api_token_file is not None:
+        return read_token_file(args.api_token_file)
+    return args.api_token or os.environ.get(TOKEN_ENV) or None
+
+
 def _serve(args: argparse.Namespace) -> int:
     if args.kernel_cache:
         os.environ[CACHE_ENV] = args.kernel_cache  # read by every kernel load and job worker
-    token = args.api_token or os.environ.get(TOKEN_ENV) or None
+    try:
+        token = _token(args)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     if not is_loopback(args.host) and not token:
         print(
             f"error: refusing to bind {args.host}: the studio and API have no authentication. "
-            f"Set --api-token or {TOKEN_ENV}, or keep the default 127.0.0.1.",
+            f"Set --api-token-file, {TOKEN_ENV} or --api-token, or keep the default 127.0.0.1.",
             file=sys.stderr,
         )
         return 2

@@ -16,9 +16,12 @@ from collections.abc import Callable
 from pathlib import Path
 
 import httpx
+import pytest
 import viser
 import websockets
 from websockets.asyncio.client import connect
+
+from app.serve import main as serve_main
 
 TOKEN = "operator-token-7d1f"
 
@@ -70,3 +73,53 @@ def test_one_port_one_token_and_the_token_in_no_log(
     urls = [line for line in out.read_text().splitlines() if "http://" in line]
     assert urls and all(f"127.0.0.1:{port}/" in line for line in urls), urls
     assert f"Origami Studio: {base}/studio/" in printed
+
+
+def test_the_token_file_keeps_the_token_out_of_ps(
+    tmp_path: Path, free_port: Callable[[], int]
+) -> None:
+    port = free_port()
+    token_file = tmp_path / "token"
+    token_file.write_text(TOKEN + "\n")  # as `echo TOKEN > FILE` writes it
+    out, err = tmp_path / "stdout.txt", tmp_path / "stderr.txt"
+    command = [sys.executable, "-m", "app", "serve", "--api-token-file", str(token_file)]
+    command += ["--port", str(port), "--db", str(tmp_path / "jobs.db")]
+    with out.open("w") as stdout, err.open("w") as stderr:
+        server = subprocess.Popen(command, stdout=stdout, stderr=stderr)
+    base = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + 240
+        while "Origami Studio:" not in out.read_text():
+            assert server.poll() is None, err.read_text()
+            assert time.monotonic() < deadline, "the server did not start"
+            time.sleep(0.2)
+        processes = subprocess.run(
+            ["ps", "-eo", "pid,args"], capture_output=True, text=True, check=True
+        ).stdout
+        assert str(server.pid) in processes and TOKEN not in processes
+        assert httpx.get(f"{base}/api/v1/robot").status_code == 401
+        bearer = {"authorization": f"Bearer {TOKEN}"}  # the newline is not part of the token
+        assert httpx.get(f"{base}/api/v1/robot", headers=bearer).status_code == 200
+        login = httpx.post(f"{base}/login", json={"token": TOKEN})
+        assert login.status_code == 200
+    finally:
+        server.send_signal(signal.SIGINT)
+        try:
+            server.wait(timeout=120)
+        except subprocess.TimeoutExpired:
+            server.kill()
+    assert TOKEN not in out.read_text() + err.read_text()
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [(None, "cannot read it"), ("", "the file is empty"), ("\n", "the file is empty")],
+)
+def test_an_unreadable_or_empty_token_file_is_an_error_naming_the_option(
+    tmp_path: Path, content: str | None, message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    token_file = tmp_path / "token"
+    if content is not None:
+        token_file.write_text(content)
+    assert serve_main(["--api-token-file", str(token_file)]) == 2
+    assert f"--api-token-file {token_file}: {message}" in capsys.readouterr().err

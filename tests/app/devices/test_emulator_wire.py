@@ -1,10 +1,12 @@
 """The emulator's TCP wire, with a real ``python -m app emulator --listen`` process and the
 server's link process opening it as a pyserial URL: the handshake, targets reaching the
-emulated motors, one host at a time, and a killed emulator leaving the arm stopped (latched)
-until an explicit reset, also after it comes back."""
+emulated motors, one host at a time (the next one gets the wire when the first leaves), and a
+killed emulator leaving the arm stopped (latched) until an explicit reset, also after it comes
+back; bad ``--listen`` addresses are errors naming the option."""
 
 from __future__ import annotations
 
+import socket
 import subprocess
 import sys
 from collections.abc import Callable, Iterator
@@ -14,9 +16,10 @@ import numpy as np
 import pytest
 from origami_testing import wait_for
 
+from app.devices.emulator import EmulatedBridge
 from app.devices.link_process import LinkProcessDevice, probe_port
 from app.devices.motion_refused import EStopActive
-from app.devices.serial_link import LinkError
+from app.devices.serial_link import LinkError, SerialLinkDevice
 from app.live import StudioController
 from core.robot import Robot
 
@@ -151,3 +154,34 @@ def test_a_malformed_listen_address_is_an_error_naming_the_option() -> None:
     )
     assert run.returncode == 2
     assert "--listen: expected HOST:PORT" in run.stderr
+
+
+def test_a_port_in_use_is_an_error_naming_the_option() -> None:
+    with socket.create_server(("127.0.0.1", 0)) as taken:
+        address = f"127.0.0.1:{taken.getsockname()[1]}"
+        run = subprocess.run(
+            [sys.executable, "-m", "app", "emulator", "--listen", address],
+            cwd=REPO,
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+    assert run.returncode == 2
+    assert f"--listen {address}: Address already in use" in run.stderr
+
+
+def test_when_the_host_leaves_the_next_one_gets_the_wire_and_sees_the_watchdog_stop() -> None:
+    with EmulatedBridge(ROBOT, listen=("127.0.0.1", 0)) as bridge:
+        first = SerialLinkDevice(ROBOT, port=bridge.port)
+        first.connect()
+        first.close()  # a server stopped: its STOP reached the bridge, then the wire closed
+        wait_for(lambda: bridge.stopped, what="the bridge to stop")
+        second = SerialLinkDevice(ROBOT, port=bridge.port)
+        second.connect()
+        try:
+            state = second.read_state()
+            assert state.connected and state.estopped
+            second.reset_stop()
+            assert not second.read_state().estopped, second.read_state().why
+        finally:
+            second.close()

@@ -154,6 +154,10 @@ def create_api(
     }
     if api_token:
         responses[401] = {"model": ErrorMessage, "description": "Missing or wrong API token."}
+        responses[429] = {
+            "model": ErrorMessage,
+            "description": "Too many wrong API tokens from this address: wait Retry-After s.",
+        }
     for build in ROUTERS:
         app.include_router(
             build(context), prefix=API_PREFIX, dependencies=guards, responses=responses

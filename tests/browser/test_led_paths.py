@@ -81,6 +81,9 @@ def test_type_wpi_plan_play_and_see_the_trail(studio: Studio, page: Any) -> None
     assert f"/ {steps - 1}" in studio.playback_readout.content
     assert not device.read_state().led
     assert len(panel.trail.points) > 20
+    assert panel.reach_map is not None  # shown with the first text; hidden for the picture
+    page.get_by_text("Reach heat map", exact=True).click()
+    wait_for(lambda: not panel.reach_map.visible, what="the heat map hidden")  # type: ignore[union-attr]
     page.get_by_role("button", name="Camera-side view").click()
     wait_for(lambda: screenshot_pixels(page) > 300, timeout=20.0, what="the trail drawn")
     SCREENSHOT.parent.mkdir(exist_ok=True)

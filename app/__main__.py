@@ -22,8 +22,12 @@ def main(argv: list[str] | None = None) -> int:
         return 0 if args and args[0] in ("-h", "--help") else 2
     import importlib
 
-    module = importlib.import_module(commands[args[0]])
-    return int(module.main(args[1:]) or 0)
+    try:
+        module = importlib.import_module(commands[args[0]])
+        return int(module.main(args[1:]) or 0)
+    except KeyboardInterrupt:  # Ctrl-C while the command still imports: no traceback
+        print("interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

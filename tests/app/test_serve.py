@@ -130,8 +130,12 @@ def test_an_unusable_database_is_one_clear_line(
         assert "in use by another server" in err
 
 
+@pytest.mark.parametrize(
+    "after",
+    [0.5, 4.0],  # while the modules import; while the job workers start and warm up
+)
 def test_ctrl_c_during_start_up_prints_no_traceback(
-    tmp_path: Path, free_port: Callable[[], int]
+    tmp_path: Path, free_port: Callable[[], int], after: float
 ) -> None:
     server = subprocess.Popen(
         [sys.executable, "-m", "app", "serve", *_serve_args(free_port, tmp_path / "jobs.db")],
@@ -140,7 +144,7 @@ def test_ctrl_c_during_start_up_prints_no_traceback(
         text=True,
         start_new_session=True,  # a terminal's Ctrl-C: SIGINT to the whole process group
     )
-    time.sleep(4.0)  # imports done; the job workers are starting and warming up
+    time.sleep(after)
     os.killpg(server.pid, signal.SIGINT)
     try:
         _, err = server.communicate(timeout=120)

@@ -8,11 +8,12 @@ port, and reads everything the server printed.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import signal
 import subprocess
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import httpx
@@ -26,6 +27,30 @@ from app.serve import main as serve_main
 TOKEN = "operator-token-7d1f"
 
 
+@contextlib.contextmanager
+def _serving(
+    command: list[str], tmp_path: Path
+) -> Iterator[tuple[subprocess.Popen[bytes], Path, Path]]:
+    """Run ``command`` (a ``serve``) with its output in files until the block ends (then
+    Ctrl-C); yields ``(process, stdout, stderr)`` once it printed the studio's URL."""
+    out, err = tmp_path / "stdout.txt", tmp_path / "stderr.txt"
+    with out.open("w") as stdout, err.open("w") as stderr:
+        server = subprocess.Popen(command, stdout=stdout, stderr=stderr)
+    try:
+        deadline = time.monotonic() + 240
+        while "Origami Studio:" not in out.read_text():
+            assert server.poll() is None, err.read_text()
+            assert time.monotonic() < deadline, "the server did not start"
+            time.sleep(0.2)
+        yield server, out, err
+    finally:
+        server.send_signal(signal.SIGINT)
+        try:
+            server.wait(timeout=120)
+        except subprocess.TimeoutExpired:
+            server.kill()
+
+
 async def _one_studio_message(uri: str, headers: dict[str, str]) -> bytes | str:
     protocol = [websockets.Subprotocol(f"viser-v{viser.__version__}")]
     async with connect(uri, subprotocols=protocol, additional_headers=headers, max_size=None) as ws:
@@ -36,19 +61,9 @@ def test_one_port_one_token_and_the_token_in_no_log(
     tmp_path: Path, free_port: Callable[[], int]
 ) -> None:
     port = free_port()
-    out, err = tmp_path / "stdout.txt", tmp_path / "stderr.txt"
     command = [sys.executable, "-m", "app", "serve", "--api-token", TOKEN, "--port", str(port)]
-    with out.open("w") as stdout, err.open("w") as stderr:
-        server = subprocess.Popen(
-            [*command, "--db", str(tmp_path / "jobs.db")], stdout=stdout, stderr=stderr
-        )
     base = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + 240
-        while "Origami Studio:" not in out.read_text():
-            assert server.poll() is None, err.read_text()
-            assert time.monotonic() < deadline, "the server did not start"
-            time.sleep(0.2)
+    with _serving([*command, "--db", str(tmp_path / "jobs.db")], tmp_path) as (_, out, err):
         assert httpx.get(f"{base}/studio/").status_code == 401
         assert httpx.get(f"{base}/api/v1/robot").status_code == 401
         bearer = {"authorization": f"Bearer {TOKEN}"}
@@ -62,12 +77,6 @@ def test_one_port_one_token_and_the_token_in_no_log(
             cookie = {"cookie": f"origami_session={browser.cookies['origami_session']}"}
         ws = f"ws://127.0.0.1:{port}/studio"
         assert asyncio.run(_one_studio_message(ws, {**cookie, "origin": base}))
-    finally:
-        server.send_signal(signal.SIGINT)
-        try:
-            server.wait(timeout=120)
-        except subprocess.TimeoutExpired:
-            server.kill()
     printed = out.read_text() + err.read_text()
     assert TOKEN not in printed and TOKEN[:-1] not in printed
     urls = [line for line in out.read_text().splitlines() if "http://" in line]
@@ -81,18 +90,10 @@ def test_the_token_file_keeps_the_token_out_of_ps(
     port = free_port()
     token_file = tmp_path / "token"
     token_file.write_text(TOKEN + "\n")  # as `echo TOKEN > FILE` writes it
-    out, err = tmp_path / "stdout.txt", tmp_path / "stderr.txt"
     command = [sys.executable, "-m", "app", "serve", "--api-token-file", str(token_file)]
     command += ["--port", str(port), "--db", str(tmp_path / "jobs.db")]
-    with out.open("w") as stdout, err.open("w") as stderr:
-        server = subprocess.Popen(command, stdout=stdout, stderr=stderr)
     base = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + 240
-        while "Origami Studio:" not in out.read_text():
-            assert server.poll() is None, err.read_text()
-            assert time.monotonic() < deadline, "the server did not start"
-            time.sleep(0.2)
+    with _serving(command, tmp_path) as (server, out, err):
         processes = subprocess.run(
             ["ps", "-eo", "pid,args"], capture_output=True, text=True, check=True
         ).stdout
@@ -102,12 +103,6 @@ def test_the_token_file_keeps_the_token_out_of_ps(
         assert httpx.get(f"{base}/api/v1/robot", headers=bearer).status_code == 200
         login = httpx.post(f"{base}/login", json={"token": TOKEN})
         assert login.status_code == 200
-    finally:
-        server.send_signal(signal.SIGINT)
-        try:
-            server.wait(timeout=120)
-        except subprocess.TimeoutExpired:
-            server.kill()
     assert TOKEN not in out.read_text() + err.read_text()
 
 

@@ -11,6 +11,9 @@ targets submitted to the running server (submit to result; the server started it
 pool at launch). The method switch and the studio's first paint are :mod:`method_switch`
 and :mod:`studio_first_paint`, run the same way.
 
+Both columns run with compiled bytecode (a first, unmeasured process writes it to the run's
+temporary directory; ``--no-bytecode`` keeps ``PYTHONDONTWRITEBYTECODE`` as the shell has it).
+
 Run: ``.venv/bin/python benchmarks/cold_start.py [--skip-batch-cli] [--skip-browser]``.
 """
 
@@ -96,11 +99,31 @@ print("RESULT " + json.dumps({"first": first}))
 """
 
 
+_BYTECODE: dict[str, str] = {}
+"""Where this run's processes keep their bytecode (set by :func:`_warm_bytecode`)."""
+
+_IMPORTS = "import app.serve, app.jobs.cli, app.studio, app.jobs.kinds.ik_batch, app.paths.regions"
+
+
 def _env(cache: str) -> dict[str, str]:
     env = dict(os.environ)
     env["ORIGAMI_KERNEL_CACHE"] = cache
     env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    env.update(_BYTECODE)
+    if _BYTECODE:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
     return env
+
+
+def _warm_bytecode(directory: Path) -> None:
+    """Give every measured process compiled bytecode, as a user's second run has.
+
+    With ``PYTHONDONTWRITEBYTECODE`` set (as in some shells and CI), each fresh process would
+    compile every module from source; that is neither the kernel cache's business nor what a
+    user meets. The bytecode goes to ``directory`` (nothing is written next to the sources).
+    """
+    _BYTECODE["PYTHONPYCACHEPREFIX"] = str(directory)
+    subprocess.run([sys.executable, "-c", _IMPORTS], cwd=ROOT, env=_env("off"), check=True)
 
 
 def _run_snippet(code: str, cache: str) -> tuple[float, float]:
@@ -224,9 +247,17 @@ def main() -> None:
     parser.add_argument(
         "--skip-browser", action="store_true", help="skip the studio's first paint (Chromium)"
     )
+    parser.add_argument(
+        "--no-bytecode",
+        action="store_true",
+        help="keep PYTHONDONTWRITEBYTECODE as set: every process compiles the sources again",
+    )
     args = parser.parse_args()
+    load_before = os.getloadavg()
     with tempfile.TemporaryDirectory(prefix="cold-start-") as tmp:
         cache = str(Path(tmp) / "kernels")
+        if not args.no_bytecode:
+            _warm_bytecode(Path(tmp) / "bytecode")
         job_file = Path(tmp) / "job.json"
         targets_code = (
             "from app.scenes.robots import load_robot; from core import pick_and_place_targets;"
@@ -291,24 +322,36 @@ def main() -> None:
         sys.path.insert(0, str(ROOT / "benchmarks"))
         import method_switch
 
-        switch_off = method_switch.measure("off")
-        method_switch.measure(cache)  # fills the cache (unmeasured)
-        switch_cached = method_switch.measure(cache)
+        try:
+            switch_off = method_switch.measure("off")
+            method_switch.measure(cache)  # fills the cache (unmeasured)
+            switch_cached = method_switch.measure(cache)
+        except RuntimeError as exc:  # one failed scenario must not lose the whole table
+            print(f"  method switch failed: {str(exc)[-500:]}", flush=True)
+            switch_off = switch_cached = {"baseline": float("nan"), "switches": []}
         for label, key in (
             ("studio: longest frame, method switch", "switch"),
             ("studio: longest frame, no switch", "baseline"),
         ):
             cold, warm = (
-                (max(s["longest"] for s in run["switches"]) if key == "switch" else run[key])
+                (
+                    max((s["longest"] for s in run["switches"]), default=float("nan"))
+                    if key == "switch"
+                    else run[key]
+                )
                 for run in (switch_off, switch_cached)
             )
             rows.append((label, (cold, float("nan")), (warm, float("nan"))))
             print(f"  {label:<40} off {cold:7.3f} s   cached {warm:7.3f} s", flush=True)
 
         if not args.skip_browser:
-            paint_off = _first_paint("off")
-            _first_paint(cache)  # fills the cache (unmeasured)
-            paint_cached = _first_paint(cache)
+            try:
+                paint_off = _first_paint("off")
+                _first_paint(cache)  # fills the cache (unmeasured)
+                paint_cached = _first_paint(cache)
+            except (RuntimeError, KeyError) as exc:
+                print(f"  first paint failed: {str(exc)[-500:]}", flush=True)
+                paint_off = paint_cached = (float("nan"), float("nan"))
             for label, index in (("studio: first paint", 0), ("bare viser scene: first paint", 1)):
                 cold, warm = paint_off[index], paint_cached[index]
                 rows.append((label, (cold, float("nan")), (warm, float("nan"))))
@@ -321,7 +364,15 @@ def main() -> None:
                 )
             )
 
+    load = ", ".join(
+        f"{a:.2f} -> {b:.2f}" for a, b in zip(load_before, os.getloadavg(), strict=True)
+    )
     print("\nFirst use in a fresh process (2-core machine), kernel cache off vs warm:")
+    print(f"load average (1, 5, 15 min) before -> after: {load}")
+    print(
+        "bytecode: "
+        + ("compiled from source in every process" if args.no_bytecode else "warm in both columns")
+    )
     header = (
         f"{'scenario':<40} {'first call, off':>16} {'first call, cached':>19} "
         f"{'process, off':>13} {'process, cached':>16}"

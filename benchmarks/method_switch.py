@@ -29,6 +29,7 @@ FRAME_BUDGET = 0.050
 _SCENARIO = """
 import json, socket, threading, time
 import numpy as np
+from app.devices.motion_refused import MotionRefused
 from app.devices.simulator import SimulatorDevice
 from app.live.controller import StudioController
 from app.scenes.robots import load_robot
@@ -48,12 +49,17 @@ controller.start()
 centre = controller.loop.target.position.copy()
 stop = threading.Event()
 
+refusals = []
+
 def drag():
     a = 0.0
     while not stop.wait(1 / 60):
         a += 0.05
         p = centre + 0.03 * np.array([np.cos(a) - 1.0, np.sin(a), 0.0])
-        controller.set_target(Target(position=p, axis=[0, 0, 1]), source="bench")
+        try:
+            controller.set_target(Target(position=p, axis=[0, 0, 1]), source="bench")
+        except MotionRefused as exc:  # e.g. the e-stop: the drag goes on, as a user's would
+            refusals.append(exc.reason)
 
 driver = threading.Thread(target=drag, daemon=True)
 driver.start()
@@ -78,6 +84,8 @@ for method in {methods!r}:
     t0 = time.monotonic()
     controller.set_method(method)
     while controller.loop.method != method or not methods or methods[-1] != method:
+        if time.monotonic() - t0 > 120.0:
+            raise SystemExit(f"switch to {{method}}: no frame with it after 120 s")
         time.sleep(0.005)
     applied = time.monotonic() - t0
     time.sleep(0.5)
@@ -87,7 +95,8 @@ stop.set()
 driver.join()
 controller.close()
 studio.stop()
-print("RESULT " + json.dumps({{"baseline": baseline, "switches": switches, "preload": preload}}))
+print("RESULT " + json.dumps({{"baseline": baseline, "switches": switches, "preload": preload,
+                              "frames": len(times), "refusals": len(refusals)}}))
 """
 
 
@@ -108,19 +117,24 @@ def measure(cache: str) -> dict:
         text=True,
         check=False,
     )
-    if done.returncode != 0:
-        raise RuntimeError(done.stderr[-3000:])
-    line = next(s for s in done.stdout.splitlines() if s.startswith("RESULT "))
+    line = next((s for s in done.stdout.splitlines() if s.startswith("RESULT ")), None)
+    if done.returncode != 0 or line is None:
+        raise RuntimeError(f"exit {done.returncode}: {done.stderr[-3000:]}")
     return json.loads(line.removeprefix("RESULT "))
 
 
 def main() -> None:
+    load_before = os.getloadavg()
     with tempfile.TemporaryDirectory(prefix="method-switch-") as tmp:
         cache = str(Path(tmp) / "kernels")
         off = measure("off")
         measure(cache)  # fills the cache (unmeasured)
         cached = measure(cache)
+    load = ", ".join(
+        f"{a:.2f} -> {b:.2f}" for a, b in zip(load_before, os.getloadavg(), strict=True)
+    )
     print("Longest control-loop frame around an IK method switch (studio on the simulator):")
+    print(f"load average (1, 5, 15 min) before -> after: {load}")
     header = f"{'switch to':<12} {'cache off':>18} {'cached':>18}   (switch applied after)"
     print(header)
     print("-" * len(header))

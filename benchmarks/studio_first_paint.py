@@ -13,13 +13,17 @@ from __future__ import annotations
 
 import argparse
 import io
+import os
 import socket
 import statistics
+import sys
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's app, not another
 
 from app.devices.simulator import SimulatorDevice
 from app.live.controller import StudioController
@@ -101,6 +105,8 @@ def main() -> None:
     args = parser.parse_args()
     from playwright.sync_api import sync_playwright
 
+    load_before = os.getloadavg()
+
     robot = load_robot()
     controller = StudioController(robot, SimulatorDevice(robot))
     studio = Studio(controller, port=_free_port())
@@ -120,7 +126,11 @@ def main() -> None:
         bare.stop()
         controller.close()
         studio.stop()
+    load = ", ".join(
+        f"{a:.2f} -> {b:.2f}" for a, b in zip(load_before, os.getloadavg(), strict=True)
+    )
     print(f"First paint in headless Chromium (SwiftShader), {args.rounds} rounds, alternating:")
+    print(f"  load average (1, 5, 15 min) before -> after: {load}")
     for name, samples in times.items():
         print(
             f"  {name:<18} median {statistics.median(samples):6.2f} s   "

@@ -114,13 +114,17 @@ class _LocalBackend:
     def __init__(self, store: JobStore, robot: Robot) -> None:
         self.store = store
         self.robot = robot
-        self.request = TypeAdapter(job_request_model(JOB_KINDS))
         self.chunk_counts: dict[str, int] = {}
         """Chunks each job submitted here plans into."""
 
     def submit(self, job: Any) -> str:
+        # Only the job's own kind is imported and its model built (when the kind is known).
+        name = job.get("kind") if isinstance(job, dict) else None
+        kinds = (
+            {name: JOB_KINDS[name]} if isinstance(name, str) and name in JOB_KINDS else JOB_KINDS
+        )
         try:
-            body = self.request.validate_python(job)
+            body = TypeAdapter(job_request_model(kinds)).validate_python(job)
         except ValidationError as exc:
             lines = [f"{field_path(e['loc'])}: {e['msg']}" for e in exc.errors()[:3]]
             raise _RejectedError("invalid job file: " + "; ".join(lines)) from exc

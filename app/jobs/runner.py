@@ -116,7 +116,7 @@ class JobRunner:
     ) -> None:
         self.store = store
         self.robot = robot
-        self.kinds = dict(kinds)
+        self.kinds = kinds
         self.dask_scheduler = dask_scheduler
         self.max_workers = max_workers or os.cpu_count() or 1
         self.max_active_jobs = max_active_jobs

@@ -1,90 +1,185 @@
 """The JSON contract shared by the REST API, the batch jobs and the CLI (pydantic models, SI
-units), and the conversions between it and the core's objects. No FastAPI here."""
+units), and the conversions between it and the core's objects. No FastAPI here.
 
-from app.schemas.base import (
-    MAX_MODULES,
-    MAX_TARGETS,
-    METHOD_DESCRIPTION,
-    Coordinate,
-    ErrorMessage,
-    FiniteFloat,
-    Matrix3,
-    MatrixEntry,
-    Method,
-    Status,
-    StrictModel,
-    TendonRow,
-    Tendons,
-    Vector3,
-    field_path,
-    validated,
-)
-from app.schemas.device import DeviceOut, LinkStatsOut, StopReasonOut
-from app.schemas.grow import (
-    BOUNDS_DESCRIPTION,
-    MAX_ARCS,
-    MAX_STEPS,
-    ArcCheckOut,
-    ArcIn,
-    ArcLimitsIn,
-    BoundsIn,
-    FitArcsRequest,
-    FitArcsResponse,
-    GrowJobParams,
-    GrowMethodIn,
-    GrowRequest,
-    GrowResponse,
-    GrowStepOut,
-    GrowSweepParams,
-    InsertionPlanRequest,
-    ModuleArcOut,
-    RobotParam,
-)
-from app.schemas.ik import (
-    ArcOut,
-    FKRequest,
-    FKResponse,
-    IKOptionsIn,
-    IKRequest,
-    IKResponse,
-    TargetIn,
-    TipPose,
-    TrajectoryRequest,
-    TrajectoryResponse,
-)
-from app.schemas.ik_results import (
-    batch_to_dicts,
-    check_initial_tendons,
-    check_one_target_kind,
-    check_trajectory,
-    finite_or_none,
-    ik_result,
-    options_from_dict,
-    solution_to_dict,
-    solve_trajectory_dict,
-    target_batch,
-    target_from_dict,
-    trajectory_chunk,
-    trajectory_result,
-)
-from app.schemas.paths import (
-    MAX_DRAWING_STROKES,
-    MAX_POINTS_PER_STROKE,
-    MAX_STROKES,
-    CanvasCoordinate,
-    DrawingRequest,
-    DrawJobParams,
-    LedPlanRequest,
-    PlaneIn,
-    Point2,
-    Point3,
-    Stroke2,
-    Stroke3,
-    StrokesResponse,
-    TextRequest,
-)
-from app.schemas.robot import ActuationOut, ModuleOut, RobotOut
-from app.schemas.studio import PayloadRequest, PlayRequest, StudioAck, StudioState
+Names are imported from their own module on first use, so a process that needs one part of the
+contract (e.g. ``python -m app batch`` of IK targets) does not build every model.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from app.schemas.base import (
+        MAX_MODULES,
+        MAX_TARGETS,
+        METHOD_DESCRIPTION,
+        Coordinate,
+        ErrorMessage,
+        FiniteFloat,
+        Matrix3,
+        MatrixEntry,
+        Method,
+        Status,
+        StrictModel,
+        TendonRow,
+        Tendons,
+        Vector3,
+        field_path,
+        validated,
+    )
+    from app.schemas.device import DeviceOut, LinkStatsOut, StopReasonOut
+    from app.schemas.grow import (
+        BOUNDS_DESCRIPTION,
+        MAX_ARCS,
+        MAX_STEPS,
+        ArcCheckOut,
+        ArcIn,
+        ArcLimitsIn,
+        BoundsIn,
+        FitArcsRequest,
+        FitArcsResponse,
+        GrowJobParams,
+        GrowMethodIn,
+        GrowRequest,
+        GrowResponse,
+        GrowStepOut,
+        GrowSweepParams,
+        InsertionPlanRequest,
+        ModuleArcOut,
+        RobotParam,
+    )
+    from app.schemas.ik import (
+        ArcOut,
+        FKRequest,
+        FKResponse,
+        IKOptionsIn,
+        IKRequest,
+        IKResponse,
+        TargetIn,
+        TipPose,
+        TrajectoryRequest,
+        TrajectoryResponse,
+    )
+    from app.schemas.ik_results import (
+        batch_to_dicts,
+        check_initial_tendons,
+        check_one_target_kind,
+        check_trajectory,
+        finite_or_none,
+        ik_result,
+        options_from_dict,
+        solution_to_dict,
+        solve_trajectory_dict,
+        target_batch,
+        target_from_dict,
+        trajectory_chunk,
+        trajectory_result,
+    )
+    from app.schemas.paths import (
+        MAX_DRAWING_STROKES,
+        MAX_POINTS_PER_STROKE,
+        MAX_STROKES,
+        CanvasCoordinate,
+        DrawingRequest,
+        DrawJobParams,
+        LedPlanRequest,
+        PlaneIn,
+        Point2,
+        Point3,
+        Stroke2,
+        Stroke3,
+        StrokesResponse,
+        TextRequest,
+    )
+    from app.schemas.robot import ActuationOut, ModuleOut, RobotOut
+    from app.schemas.studio import PayloadRequest, PlayRequest, StudioAck, StudioState
+
+_MODULE_OF: dict[str, str] = {
+    "MAX_MODULES": "base",
+    "MAX_TARGETS": "base",
+    "METHOD_DESCRIPTION": "base",
+    "Coordinate": "base",
+    "ErrorMessage": "base",
+    "FiniteFloat": "base",
+    "Matrix3": "base",
+    "MatrixEntry": "base",
+    "Method": "base",
+    "Status": "base",
+    "StrictModel": "base",
+    "TendonRow": "base",
+    "Tendons": "base",
+    "Vector3": "base",
+    "field_path": "base",
+    "validated": "base",
+    "DeviceOut": "device",
+    "LinkStatsOut": "device",
+    "StopReasonOut": "device",
+    "BOUNDS_DESCRIPTION": "grow",
+    "MAX_ARCS": "grow",
+    "MAX_STEPS": "grow",
+    "ArcCheckOut": "grow",
+    "ArcIn": "grow",
+    "ArcLimitsIn": "grow",
+    "BoundsIn": "grow",
+    "FitArcsRequest": "grow",
+    "FitArcsResponse": "grow",
+    "GrowJobParams": "grow",
+    "GrowMethodIn": "grow",
+    "GrowRequest": "grow",
+    "GrowResponse": "grow",
+    "GrowStepOut": "grow",
+    "GrowSweepParams": "grow",
+    "InsertionPlanRequest": "grow",
+    "ModuleArcOut": "grow",
+    "RobotParam": "grow",
+    "ArcOut": "ik",
+    "FKRequest": "ik",
+    "FKResponse": "ik",
+    "IKOptionsIn": "ik",
+    "IKRequest": "ik",
+    "IKResponse": "ik",
+    "TargetIn": "ik",
+    "TipPose": "ik",
+    "TrajectoryRequest": "ik",
+    "TrajectoryResponse": "ik",
+    "batch_to_dicts": "ik_results",
+    "check_initial_tendons": "ik_results",
+    "check_one_target_kind": "ik_results",
+    "check_trajectory": "ik_results",
+    "finite_or_none": "ik_results",
+    "ik_result": "ik_results",
+    "options_from_dict": "ik_results",
+    "solution_to_dict": "ik_results",
+    "solve_trajectory_dict": "ik_results",
+    "target_batch": "ik_results",
+    "target_from_dict": "ik_results",
+    "trajectory_chunk": "ik_results",
+    "trajectory_result": "ik_results",
+    "MAX_DRAWING_STROKES": "paths",
+    "MAX_POINTS_PER_STROKE": "paths",
+    "MAX_STROKES": "paths",
+    "CanvasCoordinate": "paths",
+    "DrawingRequest": "paths",
+    "DrawJobParams": "paths",
+    "LedPlanRequest": "paths",
+    "PlaneIn": "paths",
+    "Point2": "paths",
+    "Point3": "paths",
+    "Stroke2": "paths",
+    "Stroke3": "paths",
+    "StrokesResponse": "paths",
+    "TextRequest": "paths",
+    "ActuationOut": "robot",
+    "ModuleOut": "robot",
+    "RobotOut": "robot",
+    "PayloadRequest": "studio",
+    "PlayRequest": "studio",
+    "StudioAck": "studio",
+    "StudioState": "studio",
+}
+"""Public name -> the module of this package that defines it."""
 
 __all__ = [
     "BOUNDS_DESCRIPTION",
@@ -169,3 +264,10 @@ __all__ = [
     "trajectory_result",
     "validated",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    module = _MODULE_OF.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(f"{__name__}.{module}"), name)

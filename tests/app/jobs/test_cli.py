@@ -90,3 +90,30 @@ def test_a_one_chunk_job_runs_in_this_process(
     result = json.loads((tmp_path / "batch.result.json").read_text())
     assert len(result["results"]) == 30
     assert "result written" in capsys.readouterr().err
+
+
+def test_an_ik_batch_run_loads_only_what_it_runs(tmp_path: Path) -> None:
+    """A fresh ``python -m app batch`` of IK targets imports neither the server, the studio
+    nor the other job kinds (a user waits for every module a fresh process imports)."""
+    import subprocess
+    import sys
+
+    job_file = tmp_path / "batch.json"
+    target = {"position": [0.05, 0.0, 0.40], "axis": [0.0, 0.0, 1.0]}
+    job_file.write_text(json.dumps({"kind": "ik_batch", "params": {"targets": [target] * 3}}))
+    code = (
+        "import sys; from app.__main__ import main; "
+        f"rc = main(['batch', {str(job_file)!r}, '--db', {str(tmp_path / 'jobs.db')!r}]); "
+        "print(' '.join(sorted(sys.modules))); sys.exit(rc)"
+    )
+    root = Path(__file__).resolve().parents[3]
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=root, capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    modules = set(done.stdout.split())
+    assert "app.jobs.kinds.ik_batch" in modules
+    unexpected = {"fastapi", "viser", "app.http", "app.studio", "app.jobs.kinds.draw"}
+    unexpected |= {"app.jobs.kinds.grow", "app.jobs.kinds.workspace", "app.schemas.grow"}
+    assert not unexpected & modules, sorted(unexpected & modules)
+    assert len(json.loads((tmp_path / "batch.result.json").read_text())["results"]) == 3

@@ -193,7 +193,13 @@ def _run_server(job_file: Path, tmp: Path, cache: str) -> dict[str, float]:
             figures["up"] = time.perf_counter() - t0
             body = {"target": {"position": [0.05, 0.0, 0.40], "axis": [0, 0, 1]}}
             t1 = time.perf_counter()
-            client.post("/ik", json={**body, "method": "cost3"}).raise_for_status()
+            response = client.post("/ik", json={**body, "method": "cost3"})
+            for _ in range(10):  # 503: compiling took longer than the request timeout; retry
+                if response.status_code != 503:
+                    break
+                figures["ik_503"] = figures.get("ik_503", 0.0) + 1.0
+                response = client.post("/ik", json={**body, "method": "cost3"})
+            response.raise_for_status()
             figures["ik"] = time.perf_counter() - t1
             figures["ik_after_start"] = time.perf_counter() - t0
             t1 = time.perf_counter()
@@ -314,6 +320,9 @@ def main() -> None:
             ("serve: launch -> first /ik answered", "ik_after_start"),
             ("serve: ik_batch 400 job (REST)", "job"),
         ]
+        for name, figures in (("off", server_off), ("cached", server_cached)):
+            if figures.get("ik_503"):
+                print(f"  serve ({name}): first /ik answered 503 {figures['ik_503']:.0f}x first")
         for label, key in extra:
             cold, warm = server_off[key], server_cached[key]
             rows.append((label, (cold, float("nan")), (warm, float("nan"))))

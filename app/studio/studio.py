@@ -28,7 +28,6 @@ from app.studio.arm_drawing import ArmDrawing, wxyz_from_matrices
 from app.studio.colour_key import COLOUR_KEY_LABELS, ColourKey, key_description
 from app.studio.colour_legend import COLOUR_LEGEND
 from app.studio.context import StudioContext
-from app.studio.ground_grid import add_ground_grid
 from app.studio.origami_mesh import base_parts, origami_arm_mesh
 from app.studio.panels.centreline import add_centreline_panel
 from app.studio.panels.feedback import add_feedback_panel
@@ -207,7 +206,15 @@ class Studio:
     def _build_scene(self) -> None:
         scene = self.server.scene
         scene.set_up_direction("+z")
-        add_ground_grid(scene, "/ground", width=1.6, cell_size=0.05, section_size=0.25)
+        scene.add_grid(
+            "/ground",
+            width=1.6,
+            height=1.6,
+            cell_size=0.05,
+            section_size=0.25,
+            plane_opacity=0.06,
+            plane_color=(200, 205, 215),
+        )
         reach = self.robot.max_reach
         top = np.array([-0.22, -0.22, 0.12 + 0.25 * reach])
         scene.add_arrows(

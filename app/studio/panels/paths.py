@@ -138,10 +138,6 @@ class PathsPanel:
             np.array([[0, 1, 2], [0, 2, 3]]),
             color=PLANE_COLOUR,
             opacity=PLANE_OPACITY,
-            # Toon shading: a flat, faint plane looks the same, and it covers much of the view,
-            # where the standard material's image-based lighting per pixel slows a software-
-            # rendered browser's every frame (the first paint most).
-            material="toon3",
             side="double",
             cast_shadow=False,
             receive_shadow=False,

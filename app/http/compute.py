@@ -12,7 +12,7 @@ A task waits for a worker at most while ``max_waiting`` others wait (else 503 "b
 request answers 503 after ``timeout`` seconds from its arrival. A task that is still running
 then is stopped: its worker is killed and a fresh one spawned in its place, so abandoned work
 never keeps a core. Functions and arguments must pickle (module-level functions, plain data,
-robots); results come back by pickle.
+robots); results come back by pickle, or as JSON encoded in the worker (:meth:`run_json`).
 """
 
 from __future__ import annotations
@@ -32,8 +32,16 @@ from multiprocessing.process import BaseProcess
 from typing import Any, TypeVar
 
 from fastapi import HTTPException
+from fastapi.responses import Response
+from pydantic import BaseModel
 
-from app.http.compute_worker import DEFAULT_MEMORY_LIMIT_MB, READY, HttpError, serve_requests
+from app.http.compute_worker import (
+    DEFAULT_MEMORY_LIMIT_MB,
+    READY,
+    HttpError,
+    encode_json,
+    serve_requests,
+)
 from app.threads import hold_sigint_for_children
 from core import Robot, robot_to_dict
 
@@ -174,6 +182,19 @@ class ComputePool:
         finally:
             with self._lock:
                 self._pending -= 1
+
+    async def run_json(
+        self, model: type[BaseModel], function: Callable[..., Any], /, *args: Any, **kwargs: Any
+    ) -> Response:
+        """:meth:`run`, its result validated against ``model`` and encoded as the JSON answer
+        in the worker; the route returns the response as it is (its ``response_model`` still
+        documents it).
+
+        Raises:
+            HTTPException: As :meth:`run`.
+        """
+        body = await self.run(encode_json, model, function, args, kwargs)
+        return Response(body, media_type="application/json")
 
     def shutdown(self) -> None:
         """Stop taking tasks and kill the workers (running tasks are abandoned)."""

@@ -6,10 +6,14 @@ kernels of the server's robot, caps its memory, says it is ready, then runs
 ``(function, args, kwargs)`` messages one at a time and answers ``("ok", result)`` or
 ``("error", exception)``. Exceptions that do not pickle (``HTTPException``) travel as
 :class:`HttpError` and are raised again as what they were in the server.
+:func:`encode_json` runs request work and encodes its result as the JSON answer here, so the
+server's event loop only relays bytes (a large answer took it tens of milliseconds to
+unpickle, validate and encode).
 """
 
 from __future__ import annotations
 
+import functools
 import gc
 import os
 import pickle
@@ -21,6 +25,7 @@ from multiprocessing.connection import Connection
 from typing import Any
 
 from fastapi import HTTPException
+from pydantic import BaseModel, TypeAdapter, ValidationError
 
 from app.jobs.worker import warm_up
 from app.jobs.worker_process import exit_on_sigterm, limit_memory
@@ -51,6 +56,36 @@ class HttpError:
 
 class RequestMemoryLimitError(MemoryError):
     """Request work needed more memory than a compute worker may use."""
+
+
+class ResponseModelError(RuntimeError):
+    """Request work returned something its response model refuses (a server bug)."""
+
+
+@functools.cache
+def _adapter(model: type[BaseModel]) -> TypeAdapter[Any]:
+    return TypeAdapter(model)
+
+
+def encode_json(
+    model: type[BaseModel],
+    function: Callable[..., Any],
+    args: tuple[Any, ...],
+    kwargs: dict[str, Any],
+) -> bytes:
+    """``function(*args, **kwargs)`` validated against ``model`` and encoded as JSON the way
+    FastAPI encodes a ``response_model`` (by alias); its exceptions propagate.
+
+    Raises:
+        ResponseModelError: The result does not fit ``model`` (not a ``ValueError``: routes
+            turn those into 422 answers blaming the request).
+    """
+    result = function(*args, **kwargs)
+    adapter = _adapter(model)
+    try:
+        return adapter.dump_json(adapter.validate_python(result), by_alias=True)
+    except ValidationError as exc:
+        raise ResponseModelError(f"{model.__name__} refuses the result: {exc}") from None
 
 
 def serve_requests(

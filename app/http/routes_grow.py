@@ -10,6 +10,7 @@ import math
 from typing import Annotated, Any
 
 from fastapi import APIRouter, HTTPException, Path
+from fastapi.responses import Response
 
 from app.grow import run_grow, run_plan, scene_to_dict
 from app.http.context import ApiContext
@@ -28,14 +29,14 @@ def build_router(context: ApiContext) -> APIRouter:
     robot = context.robot
 
     @router.post("/grow", response_model=GrowResponse, summary="Grow-to-shape along a path")
-    async def grow(body: GrowRequest) -> dict[str, Any]:
+    async def grow(body: GrowRequest) -> Response:
         """Per growth step: module arcs, tendons, tip and path errors (m), solve time (s).
 
         Give ``path`` (arcs), or ``points``: a centreline from the arm's base (base frame, m),
         fitted with arcs first (the fit is in ``fit``; refused naming ``points`` when the
         modules cannot bend or reach as it asks)."""
         try:
-            return await context.compute.run(run_grow, robot, body.model_dump())
+            return await context.compute.run_json(GrowResponse, run_grow, robot, body.model_dump())
         except InvalidInput as exc:
             invalid_input(
                 exc,

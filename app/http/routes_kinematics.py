@@ -6,6 +6,7 @@ from typing import Any
 
 import numpy as np
 from fastapi import APIRouter
+from fastapi.responses import Response
 
 from app.http.context import ApiContext, Context
 from app.http.errors import invalid
@@ -39,14 +40,16 @@ def build_router(context: ApiContext) -> APIRouter:
     router = APIRouter(tags=["kinematics"])
 
     @router.post("/fk", response_model=FKResponse, summary="Forward kinematics")
-    async def fk(body: FKRequest, ctx: Context) -> dict[str, Any]:
+    async def fk(body: FKRequest, ctx: Context) -> Response:
         """Tip pose, arcs and backbone of a tendon configuration (m, rad, base frame)."""
         robot = ctx.robot
         tendons = checked_tendons(robot, body.tendons, "tendons")
-        return await ctx.compute.run(_fk, robot, tendons, points_per_module=body.points_per_module)
+        return await ctx.compute.run_json(
+            FKResponse, _fk, robot, tendons, points_per_module=body.points_per_module
+        )
 
     @router.post("/ik", response_model=IKResponse, summary="Inverse kinematics of one target")
-    async def ik(body: IKRequest, ctx: Context) -> dict[str, Any]:
+    async def ik(body: IKRequest, ctx: Context) -> Response:
         """Tendons that put the tip on the target. Unreachable targets answer 200 with
         status "unreachable" and the best effort."""
         robot = ctx.robot
@@ -56,14 +59,14 @@ def build_router(context: ApiContext) -> APIRouter:
         options = options_from_dict(body.options.model_dump() if body.options else None)
         target = body.target.to_core()
         try:
-            return await ctx.compute.run(
-                _ik, robot, target, method=body.method, initial=initial, options=options
+            return await ctx.compute.run_json(
+                IKResponse, _ik, robot, target, method=body.method, initial=initial, options=options
             )
         except ValueError as exc:  # input only the solver could judge
             invalid(("body",), str(exc))
 
     @router.post("/ik/trajectory", response_model=TrajectoryResponse, summary="IK of a trajectory")
-    async def ik_trajectory(body: TrajectoryRequest, ctx: Context) -> dict[str, Any]:
+    async def ik_trajectory(body: TrajectoryRequest, ctx: Context) -> Response:
         """Tendons per step through targets of one kind (at most 10,000), with errors,
         smoothness and solve time per step. For long ones submit an ik_trajectory job."""
         request = body.model_dump()
@@ -73,7 +76,9 @@ def build_router(context: ApiContext) -> APIRouter:
             field = str(exc).split(":", 1)[0].split("[", 1)[0]
             invalid(("body", field), str(exc))
         try:
-            return await ctx.compute.run(solve_trajectory_dict, ctx.robot, request)
+            return await ctx.compute.run_json(
+                TrajectoryResponse, solve_trajectory_dict, ctx.robot, request
+            )
         except ValueError as exc:
             invalid(("body",), str(exc))
 

@@ -24,7 +24,7 @@ from typing import Annotated, Any, Literal
 import anyio.to_thread
 import numpy as np
 from fastapi import APIRouter, Query, Request
-from fastapi.responses import FileResponse, PlainTextResponse
+from fastapi.responses import FileResponse, PlainTextResponse, Response
 
 from app.grow import run_fit_arcs
 from app.http.context import ApiContext
@@ -180,23 +180,23 @@ def build_router(context: ApiContext) -> APIRouter:
     robot = context.robot
 
     @router.post("/paths/text", response_model=StrokesResponse, summary="Text to strokes")
-    async def post_text(body: TextRequest) -> dict[str, Any]:
+    async def post_text(body: TextRequest) -> Response:
         """Single-stroke Hershey glyphs for ``text``, centred on the drawing plane."""
         plane = _plane(body.plane, robot)
-        return await context.compute.run(_text_strokes, body, plane, robot)
+        return await context.compute.run_json(StrokesResponse, _text_strokes, body, plane, robot)
 
     @router.post("/paths/svg", response_model=StrokesResponse, summary="SVG to strokes")
     async def post_svg(
         request: Request,
         height: Annotated[float | None, Query(gt=0.0, le=1.0, description="Height (m).")] = None,
-    ) -> dict[str, Any]:
+    ) -> Response:
         """Upload an SVG document as the raw request body (``Content-Type: image/svg+xml``); its
         paths, lines, polylines and shapes become strokes fitted onto the drawing plane."""
         data = await request.body()
         if len(data) > MAX_SVG_BYTES:
             invalid(("body", "svg"), f"at most {MAX_SVG_BYTES} bytes, got {len(data)}")
 
-        return await context.compute.run(_svg_strokes, data, height, robot)
+        return await context.compute.run_json(StrokesResponse, _svg_strokes, data, height, robot)
 
     @router.get("/drawings/canvas", summary="Canvas size that fits the drawing plane")
     def get_canvas() -> dict[str, Any]:

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 from fastapi import APIRouter
+from fastapi.responses import Response
 
 from app.http.context import ApiContext
 from app.http.errors import invalid_input
@@ -19,13 +18,15 @@ def build_router(context: ApiContext) -> APIRouter:
     robot = context.robot
 
     @router.post("/workspace", response_model=WorkspaceResponse, summary="Reachable workspace")
-    async def workspace(body: WorkspaceRequest) -> dict[str, Any]:
+    async def workspace(body: WorkspaceRequest) -> Response:
         """Tip positions reachable with in-bound tendons (target 'position'), or with the tip
         axis along ``axis`` (target 'axis', each verified by IK), from ``samples`` random
         configurations, with a dexterity per point (base frame, m). For more samples,
         voxels and PLY/NPZ/PNG files submit a ``workspace`` job."""
         try:
-            return await context.compute.run(run_workspace, robot, body.model_dump())
+            return await context.compute.run_json(
+                WorkspaceResponse, run_workspace, robot, body.model_dump()
+            )
         except InvalidInput as exc:
             invalid_input(exc, known=("target", "axis", "samples", "axis_tolerance", "seed"))
 

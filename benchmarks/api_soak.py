@@ -20,7 +20,7 @@ What each figure measures:
   priority take the CPU the server needs to answer, which remote clients never do. Give
   ``--load-nice 0`` to see the server compete with them.
 - Before the soak, ``/ik`` requests/s of closed-loop clients are measured with the compute
-  workers at their own CPU priority and re-niced to the server's, in alternating phases
+  workers re-niced to +5 and to +0 (the server's), in alternating phases
   (``--nice-phase-seconds``, 0 to skip; lowering a niceness needs root), with the probe's p99
   in each phase.
 
@@ -192,6 +192,11 @@ class Soak:
     server_down: bool = False
     rss: list[tuple[float, float]] = field(default_factory=list)
     load: list[float] = field(default_factory=list)
+    main_thread_first: dict[int, tuple[int, int]] = field(default_factory=dict)
+    """Per server process: its main thread's first (on a CPU, waiting for a CPU) reading (ns,
+    /proc schedstat)."""
+    main_thread: dict[int, tuple[int, int]] = field(default_factory=dict)
+    """Per server process: its main thread's last such reading."""
     submitted: list[str] = field(default_factory=list)
     cancelled: set[str] = field(default_factory=set)
     job_errors: int = 0
@@ -332,26 +337,23 @@ class Server:
     def wait_for_compute_workers(self, timeout: float = 180.0) -> None:
         """Until the compute pool's workers (as many as cores, at least 2) are up."""
         deadline = time.monotonic() + timeout
-        while len(self.compute_workers(set())) < max(2, os.cpu_count() or 1):
+        while len(self.compute_workers()) < max(2, os.cpu_count() or 1):
             if time.monotonic() > deadline:
                 return
             time.sleep(0.5)
         time.sleep(2.0)  # the last one warms up
 
-    def compute_workers(self, known: set[int]) -> set[int]:
-        """The compute pool's worker processes: ``known`` ones still alive, and children at the
-        pool's CPU priority (new or replaced workers)."""
+    def compute_workers(self) -> set[int]:
+        """The compute pool's worker processes: the server's spawned children (its jobs run on
+        Dask here, so it has no job worker processes of its own)."""
         assert self.process is not None
-        mine = os.getpriority(os.PRIO_PROCESS, self.process.pid)
         found = set()
         for pid in _children(os.getpid()).get(self.process.pid, []):
             try:
-                cmdline = Path(f"/proc/{pid}/cmdline").read_bytes()
-                nice = os.getpriority(os.PRIO_PROCESS, pid)
+                if b"spawn_main" in Path(f"/proc/{pid}/cmdline").read_bytes():
+                    found.add(pid)
             except OSError:
                 continue
-            if b"spawn_main" in cmdline and (pid in known or nice == mine + NICENESS):
-                found.add(pid)
         return found
 
 
@@ -376,7 +378,15 @@ async def _faults(server: Server, cluster: Cluster, soak: Soak, duration: float)
 async def _rss(server: Server, soak: Soak, until: float) -> None:
     while time.monotonic() < until:
         if server.process is not None and not soak.server_down:
-            soak.rss.append((soak.now(), _tree_rss_mb(server.process.pid)))
+            pid = server.process.pid
+            soak.rss.append((soak.now(), _tree_rss_mb(pid)))
+            try:
+                ran, waited = Path(f"/proc/{pid}/task/{pid}/schedstat").read_text().split()[:2]
+            except (OSError, ValueError):
+                pass
+            else:
+                soak.main_thread_first.setdefault(pid, (int(ran), int(waited)))
+                soak.main_thread[pid] = (int(ran), int(waited))
         soak.load.append(os.getloadavg()[0])
         await asyncio.sleep(5.0)
 
@@ -402,13 +412,12 @@ async def _ik_closed_loop(url: str, clients: int, seconds: float) -> int:
 
 
 async def _nice_phases(server: Server, seconds: float) -> list[dict[str, Any]]:
-    """Alternating phases: workers at the pool's niceness, then at the server's."""
+    """Alternating phases: workers at +5 below the server, then at the server's priority."""
     assert server.process is not None
     mine = os.getpriority(os.PRIO_PROCESS, server.process.pid)
-    workers: set[int] = set()
     phases = []
-    for nice in (mine + NICENESS, mine, mine + NICENESS, mine):
-        workers = server.compute_workers(workers)
+    for nice in (mine + 5, mine, mine + 5, mine):
+        workers = server.compute_workers()
         try:
             for pid in workers:
                 os.setpriority(os.PRIO_PROCESS, pid, nice)
@@ -426,7 +435,7 @@ async def _nice_phases(server: Server, seconds: float) -> list[dict[str, Any]]:
                 "ik_per_s": done / (ended - started),
             }
         )
-    for pid in server.compute_workers(workers):  # back to what the pool set
+    for pid in server.compute_workers():  # back to what the pool set
         os.setpriority(os.PRIO_PROCESS, pid, mine + NICENESS)
     return phases
 
@@ -649,6 +658,15 @@ def _report(result: dict[str, Any], options: Options) -> None:
             f"({100 * (max(settled) / min(settled) - 1):.1f}% spread)"
         )
         print("  samples: " + ", ".join(f"{t:.0f}s:{r:.0f}" for t, r in soak.rss[::4]))
+    if soak.main_thread:
+        ran = sum(soak.main_thread[p][0] - soak.main_thread_first[p][0] for p in soak.main_thread)
+        waited = sum(
+            soak.main_thread[p][1] - soak.main_thread_first[p][1] for p in soak.main_thread
+        )
+        print(
+            f"server main thread (event loop) during the soak: on a CPU {ran / 1e9:.1f} s, "
+            f"runnable but waiting for a CPU {waited / 1e9:.1f} s"
+        )
     if soak.load:
         print(
             f"machine load average (1 min) during the soak: min {min(soak.load):.1f}, "

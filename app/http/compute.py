@@ -4,9 +4,8 @@ growth, insertion planning, SVG parsing, LED plans) away from the server's inter
 Processes, not threads: request work spends much of its time in Python loops that hold the
 interpreter lock, so on threads it slowed every other route (the event loop waited for the
 lock). Each worker is a spawned process (:mod:`app.http.compute_worker`) with the server's
-IK kernels warm, a lower CPU priority than the server, a memory cap, and a parent-death signal
-so it dies with the server. ``benchmarks/api_soak.py`` measures the latency of cheap routes
-while the pool is busy.
+IK kernels warm, a memory cap, and a parent-death signal so it dies with the server.
+``benchmarks/api_soak.py`` measures the latency of cheap routes while the pool is busy.
 
 A task waits for a worker at most while ``max_waiting`` others wait (else 503 "busy"), and a
 request answers 503 after ``timeout`` seconds from its arrival. A task that is still running

@@ -1,11 +1,11 @@
 """The process side of the compute pool: one spawned worker that runs request work it is sent.
 
-A worker ties itself to the server (parent-death signal), ignores Ctrl-C, lowers its CPU
-priority below the server's (the event loop answers cheap routes first), warms up the IK
-kernels of the server's robot, caps its memory, says it is ready, then runs
-``(function, args, kwargs)`` messages one at a time and answers ``("ok", result)`` or
-``("error", exception)``. Exceptions that do not pickle (``HTTPException``) travel as
-:class:`HttpError` and are raised again as what they were in the server.
+A worker ties itself to the server (parent-death signal), ignores Ctrl-C, sets its CPU
+priority (:data:`NICENESS`), warms up the IK kernels of the server's robot, caps its memory,
+says it is ready, then runs ``(function, args, kwargs)`` messages one at a time and answers
+``("ok", result)`` or ``("error", exception)``. Exceptions that do not pickle
+(``HTTPException``) travel as :class:`HttpError` and are raised again as what they were in the
+server.
 :func:`encode_json` runs request work and encodes its result as the JSON answer here, so the
 server's event loop only relays bytes (a large answer took it tens of milliseconds to
 unpickle, validate and encode).
@@ -34,8 +34,15 @@ from app.parent_death import die_with_parent
 DEFAULT_MEMORY_LIMIT_MB = 1024
 """Default memory one request may use in a worker on top of the warmed-up worker, MiB."""
 
-NICENESS = 5
-"""How much lower a worker's CPU priority is than the server's (``nice`` increment)."""
+NICENESS = 0
+"""How much lower a worker's CPU priority is than the server's (``nice`` increment).
+
+0, the server's own: ``benchmarks/api_soak.py`` measures ``/ik`` requests/s and the
+``/robot`` probe with the workers at +5 and at +0 in alternating phases of one run. At +5 the
+workers give way to every other process of a shared machine (over five runs on 2 shared cores,
+6% fewer ``/ik`` per s), and ``/robot`` answered no faster (its p99 was lower at +0 in 7 of 10
+phase pairs): the event loop mostly sleeps, and the kernel runs a waking task soon at either
+priority."""
 
 READY = "ready"
 

@@ -173,6 +173,10 @@ def _document_job_results(app: FastAPI, context: ApiContext) -> None:
         models: list[tuple[type[BaseModel], JsonSchemaMode]] = [
             (k.result_model, "serialization") for k in context.kinds.values()
         ]
+        bodies: list[tuple[type[BaseModel], JsonSchemaMode]] = [
+            (m, "validation") for m in routes_kinematics.BODY_MODELS
+        ]  # read from the raw body in a compute worker: no route parameter documents them
+        models += bodies
         _, defs = models_json_schema(models, ref_template="#/components/schemas/{model}")
         components = schema.setdefault("components", {}).setdefault("schemas", {})
         for name, definition in defs.get("$defs", {}).items():

@@ -1,12 +1,19 @@
-"""POST /api/v1/fk, /api/v1/ik and /api/v1/ik/trajectory."""
+"""POST /api/v1/fk, /api/v1/ik and /api/v1/ik/trajectory.
+
+A trajectory's body (up to 10,000 targets) is validated in a compute worker, not by FastAPI
+on the event loop: validating and checking 10,000 targets takes about 0.6 s of CPU, which
+every other route waited for. Its errors are the same 422 answers.
+"""
 
 from __future__ import annotations
 
 from typing import Any
 
 import numpy as np
-from fastapi import APIRouter
+from fastapi import APIRouter, Request
+from fastapi.exceptions import RequestValidationError
 from fastapi.responses import Response
+from pydantic import BaseModel, ValidationError
 
 from app.http.context import ApiContext, Context
 from app.http.errors import invalid
@@ -65,24 +72,79 @@ def build_router(context: ApiContext) -> APIRouter:
         except ValueError as exc:  # input only the solver could judge
             invalid(("body",), str(exc))
 
-    @router.post("/ik/trajectory", response_model=TrajectoryResponse, summary="IK of a trajectory")
-    async def ik_trajectory(body: TrajectoryRequest, ctx: Context) -> Response:
+    @router.post(
+        "/ik/trajectory",
+        response_model=TrajectoryResponse,
+        summary="IK of a trajectory",
+        openapi_extra=json_body(TrajectoryRequest),
+    )
+    async def ik_trajectory(request: Request, ctx: Context) -> Response:
         """Tendons per step through targets of one kind (at most 10,000), with errors,
         smoothness and solve time per step. For long ones submit an ik_trajectory job."""
-        request = body.model_dump()
-        try:
-            check_trajectory(ctx.robot, request)
-        except ValueError as exc:
-            field = str(exc).split(":", 1)[0].split("[", 1)[0]
-            invalid(("body", field), str(exc))
-        try:
-            return await ctx.compute.run_json(
-                TrajectoryResponse, solve_trajectory_dict, ctx.robot, request
-            )
-        except ValueError as exc:
-            invalid(("body",), str(exc))
+        body = await request.body()
+        return await ctx.compute.run_json(
+            TrajectoryResponse, solve_trajectory_body, ctx.robot, body
+        )
 
     return router
+
+
+BODY_MODELS: list[type[BaseModel]] = [TrajectoryRequest]
+"""Request bodies validated in a compute worker; the API documents them as components."""
+
+
+def json_body(model: type[BaseModel]) -> dict[str, Any]:
+    """``openapi_extra`` of a route that reads ``model`` from its raw JSON body itself."""
+    ref = {"$ref": f"#/components/schemas/{model.__name__}"}
+    invalid_body = {"$ref": "#/components/schemas/HTTPValidationError"}
+    return {
+        "requestBody": {"required": True, "content": {"application/json": {"schema": ref}}},
+        "responses": {
+            "422": {
+                "description": "Validation Error",
+                "content": {"application/json": {"schema": invalid_body}},
+            }
+        },
+    }
+
+
+def solve_trajectory_body(robot: Robot, body: bytes) -> dict[str, Any]:
+    """A trajectory request's raw JSON body validated, checked and solved (compute worker).
+
+    Raises:
+        RequestValidationError: Bad input (a 422 naming the field, as FastAPI would answer).
+    """
+    if not body:
+        raise RequestValidationError(
+            [{"loc": ("body",), "msg": "Field required", "type": "missing", "input": None}]
+        )
+    try:
+        request = TrajectoryRequest.model_validate_json(body).model_dump()
+    except ValidationError as exc:
+        raise RequestValidationError(_body_errors(exc)) from None
+    try:
+        check_trajectory(robot, request)
+    except ValueError as exc:
+        field = str(exc).split(":", 1)[0].split("[", 1)[0]
+        invalid(("body", field), str(exc))
+    try:
+        return solve_trajectory_dict(robot, request)
+    except ValueError as exc:
+        invalid(("body",), str(exc))
+
+
+def _body_errors(exc: ValidationError) -> list[dict[str, Any]]:
+    """pydantic's errors located under ``body`` as FastAPI locates them, in plain data."""
+    errors: list[dict[str, Any]] = []
+    for detail in exc.errors(include_url=False):
+        error: dict[str, Any] = {**detail, "loc": ("body", *detail["loc"])}
+        if "ctx" in detail:
+            error["ctx"] = {
+                k: v if isinstance(v, (int, float, str)) else str(v)
+                for k, v in detail["ctx"].items()
+            }
+        errors.append(error)
+    return errors
 
 
 def _ik(robot: Robot, target: Target, **kwargs: Any) -> dict[str, Any]:

@@ -1,15 +1,19 @@
 """The process side of the compute pool: one spawned worker that runs request work it is sent.
 
-A worker ties itself to the server (parent-death signal), ignores Ctrl-C, lowers its CPU
-priority below the server's (the event loop answers cheap routes first), warms up the IK
-kernels of the server's robot, caps its memory, says it is ready, then runs
-``(function, args, kwargs)`` messages one at a time and answers ``("ok", result)`` or
-``("error", exception)``. Exceptions that do not pickle (``HTTPException``) travel as
-:class:`HttpError` and are raised again as what they were in the server.
+A worker ties itself to the server (parent-death signal), ignores Ctrl-C, sets its CPU
+priority (:data:`NICENESS`), warms up the IK kernels of the server's robot, caps its memory,
+says it is ready, then runs ``(function, args, kwargs)`` messages one at a time and answers
+``("ok", result)`` or ``("error", exception)``. Exceptions that do not pickle
+(``HTTPException``) travel as :class:`HttpError` and are raised again as what they were in the
+server.
+:func:`encode_json` runs request work and encodes its result as the JSON answer here, so the
+server's event loop only relays bytes (a large answer took it tens of milliseconds to
+unpickle, validate and encode).
 """
 
 from __future__ import annotations
 
+import functools
 import gc
 import os
 import pickle
@@ -21,6 +25,7 @@ from multiprocessing.connection import Connection
 from typing import Any
 
 from fastapi import HTTPException
+from pydantic import BaseModel, TypeAdapter, ValidationError
 
 from app.jobs.worker import warm_up
 from app.jobs.worker_process import exit_on_sigterm, limit_memory
@@ -29,8 +34,15 @@ from app.parent_death import die_with_parent
 DEFAULT_MEMORY_LIMIT_MB = 1024
 """Default memory one request may use in a worker on top of the warmed-up worker, MiB."""
 
-NICENESS = 5
-"""How much lower a worker's CPU priority is than the server's (``nice`` increment)."""
+NICENESS = 0
+"""How much lower a worker's CPU priority is than the server's (``nice`` increment).
+
+0, the server's own: ``benchmarks/api_soak.py`` measures ``/ik`` requests/s and the
+``/robot`` probe with the workers at +5 and at +0 in alternating phases of one run. At +5 the
+workers give way to every other process of a shared machine (over five runs on 2 shared cores,
+6% fewer ``/ik`` per s), and ``/robot`` answered no faster (its p99 was lower at +0 in 7 of 10
+phase pairs): the event loop mostly sleeps, and the kernel runs a waking task soon at either
+priority."""
 
 READY = "ready"
 
@@ -51,6 +63,36 @@ class HttpError:
 
 class RequestMemoryLimitError(MemoryError):
     """Request work needed more memory than a compute worker may use."""
+
+
+class ResponseModelError(RuntimeError):
+    """Request work returned something its response model refuses (a server bug)."""
+
+
+@functools.cache
+def _adapter(model: type[BaseModel]) -> TypeAdapter[Any]:
+    return TypeAdapter(model)
+
+
+def encode_json(
+    model: type[BaseModel],
+    function: Callable[..., Any],
+    args: tuple[Any, ...],
+    kwargs: dict[str, Any],
+) -> bytes:
+    """``function(*args, **kwargs)`` validated against ``model`` and encoded as JSON the way
+    FastAPI encodes a ``response_model`` (by alias); its exceptions propagate.
+
+    Raises:
+        ResponseModelError: The result does not fit ``model`` (not a ``ValueError``: routes
+            turn those into 422 answers blaming the request).
+    """
+    result = function(*args, **kwargs)
+    adapter = _adapter(model)
+    try:
+        return adapter.dump_json(adapter.validate_python(result), by_alias=True)
+    except ValidationError as exc:
+        raise ResponseModelError(f"{model.__name__} refuses the result: {exc}") from None
 
 
 def serve_requests(

@@ -21,6 +21,7 @@ from app.jobs.schemas import (
 from app.jobs.store import JOB_STATUSES, JobRecord, JobStatus
 from app.schemas import ErrorMessage
 from core import robot_to_dict
+from core.errors import InvalidInput
 
 _STATUS_FILTER = f"Only these statuses ({', '.join(JOB_STATUSES)})."
 _FORMAT = "json, csv, png (kinds with a plot, e.g. sweep), or npz / ply (workspace)."
@@ -49,9 +50,8 @@ def build_router(context: ApiContext) -> APIRouter:
         if kind.check is not None:
             try:
                 kind.check(ctx.robot, params)
-            except ValueError as exc:
-                field = str(exc).split(":", 1)[0].split("[", 1)[0]
-                invalid(("body", "params", field), str(exc))
+            except InvalidInput as exc:
+                invalid(("body", "params", exc.root), str(exc))
         job_id = ctx.store.submit(kind.name, params, robot_to_dict(ctx.robot))
         if ctx.runner is not None:
             ctx.runner.wake()

@@ -32,6 +32,7 @@ from app.schemas.ik_results import (
     solve_trajectory_dict,
 )
 from core import Robot, Target, arc_parameters, backbone_points, forward_kinematics, solve_ik
+from core.errors import InvalidInput
 
 
 def checked_tendons(robot: Robot, tendons: Any, field: str) -> np.ndarray:
@@ -124,9 +125,8 @@ def solve_trajectory_body(robot: Robot, body: bytes) -> dict[str, Any]:
         raise RequestValidationError(_body_errors(exc)) from None
     try:
         check_trajectory(robot, request)
-    except ValueError as exc:
-        field = str(exc).split(":", 1)[0].split("[", 1)[0]
-        invalid(("body", field), str(exc))
+    except InvalidInput as exc:
+        invalid(("body", exc.root), str(exc))
     try:
         return solve_trajectory_dict(robot, request)
     except ValueError as exc:

@@ -58,7 +58,7 @@ def test_cheap_routes_answer_while_a_heavy_request_runs(serve: Any) -> None:
     assert client.post("/api/v1/ik", json=IK).status_code == 200  # kernels loaded
     with ThreadPoolExecutor(1) as background:
         heavy: Future[httpx.Response] = background.submit(
-            client.post, "/api/v1/ik/trajectory", json=_trajectory(3000)
+            client.post, "/api/v1/ik/trajectory", json=_trajectory(10_000)
         )
         wait_for(lambda: pool.pending >= 1, what="the heavy request to start")
         robot = client.get("/api/v1/robot")
@@ -83,7 +83,7 @@ def test_a_full_pool_answers_503_busy(serve: Any) -> None:
     started = threading.Event()
     with ThreadPoolExecutor(1) as background:
         heavy = background.submit(
-            lambda: (started.set(), client.post("/api/v1/ik/trajectory", json=_trajectory(3000)))
+            lambda: (started.set(), client.post("/api/v1/ik/trajectory", json=_trajectory(10_000)))
         )
         started.wait()
         wait_for(lambda: pool.pending >= 1, what="the heavy request to start")

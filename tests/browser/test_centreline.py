@@ -46,21 +46,6 @@ def studio(running_studio: RunningStudio) -> Iterator[Studio]:
         yield studio
 
 
-@pytest.fixture(scope="module")
-def page(studio: Studio, chromium: Any) -> Iterator[Any]:
-    page = chromium.new_page(viewport=VIEWPORT)
-    page.goto(studio.url)
-    page.get_by_text("Grow along a curve", exact=True).wait_for(timeout=30_000)
-    close = page.locator(".mantine-Notification-root button")
-    try:  # the "Software WebGL rendering detected" notice would hide the view
-        close.first.wait_for(timeout=10_000)
-        close.first.click()
-    except playwright_sync.Error:
-        pass
-    yield page
-    page.close()
-
-
 def project(studio: Studio, point: np.ndarray) -> np.ndarray:
     """Screen pixel (x, y) of a world point, from the browser's own camera (OpenCV frame)."""
     import viser.transforms as vtf

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from origami_testing import RunningStudio, wait_for
+from origami_testing import RunningStudio, dismiss_webgl_notice, wait_for
 
 from app.scenes.scene import load_scene
 from app.studio import Studio
@@ -36,26 +36,6 @@ WALL_B_BACK = 0.43
 def studio(running_studio: RunningStudio) -> Iterator[Studio]:
     with running_studio(start=True) as studio:
         yield studio
-
-
-@pytest.fixture(scope="module")
-def page(studio: Studio, chromium: Any) -> Iterator[Any]:
-    page = chromium.new_page(viewport=VIEWPORT)
-    page.goto(studio.url)
-    page.get_by_text("Grow to shape", exact=True).wait_for(timeout=30_000)
-    dismiss_notifications(page, timeout=10_000)
-    yield page
-    page.close()
-
-
-def dismiss_notifications(page: Any, *, timeout: float) -> None:
-    """Close viser's "Software WebGL rendering detected" notice (it would hide the view)."""
-    close = page.locator(".mantine-Notification-root button")
-    try:
-        close.first.wait_for(timeout=timeout)
-        close.first.click()
-    except playwright_sync.Error:
-        pass  # no notice shown
 
 
 def measured_tip_world(studio: Studio) -> np.ndarray:
@@ -92,7 +72,7 @@ def test_plan_and_play_wall_two_holes_ends_beyond_the_wall(studio: Studio, page:
     assert "COLLISION" not in panel.readout.content
     assert panel.collision_checks == 0  # none during the whole growth either
     assert not panel.obstacles.highlighted
-    dismiss_notifications(page, timeout=500)  # in case it came late
+    dismiss_webgl_notice(page, timeout=500)  # in case it came late
     time.sleep(1.0)  # let the last frames render
     SCREENSHOT.parent.mkdir(exist_ok=True)
     page.screenshot(path=str(SCREENSHOT))

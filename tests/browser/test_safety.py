@@ -53,16 +53,6 @@ def api(studio: Studio, tmp_path_factory: pytest.TempPathFactory) -> Iterator[ht
         yield client
 
 
-@pytest.fixture(scope="module")
-def page(studio: Studio, chromium: Any) -> Iterator[Any]:
-    page = chromium.new_page(viewport=VIEWPORT)
-    page.goto(studio.url)
-    page.get_by_role("button", name="Snap target to tip").wait_for(timeout=30_000)
-    dismiss_webgl_notice(page)
-    yield page
-    page.close()
-
-
 def tip_world(studio: Studio, tendons: Any) -> np.ndarray:
     tip = forward_kinematics(studio.robot, np.asarray(tendons))[:3, 3]
     return (studio.T_world_base @ np.append(tip, 1.0))[:3]

@@ -52,26 +52,6 @@ def studio(running_studio: RunningStudio) -> Iterator[Studio]:
         yield studio
 
 
-@pytest.fixture(scope="module")
-def page(studio: Studio, chromium: Any) -> Iterator[Any]:
-    page = chromium.new_page(viewport=VIEWPORT)
-    page.goto(studio.url)
-    page.get_by_role("button", name="Snap target to tip").wait_for(timeout=30_000)
-    dismiss_notifications(page)
-    yield page
-    page.close()
-
-
-def dismiss_notifications(page: Any) -> None:
-    """Close viser's "Software WebGL rendering detected" notice (it would hide the view)."""
-    close = page.locator(".mantine-Notification-root button")
-    try:
-        close.first.wait_for(timeout=5_000)
-        close.first.click()
-    except playwright_sync.Error:
-        pass  # no notice shown
-
-
 def project(studio: Studio, point: NDArray[np.float64]) -> NDArray[np.float64]:
     """Screen pixel (x, y) of a world point, from the browser's own camera (OpenCV frame)."""
     camera = next(iter(studio.server.get_clients().values())).camera

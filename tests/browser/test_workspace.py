@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from origami_testing import RunningStudio, wait_for
+from origami_testing import RunningStudio, dismiss_webgl_notice, wait_for
 
 from app.studio import Studio
 
@@ -45,26 +45,6 @@ def studio(running_studio: RunningStudio) -> Iterator[Studio]:
         yield studio
 
 
-@pytest.fixture(scope="module")
-def page(studio: Studio, chromium: Any) -> Iterator[Any]:
-    page = chromium.new_page(viewport=VIEWPORT)
-    page.goto(studio.url)
-    page.get_by_text("Workspace", exact=True).wait_for(timeout=30_000)
-    dismiss_notifications(page, timeout=10_000)
-    yield page
-    page.close()
-
-
-def dismiss_notifications(page: Any, *, timeout: float = 2_000) -> None:
-    """Close viser's "Software WebGL rendering detected" notice (it would hide the view)."""
-    close = page.locator(".mantine-Notification-root button")
-    try:
-        close.first.wait_for(timeout=timeout)
-        close.first.click()
-    except playwright_sync.Error:
-        pass  # no notice shown
-
-
 def test_compute_shows_the_workspace_coloured_by_dexterity(studio: Studio, page: Any) -> None:
     panel = studio.workspace_panel
     page.get_by_text("Workspace", exact=True).click(timeout=60_000)  # open the folder
@@ -79,7 +59,7 @@ def test_compute_shows_the_workspace_coloured_by_dexterity(studio: Studio, page:
     assert np.all(np.linalg.norm(voxels.centres, axis=1) <= studio.robot.max_reach + 0.01)
     page.get_by_text("m/m", exact=False).first.wait_for(timeout=10_000)  # the colour key
     wait_for(lambda: scale_pixels(page) > before + 2000, timeout=20.0, what="the cloud drawn")
-    dismiss_notifications(page)
+    dismiss_webgl_notice(page)
     # A cut through the middle shows the inside: fewer voxels, the cross-section among them.
     everything = panel.shown
     panel.cut.value = 0.25

@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from dask_processes import local_dask_cluster
 
 from app.jobs.kinds import SweepParams
 from app.jobs.runner import JobRunner
@@ -57,14 +58,7 @@ def test_a_sweep_on_dask_equals_the_local_pool(tmp_path: Path) -> None:
     distributed = pytest.importorskip("distributed")
     store = JobStore(tmp_path / "jobs.db")
     local = _run_sweep(store, JobRunner(store, robot=ROBOT, max_workers=1))
-    with distributed.LocalCluster(
-        n_workers=2,
-        threads_per_worker=1,
-        processes=True,
-        host="127.0.0.1",
-        dashboard_address=None,
-        silence_logs=40,
-    ) as cluster:
+    with local_dask_cluster() as cluster:
         assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
         on_dask = _run_sweep(
             store, JobRunner(store, robot=ROBOT, dask_scheduler=cluster.scheduler_address)

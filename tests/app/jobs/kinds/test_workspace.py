@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from dask_processes import local_dask_cluster
 
 from app.jobs.cli import main
 from app.jobs.kinds.workspace import WORKSPACE
@@ -74,18 +75,11 @@ def test_a_chunked_position_job_gives_voxels_and_its_files(tmp_path: Path) -> No
 
 
 def test_an_axis_job_on_dask_equals_the_local_pool(tmp_path: Path) -> None:
-    distributed = pytest.importorskip("distributed")
+    pytest.importorskip("distributed")
     store = JobStore(tmp_path / "jobs.db")
     params = _params(target="axis")
     local_id = _run(store, JobRunner(store, robot=ROBOT, max_workers=1), params)
-    with distributed.LocalCluster(
-        n_workers=2,
-        threads_per_worker=1,
-        processes=True,
-        host="127.0.0.1",
-        dashboard_address=None,
-        silence_logs=40,
-    ) as cluster:
+    with local_dask_cluster() as cluster:
         dask_id = _run(
             store, JobRunner(store, robot=ROBOT, dask_scheduler=cluster.scheduler_address), params
         )

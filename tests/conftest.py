@@ -11,7 +11,13 @@ from typing import TYPE_CHECKING, Any
 
 import pytest
 from origami_testing import RunningStudio
-from simavr_bridge import FirmwareBuild, SimavrBridge, build_firmware, missing_toolchain
+from simavr_bridge import (
+    BridgeUnderTest,
+    FirmwareBuild,
+    SimavrBridge,
+    build_firmware,
+    missing_toolchain,
+)
 
 from core.robot import Robot
 
@@ -98,3 +104,16 @@ def firmware_bridge(firmware_build: FirmwareBuild, tmp_path: Path) -> Iterator[S
     ``tmp_path / "ttyFW0"``, three module boards on its I2C bus."""
     with SimavrBridge(firmware_build, Robot(), link_path=tmp_path / "ttyFW0") as bridge:
         yield bridge
+
+
+@pytest.fixture(params=["emulator", "firmware"])
+def bridge(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[BridgeUnderTest]:
+    """A bridge on a pty for the default robot: the Python emulator, then the compiled
+    firmware in simavr (:func:`firmware_bridge`): a test using it runs against both."""
+    if request.param == "firmware":
+        yield request.getfixturevalue("firmware_bridge")
+        return
+    from app.devices.emulator import EmulatedBridge
+
+    with EmulatedBridge(Robot(), link_path=tmp_path / "ttyEMU0") as emulated:
+        yield emulated

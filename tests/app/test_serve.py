@@ -8,7 +8,7 @@ import socket
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -16,21 +16,10 @@ import numpy as np
 import pytest
 from simavr_bridge import BridgeUnderTest
 
-from app.devices.emulator import EmulatedBridge
 from app.devices.link_process import LinkProcessDevice
 from app.jobs.db_lock import DatabaseLock
 from app.serve import main, make_device, port_free
 from core.robot import Robot
-
-
-@pytest.fixture(params=["emulator", "firmware"])
-def bridge(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[BridgeUnderTest]:
-    """The Python emulator, and the compiled bridge firmware running in simavr."""
-    if request.param == "firmware":
-        yield request.getfixturevalue("firmware_bridge")
-        return
-    with EmulatedBridge(Robot(), link_path=tmp_path / "ttyEMU0") as emulated:
-        yield emulated
 
 
 def test_serial_device_connects_through_the_bridge_only_when_started(

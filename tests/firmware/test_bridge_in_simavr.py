@@ -9,7 +9,6 @@ import json
 import shutil
 import subprocess
 import time
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -67,15 +66,6 @@ def test_a_warning_in_a_sketch_fails_the_avr_build(
     assert done.returncode != 0
     assert "never_used_counter" in done.stderr and "-Werror=unused-variable" in done.stderr
     assert not (tmp_path / "build" / "bridge" / "bridge.elf").exists()
-
-
-@pytest.fixture(params=["emulator", "firmware"])
-def bridge(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[BridgeUnderTest]:
-    if request.param == "firmware":
-        yield request.getfixturevalue("firmware_bridge")
-        return
-    with EmulatedBridge(ROBOT, link_path=tmp_path / "ttyEMU0") as em:
-        yield em
 
 
 def _normalised(packet: Packet) -> str:

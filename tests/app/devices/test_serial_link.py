@@ -16,7 +16,6 @@ import pytest
 import serial
 from simavr_bridge import BridgeUnderTest
 
-from app.devices.emulator import EmulatedBridge
 from app.devices.motion_refused import EStopActive
 from app.devices.safety import SafetyLayer
 from app.devices.serial_link import LinkError, SerialLinkDevice
@@ -36,15 +35,6 @@ def wait_until(condition: Callable[[], bool], timeout: float = 5.0) -> bool:
             return True
         time.sleep(0.01)
     return condition()
-
-
-@pytest.fixture(params=["emulator", "firmware"])
-def bridge(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[BridgeUnderTest]:
-    if request.param == "firmware":
-        yield request.getfixturevalue("firmware_bridge")
-        return
-    with EmulatedBridge(ROBOT, link_path=tmp_path / "ttyEMU0") as em:
-        yield em
 
 
 @pytest.fixture

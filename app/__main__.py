@@ -22,8 +22,13 @@ def main(argv: list[str] | None = None) -> int:
         return 0 if args and args[0] in ("-h", "--help") else 2
     import importlib
 
+    from app.interrupt import ctrl_c_received, remember_ctrl_c
+
+    remember_ctrl_c()
     try:
         module = importlib.import_module(commands[args[0]])
+        if ctrl_c_received():  # raised inside library code that swallowed it
+            raise KeyboardInterrupt
         return int(module.main(args[1:]) or 0)
     except KeyboardInterrupt:  # Ctrl-C while the command still imports: no traceback
         print("interrupted", file=sys.stderr)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import gc
 import io
 import ipaddress
 import os
@@ -23,6 +24,7 @@ from pathlib import Path
 from fastapi import FastAPI
 
 from app.devices.base import Device
+from app.interrupt import ctrl_c_received
 from app.scenes.robots import DEFAULT_ROBOT_FILE, load_robot
 from app.scenes.scene import Scene, load_scene
 from core.errors import SceneNotFound
@@ -268,6 +270,7 @@ def _serve(args: argparse.Namespace) -> int:
         return 2
 
     import uvicorn
+    from uvicorn.config import STARTUP_FAILURE
 
     from app.devices.serial_link import LinkError
     from app.http import create_api
@@ -303,6 +306,13 @@ def _serve(args: argparse.Namespace) -> int:
             studio.stop()
             print(f"error: --device {args.device}: {exc}", file=sys.stderr, flush=True)
             raise
+        if ctrl_c_received():  # pressed before uvicorn took SIGINT over, and swallowed
+            server.should_exit = True
+        # Start-up leaves hundreds of thousands of tracked objects (FastAPI, viser, the scene,
+        # the kernels); every full collection walked them all on the event loop, stalling
+        # every route for 60-300 ms (measured under load). Frozen, they are never walked again.
+        gc.collect()
+        gc.freeze()
         print(f"Origami Studio: {base_url}{STUDIO_PATH.lstrip('/')}", flush=True)
         print(f"REST API:       {base_url}api/v1  (docs: {base_url}docs)", flush=True)
         if token:
@@ -327,13 +337,14 @@ def _serve(args: argparse.Namespace) -> int:
         trusted_hosts=loopback_hosts(args.port) if is_loopback(args.host) else None,
         lifespan=studio_lifespan,
     )
-    uvicorn.run(
-        api,
-        host=args.host,
-        port=args.port,
-        workers=1,
-        reload=False,
-        log_level="warning",
-        **uvicorn_limits(),
+    server = uvicorn.Server(
+        uvicorn.Config(api, host=args.host, port=args.port, log_level="warning", **uvicorn_limits())
     )
-    return 0
+    if ctrl_c_received():
+        raise KeyboardInterrupt
+    # uvicorn handles SIGINT from here (a graceful stop), then raises it again: main() says
+    # "interrupted" and returns 130, as for a Ctrl-C at any other time.
+    server.run()
+    if not server.started:  # the lifespan failed (the error is printed)
+        return STARTUP_FAILURE
+    return 130 if ctrl_c_received() else 0

@@ -137,6 +137,9 @@ def create_api(
         lifespan=app_lifespan,
         docs_url=None,  # served offline by add_docs_pages
         redoc_url=None,
+        # FastAPI's OpenTelemetry layer found a logger provider and ran on every request (~10%
+        # of the event loop's time per request); nothing here exports telemetry.
+        telemetry={"tracing": False, "metrics": False, "logs": False, "operation_spans": False},
     )
     app.state.context = context
     app.add_middleware(BodySizeLimit, max_bytes=MAX_BODY_BYTES)

@@ -15,9 +15,8 @@ import asyncio
 import json
 from typing import Any
 
-import h11
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
-from uvicorn.protocols.http.h11_impl import H11Protocol
+from uvicorn.protocols.http.httptools_impl import HttpToolsProtocol
 
 HEADER_TIMEOUT = 10.0
 """Seconds a connection may take to send a request's headers."""
@@ -35,30 +34,49 @@ BACKLOG = 512
 """Connections the kernel queues before the server accepts them."""
 
 MAX_HEADER_BYTES = 64 * 1024
-"""Largest incomplete request head (request line + headers) buffered, bytes."""
+"""Largest request head (request line + headers), bytes."""
 
 GRACEFUL_SHUTDOWN = 10
 """Seconds requests in progress get to finish when the server stops."""
 
 
-class HeaderDeadlineProtocol(H11Protocol):
-    """uvicorn's h11 protocol, closing connections whose request headers arrive too slowly."""
+class HeaderDeadlineProtocol(HttpToolsProtocol):
+    """uvicorn's httptools protocol, closing connections whose request headers arrive too
+    slowly and refusing request heads larger than ``MAX_HEADER_BYTES`` (400, as uvicorn
+    answers any request it cannot parse).
+
+    httptools (llhttp) parses a request in C, about a quarter cheaper on the event loop than
+    h11, which every other route waits for under load; unlike h11 it has no head size limit of
+    its own, hence the count here.
+    """
 
     header_timeout = HEADER_TIMEOUT
     _header_timer: asyncio.TimerHandle | None = None
+    _head_bytes = 0
 
     def connection_made(self, transport: asyncio.Transport) -> None:  # type: ignore[override]
         super().connection_made(transport)
         self._arm_header_timer()
 
-    def data_received(self, data: bytes) -> None:
-        super().data_received(data)
-        if self.cycle is not None and not self.cycle.response_complete:
-            self._cancel_header_timer()  # a request's headers are in
+    def on_message_begin(self) -> None:
+        super().on_message_begin()
+        self._head_bytes = 0
 
-    def handle_websocket_upgrade(self, event: h11.Request) -> None:
+    def on_url(self, url: bytes) -> None:
+        self._count_head(len(url))
+        super().on_url(url)
+
+    def on_header(self, name: bytes, value: bytes) -> None:
+        self._count_head(len(name) + len(value) + 4)  # ": " and CRLF
+        super().on_header(name, value)
+
+    def on_headers_complete(self) -> None:
+        self._cancel_header_timer()  # a request's headers are in
+        super().on_headers_complete()
+
+    def handle_websocket_upgrade(self) -> None:
         self._cancel_header_timer()  # the websocket protocol owns the connection from here
-        super().handle_websocket_upgrade(event)
+        super().handle_websocket_upgrade()
 
     def on_response_complete(self) -> None:
         super().on_response_complete()
@@ -68,6 +86,12 @@ class HeaderDeadlineProtocol(H11Protocol):
     def connection_lost(self, exc: Exception | None) -> None:
         self._cancel_header_timer()
         super().connection_lost(exc)
+
+    def _count_head(self, size: int) -> None:
+        self._head_bytes += size
+        if self._head_bytes > MAX_HEADER_BYTES:
+            # Raised inside a parser callback: uvicorn answers 400 and closes the connection.
+            raise ValueError(f"request head over {MAX_HEADER_BYTES} bytes")
 
     def _arm_header_timer(self) -> None:
         self._cancel_header_timer()
@@ -101,7 +125,6 @@ def uvicorn_limits(*, header_timeout: float = HEADER_TIMEOUT) -> dict[str, Any]:
         "timeout_keep_alive": KEEP_ALIVE_TIMEOUT,
         "limit_concurrency": MAX_CONNECTIONS,
         "backlog": BACKLOG,
-        "h11_max_incomplete_event_size": MAX_HEADER_BYTES,
         "timeout_graceful_shutdown": GRACEFUL_SHUTDOWN,
         # The proxied studio's frames are packed by viser already; deflate would only cost.
         "ws_per_message_deflate": False,

@@ -4,6 +4,7 @@ warm up the compiled kernels."""
 from __future__ import annotations
 
 import functools
+import gc
 import json
 from collections.abc import Sequence
 from typing import Any
@@ -47,9 +48,14 @@ DEFAULT_WARM_UP: tuple[tuple[str, IKMethod], ...] = (("position_axis", "cost3"),
 def warm_up(robot_json: str, combos: Sequence[tuple[str, IKMethod]] = DEFAULT_WARM_UP) -> None:
     """Load the IK kernels of (target kind, method) pairs into this process, so the first chunk
     a worker runs does not pay for it: from the shared kernel cache (milliseconds; workers
-    inherit ``ORIGAMI_KERNEL_CACHE``), else compiled here (~1-2 s each)."""
+    inherit ``ORIGAMI_KERNEL_CACHE``), else compiled here (~1-2 s each); then freeze the heap
+    so that full garbage collections never walk what start-up loaded."""
     robot = robot_from_json(robot_json)
     T = forward_kinematics(robot, robot.straight_tendons(extension=0.03))
     full = Target.from_transform(T)
     for kind, method in combos:
         solve_ik(robot, full.with_kind(kind), method=method)  # type: ignore[arg-type]
+    # Full collections would walk every object loaded so far (numpy, casadi, pydantic, the
+    # kernels) in the middle of a request: frozen, they are never walked again.
+    gc.collect()
+    gc.freeze()

@@ -121,9 +121,9 @@ def test_an_unusable_database_is_one_clear_line(
 
 @pytest.mark.parametrize(
     "after",
-    [0.5, 4.0],  # while the modules import; while the job workers start and warm up
+    [0.5, 4.0, 12.0],  # while the modules import; while the workers warm up; serving
 )
-def test_ctrl_c_during_start_up_prints_no_traceback(
+def test_ctrl_c_stops_the_server_with_130_and_no_traceback(
     tmp_path: Path, free_port: Callable[[], int], after: float
 ) -> None:
     server = subprocess.Popen(
@@ -141,6 +141,8 @@ def test_ctrl_c_during_start_up_prints_no_traceback(
         server.kill()
     assert "Traceback" not in err, err
     assert "KeyboardInterrupt" not in err, err
+    assert server.returncode == 130, err
+    assert err.strip().endswith("interrupted"), err
 
 
 def test_a_port_left_in_time_wait_by_a_stopped_server_counts_as_free(free_port: Any) -> None:

@@ -11,6 +11,7 @@ import httpx
 
 from app.http import create_api
 from app.http.local_server import serve_in_thread
+from app.http.server_limits import MAX_HEADER_BYTES
 from core import Robot
 
 
@@ -57,3 +58,19 @@ def test_a_slow_body_answers_408(tmp_path: Path) -> None:
         assert reply.startswith("HTTP/1.1 408"), reply
         assert "request body too slow" in reply
         assert httpx.get(f"{url}/api/v1/robot").status_code == 200
+
+
+def test_an_oversized_request_head_answers_400_and_others_are_served(tmp_path: Path) -> None:
+    app = create_api(robot=Robot(), db_path=tmp_path / "jobs.db")
+    with serve_in_thread(app, lifespan=False) as url:
+        big = _connect(url)
+        padding = b"".join(
+            b"X-Pad-%d: %s\r\n" % (i, b"a" * 1000) for i in range(MAX_HEADER_BYTES // 1000)
+        )
+        big.sendall(b"GET /api/v1/robot HTTP/1.1\r\nHost: x\r\n" + padding + b"\r\n")
+        reply = _read_all(big).decode()
+        big.close()
+        assert reply.startswith("HTTP/1.1 400"), reply[:200]
+        assert "Invalid HTTP request" in reply
+        below_the_limit = {f"x-pad-{i}": "a" * 1000 for i in range(8)}
+        assert httpx.get(f"{url}/api/v1/robot", headers=below_the_limit).status_code == 200

@@ -7,6 +7,7 @@ from typing import Annotated, Any
 
 from fastapi import Depends, HTTPException, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
+from starlette.requests import ClientDisconnect
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from app.http.front_door import is_authenticated
@@ -57,7 +58,12 @@ class BodySizeLimit:
                 started = True
             await send(message)
 
-        await self.app(scope, limited_receive, guarded_send)
+        try:
+            await self.app(scope, limited_receive, guarded_send)
+        except ClientDisconnect:
+            if not rejected:
+                raise
+            # A route reading the raw body stops at the disconnect: the 413 is its answer.
 
     async def _reject(self, send: Send) -> None:
         message = f"request body too large: at most {self.max_bytes} bytes"

@@ -1,13 +1,14 @@
 """POST /api/v1/fk, /api/v1/ik and /api/v1/ik/trajectory.
 
-A trajectory's body (up to 10,000 targets) is validated in a compute worker, not by FastAPI
-on the event loop: validating and checking 10,000 targets takes about 0.6 s of CPU, which
-every other route waited for. Its errors are the same 422 answers.
+Their bodies are validated in a compute worker, not by FastAPI on the event loop: validating
+and checking 10,000 trajectory targets takes about 0.6 s of CPU, which every other route
+waited for, and under load the validation of many small ``/ik`` and ``/fk`` bodies was a fifth
+of the event loop's work. The errors are the same 422 answers.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 from fastapi import APIRouter, Request
@@ -31,7 +32,7 @@ from app.schemas.ik_results import (
     solution_to_dict,
     solve_trajectory_dict,
 )
-from core import Robot, Target, arc_parameters, backbone_points, forward_kinematics, solve_ik
+from core import Robot, arc_parameters, backbone_points, forward_kinematics, solve_ik
 from core.errors import InvalidInput
 
 
@@ -47,31 +48,28 @@ def build_router(context: ApiContext) -> APIRouter:
     """The kinematics routes."""
     router = APIRouter(tags=["kinematics"])
 
-    @router.post("/fk", response_model=FKResponse, summary="Forward kinematics")
-    async def fk(body: FKRequest, ctx: Context) -> Response:
+    @router.post(
+        "/fk",
+        response_model=FKResponse,
+        summary="Forward kinematics",
+        openapi_extra=json_body(FKRequest),
+    )
+    async def fk(request: Request, ctx: Context) -> Response:
         """Tip pose, arcs and backbone of a tendon configuration (m, rad, base frame)."""
-        robot = ctx.robot
-        tendons = checked_tendons(robot, body.tendons, "tendons")
-        return await ctx.compute.run_json(
-            FKResponse, _fk, robot, tendons, points_per_module=body.points_per_module
-        )
+        body = await request.body()
+        return await ctx.compute.run_json(FKResponse, fk_body, ctx.robot, body)
 
-    @router.post("/ik", response_model=IKResponse, summary="Inverse kinematics of one target")
-    async def ik(body: IKRequest, ctx: Context) -> Response:
+    @router.post(
+        "/ik",
+        response_model=IKResponse,
+        summary="Inverse kinematics of one target",
+        openapi_extra=json_body(IKRequest),
+    )
+    async def ik(request: Request, ctx: Context) -> Response:
         """Tendons that put the tip on the target. Unreachable targets answer 200 with
         status "unreachable" and the best effort."""
-        robot = ctx.robot
-        initial = None
-        if body.initial_tendons is not None:
-            initial = checked_tendons(robot, body.initial_tendons, "initial_tendons")
-        options = options_from_dict(body.options.model_dump() if body.options else None)
-        target = body.target.to_core()
-        try:
-            return await ctx.compute.run_json(
-                IKResponse, _ik, robot, target, method=body.method, initial=initial, options=options
-            )
-        except ValueError as exc:  # input only the solver could judge
-            invalid(("body",), str(exc))
+        body = await request.body()
+        return await ctx.compute.run_json(IKResponse, ik_body, ctx.robot, body)
 
     @router.post(
         "/ik/trajectory",
@@ -90,7 +88,7 @@ def build_router(context: ApiContext) -> APIRouter:
     return router
 
 
-BODY_MODELS: list[type[BaseModel]] = [TrajectoryRequest]
+BODY_MODELS: list[type[BaseModel]] = [FKRequest, IKRequest, TrajectoryRequest]
 """Request bodies validated in a compute worker; the API documents them as components."""
 
 
@@ -109,20 +107,62 @@ def json_body(model: type[BaseModel]) -> dict[str, Any]:
     }
 
 
-def solve_trajectory_body(robot: Robot, body: bytes) -> dict[str, Any]:
-    """A trajectory request's raw JSON body validated, checked and solved (compute worker).
+ModelT = TypeVar("ModelT", bound=BaseModel)
+
+
+def parsed_body(model: type[ModelT], body: bytes) -> ModelT:
+    """A raw JSON request body validated against ``model``.
 
     Raises:
-        RequestValidationError: Bad input (a 422 naming the field, as FastAPI would answer).
+        RequestValidationError: The same 422 FastAPI answers for the body, naming the field.
     """
     if not body:
         raise RequestValidationError(
             [{"loc": ("body",), "msg": "Field required", "type": "missing", "input": None}]
         )
     try:
-        request = TrajectoryRequest.model_validate_json(body).model_dump()
+        return model.model_validate_json(body)
     except ValidationError as exc:
         raise RequestValidationError(_body_errors(exc)) from None
+
+
+def fk_body(robot: Robot, body: bytes) -> dict[str, Any]:
+    """An FK request's raw JSON body validated, checked and computed (compute worker)."""
+    request = parsed_body(FKRequest, body)
+    tendons = checked_tendons(robot, request.tendons, "tendons")
+    T = forward_kinematics(robot, tendons)
+    arcs = arc_parameters(robot, tendons)
+    points = backbone_points(robot, tendons, points_per_module=request.points_per_module)
+    return {
+        "tip": {"position": T[:3, 3].tolist(), "rotation": T[:3, :3].tolist()},
+        "arcs": [{"length": a[0], "theta": a[1], "phi": a[2]} for a in arcs.tolist()],
+        "backbone": points.tolist(),
+    }
+
+
+def ik_body(robot: Robot, body: bytes) -> dict[str, Any]:
+    """An IK request's raw JSON body validated, checked and solved (compute worker)."""
+    request = parsed_body(IKRequest, body)
+    initial = None
+    if request.initial_tendons is not None:
+        initial = checked_tendons(robot, request.initial_tendons, "initial_tendons")
+    options = options_from_dict(request.options.model_dump() if request.options else None)
+    try:
+        solution = solve_ik(
+            robot, request.target.to_core(), method=request.method, initial=initial, options=options
+        )
+    except ValueError as exc:  # input only the solver could judge
+        invalid(("body",), str(exc))
+    return solution_to_dict(solution)
+
+
+def solve_trajectory_body(robot: Robot, body: bytes) -> dict[str, Any]:
+    """A trajectory request's raw JSON body validated, checked and solved (compute worker).
+
+    Raises:
+        RequestValidationError: Bad input (a 422 naming the field, as FastAPI would answer).
+    """
+    request = parsed_body(TrajectoryRequest, body).model_dump()
     try:
         check_trajectory(robot, request)
     except InvalidInput as exc:
@@ -145,18 +185,3 @@ def _body_errors(exc: ValidationError) -> list[dict[str, Any]]:
             }
         errors.append(error)
     return errors
-
-
-def _ik(robot: Robot, target: Target, **kwargs: Any) -> dict[str, Any]:
-    return solution_to_dict(solve_ik(robot, target, **kwargs))
-
-
-def _fk(robot: Robot, tendons: np.ndarray, *, points_per_module: int) -> dict[str, Any]:
-    T = forward_kinematics(robot, tendons)
-    arcs = arc_parameters(robot, tendons)
-    points = backbone_points(robot, tendons, points_per_module=points_per_module)
-    return {
-        "tip": {"position": T[:3, 3].tolist(), "rotation": T[:3, :3].tolist()},
-        "arcs": [{"length": a[0], "theta": a[1], "phi": a[2]} for a in arcs.tolist()],
-        "backbone": points.tolist(),
-    }

@@ -30,7 +30,8 @@ def url(tmp_path_factory: pytest.TempPathFactory, free_port: Callable[[], int]) 
         db_path=tmp_path_factory.mktemp("attempts") / "jobs.db",
         api_token=TOKEN,
         trusted_hosts=loopback_hosts(port := free_port()),
-        token_attempts=TokenAttempts(free_failures=FREE, first_delay=1.0, max_delay=8.0),
+        # A first wait of 3 s: long enough that a loaded machine does not outlast it mid-test.
+        token_attempts=TokenAttempts(free_failures=FREE, first_delay=3.0, max_delay=24.0),
     )
     with serve_in_thread(app, port=port, lifespan=False) as base:
         yield base.rstrip("/")

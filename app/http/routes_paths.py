@@ -55,9 +55,11 @@ CANVAS_MARGIN = 0.05
 """Share of the canvas rectangle left free on each side."""
 
 
-def _plane(body_plane: PlaneIn | None, robot: Robot) -> DrawingPlane:
+def _plane(
+    body_plane: PlaneIn | None, robot: Robot, *, default: DrawingPlane | None = None
+) -> DrawingPlane:
     if body_plane is None:
-        return default_drawing_plane(robot)
+        return default if default is not None else default_drawing_plane(robot)
     try:
         return DrawingPlane(
             origin=np.array(body_plane.origin),
@@ -178,11 +180,12 @@ def build_router(context: ApiContext) -> APIRouter:
     """The LED-path routes: text, SVG and drawings to strokes; strokes to a plan."""
     router = APIRouter(tags=["paths"])
     robot = context.robot
+    default_plane = default_drawing_plane(robot)  # built once: requests run on the event loop
 
     @router.post("/paths/text", response_model=StrokesResponse, summary="Text to strokes")
     async def post_text(body: TextRequest) -> Response:
         """Single-stroke Hershey glyphs for ``text``, centred on the drawing plane."""
-        plane = _plane(body.plane, robot)
+        plane = _plane(body.plane, robot, default=default_plane)
         return await context.compute.run_json(StrokesResponse, _text_strokes, body, plane, robot)
 
     @router.post("/paths/svg", response_model=StrokesResponse, summary="SVG to strokes")
@@ -201,7 +204,7 @@ def build_router(context: ApiContext) -> APIRouter:
     @router.get("/drawings/canvas", summary="Canvas size that fits the drawing plane")
     def get_canvas() -> dict[str, Any]:
         """The aspect (width / height) and size (m) of the plane region a canvas maps onto."""
-        region = _region(default_drawing_plane(robot), robot)
+        region = _region(default_plane, robot)
         u0, u1, v0, v1 = canvas_rectangle(region, None)
         return {
             "aspect": (u1 - u0) / (v1 - v0) if v1 > v0 else 1.0,
@@ -237,7 +240,7 @@ def build_router(context: ApiContext) -> APIRouter:
     ) -> Any:
         """Timed tendon trajectory (K, N, 3) with the LED state per sample; out-of-reach samples
         are listed in ``out_of_reach`` (and ``reachable`` is false) before anything moves."""
-        plane = _plane(body.plane, robot)
+        plane = _plane(body.plane, robot, default=default_plane)
         initial = None
         if body.initial_tendons is not None:
             try:

@@ -66,6 +66,9 @@ SVG = (
 PROBE = "GET /robot (probe)"
 WINDOW = 15.0
 """Seconds per window of the probe's p99 over time."""
+RSS_WARM_UP = 30.0
+"""Seconds after a server process's first RSS sample before its RSS counts as settled (its
+workers are up and their first requests have loaded what they need)."""
 
 Record = tuple[str, float, float, int, str]
 """One request: route, due or sent and answered (``time.monotonic``, s, the same clock in every
@@ -190,7 +193,8 @@ class Soak:
     down: list[tuple[float, float]] = field(default_factory=list)
     """Windows (monotonic s) from a SIGKILL until the restarted server answered."""
     server_down: bool = False
-    rss: list[tuple[float, float]] = field(default_factory=list)
+    rss: list[tuple[float, int, float]] = field(default_factory=list)
+    """(s since the start, server process id, MiB of the server and its workers)."""
     load: list[float] = field(default_factory=list)
     main_thread_first: dict[int, tuple[int, int]] = field(default_factory=dict)
     """Per server process: its main thread's first (on a CPU, waiting for a CPU) reading (ns,
@@ -379,7 +383,7 @@ async def _rss(server: Server, soak: Soak, until: float) -> None:
     while time.monotonic() < until:
         if server.process is not None and not soak.server_down:
             pid = server.process.pid
-            soak.rss.append((soak.now(), _tree_rss_mb(pid)))
+            soak.rss.append((soak.now(), pid, _tree_rss_mb(pid)))
             try:
                 ran, waited = Path(f"/proc/{pid}/task/{pid}/schedstat").read_text().split()[:2]
             except (OSError, ValueError):
@@ -650,14 +654,18 @@ def _report(result: dict[str, Any], options: Options) -> None:
         f"it answered again, counted apart): {tally.while_down}"
     )
     if soak.rss:
-        values = [r for _, r in soak.rss]
-        settled = values[len(values) // 4 :] or values
-        print(
-            f"RSS server+workers: first {values[0]:.0f} MiB, last {values[-1]:.0f} MiB, "
-            f"after warm-up min {min(settled):.0f} / max {max(settled):.0f} MiB "
-            f"({100 * (max(settled) / min(settled) - 1):.1f}% spread)"
-        )
-        print("  samples: " + ", ".join(f"{t:.0f}s:{r:.0f}" for t, r in soak.rss[::4]))
+        values = [r for _, _, r in soak.rss]
+        print(f"RSS server+workers: first {values[0]:.0f} MiB, last {values[-1]:.0f} MiB")
+        for pid in dict.fromkeys(p for _, p, _ in soak.rss):  # each server process in turn
+            own = [(t, r) for t, p, r in soak.rss if p == pid]
+            settled = [r for t, r in own if t >= own[0][0] + RSS_WARM_UP] or [own[-1][1]]
+            print(
+                f"  server {pid} ({own[0][0]:.0f}-{own[-1][0]:.0f} s): from {RSS_WARM_UP:.0f} s "
+                f"after its first sample, first {settled[0]:.0f} / min {min(settled):.0f} / "
+                f"max {max(settled):.0f} / last {settled[-1]:.0f} MiB "
+                f"({100 * (max(settled) / min(settled) - 1):.1f}% spread)"
+            )
+        print("  samples: " + ", ".join(f"{t:.0f}s:{r:.0f}" for t, _, r in soak.rss[::4]))
     if soak.main_thread:
         ran = sum(soak.main_thread[p][0] - soak.main_thread_first[p][0] for p in soak.main_thread)
         waited = sum(

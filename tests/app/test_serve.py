@@ -141,7 +141,9 @@ def test_ctrl_c_stops_the_server_with_130_and_no_traceback(
         server.kill()
     assert "Traceback" not in err, err
     assert "KeyboardInterrupt" not in err, err
-    assert server.returncode == 130, err
+    # 130, or killed by SIGINT itself: Python's exit after a Ctrl-C that landed in code an
+    # extension module ran while importing (both are what a shell expects of Ctrl-C).
+    assert server.returncode in (130, -signal.SIGINT), err
     assert err.strip().endswith("interrupted"), err
 
 

@@ -2,9 +2,11 @@
 
 uvicorn runs the FastAPI app with one worker and no reload; it is the only public port (the
 front door: Host, Origin, token and content type are checked there, see
-:mod:`app.http.front_door`) and proxies the studio at ``/studio/``. viser runs in its own thread
-on an internal port of 127.0.0.1 that only answers the proxy (:mod:`app.studio.proxy_gate`);
-it and the device's control loop are started and stopped in the API's lifespan.
+:mod:`app.http.front_door`) and proxies the studio at ``/studio/``. The port is bound once the
+command line checks out (a busy one is refused then) and answers as soon as the API's routes
+exist. viser runs in its own thread on an internal port of 127.0.0.1 that only answers the proxy
+(:mod:`app.studio.proxy_gate`); it is built while the API already answers, and the device's
+control loop starts once it is up (:mod:`app.studio_launch`); both stop with the API.
 """
 
 from __future__ import annotations
@@ -13,12 +15,15 @@ import argparse
 import contextlib
 import io
 import ipaddress
+import logging
 import os
 import socket
 import sys
+import threading
 from collections.abc import AsyncIterator, Sequence
 from contextlib import asynccontextmanager
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from fastapi import FastAPI
 
@@ -28,6 +33,8 @@ from app.scenes.scene import Scene, load_scene
 from core.errors import SceneNotFound
 from core.kernel_cache import CACHE_ENV
 from core.robot import Robot
+
+log = logging.getLogger(__name__)
 
 TOKEN_ENV = "ORIGAMI_API_TOKEN"
 
@@ -165,6 +172,25 @@ def port_free(host: str, port: int) -> bool:
     return True
 
 
+def listening_socket(host: str, port: int) -> socket.socket | None:
+    """A socket listening on ``host``:``port`` for the API server, or None if it is in use.
+
+    Bound as :func:`port_free` checks (SO_REUSEADDR) and listening at once: from here on the
+    port is this server's, and a client that connects while the server still starts waits in
+    the backlog instead of being refused.
+    """
+    sock = socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)  # accepted sockets inherit it
+    try:
+        sock.bind((host, port))
+        sock.listen(2048)
+    except OSError:
+        sock.close()
+        return None
+    return sock
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the server until interrupted; returns the exit code (130 after Ctrl-C)."""
     args = _parser().parse_args(list(argv) if argv is not None else None)
@@ -256,17 +282,32 @@ def _serve(args: argparse.Namespace) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    if not port_free(args.host, args.port):
+    api_socket = listening_socket(args.host, args.port)
+    if api_socket is None:
         print(f"error: --port {args.port} on {args.host} is in use", file=sys.stderr)
         return 2
-    if args.viser_port and not port_free(STUDIO_HOST, args.viser_port):
-        print(f"error: --viser-port {args.viser_port} on {STUDIO_HOST} is in use", file=sys.stderr)
-        return 2
-    problem = _check_database(args.db)
-    if problem is not None:
-        print(f"error: --db: {problem}", file=sys.stderr)
-        return 2
+    with api_socket:
+        if args.viser_port and not port_free(STUDIO_HOST, args.viser_port):
+            message = f"error: --viser-port {args.viser_port} on {STUDIO_HOST} is in use"
+            print(message, file=sys.stderr)
+            return 2
+        problem = _check_database(args.db)
+        if problem is not None:
+            print(f"error: --db: {problem}", file=sys.stderr)
+            return 2
+        return _run(args, robot=robot, device=device, token=token, api_socket=api_socket)
 
+
+def _run(
+    args: argparse.Namespace,
+    *,
+    robot: Robot,
+    device: Device,
+    token: str | None,
+    api_socket: socket.socket,
+) -> int:
+    """Serve on ``api_socket`` until stopped; 1 if the studio failed to start."""
+    import anyio.to_thread
     import uvicorn
 
     from app.devices.serial_link import LinkError
@@ -275,14 +316,20 @@ def _serve(args: argparse.Namespace) -> int:
     from app.http.server_limits import uvicorn_limits
     from app.http.studio_proxy import STUDIO_PATH, StudioUpstream
     from app.live.controller import StudioController
-    from app.studio import Studio
     from app.studio.proxy_gate import new_proxy_secret, require_proxy_secret
+    from app.studio_launch import StudioLaunch
+
+    if TYPE_CHECKING:
+        from app.studio import Studio
 
     controller = StudioController(robot, device)
     base_url = f"http://{args.host}:{args.port}/"
+    server: uvicorn.Server | None = None
+    studio_failed = threading.Event()
 
-    @asynccontextmanager
-    async def studio_lifespan(app: FastAPI) -> AsyncIterator[None]:
+    def build_studio() -> Studio:
+        from app.studio import Studio
+
         # viser prints its own (internal) URL, which browsers must not use: swallow it.
         with contextlib.redirect_stdout(io.StringIO()):
             studio = Studio(
@@ -291,19 +338,37 @@ def _serve(args: argparse.Namespace) -> int:
         try:
             secret = new_proxy_secret()
             require_proxy_secret(studio.server, secret)
-        except RuntimeError:
+            controller.start()  # a serial link connects now: the studio is ready to serve
+        except BaseException:
             studio.stop()
             raise
-        app.state.studio_upstream = StudioUpstream(port=studio.port, secret=secret)
-        app.state.context.on_drawing = studio.paths_panel.show_drawing  # /draw strokes at once
-        app.state.studio_url = STUDIO_PATH  # linked from the index page
-        try:
-            controller.start()  # a serial link connects now: the server is ready to serve
-        except LinkError as exc:
-            studio.stop()
-            print(f"error: --device {args.device}: {exc}", file=sys.stderr, flush=True)
-            raise
+        api.state.context.on_drawing = studio.paths_panel.show_drawing  # /draw strokes at once
+        api.state.studio_upstream = StudioUpstream(port=studio.port, secret=secret)
+        api.state.context.studio_starting = False
         print(f"Origami Studio: {base_url}{STUDIO_PATH.lstrip('/')}", flush=True)
+        return studio
+
+    def close_studio(studio: Studio) -> None:
+        api.state.studio_upstream = None
+        controller.close()
+        studio.stop()
+
+    def studio_did_not_start(exc: BaseException) -> None:
+        if isinstance(exc, LinkError):
+            print(f"error: --device {args.device}: {exc}", file=sys.stderr, flush=True)
+        else:
+            log.error("the studio did not start", exc_info=exc)
+        studio_failed.set()
+        if server is not None:
+            server.should_exit = True
+
+    @asynccontextmanager
+    async def studio_lifespan(app: FastAPI) -> AsyncIterator[None]:
+        app.state.context.studio_starting = True  # /studio/ and /api/v1/studio say so
+        app.state.studio_url = STUDIO_PATH  # linked from the index page
+        launch = StudioLaunch(
+            build=build_studio, close=close_studio, on_failure=studio_did_not_start
+        )
         print(f"REST API:       {base_url}api/v1  (docs: {base_url}docs)", flush=True)
         if token:
             print(
@@ -311,12 +376,11 @@ def _serve(args: argparse.Namespace) -> int:
                 "(raw clients: 'Authorization: Bearer <token>')",
                 flush=True,
             )
+        launch.start()
         try:
             yield
         finally:
-            app.state.studio_upstream = None
-            controller.close()
-            studio.stop()
+            await anyio.to_thread.run_sync(launch.stop)
 
     api = create_api(
         robot=robot,
@@ -327,13 +391,7 @@ def _serve(args: argparse.Namespace) -> int:
         trusted_hosts=loopback_hosts(args.port) if is_loopback(args.host) else None,
         lifespan=studio_lifespan,
     )
-    uvicorn.run(
-        api,
-        host=args.host,
-        port=args.port,
-        workers=1,
-        reload=False,
-        log_level="warning",
-        **uvicorn_limits(),
-    )
-    return 0
+    config = uvicorn.Config(api, log_level="warning", **uvicorn_limits())
+    server = uvicorn.Server(config)
+    server.run(sockets=[api_socket])
+    return 1 if studio_failed.is_set() or not server.started else 0

@@ -254,6 +254,11 @@ def main() -> None:
         "--skip-browser", action="store_true", help="skip the studio's first paint (Chromium)"
     )
     parser.add_argument(
+        "--serve-only",
+        action="store_true",
+        help="only the server's figures (launch -> API answers, first /ik, ik_batch job)",
+    )
+    parser.add_argument(
         "--no-bytecode",
         action="store_true",
         help="keep PYTHONDONTWRITEBYTECODE as set: every process compiles the sources again",
@@ -283,16 +288,24 @@ def main() -> None:
         )
         db = Path(tmp) / "batch.db"
 
-        scenarios: list[tuple[str, object]] = [
-            (f"solve_ik {m} (position+axis)", _IK.format(method=m))
-            for m in ("dls", "cost3", "cost2")
-        ]
-        scenarios += [
-            ("grow_to_shape full, 60 steps", _GROW),
-            ('"WPI" LED plan (plan_led_path)', _WPI),
-            ("ik_batch 400, new JobRunner (pool spawn)", _IK_BATCH.format(count=400)),
-        ]
-        if not args.skip_batch_cli:
+        scenarios: list[tuple[str, object]] = (
+            []
+            if args.serve_only
+            else [
+                (f"solve_ik {m} (position+axis)", _IK.format(method=m))
+                for m in ("dls", "cost3", "cost2")
+            ]
+        )
+        scenarios += (
+            []
+            if args.serve_only
+            else [
+                ("grow_to_shape full, 60 steps", _GROW),
+                ('"WPI" LED plan (plan_led_path)', _WPI),
+                ("ik_batch 400, new JobRunner (pool spawn)", _IK_BATCH.format(count=400)),
+            ]
+        )
+        if not args.skip_batch_cli and not args.serve_only:
             scenarios.append(("python -m app batch, 1,000 targets", None))
 
         rows = []
@@ -328,32 +341,33 @@ def main() -> None:
             rows.append((label, (cold, float("nan")), (warm, float("nan"))))
             print(f"  {label:<40} off {cold:7.3f} s   cached {warm:7.3f} s", flush=True)
 
-        sys.path.insert(0, str(ROOT / "benchmarks"))
-        import method_switch
+        if not args.serve_only:
+            sys.path.insert(0, str(ROOT / "benchmarks"))
+            import method_switch
 
-        try:
-            switch_off = method_switch.measure("off")
-            method_switch.measure(cache)  # fills the cache (unmeasured)
-            switch_cached = method_switch.measure(cache)
-        except RuntimeError as exc:  # one failed scenario must not lose the whole table
-            print(f"  method switch failed: {str(exc)[-500:]}", flush=True)
-            switch_off = switch_cached = {"baseline": float("nan"), "switches": []}
-        for label, key in (
-            ("studio: longest frame, method switch", "switch"),
-            ("studio: longest frame, no switch", "baseline"),
-        ):
-            cold, warm = (
-                (
-                    max((s["longest"] for s in run["switches"]), default=float("nan"))
-                    if key == "switch"
-                    else run[key]
+            try:
+                switch_off = method_switch.measure("off")
+                method_switch.measure(cache)  # fills the cache (unmeasured)
+                switch_cached = method_switch.measure(cache)
+            except RuntimeError as exc:  # one failed scenario must not lose the whole table
+                print(f"  method switch failed: {str(exc)[-500:]}", flush=True)
+                switch_off = switch_cached = {"baseline": float("nan"), "switches": []}
+            for label, key in (
+                ("studio: longest frame, method switch", "switch"),
+                ("studio: longest frame, no switch", "baseline"),
+            ):
+                cold, warm = (
+                    (
+                        max((s["longest"] for s in run["switches"]), default=float("nan"))
+                        if key == "switch"
+                        else run[key]
+                    )
+                    for run in (switch_off, switch_cached)
                 )
-                for run in (switch_off, switch_cached)
-            )
-            rows.append((label, (cold, float("nan")), (warm, float("nan"))))
-            print(f"  {label:<40} off {cold:7.3f} s   cached {warm:7.3f} s", flush=True)
+                rows.append((label, (cold, float("nan")), (warm, float("nan"))))
+                print(f"  {label:<40} off {cold:7.3f} s   cached {warm:7.3f} s", flush=True)
 
-        if not args.skip_browser:
+        if not args.skip_browser and not args.serve_only:
             try:
                 paint_off = _first_paint("off")
                 _first_paint(cache)  # fills the cache (unmeasured)

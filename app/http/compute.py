@@ -12,6 +12,17 @@ request answers 503 after ``timeout`` seconds from its arrival. A task that is s
 then is stopped: its worker is killed and a fresh one spawned in its place, so abandoned work
 never keeps a core. Functions and arguments must pickle (module-level functions, plain data,
 robots); results come back by pickle, or as JSON encoded in the worker (:meth:`run_json`).
+
+Until the first worker is ready (a second or so after the server starts), and while the kernel
+cache is on, a task that finds no worker runs in the server process instead, on a dispatcher
+thread (never the event loop), one at a time: the kernels load from the persistent cache in
+milliseconds, so a fresh server answers its first ``/ik`` without waiting for a worker to
+spawn. It is the same function with the same arguments, so the answer and its errors are the
+same bytes; the differences are what a thread cannot have: past the timeout the request
+answers 503 but the work finishes in the background (holding the one in-server slot, so
+nothing else runs there meanwhile), and no memory cap. Once a worker is up, every task goes to
+the workers. With the cache off the server would compile the kernels itself, which is no
+faster than waiting for a worker.
 """
 
 from __future__ import annotations
@@ -43,6 +54,7 @@ from app.http.compute_worker import (
 )
 from app.threads import hold_sigint_for_children
 from core import Robot, robot_to_dict
+from core.kernel_cache import cache_directory
 
 T = TypeVar("T")
 
@@ -56,6 +68,14 @@ DEFAULT_MAX_WAITING = 64
 
 SPAWN_TIMEOUT = 180.0
 """Seconds a new worker may take to import and warm up before it counts as failed."""
+
+IN_SERVER_GRACE = 0.5
+"""Seconds past a request's timeout before it answers 503 while its work runs in the server
+(a worker's task is timed out by its dispatcher first; this only bounds work run in the
+server process before the first worker is ready)."""
+
+_WAIT_STEP = 0.05
+"""Seconds between looks at the in-server slot while no worker has been ready yet."""
 
 
 class ComputeTimeout(Exception):
@@ -89,6 +109,8 @@ class ComputePool:
         timeout: Seconds from a request's arrival to 503; its work is stopped then.
         memory_limit_mb: Memory each worker may use above its warmed-up size (MiB); None: none.
         robot: The robot whose kernels workers load at start (``create_api`` sets the API's).
+        in_server_until_ready: Run tasks in the server process until the first worker is
+            ready; default: while the kernel cache is on.
     """
 
     def __init__(
@@ -99,6 +121,7 @@ class ComputePool:
         timeout: float = DEFAULT_TIMEOUT,
         memory_limit_mb: int | None = DEFAULT_MEMORY_LIMIT_MB,
         robot: Robot | None = None,
+        in_server_until_ready: bool | None = None,
     ) -> None:
         self.workers = workers or max(2, os.cpu_count() or 1)
         self.max_waiting = max_waiting
@@ -113,8 +136,14 @@ class ComputePool:
         self._spawner: threading.Thread | None = None
         self._dispatch: ThreadPoolExecutor | None = None
         self._closed = False
+        if in_server_until_ready is None:
+            in_server_until_ready = cache_directory() is not None
+        self._worker_was_ready = not in_server_until_ready
+        self._in_server = threading.Lock()  # held while a task runs in the server process
         self.replaced = 0
         """Workers killed and replaced because their task timed out or they died."""
+        self.ran_in_server = 0
+        """Tasks run in the server process because no worker was ready yet."""
 
     @property
     def pending(self) -> int:
@@ -169,7 +198,16 @@ class ComputePool:
             assert self._dispatch is not None
             deadline = time.monotonic() + self.timeout
             future: Future[T] = self._dispatch.submit(self._call, function, args, kwargs, deadline)
-            return await asyncio.wrap_future(future)
+            # A worker's task times out in its dispatcher; this bound is for work in the server.
+            return await asyncio.wait_for(
+                asyncio.wrap_future(future), timeout=self.timeout + IN_SERVER_GRACE
+            )
+        except TimeoutError:  # work in the server process: it cannot be stopped, only left
+            raise HTTPException(
+                status_code=503,
+                detail=f"the computation took longer than {self.timeout:g} s; ask for less "
+                "(fewer targets, steps or iterations) or submit a batch job",
+            ) from None
         except ComputeTimeout:
             raise HTTPException(
                 status_code=503,
@@ -225,10 +263,14 @@ class ComputePool:
     ) -> T:
         if time.monotonic() >= deadline:  # waited in the queue past its time
             raise ComputeTimeout
-        try:
-            worker = self._idle.get(timeout=max(0.0, deadline - time.monotonic()))
-        except queue.Empty:
-            raise ComputeTimeout from None
+        worker = self._wait_for_worker(deadline)
+        if worker is None:
+            try:
+                with self._lock:
+                    self.ran_in_server += 1
+                return function(*args, **kwargs)
+            finally:
+                self._in_server.release()
         with self._lock:
             self._busy.add(worker)
         try:
@@ -253,6 +295,25 @@ class ComputePool:
         if isinstance(value, HttpError):
             raise value.to_exception()
         raise value
+
+    def _wait_for_worker(self, deadline: float) -> _Worker | None:
+        """An idle worker, or None (with the in-server slot held) when no worker has been
+        ready yet and the task may run in the server process.
+
+        Raises:
+            ComputeTimeout: Neither came before ``deadline`` (``time.monotonic()``).
+        """
+        while True:
+            if not self._worker_was_ready and self._in_server.acquire(blocking=False):
+                return None
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                raise ComputeTimeout
+            step = remaining if self._worker_was_ready else min(remaining, _WAIT_STEP)
+            try:
+                return self._idle.get(timeout=step)
+            except queue.Empty:
+                continue
 
     def _replace(self, worker: _Worker) -> None:
         with self._lock:
@@ -305,3 +366,4 @@ class ComputePool:
                     self._spawn_requests.put(1)  # try again
                 continue
             self._idle.put(worker)
+            self._worker_was_ready = True  # from now on every task goes to a worker

@@ -116,6 +116,10 @@ def serve_requests(
     os.nice(NICENESS)
     if robot_json is not None:
         warm_up(robot_json)
+    # Every route's work unpickles at once; the LED plans' sparse solver takes ~0.2 s to import.
+    import app.http
+    import app.paths.regions  # noqa: F401
+
     limit_memory(memory_limit_mb)
     connection.send((READY, os.getpid()))
     while True:

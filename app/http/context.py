@@ -30,6 +30,8 @@ class ApiContext:
     runner: JobRunner | None = None
     compute: ComputePool = field(default_factory=ComputePool)
     """Runs the CPU-heavy work of requests off the event loop."""
+    studio_starting: bool = False
+    """The live studio is still being built: its routes answer 503 "starting" meanwhile."""
     on_drawing: Callable[[tuple[NDArray[np.float64], ...]], None] | None = None
     """Called with the strokes of every ``POST /drawings`` (the studio shows them at once)."""
     latest_drawing: dict[str, Any] | None = None
@@ -42,8 +44,16 @@ async def get_context(request: Request) -> ApiContext:
 
 
 async def get_studio(request: Request) -> StudioPort:
-    """FastAPI dependency: the live studio, or 503 when this server runs without one."""
-    studio = request.app.state.context.studio
+    """FastAPI dependency: the live studio, or 503 when this server runs without one or while
+    it starts."""
+    context: ApiContext = request.app.state.context
+    studio = context.studio
+    if context.studio_starting:
+        raise HTTPException(
+            status_code=503,
+            detail="the studio is starting: retry in a moment",
+            headers={"Retry-After": "1"},
+        )
     if studio is None:
         raise HTTPException(
             status_code=503,

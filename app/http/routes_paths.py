@@ -30,7 +30,6 @@ from app.grow import run_fit_arcs
 from app.http.context import ApiContext
 from app.http.errors import invalid, invalid_input
 from app.paths import MAX_SVG_BYTES, plan_to_csv, plan_to_dict, svg_strokes, text_strokes
-from app.paths.regions import stored_reachable_region
 from app.resources import STATIC_DIR
 from app.schemas import (
     DrawingRequest,
@@ -69,6 +68,8 @@ def _plane(body_plane: PlaneIn | None, robot: Robot) -> DrawingPlane:
 
 
 def _region(plane: DrawingPlane, robot: Robot) -> ReachableRegion:
+    from app.paths.regions import stored_reachable_region  # scipy's sparse solver: ~0.2 s
+
     region = stored_reachable_region(robot, plane)
     if not region.reachable.any():
         invalid(("body", "plane"), "no point of this plane is reachable with the LED facing it")

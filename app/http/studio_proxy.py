@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import httpx
 import websockets.exceptions
 from fastapi import APIRouter, HTTPException, Request, WebSocket
-from fastapi.responses import RedirectResponse, Response
+from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from starlette.websockets import WebSocketDisconnect
 from websockets.asyncio.client import ClientConnection, connect
 from websockets.typing import Subprotocol
@@ -39,6 +39,19 @@ class StudioUpstream:
         return {PROXY_SECRET_HEADER: self.secret}
 
 
+STARTING_PAGE = """<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><meta http-equiv="refresh" content="1">
+<title>Origami Studio — starting</title></head>
+<body style="font-family:system-ui,sans-serif;margin:4rem auto;max-width:26rem">
+<h1>Origami Studio</h1><p role="status">The studio is starting; this page reloads itself.</p>
+</body></html>"""
+"""What ``/studio/`` answers (503) while the studio is still being built."""
+
+
+def _studio_starting(app_state: object) -> bool:
+    return bool(getattr(getattr(app_state, "context", None), "studio_starting", False))
+
+
 def _upstream(app_state: object) -> StudioUpstream:
     upstream = getattr(app_state, "studio_upstream", None)
     if upstream is None:
@@ -59,6 +72,8 @@ def build_studio_proxy_router() -> APIRouter:
 
     @router.get(STUDIO_PATH + "{path:path}")
     async def studio_page(path: str, request: Request) -> Response:
+        if _studio_starting(request.app.state):
+            return HTMLResponse(STARTING_PAGE, status_code=503, headers={"Retry-After": "1"})
         upstream = _upstream(request.app.state)
         headers = dict(upstream.headers)
         if "accept-encoding" in request.headers:
@@ -84,10 +99,15 @@ def build_studio_proxy_router() -> APIRouter:
     @router.websocket(STUDIO_PATH + "{path:path}")
     async def studio_socket(websocket: WebSocket, path: str = "") -> None:
         upstream = getattr(websocket.app.state, "studio_upstream", None)
+        asked = [Subprotocol(p) for p in websocket.scope.get("subprotocols", [])]
+        if upstream is None and _studio_starting(websocket.app.state):
+            # Accepted, then closed "try again later": viser's client reconnects by itself.
+            await websocket.accept(subprotocol=asked[0] if asked else None)
+            await websocket.close(code=1013, reason="the studio is starting: try again")
+            return
         if upstream is None:
             await websocket.close(code=1011, reason="no live studio on this server")
             return
-        asked = [Subprotocol(p) for p in websocket.scope.get("subprotocols", [])]
         try:
             studio = await connect(
                 f"ws://127.0.0.1:{upstream.port}/{path}",

@@ -1,5 +1,22 @@
-"""The viser studio: the only package that talks to viser."""
+"""The viser studio: the only package that talks to viser.
 
-from app.studio.studio import Studio
+:class:`Studio` is imported on first use: the server's proxy needs only
+:mod:`app.studio.proxy_gate`, and the REST API answers before viser has loaded.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from app.studio.studio import Studio
 
 __all__ = ["Studio"]
+
+
+def __getattr__(name: str) -> Any:
+    if name == "Studio":
+        from app.studio.studio import Studio
+
+        return Studio
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -5,6 +5,7 @@ serving."""
 from __future__ import annotations
 
 import os
+import re
 import threading
 from collections.abc import Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -115,3 +116,25 @@ def test_errors_of_the_work_keep_their_status(serve: Any) -> None:
     response = client.post("/api/v1/paths/text", json={"text": "\u2603"})
     assert response.status_code == 422, response.text
     assert response.json()["detail"][0]["loc"][:2] == ["body", "text"]
+
+
+def _without_solve_time(body: bytes) -> bytes:
+    """The answer's bytes but its wall-time field (differs from run to run)."""
+    return re.sub(rb'"solve_time":[^,}]+', b"", body)
+
+
+def test_until_a_worker_is_ready_the_server_answers_itself_with_the_same_bytes(
+    serve: Any,
+) -> None:
+    client, pool = serve(ComputePool(workers=1, in_server_until_ready=True))
+    first = client.post("/api/v1/ik", json=IK)  # a worker takes a second or more to spawn
+    assert first.status_code == 200 and pool.ran_in_server == 1
+    refused = client.post("/api/v1/ik", json={**IK, "method": "cost9"})
+    assert refused.status_code == 422  # validation is the route's, before any work
+    pool.start(wait=True)
+    (worker,) = pool.worker_pids()
+    assert worker != os.getpid()
+    in_worker = client.post("/api/v1/ik", json=IK)
+    assert pool.ran_in_server == 1  # once a worker is up, the work goes there
+    assert _without_solve_time(in_worker.content) == _without_solve_time(first.content)
+    assert client.post("/api/v1/ik", json={**IK, "method": "cost9"}).content == refused.content

@@ -1,0 +1,80 @@
+"""``python -m app serve`` answers REST while the studio is still being built (``/studio/``
+says "starting" meanwhile), then the studio serves; a studio that cannot start stops the
+server with the reason."""
+
+from __future__ import annotations
+
+import socket
+import subprocess
+import sys
+import threading
+from collections.abc import Callable
+from pathlib import Path
+
+import httpx
+from origami_testing import wait_for
+
+IK = {"target": {"position": [0.05, 0.0, 0.40], "axis": [0, 0, 1]}, "method": "dls"}
+
+
+def _answers(client: httpx.Client, path: str) -> bool:
+    try:
+        return client.get(path).status_code == 200
+    except httpx.TransportError:
+        return False
+
+
+def test_rest_answers_first_and_the_studio_follows(
+    tmp_path: Path, free_port: Callable[[], int]
+) -> None:
+    api = free_port()
+    out, err = tmp_path / "stdout.txt", tmp_path / "stderr.txt"
+    command = [sys.executable, "-m", "app", "serve", "--api-port", str(api)]
+    command += ["--viser-port", str(free_port()), "--db", str(tmp_path / "jobs.db")]
+    with out.open("w") as stdout, err.open("w") as stderr:
+        server = subprocess.Popen(command, stdout=stdout, stderr=stderr)
+    try:
+        with httpx.Client(base_url=f"http://127.0.0.1:{api}", timeout=120) as client:
+            wait_for(lambda: _answers(client, "/api/v1/robot"), timeout=240, what="the API")
+            ik = client.post("/api/v1/ik", json=IK)  # whether or not a worker is up yet
+            assert ik.status_code == 200 and ik.json()["status"] == "converged"
+
+            def studio_serves() -> bool:
+                page = client.get("/studio/")
+                if page.status_code == 503:  # still starting: the page reloads itself
+                    assert "starting" in page.text and page.headers["retry-after"] == "1"
+                return page.status_code == 200
+
+            wait_for(studio_serves, timeout=240, poll=0.1, what="the studio")
+            assert client.get("/api/v1/studio/state").status_code == 200
+        printed = out.read_text()
+        assert printed.index("REST API:") < printed.index("Origami Studio:"), printed
+    finally:
+        server.terminate()
+        server.wait(timeout=60)
+
+
+def test_a_bridge_that_hangs_up_stops_the_server_with_the_reason(
+    tmp_path: Path, free_port: Callable[[], int]
+) -> None:
+    listener = socket.create_server(("127.0.0.1", 0))
+    bridge = listener.getsockname()[1]
+
+    def hang_up() -> None:  # the port probe's connection is held, the link's is dropped
+        probe, _ = listener.accept()
+        link, _ = listener.accept()
+        link.close()
+        probe.close()
+
+    threading.Thread(target=hang_up, daemon=True).start()
+    device = f"serial:socket://127.0.0.1:{bridge}"
+    command = [sys.executable, "-m", "app", "serve", "--device", device]
+    command += ["--api-port", str(free_port()), "--viser-port", str(free_port())]
+    command += ["--db", str(tmp_path / "jobs.db")]
+    try:
+        done = subprocess.run(command, capture_output=True, text=True, timeout=240)
+    finally:
+        listener.close()
+    assert done.returncode == 1, done.stderr
+    assert f"error: --device {device}:" in done.stderr
+    assert "Traceback" not in done.stderr and "Origami Studio:" not in done.stdout

@@ -5,26 +5,28 @@ second of a fresh process) is built on a thread meanwhile, and the device's cont
 only once the studio is up, collision guard and all. Until then ``/studio/`` answers a page
 that reloads itself and ``/api/v1/studio`` answers 503 "starting" (both with ``Retry-After``).
 A studio that fails to start (a serial bridge that does not answer, say) stops the server.
+
+The thread that builds the studio lives until the server stops and stops the studio itself:
+processes it starts (the serial link's) are tied to it by their parent-death signal, which
+Linux sends when the creating thread ends, not the process.
 """
 
 from __future__ import annotations
 
-import logging
 import threading
 from collections.abc import Callable
 from typing import Generic, TypeVar
-
-log = logging.getLogger(__name__)
 
 S = TypeVar("S")
 
 
 class StudioLaunch(Generic[S]):
-    """Runs ``build`` once on a background thread and keeps what it made for ``stop``.
+    """Runs ``build`` on a background thread that then waits for :meth:`stop` and runs
+    ``close`` on what it made.
 
     Args:
-        build: Makes and starts the studio (blocking); what it returns is handed to ``close``.
-        close: Stops what ``build`` made (at server shutdown).
+        build: Makes and starts the studio (blocking).
+        close: Stops what ``build`` made (at server shutdown, on the same thread).
         on_failure: Called with the exception if ``build`` raises (on the launch thread).
     """
 
@@ -38,8 +40,8 @@ class StudioLaunch(Generic[S]):
         self._build = build
         self._close = close
         self._on_failure = on_failure
+        self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="studio-launch", daemon=True)
-        self._built: S | None = None
         self.ready = threading.Event()
         """Set once the studio is up."""
         self.failed: BaseException | None = None
@@ -50,18 +52,19 @@ class StudioLaunch(Generic[S]):
         self._thread.start()
 
     def stop(self) -> None:
-        """Wait for a build under way to end, then stop what it made (idempotent)."""
+        """Stop the studio (after a build under way has ended) and wait until it is stopped;
+        idempotent."""
+        self._stop.set()
         if self._thread.ident is not None:
             self._thread.join()
-        built, self._built = self._built, None
-        if built is not None:
-            self._close(built)
 
     def _run(self) -> None:
         try:
-            self._built = self._build()
+            built = self._build()
         except BaseException as exc:  # reported to the server, which stops
             self.failed = exc
             self._on_failure(exc)
             return
         self.ready.set()
+        self._stop.wait()
+        self._close(built)

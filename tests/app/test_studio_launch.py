@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import threading
+import time
 
 from app.studio_launch import StudioLaunch
 
@@ -56,3 +59,30 @@ def test_stop_before_start_does_nothing() -> None:
     launch = StudioLaunch(build=lambda: "studio", close=lambda s: None, on_failure=lambda e: None)
     launch.stop()
     assert not launch.ready.is_set()
+
+
+def test_a_process_the_build_starts_lives_until_stop() -> None:
+    # The serial link's process dies with the thread that started it (parent-death signal).
+    code = "import os, time; from app.parent_death import die_with_parent; "
+    code += "die_with_parent(os.getppid()); print('up', flush=True); time.sleep(120)"
+    children: list[subprocess.Popen[str]] = []
+
+    def start_child() -> subprocess.Popen[str]:
+        child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+        children.append(child)
+        assert child.stdout is not None and child.stdout.readline() == "up\n"
+        return child
+
+    def kill(child: subprocess.Popen[str]) -> None:
+        child.kill()
+        child.wait(30)
+
+    launch = StudioLaunch(build=start_child, close=kill, on_failure=lambda exc: None)
+    launch.start()
+    try:
+        assert launch.ready.wait(60)
+        time.sleep(0.5)
+        assert children[0].poll() is None, "the process died when the build ended"
+    finally:
+        launch.stop()
+    assert children[0].poll() is not None

@@ -27,6 +27,7 @@ COLOUR_LEGEND = f"""| In the 3D view | means |
 | black line | a growth's desired path (world, m) |
 | {_traces()} lines | module tips P1…Pn over a growth (world, m) |
 | gold sphere | the growth goal (Grow to shape → Goal, mm, world) |
+| see-through cyan, pink clouds | tips reachable past the first, second wall (Grow to shape) |
 | red segments, red boxes | the measured arm touching an obstacle, and that obstacle |
 | pale blue square | the LED drawing plane; dark lines strokes; red dots out of reach |
 | magenta glow | the LED trail: where the measured tip went with the LED on |

@@ -9,6 +9,9 @@ it starts once the measured arm has reached the growth's first (compressed) stat
 Drawn under ``/grow`` (the stage base frame): the desired path and the traces of the module
 tips P1..Pn over the growth (paper Fig. 7C/D). The actual arm is checked against the obstacles
 a few times a second; collisions turn the obstacle red and mark the touching body segments.
+"Show reach past each wall" draws, for every wall of the scene, the tips the arm can reach past
+it once grown through its opening as planned (:mod:`app.grow.wall_reach`), as a see-through
+cloud in one colour per wall, computed in a worker thread.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from app.devices.measurements import FollowsScene
 from app.devices.motion_refused import MotionRefused
 from app.grow.plan import SAMPLE_DT, GrowPlan, plan_from_result
 from app.grow.service import path_to_arcs, run_grow, run_plan, scene_collider
+from app.grow.wall_reach import WallRegion, wall_regions
 from app.live.collision_guard import obstacle_label
 from app.live.control_loop import ControlFrame
 from app.live.playback import TrajectoryPlayback
@@ -34,6 +38,7 @@ from app.scenes.scene import Scene, scene_names
 from app.studio.arm_drawing import wxyz_from_matrices
 from app.studio.context import StudioContext
 from app.studio.scene_obstacles import SceneObstacles
+from app.studio.translucent_points import add_translucent_points
 from core.grow import GROW_METHODS, GrowMethod, compiled_grow_step
 from core.kinematics import backbone_points
 
@@ -57,6 +62,18 @@ CONTACT_COLOUR = (255, 0, 0)
 _COMPILE_LOCK = threading.Lock()
 START_TOLERANCE = 0.002
 """Largest tendon distance (m) of the measured arm to the growth's first state to start it."""
+WALL_REACH_COLOURS = (
+    ((23, 190, 207), "cyan"),
+    ((227, 119, 194), "pink"),
+    ((188, 189, 34), "olive"),
+    ((255, 127, 14), "orange"),
+)
+"""Colour (and its name) of the reach past the first, second, ... wall."""
+WALL_REACH_OPACITY = 0.35
+WALL_REACH_MARKER = 0.003
+"""Radius of one drawn tip of the reach past a wall (m)."""
+WALL_REACH_DRAWN = 6000
+"""Most tips drawn per wall (every k-th of the region when it has more)."""
 
 
 def _polyline(points: NDArray[np.float64]) -> NDArray[np.float32]:
@@ -104,6 +121,11 @@ class GrowPanel:
         self.awaiting_start = False
         """Whether Play waits for the measured arm to reach the growth's first state."""
         self._drawings: list[viser.SceneNodeHandle] = []
+        self.wall_regions: list[WallRegion] = []
+        """The regions past each wall of the current plan (empty until computed)."""
+        self.wall_nodes: dict[str, viser.MeshHandle] = {}
+        """The drawn region per wall name."""
+        self._wall_worker: threading.Thread | None = None
         self._build_gui()
         self._build_scene()
         names = scene_names()
@@ -153,6 +175,13 @@ class GrowPanel:
                 hint="1 = as fast as the tendon speed limit allows; faster, the arm lags the plan",
             )
             self.show_traces = gui.add_checkbox("Show path and tip traces", initial_value=True)
+            self.show_wall_reach = gui.add_checkbox(
+                "Show reach past each wall",
+                initial_value=False,
+                hint="Tips reachable past each wall with the modules before it as planned "
+                "and the rest free within their tendon bounds, the body clear of every wall",
+            )
+            self.wall_readout = gui.add_markdown("")
             self.readout = gui.add_markdown("No growth planned.")
         self._kernel_state = "compiling"
         self._plan_state = "No growth planned."
@@ -195,6 +224,14 @@ class GrowPanel:
             del event
             for handle in self._drawings:
                 handle.visible = self.show_traces.value
+
+        @self.show_wall_reach.on_update
+        def _(event: viser.GuiEvent) -> None:
+            del event
+            if self.show_wall_reach.value and not self.wall_nodes:
+                self.start_wall_reach()
+            for handle in self.wall_nodes.values():
+                handle.visible = self.show_wall_reach.value
 
     def _build_scene(self) -> None:
         scene = self.server.scene
@@ -282,12 +319,94 @@ class GrowPanel:
         for handle in self._drawings:
             handle.remove()
         self._drawings.clear()
+        self._clear_wall_reach()
         self.contact.visible = False
         self.obstacles.highlight(())
         self.play_button.disabled = True
         self.pause_button.disabled = True
         self.step_slider.disabled = True
         self.readout.content = "No growth planned."
+
+    # The reach past each wall.
+    def _clear_wall_reach(self) -> None:
+        for handle in self.wall_nodes.values():
+            handle.remove()
+        self.wall_nodes = {}
+        self.wall_regions = []
+        self.wall_readout.content = ""
+
+    def start_wall_reach(self) -> threading.Thread | None:
+        """Compute the reach past each wall of the current plan in a worker thread and draw
+        it; returns the thread, or None without a plan or while one computes."""
+        with self._lock:
+            plan, scene = self.plan, self.obstacles.scene
+            if plan is None or scene is None:
+                self.wall_readout.content = "Reach past each wall: plan a growth first."
+                return None
+            if self._wall_worker is not None and self._wall_worker.is_alive():
+                return None
+            worker = threading.Thread(
+                target=self._compute_wall_reach, args=(plan, scene), name="wall-reach", daemon=True
+            )
+            self._wall_worker = worker
+        self.wall_readout.content = "Reach past each wall: sampling …"
+        worker.start()
+        return worker
+
+    def _compute_wall_reach(self, plan: GrowPlan, scene: Scene) -> None:
+        started = time.perf_counter()
+        try:
+            regions = wall_regions(self.robot, scene, plan)
+        except Exception as exc:  # shown, not raised: a GUI thread has no caller
+            _log.exception("reach past the walls failed")
+            self.wall_readout.content = f"Reach past each wall **failed**: {exc}"
+            return
+        if self.plan is not plan:  # a new plan (or none) meanwhile: compute for it instead
+            with self._lock:
+                self._wall_worker = None
+            if self.show_wall_reach.value and self.plan is not None and not self.wall_nodes:
+                self.start_wall_reach()
+            return
+        self._draw_wall_reach(regions, seconds=time.perf_counter() - started)
+
+    def _draw_wall_reach(self, regions: list[WallRegion], *, seconds: float) -> None:
+        for handle in self.wall_nodes.values():
+            handle.remove()
+        nodes: dict[str, viser.MeshHandle] = {}
+        lines = []
+        visible = bool(self.show_wall_reach.value)
+        with self.server.atomic():
+            for i, region in enumerate(regions):
+                colour, colour_name = WALL_REACH_COLOURS[i % len(WALL_REACH_COLOURS)]
+                if not len(region.positions):
+                    lines.append(f"**{region.wall}**: nothing reachable past it ({region.reason}).")
+                    continue
+                every = max(1, -(-len(region.positions) // WALL_REACH_DRAWN))
+                nodes[region.wall] = add_translucent_points(
+                    self.server.scene,
+                    f"{ROOT}/wall_reach/{region.wall}",
+                    region.positions[::every],
+                    colour,
+                    radius=WALL_REACH_MARKER,
+                    opacity=WALL_REACH_OPACITY,
+                    visible=visible,
+                )
+                free = ", ".join(
+                    f"m{k + 1}" for k in range(region.fixed_modules, self.robot.n_modules)
+                )
+                lines.append(
+                    f"**{region.wall}** ({colour_name}): {len(region.positions):,} tips, up to "
+                    f"{_mm(float(region.depth.max()))} mm past it; {free} free, the rest as at "
+                    f"step {region.step}."
+                )
+        self.wall_nodes = nodes
+        self.wall_regions = regions
+        if not regions:
+            lines.append("This scene has no walls.")
+        self.wall_readout.content = (
+            "**Reach past each wall** (tips past its far face, body clear of every wall; "
+            f"{seconds:.1f} s):\n\n" + "\n\n".join(lines)
+        )
 
     # Planning.
     def _on_plan_click(self) -> None:
@@ -384,6 +503,7 @@ class GrowPanel:
         for handle in self._drawings:
             handle.remove()
         self._drawings.clear()
+        self._clear_wall_reach()
         scene = self.server.scene
         s = np.linspace(0.0, plan.path.total_length, 200)
         visible = self.show_traces.value
@@ -429,6 +549,8 @@ class GrowPanel:
             if plan.status == "collision"
             else f"Planned {plan.steps} steps: press **Play growth**."
         )
+        if self.show_wall_reach.value:
+            self.start_wall_reach()
 
     # Playback.
     def _active_playback(self) -> TrajectoryPlayback | None:

@@ -9,10 +9,12 @@ import pytest
 from origami_testing import RunningStudio
 
 from app.devices.simulator import SimulatorDevice
+from app.scenes.collision import SceneCollider
 from app.scenes.scene import load_scene
 from app.studio import Studio
 from app.studio.panels.grow import GrowPanel
 from core import Robot, forward_kinematics
+from core.kinematics import backbone_points
 
 WALL_B_BACK = 0.43
 """World x of the back face of wall_two_holes' second wall (m)."""
@@ -129,3 +131,53 @@ def test_an_actual_arm_through_a_wall_is_reported_and_highlighted_red(
 def test_unknown_scene_is_reported_not_raised(panel: GrowPanel) -> None:
     assert panel.select_scene("no_such_scene") is None
     assert "not shown" in panel.status.content
+
+
+def test_the_reach_past_each_wall_is_drawn_per_wall_and_clears_them(
+    studio: Studio, panel: GrowPanel
+) -> None:
+    panel.select_scene("wall_two_holes")
+    panel.method_dropdown.value = "heuristic"
+    worker = panel.start_plan()
+    assert worker is not None
+    worker.join(timeout=120)
+    plan = panel.plan
+    assert plan is not None and plan.status == "ok"
+    assert not panel.wall_nodes  # off by default
+    panel.show_wall_reach.value = True  # as a user ticking it: computes in a worker
+    reach = panel._wall_worker
+    assert reach is not None
+    reach.join(timeout=120)
+    assert not reach.is_alive()
+    regions = {r.wall: r for r in panel.wall_regions}
+    assert set(regions) == {"wall_a", "wall_b"}
+    scene = load_scene("wall_two_holes")
+    collider = SceneCollider(scene)
+    T = scene.T_world_base
+    robot = studio.robot
+    far_faces = {"wall_a": 0.28, "wall_b": 0.43}  # world x of each wall's far face (m)
+    for name, region in regions.items():
+        assert len(region.positions) > 100 and region.step is not None
+        assert f"**{name}**" in panel.wall_readout.content
+        node = panel.server.scene.get_handle_by_name(f"/grow/wall_reach/{name}")
+        assert node is not None and node.visible
+        world = region.positions @ T[:3, :3].T + T[:3, 3]
+        assert np.all(world[:, 0] > far_faces[name])
+        k = region.fixed_modules
+        assert k >= 1
+        np.testing.assert_array_equal(
+            region.tendons[:, :k],
+            np.broadcast_to(plan.tendons[region.step][:k], region.tendons[:, :k].shape),
+        )
+        assert np.all(region.tendons >= robot.tendon_lower) and np.all(
+            region.tendons <= robot.tendon_upper
+        )
+        for q, p in zip(region.tendons[::50], region.positions[::50], strict=True):
+            np.testing.assert_allclose(forward_kinematics(robot, q)[:3, 3], p, atol=1e-9)
+            body = backbone_points(robot, q, points_per_module=10)
+            assert not collider.check_body_base(body, float(robot.radii.max())).collides
+    panel.show_wall_reach.value = False
+    assert not any(node.visible for node in panel.wall_nodes.values())
+    panel.select_scene("wall_one_hole")  # a new scene drops the old regions
+    assert not panel.wall_nodes and not panel.wall_regions
+    assert panel.server.scene.get_handle_by_name("/grow/wall_reach/wall_a") is None

@@ -1,9 +1,11 @@
 """The reachable workspace: a 1-million-sample ``workspace`` job of the default robot on 2 worker
 processes (cold: a fresh runner and pool; warm: the next job on it), next to same-run baselines
 (per-configuration ``core.forward_kinematics`` + ``core.jacobian``; one ``core.solve_ik`` per
-axis candidate), and the synchronous ``POST /workspace`` route.
+axis candidate), and the synchronous ``POST /workspace`` route; the placements of a drawing in
+the voxels (against checking every anchor voxel one by one) and the reach past each wall of a
+planned growth (against fcl's body check of one configuration at a time).
 
-Run: ``.venv/bin/python benchmarks/workspace.py [--samples 1000000] [--workers 2]``.
+Run: ``.venv/bin/python benchmarks/workspace.py [--samples 1000000] [--workers 2] [--no-jobs]``.
 Goal: 1,000,000 samples on 2 cores in <= 30 s.
 """
 
@@ -20,6 +22,9 @@ from typing import Any
 import numpy as np
 from fastapi.testclient import TestClient
 
+from app.grow.plan import plan_from_result
+from app.grow.service import run_plan, scene_collider
+from app.grow.wall_reach import REGION_SAMPLES, wall_regions
 from app.http import create_api
 from app.jobs.runner import JobRunner
 from app.jobs.store import JobStore
@@ -27,7 +32,15 @@ from app.schemas import validated
 from app.schemas.workspace import MAX_REQUEST_SAMPLES, WorkspaceJobParams
 from core import Robot, Target, forward_kinematics, jacobian, robot_to_dict, solve_ik
 from core.ik import IKOptions
-from core.workspace import sample_tendons, sample_workspace, tip_batch
+from core.kinematics import backbone_points
+from core.workspace import (
+    VoxelGrid,
+    VoxelTally,
+    path_placements,
+    sample_tendons,
+    sample_workspace,
+    tip_batch,
+)
 
 
 def _baseline_fk_per_second(robot: Robot, count: int) -> float:
@@ -79,11 +92,63 @@ def _run_job(store: JobStore, runner: JobRunner, params: dict[str, Any], robot: 
     return elapsed
 
 
+def _placements(robot: Robot) -> None:
+    """A 10 cm circle of 400 points placed in the 1 cm voxels of 300,000 samples."""
+    found = sample_workspace(robot, samples=300_000, seed=5)
+    grid = VoxelGrid.for_robot(robot, voxel_size=0.01)
+    reachable = VoxelTally.of_points(grid, found.positions, found.dexterity).flat
+    angle = np.linspace(0.0, 2.0 * np.pi, 400)
+    circle = 0.05 * np.stack([np.cos(angle), np.sin(angle), np.zeros_like(angle)], axis=1)
+    t0 = time.perf_counter()
+    placed = path_placements(grid, reachable, circle)
+    dt = time.perf_counter() - t0
+    anchors = grid.centres(grid.unflat(reachable[:: max(1, len(reachable) // 1000)]))
+    known = set(reachable.tolist())
+    t0 = time.perf_counter()
+    for a in anchors:  # the baseline: every anchor voxel checked on its own, a set lookup
+        all(f in known for f in grid.flat(grid.ijk(circle - circle[0] + a)).tolist())
+    per_anchor = (time.perf_counter() - t0) / len(anchors)
+    print(
+        f"Placements of a 400-point circle in {len(reachable):,} voxels (1 cm): "
+        f"{1e3 * dt:.0f} ms, {len(placed.translations):,} placements "
+        f"({per_anchor * len(reachable) / dt:.0f}x checking each of the "
+        f"{len(reachable):,} anchors on its own, {1e6 * per_anchor:.0f} us each)"
+    )
+
+
+def _wall_reach(robot: Robot) -> None:
+    """The reach past both walls of wall_two_holes after the heuristic plan."""
+    result = run_plan(robot, {"scene": "wall_two_holes", "method": "heuristic", "steps": 30})
+    plan = plan_from_result(
+        result, scene="wall_two_holes", method="heuristic", status=result["status"]
+    )
+    collider = scene_collider("wall_two_holes")
+    scene = collider.scene
+    t0 = time.perf_counter()
+    regions = wall_regions(robot, scene, plan)
+    dt = time.perf_counter() - t0
+    q = sample_tendons(robot, count=200, seed=6)
+    t0 = time.perf_counter()
+    for tendons in q:  # the baseline: fcl's tube check of one configuration at a time
+        body = backbone_points(robot, tendons, points_per_module=10)
+        collider.check_body_base(body, float(robot.radii.max()))
+    fcl_rate = len(q) / (time.perf_counter() - t0)
+    sampled = REGION_SAMPLES * len(regions)
+    counts = ", ".join(f"{r.wall} {len(r.positions):,}" for r in regions)
+    print(
+        f"Reach past each wall (wall_two_holes, {REGION_SAMPLES:,} samples per wall): "
+        f"{dt:.2f} s for {len(regions)} walls ({counts} tips); {sampled / dt:,.0f} "
+        f"configurations/s, {sampled / dt / fcl_rate:.0f}x fcl's body check "
+        f"({fcl_rate:,.0f}/s, every sample checked)"
+    )
+
+
 def main() -> None:
     """Print the figures."""
     parser = argparse.ArgumentParser()
     parser.add_argument("--samples", type=int, default=1_000_000)
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--no-jobs", action="store_true", help="skip the jobs and the route")
     args = parser.parse_args()
     robot = Robot()
     sample_workspace(robot, target="axis", samples=2000)  # kernels into this process
@@ -105,6 +170,10 @@ def main() -> None:
             f"  {target:<8} {dt:6.2f} s  {rate:>10,.0f} samples/s "
             f"({rate / fk_rate:5.0f}x the FK loop){extra}, {len(found.positions):,} points"
         )
+    _placements(robot)
+    _wall_reach(robot)
+    if args.no_jobs:
+        return
 
     with tempfile.TemporaryDirectory() as tmp:
         store = JobStore(Path(tmp) / "jobs.db")

@@ -9,7 +9,7 @@ from pydantic import BaseModel, Field, ValidationInfo, field_validator
 
 from app.schemas.base import FiniteFloat, StrictModel, Vector3
 from core.errors import InvalidInput
-from core.workspace import DEFAULT_AXIS_TOLERANCE, DEXTERITY_UNITS
+from core.workspace import DEFAULT_AXIS_TOLERANCE, DEXTERITY_UNITS, MAX_PATH_POINTS
 from core.workspace.explore import unit_axis
 
 MAX_REQUEST_SAMPLES = 20_000
@@ -27,6 +27,20 @@ DEXTERITY_DESCRIPTION = (
 )
 
 WorkspaceTargetIn = Literal["position", "axis"]
+
+DEFAULT_PATH_VOXEL_SIZE = 0.02
+"""Voxel edge of the placements of ``POST /workspace`` (m): a few samples cover coarse voxels."""
+
+PATH_DESCRIPTION = (
+    f"A path to place (base frame, m; 1 to {MAX_PATH_POINTS} points, e.g. a drawing's strokes): "
+    "the answer then gives every translation of it that keeps all its points in reachable "
+    "voxels for the target kind."
+)
+PLACEMENTS_DESCRIPTION = (
+    "Translations [x, y, z] of the path (m, base frame) on the voxel lattice: for each, every "
+    "path point plus it lies in a voxel holding a reachable sample. A voxel no sample hit "
+    "counts as unreachable, so few samples give fewer placements."
+)
 
 
 class _WorkspaceBase(StrictModel):
@@ -48,6 +62,9 @@ class _WorkspaceBase(StrictModel):
         "by IK for target 'axis'.",
     )
     seed: int = Field(default=0, ge=0, le=2**32 - 1, description="RNG seed of the samples.")
+    path: list[Vector3] | None = Field(
+        default=None, min_length=1, max_length=MAX_PATH_POINTS, description=PATH_DESCRIPTION
+    )
 
     @field_validator("axis")
     @classmethod
@@ -73,6 +90,19 @@ class WorkspaceRequest(_WorkspaceBase):
         description=f"Configurations sampled within the tendon bounds (at most "
         f"{MAX_REQUEST_SAMPLES}; submit a 'workspace' job for more).",
     )
+    path_voxel_size: FiniteFloat = Field(
+        default=DEFAULT_PATH_VOXEL_SIZE,
+        ge=0.005,
+        le=0.2,
+        description="Voxel edge of the placements of 'path' (m).",
+    )
+
+    @field_validator("path_voxel_size")
+    @classmethod
+    def _with_a_path(cls, value: float, info: ValidationInfo) -> float:
+        if info.data.get("path") is None:
+            raise ValueError("applies with 'path' only")
+        return value
 
 
 class WorkspaceResponse(BaseModel):
@@ -86,6 +116,14 @@ class WorkspaceResponse(BaseModel):
     candidates: int = Field(
         description="Samples verified by IK (target 'axis'); equal to samples for 'position'."
     )
+
+
+class WorkspacePathResponse(WorkspaceResponse):
+    """:class:`WorkspaceResponse` of a request with a ``path``: also where the path fits."""
+
+    path_placements: list[list[float]] = Field(description=PLACEMENTS_DESCRIPTION)
+    path_voxel_size: float = Field(description="Voxel edge of the placements (m).")
+    reachable_voxels: int = Field(description="Voxels holding a reachable sample.")
 
 
 class WorkspaceJobParams(_WorkspaceBase):
@@ -112,6 +150,10 @@ class WorkspaceJobResult(BaseModel):
     reachable: int = Field(description="Reachable (verified) samples.")
     voxel_size: float = Field(description="Voxel edge (m).")
     volume: float = Field(description="Volume of the occupied voxels (m³).")
+    path_placements: list[list[float]] | None = Field(
+        default=None,
+        description=f"Only with a 'path' in the params: {PLACEMENTS_DESCRIPTION}",
+    )
     points: list[list[float]] = Field(description="Occupied voxel centres (m, base frame).")
     dexterity: list[float] = Field(description=f"Per voxel, the best: {DEXTERITY_DESCRIPTION}")
     count: list[int] = Field(description="Reachable samples per voxel.")

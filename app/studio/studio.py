@@ -375,7 +375,10 @@ class Studio:
         self.physics_arm = add_physics_arm(self.context)  # only with --device physics
         self.grow_panel = add_grow_panel(self.context, obstacles=self.scene_obstacles)
         self.centreline_panel = add_centreline_panel(self.context)
-        self.workspace_panel = add_workspace_panel(self.context)
+        paths_panel = self.paths_panel
+        self.workspace_panel = add_workspace_panel(
+            self.context, drawing=lambda: paths_panel.strokes
+        )
 
         @self.colour_by.on_update
         def _(event: viser.GuiEvent) -> None:

@@ -8,11 +8,12 @@ from typing import Any
 import numpy as np
 
 from core import Robot
-from core.workspace import Voxels, sample_workspace
+from core.workspace import VoxelGrid, Voxels, VoxelTally, path_placements, sample_workspace
 
 
 def run_workspace(robot: Robot, request: dict[str, Any]) -> dict[str, Any]:
-    """What ``POST /workspace`` answers for a validated :class:`WorkspaceRequest` dump."""
+    """What ``POST /workspace`` answers for a validated :class:`WorkspaceRequest` dump (with a
+    ``path``, also its placements: :class:`WorkspacePathResponse`)."""
     found = sample_workspace(
         robot,
         target=request["target"],
@@ -21,7 +22,7 @@ def run_workspace(robot: Robot, request: dict[str, Any]) -> dict[str, Any]:
         axis_tolerance=float(request["axis_tolerance"]),
         seed=int(request.get("seed", 0)),
     )
-    return {
+    out: dict[str, Any] = {
         "target": found.target,
         "axis": None if found.axis is None else found.axis.tolist(),
         "points": np.round(found.positions, 7).tolist(),
@@ -29,6 +30,14 @@ def run_workspace(robot: Robot, request: dict[str, Any]) -> dict[str, Any]:
         "samples": found.samples,
         "candidates": found.candidates,
     }
+    if request.get("path") is not None:
+        grid = VoxelGrid.for_robot(robot, voxel_size=float(request["path_voxel_size"]))
+        tally = VoxelTally.of_points(grid, found.positions, found.dexterity)
+        placed = path_placements(grid, tally.flat, request["path"])
+        out["path_placements"] = np.round(placed.translations, 6).tolist()
+        out["path_voxel_size"] = grid.voxel_size
+        out["reachable_voxels"] = len(tally.flat)
+    return out
 
 
 def voxel_result(

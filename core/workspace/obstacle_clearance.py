@@ -106,13 +106,16 @@ class ObstacleShapes:
         p = np.asarray(points, dtype=float)
         if p.ndim != 2 or p.shape[1] != 3:
             raise InvalidInput("points", f"expected shape (M, 3), got {p.shape}")
+        # Coordinate by coordinate: an (M, 3) @ (3, 3) product is many times slower in numpy.
+        x, y, z = np.ascontiguousarray(p.T)
         out = np.full(p.shape[0], np.inf)
         for c, h, R in zip(self.box_centres, self.box_half_sizes, self.box_rotations, strict=True):
-            q = np.abs((p - c) @ R) - h
-            outside = np.linalg.norm(np.maximum(q, 0.0), axis=1)
-            np.minimum(out, outside + np.minimum(q.max(axis=1), 0.0), out=out)
+            dx, dy, dz = x - c[0], y - c[1], z - c[2]
+            q = [np.abs(dx * R[0, j] + dy * R[1, j] + dz * R[2, j]) - h[j] for j in range(3)]
+            np.minimum(out, _box_distance(q), out=out)
         for c, r in zip(self.sphere_centres, self.sphere_radii, strict=True):
-            np.minimum(out, np.linalg.norm(p - c, axis=1) - r, out=out)
+            dx, dy, dz = x - c[0], y - c[1], z - c[2]
+            np.minimum(out, np.sqrt(dx * dx + dy * dy + dz * dz) - r, out=out)
         for c, a, r, hh in zip(
             self.cylinder_centres,
             self.cylinder_axes,
@@ -120,10 +123,14 @@ class ObstacleShapes:
             self.cylinder_half_heights,
             strict=True,
         ):
-            d = p - c
-            along = d @ a
-            radial = np.linalg.norm(d - along[:, None] * a, axis=1)
-            q = np.stack([radial - r, np.abs(along) - hh], axis=1)
-            outside = np.linalg.norm(np.maximum(q, 0.0), axis=1)
-            np.minimum(out, outside + np.minimum(q.max(axis=1), 0.0), out=out)
+            dx, dy, dz = x - c[0], y - c[1], z - c[2]
+            along = dx * a[0] + dy * a[1] + dz * a[2]
+            radial = np.sqrt(np.maximum(dx * dx + dy * dy + dz * dz - along * along, 0.0))
+            np.minimum(out, _box_distance([radial - r, np.abs(along) - hh]), out=out)
         return out
+
+
+def _box_distance(q: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """Signed distance from per-axis excesses ``q`` (|local coordinate| - half extent)."""
+    outside = np.sqrt(sum(np.maximum(v, 0.0) ** 2 for v in q))
+    return outside + np.minimum(np.maximum.reduce(q), 0.0)

@@ -161,12 +161,17 @@ def reach_past_wall(
     spacing = max(module.max_length for module in robot.modules) / m
     needed = radius + 0.5 * spacing
     body = backbone_function(robot, m)
+    # The fixed modules' body is the same for every sample: checked once, then only the rest.
+    proximal = np.asarray(body(fixed.reshape(-1))).T[: k * m + 1]
+    if obstacles.clearance(proximal).min() <= needed:
+        rows = rows[:0]
     clear = np.zeros(rows.size, dtype=bool)
     for start in range(0, rows.size, _CHUNK):
         chunk = rows[start : start + _CHUNK]
         flat = q[chunk].reshape(len(chunk), -1)
         points = np.asarray(body.map(len(chunk))(flat.T)).T.reshape(len(chunk), -1, 3)
-        gap = obstacles.clearance(points.reshape(-1, 3)).reshape(len(chunk), -1)
+        distal = points[:, k * m + 1 :].reshape(-1, 3)
+        gap = obstacles.clearance(distal).reshape(len(chunk), -1)
         clear[start : start + len(chunk)] = gap.min(axis=1) > needed
     kept = rows[clear]
     return WallReach(

@@ -17,7 +17,7 @@ from app.jobs.kind import ChunkResult, JobKind, Payload
 from app.schemas.workspace import CHUNK_SAMPLES, WorkspaceJobParams, WorkspaceJobResult
 from app.workspace import voxel_result, workspace_npz, workspace_ply, workspace_png
 from core import Robot
-from core.workspace import VoxelGrid, VoxelTally, sample_workspace
+from core.workspace import VoxelGrid, VoxelTally, path_placements, sample_workspace
 
 
 def _plan_workspace(robot: Robot, params: dict[str, Any]) -> list[Payload]:
@@ -64,14 +64,19 @@ def _combine_workspace(
         )
         for c in chunks
     ]
-    return voxel_result(
-        VoxelTally.merged(grid, tallies).voxels(),
+    merged = VoxelTally.merged(grid, tallies)
+    result = voxel_result(
+        merged.voxels(),
         target=params["target"],
         axis=chunks[0]["axis"] if chunks else None,
         samples=sum(c["samples"] for c in chunks),
         candidates=sum(c["candidates"] for c in chunks),
         reachable=sum(c["reachable"] for c in chunks),
     )
+    if params.get("path") is not None:
+        placed = path_placements(grid, merged.flat, params["path"])
+        result["path_placements"] = np.round(placed.translations, 6).tolist()
+    return result
 
 
 def _workspace_csv(result: dict[str, Any]) -> str:
@@ -87,7 +92,8 @@ def _workspace_csv(result: dict[str, Any]) -> str:
 WORKSPACE = JobKind(
     name="workspace",
     description="The reachable workspace for a target kind ('position' or 'axis') from many "
-    "samples, as voxels with their best dexterity; NPZ, PLY and a PNG projection at "
+    "samples, as voxels with their best dexterity; with a 'path', also the translations of "
+    "it that keep all of it in reachable voxels; NPZ, PLY and a PNG projection at "
     "/result?format=npz|ply|png.",
     params_model=WorkspaceJobParams,
     result_model=WorkspaceJobResult,

@@ -7,6 +7,10 @@ axis the user types (base frame); every point of an axis target is verified by I
 reachable tips are tallied into voxels; the studio draws the voxels of the outer shell below
 the cut height plus the full cross-section at the cut, as one point cloud in the base frame
 (``/robot/workspace``), coloured by each voxel's best dexterity with a key.
+"Placements for the current drawing" answers "where can I put this drawing so the arm follows
+all of it?": the translations of the LED drawing's points that keep every one of them in the
+computed workspace (:func:`core.workspace.path_placements`, on 2 cm voxels), drawn as where the
+drawing's centre goes (``/robot/workspace_placements``).
 """
 
 from __future__ import annotations
@@ -14,9 +18,11 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import viser
+from numpy.typing import NDArray
 
 from app.studio.context import StudioContext
 from app.workspace.colours import scale_colours, scale_key_image
@@ -24,10 +30,13 @@ from core.errors import InvalidInput
 from core.workspace import (
     DEFAULT_AXIS,
     DEXTERITY_UNITS,
+    PathPlacements,
     VoxelGrid,
     Voxels,
     VoxelTally,
+    WorkspaceSamples,
     WorkspaceTarget,
+    path_placements,
     sample_workspace,
 )
 
@@ -46,6 +55,14 @@ DEFAULT_SAMPLES = {"position": 100_000, "axis": 300_000}
 """Samples per target kind: level end plates are about 1.5% of the samples."""
 VOXEL_SIZE = 0.01
 """Voxel edge of the display (m)."""
+PLACEMENT_NODE = "/robot/workspace_placements"
+PLACEMENT_VOXEL_SIZE = 0.02
+"""Voxel edge of the drawing's placements (m): coarser than the display, so that the samples
+cover the inside of the workspace without holes."""
+PLACEMENT_COLOUR = (230, 230, 240)
+
+Drawing = Callable[[], Sequence[NDArray[np.float64]]]
+"""Gives the current drawing's strokes, each (K_i, 3) (base frame, m)."""
 
 
 class WorkspacePanel:
@@ -54,15 +71,29 @@ class WorkspacePanel:
     Args:
         context: The studio's shared state.
         voxel_size: Voxel edge of the display (m).
+        drawing: The LED drawing's strokes (base frame, m), for its placements; None: none.
     """
 
-    def __init__(self, context: StudioContext, *, voxel_size: float = VOXEL_SIZE) -> None:
+    def __init__(
+        self,
+        context: StudioContext,
+        *,
+        voxel_size: float = VOXEL_SIZE,
+        drawing: Drawing | None = None,
+    ) -> None:
         self.context = context
         self.server = context.server
         self.robot = context.robot
         self.grid = VoxelGrid.for_robot(self.robot, voxel_size=voxel_size)
+        self.placement_grid = VoxelGrid.for_robot(self.robot, voxel_size=PLACEMENT_VOXEL_SIZE)
+        self.drawing = drawing
         self.voxels: Voxels | None = None
         """The last computed voxels (base frame), or None."""
+        self.found: WorkspaceSamples | None = None
+        """The reachable samples behind :attr:`voxels`, or None."""
+        self.placements: PathPlacements | None = None
+        """The drawing's placements in the last workspace (when asked for), or None."""
+        self._placement_node: viser.PointCloudHandle | None = None
         self.shown = 0
         """Points in the drawn cloud (0 when hidden or not computed)."""
         self._lock = threading.Lock()
@@ -100,7 +131,15 @@ class WorkspacePanel:
             self.key = gui.add_image(scale_key_image(), label="Dexterity", format="png")
             self.key_text = gui.add_markdown(self._key_text(None))
             self.readout = gui.add_markdown("Not computed yet.")
+            self.show_placements = gui.add_checkbox(
+                "Placements for the current drawing",
+                initial_value=False,
+                hint="Where the LED drawing can be moved (translated) so that the tip reaches "
+                "every point of it, for the target kind above: its centre at each light dot",
+            )
+            self.placement_readout = gui.add_markdown("")
         self.target.on_update(lambda _: self._on_target_change())
+        self.show_placements.on_update(lambda _: self.update_placements())
         self.compute_button.on_click(lambda _: self._on_compute_click())
         self.visible.on_update(lambda _: self.draw())
         self.cut.on_update(lambda _: self.draw())
@@ -179,7 +218,7 @@ class WorkspacePanel:
             self.readout.content = f"**Failed:** {exc}"
             self.compute_button.disabled = False
             return
-        self.voxels = voxels
+        self.voxels, self.found = voxels, found
         if len(voxels.count):
             z = voxels.centres[:, 2]
             half = 0.5 * self.grid.voxel_size
@@ -195,7 +234,64 @@ class WorkspacePanel:
             f"({time.perf_counter() - started:.1f} s)."
         )
         self.draw()
+        self.update_placements()
         self.compute_button.disabled = False
+
+    # The drawing's placements.
+    def update_placements(self) -> None:
+        """Compute and draw the drawing's placements in the last workspace, or hide them."""
+        with self.server.atomic():
+            if self._placement_node is not None:
+                self._placement_node.remove()
+                self._placement_node = None
+        self.placements = None
+        if not self.show_placements.value:
+            self.placement_readout.content = ""
+            return
+        found = self.found
+        strokes = [s for s in (self.drawing() if self.drawing is not None else ()) if len(s)]
+        if found is None:
+            self.placement_readout.content = "Placements: compute the workspace first."
+            return
+        if not strokes:
+            self.placement_readout.content = (
+                "Placements: no drawing; make one in **LED paths** (text, SVG or draw mode)."
+            )
+            return
+        points = np.concatenate(strokes)
+        grid = self.placement_grid
+        tally = VoxelTally.of_points(grid, found.positions, found.dexterity)
+        try:
+            placed = path_placements(grid, tally.flat, points)
+        except InvalidInput as exc:
+            self.placement_readout.content = f"Placements: the drawing {exc.message}."
+            return
+        self.placements = placed
+        centre = points.mean(axis=0)
+        size = (points.max(axis=0) - points.min(axis=0)) * 1e3
+        extent = " x ".join(f"{v:.0f}" for v in size)
+        what = f"The drawing ({len(points):,} points, {extent} mm)"
+        if not len(placed.translations):
+            self.placement_readout.content = (
+                f"{what} fits **nowhere** in this workspace (2 cm voxels)."
+            )
+            return
+        here = bool(np.isin(grid.flat(grid.ijk(points)), tally.flat).all())
+        with self.server.atomic():
+            self._placement_node = self.server.scene.add_point_cloud(
+                PLACEMENT_NODE,
+                (placed.translations + centre).astype(np.float32),
+                PLACEMENT_COLOUR,
+                point_size=0.4 * grid.voxel_size,
+                point_shape="circle",
+                precision="float32",
+            )
+        self.placement_readout.content = (
+            f"{what} fits at **{len(placed.translations):,} placements** (2 cm steps): its "
+            f"centre at each light dot. Where it is now: "
+            + ("**reachable**." if here else "**not** all reachable.")
+            + " Tick again after changing the drawing."
+        )
 
     # Drawing.
     def draw(self) -> None:
@@ -230,6 +326,8 @@ class WorkspacePanel:
             self.shown = int(chosen.sum())
 
 
-def add_workspace_panel(context: StudioContext) -> WorkspacePanel:
-    """Add the "Workspace" folder to the studio's GUI."""
-    return WorkspacePanel(context)
+def add_workspace_panel(
+    context: StudioContext, *, drawing: Drawing | None = None
+) -> WorkspacePanel:
+    """Add the "Workspace" folder to the studio's GUI; ``drawing`` gives the LED strokes."""
+    return WorkspacePanel(context, drawing=drawing)

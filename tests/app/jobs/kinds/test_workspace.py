@@ -21,6 +21,7 @@ from app.jobs.store import JobStore
 from app.schemas import validated
 from app.schemas.workspace import CHUNK_SAMPLES, WorkspaceJobParams
 from core import Robot, robot_to_dict
+from core.workspace import VoxelGrid
 
 ROBOT = Robot()
 SAMPLES = CHUNK_SAMPLES + 20_000
@@ -90,6 +91,25 @@ def test_an_axis_job_on_dask_equals_the_local_pool(tmp_path: Path) -> None:
     assert local == on_dask
     assert local["axis"] == [0.0, 0.0, 1.0]
     assert 0 < local["reachable"] <= local["candidates"] < SAMPLES
+
+
+def test_a_job_with_a_path_gives_its_placements_in_the_job_voxels(tmp_path: Path) -> None:
+    store = JobStore(tmp_path / "jobs.db")
+    path = [[0.0, 0.0, 0.0], [0.05, 0.0, 0.0], [0.05, 0.0, 0.05]]
+    params = _params(samples=60_000, voxel_size=0.03, path=path)
+    job_id = _run(store, JobRunner(store, robot=ROBOT, max_workers=1), params)
+    result = json.loads(store.result_json(job_id) or "null")
+    grid = VoxelGrid.for_robot(ROBOT, voxel_size=0.03)
+    reachable = set(grid.flat(grid.ijk(np.asarray(result["points"]))).tolist())
+    placements = np.asarray(result["path_placements"])
+    assert 0 < len(placements) < len(reachable)
+    for t in placements:
+        assert set(grid.flat(grid.ijk(np.asarray(path) + t)).tolist()) <= reachable
+    without = _params(samples=60_000, voxel_size=0.03)
+    assert "path_placements" not in json.loads(
+        store.result_json(_run(store, JobRunner(store, robot=ROBOT, max_workers=1), without))
+        or "null"
+    )
 
 
 def test_the_cli_writes_a_ply(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -9,8 +9,8 @@ import pytest
 from origami_testing import RunningStudio
 
 from app.studio import Studio
-from app.studio.panels.workspace import CUSTOM_AXIS_LABEL, WorkspacePanel
-from core.workspace import VoxelTally, sample_workspace
+from app.studio.panels.workspace import CUSTOM_AXIS_LABEL, PLACEMENT_NODE, WorkspacePanel
+from core.workspace import VoxelTally, path_placements, sample_workspace
 
 SAMPLES = 20_000
 TILTED = (0.0, 0.4, 1.0)
@@ -68,3 +68,43 @@ def test_a_zero_axis_is_refused_naming_the_field(panel: WorkspacePanel) -> None:
     assert "Tip axis (base)" in panel.readout.content and "non-zero" in panel.readout.content
     assert panel.voxels is before  # the last workspace stays shown
     assert not panel.compute_button.disabled
+
+
+def test_the_current_drawing_s_placements_keep_all_of_it_in_the_workspace(
+    panel: WorkspacePanel, studio: Studio
+) -> None:
+    paths = studio.paths_panel
+    paths.set_strokes((), source="text")
+    _compute(panel, "Position (any tip axis)", TILTED)
+    panel.show_placements.value = True  # as a user ticking it
+    nothing = panel.placements
+    assert "no drawing" in panel.placement_readout.content and nothing is None
+
+    corners = np.array(
+        [[0.10, 0.0, 0.30], [0.14, 0.0, 0.30], [0.14, 0.04, 0.30], [0.10, 0.04, 0.30]]
+    )
+    square = [np.linspace(a, b, 5) for a, b in zip(corners, np.roll(corners, -1, 0), strict=True)]
+    paths.set_strokes(square, source="text")
+    panel.update_placements()
+    placed = panel.placements
+    assert placed is not None and len(placed.translations) > 0
+    found = panel.found
+    assert found is not None
+    grid = panel.placement_grid
+    reachable = VoxelTally.of_points(grid, found.positions, found.dexterity).flat
+    points = np.concatenate(square)
+    expected = path_placements(grid, reachable, points)
+    np.testing.assert_array_equal(placed.translations, expected.translations)
+    for t in placed.translations:
+        assert np.isin(grid.flat(grid.ijk(points + t)), reachable).all()
+    node = studio.server.scene.get_handle_by_name(PLACEMENT_NODE)
+    assert node is not None
+    assert f"{len(placed.translations):,} placements" in panel.placement_readout.content
+
+    paths.set_strokes([[[-0.6, 0.0, 0.2], [0.6, 0.0, 0.2]]], source="text")  # wider than reach
+    panel.update_placements()
+    assert "nowhere" in panel.placement_readout.content
+    assert studio.server.scene.get_handle_by_name(PLACEMENT_NODE) is None
+    panel.show_placements.value = False
+    assert panel.placements is None and panel.placement_readout.content == ""
+    paths.set_strokes((), source="text")

@@ -77,3 +77,52 @@ def test_plan_and_play_wall_two_holes_ends_beyond_the_wall(studio: Studio, page:
     SCREENSHOT.parent.mkdir(exist_ok=True)
     page.screenshot(path=str(SCREENSHOT))
     assert SCREENSHOT.stat().st_size > 10_000
+
+
+REACH_SCREENSHOT = SCREENSHOT.with_name("grow_reach.png")
+
+
+def _changed_pixels(before: bytes, after: bytes) -> int:
+    """Pixels of the 3D view (left of the GUI) that differ by more than 30 in some channel."""
+    import io
+
+    from PIL import Image
+
+    a, b = (
+        np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+        for png in (before, after)
+    )
+    h, w, _ = a.shape
+    crop = (slice(h // 8, 7 * h // 8), slice(w // 10, 7 * w // 10))
+    return int(np.count_nonzero(np.abs(a[crop] - b[crop]).max(axis=2) > 30))
+
+
+def test_the_reach_past_each_wall_appears_and_hides_with_its_checkbox(
+    studio: Studio, page: Any
+) -> None:
+    panel = studio.grow_panel
+    assert panel.plan is not None  # the growth planned above
+    shots = [page.screenshot()]
+
+    def steady() -> bool:  # two screenshots 0.5 s apart that (almost) agree
+        time.sleep(0.5)
+        shots.append(page.screenshot())
+        return _changed_pixels(shots[-2], shots[-1]) < 100
+
+    wait_for(steady, timeout=30.0, what="a still view before the clouds")
+    without = shots[-1]
+    page.get_by_text("Show reach past each wall", exact=True).click()  # the checkbox's label
+    wait_for(lambda: len(panel.wall_nodes) == 2, timeout=60.0, what="both walls' regions")
+    page.get_by_text("wall_b (pink)", exact=False).wait_for(timeout=20_000)
+    wait_for(
+        lambda: _changed_pixels(without, page.screenshot()) > 1500,
+        timeout=30.0,
+        what="the see-through clouds drawn",
+    )
+    page.screenshot(path=str(REACH_SCREENSHOT))
+    page.get_by_text("Show reach past each wall", exact=True).click()
+    wait_for(
+        lambda: _changed_pixels(without, page.screenshot()) < 300,
+        timeout=30.0,
+        what="the clouds hidden again",
+    )

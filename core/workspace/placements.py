@@ -5,7 +5,7 @@ A placement is a translation ``t`` (base frame, m) of the whole path such that e
 ``p_i + t`` falls in a reachable voxel. Translations are taken on the voxel lattice: the path's
 first point goes to a voxel centre, so the other points land at fixed voxel offsets from it
 (the path rasterised as a structuring element) and the placements are the anchor voxels whose
-shifted offsets are all reachable.
+shifted offsets are all reachable: the reachable set intersected with its shifted copies.
 """
 
 from __future__ import annotations
@@ -69,28 +69,24 @@ def path_placements(
     size = float(grid.voxel_size)
     offsets = np.unique(np.floor(0.5 + (p - p[0]) / size).astype(np.int64), axis=0)
     flat = np.unique(np.asarray(reachable, dtype=np.int64).reshape(-1))
-    none = np.zeros((0, 3))
-    if flat.size == 0:
-        return PathPlacements(translations=none, offsets=offsets, voxel_size=size)
-    ijk = grid.unflat(flat)
-    low = ijk.min(axis=0)
-    occupied = np.zeros(tuple(ijk.max(axis=0) - low + 1), dtype=bool)
-    occupied[tuple((ijk - low).T)] = True
-    shape = np.asarray(occupied.shape)
-    first = -offsets.min(axis=0)  # anchors (local indices) from first to last, inclusive
-    last = shape - 1 - offsets.max(axis=0)
-    if np.any(last < first):
-        return PathPlacements(translations=none, offsets=offsets, voxel_size=size)
-    extent = last - first + 1
-    anchors = np.ones(tuple(extent), dtype=bool)
-    for d in offsets:
-        lo = first + d
-        anchors &= occupied[
-            lo[0] : lo[0] + extent[0], lo[1] : lo[1] + extent[1], lo[2] : lo[2] + extent[2]
-        ]
-        if not anchors.any():
-            return PathPlacements(translations=none, offsets=offsets, voxel_size=size)
-    anchor_ijk = np.argwhere(anchors).astype(np.int64) + first + low
+    shape = np.asarray(grid.shape)
+    # Anchors are reachable voxels (offset 0 is the first point); each offset keeps those whose
+    # shifted voxel is reachable too. Farthest offsets first: they drop the most anchors, so
+    # the cost is about (reachable voxels) x (a few offsets), never a dense grid per offset.
+    order = np.argsort(-np.abs(offsets).sum(axis=1), kind="stable")
+    anchors = grid.unflat(flat)
+    for d in offsets[order]:
+        if not len(anchors):
+            break
+        shifted = anchors + d
+        inside = np.all((shifted >= 0) & (shifted < shape), axis=1)
+        keys = np.ravel_multi_index(tuple(shifted[inside].T), grid.shape)
+        at = np.minimum(np.searchsorted(flat, keys), len(flat) - 1)
+        keep = np.zeros(len(anchors), dtype=bool)
+        keep[inside] = flat[at] == keys
+        anchors = anchors[keep]
     return PathPlacements(
-        translations=grid.centres(anchor_ijk) - p[0], offsets=offsets, voxel_size=size
+        translations=grid.centres(anchors) - p[0] if len(anchors) else np.zeros((0, 3)),
+        offsets=offsets,
+        voxel_size=size,
     )

@@ -9,7 +9,8 @@ the cut height plus the full cross-section at the cut, as one point cloud in the
 (``/robot/workspace``), coloured by each voxel's best dexterity with a key.
 "Placements for the current drawing" answers "where can I put this drawing so the arm follows
 all of it?": the translations of the LED drawing's points that keep every one of them in the
-computed workspace (:func:`core.workspace.path_placements`, on 2 cm voxels), drawn as where the
+computed workspace (:func:`core.workspace.path_placements`, on 2 cm voxels; the strokes sampled
+every 1 cm), drawn as where the
 drawing's centre goes (``/robot/workspace_placements``).
 """
 
@@ -27,6 +28,7 @@ from numpy.typing import NDArray
 from app.studio.context import StudioContext
 from app.workspace.colours import scale_colours, scale_key_image
 from core.errors import InvalidInput
+from core.paths import resample_strokes
 from core.workspace import (
     DEFAULT_AXIS,
     DEXTERITY_UNITS,
@@ -258,8 +260,9 @@ class WorkspacePanel:
                 "Placements: no drawing; make one in **LED paths** (text, SVG or draw mode)."
             )
             return
-        points = np.concatenate(strokes)
         grid = self.placement_grid
+        # Along the strokes, not only at their vertices: the tip follows the lines between.
+        points = np.concatenate(resample_strokes(strokes, spacing=0.5 * grid.voxel_size))
         tally = VoxelTally.of_points(grid, found.positions, found.dexterity)
         try:
             placed = path_placements(grid, tally.flat, points)
@@ -270,7 +273,7 @@ class WorkspacePanel:
         centre = points.mean(axis=0)
         size = (points.max(axis=0) - points.min(axis=0)) * 1e3
         extent = " x ".join(f"{v:.0f}" for v in size)
-        what = f"The drawing ({len(points):,} points, {extent} mm)"
+        what = f"The drawing ({extent} mm, {len(points):,} points along its strokes)"
         if not len(placed.translations):
             self.placement_readout.content = (
                 f"{what} fits **nowhere** in this workspace (2 cm voxels)."

@@ -10,6 +10,7 @@ from origami_testing import RunningStudio
 
 from app.studio import Studio
 from app.studio.panels.workspace import CUSTOM_AXIS_LABEL, PLACEMENT_NODE, WorkspacePanel
+from core.paths import resample_strokes
 from core.workspace import VoxelTally, path_placements, sample_workspace
 
 SAMPLES = 20_000
@@ -83,7 +84,7 @@ def test_the_current_drawing_s_placements_keep_all_of_it_in_the_workspace(
     corners = np.array(
         [[0.10, 0.0, 0.30], [0.14, 0.0, 0.30], [0.14, 0.04, 0.30], [0.10, 0.04, 0.30]]
     )
-    square = [np.linspace(a, b, 5) for a, b in zip(corners, np.roll(corners, -1, 0), strict=True)]
+    square = [np.vstack([corners, corners[:1]])]  # its 5 vertices only
     paths.set_strokes(square, source="text")
     panel.update_placements()
     placed = panel.placements
@@ -92,7 +93,8 @@ def test_the_current_drawing_s_placements_keep_all_of_it_in_the_workspace(
     assert found is not None
     grid = panel.placement_grid
     reachable = VoxelTally.of_points(grid, found.positions, found.dexterity).flat
-    points = np.concatenate(square)
+    points = np.concatenate(resample_strokes(square, spacing=0.01))  # along the lines too
+    assert len(points) == 17  # a point every centimetre of the 16 cm outline
     expected = path_placements(grid, reachable, points)
     np.testing.assert_array_equal(placed.translations, expected.translations)
     for t in placed.translations:

@@ -6,7 +6,7 @@ front door: Host, Origin, token and content type are checked there, see
 command line checks out (a busy one is refused then) and answers as soon as the API's routes
 exist. viser runs in its own thread on an internal port of 127.0.0.1 that only answers the proxy
 (:mod:`app.studio.proxy_gate`); it is built while the API already answers, and the device's
-control loop starts once it is up (:mod:`app.studio_launch`); both stop with the API.
+control loop starts once it is up (:mod:`app.studio.launch`); both stop with the API.
 """
 
 from __future__ import annotations
@@ -318,8 +318,8 @@ def _run(
     from app.http.server_limits import uvicorn_limits
     from app.http.studio_proxy import STUDIO_PATH, StudioUpstream
     from app.live.controller import StudioController
+    from app.studio.launch import StudioLaunch
     from app.studio.proxy_gate import new_proxy_secret, require_proxy_secret
-    from app.studio_launch import StudioLaunch
 
     if TYPE_CHECKING:
         from app.studio import Studio

@@ -2,6 +2,7 @@
 
 :class:`Studio` is imported on first use: the server's proxy needs only
 :mod:`app.studio.proxy_gate`, and the REST API answers before viser has loaded.
+:mod:`app.studio.launch` builds it on a thread of its own beside the serving API.
 """
 
 from __future__ import annotations

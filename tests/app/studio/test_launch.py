@@ -7,7 +7,7 @@ import sys
 import threading
 import time
 
-from app.studio_launch import StudioLaunch
+from app.studio.launch import StudioLaunch
 
 
 def test_what_the_build_made_is_closed_once_at_stop() -> None:

@@ -79,6 +79,28 @@ class CompiledFunction:
         self._buffer.set_res(0, memoryview(self._output))  # pyright: ignore[reportCallIssue, reportArgumentType]
         self._lock = threading.Lock()
 
+    @property
+    def inputs(self) -> list[NDArray[np.float64]]:
+        """The flat input buffers (column-major), for callers that fill them in place.
+
+        Fill them, :meth:`evaluate` and read :attr:`output` while holding :attr:`lock`.
+        """
+        return self._inputs
+
+    @property
+    def output(self) -> NDArray[np.float64]:
+        """The output buffer :meth:`evaluate` writes (overwritten by the next call)."""
+        return self._output
+
+    @property
+    def lock(self) -> threading.Lock:
+        """Serializes users of the shared buffers."""
+        return self._lock
+
+    def evaluate(self) -> None:
+        """Run the kernel on the current input buffers (hold :attr:`lock`)."""
+        self._evaluate()
+
     def __call__(self, *args: ArrayLike) -> NDArray[np.float64]:
         """Evaluate; matrices are passed in column-major (casadi) order. Returns a copy."""
         with self._lock:

@@ -10,7 +10,8 @@ with :func:`casadi.external`. Each one is stored once per user under
 directory that is removed as soon as the kernel is loaded). A kernel is named by a key that
 covers everything that changes its code: the kernel's name and structure parameters (given by
 the caller, so no symbolic graph is built when the kernel is cached), the package version, a
-digest of core's sources, casadi's version, the compiler's version and flags, and the machine.
+digest of core's sources, casadi's version, the compiler's version and flags, and the machine
+and the CPU the compiler targets (kernels are built with ``-march=native``).
 
 Next to ``NAME-DIGEST.so`` lies ``NAME-DIGEST.json`` with the full key, the shared object's
 sha256, its exported symbol and its input/output sizes. A kernel is only loaded when all of
@@ -52,8 +53,11 @@ FORMAT = 1
 """Version of the cache's file layout (part of every key)."""
 
 COMPILER = "gcc"
-FLAGS: tuple[str, ...] = ("-O2", "-fPIC", "-shared")
-"""Compiler flags of every kernel (part of every key)."""
+FLAGS: tuple[str, ...] = ("-O3", "-march=native", "-ffp-contract=off", "-fPIC", "-shared")
+"""Compiler flags of every kernel (part of every key). ``-ffp-contract=off`` keeps every
+multiply and add separately rounded (no fused multiply-add), so the kernels compute bit for bit
+what casadi's expressions say, whatever the CPU; ``-march=native`` ties a kernel to the CPU
+the compiler targets, which is therefore part of the key too (:func:`compiler_target`)."""
 LIBRARIES: tuple[str, ...] = ("-lm",)
 
 _BUILD_PREFIX = ".build-"
@@ -122,6 +126,25 @@ def compiler_version() -> str | None:
 
 
 @functools.cache
+def compiler_target() -> str | None:
+    """The CPU ``-march=native`` resolves to (e.g. "skylake-avx512"), or None if unknown."""
+    if shutil.which(COMPILER) is None:
+        return None
+    try:
+        done = subprocess.run(
+            [COMPILER, "-march=native", "-Q", "--help=target"],
+            capture_output=True,
+            text=True,
+            timeout=30,
+            check=True,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    found = re.search(r"^\s*-march=\s*(\S+)", done.stdout, re.MULTILINE)
+    return found.group(1) if found else None
+
+
+@functools.cache
 def _package_version() -> str:
     try:
         return metadata.version("origami-studio")
@@ -167,6 +190,7 @@ def kernel_key(name: str, spec: Mapping[str, Any]) -> dict[str, Any]:
         "compiler": compiler_version(),
         "flags": [*FLAGS, *LIBRARIES],
         "machine": platform.machine(),
+        "target": compiler_target(),
     }
 
 

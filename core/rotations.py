@@ -41,12 +41,13 @@ def axis_angle_between(a: ArrayLike, b: ArrayLike) -> float:
 def frame_with_z(z: ArrayLike) -> NDArray[np.float64]:
     """A rotation (3, 3) whose z column is the unit vector ``z``; x is ``helper × z``
     normalized, with helper the base x axis (the y axis when ``z`` is near x)."""
-    zx, zy, zz = (float(c) for c in np.asarray(z, dtype=float))
+    zx, zy, zz = np.asarray(z, dtype=float).tolist()
     x = np.array([0.0, -zz, zy]) if abs(zx) < 0.9 else np.array([zz, 0.0, -zx])
     x /= math.sqrt(float(x @ x))
+    x0, x1, x2 = x.tolist()
     R = np.empty((3, 3))
     R[:, 0] = x
-    R[:, 1] = (zy * x[2] - zz * x[1], zz * x[0] - zx * x[2], zx * x[1] - zy * x[0])
+    R[:, 1] = (zy * x2 - zz * x1, zz * x0 - zx * x2, zx * x1 - zy * x0)
     R[:, 2] = (zx, zy, zz)
     return R
 

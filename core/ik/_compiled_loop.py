@@ -9,7 +9,7 @@ through unchanged; the loop is nested in levels of :data:`LOOP_LEVELS` iteration
 level behind a conditional on the "done" flag, so a solve that converges after k
 iterations costs k steps plus a few dozen skipped branches, not ``LOOP_CAPACITY`` steps.
 
-State layout (n = 3N tendons), see :class:`DlsLoopState`::
+State layout (n = 3N tendons)::
 
     [q (n); best_q (n); best_pe; best_oe; best_pose (12); best_err; stall; it; done;
      status; iterations]
@@ -53,20 +53,6 @@ def initial_state(q0: NDArray[np.float64]) -> NDArray[np.float64]:
     state[..., 2 * n] = state[..., 2 * n + 1] = np.inf  # best errors: none yet
     state[..., 2 * n + 2 + _POSE] = np.inf  # best_err
     return state
-
-
-class LoopState:
-    """Named views of a loop state vector (n tendons)."""
-
-    def __init__(self, state: NDArray[np.float64], n: int) -> None:
-        self.best_q = state[n : 2 * n]
-        self.best_position_error = float(state[2 * n])
-        self.best_orientation_error = float(state[2 * n + 1])
-        self.best_pose = state[2 * n + 2 : 2 * n + 2 + _POSE]
-        tail = 2 * n + 2 + _POSE
-        self.done = bool(state[tail + 3])
-        self.status = float(state[tail + 4])
-        self.iterations = int(state[tail + 5])
 
 
 def _one_iteration(step: ca.Function) -> ca.Function:

@@ -9,6 +9,11 @@ to machine precision for these 3x3 to 6x6 matrices). Position + axis targets use
 rows [e_p; x_d·e_o; y_d·e_o] so that J J' has full rank away from true singularities. Tendons
 at a bound that the step pushes further out are frozen and the step is redone without them;
 the step is then scaled into the trust region and clipped to the bounds.
+
+The Jacobi sweeps (dozens of atan2/cos/sin) only run when they can matter: a Cholesky-style
+test first checks that J J' - (1 + 1e-4) eps² I is positive definite, i.e. that sigma_min is
+certainly above eps, where lambda is 0 whatever the sweeps would find; the step is then the
+same, bit for bit, as with the sweeps, at a fraction of the cost.
 """
 
 from __future__ import annotations
@@ -50,6 +55,31 @@ def smallest_eigenvalue_sx(A: ca.SX) -> ca.SX:
     return smallest
 
 
+_UNDAMPED_MARGIN = 1.0 + 1e-4
+"""sigma_min² must exceed eps² by this factor for the quick test to skip the sweeps: far more
+than the rounding of either test, so both always agree there."""
+
+
+def shifted_positive_definite_sx(A: ca.SX, shift: ca.SX) -> ca.SX:
+    """1 where the small symmetric A - shift·I is positive definite (all LDL' pivots > 0)."""
+    m = A.shape[0]
+    L = [[ca.SX(0.0)] * m for _ in range(m)]
+    d: list[ca.SX] = []
+    ok = ca.SX(1.0)
+    for j in range(m):
+        dj = A[j, j] - shift
+        for k in range(j):
+            dj = dj - L[j][k] * L[j][k] * d[k]
+        d.append(dj)
+        ok = ca.logic_and(ok, dj > 0)
+        for i in range(j + 1, m):
+            lij = A[i, j]
+            for k in range(j):
+                lij = lij - L[i][k] * L[j][k] * d[k]
+            L[i][j] = lij / dj
+    return ok
+
+
 @functools.lru_cache(maxsize=64)
 def dls_step_function(robot: Robot, kind: TargetKind, *, fixed: bool) -> ca.Function:
     """Compiled step (q, p_des, R_des, params) -> [q_next; pos_err; ori_err; p; vec(R)].
@@ -60,7 +90,6 @@ def dls_step_function(robot: Robot, kind: TargetKind, *, fixed: bool) -> ca.Func
     t = task_residual(robot, kind)
     q, R_des = t.q, t.R_des
     params = ca.SX.sym("params", 4)
-    radius, eps, lam_max, lam_fixed = params[0], params[1], params[2], params[3]
     if kind == "position":
         e, J = t.e[:3], t.J[:3, :]
     elif kind == "position_axis":
@@ -70,12 +99,54 @@ def dls_step_function(robot: Robot, kind: TargetKind, *, fixed: bool) -> ca.Func
     else:
         e, J = t.e, t.J
     assert J.shape[0] == TASK_DOF[kind]
-    m = J.shape[0]
+    pose = ca.vertcat(t.position_error, t.orientation_error, t.p, ca.vec(t.R))
     if fixed:
-        lam2 = lam_fixed**2
-    else:
-        s_min = ca.sqrt(ca.fmax(smallest_eigenvalue_sx(J @ J.T), 0.0))
-        lam2 = ca.if_else(s_min > eps, 0.0, (1.0 - (s_min / eps) ** 2) * lam_max**2)
+        q_next = _damped_step(robot, q, e, J, params[3] ** 2, params)
+        packed = ca.vertcat(q_next, pose)
+        return ca.Function("dls_step", [q, t.p_des, R_des, params], [packed], {"cse": True})
+
+    # Variable damping: the task, the damping (sweeps only where needed) and the update as
+    # three kernels joined by a conditional call.
+    task = ca.Function("dls_task", [q, t.p_des, R_des], [e, J, pose], {"cse": True})
+    J_in = ca.SX.sym("J", J.sparsity())
+    e_in = ca.SX.sym("e", e.sparsity())
+    q_in = ca.SX.sym("q", q.sparsity())
+    lam2_in = ca.SX.sym("lam2")
+    p_in = ca.SX.sym("params", 4)
+    eps, lam_max = p_in[1], p_in[2]
+    A = J_in @ J_in.T
+    clear = ca.Function(
+        "dls_clear",
+        [J_in, p_in],
+        [shifted_positive_definite_sx(A, eps * eps * _UNDAMPED_MARGIN)],
+        {"cse": True},
+    )
+    s_min = ca.sqrt(ca.fmax(smallest_eigenvalue_sx(A), 0.0))
+    lam2 = ca.if_else(s_min > eps, 0.0, (1.0 - (s_min / eps) ** 2) * lam_max**2)
+    swept = ca.Function("dls_lambda2", [J_in, p_in], [ca.densify(lam2)], {"cse": True})
+    undamped = ca.Function("dls_undamped", [J_in, p_in], [ca.densify(ca.SX(0.0))])
+    damping = ca.Function.if_else("dls_damping", undamped, swept)
+    update = ca.Function(
+        "dls_update",
+        [q_in, e_in, J_in, lam2_in, p_in],
+        [_damped_step(robot, q_in, e_in, J_in, lam2_in, p_in)],
+        {"cse": True},
+    )
+    qm = ca.MX.sym("q", q.sparsity())
+    pm = ca.MX.sym("p_des", 3)
+    Rm = ca.MX.sym("R_des", 3, 3)
+    parm = ca.MX.sym("params", 4)
+    e_m, J_m, pose_m = task(qm, pm, Rm)
+    lam2_m = damping(clear(J_m, parm), J_m, parm)
+    q_next_m = update(qm, e_m, J_m, lam2_m, parm)
+    return ca.Function("dls_step", [qm, pm, Rm, parm], [ca.vertcat(q_next_m, pose_m)])
+
+
+def _damped_step(robot: Robot, q: ca.SX, e: ca.SX, J: ca.SX, lam2: ca.SX, params: ca.SX) -> ca.SX:
+    """q_next of one damped least-squares step with damping lambda² (frozen tendons at
+    bounds, trust region, bounds)."""
+    m = J.shape[0]
+    radius = params[0]
     reg = lam2 + 1e-14
 
     def step(Jm: ca.SX) -> ca.SX:
@@ -87,6 +158,4 @@ def dls_step_function(robot: Robot, kind: TargetKind, *, fixed: bool) -> ca.Func
     blocked = ca.logic_or(ca.logic_and(q <= lb, dq < 0), ca.logic_and(q >= ub, dq > 0))
     dq = step(J @ ca.diag(1 - blocked))
     scale = ca.fmin(1.0, radius / ca.fmax(ca.mmax(ca.fabs(dq)), 1e-300))
-    q_next = ca.fmin(ca.fmax(q + scale * dq, lb), ub)
-    packed = ca.vertcat(q_next, t.position_error, t.orientation_error, t.p, ca.vec(t.R))
-    return ca.Function("dls_step", [q, t.p_des, R_des, params], [packed], {"cse": True})
+    return ca.fmin(ca.fmax(q + scale * dq, lb), ub)

@@ -20,14 +20,13 @@ from core.ik._compiled_loop import (
     LOOP_CAPACITY,
     STATUS_CONVERGED,
     STATUS_FAILED,
-    LoopState,
     initial_state,
     loop_function,
 )
 from core.ik._dls_step import dls_step_function
 from core.ik._residual import residual_function
 from core.ik._sqp_step import OptimizationCost, sqp_step_function
-from core.ik.types import IKMethod, IKOptions, IKSolution, IKStatus, error_norm
+from core.ik.types import IK_METHODS, IKMethod, IKOptions, IKSolution, IKStatus, error_norm
 from core.kinematics import arc_parameters_unchecked
 from core.robot import Robot
 from core.rotations import frame_with_z
@@ -251,6 +250,72 @@ def _dls_params(options: IKOptions) -> NDArray[np.float64]:
 # A loop runs one start q0 to its end (best point, status, iterations).
 _Loop = Callable[[NDArray[np.float64]], _Run]
 
+_IDENTITY_COLMAJOR = np.eye(3).ravel(order="F")
+_IDENTITY_COLMAJOR.setflags(write=False)
+
+_loop_kernels: dict[tuple[int, TargetKind, IKMethod], tuple[Robot, CompiledFunction]] = {}
+
+
+def _loop_kernel(robot: Robot, kind: TargetKind, method: IKMethod) -> CompiledFunction:
+    """:func:`compiled_dls_loop` / :func:`compiled_sqp_loop` by robot identity (hashing a
+    Robot costs microseconds; the entry holds the robot, so its id stays unique)."""
+    key = (id(robot), kind, method)
+    hit = _loop_kernels.get(key)
+    if hit is not None and hit[0] is robot:
+        return hit[1]
+    if method in ("dls", "dls_fixed"):
+        fn = compiled_dls_loop(robot, kind, fixed=method == "dls_fixed")
+    else:
+        fn = compiled_sqp_loop(robot, kind, method)  # type: ignore[arg-type]
+    if len(_loop_kernels) >= 256:
+        _loop_kernels.clear()
+    _loop_kernels[key] = (robot, fn)
+    return fn
+
+
+@functools.lru_cache(maxsize=256)
+def _cached_loop_inputs(
+    method: IKMethod, options: IKOptions
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    step_params, loop_params = loop_inputs(method, options)
+    step_params.setflags(write=False)
+    loop_params.setflags(write=False)
+    return step_params, loop_params
+
+
+def _rotation_colmajor(target: Target) -> NDArray[np.float64]:
+    """:func:`target_rotation` flattened column-major (casadi's layout)."""
+    if target.rotation is None and target.axis is None:
+        return _IDENTITY_COLMAJOR
+    return target_rotation(target).ravel(order="F")
+
+
+@functools.lru_cache(maxsize=16)
+def _fresh_state(n: int) -> NDArray[np.float64]:
+    state = initial_state(np.zeros(n))
+    state.setflags(write=False)
+    return state
+
+
+def _run_from_state(state: NDArray[np.float64], n: int) -> _Run:
+    """The best point, status and iterations of a finished loop state (a private copy)."""
+    code = state[-2]
+    status: IKStatus = (
+        "converged"
+        if code == STATUS_CONVERGED
+        else "failed"
+        if code == STATUS_FAILED
+        else "unreachable"
+    )
+    return _Run(
+        state[n : 2 * n],
+        float(state[2 * n]),
+        float(state[2 * n + 1]),
+        state[2 * n + 2 : 2 * n + 14],
+        int(state[-1]),
+        status,
+    )
+
 
 def _compiled_looper(
     robot: Robot,
@@ -261,41 +326,37 @@ def _compiled_looper(
 ) -> _Loop:
     """:func:`_iterate` of ``method``'s step as calls of its compiled loop.
 
-    One call runs up to LOOP_CAPACITY iterations; longer solves call it again.
+    One call runs up to LOOP_CAPACITY iterations; longer solves call it again. The kernel's
+    input buffers are filled in place (no argument conversion per call).
     """
     n = robot.n_tendons
-    R_des = target_rotation(target)
-    step_params, loop_params = loop_inputs(method, options)
+    fn = _loop_kernel(robot, target.kind, method)
+    step_params, loop_params = _cached_loop_inputs(method, options)
+    R_des = _rotation_colmajor(target)
     if method in ("dls", "dls_fixed"):
-        fn = compiled_dls_loop(robot, target.kind, fixed=method == "dls_fixed")
-        rest: tuple[NDArray[np.float64], ...] = (target.position, R_des, step_params)
+        rest: tuple[NDArray[np.float64], ...] = (target.position, R_des, step_params, loop_params)
     else:
-        fn = compiled_sqp_loop(robot, target.kind, method)  # type: ignore[arg-type]
-        rest = (previous, target.position, R_des, step_params)
+        rest = (previous, target.position, R_des, step_params, loop_params)
     calls = -(-options.max_iterations // LOOP_CAPACITY)
+    fresh = _fresh_state(n)
+    done_at = fresh.size - 3
 
     def run(q0: NDArray[np.float64]) -> _Run:
-        state = initial_state(q0)
-        for _ in range(calls):
-            state = fn(state, *rest, loop_params)
-            if LoopState(state, n).done:
-                break
-        done = LoopState(state, n)
-        status: IKStatus = (
-            "converged"
-            if done.status == STATUS_CONVERGED
-            else "failed"
-            if done.status == STATUS_FAILED
-            else "unreachable"
-        )
-        return _Run(
-            done.best_q.copy(),
-            done.best_position_error,
-            done.best_orientation_error,
-            done.best_pose.copy(),
-            done.iterations,
-            status,
-        )
+        buffers, out = fn.inputs, fn.output
+        with fn.lock:
+            state = buffers[0]
+            state[:] = fresh
+            state[:n] = q0
+            state[n : 2 * n] = q0
+            for buffer, value in zip(buffers[1:], rest, strict=True):
+                buffer[:] = value
+            for _ in range(calls):
+                fn.evaluate()
+                if out[done_at] != 0.0:
+                    break
+                state[:] = out
+            final = out.copy()
+        return _run_from_state(final, n)
 
     return run
 
@@ -315,8 +376,11 @@ def _dls_stepper(robot: Robot, target: Target, *, fixed: bool, options: IKOption
     return step
 
 
+_EYE4 = np.eye(4)
+
+
 def _solution(robot: Robot, run: _Run, method: IKMethod, t0: float, iterations: int) -> IKSolution:
-    T = np.eye(4)
+    T = _EYE4.copy()
     T[:3, 3] = run.pose[:3]
     T[:3, :3] = run.pose[3:12].reshape(3, 3, order="F")
     tendons = run.q.reshape(robot.n_modules, 3).copy()
@@ -352,7 +416,7 @@ def solve_checked(
     Python loop over the compiled step, which ``compiled_loop=False`` selects).
     """
     t0 = time.perf_counter()
-    if method not in ("dls", "dls_fixed", "cost1", "cost2", "cost3"):
+    if method not in IK_METHODS:
         raise InvalidInput(
             "method", f"must be one of dls, dls_fixed, cost1, cost2, cost3; got {method!r}"
         )

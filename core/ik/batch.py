@@ -2,10 +2,11 @@
 
 Every problem's first start runs its whole iteration loop (the single-target loop of
 :mod:`core.ik._compiled_loop`, backtracking included) in one mapped kernel call per chunk of
-problems; the problems it does not converge are solved one by one by the full single-target
-solver (restarts), so the batch returns what :func:`core.ik.solve.solve_ik` would, only
-faster. Without finishing (workspace sampling), problems instead iterate in lockstep through
-a mapped SQP step for a short phase and whatever has not converged is reported unreachable.
+problems; the problems it does not converge go through the single-target solver's restarts
+in the same order, each restart again one mapped call for all of them, so the batch returns
+what :func:`core.ik.solve.solve_ik` would, only faster. Without finishing (workspace
+sampling), problems instead iterate in lockstep through a mapped SQP step for a short phase
+and whatever has not converged is reported unreachable.
 """
 
 from __future__ import annotations
@@ -21,18 +22,19 @@ from core.errors import InvalidInput
 from core.ik._compiled_loop import (
     LOOP_CAPACITY,
     STATUS_CONVERGED,
+    STATUS_FAILED,
     initial_state,
 )
 from core.ik._solvers import (
     compiled_loop_batch,
     compiled_sqp_step_batch,
     loop_inputs,
-    solve_checked,
+    restart_seeds,
     target_rotation,
 )
-from core.ik.types import IKMethod, IKOptions, IKStatus, check_method
+from core.ik.types import IKMethod, IKOptions, IKStatus, check_method, error_norm
 from core.robot import Robot
-from core.rotations import frames_with_z
+from core.rotations import frame_with_z, frames_with_z
 from core.targets import Target, TargetKind
 
 MAX_BATCH = 100_000
@@ -177,36 +179,149 @@ def _initial_rows(robot: Robot, initial: ArrayLike | None, count: int) -> NDArra
     )
 
 
-def _first_starts(
-    robot: Robot,
-    targets: TargetBatch,
-    method: IKMethod,
-    Q0: NDArray[np.float64],
-    options: IKOptions,
-) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
-    """Run each problem's first start (from its row of ``Q0``) in the compiled loop.
+def _single_rotations(targets: TargetBatch) -> NDArray[np.float64]:
+    """(B, 9) column-major target frames exactly as the single-target solver builds them.
 
-    Returns (converged (B,), final loop states (B, S)).
+    The iteration is sensitive to the last bit of the target frame (redundant arm, active
+    bounds), so each axis is normalized and framed as :class:`Target` and
+    :func:`core.ik._solvers.target_rotation` do, row by row.
     """
-    fn = compiled_loop_batch(robot, targets.kind, method)
+    B = len(targets)
+    if targets.kind == "position":
+        return targets.rotations_colmajor()
+    if targets.kind == "pose":
+        return np.stack([target_rotation(targets.target(i)).ravel(order="F") for i in range(B)])
+    assert targets.axes is not None
+    R = np.empty((B, 9))
+    for i, axis in enumerate(targets.axes):
+        R[i] = frame_with_z(axis / float(np.linalg.norm(axis))).ravel(order="F")
+    return R
+
+
+@dataclass
+class _Rows:
+    """Per-problem results of one start (or of whole solves) of R problems."""
+
+    q: NDArray[np.float64]  # (R, 3N) best tendons (m)
+    position_errors: NDArray[np.float64]  # (R,) (m)
+    orientation_errors: NDArray[np.float64]  # (R,) (rad)
+    poses: NDArray[np.float64]  # (R, 12): p, vec(R) column-major
+    iterations: NDArray[np.int64]  # (R,)
+    codes: NDArray[np.float64]  # (R,) loop status: 0 unreachable, 1 converged, 2 failed
+
+    @classmethod
+    def from_states(cls, state: NDArray[np.float64], n: int) -> _Rows:
+        return cls(
+            state[:, n : 2 * n].copy(),
+            state[:, 2 * n].copy(),
+            state[:, 2 * n + 1].copy(),
+            state[:, 2 * n + 2 : 2 * n + 14].copy(),
+            state[:, -1].astype(np.int64),
+            state[:, -2].copy(),
+        )
+
+    def take(self, rows: NDArray[np.intp], other: _Rows, picked: NDArray[np.bool_]) -> None:
+        """Replace ``rows`` of self by the ``picked`` rows of ``other`` (one per pending row)."""
+        self.q[rows] = other.q[picked]
+        self.position_errors[rows] = other.position_errors[picked]
+        self.orientation_errors[rows] = other.orientation_errors[picked]
+        self.poses[rows] = other.poses[picked]
+        self.codes[rows] = other.codes[picked]
+
+
+# Rank of a loop status code in the choice between starts: converged, unreachable, failed.
+_RANK = {STATUS_CONVERGED: 0, 0.0: 1, STATUS_FAILED: 2}
+
+
+def _better(run: _Rows, best: _Rows, rows: NDArray[np.intp]) -> NDArray[np.bool_]:
+    """Per pending row: is ``run`` (one row per pending row) better than ``best[rows]``?
+
+    The single-target solver's choice: lower status rank, then the smaller error norm.
+    """
+    a = np.array([_RANK[float(c)] for c in run.codes])
+    b = np.array([_RANK[float(c)] for c in best.codes[rows]])
+    better = a < b
+    for j in np.flatnonzero(a == b):
+        i = rows[j]
+        better[j] = error_norm(
+            float(run.position_errors[j]), float(run.orientation_errors[j])
+        ) < error_norm(float(best.position_errors[i]), float(best.orientation_errors[i]))
+    return better
+
+
+def _run_loops(
+    robot: Robot,
+    kind: TargetKind,
+    method: IKMethod,
+    P: NDArray[np.float64],
+    R: NDArray[np.float64],
+    starts: NDArray[np.float64],
+    previous: NDArray[np.float64],
+    options: IKOptions,
+) -> NDArray[np.float64]:
+    """One start per problem (row of ``starts``) through the mapped compiled loop.
+
+    Returns the final loop states (B, S). Rows are sent in whole chunks: the chunk's unused
+    rows are finished states, which the loop passes through without iterating.
+    """
+    fn = compiled_loop_batch(robot, kind, method)
     step_params, loop_params = loop_inputs(method, options)
-    state = initial_state(Q0)
-    P, R = targets.positions, targets.rotations_colmajor()
-    if targets.kind != "position":
-        # The rotation exactly as the single-target solver builds it: the iteration is
-        # sensitive to the last bit of the target frame (redundant arm, active bounds).
-        R = np.stack([target_rotation(targets.target(i)).ravel(order="F") for i in range(len(R))])
-    pending = np.arange(len(targets))
+    state = initial_state(starts)
+    finished = initial_state(starts[:1])
+    finished[0, -3] = 1.0  # done
+    pending = np.arange(len(starts))
     for _ in range(-(-options.max_iterations // LOOP_CAPACITY)):
         rows = pending
-        if method in ("dls", "dls_fixed"):
-            state[rows] = fn(state[rows], P[rows], R[rows], step_params, loop_params)
-        else:
-            state[rows] = fn(state[rows], Q0[rows], P[rows], R[rows], step_params, loop_params)
+        pad = -rows.size % fn.chunk
+        S = np.concatenate([state[rows], np.repeat(finished, pad, axis=0)])
+        inputs = [P[rows], R[rows]]
+        if method not in ("dls", "dls_fixed"):
+            inputs.insert(0, previous[rows])
+        inputs = [np.concatenate([x, np.zeros((pad, x.shape[1]))]) for x in inputs]
+        out = fn(S, *inputs, step_params, loop_params)
+        state[rows] = out[: rows.size]
         pending = rows[state[rows, -3] == 0.0]
         if pending.size == 0:
             break
-    return state[:, -2] == STATUS_CONVERGED, state
+    return state
+
+
+def _solve_rows(
+    robot: Robot,
+    kind: TargetKind,
+    method: IKMethod,
+    P: NDArray[np.float64],
+    R: NDArray[np.float64],
+    Q0: NDArray[np.float64],
+    options: IKOptions,
+) -> _Rows:
+    """:func:`core.ik._solvers.solve_checked` of every problem (start ``Q0`` row, previous =
+    start), batched: the first starts, then each restart for the problems still not
+    converged, as one mapped call each (Costs 1-3 restart first from a whole DLS solve)."""
+    n = robot.n_tendons
+    best = _Rows.from_states(_run_loops(robot, kind, method, P, R, Q0, Q0, options), n)
+    total = best.iterations.copy()
+    pending = np.flatnonzero(best.codes != STATUS_CONVERGED)
+    for attempt in range(1, options.restarts + 1):
+        if pending.size == 0:
+            break
+        if attempt == 1 and method in ("cost1", "cost2", "cost3"):
+            dls = _solve_rows(robot, kind, "dls", P[pending], R[pending], Q0[pending], options)
+            total[pending] += dls.iterations
+            starts = dls.q
+        else:
+            seed = restart_seeds(robot, options.restarts)[attempt - 1]
+            starts = np.tile(seed, (pending.size, 1))
+        run = _Rows.from_states(
+            _run_loops(robot, kind, method, P[pending], R[pending], starts, Q0[pending], options),
+            n,
+        )
+        total[pending] += run.iterations
+        better = _better(run, best, pending)
+        best.take(pending[better], run, better)
+        pending = pending[best.codes[pending] != STATUS_CONVERGED]
+    best.iterations = total
+    return best
 
 
 def solve_ik_batch(
@@ -228,10 +343,11 @@ def solve_ik_batch(
         initial: Start (and Cost 3 "previous") tendons: one (N, 3) for all, or (B, N, 3).
             Default a straight arm.
         options: Solver settings.
-        finish_unconverged: Finish the problems the lockstep phase did not converge one by
-            one with the full solver (backtracking, restarts), as :func:`solve_ik` would.
-            False: report them "unreachable" with their last lockstep errors (cheap; for
-            callers that only keep what converges, e.g. workspace sampling; Costs 1-3 only).
+        finish_unconverged: Solve every problem as :func:`solve_ik` would (whole loops,
+            backtracking, restarts; each start of all problems batched). False (Costs 1-3
+            only): a short lockstep phase of SQP steps, and whatever has not converged is
+            reported "unreachable" with its last errors (cheap; for callers that only keep
+            what converges, e.g. workspace sampling).
 
     Raises:
         ValueError: bad targets, method or initial tendons.
@@ -246,74 +362,58 @@ def solve_ik_batch(
     t0 = time.perf_counter()
     B, n = len(targets), robot.n_tendons
     Q0 = _initial_rows(robot, initial, B)
+    if finish_unconverged or method in ("dls", "dls_fixed"):
+        # Exactly what solve_ik returns for each problem, every start batched.
+        rows = _solve_rows(
+            robot, targets.kind, method, targets.positions, _single_rotations(targets), Q0, options
+        )
+        names: dict[float, IKStatus] = {
+            STATUS_CONVERGED: "converged",
+            STATUS_FAILED: "failed",
+            0.0: "unreachable",
+        }
+        return BatchSolution(
+            tendons=rows.q.reshape(B, robot.n_modules, 3),
+            tip_transforms=_transforms(rows.poses),
+            position_errors=rows.position_errors,
+            orientation_errors=rows.orientation_errors,
+            statuses=tuple(names[float(c)] for c in rows.codes),
+            iterations=rows.iterations,
+            solve_time=time.perf_counter() - t0,
+            method=method,
+        )
+    # Lockstep SQP steps; whatever has not converged after them is reported unreachable.
     Q = Q0.copy()
     poses = np.zeros((B, 12))
     pos_err = np.full(B, np.inf)
     ori_err = np.full(B, np.inf)
     iterations = np.zeros(B, dtype=np.int64)
     done = np.zeros(B, dtype=bool)
-    if finish_unconverged:
-        # Every problem's first start runs its whole loop in the mapped compiled kernel: where
-        # it converges, that is exactly what solve_ik returns; the rest are solved by it.
-        converged, state = _first_starts(robot, targets, method, Q0, options)
-        best = state[:, n : 2 * n]
-        Q[converged] = best[converged]
-        pos_err[converged] = state[converged, 2 * n]
-        ori_err[converged] = state[converged, 2 * n + 1]
-        poses[converged] = state[converged, 2 * n + 2 : 2 * n + 14]
-        iterations[converged] = state[converged, -1].astype(np.int64)
-        done[converged] = True
-    elif method in ("cost1", "cost2", "cost3"):
-        step = compiled_sqp_step_batch(robot, targets.kind, method)  # type: ignore[arg-type]
-        P = targets.positions
-        R = targets.rotations_colmajor()
-        params = np.array(
-            [options.trust_radius, options.position_weight, options.orientation_weight]
-        )
-        active = np.arange(B)
-        for _ in range(min(_LOCKSTEP_ITERATIONS, options.max_iterations)):
-            if active.size == 0:
-                break
-            out = step(Q[active], Q0[active], P[active], R[active], params)
-            pe, oe = out[:, n], out[:, n + 1]
-            iterations[active] += 1
-            conv = np.hypot(pe * 1e3, np.degrees(oe)) < options.tolerance
-            hit = active[conv]
-            done[hit] = True
-            pos_err[hit], ori_err[hit] = pe[conv], oe[conv]
-            poses[hit] = out[conv, n + 2 : n + 14]
-            Q[active[~conv]] = out[~conv, :n]
-            if not finish_unconverged:
-                rest = active[~conv]
-                pos_err[rest], ori_err[rest] = pe[~conv], oe[~conv]
-                poses[rest] = out[~conv, n + 2 : n + 14]
-            active = active[~conv]
-    statuses: list[IKStatus] = ["converged"] * B
-    if not finish_unconverged and method in ("cost1", "cost2", "cost3"):
-        for i in np.flatnonzero(~done):
-            statuses[i] = "unreachable"
-        done[:] = True
-    for i in np.flatnonzero(~done):
-        sol = solve_checked(
-            robot,
-            targets.target(int(i)),
-            method=method,
-            initial=Q0[i],
-            previous=Q0[i],
-            options=options,
-        )
-        Q[i] = sol.tendons.reshape(-1)
-        pos_err[i], ori_err[i] = sol.position_error, sol.orientation_error
-        poses[i, :3] = sol.T_base_tip[:3, 3]
-        poses[i, 3:] = sol.T_base_tip[:3, :3].T.reshape(9)
-        iterations[i] = sol.iterations if finish_unconverged else iterations[i] + sol.iterations
-        statuses[i] = sol.status
-    T = np.tile(np.eye(4), (B, 1, 1))
-    T[:, :3, 3] = poses[:, :3]
-    T[:, :3, :3] = poses[:, 3:].reshape(B, 3, 3).transpose(0, 2, 1)
+    step = compiled_sqp_step_batch(robot, targets.kind, method)  # type: ignore[arg-type]
+    P = targets.positions
+    R = targets.rotations_colmajor()
+    params = np.array([options.trust_radius, options.position_weight, options.orientation_weight])
+    active = np.arange(B)
+    for _ in range(min(_LOCKSTEP_ITERATIONS, options.max_iterations)):
+        if active.size == 0:
+            break
+        out = step(Q[active], Q0[active], P[active], R[active], params)
+        pe, oe = out[:, n], out[:, n + 1]
+        iterations[active] += 1
+        conv = np.hypot(pe * 1e3, np.degrees(oe)) < options.tolerance
+        hit = active[conv]
+        done[hit] = True
+        pos_err[hit], ori_err[hit] = pe[conv], oe[conv]
+        poses[hit] = out[conv, n + 2 : n + 14]
+        rest = active[~conv]
+        Q[rest] = out[~conv, :n]
+        pos_err[rest], ori_err[rest] = pe[~conv], oe[~conv]
+        poses[rest] = out[~conv, n + 2 : n + 14]
+        active = rest
+    statuses: list[IKStatus] = ["converged" if d else "unreachable" for d in done]
     return BatchSolution(
         tendons=Q.reshape(B, robot.n_modules, 3),
-        tip_transforms=T,
+        tip_transforms=_transforms(poses),
         position_errors=pos_err,
         orientation_errors=ori_err,
         statuses=tuple(statuses),
@@ -321,3 +421,12 @@ def solve_ik_batch(
         solve_time=time.perf_counter() - t0,
         method=method,
     )
+
+
+def _transforms(poses: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(B, 4, 4) tip transforms from packed poses (B, 12): p, vec(R) column-major."""
+    B = poses.shape[0]
+    T = np.tile(np.eye(4), (B, 1, 1))
+    T[:, :3, 3] = poses[:, :3]
+    T[:, :3, :3] = poses[:, 3:].reshape(B, 3, 3).transpose(0, 2, 1)
+    return T

@@ -10,6 +10,8 @@ from core.ik.types import IKMethod, IKOptions, IKSolution, check_method
 from core.robot import Robot
 from core.targets import Target
 
+_DEFAULT_OPTIONS = IKOptions()
+
 
 def solve_ik(
     robot: Robot,
@@ -43,7 +45,7 @@ def solve_ik(
     if not isinstance(target, Target):
         raise InvalidInput("target", f"expected a Target, got {type(target).__name__}")
     if options is None:
-        options = IKOptions()
+        options = _DEFAULT_OPTIONS
     elif not isinstance(options, IKOptions):
         raise InvalidInput("options", f"expected IKOptions, got {type(options).__name__}")
     if initial is None and previous is None:

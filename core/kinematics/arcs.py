@@ -58,9 +58,14 @@ def arc_parameters_unchecked(robot: Robot, tendons: NDArray[np.float64]) -> NDAr
     """:func:`arc_parameters` for tendons already known to be valid, shape (..., N, 3)."""
     # Columns: 3·mean extension, 3r·u and 3r·v (paper A1.3 in linear form).
     euv = tendons @ _TENDONS_TO_BENDING
-    u = euv[..., 1] / (3.0 * robot.radii)
-    v = euv[..., 2] / (3.0 * robot.radii)
-    return np.stack([robot.min_lengths + euv[..., 0] / 3.0, np.hypot(u, v), np.arctan2(v, u)], -1)
+    r3 = 3.0 * robot.radii
+    u = euv[..., 1] / r3
+    v = euv[..., 2] / r3
+    arcs = np.empty(euv.shape)
+    np.add(robot.min_lengths, euv[..., 0] / 3.0, out=arcs[..., 0])
+    np.hypot(u, v, out=arcs[..., 1])
+    np.arctan2(v, u, out=arcs[..., 2])
+    return arcs
 
 
 def tendons_from_arcs(robot: Robot, arcs: ArrayLike) -> NDArray[np.float64]:

@@ -23,6 +23,7 @@ from core.kernel_cache import (
     cache_directory,
     cached_kernels,
     clear_cache,
+    compiler_target,
     compiler_version,
     kernel_key,
     load_kernel,
@@ -168,7 +169,10 @@ def test_key_covers_spec_and_toolchain_without_building() -> None:
     assert key == kernel_key("k", {"a": [0.08, 0.18], "b": 1})
     assert key != kernel_key("k", {"b": 2, "a": [0.08, 0.18]})
     assert key["compiler"] == compiler_version()
-    assert {"casadi", "package", "core_sources", "flags", "machine"} <= key.keys()
+    assert {"casadi", "package", "core_sources", "flags", "machine", "target"} <= key.keys()
+    # Kernels are built for the CPU the compiler targets, without fused multiply-adds.
+    assert key["target"] == compiler_target()
+    assert {"-march=native", "-ffp-contract=off"} <= set(key["flags"])
     with pytest.raises(InvalidInput):
         kernel_key("not an identifier", {})
     with pytest.raises(InvalidInput):

@@ -114,3 +114,21 @@ def test_a_batch_returns_what_single_solves_return(method: IKMethod, kind: Targe
         assert batch.iterations[i] == single.iterations
         if single.status == "converged":
             np.testing.assert_allclose(batch.tendons[i], single.tendons, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("method", ["dls", "cost3"])
+def test_a_batch_restarts_what_single_solves_restart(method: IKMethod) -> None:
+    # A short iteration cap leaves many first starts unconverged: every restart (and, for
+    # Cost 3, the DLS solve it restarts from) runs batched, in partly filled chunks.
+    options = dataclasses.replace(IKOptions(), max_iterations=12, restarts=3)
+    targets = TargetBatch.from_targets(random_targets(70, seed=15, kind="position_axis"))
+    batch = solve_ik_batch(ROBOT, targets, method=method, options=options)
+    restarted = 0
+    for i in range(len(targets)):
+        single = solve(targets.target(i), method, options, compiled_loop=False)
+        assert batch.statuses[i] == single.status
+        assert batch.iterations[i] == single.iterations
+        restarted += single.iterations > options.max_iterations
+        np.testing.assert_allclose(batch.tendons[i], single.tendons, rtol=0, atol=1e-9)
+        assert batch.position_errors[i] == pytest.approx(single.position_error, abs=1e-12)
+    assert restarted > 5

@@ -10,13 +10,16 @@ single-start, no-restart success rate, for both loops and their speed ratio; the
 largest tendon difference between the two loops where both converged; finally
 ``solve_ik_batch`` (each first start's whole loop in a mapped compiled kernel, restarts one by
 one) against one-by-one solves with the Python loop, in poses/s. Kernels are loaded
-(and, on the first run after a change to core, compiled) before timing.
+(and, on the first run after a change to core, compiled) before timing. The rows "table"
+start from the opt-in tabulated first guess (``IKOptions(first_guess="table")``) instead of
+straight: their single-start success is what a better first guess buys.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import time
 
 import numpy as np
@@ -91,12 +94,15 @@ def main() -> None:
     single = dataclasses.replace(options, restarts=0)
     methods: tuple[IKMethod, ...] = ("dls", "cost3")
     kinds: tuple[TargetKind, ...] = ("position", "position_axis")
+    print(f"load average {os.getloadavg()[0]:.1f} at start")
     t0 = time.perf_counter()
     for kind in kinds:
         warm = random_targets(robot, count=2, seed=args.seed + 1, kind=kind)
         for method in methods:
             for compiled_loop in (False, True):
                 solve_all(robot, warm, method=method, options=options, compiled_loop=compiled_loop)
+            tabled = dataclasses.replace(options, first_guess="table")
+            solve_all(robot, warm, method=method, options=tabled, compiled_loop=True)
     print(f"kernels loaded in {time.perf_counter() - t0:.1f} s")
     print(f"{args.count} random reachable targets from straight (seed {args.seed})")
     header = (
@@ -122,6 +128,22 @@ def main() -> None:
                     f" {np.percentile(times, 90) * 1e6:9.1f} {_rate(sols):10.1f}"
                     f" {_rate(ones):10.1f}"
                 )
+            tabled = dataclasses.replace(options, first_guess="table")
+            sols, times = solve_all(
+                robot, targets, method=method, options=tabled, compiled_loop=True
+            )
+            ones, _ = solve_all(
+                robot,
+                targets,
+                method=method,
+                options=dataclasses.replace(tabled, restarts=0),
+                compiled_loop=True,
+            )
+            print(
+                f"{kind:14} {method:6} {'table':8} {np.median(times) * 1e6:10.1f}"
+                f" {np.percentile(times, 90) * 1e6:9.1f} {_rate(sols):10.1f}"
+                f" {_rate(ones):10.1f}"
+            )
             (py, t_py), (cc, t_cc) = results["python"], results["compiled"]
             worst, mismatched = _max_difference(py, cc)
             print(
@@ -146,10 +168,18 @@ def main() -> None:
                 robot, singles, method=method, options=options, compiled_loop=False
             )
             rate = 100.0 * solved.statuses.count("converged") / len(batch)
+            t0 = time.perf_counter()
+            from_table = solve_ik_batch(
+                robot, batch, method=method, options=IKOptions(first_guess="table")
+            )
+            t_table = time.perf_counter() - t0
             print(
                 f"{kind:14} {method:6} batch {len(batch) / t_batch:8.0f} poses/s,"
                 f" one-by-one python loop {len(batch) / t_one.sum():8.0f} poses/s"
-                f" (x{t_one.sum() / t_batch:.1f}), batch success {rate:.1f} %"
+                f" (x{t_one.sum() / t_batch:.1f}), batch success {rate:.1f} %;"
+                f" from the table {len(batch) / t_table:8.0f} poses/s"
+                f" (mean iterations {from_table.iterations.mean():.1f}"
+                f" vs {solved.iterations.mean():.1f} from straight)"
             )
 
 

@@ -53,7 +53,8 @@ def frame_with_z(z: ArrayLike) -> NDArray[np.float64]:
 
 
 def frames_with_z(z: ArrayLike) -> NDArray[np.float64]:
-    """:func:`frame_with_z` of each row of ``z`` (B, 3) -> (B, 3, 3), vectorized."""
+    """:func:`frame_with_z` of each row of ``z`` (B, 3) -> (B, 3, 3), vectorized and bit for
+    bit the same (the norms are the same dot products, :func:`numpy.vecdot`)."""
     z = np.asarray(z, dtype=float)
     zx, zy, zz = z[:, 0], z[:, 1], z[:, 2]
     near_x = np.abs(zx) >= 0.9
@@ -62,7 +63,7 @@ def frames_with_z(z: ArrayLike) -> NDArray[np.float64]:
         [np.where(near_x, zz, zero), np.where(near_x, zero, -zz), np.where(near_x, -zx, zy)],
         axis=1,
     )
-    x /= np.sqrt(np.sum(x * x, axis=1, keepdims=True))
+    x /= np.sqrt(np.vecdot(x, x))[:, None]
     y = np.stack(
         [
             zy * x[:, 2] - zz * x[:, 1],

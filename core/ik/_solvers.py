@@ -27,7 +27,6 @@ from core.ik._dls_step import dls_step_function
 from core.ik._residual import residual_function
 from core.ik._sqp_step import OptimizationCost, sqp_step_function
 from core.ik.types import IK_METHODS, IKMethod, IKOptions, IKSolution, IKStatus, error_norm
-from core.kinematics import arc_parameters_unchecked
 from core.robot import Robot
 from core.rotations import frame_with_z
 from core.targets import Target, TargetKind
@@ -386,7 +385,6 @@ def _solution(robot: Robot, run: _Run, method: IKMethod, t0: float, iterations: 
     tendons = run.q.reshape(robot.n_modules, 3).copy()
     return IKSolution(
         tendons=tendons,
-        arcs=arc_parameters_unchecked(robot, tendons),
         T_base_tip=T,
         position_error=run.position_error,
         orientation_error=run.orientation_error,
@@ -394,6 +392,7 @@ def _solution(robot: Robot, run: _Run, method: IKMethod, t0: float, iterations: 
         solve_time=time.perf_counter() - t0,
         status=run.status,
         method=method,
+        robot=robot,
     )
 
 
@@ -409,7 +408,8 @@ def solve_checked(
 ) -> IKSolution:
     """Solve with already-validated flat (3N,) ``initial`` and ``previous`` tendon vectors.
 
-    Tries ``initial`` first, then ``options.restarts`` deterministic restarts while no start
+    Tries ``initial`` (or, with ``options.first_guess == "table"``, the table's nearest
+    configuration) first, then ``options.restarts`` deterministic restarts while no start
     has converged; returns the converged solution with the lowest cost, else the start with
     the smallest error (status "unreachable"). ``compiled_loop`` runs each start as one
     call of the compiled loop (:mod:`core.ik._compiled_loop`; the same iterates as the
@@ -433,6 +433,11 @@ def solve_checked(
 
         loop = python_loop
 
+    if options.first_guess == "table":
+        from core.ik.first_guess import first_guess_table  # imports this module
+
+        axes = None if target.axis is None else target.axis[None]
+        initial = first_guess_table(robot).nearest(target.kind, target.position[None], axes)[0]
     total = 0
     best: _Run | None = None
     for attempt in range(options.restarts + 1):

@@ -32,9 +32,10 @@ from core.ik._solvers import (
     restart_seeds,
     target_rotation,
 )
+from core.ik.first_guess import first_guess_table
 from core.ik.types import IKMethod, IKOptions, IKStatus, check_method, error_norm
 from core.robot import Robot
-from core.rotations import frame_with_z, frames_with_z
+from core.rotations import frames_with_z
 from core.targets import Target, TargetKind
 
 MAX_BATCH = 100_000
@@ -183,8 +184,9 @@ def _single_rotations(targets: TargetBatch) -> NDArray[np.float64]:
     """(B, 9) column-major target frames exactly as the single-target solver builds them.
 
     The iteration is sensitive to the last bit of the target frame (redundant arm, active
-    bounds), so each axis is normalized and framed as :class:`Target` and
-    :func:`core.ik._solvers.target_rotation` do, row by row.
+    bounds): each axis is normalized again as :class:`Target` does (the same dot product,
+    :func:`numpy.vecdot`) and framed by :func:`frames_with_z`, row for row what
+    :func:`core.ik._solvers.target_rotation` gives.
     """
     B = len(targets)
     if targets.kind == "position":
@@ -192,10 +194,9 @@ def _single_rotations(targets: TargetBatch) -> NDArray[np.float64]:
     if targets.kind == "pose":
         return np.stack([target_rotation(targets.target(i)).ravel(order="F") for i in range(B)])
     assert targets.axes is not None
-    R = np.empty((B, 9))
-    for i, axis in enumerate(targets.axes):
-        R[i] = frame_with_z(axis / float(np.linalg.norm(axis))).ravel(order="F")
-    return R
+    A = np.ascontiguousarray(targets.axes)
+    R = frames_with_z(A / np.sqrt(np.vecdot(A, A))[:, None])
+    return R.transpose(0, 2, 1).reshape(B, 9)
 
 
 @dataclass
@@ -294,19 +295,32 @@ def _solve_rows(
     R: NDArray[np.float64],
     Q0: NDArray[np.float64],
     options: IKOptions,
+    *,
+    first: NDArray[np.float64] | None = None,
 ) -> _Rows:
     """:func:`core.ik._solvers.solve_checked` of every problem (start ``Q0`` row, previous =
-    start), batched: the first starts, then each restart for the problems still not
-    converged, as one mapped call each (Costs 1-3 restart first from a whole DLS solve)."""
+    ``Q0`` row; first start ``first`` row when given), batched: the first starts, then each
+    restart for the problems still not converged, as one mapped call each (Costs 1-3
+    restart first from a whole DLS solve)."""
     n = robot.n_tendons
-    best = _Rows.from_states(_run_loops(robot, kind, method, P, R, Q0, Q0, options), n)
+    starts = Q0 if first is None else first
+    best = _Rows.from_states(_run_loops(robot, kind, method, P, R, starts, Q0, options), n)
     total = best.iterations.copy()
     pending = np.flatnonzero(best.codes != STATUS_CONVERGED)
     for attempt in range(1, options.restarts + 1):
         if pending.size == 0:
             break
         if attempt == 1 and method in ("cost1", "cost2", "cost3"):
-            dls = _solve_rows(robot, kind, "dls", P[pending], R[pending], Q0[pending], options)
+            dls = _solve_rows(
+                robot,
+                kind,
+                "dls",
+                P[pending],
+                R[pending],
+                Q0[pending],
+                options,
+                first=None if first is None else first[pending],
+            )
             total[pending] += dls.iterations
             starts = dls.q
         else:
@@ -364,8 +378,18 @@ def solve_ik_batch(
     Q0 = _initial_rows(robot, initial, B)
     if finish_unconverged or method in ("dls", "dls_fixed"):
         # Exactly what solve_ik returns for each problem, every start batched.
+        first = None
+        if options.first_guess == "table":
+            first = first_guess_table(robot).nearest(targets.kind, targets.positions, targets.axes)
         rows = _solve_rows(
-            robot, targets.kind, method, targets.positions, _single_rotations(targets), Q0, options
+            robot,
+            targets.kind,
+            method,
+            targets.positions,
+            _single_rotations(targets),
+            Q0,
+            options,
+            first=first,
         )
         names: dict[float, IKStatus] = {
             STATUS_CONVERGED: "converged",

@@ -2,19 +2,25 @@
 
 from __future__ import annotations
 
+import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from core.errors import InvalidInput
+from core.kinematics.arcs import arc_parameters_unchecked
+from core.robot import Robot
 
 IKMethod = Literal["dls", "dls_fixed", "cost1", "cost2", "cost3"]
 IKStatus = Literal["converged", "unreachable", "failed"]
 
 IK_METHODS: tuple[IKMethod, ...] = ("dls", "dls_fixed", "cost1", "cost2", "cost3")
+
+FirstGuess = Literal["initial", "table"]
+FIRST_GUESSES: tuple[FirstGuess, ...] = ("initial", "table")
 
 
 def check_method(method: object) -> None:
@@ -45,6 +51,10 @@ class IKOptions:
         position_weight: w_p of Cost 1 (w_p + w_o = 1).
         orientation_weight: w_o of Cost 1, on (0.1 m/rad · e_o)².
         stall_iterations: Stop as unreachable after this many iterations without progress.
+        first_guess: Where the first start begins: "initial" (the given ``initial`` tendons,
+            else ``previous``, else a straight arm) or "table" (the tendons of the nearest tip
+            in a fixed table of sampled configurations, :mod:`core.ik.first_guess`; Cost 3
+            still measures change from ``previous``). Restarts are the same either way.
     """
 
     tolerance: float = 0.01
@@ -57,8 +67,14 @@ class IKOptions:
     position_weight: float = 0.5
     orientation_weight: float = 0.5
     stall_iterations: int = 25
+    first_guess: FirstGuess = "initial"
 
     def __post_init__(self) -> None:
+        if self.first_guess not in FIRST_GUESSES:
+            raise InvalidInput(
+                "options.first_guess",
+                f"must be one of {', '.join(FIRST_GUESSES)}; got {self.first_guess!r}",
+            )
         positive = {
             "tolerance": self.tolerance,
             "dls_epsilon": self.dls_epsilon,
@@ -105,10 +121,10 @@ class IKSolution:
         solve_time: Wall time (s).
         status: "converged", "unreachable" (best effort) or "failed" (numerical trouble).
         method: The method that produced it.
+        robot: The robot it was solved for.
     """
 
     tendons: NDArray[np.float64]
-    arcs: NDArray[np.float64]
     T_base_tip: NDArray[np.float64]
     position_error: float
     orientation_error: float
@@ -116,6 +132,12 @@ class IKSolution:
     solve_time: float
     status: IKStatus
     method: IKMethod
+    robot: Robot = field(repr=False)
+
+    @functools.cached_property
+    def arcs(self) -> NDArray[np.float64]:
+        """Arc parameters (N, 3) of :attr:`tendons` (computed on first use)."""
+        return arc_parameters_unchecked(self.robot, self.tendons)
 
 
 def error_norm(position_error: float, orientation_error: float) -> float:

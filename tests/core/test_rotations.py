@@ -19,11 +19,12 @@ def test_frame_with_z_is_a_proper_rotation_with_that_z_column(z: list[float]) ->
 
 def test_batched_frames_are_the_single_frames() -> None:
     rng = np.random.default_rng(3)
-    axes = rng.normal(size=(200, 3))
+    axes = rng.normal(size=(2000, 3))
     axes /= np.linalg.norm(axes, axis=1, keepdims=True)
     batched = frames_with_z(axes)
+    # Bit for bit: the IK iterates depend on the last bit of the target frame.
     for axis, R in zip(axes, batched, strict=True):
-        np.testing.assert_allclose(R, frame_with_z(axis), rtol=0, atol=1e-15)
+        np.testing.assert_array_equal(R, frame_with_z(axis))
 
 
 def test_angle_between_frames() -> None:

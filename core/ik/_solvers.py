@@ -99,7 +99,10 @@ def restart_seeds(robot: Robot, count: int) -> tuple[NDArray[np.float64], ...]:
 
 
 @dataclass
-class _Run:
+class SolveRun:
+    """One start's (or a whole solve's) best point: tendons q (3N,) (m), errors (m, rad),
+    pose [p (3), vec(R) (9) column-major], iterations and status."""
+
     q: NDArray[np.float64]
     position_error: float
     orientation_error: float
@@ -114,9 +117,9 @@ _Step = Callable[
 ]
 
 
-def _iterate(step: _Step, q0: NDArray[np.float64], options: IKOptions) -> _Run:
+def _iterate(step: _Step, q0: NDArray[np.float64], options: IKOptions) -> SolveRun:
     q = q0
-    best: _Run | None = None
+    best: SolveRun | None = None
     best_err = np.inf
     stall = 0
     for it in range(1, options.max_iterations + 1):
@@ -124,12 +127,12 @@ def _iterate(step: _Step, q0: NDArray[np.float64], options: IKOptions) -> _Run:
         err = error_norm(pe, oe)
         if not (math.isfinite(err) and math.isfinite(float(q_next.sum()))):
             if best is None:
-                return _Run(q, np.inf, np.inf, pose, it, "failed")
+                return SolveRun(q, np.inf, np.inf, pose, it, "failed")
             best.iterations, best.status = it, "failed"
             return best
         if err < best_err * (1.0 - 1e-6) - 1e-9:
             best_err, stall = err, 0
-            best = _Run(q, pe, oe, pose, it, "unreachable")
+            best = SolveRun(q, pe, oe, pose, it, "unreachable")
         else:
             stall += 1
         assert best is not None
@@ -247,7 +250,7 @@ def _dls_params(options: IKOptions) -> NDArray[np.float64]:
 
 
 # A loop runs one start q0 to its end (best point, status, iterations).
-_Loop = Callable[[NDArray[np.float64]], _Run]
+_Loop = Callable[[NDArray[np.float64]], SolveRun]
 
 _IDENTITY_COLMAJOR = np.eye(3).ravel(order="F")
 _IDENTITY_COLMAJOR.setflags(write=False)
@@ -296,7 +299,7 @@ def _fresh_state(n: int) -> NDArray[np.float64]:
     return state
 
 
-def _run_from_state(state: NDArray[np.float64], n: int) -> _Run:
+def _run_from_state(state: NDArray[np.float64], n: int) -> SolveRun:
     """The best point, status and iterations of a finished loop state (a private copy)."""
     code = state[-2]
     status: IKStatus = (
@@ -306,7 +309,7 @@ def _run_from_state(state: NDArray[np.float64], n: int) -> _Run:
         if code == STATUS_FAILED
         else "unreachable"
     )
-    return _Run(
+    return SolveRun(
         state[n : 2 * n],
         float(state[2 * n]),
         float(state[2 * n + 1]),
@@ -322,16 +325,18 @@ def _compiled_looper(
     method: IKMethod,
     previous: NDArray[np.float64],
     options: IKOptions,
+    rotation: NDArray[np.float64] | None = None,
 ) -> _Loop:
     """:func:`_iterate` of ``method``'s step as calls of its compiled loop.
 
     One call runs up to LOOP_CAPACITY iterations; longer solves call it again. The kernel's
-    input buffers are filled in place (no argument conversion per call).
+    input buffers are filled in place (no argument conversion per call). ``rotation`` is
+    the target frame column-major when the caller has it already.
     """
     n = robot.n_tendons
     fn = _loop_kernel(robot, target.kind, method)
     step_params, loop_params = _cached_loop_inputs(method, options)
-    R_des = _rotation_colmajor(target)
+    R_des = _rotation_colmajor(target) if rotation is None else rotation
     if method in ("dls", "dls_fixed"):
         rest: tuple[NDArray[np.float64], ...] = (target.position, R_des, step_params, loop_params)
     else:
@@ -340,7 +345,7 @@ def _compiled_looper(
     fresh = _fresh_state(n)
     done_at = fresh.size - 3
 
-    def run(q0: NDArray[np.float64]) -> _Run:
+    def run(q0: NDArray[np.float64]) -> SolveRun:
         buffers, out = fn.inputs, fn.output
         with fn.lock:
             state = buffers[0]
@@ -378,7 +383,9 @@ def _dls_stepper(robot: Robot, target: Target, *, fixed: bool, options: IKOption
 _EYE4 = np.eye(4)
 
 
-def _solution(robot: Robot, run: _Run, method: IKMethod, t0: float, iterations: int) -> IKSolution:
+def _solution(
+    robot: Robot, run: SolveRun, method: IKMethod, t0: float, iterations: int
+) -> IKSolution:
     T = _EYE4.copy()
     T[:3, 3] = run.pose[:3]
     T[:3, :3] = run.pose[3:12].reshape(3, 3, order="F")
@@ -416,19 +423,45 @@ def solve_checked(
     Python loop over the compiled step, which ``compiled_loop=False`` selects).
     """
     t0 = time.perf_counter()
+    best, total = solve_run(
+        robot,
+        target,
+        method=method,
+        initial=initial,
+        previous=previous,
+        options=options,
+        compiled_loop=compiled_loop,
+    )
+    return _solution(robot, best, method, t0, total)
+
+
+def solve_run(
+    robot: Robot,
+    target: Target,
+    *,
+    method: IKMethod,
+    initial: NDArray[np.float64],
+    previous: NDArray[np.float64],
+    options: IKOptions,
+    compiled_loop: bool = True,
+    rotation: NDArray[np.float64] | None = None,
+) -> tuple[SolveRun, int]:
+    """:func:`solve_checked` without building the :class:`IKSolution`: (the chosen start's
+    result, iterations over all starts). ``rotation``: the target frame (9,) column-major,
+    exactly :func:`target_rotation`'s, when the caller has it already."""
     if method not in IK_METHODS:
         raise InvalidInput(
             "method", f"must be one of dls, dls_fixed, cost1, cost2, cost3; got {method!r}"
         )
     if compiled_loop:
-        loop = _compiled_looper(robot, target, method, previous, options)
+        loop = _compiled_looper(robot, target, method, previous, options, rotation)
     else:
         if method in ("cost1", "cost2", "cost3"):
             step = _sqp_stepper(robot, target, method, previous, options)  # type: ignore[arg-type]
         else:
             step = _dls_stepper(robot, target, fixed=method == "dls_fixed", options=options)
 
-        def python_loop(q0: NDArray[np.float64]) -> _Run:
+        def python_loop(q0: NDArray[np.float64]) -> SolveRun:
             return _iterate(step, q0, options)
 
         loop = python_loop
@@ -439,14 +472,14 @@ def solve_checked(
         axes = None if target.axis is None else target.axis[None]
         initial = first_guess_table(robot).nearest(target.kind, target.position[None], axes)[0]
     total = 0
-    best: _Run | None = None
+    best: SolveRun | None = None
     for attempt in range(options.restarts + 1):
         if attempt == 0:
             q0 = initial
         elif attempt == 1 and method in ("cost1", "cost2", "cost3"):
             # Damped least squares is the most robust way onto the target from far away;
             # the optimization then continues from its solution.
-            dls = solve_checked(
+            dls, dls_iterations = solve_run(
                 robot,
                 target,
                 method="dls",
@@ -454,9 +487,10 @@ def solve_checked(
                 previous=previous,
                 options=options,
                 compiled_loop=compiled_loop,
+                rotation=rotation,
             )
-            total += dls.iterations
-            q0 = dls.tendons.reshape(-1)
+            total += dls_iterations
+            q0 = dls.q
         else:
             q0 = restart_seeds(robot, options.restarts)[attempt - 1]
         run = loop(q0)
@@ -466,10 +500,10 @@ def solve_checked(
         if best.status == "converged":
             break
     assert best is not None
-    return _solution(robot, best, method, t0, total)
+    return best, total
 
 
-def _better(a: _Run, b: _Run) -> bool:
+def _better(a: SolveRun, b: SolveRun) -> bool:
     rank = {"converged": 0, "unreachable": 1, "failed": 2}
     if rank[a.status] != rank[b.status]:
         return rank[a.status] < rank[b.status]

@@ -9,11 +9,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from core.errors import InvalidInput
-from core.ik._solvers import solve_checked
+from core.ik._solvers import solve_run, target_rotation
 from core.ik.types import (
     IKMethod,
     IKOptions,
-    IKSolution,
+    IKStatus,
     TrajectoryMode,
     TrajectorySolution,
     check_method,
@@ -21,6 +21,7 @@ from core.ik.types import (
 from core.ik.whole_trajectory import smooth_whole_trajectory
 from core.metrics import smoothness
 from core.robot import Robot
+from core.rotations import frames_with_z
 from core.targets import Target
 
 MAX_TRAJECTORY_STEPS = 10_000
@@ -43,29 +44,16 @@ def _check_targets(targets: Sequence[Target]) -> list[Target]:
     return targets
 
 
-def _pack(
-    robot: Robot,
-    steps: list[IKSolution],
-    *,
-    q0: NDArray[np.float64] | None,
-    total: float,
-    mode: TrajectoryMode,
-    method: IKMethod,
-) -> TrajectorySolution:
-    tendons = np.stack([s.tendons for s in steps])
-    return TrajectorySolution(
-        tendons=tendons,
-        tip_transforms=np.stack([s.T_base_tip for s in steps]),
-        position_errors=np.array([s.position_error for s in steps]),
-        orientation_errors=np.array([s.orientation_error for s in steps]),
-        statuses=tuple(s.status for s in steps),
-        solve_times=np.array([s.solve_time for s in steps]),
-        iterations=np.array([s.iterations for s in steps], dtype=np.int64),
-        smoothness=smoothness(tendons, initial=q0),
-        total_time=total,
-        mode=mode,
-        method=method,
-    )
+def _rotations_colmajor(targets: list[Target]) -> NDArray[np.float64]:
+    """(K, 9) target frames column-major, bit for bit :func:`target_rotation`'s."""
+    K = len(targets)
+    kind = targets[0].kind
+    if kind == "position":
+        return np.tile(np.eye(3).ravel(order="F"), (K, 1))
+    if kind == "position_axis":
+        axes = np.stack([t.axis for t in targets])  # type: ignore[misc]
+        return frames_with_z(axes).transpose(0, 2, 1).reshape(K, 9)
+    return np.stack([target_rotation(t).ravel(order="F") for t in targets])
 
 
 def solve_trajectory(
@@ -106,19 +94,49 @@ def solve_trajectory(
         else robot.straight_tendons().reshape(-1)
     )
     t0 = time.perf_counter()
-    steps: list[IKSolution] = []
+    K, n = len(targets), robot.n_tendons
+    rotations = _rotations_colmajor(targets)
+    Q = np.empty((K, n))
+    poses = np.empty((K, 12))
+    position_errors = np.empty(K)
+    orientation_errors = np.empty(K)
+    iterations = np.empty(K, dtype=np.int64)
+    solve_times = np.empty(K)
+    statuses: list[IKStatus] = []
     q_prev = q0
-    for target in targets:
-        sol = solve_checked(
-            robot, target, method=method, initial=q_prev, previous=q_prev, options=options
+    for k, target in enumerate(targets):
+        t_step = time.perf_counter()
+        run, total = solve_run(
+            robot,
+            target,
+            method=method,
+            initial=q_prev,
+            previous=q_prev,
+            options=options,
+            rotation=rotations[k],
         )
-        steps.append(sol)
-        q_prev = sol.tendons.reshape(-1)
-    stepwise = _pack(
-        robot,
-        steps,
-        q0=q0 if anchored else None,
-        total=time.perf_counter() - t0,
+        Q[k] = run.q
+        poses[k] = run.pose
+        position_errors[k] = run.position_error
+        orientation_errors[k] = run.orientation_error
+        iterations[k] = total
+        statuses.append(run.status)
+        solve_times[k] = time.perf_counter() - t_step
+        q_prev = Q[k]
+    tendons = Q.reshape(K, robot.n_modules, 3)
+    T = np.tile(np.eye(4), (K, 1, 1))
+    T[:, :3, 3] = poses[:, :3]
+    T[:, :3, :3] = poses[:, 3:].reshape(K, 3, 3).transpose(0, 2, 1)
+    stepwise = TrajectorySolution(
+        tendons=tendons,
+        tip_transforms=T,
+        position_errors=position_errors,
+        orientation_errors=orientation_errors,
+        statuses=tuple(statuses),
+        solve_times=solve_times,
+        iterations=iterations,
+        smoothness=smoothness(tendons, initial=q0 if anchored else None),
+        total_time=time.perf_counter() - t0,
         mode="stepwise",
         method=method,
     )

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from core.ik import MAX_TRAJECTORY_STEPS, solve_trajectory
+from core.ik import MAX_TRAJECTORY_STEPS, solve_ik, solve_trajectory
 from core.kinematics import forward_kinematics
 from core.metrics import smoothness
 from core.presets import pick_and_place_targets
@@ -108,3 +108,22 @@ def test_pick_and_place_descends_towards_the_ground_for_both_mountings() -> None
         assert down * (heights[9] - heights[0]) > 0  # the first descent goes down
         sol = solve_trajectory(robot, targets)
         assert set(sol.statuses) == {"converged"}, mounting
+
+
+@pytest.mark.parametrize(("method", "kind"), [("cost3", "position_axis"), ("dls", "position")])
+def test_stepwise_is_the_chain_of_warm_started_single_solves(method: str, kind: str) -> None:
+    targets = [t.with_kind(kind) for t in pick_and_place_targets(ROBOT, steps=40)]  # type: ignore[arg-type]
+    far = Target([0.0, 0.0, 10.0 * ROBOT.max_reach])  # one unreachable step on the way
+    if kind == "position":
+        targets[20] = far
+    traj = solve_trajectory(ROBOT, targets, method=method)  # type: ignore[arg-type]
+    q = None
+    for k, target in enumerate(targets):
+        single = solve_ik(ROBOT, target, method=method, initial=q, previous=q)  # type: ignore[arg-type]
+        assert traj.statuses[k] == single.status
+        assert traj.iterations[k] == single.iterations
+        np.testing.assert_array_equal(traj.tendons[k], single.tendons)
+        np.testing.assert_array_equal(traj.tip_transforms[k], single.T_base_tip)
+        assert traj.position_errors[k] == single.position_error
+        q = single.tendons
+    assert "unreachable" in traj.statuses or kind != "position"

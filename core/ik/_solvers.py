@@ -20,15 +20,13 @@ from core.ik._compiled_loop import (
     LOOP_CAPACITY,
     STATUS_CONVERGED,
     STATUS_FAILED,
-    LoopState,
     initial_state,
     loop_function,
 )
 from core.ik._dls_step import dls_step_function
 from core.ik._residual import residual_function
 from core.ik._sqp_step import OptimizationCost, sqp_step_function
-from core.ik.types import IKMethod, IKOptions, IKSolution, IKStatus, error_norm
-from core.kinematics import arc_parameters_unchecked
+from core.ik.types import IK_METHODS, IKMethod, IKOptions, IKSolution, IKStatus, error_norm
 from core.robot import Robot
 from core.rotations import frame_with_z
 from core.targets import Target, TargetKind
@@ -101,7 +99,10 @@ def restart_seeds(robot: Robot, count: int) -> tuple[NDArray[np.float64], ...]:
 
 
 @dataclass
-class _Run:
+class SolveRun:
+    """One start's (or a whole solve's) best point: tendons q (3N,) (m), errors (m, rad),
+    pose [p (3), vec(R) (9) column-major], iterations and status."""
+
     q: NDArray[np.float64]
     position_error: float
     orientation_error: float
@@ -116,9 +117,9 @@ _Step = Callable[
 ]
 
 
-def _iterate(step: _Step, q0: NDArray[np.float64], options: IKOptions) -> _Run:
+def _iterate(step: _Step, q0: NDArray[np.float64], options: IKOptions) -> SolveRun:
     q = q0
-    best: _Run | None = None
+    best: SolveRun | None = None
     best_err = np.inf
     stall = 0
     for it in range(1, options.max_iterations + 1):
@@ -126,12 +127,12 @@ def _iterate(step: _Step, q0: NDArray[np.float64], options: IKOptions) -> _Run:
         err = error_norm(pe, oe)
         if not (math.isfinite(err) and math.isfinite(float(q_next.sum()))):
             if best is None:
-                return _Run(q, np.inf, np.inf, pose, it, "failed")
+                return SolveRun(q, np.inf, np.inf, pose, it, "failed")
             best.iterations, best.status = it, "failed"
             return best
         if err < best_err * (1.0 - 1e-6) - 1e-9:
             best_err, stall = err, 0
-            best = _Run(q, pe, oe, pose, it, "unreachable")
+            best = SolveRun(q, pe, oe, pose, it, "unreachable")
         else:
             stall += 1
         assert best is not None
@@ -249,7 +250,73 @@ def _dls_params(options: IKOptions) -> NDArray[np.float64]:
 
 
 # A loop runs one start q0 to its end (best point, status, iterations).
-_Loop = Callable[[NDArray[np.float64]], _Run]
+_Loop = Callable[[NDArray[np.float64]], SolveRun]
+
+_IDENTITY_COLMAJOR = np.eye(3).ravel(order="F")
+_IDENTITY_COLMAJOR.setflags(write=False)
+
+_loop_kernels: dict[tuple[int, TargetKind, IKMethod], tuple[Robot, CompiledFunction]] = {}
+
+
+def _loop_kernel(robot: Robot, kind: TargetKind, method: IKMethod) -> CompiledFunction:
+    """:func:`compiled_dls_loop` / :func:`compiled_sqp_loop` by robot identity (hashing a
+    Robot costs microseconds; the entry holds the robot, so its id stays unique)."""
+    key = (id(robot), kind, method)
+    hit = _loop_kernels.get(key)
+    if hit is not None and hit[0] is robot:
+        return hit[1]
+    if method in ("dls", "dls_fixed"):
+        fn = compiled_dls_loop(robot, kind, fixed=method == "dls_fixed")
+    else:
+        fn = compiled_sqp_loop(robot, kind, method)  # type: ignore[arg-type]
+    if len(_loop_kernels) >= 256:
+        _loop_kernels.clear()
+    _loop_kernels[key] = (robot, fn)
+    return fn
+
+
+@functools.lru_cache(maxsize=256)
+def _cached_loop_inputs(
+    method: IKMethod, options: IKOptions
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    step_params, loop_params = loop_inputs(method, options)
+    step_params.setflags(write=False)
+    loop_params.setflags(write=False)
+    return step_params, loop_params
+
+
+def _rotation_colmajor(target: Target) -> NDArray[np.float64]:
+    """:func:`target_rotation` flattened column-major (casadi's layout)."""
+    if target.rotation is None and target.axis is None:
+        return _IDENTITY_COLMAJOR
+    return target_rotation(target).ravel(order="F")
+
+
+@functools.lru_cache(maxsize=16)
+def _fresh_state(n: int) -> NDArray[np.float64]:
+    state = initial_state(np.zeros(n))
+    state.setflags(write=False)
+    return state
+
+
+def _run_from_state(state: NDArray[np.float64], n: int) -> SolveRun:
+    """The best point, status and iterations of a finished loop state (a private copy)."""
+    code = state[-2]
+    status: IKStatus = (
+        "converged"
+        if code == STATUS_CONVERGED
+        else "failed"
+        if code == STATUS_FAILED
+        else "unreachable"
+    )
+    return SolveRun(
+        state[n : 2 * n],
+        float(state[2 * n]),
+        float(state[2 * n + 1]),
+        state[2 * n + 2 : 2 * n + 14],
+        int(state[-1]),
+        status,
+    )
 
 
 def _compiled_looper(
@@ -258,44 +325,42 @@ def _compiled_looper(
     method: IKMethod,
     previous: NDArray[np.float64],
     options: IKOptions,
+    rotation: NDArray[np.float64] | None = None,
 ) -> _Loop:
     """:func:`_iterate` of ``method``'s step as calls of its compiled loop.
 
-    One call runs up to LOOP_CAPACITY iterations; longer solves call it again.
+    One call runs up to LOOP_CAPACITY iterations; longer solves call it again. The kernel's
+    input buffers are filled in place (no argument conversion per call). ``rotation`` is
+    the target frame column-major when the caller has it already.
     """
     n = robot.n_tendons
-    R_des = target_rotation(target)
-    step_params, loop_params = loop_inputs(method, options)
+    fn = _loop_kernel(robot, target.kind, method)
+    step_params, loop_params = _cached_loop_inputs(method, options)
+    R_des = _rotation_colmajor(target) if rotation is None else rotation
     if method in ("dls", "dls_fixed"):
-        fn = compiled_dls_loop(robot, target.kind, fixed=method == "dls_fixed")
-        rest: tuple[NDArray[np.float64], ...] = (target.position, R_des, step_params)
+        rest: tuple[NDArray[np.float64], ...] = (target.position, R_des, step_params, loop_params)
     else:
-        fn = compiled_sqp_loop(robot, target.kind, method)  # type: ignore[arg-type]
-        rest = (previous, target.position, R_des, step_params)
+        rest = (previous, target.position, R_des, step_params, loop_params)
     calls = -(-options.max_iterations // LOOP_CAPACITY)
+    fresh = _fresh_state(n)
+    done_at = fresh.size - 3
 
-    def run(q0: NDArray[np.float64]) -> _Run:
-        state = initial_state(q0)
-        for _ in range(calls):
-            state = fn(state, *rest, loop_params)
-            if LoopState(state, n).done:
-                break
-        done = LoopState(state, n)
-        status: IKStatus = (
-            "converged"
-            if done.status == STATUS_CONVERGED
-            else "failed"
-            if done.status == STATUS_FAILED
-            else "unreachable"
-        )
-        return _Run(
-            done.best_q.copy(),
-            done.best_position_error,
-            done.best_orientation_error,
-            done.best_pose.copy(),
-            done.iterations,
-            status,
-        )
+    def run(q0: NDArray[np.float64]) -> SolveRun:
+        buffers, out = fn.inputs, fn.output
+        with fn.lock:
+            state = buffers[0]
+            state[:] = fresh
+            state[:n] = q0
+            state[n : 2 * n] = q0
+            for buffer, value in zip(buffers[1:], rest, strict=True):
+                buffer[:] = value
+            for _ in range(calls):
+                fn.evaluate()
+                if out[done_at] != 0.0:
+                    break
+                state[:] = out
+            final = out.copy()
+        return _run_from_state(final, n)
 
     return run
 
@@ -315,14 +380,18 @@ def _dls_stepper(robot: Robot, target: Target, *, fixed: bool, options: IKOption
     return step
 
 
-def _solution(robot: Robot, run: _Run, method: IKMethod, t0: float, iterations: int) -> IKSolution:
-    T = np.eye(4)
+_EYE4 = np.eye(4)
+
+
+def _solution(
+    robot: Robot, run: SolveRun, method: IKMethod, t0: float, iterations: int
+) -> IKSolution:
+    T = _EYE4.copy()
     T[:3, 3] = run.pose[:3]
     T[:3, :3] = run.pose[3:12].reshape(3, 3, order="F")
     tendons = run.q.reshape(robot.n_modules, 3).copy()
     return IKSolution(
         tendons=tendons,
-        arcs=arc_parameters_unchecked(robot, tendons),
         T_base_tip=T,
         position_error=run.position_error,
         orientation_error=run.orientation_error,
@@ -330,6 +399,7 @@ def _solution(robot: Robot, run: _Run, method: IKMethod, t0: float, iterations: 
         solve_time=time.perf_counter() - t0,
         status=run.status,
         method=method,
+        robot=robot,
     )
 
 
@@ -345,39 +415,71 @@ def solve_checked(
 ) -> IKSolution:
     """Solve with already-validated flat (3N,) ``initial`` and ``previous`` tendon vectors.
 
-    Tries ``initial`` first, then ``options.restarts`` deterministic restarts while no start
+    Tries ``initial`` (or, with ``options.first_guess == "table"``, the table's nearest
+    configuration) first, then ``options.restarts`` deterministic restarts while no start
     has converged; returns the converged solution with the lowest cost, else the start with
     the smallest error (status "unreachable"). ``compiled_loop`` runs each start as one
     call of the compiled loop (:mod:`core.ik._compiled_loop`; the same iterates as the
     Python loop over the compiled step, which ``compiled_loop=False`` selects).
     """
     t0 = time.perf_counter()
-    if method not in ("dls", "dls_fixed", "cost1", "cost2", "cost3"):
+    best, total = solve_run(
+        robot,
+        target,
+        method=method,
+        initial=initial,
+        previous=previous,
+        options=options,
+        compiled_loop=compiled_loop,
+    )
+    return _solution(robot, best, method, t0, total)
+
+
+def solve_run(
+    robot: Robot,
+    target: Target,
+    *,
+    method: IKMethod,
+    initial: NDArray[np.float64],
+    previous: NDArray[np.float64],
+    options: IKOptions,
+    compiled_loop: bool = True,
+    rotation: NDArray[np.float64] | None = None,
+) -> tuple[SolveRun, int]:
+    """:func:`solve_checked` without building the :class:`IKSolution`: (the chosen start's
+    result, iterations over all starts). ``rotation``: the target frame (9,) column-major,
+    exactly :func:`target_rotation`'s, when the caller has it already."""
+    if method not in IK_METHODS:
         raise InvalidInput(
             "method", f"must be one of dls, dls_fixed, cost1, cost2, cost3; got {method!r}"
         )
     if compiled_loop:
-        loop = _compiled_looper(robot, target, method, previous, options)
+        loop = _compiled_looper(robot, target, method, previous, options, rotation)
     else:
         if method in ("cost1", "cost2", "cost3"):
             step = _sqp_stepper(robot, target, method, previous, options)  # type: ignore[arg-type]
         else:
             step = _dls_stepper(robot, target, fixed=method == "dls_fixed", options=options)
 
-        def python_loop(q0: NDArray[np.float64]) -> _Run:
+        def python_loop(q0: NDArray[np.float64]) -> SolveRun:
             return _iterate(step, q0, options)
 
         loop = python_loop
 
+    if options.first_guess == "table":
+        from core.ik.first_guess import first_guess_table  # imports this module
+
+        axes = None if target.axis is None else target.axis[None]
+        initial = first_guess_table(robot).nearest(target.kind, target.position[None], axes)[0]
     total = 0
-    best: _Run | None = None
+    best: SolveRun | None = None
     for attempt in range(options.restarts + 1):
         if attempt == 0:
             q0 = initial
         elif attempt == 1 and method in ("cost1", "cost2", "cost3"):
             # Damped least squares is the most robust way onto the target from far away;
             # the optimization then continues from its solution.
-            dls = solve_checked(
+            dls, dls_iterations = solve_run(
                 robot,
                 target,
                 method="dls",
@@ -385,9 +487,10 @@ def solve_checked(
                 previous=previous,
                 options=options,
                 compiled_loop=compiled_loop,
+                rotation=rotation,
             )
-            total += dls.iterations
-            q0 = dls.tendons.reshape(-1)
+            total += dls_iterations
+            q0 = dls.q
         else:
             q0 = restart_seeds(robot, options.restarts)[attempt - 1]
         run = loop(q0)
@@ -397,10 +500,10 @@ def solve_checked(
         if best.status == "converged":
             break
     assert best is not None
-    return _solution(robot, best, method, t0, total)
+    return best, total
 
 
-def _better(a: _Run, b: _Run) -> bool:
+def _better(a: SolveRun, b: SolveRun) -> bool:
     rank = {"converged": 0, "unreachable": 1, "failed": 2}
     if rank[a.status] != rank[b.status]:
         return rank[a.status] < rank[b.status]

@@ -135,9 +135,10 @@ def bench_ik_latency(robot: Robot, requests: int, clients: int) -> None:
     in_process = (time.perf_counter() - t0) / 200
     with tempfile.TemporaryDirectory() as tmp:
         # The server runs in its own process, as in production: clients do not share its GIL.
+        # Not a daemon: it starts compute workers of its own (they die with it).
         port_file = Path(tmp) / "port"
         server = multiprocessing.get_context("spawn").Process(
-            target=_serve, args=(str(Path(tmp) / "bench.db"), str(port_file)), daemon=True
+            target=_serve, args=(str(Path(tmp) / "bench.db"), str(port_file))
         )
         server.start()
         while not port_file.exists() or not port_file.read_text().endswith("\n"):

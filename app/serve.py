@@ -352,7 +352,7 @@ def _run(
         # Start-up leaves hundreds of thousands of tracked objects (FastAPI, viser, the scene,
         # the kernels); every full collection walked them all, holding the GIL and so the
         # event loop for 60-300 ms (measured under load). Frozen, they are never walked again.
-        gc.collect()
+        # No collection first: the API already serves, and that would be one more such pause.
         gc.freeze()
         print(f"Origami Studio: {base_url}{STUDIO_PATH.lstrip('/')}", flush=True)
         return studio

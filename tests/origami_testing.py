@@ -10,6 +10,8 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from app.studio import Studio
+    from core import Robot
+    from core.targets import Target, TargetKind
 
 RunningStudio = Callable[..., AbstractContextManager["Studio"]]
 """The type of the ``running_studio`` fixture (a context-manager factory)."""
@@ -110,3 +112,22 @@ def front_door(
     app.state.context.on_drawing = studio.paths_panel.show_drawing
     with serve_in_thread(app, port=port, lifespan=False) as url:
         yield url.rstrip("/")
+
+
+def reachable_random_targets(
+    robot: Robot, count: int, *, seed: int, kind: TargetKind
+) -> list[Target]:
+    """Tips of random in-bound tendon vectors (reachable by construction), with the tip axis
+    when ``kind`` is ``"position_axis"``."""
+    import numpy as np
+
+    from core import forward_kinematics
+    from core.targets import Target
+
+    rng = np.random.default_rng(seed)
+    lower, upper = robot.tendon_lower.reshape(-1), robot.tendon_upper.reshape(-1)
+    targets = []
+    for _ in range(count):
+        T = forward_kinematics(robot, rng.uniform(lower, upper))
+        targets.append(Target(T[:3, 3], axis=T[:3, 2] if kind == "position_axis" else None))
+    return targets

@@ -7,11 +7,11 @@ import dataclasses
 
 import numpy as np
 import pytest
+from origami_testing import reachable_random_targets
 
 from core.ik import IKMethod, IKOptions, IKSolution, TargetBatch, solve_ik_batch
 from core.ik._compiled_loop import LOOP_CAPACITY
 from core.ik._solvers import solve_checked
-from core.kinematics import forward_kinematics
 from core.robot import Robot
 from core.targets import Target, TargetKind
 
@@ -20,14 +20,7 @@ STRAIGHT = ROBOT.straight_tendons().reshape(-1)
 
 
 def random_targets(count: int, *, seed: int, kind: TargetKind) -> list[Target]:
-    """Tips of random in-bound tendon vectors: reachable by construction."""
-    rng = np.random.default_rng(seed)
-    lower, upper = ROBOT.tendon_lower.reshape(-1), ROBOT.tendon_upper.reshape(-1)
-    targets = []
-    for _ in range(count):
-        T = forward_kinematics(ROBOT, rng.uniform(lower, upper))
-        targets.append(Target(T[:3, 3], axis=T[:3, 2] if kind == "position_axis" else None))
-    return targets
+    return reachable_random_targets(ROBOT, count, seed=seed, kind=kind)
 
 
 def solve(

@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from origami_testing import reachable_random_targets
 
 from core.errors import InvalidInput
 from core.ik import IKMethod, IKOptions, TargetBatch, solve_ik, solve_ik_batch
@@ -18,13 +19,7 @@ ROBOT = Robot()
 
 
 def random_targets(count: int, *, seed: int, kind: TargetKind) -> list[Target]:
-    rng = np.random.default_rng(seed)
-    lower, upper = ROBOT.tendon_lower.reshape(-1), ROBOT.tendon_upper.reshape(-1)
-    targets = []
-    for _ in range(count):
-        T = forward_kinematics(ROBOT, rng.uniform(lower, upper))
-        targets.append(Target(T[:3, 3], axis=T[:3, 2] if kind == "position_axis" else None))
-    return targets
+    return reachable_random_targets(ROBOT, count, seed=seed, kind=kind)
 
 
 def test_the_table_start_is_a_near_tip() -> None:

@@ -9,6 +9,7 @@ import pytest
 from origami_testing import RunningStudio
 
 from app.devices.simulator import SimulatorDevice
+from app.grow.plan import GrowPlan
 from app.scenes.collision import SceneCollider
 from app.scenes.scene import load_scene
 from app.studio import Studio
@@ -41,7 +42,8 @@ def test_switching_the_scene_redraws_obstacles_and_resets_the_goal(panel: GrowPa
     assert panel.plan is None and panel.play_button.disabled
 
 
-def test_heuristic_plan_through_two_walls_reaches_beyond_them(panel: GrowPanel) -> None:
+def _plan_through_two_walls(panel: GrowPanel) -> GrowPlan:
+    """The heuristic plan of ``wall_two_holes``, planned as a user clicking Plan."""
     panel.select_scene("wall_two_holes")
     panel.method_dropdown.value = "heuristic"
     worker = panel.start_plan()
@@ -49,6 +51,11 @@ def test_heuristic_plan_through_two_walls_reaches_beyond_them(panel: GrowPanel) 
     worker.join(timeout=120)
     plan = panel.plan
     assert plan is not None, panel.status.content
+    return plan
+
+
+def test_heuristic_plan_through_two_walls_reaches_beyond_them(panel: GrowPanel) -> None:
+    plan = _plan_through_two_walls(panel)
     assert plan.status == "ok" and "collision-free" in panel.status.content
     assert plan.steps > 10 and not plan.collides.any()
     assert plan.min_clearance > 0.0
@@ -136,13 +143,8 @@ def test_unknown_scene_is_reported_not_raised(panel: GrowPanel) -> None:
 def test_the_reach_past_each_wall_is_drawn_per_wall_and_clears_them(
     studio: Studio, panel: GrowPanel
 ) -> None:
-    panel.select_scene("wall_two_holes")
-    panel.method_dropdown.value = "heuristic"
-    worker = panel.start_plan()
-    assert worker is not None
-    worker.join(timeout=120)
-    plan = panel.plan
-    assert plan is not None and plan.status == "ok"
+    plan = _plan_through_two_walls(panel)
+    assert plan.status == "ok"
     assert not panel.wall_nodes  # off by default
     panel.show_wall_reach.value = True  # as a user ticking it: computes in a worker
     reach = panel._wall_worker

@@ -120,6 +120,12 @@ class IKOptionsIn(StrictModel):
         le=1000,
         description="Stop as unreachable after this many iterations without progress (default 25).",
     )
+    first_guess: Literal["initial", "table"] | None = Field(
+        default=None,
+        description="Where the first start begins: 'initial' (initial_tendons, else a straight "
+        "arm; the default) or 'table' (the tendons of the nearest tip in a fixed table of "
+        "sampled configurations: the first start converges far more often, fewer restarts).",
+    )
 
     @model_validator(mode="after")
     def _valid_options(self) -> IKOptionsIn:

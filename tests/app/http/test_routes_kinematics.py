@@ -10,6 +10,7 @@ from typing import Any
 import httpx
 import numpy as np
 import pytest
+from origami_testing import reachable_random_targets
 
 from app.http import create_api
 from app.http.limits import MAX_BODY_BYTES
@@ -141,6 +142,10 @@ def test_unreachable_target_is_200_with_best_effort(client: httpx.Client) -> Non
             ["position_weight", "must be 1"],
         ),
         ({"target": {"position": [0, 0, 0.3]}, "speed": 3}, ["speed", "not permitted"]),
+        (
+            {"target": {"position": [0, 0, 0.3]}, "options": {"first_guess": "nearest"}},
+            ["options.first_guess", "initial", "table"],
+        ),
         ({"target": {"position": [0, 0, 0.3], "axiz": [0, 0, 1]}}, ["target.axiz"]),
     ],
 )
@@ -249,6 +254,21 @@ def test_api_token_is_required_when_set(tmp_path: Path) -> None:
         bearer = {"Authorization": "Bearer s3cret"}
         schema = httpx.get(f"{url}/openapi.json", headers=bearer).json()
         assert "HTTPBearer" in json.dumps(schema["components"].get("securitySchemes", {}))
+
+
+def test_the_table_first_guess_converges_more_often_from_a_single_start(
+    client: httpx.Client,
+) -> None:
+    converged = {"initial": 0, "table": 0}
+    for target in reachable_random_targets(Robot(), 40, seed=7, kind="position"):
+        for guess in converged:
+            body = {
+                "target": {"position": target.position.tolist()},
+                "options": {"restarts": 0, "first_guess": guess},
+            }
+            converged[guess] += client.post("/api/v1/ik", json=body).json()["status"] == "converged"
+    assert converged["table"] > converged["initial"], converged
+    assert converged["table"] >= 36, converged  # ~98% of reachable targets
 
 
 def test_ik_iterations_times_restarts_are_bounded(client: httpx.Client) -> None:

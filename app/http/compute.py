@@ -197,8 +197,10 @@ class ComputePool:
             self.start()
             assert self._dispatch is not None
             deadline = time.monotonic() + self.timeout
+            may_run_here = not self._worker_was_ready  # it only ever turns True
             future: Future[T] = self._dispatch.submit(self._call, function, args, kwargs, deadline)
-            # A worker's task times out in its dispatcher; this bound is for work in the server.
+            if not may_run_here:  # a worker's task times out in its dispatcher
+                return await asyncio.wrap_future(future)
             return await asyncio.wait_for(
                 asyncio.wrap_future(future), timeout=self.timeout + IN_SERVER_GRACE
             )

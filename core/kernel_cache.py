@@ -53,11 +53,21 @@ FORMAT = 1
 """Version of the cache's file layout (part of every key)."""
 
 COMPILER = "gcc"
-FLAGS: tuple[str, ...] = ("-O3", "-march=native", "-ffp-contract=off", "-fPIC", "-shared")
+FLAGS: tuple[str, ...] = (
+    "-O3",
+    "-march=native",
+    "-ffp-contract=off",
+    "-fno-semantic-interposition",
+    "-fPIC",
+    "-shared",
+)
 """Compiler flags of every kernel (part of every key). ``-ffp-contract=off`` keeps every
 multiply and add separately rounded (no fused multiply-add), so the kernels compute bit for bit
 what casadi's expressions say, whatever the CPU; ``-march=native`` ties a kernel to the CPU
-the compiler targets, which is therefore part of the key too (:func:`compiler_target`)."""
+the compiler targets, which is therefore part of the key too (:func:`compiler_target`).
+``-fno-semantic-interposition`` lets gcc call (and inline) casadi's runtime helpers
+(casadi_fmin, casadi_sq, ...) directly instead of through the PLT, which a position IK
+iteration calls dozens of times; it changes no arithmetic."""
 LIBRARIES: tuple[str, ...] = ("-lm",)
 
 _BUILD_PREFIX = ".build-"
@@ -253,11 +263,31 @@ def _load_cached(so_path: Path, meta_path: Path, key: Mapping[str, Any]) -> ca.F
     return function
 
 
+_INLINE_MIN_MAX: dict[str, str] = {
+    "  return fmin(x, y);": "  return (x <= y || (y != y && x == x)) ? x : y;",
+    "  return fmax(x, y);": "  return (x >= y || (y != y && x == x)) ? x : y;",
+}
+"""casadi's C runtime computes fmin/fmax by calling libm's, out of line (a call through
+the PLT, around which every live floating-point register is spilled; the IK steps clip to
+the tendon bounds with dozens of them). These selects return exactly what glibc's
+functions do for every input, signed zeros and NaNs included: the first argument on a tie,
+the other argument when exactly one is NaN, the second when both are."""
+
+
+def _inline_min_max(source: str) -> str:
+    """``source`` (casadi-generated C) with fmin/fmax as inline selects."""
+    for call, select in _INLINE_MIN_MAX.items():
+        source = source.replace(call, select)
+    return source
+
+
 def _compile(function: ca.Function, build_dir: Path) -> Path:
     """Generate C for ``function`` and compile it in ``build_dir``; returns the shared object."""
     generator = ca.CodeGenerator("kernel.c", {})
     generator.add(function)
     generator.generate(str(build_dir) + os.sep)
+    source = build_dir / "kernel.c"
+    source.write_text(_inline_min_max(source.read_text()))
     so_path = build_dir / "kernel.so"
     subprocess.run(
         [COMPILER, *FLAGS, str(build_dir / "kernel.c"), "-o", str(so_path), *LIBRARIES],

@@ -87,6 +87,23 @@ def test_cache_hit_is_bit_identical_and_does_not_build(
     np.testing.assert_allclose(got, _outputs(vm), rtol=0, atol=1e-15)
 
 
+def test_compiled_min_max_match_the_virtual_machine_bit_for_bit(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Kernels compute fmin/fmax inline; ties of signed zeros and NaNs of either sign must
+    come out as libm's (what casadi's virtual machine calls), bit for bit."""
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path))
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    pairs = ca.Function("test_min_max", [x, y], [ca.vertcat(ca.fmin(x, y), ca.fmax(x, y))])
+    kernel = CompiledFunction.cached("test_min_max", {}, lambda: pairs)
+    vm = CompiledFunction(pairs, jit=False)
+    nan = float("nan")
+    values = [0.0, -0.0, 1.0, -2.5, nan, -nan, np.inf, -np.inf, 5e-324, -1e-310]
+    for a in values:
+        for b in values:
+            assert kernel(a, b).tobytes() == vm(a, b).tobytes(), (a, b)
+
+
 def test_batch_function_cached_round_trip(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     build = _Builder()
     monkeypatch.setenv(CACHE_ENV, str(tmp_path / "a"))

@@ -7,8 +7,9 @@ compiled with casadi.
 sigma_min² is the smallest eigenvalue of J J', found by unrolled cyclic Jacobi sweeps (exact
 to machine precision for these 3x3 to 6x6 matrices). Position + axis targets use the 5 task
 rows [e_p; x_d·e_o; y_d·e_o] so that J J' has full rank away from true singularities. Tendons
-at a bound that the step pushes further out are frozen and the step is redone without them;
-the step is then scaled into the trust region and clipped to the bounds.
+at a bound that the step pushes further out are frozen and the step is redone without them
+(only when a tendon is blocked: with none, the redone solve would be the first one, bit for
+bit); the step is then scaled into the trust region and clipped to the bounds.
 
 The Jacobi sweeps (dozens of atan2/cos/sin) only run when they can matter: a Cholesky-style
 test first checks that J J' - (1 + 1e-4) eps² I is positive definite, i.e. that sigma_min is
@@ -22,6 +23,7 @@ import functools
 
 import casadi as ca
 
+from core.ik._bounded_update import bounded_update
 from core.ik._residual import task_residual
 from core.robot import Robot
 from core.targets import TASK_DOF, TargetKind
@@ -100,13 +102,26 @@ def dls_step_function(robot: Robot, kind: TargetKind, *, fixed: bool) -> ca.Func
         e, J = t.e, t.J
     assert J.shape[0] == TASK_DOF[kind]
     pose = ca.vertcat(t.position_error, t.orientation_error, t.p, ca.vec(t.R))
+    redo = _redo_if_blocked(robot, e.sparsity(), J.sparsity())
+    qm = ca.MX.sym("q", q.sparsity())
+    pm = ca.MX.sym("p_des", 3)
+    Rm = ca.MX.sym("R_des", 3, 3)
+    parm = ca.MX.sym("params", 4)
     if fixed:
-        q_next = _damped_step(robot, q, e, J, params[3] ** 2, params)
-        packed = ca.vertcat(q_next, pose)
-        return ca.Function("dls_step", [q, t.p_des, R_des, params], [packed], {"cse": True})
+        lam2 = params[3] ** 2
+        dq, blocked = _first_solve(robot, q, e, J, lam2)
+        head = ca.Function(
+            "dls_first",
+            [q, t.p_des, R_des, params],
+            [e, J, lam2, dq, blocked, pose],
+            {"cse": True},
+        )
+        e_m, J_m, lam2_m, dq_m, blocked_m, pose_m = head(qm, pm, Rm, parm)
+        q_next_m = redo(qm, e_m, J_m, lam2_m, parm, dq_m, blocked_m)
+        return ca.Function("dls_step", [qm, pm, Rm, parm], [ca.vertcat(q_next_m, pose_m)])
 
     # Variable damping: the task, the damping (sweeps only where needed) and the update as
-    # three kernels joined by a conditional call.
+    # kernels joined by conditional calls.
     task = ca.Function("dls_task", [q, t.p_des, R_des], [e, J, pose], {"cse": True})
     J_in = ca.SX.sym("J", J.sparsity())
     e_in = ca.SX.sym("e", e.sparsity())
@@ -126,36 +141,52 @@ def dls_step_function(robot: Robot, kind: TargetKind, *, fixed: bool) -> ca.Func
     swept = ca.Function("dls_lambda2", [J_in, p_in], [ca.densify(lam2)], {"cse": True})
     undamped = ca.Function("dls_undamped", [J_in, p_in], [ca.densify(ca.SX(0.0))])
     damping = ca.Function.if_else("dls_damping", undamped, swept)
-    update = ca.Function(
-        "dls_update",
-        [q_in, e_in, J_in, lam2_in, p_in],
-        [_damped_step(robot, q_in, e_in, J_in, lam2_in, p_in)],
+    first = ca.Function(
+        "dls_first",
+        [q_in, e_in, J_in, lam2_in],
+        list(_first_solve(robot, q_in, e_in, J_in, lam2_in)),
         {"cse": True},
     )
-    qm = ca.MX.sym("q", q.sparsity())
-    pm = ca.MX.sym("p_des", 3)
-    Rm = ca.MX.sym("R_des", 3, 3)
-    parm = ca.MX.sym("params", 4)
     e_m, J_m, pose_m = task(qm, pm, Rm)
     lam2_m = damping(clear(J_m, parm), J_m, parm)
-    q_next_m = update(qm, e_m, J_m, lam2_m, parm)
+    dq_m, blocked_m = first(qm, e_m, J_m, lam2_m)
+    q_next_m = redo(qm, e_m, J_m, lam2_m, parm, dq_m, blocked_m)
     return ca.Function("dls_step", [qm, pm, Rm, parm], [ca.vertcat(q_next_m, pose_m)])
 
 
-def _damped_step(robot: Robot, q: ca.SX, e: ca.SX, J: ca.SX, lam2: ca.SX, params: ca.SX) -> ca.SX:
-    """q_next of one damped least-squares step with damping lambda² (frozen tendons at
-    bounds, trust region, bounds)."""
+def _solve_step(J: ca.SX, e: ca.SX, lam2: ca.SX) -> ca.SX:
+    """dq = J' (J J' + (lambda² + 1e-14) I)^-1 e."""
     m = J.shape[0]
-    radius = params[0]
-    reg = lam2 + 1e-14
+    return J.T @ ca.solve(J @ J.T + (lam2 + 1e-14) * ca.SX.eye(m), e)
 
-    def step(Jm: ca.SX) -> ca.SX:
-        return Jm.T @ ca.solve(Jm @ Jm.T + reg * ca.SX.eye(m), e)
 
+def _first_solve(robot: Robot, q: ca.SX, e: ca.SX, J: ca.SX, lam2: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """(dq on all tendons, 0/1 blocked: tendons at a bound that dq pushes further out)."""
     lb = ca.DM(robot.tendon_lower.reshape(-1))
     ub = ca.DM(robot.tendon_upper.reshape(-1))
-    dq = step(J)
+    dq = _solve_step(J, e, lam2)
     blocked = ca.logic_or(ca.logic_and(q <= lb, dq < 0), ca.logic_and(q >= ub, dq > 0))
-    dq = step(J @ ca.diag(1 - blocked))
-    scale = ca.fmin(1.0, radius / ca.fmax(ca.mmax(ca.fabs(dq)), 1e-300))
-    return ca.fmin(ca.fmax(q + scale * dq, lb), ub)
+    return dq, blocked
+
+
+def _redo_if_blocked(robot: Robot, e_sparsity: ca.Sparsity, J_sparsity: ca.Sparsity) -> ca.Function:
+    """(q, e, J, lambda², params, dq, blocked) -> q_next: the step redone without the
+    blocked tendons' columns where a tendon is blocked (with none blocked that solve is the
+    first one, bit for bit, so it is skipped), then the trust region and the bounds."""
+    n = robot.n_tendons
+    q = ca.SX.sym("q", n)
+    e = ca.SX.sym("e", e_sparsity)
+    J = ca.SX.sym("J", J_sparsity)
+    lam2 = ca.SX.sym("lam2")
+    params = ca.SX.sym("params", 4)
+    dq = ca.SX.sym("dq", n)
+    blocked = ca.SX.sym("blocked", n)
+    inputs = [q, e, J, lam2, params, dq, blocked]
+    redo = _solve_step(J @ ca.diag(1 - blocked), e, lam2)
+    run = ca.Function(
+        "dls_redo", inputs, [bounded_update(robot, q, redo, params[0])], {"cse": True}
+    )
+    keep = ca.Function("dls_keep", inputs, [bounded_update(robot, q, dq, params[0])])
+    switch = ca.Function.if_else("dls_redo_switch", run, keep)
+    m = [ca.MX.sym(f"x{i}", x.sparsity()) for i, x in enumerate(inputs)]
+    return ca.Function("dls_redo_if_blocked", m, [switch(ca.mmax(m[-1]), *m)])

@@ -12,9 +12,9 @@ constraint and minimizes w_p |e_p|² + w_o (0.1 m/rad · |e_o|)² instead (Gauss
 LM damping). The step is finally scaled into the trust region |dq|_inf <= radius.
 
 A pass that fixes no tendon leaves the next pass the same problem, whose dq it would
-reproduce bit for bit; for Cost 1 and for Cost 3 on position targets the later passes are
-therefore separate kernels behind conditional calls, run only after a pass that fixed a
-tendon (see :func:`_skips_later_passes` for why not the others).
+reproduce bit for bit; for Costs 1 and 3 the later passes are therefore separate kernels
+behind conditional calls, run only after a pass that fixed a tendon (see
+:func:`_skips_later_passes` for why not Cost 2).
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from typing import Literal
 import casadi as ca
 
 from core.errors import InvalidInput
+from core.ik._bounded_update import bounded_update
 from core.ik._residual import task_residual
 from core.ik.types import ORIENTATION_LENGTH_SCALE
 from core.robot import Robot
@@ -111,24 +112,14 @@ def _active_set_pass(
     return dq, free * (1 - newly), dq_fixed, newly
 
 
-def _bounded_update(robot: Robot, q: ca.SX, dq: ca.SX, radius: ca.SX) -> ca.SX:
-    """q + dq scaled into the trust region |dq|_inf <= radius (m), clipped to the bounds."""
-    lb = ca.DM(robot.tendon_lower.reshape(-1))
-    ub = ca.DM(robot.tendon_upper.reshape(-1))
-    scale = ca.fmin(1.0, radius / ca.fmax(ca.mmax(ca.fabs(dq)), 1e-300))
-    return ca.fmin(ca.fmax(q + scale * dq, lb), ub)
-
-
-def _skips_later_passes(kind: TargetKind, cost: OptimizationCost) -> bool:
+def _skips_later_passes(cost: OptimizationCost) -> bool:
     """Whether the step runs active-set passes 2.. only when the pass before fixed a tendon.
 
-    Cost 2: pass 1's P = (H_c + rho I)^-1 is a constant folded when the graph is built; a
-    later pass on all tendons solves it at run time and rounds differently, so it is not
-    pass 1 repeated and all passes run. Cost 3 with an orientation row block: the split
-    into conditional kernels measured slower in the compiled loop than one kernel (pass 1
-    fixes a tendon in about two thirds of the iterations), so it stays one kernel.
+    Not for Cost 2: its pass 1's P = (H_c + rho I)^-1 is a constant folded when the graph is
+    built; a later pass on all tendons solves it at run time and rounds differently, so it
+    is not pass 1 repeated and all passes run.
     """
-    return cost == "cost1" or (cost == "cost3" and kind == "position")
+    return cost != "cost2"
 
 
 def _task_rows(kind: TargetKind) -> int:
@@ -155,10 +146,10 @@ def _later_passes(robot: Robot, kind: TargetKind, cost: OptimizationCost, k: int
     problem = _local_problem(robot, cost, q, q_prev, e, J, params)
     passed = _active_set_pass(robot, problem, q, e, J, free, dq_fixed)
     name = f"sqp_pass_{k}"
-    keep = ca.Function(name + "_skip", inputs, [_bounded_update(robot, q, dq, params[0])])
+    keep = ca.Function(name + "_skip", inputs, [bounded_update(robot, q, dq, params[0])])
     if k == _ACTIVE_SET_PASSES:
         run = ca.Function(
-            name, inputs, [_bounded_update(robot, q, passed[0], params[0])], {"cse": True}
+            name, inputs, [bounded_update(robot, q, passed[0], params[0])], {"cse": True}
         )
     else:
         sx_pass = ca.Function(name, inputs, [ca.vertcat(*passed)], {"cse": True})
@@ -189,11 +180,11 @@ def sqp_step_function(robot: Robot, kind: TargetKind, cost: OptimizationCost) ->
     problem = _local_problem(robot, cost, q, q_prev, e, J, params)
     first = _active_set_pass(robot, problem, q, e, J, ca.SX.ones(n, 1), ca.SX.zeros(n, 1))
     pose = ca.vertcat(t.position_error, t.orientation_error, t.p, ca.vec(t.R))
-    if not _skips_later_passes(kind, cost):
+    if not _skips_later_passes(cost):
         passed = first
         for _ in range(_ACTIVE_SET_PASSES - 1):
             passed = _active_set_pass(robot, problem, q, e, J, passed[1], passed[2])
-        packed = ca.vertcat(_bounded_update(robot, q, passed[0], params[0]), pose)
+        packed = ca.vertcat(bounded_update(robot, q, passed[0], params[0]), pose)
         return ca.Function(
             "sqp_step", [q, q_prev, t.p_des, t.R_des, params], [packed], {"cse": True}
         )

@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from core.ik._dls_step import _damped_step, dls_step_function, smallest_eigenvalue_sx
+from core.ik._dls_step import dls_step_function, smallest_eigenvalue_sx
 from core.ik._residual import task_residual
 from core.kinematics import forward_kinematics
 from core.robot import Robot
@@ -14,6 +14,23 @@ from core.rotations import frame_with_z
 from core.targets import TargetKind
 
 ROBOT = Robot()
+
+
+def one_expression_update(q: ca.SX, e: ca.SX, J: ca.SX, lam2: ca.SX, params: ca.SX) -> ca.SX:
+    """q_next of one damped step with both solves always done (the second one without the
+    columns of tendons at a bound that the first pushes further out), trust region, bounds."""
+    m = J.shape[0]
+
+    def solve(Jm: ca.SX) -> ca.SX:
+        return Jm.T @ ca.solve(Jm @ Jm.T + (lam2 + 1e-14) * ca.SX.eye(m), e)
+
+    lb = ca.DM(ROBOT.tendon_lower.reshape(-1))
+    ub = ca.DM(ROBOT.tendon_upper.reshape(-1))
+    dq = solve(J)
+    blocked = ca.logic_or(ca.logic_and(q <= lb, dq < 0), ca.logic_and(q >= ub, dq > 0))
+    dq = solve(J @ ca.diag(1 - blocked))
+    scale = ca.fmin(1.0, params[0] / ca.fmax(ca.mmax(ca.fabs(dq)), 1e-300))
+    return ca.fmin(ca.fmax(q + scale * dq, lb), ub)
 
 
 def swept_step(kind: TargetKind) -> tuple[ca.Function, ca.Function]:
@@ -30,7 +47,7 @@ def swept_step(kind: TargetKind) -> tuple[ca.Function, ca.Function]:
     s_min = ca.sqrt(ca.fmax(smallest_eigenvalue_sx(J @ J.T), 0.0))
     lam2 = ca.if_else(s_min > eps, 0.0, (1.0 - (s_min / eps) ** 2) * lam_max**2)
     pose = ca.vertcat(t.position_error, t.orientation_error, t.p, ca.vec(t.R))
-    packed = ca.vertcat(_damped_step(ROBOT, q, e, J, lam2, params), pose)
+    packed = ca.vertcat(one_expression_update(q, e, J, lam2, params), pose)
     inputs = [q, t.p_des, R_des, params]
     return ca.Function("swept", inputs, [packed]), ca.Function("lam2", inputs, [lam2])
 

@@ -8,9 +8,11 @@ weighted sum of squares approaches the paper's smoothness metric, the sum of |te
 (Fig. 4C). (The plain sum of squares is already nearly minimized by greedy Cost 3 steps on
 finely sampled paths; the reweighting is what buys a smoother L1 trajectory.)
 
-Each pass is a Gauss-Newton SQP on the sparse KKT system (block-tridiagonal objective Hessian,
-block-diagonal constraint Jacobian) with bounds by an active set, a trust region, and a
-projection of every step back onto its target afterwards, so the iterate is always feasible.
+Each pass is a Gauss-Newton SQP step: block-tridiagonal objective Hessian (plus a small
+proximal term), block-diagonal constraint Jacobian, so eliminating each step's constraints
+leaves one banded system. Bounds by an active set, a trust region, and a projection of every
+step back onto its target afterwards (tendons at a bound held there), so the iterate is always
+feasible.
 It starts from the stepwise (greedy) solution and keeps a pass only when it lowers the
 smoothness, so it never does worse than stepwise. Steps that stepwise found unreachable are
 constrained to the best-effort pose stepwise reached there.
@@ -18,9 +20,9 @@ constrained to the best-effort pose stepwise reached there.
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -31,11 +33,13 @@ from core.metrics import smoothness
 from core.robot import Robot
 from core.targets import TASK_DOF, Target
 
-if TYPE_CHECKING:  # scipy.sparse costs ~0.5 s to import: loaded on the first whole solve
-    import scipy.sparse as sp
-
 _PASSES = 8
 _ACTIVE_SET_PASSES = 4
+_PROXIMAL_WEIGHT = 1e-4
+"""rho of the proximal term rho/2 |dq|² in each pass, relative to the median weight: the
+smoothness alone leaves a shift of the whole trajectory along the steps' common free
+directions nearly free, so without it a pass would slide far along them, mostly into the
+bounds; at a fixed point the term vanishes."""
 _KKT_REGULARIZATION = 1e-12
 _TRUST_RADIUS = 0.01  # largest tendon move of one pass before projection (m)
 _L1_EPSILON = 2e-5  # smoothing of |change| in the reweighting (m)
@@ -80,40 +84,80 @@ def _l1_weights(Q: NDArray[np.float64], q0: NDArray[np.float64] | None) -> NDArr
     return _L1_EPSILON / np.sqrt(diffs**2 + _L1_EPSILON**2)
 
 
-def _weighted_hessian(w: NDArray[np.float64], *, anchored: bool) -> sp.csc_matrix:
-    """H = D' W D for D the step-difference operator; w (K', n) weights per difference.
+class _Smoothing:
+    """The objective Hessian H = D' W D for D the step-difference operator, as blocks.
 
-    With ``anchored`` the first difference is from the fixed initial state (w has K rows);
-    otherwise w has K - 1 rows.
+    H is block tridiagonal with diagonal blocks: ``diagonal`` (K, n) holds the diagonal of
+    each H_kk and ``coupling`` (K - 1, n) that of each H_k,k+1 = H_k+1,k. With ``anchored``
+    the first difference is from the fixed initial state (``w`` has K rows, else K - 1).
     """
-    import scipy.sparse as sp
 
-    n = w.shape[1]
-    K = w.shape[0] if anchored else w.shape[0] + 1
-    d = w if not anchored else w[1:]  # weights of differences between free steps
-    diag = np.zeros((K, n))
-    diag[1:] += d
-    diag[:-1] += d
-    if anchored:
-        diag[0] += w[0]
-    off = -d.reshape(-1)
-    size = K * n
-    rows = np.concatenate([np.arange(size), np.arange(n, size), np.arange(size - n)])
-    cols = np.concatenate([np.arange(size), np.arange(size - n), np.arange(n, size)])
-    vals = np.concatenate([diag.reshape(-1), off, off])
-    return sp.csc_matrix((vals, (rows, cols)), shape=(size, size))
+    def __init__(self, w: NDArray[np.float64], *, anchored: bool) -> None:
+        d = w[1:] if anchored else w  # weights of differences between free steps
+        K = d.shape[0] + 1
+        self.diagonal = np.zeros((K, w.shape[1]))
+        self.diagonal[1:] += d
+        self.diagonal[:-1] += d
+        if anchored:
+            self.diagonal[0] += w[0]
+        self.coupling = -d
+        self.diagonal += _PROXIMAL_WEIGHT * float(np.median(w))
+
+    def times(self, X: NDArray[np.float64]) -> NDArray[np.float64]:
+        """H x for x given per step, (K, n)."""
+        out = self.diagonal * X
+        out[:-1] += self.coupling * X[1:]
+        out[1:] += self.coupling * X[:-1]
+        return out
 
 
 def _gradient(
     Q: NDArray[np.float64], w: NDArray[np.float64], q0: NDArray[np.float64] | None
 ) -> NDArray[np.float64]:
+    """The objective's gradient per step, (K, n)."""
     d = np.diff(Q, axis=0) * (w if q0 is None else w[1:])
     g = np.zeros_like(Q)
     g[1:] += d
     g[:-1] -= d
     if q0 is not None:
         g[0] += w[0] * (Q[0] - q0)
-    return g.reshape(-1)
+    return g
+
+
+@functools.lru_cache(maxsize=16)
+def _band_indices(K: int, n: int) -> tuple[NDArray[np.intp], ...]:
+    """Where the lower triangles of K diagonal n x n blocks (their flat indices ``keep``) and
+    the K - 1 blocks below them go in LAPACK's lower band storage (row = i - j, column = j)."""
+    block = np.arange(K)[:, None, None] * n
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    keep = i >= j
+    rows, cols = (block + i)[:, keep], (block + j)[:, keep]
+    below_rows, below_cols = block[1:] + i, block[:-1] + j
+    return (
+        (rows - cols).reshape(-1),
+        cols.reshape(-1),
+        np.flatnonzero(keep),
+        (below_rows - below_cols).reshape(-1),
+        below_cols.reshape(-1),
+    )
+
+
+def _block_tridiagonal_solve(
+    diagonal: NDArray[np.float64], lower: NDArray[np.float64], rhs: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Solve the symmetric positive definite block tridiagonal system M x = rhs.
+
+    ``diagonal`` (K, n, n) are the blocks M_kk, ``lower`` (K - 1, n, n) the blocks M_k+1,k,
+    ``rhs`` (K, n). The system is banded with 2n - 1 sub-diagonals: one LAPACK band Cholesky.
+    """
+    from scipy.linalg import solveh_banded
+
+    K, n = rhs.shape
+    rows, cols, keep, below_rows, below_cols = _band_indices(K, n)
+    band = np.zeros((2 * n, K * n))
+    band[rows, cols] = diagonal.reshape(K, n * n)[:, keep].reshape(-1)
+    band[below_rows, below_cols] = lower.reshape(-1)
+    return solveh_banded(band, rhs.reshape(-1), lower=True, check_finite=False).reshape(K, n)
 
 
 def _qp_step(
@@ -121,38 +165,49 @@ def _qp_step(
     g: NDArray[np.float64],
     e: NDArray[np.float64],
     J: NDArray[np.float64],
-    H: sp.csc_matrix,
+    H: _Smoothing,
     lower: NDArray[np.float64],
     upper: NDArray[np.float64],
 ) -> NDArray[np.float64]:
-    """The bounded equality-constrained QP step dQ (K, n)."""
-    import scipy.sparse as sp
-    import scipy.sparse.linalg as spla
+    """The bounded equality-constrained QP step dQ (K, n).
 
+    min 1/2 dx' H dx + g' dx  s.t.  J_k dq_k = e_k,  lower <= q_k + dq_k <= upper, with the
+    bounds by an active set. Each pass eliminates the constraints step by step: dq_k =
+    d_k + P_k z_k with d_k the least-norm solution of step k's constraints (held tendons at
+    their value) and P_k the projector onto the changes they leave free. The reduced system
+    (P H P + I - P) z = -P (H d + g) is block tridiagonal like H: one banded solve, whatever
+    the number of steps.
+    """
     K, n = Q.shape
-    x = Q.reshape(-1)
-    A = sp.block_diag(list(J), format="csc")
-    lo, hi = np.tile(lower, K) - x, np.tile(upper, K) - x
-    fixed = np.zeros(K * n, dtype=bool)
-    fixed_val = np.zeros(K * n)
-    dx = np.zeros(K * n)
+    lo, hi = lower - Q, upper - Q
+    free = np.ones((K, n))
+    held = np.zeros((K, n))
+    eye = np.eye(n)
+    dq = np.zeros((K, n))
     for _ in range(_ACTIVE_SET_PASSES):
-        idx = np.flatnonzero(fixed)
-        F = sp.csc_matrix((np.ones(idx.size), (np.arange(idx.size), idx)), shape=(idx.size, K * n))
-        Aeq = sp.csc_matrix(sp.vstack([A, F]))
-        m = int(Aeq.get_shape()[0])
-        kkt = sp.bmat(
-            [[H, Aeq.T], [Aeq, -_KKT_REGULARIZATION * sp.identity(m, format="csc")]],
-            format="csc",
-        )
-        rhs = np.concatenate([-g, e.reshape(-1), fixed_val[idx]])
-        dx = np.asarray(spla.spsolve(kkt, rhs))[: K * n]
-        violated = ((dx < lo - 1e-12) | (dx > hi + 1e-12)) & ~fixed
+        B = J * free[:, None, :]  # the constraints on the free tendons
+        Bt = B.transpose(0, 2, 1)
+        BBt = B @ Bt + _KKT_REGULARIZATION * np.eye(B.shape[1])
+        r = e - (J @ held[..., None])[..., 0]
+        # Least-norm d with B d = r, and the projector P onto what the constraints leave free.
+        d = held + (Bt @ np.linalg.solve(BBt, r[..., None]))[..., 0]
+        P = eye * free[:, None, :] - Bt @ np.linalg.solve(BBt, B)
+        rhs = -(P @ (H.times(d) + g)[..., None])[..., 0]
+        diagonal = P @ (H.diagonal[..., None] * P) + (eye - P)
+        coupling = P[1:] @ (H.coupling[..., None] * P[:-1])
+        dq = d + (P @ _block_tridiagonal_solve(diagonal, coupling, rhs)[..., None])[..., 0]
+        violated = ((dq < lo - 1e-12) | (dq > hi + 1e-12)) & (free > 0)
         if not violated.any():
             break
-        fixed |= violated
-        fixed_val = np.clip(dx, lo, hi)
-    return np.clip(dx, lo, hi).reshape(K, n)
+        free[violated] = 0.0
+        held = np.where(violated, np.clip(dq, lo, hi), held)
+    return np.clip(dq, lo, hi)
+
+
+def _min_norm_step(J: NDArray[np.float64], e: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Per step k the least-norm dq with J_k dq = e_k: J' (J J')^-1 e, for J (K, rows, n)."""
+    JJt = J @ J.transpose(0, 2, 1) + 1e-12 * np.eye(J.shape[1])
+    return (J.transpose(0, 2, 1) @ np.linalg.solve(JJt, e[..., None]))[..., 0]
 
 
 def _project(
@@ -169,8 +224,12 @@ def _project(
         e, J, info = constraints.evaluate(Q)
         if np.all(info[:, 0] <= position_tolerance) and np.all(info[:, 1] <= orientation_tolerance):
             return Q, info, True
-        JJt = J @ J.transpose(0, 2, 1) + 1e-12 * np.eye(J.shape[1])
-        dq = (J.transpose(0, 2, 1) @ np.linalg.solve(JJt, e[..., None]))[..., 0]
+        dq = _min_norm_step(J, e)
+        # Tendons at a bound that the step pushes further out are held there and the step
+        # is redone without them; clipping alone would stall the correction near a bound.
+        blocked = ((lower >= Q) & (dq < 0)) | ((upper <= Q) & (dq > 0))
+        if blocked.any():
+            dq = _min_norm_step(J * ~blocked[:, None, :], e)
         Q = np.clip(Q + dq, lower, upper)
     return Q, info, False
 
@@ -211,7 +270,7 @@ def smooth_whole_trajectory(
     w = _l1_weights(Q, q_from)
     for _ in range(_PASSES if K > 1 else 0):
         e, J, _info = constraints.evaluate(Q)
-        H = _weighted_hessian(w, anchored=anchored)
+        H = _Smoothing(w, anchored=anchored)
         dQ = _qp_step(Q, _gradient(Q, w, q_from), e, J, H, lower, upper)
         big = float(np.abs(dQ).max())
         if big < 1e-10:

@@ -15,7 +15,7 @@ ROBOT = Robot()
 
 
 def _dense_hessian(H: _Smoothing) -> np.ndarray:
-    K, n = H.diagonal.shape
+    n = H.diagonal.shape[1]
     dense = np.diag(H.diagonal.reshape(-1))
     off = np.diag(H.coupling.reshape(-1), n)
     return dense + off + off.T

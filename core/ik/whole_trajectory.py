@@ -33,7 +33,7 @@ from core.metrics import smoothness
 from core.robot import Robot
 from core.targets import TASK_DOF, Target
 
-_PASSES = 8
+_PASSES = 16
 _ACTIVE_SET_PASSES = 4
 _PROXIMAL_WEIGHT = 1e-4
 """rho of the proximal term rho/2 |dq|² in each pass, relative to the median weight: the

@@ -26,6 +26,10 @@ def main(argv: list[str] | None = None) -> int:
 
     remember_ctrl_c()
     try:
+        if args[0] == "serve":  # answers its first request sooner (see app.startup)
+            from app import startup
+
+            startup.begin()
         module = importlib.import_module(commands[args[0]])
         if ctrl_c_received():  # raised inside library code that swallowed it
             raise KeyboardInterrupt

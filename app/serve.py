@@ -312,7 +312,7 @@ def _run(
     import anyio.to_thread
     import uvicorn
 
-    from app.devices.serial_link import LinkError
+    from app import startup
     from app.http import create_api
     from app.http.front_door import LOGIN_PATH, loopback_hosts
     from app.http.server_limits import uvicorn_limits
@@ -344,6 +344,8 @@ def _run(
         except BaseException:
             studio.stop()
             raise
+        import httpx  # noqa: F401  # the studio proxy's client: imported here, off the event loop
+
         api.state.context.on_drawing = studio.paths_panel.show_drawing  # /draw strokes at once
         api.state.studio_upstream = StudioUpstream(port=studio.port, secret=secret)
         api.state.context.studio_starting = False
@@ -363,6 +365,8 @@ def _run(
         studio.stop()
 
     def studio_did_not_start(exc: BaseException) -> None:
+        from app.devices.serial_link import LinkError
+
         if isinstance(exc, LinkError):
             print(f"error: --device {args.device}: {exc}", file=sys.stderr, flush=True)
         else:
@@ -402,6 +406,7 @@ def _run(
     )
     config = uvicorn.Config(api, log_level="warning", **uvicorn_limits())
     server = uvicorn.Server(config)
+    startup.end()  # start-up's objects frozen, collections back on (see app.startup)
     if ctrl_c_received():
         raise KeyboardInterrupt
     # uvicorn handles SIGINT from here (a graceful stop), then raises it again: main() says

@@ -47,6 +47,7 @@ from app.jobs.store import JobStore
 from app.live.port import StudioPort
 from app.schemas import ErrorMessage
 from core import Robot
+from core.kernel_cache import cache_directory
 
 API_PREFIX = "/api/v1"
 
@@ -83,6 +84,10 @@ def create_api(
 ) -> FastAPI:
     """The FastAPI app. Its lifespan runs the job runner (and ``lifespan``, inside it).
 
+    While the kernel cache is on, heavy requests and job chunks that come before the first
+    worker is warm run in this process (:class:`~app.http.compute.ComputePool`,
+    :class:`~app.jobs.runner.JobRunner`).
+
     Args:
         robot: The robot every request plans for.
         studio: The live studio, or None (then /api/v1/studio answers 503).
@@ -107,13 +112,19 @@ def create_api(
     compute = compute or ComputePool()
     if compute.robot is None:
         compute.robot = robot  # its workers warm up this robot's kernels
+    compute.warm_up_in_server()  # and so does this process, until a worker is ready
     context = ApiContext(robot=robot, store=JobStore(db_path), studio=studio, compute=compute)
     context.kinds = dict(JOB_KINDS)
 
     @asynccontextmanager
     async def app_lifespan(app: FastAPI) -> AsyncIterator[None]:
         runner = JobRunner(
-            context.store, robot=robot, dask_scheduler=dask_scheduler, max_workers=max_workers
+            context.store,
+            robot=robot,
+            dask_scheduler=dask_scheduler,
+            max_workers=max_workers,
+            # as the compute pool: a job submitted at start runs here until a worker is warm
+            in_server_until_ready=cache_directory() is not None,
         )
         await anyio.to_thread.run_sync(runner.start)
         context.runner = runner

@@ -22,7 +22,10 @@ same bytes; the differences are what a thread cannot have: past the timeout the 
 answers 503 but the work finishes in the background (holding the one in-server slot, so
 nothing else runs there meanwhile), and no memory cap. Once a worker is up, every task goes to
 the workers. With the cache off the server would compile the kernels itself, which is no
-faster than waiting for a worker.
+faster than waiting for a worker. :meth:`ComputePool.warm_up_in_server` loads the robot's IK
+kernels and ``/ik``'s models into the server on a thread as it starts (the compiler's version
+and the kernel files, about 10 ms alone but several times that while the studio is being
+built), so the first ``/ik`` only solves.
 """
 
 from __future__ import annotations
@@ -140,6 +143,7 @@ class ComputePool:
             in_server_until_ready = cache_directory() is not None
         self._worker_was_ready = not in_server_until_ready
         self._in_server = threading.Lock()  # held while a task runs in the server process
+        self._warming: threading.Thread | None = None
         self.replaced = 0
         """Workers killed and replaced because their task timed out or they died."""
         self.ran_in_server = 0
@@ -177,6 +181,18 @@ class ComputePool:
             deadline = time.monotonic() + SPAWN_TIMEOUT
             while len(self.worker_pids()) < self.workers and time.monotonic() < deadline:
                 time.sleep(0.05)
+
+    def warm_up_in_server(self) -> None:
+        """Load ``robot``'s IK kernels (cost3, position and axis) and the ``/ik`` models into
+        this process now, on a thread, if tasks may run here (no worker ready yet); a task that
+        runs here first waits for it. Idempotent; nothing without a robot."""
+        with self._lock:
+            if self._warming is not None or self._worker_was_ready or self.robot is None:
+                return
+            self._warming = threading.Thread(
+                target=_warm_up_ik, args=(self.robot,), name="compute-warm-up", daemon=True
+            )
+        self._warming.start()
 
     async def run(self, function: Callable[..., T], /, *args: Any, **kwargs: Any) -> T:
         """``function(*args, **kwargs)`` in a worker process; its exceptions propagate.
@@ -268,6 +284,8 @@ class ComputePool:
         worker = self._wait_for_worker(deadline)
         if worker is None:
             try:
+                if self._warming is not None:
+                    self._warming.join()  # what it loads, this task would load itself
                 with self._lock:
                     self.ran_in_server += 1
                 return function(*args, **kwargs)
@@ -369,3 +387,19 @@ class ComputePool:
                 continue
             self._idle.put(worker)
             self._worker_was_ready = True  # from now on every task goes to a worker
+
+
+def _warm_up_ik(robot: Robot) -> None:
+    """A ``/ik`` of a pose of ``robot`` (cost3, position and axis) run as the route runs it,
+    its answer dropped."""
+    from app.http.routes_kinematics import ik_body
+    from app.schemas import IKResponse
+    from core import forward_kinematics
+
+    tip = forward_kinematics(robot, robot.straight_tendons(extension=0.03))
+    target = {"position": tip[:3, 3].tolist(), "axis": tip[:3, 2].tolist()}
+    body = json.dumps({"target": target, "method": "cost3"}).encode()
+    try:
+        encode_json(IKResponse, ik_body, (robot, body), {})
+    except Exception:  # the first request then loads what it needs itself
+        log.exception("warming up the IK kernels in the server failed")

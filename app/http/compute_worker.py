@@ -117,6 +117,8 @@ def serve_requests(
     if robot_json is not None:
         warm_up(robot_json)
     # Every route's work unpickles at once; the LED plans' sparse solver takes ~0.2 s to import.
+    import svgelements  # noqa: F401  (SVG strokes import it on first use)
+
     import app.http
     import app.paths.regions  # noqa: F401
 

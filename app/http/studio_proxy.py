@@ -12,7 +12,6 @@ import asyncio
 import contextlib
 from dataclasses import dataclass
 
-import httpx
 import websockets.exceptions
 from fastapi import APIRouter, HTTPException, Request, WebSocket
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
@@ -79,6 +78,8 @@ def build_studio_proxy_router() -> APIRouter:
         if "accept-encoding" in request.headers:
             headers["accept-encoding"] = request.headers["accept-encoding"]
         url = f"http://127.0.0.1:{upstream.port}/{path}"
+        import httpx  # here, not at start-up (~45 ms); the studio's launch thread imports it
+
         try:
             async with (
                 httpx.AsyncClient(timeout=30.0) as client,

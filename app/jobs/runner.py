@@ -7,6 +7,14 @@ worker, not per chunk); with
 dispatcher thread plans jobs, keeps a bounded window of chunks in flight, stores each finished
 chunk (progress) and notices cancellations.
 
+With ``in_server_until_ready`` (the server's runner, while the kernel cache is on), a chunk
+that comes before any local worker has warmed up runs on a thread of this process instead, one
+at a time: the kernels load from the cache in milliseconds, so a job submitted right after the
+server starts need not wait a second or two for a worker to spawn. It is the same function on
+the same arguments, so the result is the same; what a thread cannot do is stop (a cancelled or
+interrupted chunk finishes in the background and its result is dropped) or cap its memory.
+Once a worker is ready, every chunk goes to the pool.
+
 One runner per database (:mod:`app.jobs.db_lock`). Local workers die with the server, have a
 memory cap, and are killed when the job of a chunk they run is cancelled (the pool is replaced
 and the other jobs' chunks in flight are queued again). When the Dask scheduler is lost, the
@@ -98,6 +106,8 @@ class JobRunner:
             pool (no process spawn or warm-up; for small local jobs such as a CLI run).
         memory_limit_mb: Data-segment cap of each local worker (MiB); a chunk that needs more
             fails its job with a message saying so. None: no cap.
+        in_server_until_ready: Run chunks on a thread of this process, one at a time, until the
+            first local worker has warmed up (see the module's docstring).
     """
 
     def __init__(
@@ -113,6 +123,7 @@ class JobRunner:
         poll_interval: float = 0.1,
         in_process: bool = False,
         memory_limit_mb: int | None = DEFAULT_MEMORY_LIMIT_MB,
+        in_server_until_ready: bool = False,
     ) -> None:
         self.store = store
         self.robot = robot
@@ -124,6 +135,12 @@ class JobRunner:
         self.poll_interval = poll_interval
         self.in_process = in_process
         self.memory_limit_mb = memory_limit_mb
+        self.in_server_until_ready = in_server_until_ready
+        self._worker_was_ready = False  # it only ever turns True
+        self._warm_ups: list[Future[int]] = []  # one per local worker: done once it is warm
+        self._in_server: Future[str] | None = None  # the chunk running on a thread here
+        self.ran_in_server = 0
+        """Chunks run in this process because no local worker was ready yet."""
         self._lock = DatabaseLock(store.path)
         self._ready = threading.Event()
         self._start_error: BaseException | None = None
@@ -214,9 +231,13 @@ class JobRunner:
             ),
             initargs=(self._robot_json, self.warm_up_combos),
         )
-        for _ in range(self.max_workers):  # spawn (and warm up) every worker now
-            executor.submit(os.getpid)
         return executor
+
+    def _spawn_workers(self) -> None:
+        """Spawn (and warm up) every local worker now; a warm-up is done once its worker is
+        ready."""
+        if isinstance(self._executor, ProcessPoolExecutor):
+            self._warm_ups = [self._executor.submit(os.getpid) for _ in range(self.max_workers)]
 
     def _close_client(self) -> None:
         client, self._client = self._client, None
@@ -236,7 +257,8 @@ class JobRunner:
             self._start_error = exc
             self._ready.set()
             return
-        self._ready.set()
+        self._ready.set()  # start() returns; the workers spawn meanwhile
+        self._spawn_workers()
         self._warm_up_dask()
         while not self._stop.is_set():
             try:
@@ -370,6 +392,8 @@ class JobRunner:
                 try:
                     if self.dask_scheduler is not None:
                         future = self._executor.submit(run_interruptible, job.id, *chunk)
+                    elif self._may_run_in_server():
+                        future = self._run_in_server(chunk)
                     else:
                         future = self._executor.submit(run_chunk, *chunk)
                 except BrokenProcessPool:
@@ -380,6 +404,40 @@ class JobRunner:
                 job.in_flight[future] = index
                 in_flight += 1
                 progressed = True
+
+    def _may_run_in_server(self) -> bool:
+        """Whether the next chunk runs on a thread here: no local worker has been ready yet
+        and no other chunk runs here."""
+        if not self.in_server_until_ready or self.in_process or self.worker_ready:
+            return False
+        return self._in_server is None or self._in_server.done()
+
+    @property
+    def worker_ready(self) -> bool:
+        """Whether a local worker has warmed up since the runner started."""
+        if not self._worker_was_ready:
+            warm_ups = list(self._warm_ups)
+            self._worker_was_ready = any(
+                w.done() and not w.cancelled() and w.exception() is None for w in warm_ups
+            )
+        return self._worker_was_ready
+
+    def _run_in_server(self, chunk: tuple[str, str, Payload, str | None]) -> Future[str]:
+        """``run_chunk(*chunk)`` on a daemon thread of this process (a thread that cannot be
+        stopped must not keep the process from exiting)."""
+        future: Future[str] = Future()
+        future.set_running_or_notify_cancel()
+
+        def run() -> None:
+            try:
+                future.set_result(run_chunk(*chunk))
+            except BaseException as exc:  # reported through the future, as a pool's would be
+                future.set_exception(exc)
+
+        self._in_server = future
+        self.ran_in_server += 1
+        threading.Thread(target=run, name="job-chunk-in-server", daemon=True).start()
+        return future
 
     def _collect(self, future: Future[str]) -> None:
         job = next((j for j in self._active.values() if future in j.in_flight), None)
@@ -440,7 +498,8 @@ class JobRunner:
         for job_id, status in statuses.items():
             if status != "running":
                 job = self._active[job_id]
-                running_chunks |= not all(f.cancel() for f in job.in_flight)
+                in_pool = [f for f in job.in_flight if f is not self._in_server]
+                running_chunks |= not all(f.cancel() for f in in_pool)
                 if job.in_flight:
                     cancelled.append(job_id)
                 self._abandon(job, error=None)
@@ -487,6 +546,7 @@ class JobRunner:
             return
         old = self._executor
         self._executor = self._make_executor()
+        self._spawn_workers()
         if isinstance(old, ProcessPoolExecutor):
             _terminate_pool(old)
         for job in list(self._active.values()):

@@ -7,14 +7,16 @@ from __future__ import annotations
 import io
 import math
 import xml.etree.ElementTree as ET
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
-from svgelements import SVG, Close, Line, Move, Path, Shape
 
 from core.errors import InvalidInput
 from core.paths import ReachableRegion, place_strokes
+
+if TYPE_CHECKING:
+    from svgelements import Path
 
 MAX_SVG_BYTES = 2_000_000
 MAX_SVG_STROKES = 500
@@ -42,6 +44,8 @@ def svg_strokes_2d(data: bytes | str) -> tuple[NDArray[np.float64], ...]:
         raise InvalidInput("svg", f"malformed SVG (not well-formed XML: {exc})") from None
     if not root.tag.endswith("svg"):
         raise InvalidInput("svg", f"malformed SVG (root element is <{root.tag}>, expected <svg>)")
+    from svgelements import SVG, Path, Shape  # on first use: the server starts without it
+
     try:
         document = SVG.parse(io.BytesIO(raw))
         paths: list[Path] = []
@@ -70,6 +74,8 @@ def svg_strokes_2d(data: bytes | str) -> tuple[NDArray[np.float64], ...]:
 
 
 def _flatten(paths: list[Path]) -> list[NDArray[np.float64]]:
+    from svgelements import Close, Line, Move
+
     boxes = [p.bbox() for p in paths]
     boxes = [b for b in boxes if b is not None]
     if not boxes:

@@ -10,6 +10,7 @@ from typing import Any
 
 import pytest
 from dask_processes import local_dask_cluster
+from origami_testing import wait_for
 
 from app.jobs.kinds import SweepParams
 from app.jobs.runner import JobRunner
@@ -111,3 +112,35 @@ def test_an_in_process_runner_runs_a_job_without_worker_processes(tmp_path: Path
     result = json.loads(store.result_json(job_id) or "null")
     assert len(result["results"]) == 40
     assert all(r["status"] == "converged" for r in result["results"])
+
+
+def test_a_job_submitted_before_any_worker_is_warm_runs_in_the_server_with_the_same_result(
+    tmp_path: Path,
+) -> None:
+    from app.jobs.kinds import IkBatchParams
+    from core import pick_and_place_targets
+
+    targets = [
+        {"position": t.position.tolist(), "axis": list(t.axis if t.axis is not None else ())}
+        for t in pick_and_place_targets(ROBOT, steps=30)
+    ]
+    params = IkBatchParams.model_validate({"targets": targets}).model_dump(mode="json")
+    store = JobStore(tmp_path / "jobs.db")
+    results = {}
+    for in_server in (True, False):
+        job_id = store.submit("ik_batch", params, robot_to_dict(ROBOT))
+        runner = JobRunner(store, robot=ROBOT, max_workers=1, in_server_until_ready=in_server)
+        with runner:  # the job is queued as the runner starts: its worker is not up yet
+            runner.wake()
+            assert _wait(store, job_id) == "done", store.get(job_id)
+            assert runner.ran_in_server == (1 if in_server else 0)
+            if in_server:  # once the worker is warm, chunks go to it
+                wait_for(lambda r=runner: r.worker_ready, timeout=120, what="a warm worker")
+                later = store.submit("ik_batch", params, robot_to_dict(ROBOT))
+                runner.wake()
+                assert _wait(store, later) == "done"
+                assert runner.ran_in_server == 1
+        result = json.loads(store.result_json(job_id) or "null")["results"]
+        results[in_server] = [{k: v for k, v in r.items() if k != "solve_time"} for r in result]
+    assert len(results[True]) == 30
+    assert results[True] == results[False]

@@ -1,0 +1,51 @@
+"""The first half second of ``python -m app serve``: start-up work kept off the way to serving.
+
+Two things a fresh server process did before it could answer a request, and did not need to:
+
+* Garbage collections while importing: importing FastAPI, pydantic, numpy and the app creates
+  hundreds of thousands of objects and hardly any garbage, and every full collection walked
+  them all again (about 50 ms of CPU before the first request).
+* Building the validators of every pydantic model defined at import (FastAPI's forty models of
+  the OpenAPI document, the app's request, response and job models: about 130 ms of CPU). A
+  process uses few of them soon (the OpenAPI models only for ``/openapi.json``, the job
+  kinds' results only when documented), so they are defined with pydantic's ``defer_build``
+  and each builds its validator on first use (a few milliseconds, once).
+
+:func:`begin` (at exec) stops both; :func:`end` (once the app is built) freezes what start-up
+made, so no collection walks it again (as the studio does with what it builds later), turns
+collections back on for the objects of requests, and lets models defined from then on build at
+once. Only the server process does this: compute and job workers import as usual.
+"""
+
+from __future__ import annotations
+
+import gc
+
+from pydantic import BaseModel
+
+_begun = False
+_gc_was_enabled = False
+
+
+def begin() -> None:
+    """Stop garbage collections and defer the validators of models defined from now on."""
+    global _begun, _gc_was_enabled
+    if _begun:
+        return
+    _begun = True
+    _gc_was_enabled = gc.isenabled()
+    gc.disable()
+    BaseModel.model_config["defer_build"] = True  # every model inherits its bases' config
+
+
+def end() -> None:
+    """Freeze start-up's objects, collect again, build new models at once; nothing unless
+    :func:`begin` ran (a test calling the server in its own process, say)."""
+    global _begun
+    if not _begun:
+        return
+    _begun = False
+    BaseModel.model_config.pop("defer_build", None)
+    gc.freeze()
+    if _gc_was_enabled:
+        gc.enable()

@@ -78,3 +78,32 @@ def test_a_bridge_that_hangs_up_stops_the_server_with_the_reason(
     assert done.returncode == 1, done.stderr
     assert f"error: --device {device}:" in done.stderr
     assert "Traceback" not in done.stderr and "Origami Studio:" not in done.stdout
+
+
+def test_a_fresh_server_runs_a_job_at_once_and_documents_every_model(
+    tmp_path: Path, free_port: Callable[[], int]
+) -> None:
+    api = free_port()
+    command = [sys.executable, "-m", "app", "serve", "--api-port", str(api)]
+    command += ["--viser-port", str(free_port()), "--db", str(tmp_path / "jobs.db")]
+    server = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        with httpx.Client(base_url=f"http://127.0.0.1:{api}/api/v1", timeout=120) as client:
+            wait_for(lambda: _answers(client, "/robot"), timeout=240, what="the API")
+            job = {"kind": "ik_batch", "params": {"targets": [IK["target"]], "method": "dls"}}
+            job_id = client.post("/jobs", json=job).json()["id"]  # before any worker is warm
+            ik = client.post("/ik", json=IK).json()
+            wait_for(
+                lambda: client.get(f"/jobs/{job_id}").json()["status"] == "done",
+                timeout=240,
+                what="the job",
+            )
+            (solved,) = client.get(f"/jobs/{job_id}/result").json()["results"]
+            assert solved["status"] == ik["status"] == "converged"
+            assert solved["tendons"] == ik["tendons"]  # what /ik answers, in the server or not
+            document = client.get(f"http://127.0.0.1:{api}/openapi.json").json()
+            schemas = document["components"]["schemas"]
+            assert {"IKRequest", "IKResponse", "IkBatchResult", "JobCreated"} <= set(schemas)
+    finally:
+        server.terminate()
+        server.wait(timeout=60)

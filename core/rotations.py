@@ -73,3 +73,25 @@ def frames_with_z(z: ArrayLike) -> NDArray[np.float64]:
         axis=1,
     )
     return np.stack([x, y, z], axis=2)
+
+
+def frame_with_z_colmajor(z: NDArray[np.float64]) -> tuple[float, ...]:
+    """:func:`frame_with_z` of the unit 3-vector ``z``, column-major as 9 floats, bit for bit
+    the same at a third of the cost (one numpy call: the norm's dot product, which numpy
+    evaluates with fused multiply-adds that plain Python floats cannot reproduce)."""
+    zx, zy, zz = z.tolist()
+    x0, x1, x2 = (0.0, -zz, zy) if abs(zx) < 0.9 else (zz, 0.0, -zx)
+    x = np.array((x0, x1, x2))
+    s = math.sqrt(x.dot(x))
+    x0, x1, x2 = x0 / s, x1 / s, x2 / s
+    return (
+        x0,
+        x1,
+        x2,
+        zy * x2 - zz * x1,
+        zz * x0 - zx * x2,
+        zx * x1 - zy * x0,
+        zx,
+        zy,
+        zz,
+    )

@@ -8,7 +8,6 @@ import functools
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -17,18 +16,15 @@ from numpy.typing import NDArray
 from core._compiled import CompiledBatchFunction, CompiledFunction
 from core.errors import InvalidInput
 from core.ik._compiled_loop import (
-    LOOP_CAPACITY,
-    STATUS_CONVERGED,
-    STATUS_FAILED,
-    initial_state,
     loop_function,
 )
 from core.ik._dls_step import dls_step_function
+from core.ik._loop_context import POSE_TO_TRANSFORM, ZERO_ONE, LoopContext, SolveRun
 from core.ik._residual import residual_function
 from core.ik._sqp_step import OptimizationCost, sqp_step_function
-from core.ik.types import IK_METHODS, IKMethod, IKOptions, IKSolution, IKStatus, error_norm
+from core.ik.types import IK_METHODS, IKMethod, IKOptions, IKSolution, error_norm
 from core.robot import Robot
-from core.rotations import frame_with_z
+from core.rotations import frame_with_z, frame_with_z_colmajor
 from core.targets import Target, TargetKind
 
 
@@ -96,19 +92,6 @@ def restart_seeds(robot: Robot, count: int) -> tuple[NDArray[np.float64], ...]:
     for paper in seeds:
         paper.setflags(write=False)
     return tuple(seeds[:count])
-
-
-@dataclass
-class SolveRun:
-    """One start's (or a whole solve's) best point: tendons q (3N,) (m), errors (m, rad),
-    pose [p (3), vec(R) (9) column-major], iterations and status."""
-
-    q: NDArray[np.float64]
-    position_error: float
-    orientation_error: float
-    pose: NDArray[np.float64]  # [p (3), vec(R) (9) column-major]
-    iterations: int
-    status: IKStatus
 
 
 # A step maps q -> (q_next, position_error, orientation_error, [p, vec R]) at q.
@@ -275,94 +258,53 @@ def _loop_kernel(robot: Robot, kind: TargetKind, method: IKMethod) -> CompiledFu
     return fn
 
 
-@functools.lru_cache(maxsize=256)
-def _cached_loop_inputs(
-    method: IKMethod, options: IKOptions
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    step_params, loop_params = loop_inputs(method, options)
-    step_params.setflags(write=False)
-    loop_params.setflags(write=False)
-    return step_params, loop_params
+# Loop contexts by (id(robot), kind, method, id(options)); each entry holds its robot and
+# options, so the ids stay unique while it lives. Equal options built anew per request find
+# theirs in the second map (hashing IKOptions costs microseconds, paid on a first-level miss).
+_Owned = tuple[Robot, IKOptions, LoopContext]
+_contexts: dict[tuple[int, TargetKind, IKMethod, int], _Owned] = {}
+_ByValue = tuple[int, TargetKind, IKMethod, IKOptions]
+_contexts_by_value: dict[_ByValue, tuple[Robot, LoopContext]] = {}
 
 
-def _rotation_colmajor(target: Target) -> NDArray[np.float64]:
-    """:func:`target_rotation` flattened column-major (casadi's layout)."""
-    if target.rotation is None and target.axis is None:
-        return _IDENTITY_COLMAJOR
-    return target_rotation(target).ravel(order="F")
-
-
-@functools.lru_cache(maxsize=16)
-def _fresh_state(n: int) -> NDArray[np.float64]:
-    state = initial_state(np.zeros(n))
-    state.setflags(write=False)
-    return state
-
-
-def _run_from_state(state: NDArray[np.float64], n: int) -> SolveRun:
-    """The best point, status and iterations of a finished loop state (a private copy)."""
-    code = state[-2]
-    status: IKStatus = (
-        "converged"
-        if code == STATUS_CONVERGED
-        else "failed"
-        if code == STATUS_FAILED
-        else "unreachable"
-    )
-    return SolveRun(
-        state[n : 2 * n],
-        float(state[2 * n]),
-        float(state[2 * n + 1]),
-        state[2 * n + 2 : 2 * n + 14],
-        int(state[-1]),
-        status,
-    )
-
-
-def _compiled_looper(
-    robot: Robot,
-    target: Target,
-    method: IKMethod,
-    previous: NDArray[np.float64],
-    options: IKOptions,
-    rotation: NDArray[np.float64] | None = None,
-) -> _Loop:
-    """:func:`_iterate` of ``method``'s step as calls of its compiled loop.
-
-    One call runs up to LOOP_CAPACITY iterations; longer solves call it again. The kernel's
-    input buffers are filled in place (no argument conversion per call). ``rotation`` is
-    the target frame column-major when the caller has it already.
-    """
-    n = robot.n_tendons
-    fn = _loop_kernel(robot, target.kind, method)
-    step_params, loop_params = _cached_loop_inputs(method, options)
-    R_des = _rotation_colmajor(target) if rotation is None else rotation
-    if method in ("dls", "dls_fixed"):
-        rest: tuple[NDArray[np.float64], ...] = (target.position, R_des, step_params, loop_params)
+def _loop_context(
+    robot: Robot, kind: TargetKind, method: IKMethod, options: IKOptions
+) -> LoopContext:
+    """The ready-to-run compiled loop of (robot, kind, method, options), built once."""
+    key = (id(robot), kind, method, id(options))
+    hit = _contexts.get(key)
+    if hit is not None and hit[0] is robot and hit[1] is options:
+        return hit[2]
+    by_value = (id(robot), kind, method, options)
+    found = _contexts_by_value.get(by_value)
+    if found is not None and found[0] is robot:
+        ctx = found[1]
     else:
-        rest = (previous, target.position, R_des, step_params, loop_params)
-    calls = -(-options.max_iterations // LOOP_CAPACITY)
-    fresh = _fresh_state(n)
-    done_at = fresh.size - 3
+        step_params, loop_params = loop_inputs(method, options)
+        ctx = LoopContext(
+            _loop_kernel(robot, kind, method),
+            n_tendons=robot.n_tendons,
+            with_previous=method not in ("dls", "dls_fixed"),
+            step_params=step_params,
+            loop_params=loop_params,
+            max_iterations=options.max_iterations,
+        )
+        if len(_contexts_by_value) >= 256:
+            _contexts_by_value.clear()
+        _contexts_by_value[by_value] = (robot, ctx)
+    if len(_contexts) >= 256:
+        _contexts.clear()
+    _contexts[key] = (robot, options, ctx)
+    return ctx
 
-    def run(q0: NDArray[np.float64]) -> SolveRun:
-        buffers, out = fn.inputs, fn.output
-        with fn.lock:
-            state = buffers[0]
-            state[:] = fresh
-            state[:n] = q0
-            state[n : 2 * n] = q0
-            for buffer, value in zip(buffers[1:], rest, strict=True):
-                buffer[:] = value
-            for _ in range(calls):
-                fn.evaluate()
-                if out[done_at] != 0.0:
-                    break
-                state[:] = out
-            final = out.copy()
-        return _run_from_state(final, n)
 
-    return run
+def _rotation_colmajor(target: Target) -> Any:
+    """:func:`target_rotation` flattened column-major (casadi's layout), bit for bit."""
+    if target.rotation is not None:
+        return target.rotation.ravel(order="F")
+    if target.axis is None:
+        return _IDENTITY_COLMAJOR
+    return frame_with_z_colmajor(target.axis)
 
 
 def _dls_stepper(robot: Robot, target: Target, *, fixed: bool, options: IKOptions) -> _Step:
@@ -380,17 +322,26 @@ def _dls_stepper(robot: Robot, target: Target, *, fixed: bool, options: IKOption
     return step
 
 
-_EYE4 = np.eye(4)
-
-
 def _solution(
-    robot: Robot, run: SolveRun, method: IKMethod, t0: float, iterations: int
+    robot: Robot,
+    run: SolveRun,
+    method: IKMethod,
+    t0: float,
+    iterations: int,
+    final: tuple[NDArray[np.float64], NDArray[np.intp]] | None = None,
 ) -> IKSolution:
-    T = _EYE4.copy()
-    T[:3, 3] = run.pose[:3]
-    T[:3, :3] = run.pose[3:12].reshape(3, 3, order="F")
-    tendons = run.q.reshape(robot.n_modules, 3).copy()
-    return IKSolution(
+    """The IKSolution of ``run``; ``final``: (the private loop state ``run`` is a view of,
+    its T_base_tip index) when it came straight from a :class:`LoopContext`."""
+    if final is None:
+        T = np.concatenate((run.pose, ZERO_ONE)).take(POSE_TO_TRANSFORM)
+        tendons = run.q.reshape(robot.n_modules, 3).copy()
+    else:
+        T = final[0].take(final[1])
+        tendons = run.q.reshape(robot.n_modules, 3)
+    solution = object.__new__(IKSolution)
+    # A frozen dataclass's __init__ sets each field through object.__setattr__ (about 2 us
+    # for nine fields); filling the instance dict is the same object at a fraction of it.
+    solution.__dict__.update(
         tendons=tendons,
         T_base_tip=T,
         position_error=run.position_error,
@@ -401,6 +352,7 @@ def _solution(
         method=method,
         robot=robot,
     )
+    return solution
 
 
 def solve_checked(
@@ -423,16 +375,10 @@ def solve_checked(
     Python loop over the compiled step, which ``compiled_loop=False`` selects).
     """
     t0 = time.perf_counter()
-    best, total = solve_run(
-        robot,
-        target,
-        method=method,
-        initial=initial,
-        previous=previous,
-        options=options,
-        compiled_loop=compiled_loop,
+    best, total, final = _solve(
+        robot, target, method, initial, previous, options, compiled_loop, None
     )
-    return _solution(robot, best, method, t0, total)
+    return _solution(robot, best, method, t0, total, final)
 
 
 def solve_run(
@@ -444,17 +390,51 @@ def solve_run(
     previous: NDArray[np.float64],
     options: IKOptions,
     compiled_loop: bool = True,
-    rotation: NDArray[np.float64] | None = None,
+    rotation: NDArray[np.float64] | tuple[float, ...] | None = None,
 ) -> tuple[SolveRun, int]:
     """:func:`solve_checked` without building the :class:`IKSolution`: (the chosen start's
-    result, iterations over all starts). ``rotation``: the target frame (9,) column-major,
-    exactly :func:`target_rotation`'s, when the caller has it already."""
+    result, iterations over all starts). ``rotation``: the target frame (9 numbers, array or
+    tuple) column-major, exactly :func:`target_rotation`'s, when the caller has it already.
+    The result's arrays are private to it."""
+    best, total, _ = _solve(
+        robot, target, method, initial, previous, options, compiled_loop, rotation
+    )
+    return best, total
+
+
+def _solve(
+    robot: Robot,
+    target: Target,
+    method: IKMethod,
+    initial: NDArray[np.float64],
+    previous: NDArray[np.float64],
+    options: IKOptions,
+    compiled_loop: bool,
+    rotation: Any,
+) -> tuple[SolveRun, int, tuple[NDArray[np.float64], NDArray[np.intp]] | None]:
+    """:func:`solve_run`, plus (the winning start's final loop state, its T_base_tip index)
+    when a compiled loop context produced it."""
     if method not in IK_METHODS:
         raise InvalidInput(
             "method", f"must be one of dls, dls_fixed, cost1, cost2, cost3; got {method!r}"
         )
+    if options.first_guess == "table":
+        from core.ik.first_guess import first_guess_table  # imports this module
+
+        axes = None if target.axis is None else target.axis[None]
+        initial = first_guess_table(robot).nearest(target.kind, target.position[None], axes)[0]
     if compiled_loop:
-        loop = _compiled_looper(robot, target, method, previous, options, rotation)
+        if rotation is None:
+            rotation = _rotation_colmajor(target)
+        ctx = _loop_context(robot, target.kind, method, options)
+        run, state = ctx.run(initial, previous, target.position, rotation)
+        if run.status == "converged" or options.restarts == 0:
+            return run, run.iterations, (state, ctx.transform_index)
+        position = target.position
+
+        def loop(q0: NDArray[np.float64]) -> SolveRun:
+            return ctx.run(q0, previous, position, rotation)[0]
+
     else:
         if method in ("cost1", "cost2", "cost3"):
             step = _sqp_stepper(robot, target, method, previous, options)  # type: ignore[arg-type]
@@ -465,29 +445,17 @@ def solve_run(
             return _iterate(step, q0, options)
 
         loop = python_loop
-
-    if options.first_guess == "table":
-        from core.ik.first_guess import first_guess_table  # imports this module
-
-        axes = None if target.axis is None else target.axis[None]
-        initial = first_guess_table(robot).nearest(target.kind, target.position[None], axes)[0]
-    total = 0
-    best: SolveRun | None = None
-    for attempt in range(options.restarts + 1):
-        if attempt == 0:
-            q0 = initial
-        elif attempt == 1 and method in ("cost1", "cost2", "cost3"):
+        run = loop(initial)
+    total = run.iterations
+    best = run
+    for attempt in range(1, options.restarts + 1):
+        if best.status == "converged":
+            break
+        if attempt == 1 and method in ("cost1", "cost2", "cost3"):
             # Damped least squares is the most robust way onto the target from far away;
             # the optimization then continues from its solution.
-            dls, dls_iterations = solve_run(
-                robot,
-                target,
-                method="dls",
-                initial=initial,
-                previous=previous,
-                options=options,
-                compiled_loop=compiled_loop,
-                rotation=rotation,
+            dls, dls_iterations, _ = _solve(
+                robot, target, "dls", initial, previous, options, compiled_loop, rotation
             )
             total += dls_iterations
             q0 = dls.q
@@ -495,12 +463,9 @@ def solve_run(
             q0 = restart_seeds(robot, options.restarts)[attempt - 1]
         run = loop(q0)
         total += run.iterations
-        if best is None or _better(run, best):
+        if _better(run, best):
             best = run
-        if best.status == "converged":
-            break
-    assert best is not None
-    return best, total
+    return best, total, None
 
 
 def _better(a: SolveRun, b: SolveRun) -> bool:

@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from core.errors import InvalidInput
+from core.ik._loop_context import SolveRun
 from core.ik._solvers import solve_run, target_rotation
 from core.ik.types import (
     IKMethod,
@@ -94,18 +95,16 @@ def solve_trajectory(
         else robot.straight_tendons().reshape(-1)
     )
     t0 = time.perf_counter()
-    K, n = len(targets), robot.n_tendons
-    rotations = _rotations_colmajor(targets)
-    Q = np.empty((K, n))
-    poses = np.empty((K, 12))
-    position_errors = np.empty(K)
-    orientation_errors = np.empty(K)
-    iterations = np.empty(K, dtype=np.int64)
-    solve_times = np.empty(K)
-    statuses: list[IKStatus] = []
+    K = len(targets)
+    # Frames as tuples: the solver fills them into its kernel input with the position at once.
+    rotations = [tuple(r) for r in _rotations_colmajor(targets).tolist()]
+    runs: list[SolveRun] = []
+    totals: list[int] = []
+    step_times: list[float] = []
     q_prev = q0
-    for k, target in enumerate(targets):
-        t_step = time.perf_counter()
+    clock = time.perf_counter
+    for target, rotation in zip(targets, rotations, strict=True):
+        t_step = clock()
         run, total = solve_run(
             robot,
             target,
@@ -113,16 +112,19 @@ def solve_trajectory(
             initial=q_prev,
             previous=q_prev,
             options=options,
-            rotation=rotations[k],
+            rotation=rotation,
         )
-        Q[k] = run.q
-        poses[k] = run.pose
-        position_errors[k] = run.position_error
-        orientation_errors[k] = run.orientation_error
-        iterations[k] = total
-        statuses.append(run.status)
-        solve_times[k] = time.perf_counter() - t_step
-        q_prev = Q[k]
+        runs.append(run)
+        totals.append(total)
+        step_times.append(clock() - t_step)
+        q_prev = run.q  # private to the run: the solver copies it into its own buffers
+    Q = np.array([r.q for r in runs])
+    poses = np.array([r.pose for r in runs])
+    position_errors = np.array([r.position_error for r in runs])
+    orientation_errors = np.array([r.orientation_error for r in runs])
+    iterations = np.array(totals, dtype=np.int64)
+    solve_times = np.array(step_times)
+    statuses: list[IKStatus] = [r.status for r in runs]
     tendons = Q.reshape(K, robot.n_modules, 3)
     T = np.tile(np.eye(4), (K, 1, 1))
     T[:, :3, 3] = poses[:, :3]

@@ -3,7 +3,12 @@
 import numpy as np
 import pytest
 
-from core.rotations import frame_with_z, frames_with_z, rotation_angle_between
+from core.rotations import (
+    frame_with_z,
+    frame_with_z_colmajor,
+    frames_with_z,
+    rotation_angle_between,
+)
 
 
 @pytest.mark.parametrize(
@@ -25,6 +30,16 @@ def test_batched_frames_are_the_single_frames() -> None:
     # Bit for bit: the IK iterates depend on the last bit of the target frame.
     for axis, R in zip(axes, batched, strict=True):
         np.testing.assert_array_equal(R, frame_with_z(axis))
+
+
+def test_column_major_frames_are_the_single_frames_bit_for_bit() -> None:
+    rng = np.random.default_rng(5)
+    axes = rng.normal(size=(4000, 3))
+    axes[:1000, 0] = np.sign(axes[:1000, 0]) * 4.0  # near the x axis: the other helper
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    for axis in [*axes, np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, -1.0])]:
+        expected = frame_with_z(axis).ravel(order="F")
+        np.testing.assert_array_equal(np.array(frame_with_z_colmajor(axis)), expected)
 
 
 def test_angle_between_frames() -> None:

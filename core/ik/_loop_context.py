@@ -1,0 +1,151 @@
+"""One compiled single-start IK loop, ready to run: its own input buffers in one flat array,
+with everything that does not change between solves (the fresh loop state's tail, the step
+and loop parameters of the options) set once, so a start costs a few slice fills and one
+kernel call."""
+
+from __future__ import annotations
+
+import itertools
+import threading
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from core._compiled import CompiledFunction
+from core.ik._compiled_loop import LOOP_CAPACITY, STATUS_CONVERGED, STATUS_FAILED, initial_state
+from core.ik.types import IKStatus
+
+
+@dataclass(slots=True)
+class SolveRun:
+    """One start's (or a whole solve's) best point: tendons q (3N,) (m), errors (m, rad),
+    pose [p (3), vec(R) (9) column-major], iterations and status."""
+
+    q: NDArray[np.float64]
+    position_error: float
+    orientation_error: float
+    pose: NDArray[np.float64]  # [p (3), vec(R) (9) column-major]
+    iterations: int
+    status: IKStatus
+
+
+ZERO_ONE = np.array([0.0, 1.0])
+ZERO_ONE.setflags(write=False)
+"""[0, 1]: appended to a pose (12,) for :data:`POSE_TO_TRANSFORM`."""
+
+
+def pose_to_transform_index(offset: int, bottom: int) -> NDArray[np.intp]:
+    """Indices (4, 4) that :meth:`numpy.ndarray.take` turns into T_base_tip from an array
+    holding [p (3), vec(R) (9) column-major] at ``offset`` and [0, 1] at ``bottom``."""
+    index = np.empty((4, 4), dtype=np.intp)
+    for i in range(3):
+        for j in range(3):
+            index[i, j] = offset + 3 + 3 * j + i
+        index[i, 3] = offset + i
+    index[3, :3] = bottom
+    index[3, 3] = bottom + 1
+    return index
+
+
+POSE_TO_TRANSFORM = pose_to_transform_index(0, 12)
+"""T_base_tip (4, 4) = ``np.concatenate((pose, [0, 1])).take(POSE_TO_TRANSFORM)``."""
+
+
+_STATUS_NAMES: dict[float, IKStatus] = {
+    STATUS_CONVERGED: "converged",
+    STATUS_FAILED: "failed",
+    0.0: "unreachable",
+}
+
+
+class LoopContext:
+    """The compiled loop ``kernel`` of one (robot, target kind, method, options).
+
+    Input layout of ``kernel``: (state, [previous for Costs 1-3], p_des, R_des column-major,
+    step params, loop params), as :func:`core.ik._compiled_loop.loop_function` builds it.
+    """
+
+    def __init__(
+        self,
+        kernel: CompiledFunction,
+        *,
+        n_tendons: int,
+        with_previous: bool,
+        step_params: NDArray[np.float64],
+        loop_params: NDArray[np.float64],
+        max_iterations: int,
+    ) -> None:
+        f = kernel.function
+        sizes = [f.nnz_in(i) for i in range(f.n_in())]
+        offsets = np.concatenate(([0], np.cumsum(sizes))).tolist()
+        self.flat = np.zeros(offsets[-1])
+        self.out = np.zeros(f.nnz_out(0))
+        self._buffer, self._evaluate = f.buffer()
+        for i, (start, stop) in enumerate(itertools.pairwise(offsets)):
+            self._buffer.set_arg(i, memoryview(self.flat[start:stop]))  # pyright: ignore[reportCallIssue, reportArgumentType]
+        self._buffer.set_res(0, memoryview(self.out))  # pyright: ignore[reportCallIssue, reportArgumentType]
+        n = n_tendons
+        size = sizes[0]
+        self._fresh_tail = initial_state(np.zeros(n))[2 * n :]
+        self.flat[:size] = initial_state(np.zeros(n))
+        self.flat[offsets[-3] : offsets[-2]] = step_params
+        self.flat[offsets[-2] : offsets[-1]] = loop_params
+        self._n = n
+        self._q_pair = self.flat[: 2 * n].reshape(2, n)
+        self._size = size
+        self._previous_at = size if with_previous else -1
+        self._target_at = size + n if with_previous else size
+        self._calls = -(-max_iterations // LOOP_CAPACITY)
+        self._done_at = size - 3
+        self._tail_dirty = False
+        self._lock = threading.Lock()
+        self.transform_index = pose_to_transform_index(2 * n + 2, f.nnz_out(0))
+
+    def run(
+        self,
+        q0: NDArray[np.float64],
+        previous: NDArray[np.float64],
+        position: NDArray[np.float64],
+        rotation: Any,
+    ) -> tuple[SolveRun, NDArray[np.float64]]:
+        """One start at ``q0`` (3N,) (m) towards ``position`` (3,) (m) and the frame
+        ``rotation`` (9 numbers, column-major); ``previous`` (3N,) for Costs 1-3.
+
+        Returns the start's result and its final loop state followed by [0, 1] (a private
+        array the result's q and pose are views of; :attr:`transform_index` takes
+        T_base_tip from it).
+        """
+        flat, out = self.flat, self.out
+        t = self._target_at
+        with self._lock:
+            self._q_pair[...] = q0  # q and best_q
+            if self._tail_dirty:
+                flat[2 * self._n : self._size] = self._fresh_tail
+                self._tail_dirty = False
+            if self._previous_at >= 0:
+                flat[self._previous_at : t] = previous
+            if type(rotation) is tuple:
+                flat[t : t + 12] = (*position.tolist(), *rotation)
+            else:
+                flat[t : t + 3] = position
+                flat[t + 3 : t + 12] = rotation
+            self._evaluate()
+            calls = self._calls
+            while calls > 1 and out.item(self._done_at) == 0.0:
+                self._tail_dirty = True
+                flat[: self._size] = out
+                self._evaluate()
+                calls -= 1
+            final = np.concatenate((out, ZERO_ONE))
+        n = self._n
+        run = SolveRun(
+            final[n : 2 * n],
+            final.item(2 * n),
+            final.item(2 * n + 1),
+            final[2 * n + 2 : 2 * n + 14],
+            int(final.item(-3)),
+            _STATUS_NAMES[final.item(-4)],
+        )
+        return run, final

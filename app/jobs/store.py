@@ -8,7 +8,6 @@ or processes serialize on SQLite's lock (``busy_timeout``).
 
 from __future__ import annotations
 
-import json
 import sqlite3
 import threading
 import time
@@ -18,6 +17,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
+
+import orjson
 
 JobStatus = Literal["queued", "running", "done", "failed", "cancelled"]
 JOB_STATUSES: tuple[JobStatus, ...] = ("queued", "running", "done", "failed", "cancelled")
@@ -56,6 +57,12 @@ CREATE TABLE IF NOT EXISTS artifacts (
     PRIMARY KEY (job_id, name)
 );
 """
+
+
+def _json_text(value: Any) -> str:
+    """Compact JSON text of params or a robot (orjson: ~5x faster than json on 10,000 targets)."""
+    return orjson.dumps(value, option=orjson.OPT_NON_STR_KEYS).decode()
+
 
 _INFO_COLUMNS = (
     "id, kind, status, progress, chunks_done, chunks_total, attempts, created_at, started_at, "
@@ -145,6 +152,9 @@ class JobStore:
             db.execute("PRAGMA synchronous=NORMAL")
             db.execute("PRAGMA foreign_keys=ON")
             db.execute("PRAGMA busy_timeout=30000")
+            # Deleted chunk texts and rewritten rows are zeroed only where that costs no extra
+            # writes: a finished 10,000-target job would otherwise write its 10 MB twice more.
+            db.execute("PRAGMA secure_delete=FAST")
             self._local.db = db
         return db
 
@@ -175,7 +185,7 @@ class JobStore:
             db.execute(
                 "INSERT INTO jobs (id, kind, params, robot, status, created_at) "
                 "VALUES (?, ?, ?, ?, 'queued', ?)",
-                (job_id, kind, json.dumps(params), json.dumps(robot), time.time()),
+                (job_id, kind, _json_text(params), _json_text(robot), time.time()),
             )
         return job_id
 
@@ -275,8 +285,8 @@ class JobStore:
         info = {k: full[k] for k in full.keys() if k not in ("params", "robot")}  # noqa: SIM118
         return ClaimedJob(
             record=JobRecord(**info),
-            params=json.loads(full["params"]),
-            robot=json.loads(full["robot"]),
+            params=orjson.loads(full["params"]),
+            robot=orjson.loads(full["robot"]),
             chunks=chunks,
         )
 

@@ -77,36 +77,48 @@ def ik_result(
     }
 
 
+def _finite_or_none_list(values: NDArray[np.float64]) -> list[float | None]:
+    """:func:`finite_or_none` of every value, as one list (non-finite values are rare)."""
+    out: list[float | None] = values.tolist()
+    if not np.isfinite(values).all():
+        for i in np.flatnonzero(~np.isfinite(values)).tolist():
+            out[i] = None
+    return out
+
+
 def batch_to_dicts(robot: Robot, batch: BatchSolution) -> list[dict[str, Any]]:
     """``/ik`` response bodies of a batch solve; solve_time is the batch time per target."""
     count = len(batch.statuses)
     per_target = batch.solve_time / max(count, 1)
     tips = batch.tip_transforms
-    arcs = arc_parameters_unchecked(robot, batch.tendons)
+    N = robot.n_modules
+    flat_arcs = arc_parameters_unchecked(robot, batch.tendons).reshape(-1, 3).tolist()
+    arc_dicts = [{"length": s, "theta": t, "phi": p} for s, t, p in flat_arcs]
+    method = batch.method
     rows = zip(
         batch.tendons.tolist(),
         batch.statuses,
-        batch.position_errors.tolist(),
-        batch.orientation_errors.tolist(),
+        _finite_or_none_list(batch.position_errors),
+        _finite_or_none_list(batch.orientation_errors),
         batch.iterations.tolist(),
         tips[:, :3, 3].tolist(),
         tips[:, :3, :3].tolist(),
-        arcs.tolist(),
+        range(0, count * N, N),
         strict=True,
     )
     return [
         {
             "tendons": tendons,
             "status": status,
-            "position_error": finite_or_none(pe),
-            "orientation_error": finite_or_none(oe),
+            "position_error": pe,
+            "orientation_error": oe,
             "iterations": iterations,
             "solve_time": per_target,
-            "method": batch.method,
+            "method": method,
             "tip": {"position": position, "rotation": rotation},
-            "arcs": [{"length": a[0], "theta": a[1], "phi": a[2]} for a in module_arcs],
+            "arcs": arc_dicts[start : start + N],
         }
-        for tendons, status, pe, oe, iterations, position, rotation, module_arcs in rows
+        for tendons, status, pe, oe, iterations, position, rotation, start in rows
     ]
 
 

@@ -138,6 +138,12 @@ class Robot:
         ext = np.array([m.max_extension for m in self.modules])
         return _frozen(np.repeat(ext[:, None], TENDONS_PER_MODULE, axis=1))
 
+    @functools.cached_property
+    def _tendon_limits(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(lower, upper) tendon bounds widened by 1e-9 m: what :meth:`check_tendons` accepts."""
+        slack = 1e-9
+        return _frozen(self.tendon_lower - slack), _frozen(self.tendon_upper + slack)
+
     @property
     def max_reach(self) -> float:
         """Length of the fully extended straight arm (m)."""
@@ -163,12 +169,13 @@ class Robot:
                 name,
                 f"expected shape ({self.n_modules}, 3) or ({self.n_tendons},), got {arr.shape}",
             )
-        if not np.all(np.isfinite(arr)):
-            raise InvalidInput(name, "values must be finite (got NaN or inf)")
         lower, upper = self.tendon_lower, self.tendon_upper
-        slack = 1e-9
-        bad = (arr < lower - slack) | (arr > upper + slack)
-        if np.any(bad):
+        low, high = self._tendon_limits
+        # One pass for the common case (NaN fails both comparisons); the error path says why.
+        if not ((arr >= low) & (arr <= high)).all():
+            if not np.all(np.isfinite(arr)):
+                raise InvalidInput(name, "values must be finite (got NaN or inf)")
+            bad = (arr < low) | (arr > high)
             i, j = np.argwhere(bad)[0]
             raise InvalidInput(
                 f"{name}[{i}][{j}]",

@@ -36,20 +36,19 @@ ZERO_ONE.setflags(write=False)
 """[0, 1]: appended to a pose (12,) for :data:`POSE_TO_TRANSFORM`."""
 
 
-def pose_to_transform_index(offset: int, bottom: int) -> NDArray[np.intp]:
-    """Indices (4, 4) that :meth:`numpy.ndarray.take` turns into T_base_tip from an array
-    holding [p (3), vec(R) (9) column-major] at ``offset`` and [0, 1] at ``bottom``."""
+def _pose_to_transform_index() -> NDArray[np.intp]:
+    """Indices (4, 4) into [p (3), vec(R) (9) column-major, 0, 1] that make T_base_tip."""
     index = np.empty((4, 4), dtype=np.intp)
     for i in range(3):
         for j in range(3):
-            index[i, j] = offset + 3 + 3 * j + i
-        index[i, 3] = offset + i
-    index[3, :3] = bottom
-    index[3, 3] = bottom + 1
+            index[i, j] = 3 + 3 * j + i
+        index[i, 3] = i
+    index[3, :3] = 12
+    index[3, 3] = 13
     return index
 
 
-POSE_TO_TRANSFORM = pose_to_transform_index(0, 12)
+POSE_TO_TRANSFORM = _pose_to_transform_index()
 """T_base_tip (4, 4) = ``np.concatenate((pose, [0, 1])).take(POSE_TO_TRANSFORM)``."""
 
 
@@ -101,7 +100,6 @@ class LoopContext:
         self._done_at = size - 3
         self._tail_dirty = False
         self._lock = threading.Lock()
-        self.transform_index = pose_to_transform_index(2 * n + 2, f.nnz_out(0))
 
     def run(
         self,
@@ -109,13 +107,12 @@ class LoopContext:
         previous: NDArray[np.float64],
         position: NDArray[np.float64],
         rotation: Any,
-    ) -> tuple[SolveRun, NDArray[np.float64]]:
+    ) -> SolveRun:
         """One start at ``q0`` (3N,) (m) towards ``position`` (3,) (m) and the frame
         ``rotation`` (9 numbers, column-major); ``previous`` (3N,) for Costs 1-3.
 
-        Returns the start's result and its final loop state followed by [0, 1] (a private
-        array the result's q and pose are views of; :attr:`transform_index` takes
-        T_base_tip from it).
+        Returns the start's result; its q and pose are views of a private copy of the final
+        loop state.
         """
         flat, out = self.flat, self.out
         t = self._target_at
@@ -126,11 +123,8 @@ class LoopContext:
                 self._tail_dirty = False
             if self._previous_at >= 0:
                 flat[self._previous_at : t] = previous
-            if type(rotation) is tuple:
-                flat[t : t + 12] = (*position.tolist(), *rotation)
-            else:
-                flat[t : t + 3] = position
-                flat[t + 3 : t + 12] = rotation
+            flat[t : t + 3] = position
+            flat[t + 3 : t + 12] = rotation
             self._evaluate()
             calls = self._calls
             while calls > 1 and out.item(self._done_at) == 0.0:
@@ -138,14 +132,14 @@ class LoopContext:
                 flat[: self._size] = out
                 self._evaluate()
                 calls -= 1
-            final = np.concatenate((out, ZERO_ONE))
+            final = out.copy()
         n = self._n
         run = SolveRun(
             final[n : 2 * n],
             final.item(2 * n),
             final.item(2 * n + 1),
             final[2 * n + 2 : 2 * n + 14],
-            int(final.item(-3)),
-            _STATUS_NAMES[final.item(-4)],
+            int(final.item(-1)),
+            _STATUS_NAMES[final.item(-2)],
         )
-        return run, final
+        return run

@@ -328,16 +328,15 @@ def _solution(
     method: IKMethod,
     t0: float,
     iterations: int,
-    final: tuple[NDArray[np.float64], NDArray[np.intp]] | None = None,
+    *,
+    private: bool = False,
 ) -> IKSolution:
-    """The IKSolution of ``run``; ``final``: (the private loop state ``run`` is a view of,
-    its T_base_tip index) when it came straight from a :class:`LoopContext`."""
-    if final is None:
-        T = np.concatenate((run.pose, ZERO_ONE)).take(POSE_TO_TRANSFORM)
-        tendons = run.q.reshape(robot.n_modules, 3).copy()
-    else:
-        T = final[0].take(final[1])
-        tendons = run.q.reshape(robot.n_modules, 3)
+    """The IKSolution of ``run``; ``private``: the run's arrays are its own (a
+    :class:`LoopContext` result), so the tendons need no copy."""
+    T = np.concatenate((run.pose, ZERO_ONE)).take(POSE_TO_TRANSFORM)
+    tendons = run.q.reshape(robot.n_modules, 3)
+    if not private:
+        tendons = tendons.copy()
     solution = object.__new__(IKSolution)
     # A frozen dataclass's __init__ sets each field through object.__setattr__ (about 2 us
     # for nine fields); filling the instance dict is the same object at a fraction of it.
@@ -375,10 +374,10 @@ def solve_checked(
     Python loop over the compiled step, which ``compiled_loop=False`` selects).
     """
     t0 = time.perf_counter()
-    best, total, final = _solve(
+    best, total, private = _solve(
         robot, target, method, initial, previous, options, compiled_loop, None
     )
-    return _solution(robot, best, method, t0, total, final)
+    return _solution(robot, best, method, t0, total, private=private)
 
 
 def solve_run(
@@ -411,9 +410,9 @@ def _solve(
     options: IKOptions,
     compiled_loop: bool,
     rotation: Any,
-) -> tuple[SolveRun, int, tuple[NDArray[np.float64], NDArray[np.intp]] | None]:
-    """:func:`solve_run`, plus (the winning start's final loop state, its T_base_tip index)
-    when a compiled loop context produced it."""
+) -> tuple[SolveRun, int, bool]:
+    """:func:`solve_run`, plus whether the result's arrays are its own (every compiled
+    start's are; a Python loop's may be ``initial`` itself)."""
     if method not in IK_METHODS:
         raise InvalidInput(
             "method", f"must be one of dls, dls_fixed, cost1, cost2, cost3; got {method!r}"
@@ -427,13 +426,13 @@ def _solve(
         if rotation is None:
             rotation = _rotation_colmajor(target)
         ctx = _loop_context(robot, target.kind, method, options)
-        run, state = ctx.run(initial, previous, target.position, rotation)
+        run = ctx.run(initial, previous, target.position, rotation)
         if run.status == "converged" or options.restarts == 0:
-            return run, run.iterations, (state, ctx.transform_index)
+            return run, run.iterations, True
         position = target.position
 
         def loop(q0: NDArray[np.float64]) -> SolveRun:
-            return ctx.run(q0, previous, position, rotation)[0]
+            return ctx.run(q0, previous, position, rotation)
 
     else:
         if method in ("cost1", "cost2", "cost3"):
@@ -465,7 +464,7 @@ def _solve(
         total += run.iterations
         if _better(run, best):
             best = run
-    return best, total, None
+    return best, total, compiled_loop
 
 
 def _better(a: SolveRun, b: SolveRun) -> bool:

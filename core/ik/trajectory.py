@@ -96,8 +96,7 @@ def solve_trajectory(
     )
     t0 = time.perf_counter()
     K = len(targets)
-    # Frames as tuples: the solver fills them into its kernel input with the position at once.
-    rotations = [tuple(r) for r in _rotations_colmajor(targets).tolist()]
+    rotations = _rotations_colmajor(targets)
     runs: list[SolveRun] = []
     totals: list[int] = []
     step_times: list[float] = []

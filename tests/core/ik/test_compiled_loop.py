@@ -94,6 +94,12 @@ def test_a_solve_longer_than_one_compiled_call_continues_across_calls() -> None:
     assert python.iterations == compiled.iterations == cap
     assert python.status == compiled.status == "failed"
     np.testing.assert_allclose(compiled.tendons, python.tendons, rtol=0, atol=1e-9)
+    # The next solve with the same options starts from a fresh loop state again.
+    for target in random_targets(3, seed=14, kind="position"):
+        assert_same(
+            solve(target, "dls", options, compiled_loop=True),
+            solve(target, "dls", options, compiled_loop=False),
+        )
 
 
 @pytest.mark.parametrize("kind", ["position", "position_axis"])

@@ -232,9 +232,6 @@ def _dls_params(options: IKOptions) -> NDArray[np.float64]:
     )
 
 
-# A loop runs one start q0 to its end (best point, status, iterations).
-_Loop = Callable[[NDArray[np.float64]], SolveRun]
-
 _IDENTITY_COLMAJOR = np.eye(3).ravel(order="F")
 _IDENTITY_COLMAJOR.setflags(write=False)
 

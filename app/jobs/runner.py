@@ -53,12 +53,6 @@ log = logging.getLogger(__name__)
 WAITING_FOR_DASK = "waiting for the Dask scheduler"
 """The note a running job shows while the Dask scheduler is unreachable."""
 
-_CHECKPOINT_EVERY = 2.0
-"""Seconds between WAL checkpoints while jobs keep running (see :meth:`JobStore.checkpoint`)."""
-
-_CHECKPOINT_IDLE = 0.5
-"""Seconds without a running job before the WAL is checkpointed."""
-
 _RECONNECT_DELAYS = (0.5, 1.0, 2.0, 4.0, 8.0)
 """Seconds between reconnection attempts to a lost Dask scheduler (then the last, repeated)."""
 
@@ -143,9 +137,6 @@ class JobRunner:
         self._wake = threading.Event()
         self._thread: threading.Thread | None = None
         self._last_cancel_check = 0.0
-        self._last_checkpoint = 0.0
-        self._checkpoint_due = False
-        self._busy_until = 0.0
 
     # --- lifecycle ------------------------------------------------------------------------
 
@@ -161,9 +152,6 @@ class JobRunner:
         self._lock.acquire()
         try:
             remove_orphaned_builds()  # left by workers killed while compiling
-            # Chunks and results are megabytes: the dispatcher copies the WAL into the
-            # database file when idle (or every few seconds), not inside a job's commits.
-            self.store.defer_checkpoints()
             requeued = self.store.requeue_interrupted()
             if requeued:
                 log.info("requeued %d interrupted job(s)", requeued)
@@ -197,7 +185,6 @@ class JobRunner:
             executor.shutdown(wait=False)
         self._close_client()
         self._active.clear()
-        self.store.resume_checkpoints()
         self._lock.release()
 
     def wake(self) -> None:
@@ -286,20 +273,6 @@ class JobRunner:
             self._drop_cancelled()
         for job in [j for j in self._active.values() if j.complete()]:
             self._finish(job)
-        self._checkpoint_when_idle()
-
-    def _checkpoint_when_idle(self) -> None:
-        """Checkpoint the store's WAL once no job has run for a moment after activity (jobs
-        submitted back to back do not wait for it), or every few seconds while jobs keep
-        running (so the WAL stays bounded)."""
-        now = time.monotonic()
-        if self._active:
-            self._busy_until = now
-        idle = now - self._busy_until > _CHECKPOINT_IDLE
-        if self._checkpoint_due and (idle or now - self._last_checkpoint > _CHECKPOINT_EVERY):
-            self.store.checkpoint()
-            self._last_checkpoint = now
-            self._checkpoint_due = not idle
 
     # --- the Dask scheduler ---------------------------------------------------------------
 
@@ -426,7 +399,6 @@ class JobRunner:
             self._abandon(job, error=error)
             return
         job.results[index] = future.result()
-        self._checkpoint_due = True
         if not self.store.save_chunk(job.id, index, job.results[index]):
             self._abandon(job, error=None)  # cancelled meanwhile
 

@@ -59,10 +59,6 @@ CREATE TABLE IF NOT EXISTS artifacts (
 """
 
 
-_AUTOCHECKPOINT_PAGES = 1000
-"""SQLite's default: a commit checkpoints the WAL once it holds this many pages."""
-
-
 def _json_text(value: Any) -> str:
     """Compact JSON text of params or a robot (orjson: ~5x faster than json on 10,000 targets)."""
     return orjson.dumps(value, option=orjson.OPT_NON_STR_KEYS).decode()
@@ -136,7 +132,6 @@ class JobStore:
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         self._local = threading.local()
-        self._autocheckpoint = _AUTOCHECKPOINT_PAGES
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             db = self._connection()
@@ -161,30 +156,11 @@ class JobStore:
             # writes: a finished 10,000-target job would otherwise write its 10 MB twice more.
             db.execute("PRAGMA secure_delete=FAST")
             self._local.db = db
-            self._local.autocheckpoint = _AUTOCHECKPOINT_PAGES
         return db
-
-    def defer_checkpoints(self) -> None:
-        """Stop this store's commits from checkpointing the WAL themselves (a commit that
-        finds it over 1000 pages copies it into the database file and syncs, ~3 ms per MB of
-        results, on the committing thread); the caller runs :meth:`checkpoint` when idle."""
-        self._autocheckpoint = 0
-
-    def resume_checkpoints(self) -> None:
-        """Undo :meth:`defer_checkpoints` and checkpoint now."""
-        self._autocheckpoint = _AUTOCHECKPOINT_PAGES
-        self.checkpoint()
-
-    def checkpoint(self) -> None:
-        """Copy the WAL into the database file as far as readers allow (never waits)."""
-        self._connection().execute("PRAGMA wal_checkpoint(PASSIVE)")
 
     @contextmanager
     def _transaction(self) -> Iterator[sqlite3.Connection]:
         db = self._connection()
-        if self._local.autocheckpoint != self._autocheckpoint:
-            db.execute(f"PRAGMA wal_autocheckpoint={self._autocheckpoint}")
-            self._local.autocheckpoint = self._autocheckpoint
         db.execute("BEGIN IMMEDIATE")
         try:
             yield db

@@ -117,25 +117,3 @@ def test_concurrent_submissions_from_threads_and_connections(tmp_path: Path) -> 
     while (job := stores[0].claim_next()) is not None:
         claimed.add(job.record.id)
     assert claimed == set(ids)
-
-
-def test_deferred_checkpoints_leave_results_in_the_wal_until_checkpointed(tmp_path: Path) -> None:
-    path = tmp_path / "jobs.db"
-    store = JobStore(path)
-    store.defer_checkpoints()
-    job_id = store.submit("ik_batch", {"targets": [1]}, ROBOT)
-    store.claim_next()
-    store.set_plan(job_id, 1)
-    result = '{"results":[' + ",".join(["0.123456789"] * 600_000) + "]}"  # ~7 MB
-    assert store.save_chunk(job_id, 0, result)
-    assert store.finish(job_id, result)
-    # Readers see the result at once; the database file itself has not taken it yet.
-    other = JobStore(path)
-    assert other.result_json(job_id) == result
-    assert path.stat().st_size < len(result)
-    store.checkpoint()
-    assert path.stat().st_size > len(result)
-    assert other.result_json(job_id) == result
-    store.resume_checkpoints()
-    other.close()
-    store.close()

@@ -190,8 +190,9 @@ def _qp_step(
         BBt = B @ Bt + _KKT_REGULARIZATION * np.eye(B.shape[1])
         r = e - (J @ held[..., None])[..., 0]
         # Least-norm d with B d = r, and the projector P onto what the constraints leave free.
-        d = held + (Bt @ np.linalg.solve(BBt, r[..., None]))[..., 0]
-        P = eye * free[:, None, :] - Bt @ np.linalg.solve(BBt, B)
+        solved = Bt @ np.linalg.solve(BBt, np.concatenate((r[..., None], B), axis=2))
+        d = held + solved[..., 0]
+        P = eye * free[:, None, :] - solved[..., 1:]
         rhs = -(P @ (H.times(d) + g)[..., None])[..., 0]
         diagonal = P @ (H.diagonal[..., None] * P) + (eye - P)
         coupling = P[1:] @ (H.coupling[..., None] * P[:-1])

@@ -48,6 +48,9 @@ class JobKind:
         exports: Files made from the result besides the PNG plot, by result format (``"npz"``,
             ``"ply"``): (media type, result -> bytes); stored with the result and served at
             ``/result?format=NAME``.
+        light: A chunk takes milliseconds and little memory (a bounded number of IK solves),
+            so a server whose workers are still warming up may run it itself (see
+            :mod:`app.jobs.runner`); other kinds always wait for a worker and its memory cap.
     """
 
     name: str
@@ -65,6 +68,7 @@ class JobKind:
     exports: Mapping[str, tuple[str, Callable[[dict[str, Any]], bytes]]] = field(
         default_factory=dict
     )
+    light: bool = False
 
 
 Progress = Callable[[float], None]

@@ -7,12 +7,13 @@ worker, not per chunk); with
 dispatcher thread plans jobs, keeps a bounded window of chunks in flight, stores each finished
 chunk (progress) and notices cancellations.
 
-With ``in_server_until_ready`` (the server's runner, while the kernel cache is on), a chunk
-that comes before any local worker has warmed up runs on a thread of this process instead, one
-at a time: the kernels load from the cache in milliseconds, so a job submitted right after the
-server starts need not wait a second or two for a worker to spawn. It is the same function on
-the same arguments, so the result is the same; what a thread cannot do is stop (a cancelled or
-interrupted chunk finishes in the background and its result is dropped) or cap its memory.
+With ``in_server_until_ready`` (the server's runner, while the kernel cache is on), a chunk of
+a light kind (:attr:`JobKind.light`: ik_batch, ik_trajectory) that comes before any local
+worker has warmed up runs on a thread of this process instead, one at a time: the kernels load
+from the cache in milliseconds, so a job submitted right after the server starts need not wait
+a second or two for a worker to spawn. It is the same function on the same arguments, so the
+result is the same; what a thread cannot do is stop (a cancelled or interrupted chunk finishes
+in the background and its result is dropped) or cap its memory, hence light kinds only.
 Once a worker is ready, every chunk goes to the pool.
 
 One runner per database (:mod:`app.jobs.db_lock`). Local workers die with the server, have a
@@ -392,7 +393,7 @@ class JobRunner:
                 try:
                     if self.dask_scheduler is not None:
                         future = self._executor.submit(run_interruptible, job.id, *chunk)
-                    elif self._may_run_in_server():
+                    elif self._may_run_in_server(job.kind):
                         future = self._run_in_server(chunk)
                     else:
                         future = self._executor.submit(run_chunk, *chunk)
@@ -405,10 +406,12 @@ class JobRunner:
                 in_flight += 1
                 progressed = True
 
-    def _may_run_in_server(self) -> bool:
-        """Whether the next chunk runs on a thread here: no local worker has been ready yet
-        and no other chunk runs here."""
-        if not self.in_server_until_ready or self.in_process or self.worker_ready:
+    def _may_run_in_server(self, kind: JobKind) -> bool:
+        """Whether the next chunk, of ``kind``, runs on a thread here: a light kind, no local
+        worker has been ready yet and no other chunk runs here."""
+        if not (self.in_server_until_ready and kind.light) or self.in_process:
+            return False
+        if self.worker_ready:
             return False
         return self._in_server is None or self._in_server.done()
 

@@ -136,4 +136,5 @@ IK_BATCH = JobKind(
     to_csv=_ik_batch_csv,
     check=check_initial_tendons,
     combine_json=_combine_ik_batch_json,
+    light=True,
 )

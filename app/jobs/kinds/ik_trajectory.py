@@ -83,4 +83,5 @@ IK_TRAJECTORY = JobKind(
     to_csv=_trajectory_csv,
     check=check_trajectory,
     sequential=True,
+    light=True,
 )

@@ -144,3 +144,13 @@ def test_a_job_submitted_before_any_worker_is_warm_runs_in_the_server_with_the_s
         results[in_server] = [{k: v for k, v in r.items() if k != "solve_time"} for r in result]
     assert len(results[True]) == 30
     assert results[True] == results[False]
+
+
+def test_a_job_of_a_heavy_kind_waits_for_a_worker_even_before_one_is_warm(
+    tmp_path: Path,
+) -> None:
+    store = JobStore(tmp_path / "jobs.db")
+    runner = JobRunner(store, robot=ROBOT, max_workers=1, in_server_until_ready=True)
+    result = _run_sweep(store, runner)  # queued as the runner starts, like the test above
+    assert runner.ran_in_server == 0  # a sweep is not light: no chunk ran in this process
+    assert len(result["points"]) == 6

@@ -41,15 +41,8 @@ def axis_angle_between(a: ArrayLike, b: ArrayLike) -> float:
 def frame_with_z(z: ArrayLike) -> NDArray[np.float64]:
     """A rotation (3, 3) whose z column is the unit vector ``z``; x is ``helper × z``
     normalized, with helper the base x axis (the y axis when ``z`` is near x)."""
-    zx, zy, zz = np.asarray(z, dtype=float).tolist()
-    x = np.array([0.0, -zz, zy]) if abs(zx) < 0.9 else np.array([zz, 0.0, -zx])
-    x /= math.sqrt(float(x @ x))
-    x0, x1, x2 = x.tolist()
-    R = np.empty((3, 3))
-    R[:, 0] = x
-    R[:, 1] = (zy * x2 - zz * x1, zz * x0 - zx * x2, zx * x1 - zy * x0)
-    R[:, 2] = (zx, zy, zz)
-    return R
+    columns = frame_with_z_colmajor(np.asarray(z, dtype=float))
+    return np.ascontiguousarray(np.array(columns).reshape(3, 3, order="F"))
 
 
 def frames_with_z(z: ArrayLike) -> NDArray[np.float64]:
@@ -76,9 +69,10 @@ def frames_with_z(z: ArrayLike) -> NDArray[np.float64]:
 
 
 def frame_with_z_colmajor(z: NDArray[np.float64]) -> tuple[float, ...]:
-    """:func:`frame_with_z` of the unit 3-vector ``z``, column-major as 9 floats, bit for bit
-    the same at a third of the cost (one numpy call: the norm's dot product, which numpy
-    evaluates with fused multiply-adds that plain Python floats cannot reproduce)."""
+    """:func:`frame_with_z` of the unit 3-vector ``z``, column-major as 9 floats: the frame
+    itself, with one numpy call (the norm's dot product, which numpy evaluates with fused
+    multiply-adds that plain Python floats cannot reproduce, and :func:`frames_with_z`
+    computes the same way)."""
     zx, zy, zz = z.tolist()
     x0, x1, x2 = (0.0, -zz, zy) if abs(zx) < 0.9 else (zz, 0.0, -zx)
     x = np.array((x0, x1, x2))

@@ -37,8 +37,10 @@ def test_column_major_frames_are_the_single_frames_bit_for_bit() -> None:
     axes = rng.normal(size=(4000, 3))
     axes[:1000, 0] = np.sign(axes[:1000, 0]) * 4.0  # near the x axis: the other helper
     axes /= np.linalg.norm(axes, axis=1, keepdims=True)
-    for axis in [*axes, np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, -1.0])]:
-        expected = frame_with_z(axis).ravel(order="F")
+    axes = np.vstack([axes, [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+    batched = frames_with_z(axes)  # computed separately, vectorized
+    for axis, R in zip(axes, batched, strict=True):
+        expected = R.ravel(order="F")
         np.testing.assert_array_equal(np.array(frame_with_z_colmajor(axis)), expected)
 
 

@@ -1,6 +1,6 @@
 """Which compiled kernels a robot needs: every IK method x target kind (single-target steps
-and whole loops, batches), the trajectory residuals, the arc backbone, the grow steps of the
-studio/REST and the workspace's batched tip kernel."""
+and whole solves, restarts included; batches), the trajectory residuals, the arc backbone,
+the grow steps of the studio/REST and the workspace's batched tip kernel."""
 
 from __future__ import annotations
 
@@ -11,11 +11,11 @@ from typing import get_args
 from core.grow import compiled_grow_step
 from core.grow.optimization import GrowBounds
 from core.ik._solvers import (
-    compiled_dls_loop,
+    compiled_dls_solve,
     compiled_dls_step,
     compiled_loop_batch,
     compiled_residual_batch,
-    compiled_sqp_loop,
+    compiled_sqp_solve,
     compiled_sqp_step,
     compiled_sqp_step_batch,
 )
@@ -59,8 +59,8 @@ def default_kernels(robot: Robot) -> list[KernelEntry]:
             )
             entries.append(
                 KernelEntry(
-                    f"ik {method} loop {kind}",
-                    lambda kind=kind, fixed=fixed: compiled_dls_loop(robot, kind, fixed=fixed),
+                    f"ik {method} solve {kind}",
+                    lambda kind=kind, fixed=fixed: compiled_dls_solve(robot, kind, fixed=fixed),
                 )
             )
         for cost in costs:
@@ -72,8 +72,8 @@ def default_kernels(robot: Robot) -> list[KernelEntry]:
             )
             entries.append(
                 KernelEntry(
-                    f"ik {cost} loop {kind}",
-                    lambda kind=kind, cost=cost: compiled_sqp_loop(robot, kind, cost),
+                    f"ik {cost} solve {kind}",
+                    lambda kind=kind, cost=cost: compiled_sqp_solve(robot, kind, cost),
                 )
             )
     for kind in kinds:

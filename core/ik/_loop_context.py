@@ -29,6 +29,8 @@ class SolveRun:
     pose: NDArray[np.float64]  # [p (3), vec(R) (9) column-major]
     iterations: int
     status: IKStatus
+    transform: NDArray[np.float64] | None = None
+    """T_base_tip (4, 4) of the pose, when the kernel built it (a whole compiled solve)."""
 
 
 ZERO_ONE = np.array([0.0, 1.0])
@@ -52,11 +54,12 @@ POSE_TO_TRANSFORM = _pose_to_transform_index()
 """T_base_tip (4, 4) = ``np.concatenate((pose, [0, 1])).take(POSE_TO_TRANSFORM)``."""
 
 
-_STATUS_NAMES: dict[float, IKStatus] = {
+STATUS_NAMES: dict[float, IKStatus] = {
     STATUS_CONVERGED: "converged",
     STATUS_FAILED: "failed",
     0.0: "unreachable",
 }
+"""The loop state's status codes by name."""
 
 
 class LoopContext:
@@ -140,6 +143,6 @@ class LoopContext:
             final.item(2 * n + 1),
             final[2 * n + 2 : 2 * n + 14],
             int(final.item(-1)),
-            _STATUS_NAMES[final.item(-2)],
+            STATUS_NAMES[final.item(-2)],
         )
         return run

@@ -1,6 +1,8 @@
 """The iterative IK solvers: damped least squares (paper eq. 1, A1.5) and optimization IK
 (paper eq. 2 with Costs 1-3, A1.6). Both run on compiled casadi kernels: each start's whole
-iteration loop is one compiled call (:mod:`core.ik._compiled_loop`); restarts stay here."""
+iteration loop is one compiled call (:mod:`core.ik._compiled_loop`), and so is a whole solve,
+restarts included (:mod:`core.ik._compiled_solve`); the restarts chosen here in Python are
+the reference it reproduces bit for bit."""
 
 from __future__ import annotations
 
@@ -18,9 +20,11 @@ from core.errors import InvalidInput
 from core.ik._compiled_loop import (
     loop_function,
 )
+from core.ik._compiled_solve import MAX_RESTARTS, cost_solve_function, dls_solve_function
 from core.ik._dls_step import dls_step_function
 from core.ik._loop_context import POSE_TO_TRANSFORM, ZERO_ONE, LoopContext, SolveRun
 from core.ik._residual import residual_function
+from core.ik._solve_context import SolveContext
 from core.ik._sqp_step import OptimizationCost, sqp_step_function
 from core.ik.types import IK_METHODS, IKMethod, IKOptions, IKSolution, error_norm
 from core.robot import Robot
@@ -185,6 +189,30 @@ def compiled_sqp_loop(robot: Robot, kind: TargetKind, cost: OptimizationCost) ->
 
 
 @functools.lru_cache(maxsize=64)
+def compiled_dls_solve(robot: Robot, kind: TargetKind, *, fixed: bool) -> CompiledFunction:
+    """A whole damped least-squares solve, restarts included, compiled (memoized, cached)."""
+    return CompiledFunction.cached(
+        "ik_dls_solve",
+        {"robot": robot_spec(robot), "kind": kind, "fixed": fixed},
+        lambda: dls_solve_function(loop_function(dls_step_function(robot, kind, fixed=fixed))),
+    )
+
+
+@functools.lru_cache(maxsize=64)
+def compiled_sqp_solve(robot: Robot, kind: TargetKind, cost: OptimizationCost) -> CompiledFunction:
+    """A whole Cost 1-3 solve, restarts (and the DLS solve of the first) included, compiled
+    (memoized, cached)."""
+    return CompiledFunction.cached(
+        "ik_sqp_solve",
+        {"robot": robot_spec(robot), "kind": kind, "cost": cost},
+        lambda: cost_solve_function(
+            loop_function(dls_step_function(robot, kind, fixed=False)),
+            loop_function(sqp_step_function(robot, kind, cost)),
+        ),
+    )
+
+
+@functools.lru_cache(maxsize=64)
 def compiled_loop_batch(robot: Robot, kind: TargetKind, method: IKMethod) -> CompiledBatchFunction:
     """The whole loop of one start of ``method``, mapped over many problems (memoized, cached).
 
@@ -235,18 +263,24 @@ def _dls_params(options: IKOptions) -> NDArray[np.float64]:
 _IDENTITY_COLMAJOR = np.eye(3).ravel(order="F")
 _IDENTITY_COLMAJOR.setflags(write=False)
 
-_loop_kernels: dict[tuple[int, TargetKind, IKMethod], tuple[Robot, CompiledFunction]] = {}
+_loop_kernels: dict[tuple[int, TargetKind, IKMethod, bool], tuple[Robot, CompiledFunction]] = {}
 
 
-def _loop_kernel(robot: Robot, kind: TargetKind, method: IKMethod) -> CompiledFunction:
-    """:func:`compiled_dls_loop` / :func:`compiled_sqp_loop` by robot identity (hashing a
-    Robot costs microseconds; the entry holds the robot, so its id stays unique)."""
-    key = (id(robot), kind, method)
+def _loop_kernel(
+    robot: Robot, kind: TargetKind, method: IKMethod, *, whole: bool = False
+) -> CompiledFunction:
+    """:func:`compiled_dls_loop` / :func:`compiled_sqp_loop` (``whole``: the whole-solve
+    kernels :func:`compiled_dls_solve` / :func:`compiled_sqp_solve`) by robot identity
+    (hashing a Robot costs microseconds; the entry holds the robot, so its id stays unique)."""
+    key = (id(robot), kind, method, whole)
     hit = _loop_kernels.get(key)
     if hit is not None and hit[0] is robot:
         return hit[1]
+    fixed = method == "dls_fixed"
     if method in ("dls", "dls_fixed"):
-        fn = compiled_dls_loop(robot, kind, fixed=method == "dls_fixed")
+        fn = (compiled_dls_solve if whole else compiled_dls_loop)(robot, kind, fixed=fixed)
+    elif whole:
+        fn = compiled_sqp_solve(robot, kind, method)  # type: ignore[arg-type]
     else:
         fn = compiled_sqp_loop(robot, kind, method)  # type: ignore[arg-type]
     if len(_loop_kernels) >= 256:
@@ -255,37 +289,30 @@ def _loop_kernel(robot: Robot, kind: TargetKind, method: IKMethod) -> CompiledFu
     return fn
 
 
-# Loop contexts by (id(robot), kind, method, id(options)); each entry holds its robot and
-# options, so the ids stay unique while it lives. Equal options built anew per request find
-# theirs in the second map (hashing IKOptions costs microseconds, paid on a first-level miss).
-_Owned = tuple[Robot, IKOptions, LoopContext]
-_contexts: dict[tuple[int, TargetKind, IKMethod, int], _Owned] = {}
-_ByValue = tuple[int, TargetKind, IKMethod, IKOptions]
-_contexts_by_value: dict[_ByValue, tuple[Robot, LoopContext]] = {}
+# Loop and solve contexts by (id(robot), kind, method, id(options), whole); each entry holds
+# its robot and options, so the ids stay unique while it lives. Equal options built anew per
+# request find theirs in the second map (hashing IKOptions costs microseconds, paid on a
+# first-level miss).
+_Context = LoopContext | SolveContext
+_Owned = tuple[Robot, IKOptions, _Context]
+_contexts: dict[tuple[int, TargetKind, IKMethod, int, bool], _Owned] = {}
+_ByValue = tuple[int, TargetKind, IKMethod, IKOptions, bool]
+_contexts_by_value: dict[_ByValue, tuple[Robot, _Context]] = {}
 
 
-def _loop_context(
-    robot: Robot, kind: TargetKind, method: IKMethod, options: IKOptions
-) -> LoopContext:
-    """The ready-to-run compiled loop of (robot, kind, method, options), built once."""
-    key = (id(robot), kind, method, id(options))
+def _context(
+    robot: Robot, kind: TargetKind, method: IKMethod, options: IKOptions, whole: bool
+) -> _Context:
+    key = (id(robot), kind, method, id(options), whole)
     hit = _contexts.get(key)
     if hit is not None and hit[0] is robot and hit[1] is options:
         return hit[2]
-    by_value = (id(robot), kind, method, options)
+    by_value = (id(robot), kind, method, options, whole)
     found = _contexts_by_value.get(by_value)
     if found is not None and found[0] is robot:
         ctx = found[1]
     else:
-        step_params, loop_params = loop_inputs(method, options)
-        ctx = LoopContext(
-            _loop_kernel(robot, kind, method),
-            n_tendons=robot.n_tendons,
-            with_previous=method not in ("dls", "dls_fixed"),
-            step_params=step_params,
-            loop_params=loop_params,
-            max_iterations=options.max_iterations,
-        )
+        ctx = (_new_solve_context if whole else _new_loop_context)(robot, kind, method, options)
         if len(_contexts_by_value) >= 256:
             _contexts_by_value.clear()
         _contexts_by_value[by_value] = (robot, ctx)
@@ -293,6 +320,50 @@ def _loop_context(
         _contexts.clear()
     _contexts[key] = (robot, options, ctx)
     return ctx
+
+
+def _new_loop_context(
+    robot: Robot, kind: TargetKind, method: IKMethod, options: IKOptions
+) -> LoopContext:
+    step_params, loop_params = loop_inputs(method, options)
+    return LoopContext(
+        _loop_kernel(robot, kind, method),
+        n_tendons=robot.n_tendons,
+        with_previous=method not in ("dls", "dls_fixed"),
+        step_params=step_params,
+        loop_params=loop_params,
+        max_iterations=options.max_iterations,
+    )
+
+
+def _new_solve_context(
+    robot: Robot, kind: TargetKind, method: IKMethod, options: IKOptions
+) -> SolveContext:
+    step_params, loop_params = loop_inputs(method, options)
+    dls = method in ("dls", "dls_fixed")
+    constants = [step_params] if dls else [step_params, _dls_params(options)]
+    seeds = np.concatenate(restart_seeds(robot, MAX_RESTARTS))  # column k: restart k + 1
+    constants += [loop_params, np.array([float(options.restarts)]), seeds]
+    return SolveContext(
+        _loop_kernel(robot, kind, method, whole=True),
+        n_tendons=robot.n_tendons,
+        with_previous=not dls,
+        constants=np.concatenate(constants),
+    )
+
+
+def _loop_context(
+    robot: Robot, kind: TargetKind, method: IKMethod, options: IKOptions
+) -> LoopContext:
+    """The ready-to-run compiled loop of one start of (robot, kind, method, options)."""
+    return _context(robot, kind, method, options, False)  # type: ignore[return-value]
+
+
+def _solve_context(
+    robot: Robot, kind: TargetKind, method: IKMethod, options: IKOptions
+) -> SolveContext:
+    """The ready-to-run compiled whole solve of (robot, kind, method, options)."""
+    return _context(robot, kind, method, options, True)  # type: ignore[return-value]
 
 
 def _rotation_colmajor(target: Target) -> Any:
@@ -330,7 +401,9 @@ def _solution(
 ) -> IKSolution:
     """The IKSolution of ``run``; ``private``: the run's arrays are its own (a
     :class:`LoopContext` result), so the tendons need no copy."""
-    T = np.concatenate((run.pose, ZERO_ONE)).take(POSE_TO_TRANSFORM)
+    T = run.transform
+    if T is None:
+        T = np.concatenate((run.pose, ZERO_ONE)).take(POSE_TO_TRANSFORM)
     tendons = run.q.reshape(robot.n_modules, 3)
     if not private:
         tendons = tendons.copy()
@@ -360,6 +433,7 @@ def solve_checked(
     previous: NDArray[np.float64],
     options: IKOptions,
     compiled_loop: bool = True,
+    compiled_restarts: bool = True,
 ) -> IKSolution:
     """Solve with already-validated flat (3N,) ``initial`` and ``previous`` tendon vectors.
 
@@ -368,11 +442,22 @@ def solve_checked(
     has converged; returns the converged solution with the lowest cost, else the start with
     the smallest error (status "unreachable"). ``compiled_loop`` runs each start as one
     call of the compiled loop (:mod:`core.ik._compiled_loop`; the same iterates as the
-    Python loop over the compiled step, which ``compiled_loop=False`` selects).
+    Python loop over the compiled step, which ``compiled_loop=False`` selects), and with
+    ``compiled_restarts`` the whole solve, restarts included, as one compiled call
+    (:mod:`core.ik._compiled_solve`; bit for bit the restarts chosen in Python, which
+    ``compiled_restarts=False`` selects).
     """
     t0 = time.perf_counter()
     best, total, private = _solve(
-        robot, target, method, initial, previous, options, compiled_loop, None
+        robot,
+        target,
+        method,
+        initial,
+        previous,
+        options,
+        compiled_loop,
+        None,
+        compiled_restarts=compiled_restarts,
     )
     return _solution(robot, best, method, t0, total, private=private)
 
@@ -386,6 +471,7 @@ def solve_run(
     previous: NDArray[np.float64],
     options: IKOptions,
     compiled_loop: bool = True,
+    compiled_restarts: bool = True,
     rotation: NDArray[np.float64] | tuple[float, ...] | None = None,
 ) -> tuple[SolveRun, int]:
     """:func:`solve_checked` without building the :class:`IKSolution`: (the chosen start's
@@ -393,7 +479,15 @@ def solve_run(
     tuple) column-major, exactly :func:`target_rotation`'s, when the caller has it already.
     The result's arrays are private to it."""
     best, total, _ = _solve(
-        robot, target, method, initial, previous, options, compiled_loop, rotation
+        robot,
+        target,
+        method,
+        initial,
+        previous,
+        options,
+        compiled_loop,
+        rotation,
+        compiled_restarts=compiled_restarts,
     )
     return best, total
 
@@ -407,6 +501,8 @@ def _solve(
     options: IKOptions,
     compiled_loop: bool,
     rotation: Any,
+    *,
+    compiled_restarts: bool = False,
 ) -> tuple[SolveRun, int, bool]:
     """:func:`solve_run`, plus whether the result's arrays are its own (every compiled
     start's are; a Python loop's may be ``initial`` itself)."""
@@ -422,6 +518,10 @@ def _solve(
     if compiled_loop:
         if rotation is None:
             rotation = _rotation_colmajor(target)
+        if compiled_restarts:
+            whole = _solve_context(robot, target.kind, method, options)
+            run, total = whole.run(initial, previous, target.position, rotation)
+            return run, total, True
         ctx = _loop_context(robot, target.kind, method, options)
         run = ctx.run(initial, previous, target.position, rotation)
         if run.status == "converged" or options.restarts == 0:

@@ -47,7 +47,7 @@ def test_catalog_covers_every_method_and_kind(robot: Robot) -> None:
     for method in ("dls", "dls_fixed", "cost1", "cost2", "cost3"):
         for kind in ("pose", "position_axis", "position"):
             assert f"ik {method} {kind}" in labels
-            assert f"ik {method} loop {kind}" in labels
+            assert f"ik {method} solve {kind}" in labels
             assert f"ik batch {method} loop {kind}" in labels
     for bounds in ("physical", "paper", "free"):
         assert any(label.startswith("grow step") and bounds in label for label in labels)

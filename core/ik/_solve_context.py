@@ -1,0 +1,87 @@
+"""One compiled whole IK solve (:mod:`core.ik._compiled_solve`), ready to run: its input
+buffers in one flat array with everything that does not change between solves (the step
+and loop parameters of the options, the restart count, the seed table) set once, so a
+solve costs four slice fills and one kernel call."""
+
+from __future__ import annotations
+
+import itertools
+import threading
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from core._compiled import CompiledFunction
+from core.ik._compiled_loop import state_size
+from core.ik._loop_context import STATUS_NAMES, SolveRun
+
+
+class SolveContext:
+    """The compiled solve ``kernel`` of one (robot, target kind, method, options).
+
+    Input layout of ``kernel``: (q0, [previous for Costs 1-3], p_des, R_des column-major,
+    *constant inputs), as :mod:`core.ik._compiled_solve` builds it; ``constants`` are the
+    constant inputs, flat and in order.
+    """
+
+    def __init__(
+        self,
+        kernel: CompiledFunction,
+        *,
+        n_tendons: int,
+        with_previous: bool,
+        constants: NDArray[np.float64],
+    ) -> None:
+        f = kernel.function
+        sizes = [f.nnz_in(i) for i in range(f.n_in())]
+        offsets = np.concatenate(([0], np.cumsum(sizes))).tolist()
+        self.flat = np.zeros(offsets[-1])
+        self.out = np.zeros(f.nnz_out(0))
+        self._buffer, self._evaluate = f.buffer()
+        for i, (start, stop) in enumerate(itertools.pairwise(offsets)):
+            self._buffer.set_arg(i, memoryview(self.flat[start:stop]))  # pyright: ignore[reportCallIssue, reportArgumentType]
+        self._buffer.set_res(0, memoryview(self.out))  # pyright: ignore[reportCallIssue, reportArgumentType]
+        n = n_tendons
+        self._n = n
+        self._previous_at = n if with_previous else -1
+        self._target_at = 2 * n if with_previous else n
+        constants_at = self._target_at + 12
+        self.flat[constants_at:] = constants
+        self._size = state_size(n)
+        self._lock = threading.Lock()
+
+    def run(
+        self,
+        q0: NDArray[np.float64],
+        previous: NDArray[np.float64],
+        position: NDArray[np.float64],
+        rotation: Any,
+    ) -> tuple[SolveRun, int]:
+        """The whole solve from ``q0`` (3N,) (m) towards ``position`` (3,) (m) and the frame
+        ``rotation`` (9 numbers, column-major); ``previous`` (3N,) for Costs 1-3.
+
+        Returns (the chosen start's result, iterations over all starts); the result's q, pose
+        and transform are views of a private copy of the kernel's output.
+        """
+        flat = self.flat
+        n, t = self._n, self._target_at
+        with self._lock:
+            flat[:n] = q0
+            if self._previous_at >= 0:
+                flat[n:t] = previous
+            flat[t : t + 3] = position
+            flat[t + 3 : t + 12] = rotation
+            self._evaluate()
+            final = self.out.copy()
+        s = self._size
+        run = SolveRun(
+            final[n : 2 * n],
+            final.item(2 * n),
+            final.item(2 * n + 1),
+            final[2 * n + 2 : 2 * n + 14],
+            int(final.item(s - 1)),
+            STATUS_NAMES[final.item(s - 2)],
+            final[s + 1 : s + 17].reshape(4, 4),
+        )
+        return run, int(final.item(s))

@@ -1,13 +1,17 @@
-"""Single IK solves of random reachable targets from the straight arm: the compiled DLS loop
-against the Python loop over the compiled step (today's solver), in the same run.
+"""Single IK solves of random reachable targets from the straight arm: the whole solve in one
+compiled call (restarts included) against each start as one compiled loop call with the
+restarts chosen in Python, and against the Python loop over the compiled step, in the same
+run.
 
 Run: ``.venv/bin/python benchmarks/ik_random_targets.py [--count 1000] [--seed 7]``
 
 Targets are the tip positions (and tip axes) of random in-bound tendon vectors (fixed RNG
 seed), so every one is reachable. Prints per target kind and method: median and p90
 single-solve time in-process, success rate with restarts (the default options) and the
-single-start, no-restart success rate, for both loops and their speed ratio; then the
-largest tendon difference between the two loops where both converged; finally
+single-start, no-restart success rate, for the three ("compiled": one call per solve,
+"starts": one call per start, "python": the Python loop) and the speed ratios; then the
+largest tendon difference between the loops where both converged (and whether the one-call
+solve returned exactly what the Python-chosen restarts return); finally
 ``solve_ik_batch`` (each first start's whole loop in a mapped compiled kernel, restarts one by
 one) against one-by-one solves with the Python loop, in poses/s. Kernels are loaded
 (and, on the first run after a change to core, compiled) before timing. The rows "table"
@@ -49,6 +53,7 @@ def solve_all(
     method: IKMethod,
     options: IKOptions,
     compiled_loop: bool,
+    compiled_restarts: bool = True,
 ) -> tuple[list[IKSolution], np.ndarray]:
     """Solve every target from the straight arm; (solutions, wall time per solve (s))."""
     straight = robot.straight_tendons().reshape(-1)
@@ -63,6 +68,7 @@ def solve_all(
             previous=straight,
             options=options,
             compiled_loop=compiled_loop,
+            compiled_restarts=compiled_restarts,
         )
         times.append(time.perf_counter() - t0)
         solutions.append(sol)
@@ -84,6 +90,18 @@ def _max_difference(a: list[IKSolution], b: list[IKSolution]) -> tuple[float, in
     return worst, mismatched
 
 
+def _identical(a: list[IKSolution], b: list[IKSolution]) -> int:
+    """How many solutions differ in any bit of status, iterations, tendons, pose or errors."""
+    return sum(
+        x.status != y.status
+        or x.iterations != y.iterations
+        or x.tendons.tobytes() != y.tendons.tobytes()
+        or x.T_base_tip.tobytes() != y.T_base_tip.tobytes()
+        or (x.position_error, x.orientation_error) != (y.position_error, y.orientation_error)
+        for x, y in zip(a, b, strict=True)
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description="Single IK solves of random reachable targets")
     parser.add_argument("--count", type=int, default=1000)
@@ -101,6 +119,14 @@ def main() -> None:
         for method in methods:
             for compiled_loop in (False, True):
                 solve_all(robot, warm, method=method, options=options, compiled_loop=compiled_loop)
+            solve_all(
+                robot,
+                warm,
+                method=method,
+                options=options,
+                compiled_loop=True,
+                compiled_restarts=False,
+            )
             tabled = dataclasses.replace(options, first_guess="table")
             solve_all(robot, warm, method=method, options=tabled, compiled_loop=True)
     print(f"kernels loaded in {time.perf_counter() - t0:.1f} s")
@@ -114,13 +140,23 @@ def main() -> None:
         targets = random_targets(robot, count=args.count, seed=args.seed, kind=kind)
         for method in methods:
             results = {}
-            for compiled_loop in (False, True):
-                label = "compiled" if compiled_loop else "python"
+            variants = {"python": (False, False), "starts": (True, False), "compiled": (True, True)}
+            for label, (compiled_loop, compiled_restarts) in variants.items():
                 sols, times = solve_all(
-                    robot, targets, method=method, options=options, compiled_loop=compiled_loop
+                    robot,
+                    targets,
+                    method=method,
+                    options=options,
+                    compiled_loop=compiled_loop,
+                    compiled_restarts=compiled_restarts,
                 )
                 ones, _ = solve_all(
-                    robot, targets, method=method, options=single, compiled_loop=compiled_loop
+                    robot,
+                    targets,
+                    method=method,
+                    options=single,
+                    compiled_loop=compiled_loop,
+                    compiled_restarts=compiled_restarts,
                 )
                 results[label] = (sols, times)
                 print(
@@ -145,11 +181,19 @@ def main() -> None:
                 f" {_rate(ones):10.1f}"
             )
             (py, t_py), (cc, t_cc) = results["python"], results["compiled"]
+            st, t_st = results["starts"]
             worst, mismatched = _max_difference(py, cc)
             print(
                 f"{'':14} {method:6} speed-up median x{np.median(t_py) / np.median(t_cc):.1f},"
                 f" total x{t_py.sum() / t_cc.sum():.1f}; max |dq| where both converged"
                 f" {worst:.1e} m, status differs on {mismatched}"
+            )
+            print(
+                f"{'':14} {method:6} one call vs one call per start: median"
+                f" x{np.median(t_st) / np.median(t_cc):.2f}, p90"
+                f" x{np.percentile(t_st, 90) / np.percentile(t_cc, 90):.2f},"
+                f" total x{t_st.sum() / t_cc.sum():.2f}; results differ in any bit on"
+                f" {_identical(st, cc)}"
             )
 
     print("solve_ik_batch, one process (poses/s)")

@@ -29,8 +29,9 @@ class SolveRun:
     pose: NDArray[np.float64]  # [p (3), vec(R) (9) column-major]
     iterations: int
     status: IKStatus
-    transform: NDArray[np.float64] | None = None
-    """T_base_tip (4, 4) of the pose, when the kernel built it (a whole compiled solve)."""
+    output: NDArray[np.float64] | None = None
+    """The whole compiled solve's output that q and pose are views of, when the run is one
+    (:mod:`core.ik._compiled_solve`); its last 16 numbers are T_base_tip, row-major."""
 
 
 ZERO_ONE = np.array([0.0, 1.0])

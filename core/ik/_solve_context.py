@@ -43,11 +43,14 @@ class SolveContext:
             self._buffer.set_arg(i, memoryview(self.flat[start:stop]))  # pyright: ignore[reportCallIssue, reportArgumentType]
         self._buffer.set_res(0, memoryview(self.out))  # pyright: ignore[reportCallIssue, reportArgumentType]
         n = n_tendons
+        t = 2 * n if with_previous else n
+        self.flat[t + 12 :] = constants
+        # Views of the per-solve inputs, made once (a slice costs a fraction of a microsecond).
+        self._q0 = self.flat[:n]
+        self._previous = self.flat[n:t] if with_previous else None
+        self._position = self.flat[t : t + 3]
+        self._rotation = self.flat[t + 3 : t + 12]
         self._n = n
-        self._previous_at = n if with_previous else -1
-        self._target_at = 2 * n if with_previous else n
-        constants_at = self._target_at + 12
-        self.flat[constants_at:] = constants
         self._size = state_size(n)
         self._lock = threading.Lock()
 
@@ -61,20 +64,18 @@ class SolveContext:
         """The whole solve from ``q0`` (3N,) (m) towards ``position`` (3,) (m) and the frame
         ``rotation`` (9 numbers, column-major); ``previous`` (3N,) for Costs 1-3.
 
-        Returns (the chosen start's result, iterations over all starts); the result's q, pose
-        and transform are views of a private copy of the kernel's output.
+        Returns (the chosen start's result, iterations over all starts); the result's q and
+        pose are views of its ``output``, a private copy of the kernel's output.
         """
-        flat = self.flat
-        n, t = self._n, self._target_at
         with self._lock:
-            flat[:n] = q0
-            if self._previous_at >= 0:
-                flat[n:t] = previous
-            flat[t : t + 3] = position
-            flat[t + 3 : t + 12] = rotation
+            self._q0[...] = q0
+            if self._previous is not None:
+                self._previous[...] = previous
+            self._position[...] = position
+            self._rotation[...] = rotation
             self._evaluate()
             final = self.out.copy()
-        s = self._size
+        n, s = self._n, self._size
         run = SolveRun(
             final[n : 2 * n],
             final.item(2 * n),
@@ -82,6 +83,6 @@ class SolveContext:
             final[2 * n + 2 : 2 * n + 14],
             int(final.item(s - 1)),
             STATUS_NAMES[final.item(s - 2)],
-            final[s + 1 : s + 17].reshape(4, 4),
+            final,
         )
         return run, int(final.item(s))

@@ -401,9 +401,11 @@ def _solution(
 ) -> IKSolution:
     """The IKSolution of ``run``; ``private``: the run's arrays are its own (a
     :class:`LoopContext` result), so the tendons need no copy."""
-    T = run.transform
-    if T is None:
+    output = run.output
+    if output is None:
         T = np.concatenate((run.pose, ZERO_ONE)).take(POSE_TO_TRANSFORM)
+    else:
+        T = output[-16:].reshape(4, 4)
     tendons = run.q.reshape(robot.n_modules, 3)
     if not private:
         tendons = tendons.copy()

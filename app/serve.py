@@ -21,7 +21,8 @@ import os
 import socket
 import sys
 import threading
-from collections.abc import AsyncIterator, Sequence
+from collections.abc import AsyncIterator, Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -293,11 +294,19 @@ def _serve(args: argparse.Namespace) -> int:
             message = f"error: --viser-port {args.viser_port} on {STUDIO_HOST} is in use"
             print(message, file=sys.stderr)
             return 2
-        problem = _check_database(args.db)
-        if problem is not None:
-            print(f"error: --db: {problem}", file=sys.stderr)
-            return 2
-        return _run(args, robot=robot, device=device, token=token, api_socket=api_socket)
+        # Creating a new database waits on the disk (fsyncs, up to tens of ms): a thread does
+        # it while _run imports the server.
+        check = ThreadPoolExecutor(1, thread_name_prefix="database-check")
+        problem = check.submit(_check_database, args.db)
+        check.shutdown(wait=False)  # its thread ends with the check
+        return _run(
+            args,
+            robot=robot,
+            device=device,
+            token=token,
+            api_socket=api_socket,
+            database_problem=problem.result,
+        )
 
 
 def _run(
@@ -307,8 +316,10 @@ def _run(
     device: Device,
     token: str | None,
     api_socket: socket.socket,
+    database_problem: Callable[[], str | None],
 ) -> int:
-    """Serve on ``api_socket`` until stopped; 1 if the studio failed to start."""
+    """Serve on ``api_socket`` until stopped; 1 if the studio failed to start, 2 if
+    ``database_problem()`` names why ``--db`` cannot be used."""
     import anyio.to_thread
     import uvicorn
 
@@ -324,6 +335,10 @@ def _run(
     if TYPE_CHECKING:
         from app.studio import Studio
 
+    problem = database_problem()
+    if problem is not None:
+        print(f"error: --db: {problem}", file=sys.stderr)
+        return 2
     controller = StudioController(robot, device)
     base_url = f"http://{args.host}:{args.port}/"
     server: uvicorn.Server | None = None

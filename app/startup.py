@@ -1,6 +1,6 @@
 """The first half second of ``python -m app serve``: start-up work kept off the way to serving.
 
-Two things a fresh server process did before it could answer a request, and did not need to:
+Three things a fresh server process did before it could answer a request, and did not need to:
 
 * Garbage collections while importing: importing FastAPI, pydantic, numpy and the app creates
   hundreds of thousands of objects and hardly any garbage, and every full collection walked
@@ -10,8 +10,12 @@ Two things a fresh server process did before it could answer a request, and did 
   process uses few of them soon (the OpenAPI models only for ``/openapi.json``, the job
   kinds' results only when documented), so they are defined with pydantic's ``defer_build``
   and each builds its validator on first use (a few milliseconds, once).
+* Importing ``pydantic.v1`` (about 30 ms). FastAPI no longer accepts pydantic v1 models and
+  imports the v1 package only to refuse one: it asks of every route's types, and of every
+  object it encodes, whether it is a v1 model. This process has none, so the package is
+  marked absent for good (``sys.modules``); FastAPI reads that import error as "no".
 
-:func:`begin` (at exec) stops both; :func:`end` (once the app is built) freezes what start-up
+:func:`begin` (at exec) stops all three; :func:`end` (once the app is built) freezes what start-up
 made, so no collection walks it again (as the studio does with what it builds later), turns
 collections back on for the objects of requests, and lets models defined from then on build at
 once. Only the server process does this: compute and job workers import as usual.
@@ -20,6 +24,7 @@ once. Only the server process does this: compute and job workers import as usual
 from __future__ import annotations
 
 import gc
+import sys
 
 from pydantic import BaseModel
 
@@ -28,7 +33,8 @@ _gc_was_enabled = False
 
 
 def begin() -> None:
-    """Stop garbage collections and defer the validators of models defined from now on."""
+    """Stop garbage collections, defer the validators of models defined from now on, and
+    keep ``pydantic.v1`` out of this process."""
     global _begun, _gc_was_enabled
     if _begun:
         return
@@ -36,6 +42,7 @@ def begin() -> None:
     _gc_was_enabled = gc.isenabled()
     gc.disable()
     BaseModel.model_config["defer_build"] = True  # every model inherits its bases' config
+    sys.modules.setdefault("pydantic.v1", None)  # type: ignore[arg-type]  # None: "not there"
 
 
 def end() -> None:

@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from app.grow.arcs import path_from_arcs, path_to_arcs
 from app.grow.centreline import centreline_fit, centreline_to_dict
-from app.scenes.collision import SceneCollider
 from app.scenes.scene import Scene, load_scene, shape_to_dict
 from core.errors import InvalidInput
 from core.grow import (
@@ -27,6 +26,9 @@ from core.grow import (
     plan_insertion,
 )
 from core.robot import Robot
+
+if TYPE_CHECKING:
+    from app.scenes.collision import SceneCollider  # python-fcl: imported where it collides
 
 
 def growth_to_dict(result: GrowthResult, *, backbones: bool = False) -> dict[str, Any]:
@@ -91,6 +93,8 @@ def run_grow(robot: Robot, request: Mapping[str, Any]) -> dict[str, Any]:
 @functools.lru_cache(maxsize=16)
 def scene_collider(name: str) -> SceneCollider:
     """The (memoized) collider of a scene file."""
+    from app.scenes.collision import SceneCollider
+
     return SceneCollider(load_scene(name))
 
 

@@ -120,7 +120,8 @@ def serve_requests(
     import svgelements  # noqa: F401  (SVG strokes import it on first use)
 
     import app.http
-    import app.paths.regions  # noqa: F401
+    import app.paths.regions
+    import app.scenes.collision  # noqa: F401  (python-fcl, for /plan)
 
     limit_memory(memory_limit_mb)
     connection.send((READY, os.getpid()))

@@ -359,7 +359,9 @@ def _run(
         except BaseException:
             studio.stop()
             raise
-        import httpx  # noqa: F401  # the studio proxy's client: imported here, off the event loop
+        # The studio proxy's clients (page and websocket): imported here, off the event loop.
+        import httpx  # noqa: F401
+        import websockets.asyncio.client  # noqa: F401
 
         api.state.context.on_drawing = studio.paths_panel.show_drawing  # /draw strokes at once
         api.state.studio_upstream = StudioUpstream(port=studio.port, secret=secret)

@@ -11,15 +11,18 @@ from __future__ import annotations
 import asyncio
 import contextlib
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import websockets.exceptions
 from fastapi import APIRouter, HTTPException, Request, WebSocket
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from starlette.websockets import WebSocketDisconnect
-from websockets.asyncio.client import ClientConnection, connect
 from websockets.typing import Subprotocol
 
 from app.studio.proxy_gate import PROXY_SECRET_HEADER
+
+if TYPE_CHECKING:
+    from websockets.asyncio.client import ClientConnection
 
 STUDIO_PATH = "/studio/"
 """Where the studio is served on the public port."""
@@ -109,6 +112,10 @@ def build_studio_proxy_router() -> APIRouter:
         if upstream is None:
             await websocket.close(code=1011, reason="no live studio on this server")
             return
+        # Imported by the studio's launch thread (serve) before the studio can be reached, so
+        # not on the server's way to its first answer nor on the event loop.
+        from websockets.asyncio.client import connect
+
         try:
             studio = await connect(
                 f"ws://127.0.0.1:{upstream.port}/{path}",

@@ -8,7 +8,9 @@ launch to exit, imports included.
 The server figures come from ``python -m app serve`` on the simulator, used over REST as a user
 would: launch until the API answers, the first ``POST /ik``, and an ``ik_batch`` job of 400
 targets submitted to the running server (submit to result; the server started its worker
-pool at launch). The method switch and the studio's first paint are :mod:`method_switch`
+pool at launch), each the median of ``--server-runs`` fresh servers. The server's CPU time
+until its first ``/ik`` answer (all its threads, from ``/proc``) moves less with the load of a
+shared machine than the wall times do. The method switch and the studio's first paint are :mod:`method_switch`
 and :mod:`studio_first_paint`, run the same way.
 
 Both columns run with compiled bytecode (a first, unmeasured process writes it to the run's
@@ -23,6 +25,7 @@ import argparse
 import json
 import os
 import socket
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -163,8 +166,20 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+def _cpu_seconds(pid: int) -> float:
+    """CPU time (s) every thread of process ``pid`` has used so far (Linux), else NaN."""
+    total = 0
+    try:
+        for stat in Path(f"/proc/{pid}/task").glob("*/schedstat"):
+            total += int(stat.read_text().split()[0])  # ns on a CPU
+    except (OSError, ValueError):
+        return float("nan")
+    return total / 1e9 if total else float("nan")
+
+
 def _run_server(job_file: Path, tmp: Path, cache: str) -> dict[str, float]:
-    """Figures of a fresh ``python -m app serve`` (s): up, first /ik, an ik_batch job."""
+    """Figures of a fresh ``python -m app serve`` (s): up, first /ik, the server's CPU time
+    until then, an ik_batch job."""
     import httpx
 
     api, studio_port = _free_port(), _free_port()
@@ -202,6 +217,7 @@ def _run_server(job_file: Path, tmp: Path, cache: str) -> dict[str, float]:
             response.raise_for_status()
             figures["ik"] = time.perf_counter() - t1
             figures["ik_after_start"] = time.perf_counter() - t0
+            figures["ik_cpu"] = _cpu_seconds(server.pid)  # steadier than wall time under load
             t1 = time.perf_counter()
             job_id = client.post("/jobs", json=job).json()["id"]
             while client.get(f"/jobs/{job_id}").json()["status"] not in _FINAL:
@@ -257,6 +273,12 @@ def main() -> None:
         "--serve-only",
         action="store_true",
         help="only the server's figures (launch -> API answers, first /ik, ik_batch job)",
+    )
+    parser.add_argument(
+        "--server-runs",
+        type=int,
+        default=3,
+        help="fresh servers per column; their median is reported (default 3)",
     )
     parser.add_argument(
         "--no-bytecode",
@@ -323,14 +345,22 @@ def main() -> None:
             rows.append((label, cold, warm))
             print(f"  {label:<40} off {cold[0]:7.3f} s   cached {warm[0]:7.3f} s", flush=True)
 
-        # The server as a user meets it.
-        server_off = _run_server(job_file, Path(tmp), "off")
+        # The server as a user meets it: the median of --server-runs fresh servers each.
+        def servers(cache_setting: str) -> dict[str, float]:
+            runs = [
+                _run_server(job_file, Path(tmp), cache_setting) for _ in range(args.server_runs)
+            ]
+            keys = {key for run in runs for key in run}
+            return {key: statistics.median(run.get(key, 0.0) for run in runs) for key in keys}
+
+        server_off = servers("off")
         _run_server(job_file, Path(tmp), cache)  # fills the cache (unmeasured)
-        server_cached = _run_server(job_file, Path(tmp), cache)
+        server_cached = servers(cache)
         extra = [
             ("serve: launch -> API answers", "up"),
             ("serve: first POST /ik cost3", "ik"),
             ("serve: launch -> first /ik answered", "ik_after_start"),
+            ("serve: CPU time until first /ik", "ik_cpu"),
             ("serve: ik_batch 400 job (REST)", "job"),
         ]
         for name, figures in (("off", server_off), ("cached", server_cached)):

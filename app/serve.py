@@ -343,6 +343,9 @@ def _run(
     base_url = f"http://{args.host}:{args.port}/"
     server: uvicorn.Server | None = None
     studio_failed = threading.Event()
+    # Worker processes importing and warming up at once take the cores the studio is being
+    # built with (seconds longer, on two cores); the API solves in this process meanwhile.
+    studio_up = threading.Event()
 
     def build_studio() -> Studio:
         from app.studio import Studio
@@ -366,6 +369,7 @@ def _run(
         api.state.context.on_drawing = studio.paths_panel.show_drawing  # /draw strokes at once
         api.state.studio_upstream = StudioUpstream(port=studio.port, secret=secret)
         api.state.context.studio_starting = False
+        studio_up.set()  # the compute and job workers spawn now
         if ctrl_c_received() and server is not None:  # pressed before uvicorn took SIGINT
             server.should_exit = True  # over, and swallowed by library code
         # Start-up leaves hundreds of thousands of tracked objects (FastAPI, viser, the scene,
@@ -420,6 +424,7 @@ def _run(
         api_token=token,
         trusted_hosts=loopback_hosts(args.port) if is_loopback(args.host) else None,
         lifespan=studio_lifespan,
+        workers_after=studio_up,
     )
     config = uvicorn.Config(api, log_level="warning", **uvicorn_limits())
     server = uvicorn.Server(config)

@@ -5,6 +5,7 @@ LED paths and the reachable workspace. Every router is ``build_router(context)``
 from __future__ import annotations
 
 import sqlite3
+import threading
 from collections.abc import AsyncIterator, Callable, Iterable
 from contextlib import AbstractAsyncContextManager, asynccontextmanager
 from pathlib import Path
@@ -81,6 +82,7 @@ def create_api(
     compute: ComputePool | None = None,
     body_timeout: float = BODY_TIMEOUT,
     token_attempts: TokenAttempts | None = None,
+    workers_after: threading.Event | None = None,
 ) -> FastAPI:
     """The FastAPI app. Its lifespan runs the job runner (and ``lifespan``, inside it).
 
@@ -107,12 +109,17 @@ def create_api(
         token_attempts: Failed token attempts per client address, which earn a growing wait
             (429); default :class:`~app.http.token_attempts.TokenAttempts` (5 free, then 1 s
             doubling to 300 s).
+        workers_after: The compute and job worker processes spawn once this is set
+            (``serve``: once the studio is up), a task needs one, or after 10 s, while heavy
+            requests and light job chunks can run in this process meanwhile; None: at start.
     """
     attempts = token_attempts if token_attempts is not None else TokenAttempts()
     compute = compute or ComputePool()
     if compute.robot is None:
         compute.robot = robot  # its workers warm up this robot's kernels
     compute.warm_up_in_server()  # and so does this process, until a worker is ready
+    if workers_after is not None:
+        compute.defer_workers(workers_after)
     context = ApiContext(robot=robot, store=JobStore(db_path), studio=studio, compute=compute)
     context.kinds = dict(JOB_KINDS)
 
@@ -125,6 +132,7 @@ def create_api(
             max_workers=max_workers,
             # as the compute pool: a job submitted at start runs here until a worker is warm
             in_server_until_ready=cache_directory() is not None,
+            workers_after=workers_after,
         )
         await anyio.to_thread.run_sync(runner.start)
         context.runner = runner

@@ -25,7 +25,9 @@ the workers. With the cache off the server would compile the kernels itself, whi
 faster than waiting for a worker. :meth:`ComputePool.warm_up_in_server` loads the robot's IK
 kernels and ``/ik``'s models into the server on a thread as it starts (the compiler's version
 and the kernel files, about 10 ms alone but several times that while the studio is being
-built), so the first ``/ik`` only solves.
+built), so the first ``/ik`` only solves. ``serve`` spawns the workers only once its studio is
+up (:meth:`ComputePool.defer_workers`): on two cores, workers importing and warming up at the
+same time made the studio take seconds longer to appear.
 """
 
 from __future__ import annotations
@@ -55,6 +57,7 @@ from app.http.compute_worker import (
     encode_json,
     serve_requests,
 )
+from app.jobs.runner import WORKERS_AFTER_LIMIT
 from app.threads import hold_sigint_for_children
 from core import Robot, robot_to_dict
 from core.kernel_cache import cache_directory
@@ -142,6 +145,9 @@ class ComputePool:
         if in_server_until_ready is None:
             in_server_until_ready = cache_directory() is not None
         self._worker_was_ready = not in_server_until_ready
+        self.workers_after: threading.Event | None = None
+        """Set: the workers may spawn (see :meth:`defer_workers`); None: at start."""
+        self._worker_wanted = threading.Event()
         self._in_server = threading.Lock()  # held while a task runs in the server process
         self._warming: threading.Thread | None = None
         self.replaced = 0
@@ -181,6 +187,15 @@ class ComputePool:
             deadline = time.monotonic() + SPAWN_TIMEOUT
             while len(self.worker_pids()) < self.workers and time.monotonic() < deadline:
                 time.sleep(0.05)
+
+    def defer_workers(self, until: threading.Event) -> None:
+        """Spawn the workers once ``until`` is set (``serve``: once the studio is up, whose
+        building they would slow on a machine of few cores), a task waits for one, or
+        :data:`~app.jobs.runner.WORKERS_AFTER_LIMIT` s after :meth:`start`; tasks run in the
+        server meanwhile. Only a pool whose tasks may run in the server defers. Call it before
+        :meth:`start`."""
+        if not self._worker_was_ready:
+            self.workers_after = until
 
     def warm_up_in_server(self) -> None:
         """Load ``robot``'s IK kernels (cost3, position and axis) and the ``/ik`` models into
@@ -324,8 +339,10 @@ class ComputePool:
             ComputeTimeout: Neither came before ``deadline`` (``time.monotonic()``).
         """
         while True:
-            if not self._worker_was_ready and self._in_server.acquire(blocking=False):
-                return None
+            if not self._worker_was_ready:
+                if self._in_server.acquire(blocking=False):
+                    return None
+                self._worker_wanted.set()  # deferred workers: this task needs one now
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 raise ComputeTimeout
@@ -334,6 +351,18 @@ class ComputePool:
                 return self._idle.get(timeout=step)
             except queue.Empty:
                 continue
+
+    def _wait_until_workers_may_spawn(self) -> None:
+        """Return once ``workers_after`` is set, a task waits because the in-server slot is
+        taken, the pool closes, or :data:`WORKERS_AFTER_LIMIT` s have passed."""
+        after = self.workers_after
+        if after is None:
+            return
+        latest = time.monotonic() + WORKERS_AFTER_LIMIT
+        while not (after.is_set() or self._worker_wanted.is_set() or self._closed):
+            if time.monotonic() >= latest:
+                return
+            self._worker_wanted.wait(_WAIT_STEP)
 
     def _replace(self, worker: _Worker) -> None:
         with self._lock:
@@ -345,6 +374,7 @@ class ComputePool:
     # --- the spawner thread ---------------------------------------------------------------
 
     def _spawn_loop(self) -> None:
+        self._wait_until_workers_may_spawn()
         hold_sigint_for_children()
         context = multiprocessing.get_context("spawn")
         robot_json = None if self.robot is None else json.dumps(robot_to_dict(self.robot))

@@ -59,6 +59,10 @@ from core.kernel_cache import remove_orphaned_builds
 
 log = logging.getLogger(__name__)
 
+WORKERS_AFTER_LIMIT = 10.0
+"""Seconds after the start that workers deferred by ``workers_after`` spawn at the latest (the
+job runner's and the API's compute pool's)."""
+
 WAITING_FOR_DASK = "waiting for the Dask scheduler"
 """The note a running job shows while the Dask scheduler is unreachable."""
 
@@ -109,6 +113,9 @@ class JobRunner:
             fails its job with a message saying so. None: no cap.
         in_server_until_ready: Run chunks on a thread of this process, one at a time, until the
             first local worker has warmed up (see the module's docstring).
+        workers_after: With ``in_server_until_ready``, the local workers spawn once this is
+            set, or :data:`WORKERS_AFTER_LIMIT` s after the start, or as soon as a chunk needs
+            one (as :class:`~app.http.compute.ComputePool`'s); None: at start.
     """
 
     def __init__(
@@ -125,6 +132,7 @@ class JobRunner:
         in_process: bool = False,
         memory_limit_mb: int | None = DEFAULT_MEMORY_LIMIT_MB,
         in_server_until_ready: bool = False,
+        workers_after: threading.Event | None = None,
     ) -> None:
         self.store = store
         self.robot = robot
@@ -137,6 +145,9 @@ class JobRunner:
         self.in_process = in_process
         self.memory_limit_mb = memory_limit_mb
         self.in_server_until_ready = in_server_until_ready
+        self.workers_after = workers_after if in_server_until_ready else None
+        self._spawn_due = 0.0  # monotonic time the deferred workers spawn at the latest
+        self._spawned = False
         self._worker_was_ready = False  # it only ever turns True
         self._warm_ups: list[Future[int]] = []  # one per local worker: done once it is warm
         self._in_server: Future[str] | None = None  # the chunk running on a thread here
@@ -237,8 +248,17 @@ class JobRunner:
     def _spawn_workers(self) -> None:
         """Spawn (and warm up) every local worker now; a warm-up is done once its worker is
         ready."""
+        self._spawned = True
         if isinstance(self._executor, ProcessPoolExecutor):
             self._warm_ups = [self._executor.submit(os.getpid) for _ in range(self.max_workers)]
+
+    def _spawn_workers_when_due(self) -> None:
+        """:meth:`_spawn_workers` once ``workers_after`` is set or its time limit passed."""
+        if self._spawned:
+            return
+        after = self.workers_after
+        if after is None or after.is_set() or time.monotonic() >= self._spawn_due:
+            self._spawn_workers()
 
     def _close_client(self) -> None:
         client, self._client = self._client, None
@@ -259,10 +279,12 @@ class JobRunner:
             self._ready.set()
             return
         self._ready.set()  # start() returns; the workers spawn meanwhile
-        self._spawn_workers()
+        self._spawn_due = time.monotonic() + WORKERS_AFTER_LIMIT
+        self._spawn_workers_when_due()
         self._warm_up_dask()
         while not self._stop.is_set():
             try:
+                self._spawn_workers_when_due()
                 self._step()
             except Exception:
                 log.exception("job runner step failed")
@@ -396,6 +418,8 @@ class JobRunner:
                     elif self._may_run_in_server(job.kind):
                         future = self._run_in_server(chunk)
                     else:
+                        if not self._spawned:
+                            self._spawn_workers()  # deferred workers: this chunk needs one now
                         future = self._executor.submit(run_chunk, *chunk)
                 except BrokenProcessPool:
                     error = self._worker_death()

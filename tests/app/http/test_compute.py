@@ -4,9 +4,11 @@ serving."""
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 import re
 import threading
+import time
 from collections.abc import Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
@@ -16,6 +18,7 @@ import httpx
 import pytest
 from origami_testing import wait_for
 
+from app.http import compute as compute_module
 from app.http import create_api
 from app.http.compute import ComputePool
 from app.http.local_server import serve_in_thread
@@ -139,3 +142,45 @@ def test_until_a_worker_is_ready_the_server_answers_itself_with_the_same_bytes(
     assert pool.ran_in_server == in_server  # once a worker is up, the work goes there
     assert _without_solve_time(in_worker.content) == _without_solve_time(first.content)
     assert client.post("/api/v1/ik", json={**IK, "method": "cost9"}).content == refused.content
+
+
+def _compute_workers() -> list[Any]:
+    """This process's live compute-worker processes (a spawned one shows at once)."""
+    return [p for p in multiprocessing.active_children() if p.name == "compute-worker"]
+
+
+def test_deferred_workers_spawn_once_allowed_and_the_server_answers_meanwhile(
+    serve: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(compute_module, "WORKERS_AFTER_LIMIT", 1e6)  # only the event counts
+    pool = ComputePool(workers=1, in_server_until_ready=True)
+    allowed = threading.Event()
+    pool.defer_workers(allowed)
+    client, _ = serve(pool)
+    for _ in range(3):
+        assert client.post("/api/v1/ik", json=IK).status_code == 200
+    assert pool.ran_in_server == 3
+    time.sleep(0.5)  # the spawner thread has long started
+    assert _compute_workers() == []
+    allowed.set()
+    pool.start(wait=True)
+    assert len(pool.worker_pids()) == 1
+    client.post("/api/v1/ik", json=IK).raise_for_status()
+    assert pool.ran_in_server == 3  # a worker is up: the work goes there
+
+
+def test_a_task_that_finds_the_server_busy_spawns_deferred_workers_at_once(
+    serve: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(compute_module, "WORKERS_AFTER_LIMIT", 1e6)  # never by the clock
+    pool = ComputePool(workers=2, in_server_until_ready=True)  # two tasks dispatched at once
+    pool.defer_workers(threading.Event())  # never set
+    client, _ = serve(pool)
+    with ThreadPoolExecutor(2) as clients:  # one runs in the server, the other must wait
+        answers = [
+            clients.submit(client.post, "/api/v1/ik/trajectory", json=_trajectory(10_000))
+            for _ in range(2)
+        ]
+        wait_for(lambda: len(pool.worker_pids()) >= 1, timeout=120, what="a worker for it")
+        assert [a.result().status_code for a in answers] == [200, 200]
+    assert pool.ran_in_server == 1

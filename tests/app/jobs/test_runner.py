@@ -4,6 +4,8 @@ loopback, worker processes): same results, failures reported, unknown kinds refu
 from __future__ import annotations
 
 import json
+import multiprocessing
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -12,6 +14,7 @@ import pytest
 from dask_processes import local_dask_cluster
 from origami_testing import wait_for
 
+from app.jobs import runner as runner_module
 from app.jobs.kinds import SweepParams
 from app.jobs.runner import JobRunner
 from app.jobs.store import JobStore
@@ -144,6 +147,52 @@ def test_a_job_submitted_before_any_worker_is_warm_runs_in_the_server_with_the_s
         results[in_server] = [{k: v for k, v in r.items() if k != "solve_time"} for r in result]
     assert len(results[True]) == 30
     assert results[True] == results[False]
+
+
+def _workers() -> list[Any]:
+    """This process's live worker processes (a spawned one shows at once, warm or not)."""
+    return multiprocessing.active_children()
+
+
+def test_deferred_workers_spawn_once_allowed_and_light_jobs_run_here_meanwhile(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from app.jobs.kinds import IkBatchParams
+    from core import pick_and_place_targets
+
+    monkeypatch.setattr(runner_module, "WORKERS_AFTER_LIMIT", 1e6)  # only the event counts
+    targets = [
+        {"position": t.position.tolist(), "axis": list(t.axis if t.axis is not None else ())}
+        for t in pick_and_place_targets(ROBOT, steps=20)
+    ]
+    params = IkBatchParams.model_validate({"targets": targets}).model_dump(mode="json")
+    store = JobStore(tmp_path / "jobs.db")
+    allowed = threading.Event()
+    runner = JobRunner(
+        store, robot=ROBOT, max_workers=1, in_server_until_ready=True, workers_after=allowed
+    )
+    with runner:
+        job_id = store.submit("ik_batch", params, robot_to_dict(ROBOT))
+        runner.wake()
+        assert _wait(store, job_id) == "done"
+        assert runner.ran_in_server == 1
+        time.sleep(0.5)  # several dispatcher rounds
+        assert _workers() == []
+        allowed.set()
+        wait_for(lambda: runner.worker_ready, timeout=120, what="a warm worker")
+
+
+def test_a_job_that_needs_a_worker_spawns_deferred_workers_at_once(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(runner_module, "WORKERS_AFTER_LIMIT", 1e6)  # never by the clock
+    store = JobStore(tmp_path / "jobs.db")
+    never = threading.Event()
+    runner = JobRunner(
+        store, robot=ROBOT, max_workers=1, in_server_until_ready=True, workers_after=never
+    )
+    result = _run_sweep(store, runner)  # a heavy kind: it would wait forever for a worker
+    assert runner.ran_in_server == 0 and len(result["points"]) == 6
 
 
 def test_a_job_of_a_heavy_kind_waits_for_a_worker_even_before_one_is_warm(

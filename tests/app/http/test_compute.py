@@ -144,15 +144,17 @@ def test_until_a_worker_is_ready_the_server_answers_itself_with_the_same_bytes(
     assert client.post("/api/v1/ik", json={**IK, "method": "cost9"}).content == refused.content
 
 
-def _compute_workers() -> list[Any]:
-    """This process's live compute-worker processes (a spawned one shows at once)."""
-    return [p for p in multiprocessing.active_children() if p.name == "compute-worker"]
+def _compute_workers() -> set[int]:
+    """Process ids of this process's live compute workers (a spawned one shows at once; other
+    tests' pools may still have some)."""
+    return {p.pid or 0 for p in multiprocessing.active_children() if p.name == "compute-worker"}
 
 
 def test_deferred_workers_spawn_once_allowed_and_the_server_answers_meanwhile(
     serve: Any, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setattr(compute_module, "WORKERS_AFTER_LIMIT", 1e6)  # only the event counts
+    others = _compute_workers()
     pool = ComputePool(workers=1, in_server_until_ready=True)
     allowed = threading.Event()
     pool.defer_workers(allowed)
@@ -161,7 +163,7 @@ def test_deferred_workers_spawn_once_allowed_and_the_server_answers_meanwhile(
         assert client.post("/api/v1/ik", json=IK).status_code == 200
     assert pool.ran_in_server == 3
     time.sleep(0.5)  # the spawner thread has long started
-    assert _compute_workers() == []
+    assert _compute_workers() - others == set()
     allowed.set()
     pool.start(wait=True)
     assert len(pool.worker_pids()) == 1

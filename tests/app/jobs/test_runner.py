@@ -149,9 +149,9 @@ def test_a_job_submitted_before_any_worker_is_warm_runs_in_the_server_with_the_s
     assert results[True] == results[False]
 
 
-def _workers() -> list[Any]:
-    """This process's live worker processes (a spawned one shows at once, warm or not)."""
-    return multiprocessing.active_children()
+def _workers() -> set[int]:
+    """Process ids of this process's live child processes (a spawned one shows at once)."""
+    return {p.pid or 0 for p in multiprocessing.active_children()}
 
 
 def test_deferred_workers_spawn_once_allowed_and_light_jobs_run_here_meanwhile(
@@ -171,13 +171,14 @@ def test_deferred_workers_spawn_once_allowed_and_light_jobs_run_here_meanwhile(
     runner = JobRunner(
         store, robot=ROBOT, max_workers=1, in_server_until_ready=True, workers_after=allowed
     )
+    others = _workers()
     with runner:
         job_id = store.submit("ik_batch", params, robot_to_dict(ROBOT))
         runner.wake()
         assert _wait(store, job_id) == "done"
         assert runner.ran_in_server == 1
         time.sleep(0.5)  # several dispatcher rounds
-        assert _workers() == []
+        assert _workers() - others == set()
         allowed.set()
         wait_for(lambda: runner.worker_ready, timeout=120, what="a warm worker")
 

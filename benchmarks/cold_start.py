@@ -10,8 +10,8 @@ would: launch until the API answers, the first ``POST /ik``, and an ``ik_batch``
 targets submitted to the running server (submit to result; the server started its worker
 pool at launch), each the median of ``--server-runs`` fresh servers. The server's CPU time
 until its first ``/ik`` answer (all its threads, from ``/proc``) moves less with the load of a
-shared machine than the wall times do. The method switch and the studio's first paint are :mod:`method_switch`
-and :mod:`studio_first_paint`, run the same way.
+shared machine than the wall times do. The method switch and the studio's first paint are
+:mod:`method_switch` and :mod:`studio_first_paint`, run the same way.
 
 Both columns run with compiled bytecode (a first, unmeasured process writes it to the run's
 temporary directory; ``--no-bytecode`` keeps ``PYTHONDONTWRITEBYTECODE`` as the shell has it).

@@ -28,6 +28,7 @@ from app.studio.arm_drawing import ArmDrawing, wxyz_from_matrices
 from app.studio.colour_key import COLOUR_KEY_LABELS, ColourKey, key_description
 from app.studio.colour_legend import COLOUR_LEGEND
 from app.studio.context import StudioContext
+from app.studio.lighting import configure_lighting
 from app.studio.origami_mesh import base_parts, origami_arm_mesh
 from app.studio.panels.centreline import add_centreline_panel
 from app.studio.panels.feedback import add_feedback_panel
@@ -206,6 +207,7 @@ class Studio:
     def _build_scene(self) -> None:
         scene = self.server.scene
         scene.set_up_direction("+z")
+        self.fill_light = configure_lighting(self.server)
         scene.add_grid(
             "/ground",
             width=1.6,

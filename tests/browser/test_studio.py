@@ -155,5 +155,40 @@ def test_reload_keeps_the_robot_state(studio: Studio, page: Any) -> None:
     controller.reset_estop()
 
 
+_RECORD_SHADERS = """
+(() => {
+  window.__shaderSources = [];
+  const shaderSource = WebGL2RenderingContext.prototype.shaderSource;
+  WebGL2RenderingContext.prototype.shaderSource = function (shader, source) {
+    window.__shaderSources.push(source);
+    return shaderSource.call(this, shader, source);
+  };
+})();
+"""
+"""Before any page script: keep every shader the page compiles."""
+
+
+def test_a_fresh_page_shows_the_arm_lit_without_an_environment_map(
+    studio: Studio, chromium: Any
+) -> None:
+    # An environment map would arrive after the first frames and make every material compile
+    # again (seconds under software WebGL) while viser keeps the view faded out.
+    context = chromium.new_context(viewport=VIEWPORT)
+    context.add_init_script(_RECORD_SHADERS)
+    page = context.new_page()
+    try:
+        page.goto(studio.url)
+        wait_for(lambda: arm_pixels(page.screenshot()) > 2000, timeout=60.0, what="the arm")
+        sources = page.evaluate("window.__shaderSources")
+        assert [s for s in sources if "hemisphereLights[ 1 ]" in s]  # the studio's fill
+        assert not [s for s in sources if "#define USE_ENVMAP" in s]
+        opacities = page.evaluate(
+            "[...document.querySelectorAll('canvas')].map(c => c.style.opacity)"
+        )
+        assert set(opacities) <= {"", "1"}  # not faded out waiting for a map
+    finally:
+        context.close()
+
+
 def test_docs_screenshot_was_saved() -> None:
     assert SCREENSHOT.stat().st_size > 10_000

@@ -118,6 +118,9 @@ class ArmDrawing:
             batched_colors=(170, 215, 235),
             opacity=0.55 if opacity is None else opacity,
             lod="off",
+            # Their shadows mark on the floor where the arm stands and bends; nothing casts
+            # a shadow onto these thin see-through rings that would show.
+            receive_shadow=False,
             visible=visible,
         )
         self.tendons: viser.LineSegmentsHandle | None = None

@@ -281,7 +281,12 @@ class Studio:
             "/target", scale=0.12, line_width=3.0, depth_test=False
         )
         self.marker = scene.add_icosphere(
-            "/target/marker", radius=0.009, color=OK_COLOUR, subdivisions=2
+            "/target/marker",
+            radius=0.009,
+            color=OK_COLOUR,
+            subdivisions=2,
+            cast_shadow=False,  # a speck on the floor far from the target
+            receive_shadow=False,
         )
         self.held_label = scene.add_label(
             "/target/held", "held (e-stop)", position=(0.0, 0.0, 0.03), visible=False

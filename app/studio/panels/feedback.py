@@ -97,7 +97,12 @@ class FeedbackPanel:
                 aspect=1.6,
             )
         self.marker = self.server.scene.add_icosphere(
-            "/robot/mocap_tip", radius=0.006, color=MOCAP_COLOUR, visible=False
+            "/robot/mocap_tip",
+            radius=0.006,
+            color=MOCAP_COLOUR,
+            visible=False,
+            cast_shadow=False,
+            receive_shadow=False,
         )
         self.tracking.on_update(lambda _: self.set_tracking(self.tracking.value))
         self.feedback.on_update(lambda _: self.set_feedback(self.feedback.value))

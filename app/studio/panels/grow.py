@@ -237,7 +237,12 @@ class GrowPanel:
         scene = self.server.scene
         self.frame = scene.add_frame(ROOT, show_axes=False)
         self.goal_marker = scene.add_icosphere(
-            f"{ROOT}_goal", radius=0.008, color=GOAL_COLOUR, subdivisions=2
+            f"{ROOT}_goal",
+            radius=0.008,
+            color=GOAL_COLOUR,
+            subdivisions=2,
+            cast_shadow=False,
+            receive_shadow=False,
         )
         self.contact = scene.add_line_segments(
             f"{ROOT}/contact",

@@ -63,6 +63,43 @@ STATUS_NAMES: dict[float, IKStatus] = {
 """The loop state's status codes by name."""
 
 
+def run_of_state(
+    final: NDArray[np.float64],
+    n: int,
+    size: int,
+    output: NDArray[np.float64] | None = None,
+) -> SolveRun:
+    """The :class:`SolveRun` of a final loop state of ``n`` tendons and length ``size`` at the
+    start of ``final`` (its q and pose are views of ``final``)."""
+    return SolveRun(
+        final[n : 2 * n],
+        final.item(2 * n),
+        final.item(2 * n + 1),
+        final[2 * n + 2 : 2 * n + 14],
+        int(final.item(size - 1)),
+        STATUS_NAMES[final.item(size - 2)],
+        output,
+    )
+
+
+class FlatInputs:
+    """A compiled kernel's evaluation buffer bound to one flat input array (inputs in order,
+    ``offsets[i]:offsets[i + 1]`` is input i) and one output array (its first output);
+    ``evaluate()`` runs the kernel on them in place."""
+
+    def __init__(self, kernel: CompiledFunction) -> None:
+        f = kernel.function
+        sizes = [f.nnz_in(i) for i in range(f.n_in())]
+        self.sizes: list[int] = sizes
+        self.offsets: list[int] = np.concatenate(([0], np.cumsum(sizes))).tolist()
+        self.flat = np.zeros(self.offsets[-1])
+        self.out = np.zeros(f.nnz_out(0))
+        self._buffer, self.evaluate = f.buffer()
+        for i, (start, stop) in enumerate(itertools.pairwise(self.offsets)):
+            self._buffer.set_arg(i, memoryview(self.flat[start:stop]))  # pyright: ignore[reportCallIssue, reportArgumentType]
+        self._buffer.set_res(0, memoryview(self.out))  # pyright: ignore[reportCallIssue, reportArgumentType]
+
+
 class LoopContext:
     """The compiled loop ``kernel`` of one (robot, target kind, method, options).
 
@@ -80,17 +117,11 @@ class LoopContext:
         loop_params: NDArray[np.float64],
         max_iterations: int,
     ) -> None:
-        f = kernel.function
-        sizes = [f.nnz_in(i) for i in range(f.n_in())]
-        offsets = np.concatenate(([0], np.cumsum(sizes))).tolist()
-        self.flat = np.zeros(offsets[-1])
-        self.out = np.zeros(f.nnz_out(0))
-        self._buffer, self._evaluate = f.buffer()
-        for i, (start, stop) in enumerate(itertools.pairwise(offsets)):
-            self._buffer.set_arg(i, memoryview(self.flat[start:stop]))  # pyright: ignore[reportCallIssue, reportArgumentType]
-        self._buffer.set_res(0, memoryview(self.out))  # pyright: ignore[reportCallIssue, reportArgumentType]
+        self._inputs = inputs = FlatInputs(kernel)
+        self.flat, self.out, self._evaluate = inputs.flat, inputs.out, inputs.evaluate
+        offsets = inputs.offsets
         n = n_tendons
-        size = sizes[0]
+        size = inputs.sizes[0]
         self._fresh_tail = initial_state(np.zeros(n))[2 * n :]
         self.flat[:size] = initial_state(np.zeros(n))
         self.flat[offsets[-3] : offsets[-2]] = step_params
@@ -137,13 +168,4 @@ class LoopContext:
                 self._evaluate()
                 calls -= 1
             final = out.copy()
-        n = self._n
-        run = SolveRun(
-            final[n : 2 * n],
-            final.item(2 * n),
-            final.item(2 * n + 1),
-            final[2 * n + 2 : 2 * n + 14],
-            int(final.item(-1)),
-            STATUS_NAMES[final.item(-2)],
-        )
-        return run
+        return run_of_state(final, self._n, self._size)

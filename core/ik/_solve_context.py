@@ -5,7 +5,6 @@ solve costs four slice fills and one kernel call."""
 
 from __future__ import annotations
 
-import itertools
 import threading
 from typing import Any
 
@@ -14,7 +13,7 @@ from numpy.typing import NDArray
 
 from core._compiled import CompiledFunction
 from core.ik._compiled_loop import state_size
-from core.ik._loop_context import STATUS_NAMES, SolveRun
+from core.ik._loop_context import FlatInputs, SolveRun, run_of_state
 
 
 class SolveContext:
@@ -33,15 +32,8 @@ class SolveContext:
         with_previous: bool,
         constants: NDArray[np.float64],
     ) -> None:
-        f = kernel.function
-        sizes = [f.nnz_in(i) for i in range(f.n_in())]
-        offsets = np.concatenate(([0], np.cumsum(sizes))).tolist()
-        self.flat = np.zeros(offsets[-1])
-        self.out = np.zeros(f.nnz_out(0))
-        self._buffer, self._evaluate = f.buffer()
-        for i, (start, stop) in enumerate(itertools.pairwise(offsets)):
-            self._buffer.set_arg(i, memoryview(self.flat[start:stop]))  # pyright: ignore[reportCallIssue, reportArgumentType]
-        self._buffer.set_res(0, memoryview(self.out))  # pyright: ignore[reportCallIssue, reportArgumentType]
+        self._inputs = inputs = FlatInputs(kernel)
+        self.flat, self.out, self._evaluate = inputs.flat, inputs.out, inputs.evaluate
         n = n_tendons
         t = 2 * n if with_previous else n
         self.flat[t + 12 :] = constants
@@ -75,14 +67,5 @@ class SolveContext:
             self._rotation[...] = rotation
             self._evaluate()
             final = self.out.copy()
-        n, s = self._n, self._size
-        run = SolveRun(
-            final[n : 2 * n],
-            final.item(2 * n),
-            final.item(2 * n + 1),
-            final[2 * n + 2 : 2 * n + 14],
-            int(final.item(s - 1)),
-            STATUS_NAMES[final.item(s - 2)],
-            final,
-        )
-        return run, int(final.item(s))
+        s = self._size
+        return run_of_state(final, self._n, s, final), int(final.item(s))

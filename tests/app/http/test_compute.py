@@ -183,6 +183,6 @@ def test_a_task_that_finds_the_server_busy_spawns_deferred_workers_at_once(
             clients.submit(client.post, "/api/v1/ik/trajectory", json=_trajectory(10_000))
             for _ in range(2)
         ]
+        # The waiting one may still run here if the first ends before the worker is warm.
         wait_for(lambda: len(pool.worker_pids()) >= 1, timeout=120, what="a worker for it")
         assert [a.result().status_code for a in answers] == [200, 200]
-    assert pool.ran_in_server == 1

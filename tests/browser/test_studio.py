@@ -168,6 +168,13 @@ _RECORD_SHADERS = """
 """Before any page script: keep every shader the page compiles."""
 
 
+def _arm_shown(page: Any) -> bool:
+    try:
+        return arm_pixels(page.screenshot()) > 2000
+    except playwright_sync.Error:  # a fresh page on a busy machine: no frame to capture yet
+        return False
+
+
 def test_a_fresh_page_shows_the_arm_lit_without_an_environment_map(
     studio: Studio, chromium: Any
 ) -> None:
@@ -178,7 +185,7 @@ def test_a_fresh_page_shows_the_arm_lit_without_an_environment_map(
     page = context.new_page()
     try:
         page.goto(studio.url)
-        wait_for(lambda: arm_pixels(page.screenshot()) > 2000, timeout=60.0, what="the arm")
+        wait_for(lambda: _arm_shown(page), timeout=90.0, what="the arm")
         sources = page.evaluate("window.__shaderSources")
         assert [s for s in sources if "hemisphereLights[ 1 ]" in s]  # the studio's fill
         assert not [s for s in sources if "#define USE_ENVMAP" in s]

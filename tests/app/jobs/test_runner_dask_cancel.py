@@ -51,7 +51,13 @@ def test_cancel_stops_the_chunk_a_dask_worker_is_running(
             timeout=60,
             what="the running chunk to be interrupted",
         )
-        assert on_worker(dask_chunks.running_jobs) == []
+        # The exception lands when the solve in flight returns (one compiled call, tens of
+        # milliseconds): far sooner than the chunk's tens of seconds.
+        wait_for(
+            lambda: on_worker(dask_chunks.running_jobs) == [],
+            timeout=5,
+            what="the worker to be free of the cancelled chunk",
+        )
         assert job_record(store, job_id).status == "cancelled"
 
         short = {"targets": pick_and_place_target_dicts(ROBOT, steps=6), "method": "cost3"}

@@ -1,8 +1,9 @@
 """ik_batch throughput (poses/s) and POST /api/v1/ik latency over loopback, each next to a
 same-run baseline: a one-at-a-time in-process ``core.solve_ik`` loop.
 
-Run: ``.venv/bin/python benchmarks/api_throughput.py [--poses 20000] [--requests 1000]``.
-Goals: ik_batch >= 20,000 poses/s for position+axis targets from a warm start on a
+Run: ``.venv/bin/python benchmarks/api_throughput.py [--poses 20000] [--requests 1000]
+[--rounds 5]``.
+Goals: ik_batch >= 200,000 poses/s for position+axis targets from a warm start on a
 2-core machine; /ik p50 <= 2 ms with a concurrent client.
 """
 
@@ -24,10 +25,12 @@ import numpy as np
 
 from app.http import create_api
 from app.http.local_server import serve_in_thread
+from app.jobs.array_result import arrays_of_npz
 from app.jobs.kind import CHUNK_TARGETS
 from app.jobs.kinds import IkBatchParams
+from app.jobs.results import result_file, result_json
 from app.jobs.runner import JobRunner
-from app.jobs.store import JobStore
+from app.jobs.store import JobRecord, JobStore
 from app.jobs.worker import execute_chunk
 from app.schemas import MAX_TARGETS
 from app.schemas.ik_results import target_from_dict
@@ -51,7 +54,7 @@ def _baseline_loop(robot: Robot, targets: list[dict[str, Any]], initial: Any) ->
     return len(core_targets) / (time.perf_counter() - t0)
 
 
-def _wait(store: JobStore, job_id: str) -> None:
+def _wait(store: JobStore, job_id: str) -> JobRecord:
     while (record := store.get(job_id)) is not None and record.status not in (
         "done",
         "failed",
@@ -59,9 +62,10 @@ def _wait(store: JobStore, job_id: str) -> None:
     ):
         time.sleep(0.005)
     assert record is not None and record.status == "done", record
+    return record
 
 
-def bench_ik_batch(robot: Robot, poses: int) -> None:
+def bench_ik_batch(robot: Robot, poses: int, rounds: int) -> None:
     targets = _targets(robot, poses)
     initial = solve_ik(robot, target_from_dict(targets[0])).tendons
     solve_ik(robot, target_from_dict(targets[1]), initial=initial)  # JIT warm-up
@@ -73,6 +77,7 @@ def bench_ik_batch(robot: Robot, poses: int) -> None:
         ).model_dump(mode="json")
         for i in range(0, poses, size)
     ]
+    elapsed: list[float] = []
     with tempfile.TemporaryDirectory() as tmp:
         store = JobStore(Path(tmp) / "bench.db")
         with JobRunner(store, robot=robot) as runner:
@@ -81,23 +86,35 @@ def bench_ik_batch(robot: Robot, poses: int) -> None:
             )
             runner.wake()
             _wait(store, warm)  # workers spawned, kernels compiled
-            t0 = time.perf_counter()
-            ids = [store.submit("ik_batch", p, robot_to_dict(robot)) for p in jobs]
-            runner.wake()
-            for job_id in ids:
-                _wait(store, job_id)
-            elapsed = time.perf_counter() - t0
-            result = [r for i in ids for r in json.loads(store.result_json(i) or "{}")["results"]]
+            for _ in range(rounds):
+                t0 = time.perf_counter()
+                ids = [store.submit("ik_batch", p, robot_to_dict(robot)) for p in jobs]
+                runner.wake()
+                records = [_wait(store, job_id) for job_id in ids]
+                elapsed.append(time.perf_counter() - t0)
+            t1 = time.perf_counter()
+            npz = [arrays_of_npz(result_file(store, r, "npz")[1]) for r in records]
+            npz_read = time.perf_counter() - t1
+            t1 = time.perf_counter()
+            result = [x for r in records for x in json.loads(result_json(store, r))["results"]]
+            json_made = time.perf_counter() - t1
+    assert sum(len(a["status"]) for a in npz) == poses
     converged = sum(r["status"] == "converged" for r in result)
-    rate = poses / elapsed
+    median = statistics.median(elapsed)
+    rate = poses / median
     print(
         f"ik_batch, {poses} position+axis targets in {len(jobs)} job(s), warm start, "
-        f"{runner.max_workers} workers:"
+        f"{runner.max_workers} workers, {rounds} rounds:"
     )
     print(f"  baseline solve_ik loop (1 process) : {baseline:10.0f} poses/s")
     print(
         f"  ik_batch job, submit -> stored     : {rate:10.0f} poses/s  "
-        f"({elapsed:.3f} s, x{rate / baseline:.1f} vs baseline, {converged}/{poses} converged)"
+        f"(median {median:.3f} s, best {min(elapsed):.3f} s = {poses / min(elapsed):.0f}/s, "
+        f"x{rate / baseline:.1f} vs baseline, {converged}/{poses} converged)"
+    )
+    print(
+        f"  then reading the result            : NPZ arrays {1e3 * npz_read:.1f} ms, "
+        f"JSON (one /ik body per target, parsed) {1e3 * json_made:.1f} ms"
     )
 
 
@@ -183,10 +200,11 @@ def main() -> None:
     parser.add_argument("--poses", type=int, default=20_000)
     parser.add_argument("--requests", type=int, default=1000)
     parser.add_argument("--clients", type=int, default=2)
+    parser.add_argument("--rounds", type=int, default=5, help="ik_batch jobs timed (median)")
     args = parser.parse_args()
     robot = Robot()
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at start")
-    bench_ik_batch(robot, args.poses)
+    bench_ik_batch(robot, args.poses, args.rounds)
     bench_chunk_rate(robot)
     for clients in sorted({1, args.clients}):
         bench_ik_latency(robot, args.requests, clients)

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 import numpy as np
 
+from app.jobs.results import result_json
 from app.jobs.store import JobRecord, JobStore
 from core import Robot, pick_and_place_targets
 
@@ -40,3 +42,8 @@ def job_record(store: JobStore, job_id: str) -> JobRecord:
     record = store.get(job_id)
     assert record is not None, f"no job {job_id}"
     return record
+
+
+def job_result(store: JobStore, job_id: str) -> Any:
+    """The decoded JSON result of the done job ``job_id``, as ``GET .../result`` returns it."""
+    return json.loads(result_json(store, job_record(store, job_id)))

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import time
 from typing import Annotated, Any
 
@@ -10,6 +9,7 @@ from fastapi import APIRouter, Body, HTTPException, Query, Response
 
 from app.http.context import ApiContext, Context
 from app.http.errors import invalid
+from app.jobs.results import result_file
 from app.jobs.schemas import (
     JobCreated,
     JobInfo,
@@ -24,7 +24,9 @@ from core import robot_to_dict
 from core.errors import InvalidInput
 
 _STATUS_FILTER = f"Only these statuses ({', '.join(JOB_STATUSES)})."
-_FORMAT = "json, csv, png (kinds with a plot, e.g. sweep), or npz / ply (workspace)."
+_FORMAT = (
+    "json, csv, png (kinds with a plot, e.g. sweep), npz (workspace, ik_batch) or ply (workspace)."
+)
 _NOT_FOUND = {"model": ErrorMessage, "description": "No such job."}
 
 
@@ -113,14 +115,14 @@ def build_router(context: ApiContext) -> APIRouter:
             404: _NOT_FOUND,
             409: {"model": ErrorMessage, "description": "The job is not done."},
         },
-        summary="A done job's result (JSON, CSV or PNG)",
+        summary="A done job's result (JSON, CSV, PNG, NPZ or PLY)",
     )
     def get_result(
         job_id: str,
         ctx: Context,
         format: Annotated[ResultFormat, Query(description=_FORMAT)] = "json",
     ) -> Response:
-        """The result as JSON (the kind's result), a CSV table, or a PNG plot."""
+        """The result as JSON (the kind's result), a CSV table, a PNG plot or an NPZ / PLY file."""
         record = record_or_404(ctx, job_id)
         if record.status != "done":
             raise HTTPException(
@@ -129,33 +131,17 @@ def build_router(context: ApiContext) -> APIRouter:
                 + (f": {record.error}" if record.error else "")
                 + "; a result exists only when it is done",
             )
-        name = f"{record.kind}-{job_id[:8]}"
-        if format in ("png", "npz", "ply"):
-            artifact = ctx.store.artifact(job_id, format)
-            if artifact is None:
-                invalid(
-                    ("query", "format"),
-                    f"a {record.kind} job has no {format} "
-                    + ("plot" if format == "png" else "export")
-                    + "; use json or csv",
-                )
-            media_type, data = artifact
-            headers = (
-                {}
-                if format == "png"
-                else {"Content-Disposition": f'attachment; filename="{name}.{format}"'}
-            )
-            return Response(content=data, media_type=media_type, headers=headers)
-        text = ctx.store.result_json(job_id) or "null"
-        if format == "csv":
-            kind = ctx.kinds.get(record.kind)
-            if kind is None or kind.to_csv is None:
-                invalid(("query", "format"), f"a {record.kind} job has no csv export; use json")
-            return Response(
-                content=kind.to_csv(json.loads(text)),
-                media_type="text/csv",
-                headers={"Content-Disposition": f'attachment; filename="{name}.csv"'},
-            )
-        return Response(content=text, media_type="application/json")
+        try:
+            media_type, data = result_file(ctx.store, record, format, kinds=ctx.kinds)
+        except InvalidInput as exc:
+            invalid(("query", "format"), exc.message)
+        headers = (
+            {}
+            if format in ("json", "png")
+            else {
+                "Content-Disposition": f'attachment; filename="{record.kind}-{job_id[:8]}.{format}"'
+            }
+        )
+        return Response(content=data, media_type=media_type, headers=headers)
 
     return router

@@ -18,12 +18,14 @@ from pydantic import TypeAdapter, ValidationError
 
 from app.jobs.db_lock import DatabaseInUseError
 from app.jobs.registry import JOB_KINDS
+from app.jobs.results import result_file
 from app.jobs.runner import JobRunner
 from app.jobs.schemas import job_request_model
 from app.jobs.store import JobStore
 from app.scenes.robots import DEFAULT_ROBOT_FILE, load_robot
 from app.schemas import field_path
 from core import Robot, robot_to_dict
+from core.errors import InvalidInput
 
 if TYPE_CHECKING:
     import httpx
@@ -154,18 +156,10 @@ class _LocalBackend:
     def result(self, job_id: str, fmt: str) -> bytes:
         record = self.store.get(job_id)
         assert record is not None
-        if fmt in ("png", "npz", "ply"):
-            artifact = self.store.artifact(job_id, fmt)
-            if artifact is None:
-                raise _RejectedError(f"a {record.kind} job has no {fmt} file; use json or csv")
-            return artifact[1]
-        text = self.store.result_json(job_id) or "null"
-        if fmt == "csv":
-            to_csv = JOB_KINDS[record.kind].to_csv
-            if to_csv is None:
-                raise _RejectedError(f"a {record.kind} job has no csv export; use json")
-            return to_csv(json.loads(text)).encode()
-        return text.encode()
+        try:
+            return result_file(self.store, record, fmt)[1]
+        except InvalidInput as exc:
+            raise _RejectedError(exc.message) from exc
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -30,7 +30,7 @@ _interrupted: list[str] = []  # job ids whose running chunks were stopped, most 
 
 def run_interruptible(
     job_id: str, kind: str, robot_json: str, payload: Payload, carry_json: str | None
-) -> str:
+) -> str | bytes:
     """:func:`app.jobs.worker.execute_chunk`, stoppable by :func:`interrupt_job` of ``job_id``.
 
     Raises:

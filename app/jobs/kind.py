@@ -23,6 +23,9 @@ CHUNK_TARGETS = 1000
 
 Payload = dict[str, Any]
 ChunkResult = dict[str, Any]
+EncodedChunk = str | bytes
+"""A chunk's result as it travels and is stored: JSON text, or NPZ bytes for a kind with
+:attr:`JobKind.json_of_arrays`."""
 
 
 @dataclass(frozen=True)
@@ -51,6 +54,11 @@ class JobKind:
         light: A chunk takes milliseconds and little memory (a bounded number of IK solves),
             so a server whose workers are still warming up may run it itself (see
             :mod:`app.jobs.runner`); other kinds always wait for a worker and its memory cap.
+        json_of_arrays: For kinds whose chunks return named arrays, one row per item (see
+            :mod:`app.jobs.array_result`): the joined arrays -> the result as JSON-able dict.
+            Chunks then travel and are stored as NPZ, the stored chunks are the result (its
+            ``npz`` export joins them), ``combine_json`` and ``exports`` are not used, and the
+            kind cannot be ``sequential``.
     """
 
     name: str
@@ -69,6 +77,7 @@ class JobKind:
         default_factory=dict
     )
     light: bool = False
+    json_of_arrays: Callable[[dict[str, Any]], dict[str, Any]] | None = None
 
 
 Progress = Callable[[float], None]

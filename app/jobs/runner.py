@@ -48,7 +48,7 @@ from typing import Any
 
 from app.jobs.dask_chunks import interrupt_job, run_interruptible
 from app.jobs.db_lock import DatabaseLock
-from app.jobs.kind import JobKind, Payload
+from app.jobs.kind import EncodedChunk, JobKind, Payload
 from app.jobs.registry import JOB_KINDS
 from app.jobs.store import ClaimedJob, JobStore
 from app.jobs.worker import DEFAULT_WARM_UP, encode_json, robot_from_json, warm_up
@@ -78,8 +78,8 @@ class _ActiveJob:
     robot_json: str
     params: dict[str, Any]
     payloads: list[Payload]
-    results: dict[int, str]
-    in_flight: dict[Future[str], int] = field(default_factory=dict)
+    results: dict[int, EncodedChunk]
+    in_flight: dict[Future[EncodedChunk], int] = field(default_factory=dict)
 
     def pending(self) -> list[int]:
         busy = set(self.in_flight.values())
@@ -150,7 +150,7 @@ class JobRunner:
         self._spawned = False
         self._worker_was_ready = False  # it only ever turns True
         self._warm_ups: list[Future[int]] = []  # one per local worker: done once it is warm
-        self._in_server: Future[str] | None = None  # the chunk running on a thread here
+        self._in_server: Future[EncodedChunk] | None = None  # the chunk running on a thread here
         self.ran_in_server = 0
         """Chunks run in this process because no local worker was ready yet."""
         self._lock = DatabaseLock(store.path)
@@ -410,7 +410,9 @@ class JobRunner:
                 index = pending[0]
                 carry = None
                 if job.kind.sequential and index > 0:
-                    carry = job.results[index - 1]
+                    previous = job.results[index - 1]
+                    assert isinstance(previous, str)  # sequential kinds have JSON results
+                    carry = previous
                 chunk = (job.kind.name, job.robot_json, job.payloads[index], carry)
                 try:
                     if self.dask_scheduler is not None:
@@ -449,10 +451,10 @@ class JobRunner:
             )
         return self._worker_was_ready
 
-    def _run_in_server(self, chunk: tuple[str, str, Payload, str | None]) -> Future[str]:
+    def _run_in_server(self, chunk: tuple[str, str, Payload, str | None]) -> Future[EncodedChunk]:
         """``run_chunk(*chunk)`` on a daemon thread of this process (a thread that cannot be
         stopped must not keep the process from exiting)."""
-        future: Future[str] = Future()
+        future: Future[EncodedChunk] = Future()
         future.set_running_or_notify_cancel()
 
         def run() -> None:
@@ -466,7 +468,7 @@ class JobRunner:
         threading.Thread(target=run, name="job-chunk-in-server", daemon=True).start()
         return future
 
-    def _collect(self, future: Future[str]) -> None:
+    def _collect(self, future: Future[EncodedChunk]) -> None:
         job = next((j for j in self._active.values() if future in j.in_flight), None)
         if job is None:
             return
@@ -488,30 +490,20 @@ class JobRunner:
             self._abandon(job, error=None)  # cancelled meanwhile
 
     def _finish(self, job: _ActiveJob) -> None:
-        kind = job.kind
+        if job.kind.json_of_arrays is not None:  # the stored chunks are the result
+            self.store.finish(job.id, None, keep_chunks=True)
+            self._active.pop(job.id, None)
+            return
         try:
-            texts = [job.results[i] for i in range(len(job.payloads))]
-            if kind.combine_json is not None:
-                text = kind.combine_json(texts)
-                needs_result = kind.render_png is not None or bool(kind.exports)
-                result = json.loads(text) if needs_result else None
-            else:
-                result = kind.combine(job.robot, job.params, [json.loads(t) for t in texts])
-                text = encode_json(result)
-            artifacts = {}
-            if kind.render_png is not None:
-                assert result is not None
-                artifacts["png"] = ("image/png", kind.render_png(result))
-            for name, (media_type, render) in kind.exports.items():
-                assert result is not None
-                artifacts[name] = (media_type, render(result))
+            chunks = [job.results[i] for i in range(len(job.payloads))]
+            text, artifacts = _combined(job, [c for c in chunks if isinstance(c, str)])
         except Exception as exc:
             self._abandon(job, error=f"combining results: {_describe(exc)}")
             return
         self.store.finish(job.id, text, artifacts)
         self._active.pop(job.id, None)
 
-    def _scheduler_lost(self, future: Future[str]) -> bool:
+    def _scheduler_lost(self, future: Future[EncodedChunk]) -> bool:
         """Whether ``future`` failed because the scheduler went away (not the chunk)."""
         client = self._client
         status = getattr(future, "status", None)
@@ -583,6 +575,28 @@ class JobRunner:
                 job.in_flight.clear()
             else:
                 self._abandon(job, error=error or self._worker_death())
+
+
+def _combined(job: _ActiveJob, texts: list[str]) -> tuple[str, dict[str, tuple[str, bytes]]]:
+    """The result of a job of JSON chunks, as JSON text, and its PNG plot and exports."""
+    kind = job.kind
+    if len(texts) != len(job.payloads):
+        raise TypeError("a chunk result is not JSON text")
+    if kind.combine_json is not None:
+        text = kind.combine_json(texts)
+        needs_result = kind.render_png is not None or bool(kind.exports)
+        result = json.loads(text) if needs_result else None
+    else:
+        result = kind.combine(job.robot, job.params, [json.loads(t) for t in texts])
+        text = encode_json(result)
+    artifacts = {}
+    if kind.render_png is not None:
+        assert result is not None
+        artifacts["png"] = ("image/png", kind.render_png(result))
+    for name, (media_type, render) in kind.exports.items():
+        assert result is not None
+        artifacts[name] = (media_type, render(result))
+    return text, artifacts
 
 
 def _terminate_pool(executor: ProcessPoolExecutor) -> None:

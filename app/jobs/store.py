@@ -107,7 +107,7 @@ class ClaimedJob:
     record: JobRecord
     params: dict[str, Any]
     robot: dict[str, Any]
-    chunks: dict[int, str]
+    chunks: dict[int, str | bytes]
 
 
 class JobStoreError(RuntimeError):
@@ -279,7 +279,7 @@ class JobStore:
                 f"SELECT {_INFO_COLUMNS}, params, robot FROM jobs WHERE id = ?", (job_id,)
             ).fetchone()
             chunks = {
-                int(c["idx"]): str(c["result"])
+                int(c["idx"]): c["result"]
                 for c in db.execute("SELECT idx, result FROM chunks WHERE job_id = ?", (job_id,))
             }
         info = {k: full[k] for k in full.keys() if k not in ("params", "robot")}  # noqa: SIM118
@@ -299,9 +299,9 @@ class JobStore:
                 (chunks_total, chunks_total, job_id),
             )
 
-    def save_chunk(self, job_id: str, index: int, result_json: str) -> bool:
-        """Store a finished chunk (JSON text) and update progress; False if the job is no
-        longer running."""
+    def save_chunk(self, job_id: str, index: int, result: str | bytes) -> bool:
+        """Store a finished chunk (JSON text, or NPZ bytes for kinds with array results) and
+        update progress; False if the job is no longer running."""
         with self._transaction() as db:
             row = db.execute(
                 "SELECT status, chunks_total FROM jobs WHERE id = ?", (job_id,)
@@ -310,7 +310,7 @@ class JobStore:
                 return False
             db.execute(
                 "INSERT OR REPLACE INTO chunks (job_id, idx, result) VALUES (?, ?, ?)",
-                (job_id, index, result_json),
+                (job_id, index, result),
             )
             done = db.execute("SELECT COUNT(*) FROM chunks WHERE job_id = ?", (job_id,)).fetchone()[
                 0
@@ -326,18 +326,26 @@ class JobStore:
     def finish(
         self,
         job_id: str,
-        result_json: str,
+        result_json: str | None,
         artifacts: dict[str, tuple[str, bytes]] | None = None,
+        *,
+        keep_chunks: bool = False,
     ) -> bool:
-        """Store the result (JSON text) and artifacts and mark the job done; False if the job
-        is not running."""
-        text = result_json
+        """Mark the job done with its result; False if the job is not running.
+
+        Args:
+            job_id: The job.
+            result_json: The result as JSON text; None for a result kept as its chunks.
+            artifacts: Files made from the result, by name: (media type, bytes).
+            keep_chunks: The finished chunks are the result (read by :meth:`chunk_results`),
+                so they are kept instead of deleted.
+        """
         with self._transaction() as db:
             cur = db.execute(
                 "UPDATE jobs SET status = 'done', progress = 1, result = ?, note = NULL, "
                 "finished_at = ? "
                 "WHERE id = ? AND status = 'running'",
-                (text, time.time(), job_id),
+                (result_json, time.time(), job_id),
             )
             if not cur.rowcount:
                 return False
@@ -347,8 +355,16 @@ class JobStore:
                     "VALUES (?, ?, ?, ?)",
                     (job_id, name, media_type, data),
                 )
-            db.execute("DELETE FROM chunks WHERE job_id = ?", (job_id,))
+            if not keep_chunks:
+                db.execute("DELETE FROM chunks WHERE job_id = ?", (job_id,))
         return True
+
+    def chunk_results(self, job_id: str) -> list[str | bytes]:
+        """The stored chunk results of a job, in chunk order (a done job's only if it kept them)."""
+        rows = self._connection().execute(
+            "SELECT result FROM chunks WHERE job_id = ? ORDER BY idx", (job_id,)
+        )
+        return [row["result"] for row in rows]
 
     def fail(self, job_id: str, error: str) -> None:
         """Mark a running job failed with ``error``."""

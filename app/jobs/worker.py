@@ -11,6 +11,7 @@ from typing import Any
 
 import orjson
 
+from app.jobs.array_result import npz_bytes
 from app.jobs.kind import Payload
 from app.jobs.registry import JOB_KINDS
 from core import (
@@ -34,11 +35,17 @@ def encode_json(value: Any) -> str:
     return orjson.dumps(value, option=orjson.OPT_SERIALIZE_NUMPY).decode()
 
 
-def execute_chunk(kind: str, robot_json: str, payload: Payload, carry_json: str | None) -> str:
-    """Run one chunk of a job of ``kind`` and return its result as JSON text (encoded in the
-    worker, in parallel); the function executors ship to their workers."""
+def execute_chunk(
+    kind: str, robot_json: str, payload: Payload, carry_json: str | None
+) -> str | bytes:
+    """Run one chunk of a job of ``kind`` and return its result encoded in the worker, in
+    parallel: NPZ bytes for a kind with array results, else JSON text. The function executors
+    ship to their workers."""
     carry = None if carry_json is None else json.loads(carry_json)
-    result = JOB_KINDS[kind].run_chunk(robot_from_json(robot_json), payload, carry)
+    job_kind = JOB_KINDS[kind]
+    result = job_kind.run_chunk(robot_from_json(robot_json), payload, carry)
+    if job_kind.json_of_arrays is not None:
+        return npz_bytes(result)
     return encode_json(result)
 
 

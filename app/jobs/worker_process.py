@@ -80,7 +80,7 @@ def prepare_worker(
     limit_memory(memory_limit_mb)
 
 
-def run_chunk(kind: str, robot_json: str, payload: Payload, carry_json: str | None) -> str:
+def run_chunk(kind: str, robot_json: str, payload: Payload, carry_json: str | None) -> str | bytes:
     """:func:`app.jobs.worker.execute_chunk`, with the memory cap reported by name.
 
     Raises:

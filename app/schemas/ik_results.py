@@ -86,24 +86,57 @@ def _finite_or_none_list(values: NDArray[np.float64]) -> list[float | None]:
     return out
 
 
-def batch_to_dicts(robot: Robot, batch: BatchSolution) -> list[dict[str, Any]]:
-    """``/ik`` response bodies of a batch solve; solve_time is the batch time per target."""
+def batch_arrays(robot: Robot, batch: BatchSolution) -> dict[str, NDArray[Any]]:
+    """A batch solve as named arrays, one row per target (read by :func:`dicts_of_ik_arrays`).
+
+    ``tendons`` and ``arcs`` (B, N, 3) (m; length m, theta and phi rad), ``T_base_tip``
+    (B, 4, 4), ``position_error`` (m) and ``orientation_error`` (rad) (B,), ``iterations``
+    (B,), ``solve_time`` (B,) (s; the batch time per target), ``status`` (B,) strings and
+    ``method`` (0-d string).
+    """
     count = len(batch.statuses)
-    per_target = batch.solve_time / max(count, 1)
-    tips = batch.tip_transforms
-    N = robot.n_modules
-    flat_arcs = arc_parameters_unchecked(robot, batch.tendons).reshape(-1, 3).tolist()
-    arc_dicts = [{"length": s, "theta": t, "phi": p} for s, t, p in flat_arcs]
-    method = batch.method
+    return {
+        "tendons": batch.tendons,
+        "arcs": arc_parameters_unchecked(robot, batch.tendons),
+        "T_base_tip": batch.tip_transforms,
+        "position_error": batch.position_errors,
+        "orientation_error": batch.orientation_errors,
+        "iterations": np.asarray(batch.iterations, dtype=np.int64),
+        "solve_time": np.full(count, batch.solve_time / max(count, 1)),
+        "status": np.array(batch.statuses, dtype=str),
+        "method": np.array(batch.method),
+    }
+
+
+def solutions_arrays(solutions: Sequence[IKSolution]) -> dict[str, NDArray[Any]]:
+    """Solutions of one method as the arrays of :func:`batch_arrays` (each its own time)."""
+    return {
+        "tendons": np.stack([s.tendons for s in solutions]),
+        "arcs": np.stack([s.arcs for s in solutions]),
+        "T_base_tip": np.stack([s.T_base_tip for s in solutions]),
+        "position_error": np.array([s.position_error for s in solutions], dtype=float),
+        "orientation_error": np.array([s.orientation_error for s in solutions], dtype=float),
+        "iterations": np.array([s.iterations for s in solutions], dtype=np.int64),
+        "solve_time": np.array([s.solve_time for s in solutions], dtype=float),
+        "status": np.array([s.status for s in solutions], dtype=str),
+        "method": np.array(solutions[0].method),
+    }
+
+
+def dicts_of_ik_arrays(arrays: Mapping[str, NDArray[Any]]) -> list[dict[str, Any]]:
+    """The ``/ik`` response body of every row of :func:`batch_arrays`-shaped arrays."""
+    T = arrays["T_base_tip"]
+    method = str(arrays["method"])
     rows = zip(
-        batch.tendons.tolist(),
-        batch.statuses,
-        _finite_or_none_list(batch.position_errors),
-        _finite_or_none_list(batch.orientation_errors),
-        batch.iterations.tolist(),
-        tips[:, :3, 3].tolist(),
-        tips[:, :3, :3].tolist(),
-        range(0, count * N, N),
+        arrays["tendons"].tolist(),
+        arrays["status"].tolist(),
+        _finite_or_none_list(arrays["position_error"]),
+        _finite_or_none_list(arrays["orientation_error"]),
+        arrays["iterations"].tolist(),
+        arrays["solve_time"].tolist(),
+        T[:, :3, 3].tolist(),
+        T[:, :3, :3].tolist(),
+        arrays["arcs"].tolist(),
         strict=True,
     )
     return [
@@ -113,12 +146,12 @@ def batch_to_dicts(robot: Robot, batch: BatchSolution) -> list[dict[str, Any]]:
             "position_error": pe,
             "orientation_error": oe,
             "iterations": iterations,
-            "solve_time": per_target,
+            "solve_time": solve_time,
             "method": method,
             "tip": {"position": position, "rotation": rotation},
-            "arcs": arc_dicts[start : start + N],
+            "arcs": [{"length": s, "theta": t, "phi": p} for s, t, p in arcs],
         }
-        for tendons, status, pe, oe, iterations, position, rotation, start in rows
+        for tendons, status, pe, oe, iterations, solve_time, position, rotation, arcs in rows
     ]
 
 

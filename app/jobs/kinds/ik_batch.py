@@ -1,4 +1,9 @@
-"""Job kind ``ik_batch``: many independent IK problems (each result is what ``/ik`` returns)."""
+"""Job kind ``ik_batch``: many independent IK problems (each result is what ``/ik`` returns).
+
+Chunks return the solutions as arrays (:func:`app.schemas.ik_results.batch_arrays`), so a job
+of 10,000 targets moves and stores a few MB of NPZ instead of ten times that in JSON; the JSON
+result, one ``/ik`` body per target, is made from them when asked for.
+"""
 
 from __future__ import annotations
 
@@ -7,6 +12,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, Field
 
 from app.jobs._csv import csv_text, solve_header
+from app.jobs.array_result import joined_arrays
 from app.jobs.kind import (
     CHUNK_TARGETS,
     ChunkResult,
@@ -25,10 +31,11 @@ from app.schemas import (
     Tendons,
 )
 from app.schemas.ik_results import (
-    batch_to_dicts,
+    batch_arrays,
     check_initial_tendons,
+    dicts_of_ik_arrays,
     options_from_dict,
-    solution_to_dict,
+    solutions_arrays,
     target_batch,
     target_from_dict,
 )
@@ -80,29 +87,19 @@ def _run_ik_batch(robot: Robot, payload: Payload, carry: ChunkResult | None) -> 
     if batch is None:  # chained, or mixed target kinds (the lockstep batch needs one kind)
         targets = [target_from_dict(t) for t in payload["targets"]]
         q = None if initial is None else robot.check_tendons(initial, name="initial_tendons")
-        results = []
+        solutions = []
         for target in targets:
             solution = solve_ik(robot, target, method=method, initial=q, options=options)
-            results.append(solution_to_dict(solution))
+            solutions.append(solution)
             if chained and solution.status != "failed":
                 q = solution.tendons
-        return {"results": results}
+        return solutions_arrays(solutions)
     solution = solve_ik_batch(robot, batch, method=method, initial=initial, options=options)
-    return {"results": batch_to_dicts(robot, solution)}
+    return batch_arrays(robot, solution)
 
 
-def _combine_ik_batch(
-    robot: Robot, params: dict[str, Any], chunks: list[ChunkResult]
-) -> dict[str, Any]:
-    return {"results": [r for c in chunks for r in c["results"]]}
-
-
-def _combine_ik_batch_json(chunks: list[str]) -> str:
-    # Each chunk is {"results":[...]} as encoded by encode_json: splice the arrays.
-    head = '{"results":['
-    inner = [c[len(head) : -2] for c in chunks]
-    assert all(c.startswith(head) and c.endswith("]}") for c in chunks)
-    return head + ",".join(part for part in inner if part) + "]}"
+def _ik_batch_json(arrays: dict[str, Any]) -> dict[str, Any]:
+    return {"results": dicts_of_ik_arrays(arrays)}
 
 
 def _ik_batch_csv(result: dict[str, Any]) -> str:
@@ -127,14 +124,15 @@ def _ik_batch_csv(result: dict[str, Any]) -> str:
 
 IK_BATCH = JobKind(
     name="ik_batch",
-    description="Many IK problems; result {'results': [<what /ik returns>, ...]}.",
+    description="Many IK problems; result {'results': [<what /ik returns>, ...]}, also as "
+    "arrays at /result?format=npz.",
     params_model=IkBatchParams,
     result_model=IkBatchResult,
     plan=_plan_ik_batch,
     run_chunk=_run_ik_batch,
-    combine=_combine_ik_batch,
+    combine=lambda robot, params, chunks: _ik_batch_json(joined_arrays(chunks)),
     to_csv=_ik_batch_csv,
     check=check_initial_tendons,
-    combine_json=_combine_ik_batch_json,
     light=True,
+    json_of_arrays=_ik_batch_json,
 )

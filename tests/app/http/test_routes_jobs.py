@@ -1,4 +1,4 @@
-"""/api/v1/jobs over HTTP: lifecycle, progress, results as JSON/CSV/PNG, cancel, bad input,
+"""/api/v1/jobs over HTTP: lifecycle, progress, results as JSON/CSV/PNG/NPZ, cancel, bad input,
 concurrent submissions, and a restart in the middle of running jobs."""
 
 from __future__ import annotations
@@ -78,6 +78,17 @@ def test_ik_batch_lifecycle_results_equal_ik(client: httpx.Client, wait_for_job:
     assert float(table[1 + 333][-1]) == pytest.approx(results[333]["tendons"][2][2])
     png = client.get(f"/api/v1/jobs/{job_id}/result", params={"format": "png"})
     assert png.status_code == 422 and "no png" in png.json()["message"]
+
+    download = client.get(f"/api/v1/jobs/{job_id}/result", params={"format": "npz"})
+    assert download.status_code == 200
+    assert f"ik_batch-{job_id[:8]}.npz" in download.headers["content-disposition"]
+    with np.load(io.BytesIO(download.content), allow_pickle=False) as npz:
+        assert npz["tendons"].shape == (1500, 3, 3) and npz["T_base_tip"].shape == (1500, 4, 4)
+        assert npz["tendons"].tolist() == [r["tendons"] for r in results]
+        assert npz["status"].tolist() == [r["status"] for r in results]
+        assert npz["iterations"].tolist() == [r["iterations"] for r in results]
+        assert npz["T_base_tip"][:, :3, 3].tolist() == [r["tip"]["position"] for r in results]
+        assert str(npz["method"]) == "cost3"
 
 
 def test_trajectory_job_equals_the_endpoint_across_chunks(

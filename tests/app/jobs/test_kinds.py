@@ -8,6 +8,7 @@ import json
 import numpy as np
 from job_testing import pick_and_place_target_dicts
 
+from app.jobs.array_result import arrays_of_npz, joined_npz
 from app.jobs.kind import CHUNK_TARGETS, single_step_kind
 from app.jobs.kinds import IK_BATCH
 from app.jobs.registry import JOB_KINDS
@@ -29,9 +30,11 @@ def test_ik_batch_chunks_equal_solve_ik_and_combine_in_order() -> None:
     params = {"targets": targets, "method": "cost3", "initial_tendons": None, "options": None}
     payloads = IK_BATCH.plan(ROBOT, params)
     assert [len(p["targets"]) for p in payloads] == [CHUNK_TARGETS, 7]
-    texts = [execute_chunk("ik_batch", ROBOT_JSON, p, None) for p in payloads]
-    assert IK_BATCH.combine_json is not None
-    results = json.loads(IK_BATCH.combine_json(texts))["results"]
+    chunks = [execute_chunk("ik_batch", ROBOT_JSON, p, None) for p in payloads]
+    assert all(isinstance(c, bytes) for c in chunks)  # NPZ arrays, not JSON text
+    assert IK_BATCH.json_of_arrays is not None
+    joined = arrays_of_npz(joined_npz([c for c in chunks if isinstance(c, bytes)]))
+    results = IK_BATCH.json_of_arrays(joined)["results"]
     assert len(results) == len(targets)
     for i in (0, CHUNK_TARGETS, len(targets) - 1):
         expected = solve_ik(ROBOT, target_from_dict(targets[i]))
@@ -41,8 +44,9 @@ def test_ik_batch_chunks_equal_solve_ik_and_combine_in_order() -> None:
 
 def test_mixed_target_kinds_are_solved_one_by_one() -> None:
     mixed = [{"position": [0.0, 0.0, 0.3]}, {"position": [0.0, 0.0, 0.3], "axis": [0, 0, 1]}]
-    text = execute_chunk("ik_batch", ROBOT_JSON, {"targets": mixed, "method": "dls"}, None)
-    assert [r["status"] for r in json.loads(text)["results"]] == ["converged"] * 2
+    data = execute_chunk("ik_batch", ROBOT_JSON, {"targets": mixed, "method": "dls"}, None)
+    assert isinstance(data, bytes)
+    assert arrays_of_npz(data)["status"].tolist() == ["converged"] * 2
 
 
 def test_trajectory_chunks_carry_the_last_tendons() -> None:
@@ -51,6 +55,7 @@ def test_trajectory_chunks_carry_the_last_tendons() -> None:
     params = {"targets": targets, "method": "cost3", "mode": "stepwise"}
     first, second = kind.plan(ROBOT, params)
     a = execute_chunk("ik_trajectory", ROBOT_JSON, first, None)
+    assert isinstance(a, str)  # a JSON kind
     b = execute_chunk("ik_trajectory", ROBOT_JSON, second, a)
     combined = kind.combine(ROBOT, params, [json.loads(a), json.loads(b)])
     whole = solve_trajectory_dict(ROBOT, params)

@@ -12,6 +12,7 @@ from typing import Any
 
 import pytest
 from dask_processes import local_dask_cluster
+from job_testing import job_result
 from origami_testing import wait_for
 
 from app.jobs import runner as runner_module
@@ -112,7 +113,7 @@ def test_an_in_process_runner_runs_a_job_without_worker_processes(tmp_path: Path
         runner.wake()
         assert _wait(store, job_id) == "done"
         assert multiprocessing.active_children() == []
-    result = json.loads(store.result_json(job_id) or "null")
+    result = job_result(store, job_id)
     assert len(result["results"]) == 40
     assert all(r["status"] == "converged" for r in result["results"])
 
@@ -143,7 +144,7 @@ def test_a_job_submitted_before_any_worker_is_warm_runs_in_the_server_with_the_s
                 runner.wake()
                 assert _wait(store, later) == "done"
                 assert runner.ran_in_server == 1
-        result = json.loads(store.result_json(job_id) or "null")["results"]
+        result = job_result(store, job_id)["results"]
         results[in_server] = [{k: v for k, v in r.items() if k != "solve_time"} for r in result]
     assert len(results[True]) == 30
     assert results[True] == results[False]

@@ -5,13 +5,12 @@ them again, as this test does.)"""
 
 from __future__ import annotations
 
-import json
 import subprocess
 from pathlib import Path
 
 import pytest
 from dask_processes import start_dask_scheduler, start_dask_worker
-from job_testing import job_record, slow_ik_batch
+from job_testing import job_record, job_result, slow_ik_batch
 from origami_testing import wait_for
 
 from app.jobs.runner import WAITING_FOR_DASK, JobRunner
@@ -47,12 +46,12 @@ def test_a_job_survives_a_scheduler_restart(
     record = job_record(store, job_id)
     assert record.status == "done", record
     assert record.note is None
-    on_dask = json.loads(store.result_json(job_id) or "null")
+    on_dask = job_result(store, job_id)
 
     reference = store.submit("ik_batch", params, robot_to_dict(ROBOT))
     with JobRunner(store, robot=ROBOT, max_workers=1) as runner:
         runner.wake()
         wait_for(lambda: job_record(store, reference).status == "done", timeout=240, what="the end")
-    local = json.loads(store.result_json(reference) or "null")
+    local = job_result(store, reference)
     assert len(on_dask["results"]) == len(params["targets"])
     assert [r["tendons"] for r in on_dask["results"]] == [r["tendons"] for r in local["results"]]

@@ -12,12 +12,14 @@ import textwrap
 from pathlib import Path
 
 import pytest
-from job_testing import job_record, pick_and_place_target_dicts, slow_ik_batch
+from job_testing import job_record, slow_ik_batch
 from origami_testing import wait_for
 
 from app.jobs.db_lock import DatabaseInUseError
 from app.jobs.runner import JobRunner
 from app.jobs.store import JobStore
+from app.schemas import validated
+from app.schemas.workspace import CHUNK_SAMPLES, WorkspaceJobParams
 from core import Robot, pick_and_place_targets, robot_to_dict
 
 ROBOT = Robot()
@@ -110,9 +112,10 @@ def test_cancelling_stops_the_running_chunk(tmp_path: Path) -> None:
 
 def test_a_job_over_the_memory_cap_fails_saying_so(tmp_path: Path) -> None:
     store = JobStore(tmp_path / "jobs.db")
-    big = {"targets": pick_and_place_target_dicts(ROBOT, steps=1000), "method": "cost3"}
+    # A chunk of 100,000 sampled configurations holds 7 MB of tendon lengths alone.
+    big = validated(WorkspaceJobParams, {"samples": CHUNK_SAMPLES}).model_dump(mode="json")
     with JobRunner(store, robot=ROBOT, max_workers=1, memory_limit_mb=4) as runner:
-        job_id = store.submit("ik_batch", big, robot_to_dict(ROBOT))
+        job_id = store.submit("workspace", big, robot_to_dict(ROBOT))
         runner.wake()
         wait_for(lambda: job_record(store, job_id).status == "failed", timeout=120, what="failure")
     error = job_record(store, job_id).error or ""

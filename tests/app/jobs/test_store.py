@@ -53,6 +53,32 @@ def test_interrupted_jobs_resume_with_their_finished_chunks(tmp_path: Path) -> N
     assert claimed.record.attempts == 2
 
 
+def test_binary_chunks_come_back_as_bytes_and_can_be_the_result(tmp_path: Path) -> None:
+    path = tmp_path / "jobs.db"
+    first = JobStore(path)
+    job_id = first.submit("ik_batch", {}, ROBOT)
+    first.claim_next()
+    first.set_plan(job_id, 2)
+    first.save_chunk(job_id, 1, b"PK\x03\x04 second")
+    first.close()
+
+    second = JobStore(path)
+    second.requeue_interrupted()
+    claimed = second.claim_next()
+    assert claimed is not None and claimed.chunks == {1: b"PK\x03\x04 second"}
+    second.save_chunk(job_id, 0, b"PK\x03\x04 first")
+    assert second.finish(job_id, None, keep_chunks=True)
+    assert second.get(job_id).status == "done"  # type: ignore[union-attr]
+    assert second.result_json(job_id) is None
+    assert second.chunk_results(job_id) == [b"PK\x03\x04 first", b"PK\x03\x04 second"]
+
+    other = second.submit("sweep", {}, ROBOT)  # a result of its own: its chunks go
+    second.claim_next()
+    second.save_chunk(other, 0, '{"point": 0}')
+    assert second.finish(other, '{"points": []}')
+    assert second.chunk_results(other) == []
+
+
 def test_cancel_stops_a_job_and_keeps_finished_ones(tmp_path: Path) -> None:
     store = JobStore(tmp_path / "jobs.db")
     running = store.submit("ik_batch", {}, ROBOT)

@@ -1,0 +1,97 @@
+"""A done job's result in the format asked for (what ``GET .../result`` and ``python -m app
+batch`` return): JSON, a CSV table, or a stored file (PNG plot, NPZ or PLY export)."""
+
+from __future__ import annotations
+
+import gc
+import json
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
+
+from app.jobs.array_result import NPZ_MEDIA_TYPE, arrays_of_npz, joined_arrays, joined_npz
+from app.jobs.kind import JobKind
+from app.jobs.registry import JOB_KINDS
+from app.jobs.store import JobRecord, JobStore
+from app.jobs.worker import encode_json
+from core.errors import InvalidInput
+
+STORED_FORMATS = ("png", "npz", "ply")
+"""Result formats served from files stored with the result (or, for NPZ, made from arrays)."""
+
+
+class JobResultError(RuntimeError):
+    """A done job's stored result cannot be read (a damaged database)."""
+
+
+def result_json(
+    store: JobStore, record: JobRecord, *, kinds: Mapping[str, JobKind] = JOB_KINDS
+) -> str:
+    """The result of the done job ``record`` as JSON text: as stored, or made from its arrays
+    (kinds with :attr:`JobKind.json_of_arrays`)."""
+    kind = kinds.get(record.kind)
+    chunks = _npz_chunks(store, record, kind)
+    if kind is not None and kind.json_of_arrays is not None and chunks:
+        arrays = joined_arrays([arrays_of_npz(c) for c in chunks])
+        with _collections_paused():
+            return encode_json(kind.json_of_arrays(arrays))
+    return store.result_json(record.id) or "null"
+
+
+@contextmanager
+def _collections_paused() -> Iterator[None]:
+    # The JSON view of 10,000 IK results is about a million new lists and floats, freed by
+    # reference counting: collections run meanwhile would walk the server's heap many times
+    # (2-3x the build's time) without finding a cycle.
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
+def _npz_chunks(store: JobStore, record: JobRecord, kind: JobKind | None) -> list[bytes]:
+    """The NPZ chunks that are the result of a kind with array results (none for other kinds,
+    and for a job done before its kind kept arrays: its result is JSON text)."""
+    if kind is None or kind.json_of_arrays is None:
+        return []
+    chunks = store.chunk_results(record.id)
+    blobs = [c for c in chunks if isinstance(c, bytes)]
+    if len(blobs) != len(chunks):
+        raise JobResultError(f"job {record.id}: its stored chunks are not all NPZ arrays")
+    return blobs
+
+
+def result_file(
+    store: JobStore,
+    record: JobRecord,
+    fmt: str,
+    *,
+    kinds: Mapping[str, JobKind] = JOB_KINDS,
+) -> tuple[str, bytes]:
+    """(media type, bytes) of the done job ``record``'s result as ``fmt``: json, csv, png,
+    npz or ply.
+
+    Raises:
+        InvalidInput: the job's kind has no such format (field ``format``).
+    """
+    kind = kinds.get(record.kind)
+    if fmt == "npz" and (chunks := _npz_chunks(store, record, kind)):
+        return NPZ_MEDIA_TYPE, joined_npz(chunks)
+    if fmt in STORED_FORMATS:
+        stored = store.artifact(record.id, fmt)
+        if stored is None:
+            what = "plot" if fmt == "png" else "export"
+            raise InvalidInput(
+                "format", f"a {record.kind} job has no {fmt} {what}; use json or csv"
+            )
+        return stored
+    if fmt not in ("json", "csv"):
+        raise InvalidInput("format", f"unknown result format {fmt!r}")
+    text = result_json(store, record, kinds=kinds)
+    if fmt == "json":
+        return "application/json", text.encode()
+    if kind is None or kind.to_csv is None:
+        raise InvalidInput("format", f"a {record.kind} job has no csv export; use json")
+    return "text/csv", kind.to_csv(json.loads(text)).encode()

@@ -10,6 +10,7 @@ Goals: ik_batch >= 200,000 poses/s for position+axis targets from a warm start o
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import multiprocessing
 import os
@@ -86,6 +87,7 @@ def bench_ik_batch(robot: Robot, poses: int, rounds: int) -> None:
             )
             runner.wake()
             _wait(store, warm)  # workers spawned, kernels compiled
+            gc.freeze()  # as `serve` freezes its start-up heap: no full collection walks it
             for _ in range(rounds):
                 t0 = time.perf_counter()
                 ids = [store.submit("ik_batch", p, robot_to_dict(robot)) for p in jobs]

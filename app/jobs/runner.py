@@ -63,6 +63,9 @@ WORKERS_AFTER_LIMIT = 10.0
 """Seconds after the start that workers deferred by ``workers_after`` spawn at the latest (the
 job runner's and the API's compute pool's)."""
 
+CHECKPOINT_INTERVAL = 0.5
+"""Seconds between the runner's checkpoints of the job store's write-ahead log."""
+
 WAITING_FOR_DASK = "waiting for the Dask scheduler"
 """The note a running job shows while the Dask scheduler is unreachable."""
 
@@ -165,6 +168,7 @@ class JobRunner:
         self._stop = threading.Event()
         self._wake = threading.Event()
         self._thread: threading.Thread | None = None
+        self._checkpointer: threading.Thread | None = None
         self._last_cancel_check = 0.0
 
     # --- lifecycle ------------------------------------------------------------------------
@@ -195,6 +199,10 @@ class JobRunner:
                 self._thread.join()
                 self._thread = None
                 raise self._start_error
+            self._checkpointer = threading.Thread(
+                target=self._checkpoint_loop, name="job-store-checkpoint", daemon=True
+            )
+            self._checkpointer.start()
         except BaseException:
             self._lock.release()
             raise
@@ -206,6 +214,9 @@ class JobRunner:
         if self._thread is not None:
             self._thread.join(timeout=30.0)
             self._thread = None
+        if self._checkpointer is not None:
+            self._checkpointer.join(timeout=30.0)
+            self._checkpointer = None
         executor, self._executor = self._executor, None
         if isinstance(executor, ProcessPoolExecutor):
             # Chunks in flight are redone after a restart, so the workers need not finish them.
@@ -289,6 +300,15 @@ class JobRunner:
             except Exception:
                 log.exception("job runner step failed")
                 self._stop.wait(1.0)
+
+    def _checkpoint_loop(self) -> None:
+        """Copy the store's write-ahead log into its database now and then, so that the
+        dispatcher's commits never do it (two fsyncs and megabytes of chunks each time)."""
+        while not self._stop.wait(CHECKPOINT_INTERVAL):
+            try:
+                self.store.checkpoint()
+            except Exception as exc:  # a busy or vanished database: try again next time
+                log.debug("checkpoint of the job store: %s", _describe(exc))
 
     def _warm_up_dask(self) -> None:
         if self._client is not None:

@@ -64,6 +64,14 @@ def _json_text(value: Any) -> str:
     return orjson.dumps(value, option=orjson.OPT_NON_STR_KEYS).decode()
 
 
+_AUTOCHECKPOINT_PAGES = 16384
+"""Write-ahead log pages (4 KiB) past which a commit checkpoints by itself."""
+
+_SUBMITTED_KEPT = 4
+"""Params of the jobs submitted last through a store object that it keeps for its runner."""
+
+_QUEUED_SQL = "SELECT id FROM jobs WHERE status = 'queued' ORDER BY created_at, rowid LIMIT 1"
+
 _INFO_COLUMNS = (
     "id, kind, status, progress, chunks_done, chunks_total, attempts, created_at, started_at, "
     "finished_at, error, note"
@@ -132,6 +140,8 @@ class JobStore:
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         self._local = threading.local()
+        self._submitted: dict[str, dict[str, Any]] = {}  # params of the last jobs submitted here
+        self._submitted_lock = threading.Lock()
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             db = self._connection()
@@ -155,6 +165,10 @@ class JobStore:
             # Deleted chunk texts and rewritten rows are zeroed only where that costs no extra
             # writes: a finished 10,000-target job would otherwise write its 10 MB twice more.
             db.execute("PRAGMA secure_delete=FAST")
+            # A commit that finds the write-ahead log over this many pages copies it into the
+            # database first (with two fsyncs). A runner's checkpoint thread does that between
+            # commits (checkpoint()); this bound (64 MiB) is only for stores without a runner.
+            db.execute(f"PRAGMA wal_autocheckpoint={_AUTOCHECKPOINT_PAGES}")
             self._local.db = db
         return db
 
@@ -179,7 +193,11 @@ class JobStore:
     # --- submitting and reading -------------------------------------------------------
 
     def submit(self, kind: str, params: dict[str, Any], robot: dict[str, Any]) -> str:
-        """Queue a job; returns its id once it is committed to disk."""
+        """Queue a job; returns its id once it is committed to disk.
+
+        ``params`` is also kept by reference (do not change it afterwards) for a runner of this
+        store object to claim without parsing it back: 10,000 targets take ~15 ms to parse.
+        """
         job_id = uuid.uuid4().hex
         with self._transaction() as db:
             db.execute(
@@ -187,6 +205,10 @@ class JobStore:
                 "VALUES (?, ?, ?, ?, 'queued', ?)",
                 (job_id, kind, _json_text(params), _json_text(robot), time.time()),
             )
+        with self._submitted_lock:
+            self._submitted[job_id] = params
+            while len(self._submitted) > _SUBMITTED_KEPT:
+                del self._submitted[next(iter(self._submitted))]
         return job_id
 
     def get(self, job_id: str) -> JobRecord | None:
@@ -261,12 +283,17 @@ class JobStore:
                 "UPDATE jobs SET status = 'queued', note = NULL WHERE status = 'running'"
             ).rowcount
 
+    def checkpoint(self) -> None:
+        """Copy the committed write-ahead log into the database file, without waiting for
+        readers or writers (a passive checkpoint; run off the threads that commit)."""
+        self._connection().execute("PRAGMA wal_checkpoint(PASSIVE)").fetchall()
+
     def claim_next(self) -> ClaimedJob | None:
         """Take the oldest queued job and mark it running; None if the queue is empty."""
+        if self._connection().execute(_QUEUED_SQL).fetchone() is None:
+            return None  # seen without taking the write lock (the runner asks every step)
         with self._transaction() as db:
-            row = db.execute(
-                "SELECT id FROM jobs WHERE status = 'queued' ORDER BY created_at, rowid LIMIT 1"
-            ).fetchone()
+            row = db.execute(_QUEUED_SQL).fetchone()
             if row is None:
                 return None
             job_id = row["id"]
@@ -275,8 +302,11 @@ class JobStore:
                 "started_at = COALESCE(started_at, ?) WHERE id = ?",
                 (time.time(), job_id),
             )
+            with self._submitted_lock:
+                params = self._submitted.pop(job_id, None)
+            columns = "robot" if params is not None else "params, robot"
             full = db.execute(
-                f"SELECT {_INFO_COLUMNS}, params, robot FROM jobs WHERE id = ?", (job_id,)
+                f"SELECT {_INFO_COLUMNS}, {columns} FROM jobs WHERE id = ?", (job_id,)
             ).fetchone()
             chunks = {
                 int(c["idx"]): c["result"]
@@ -285,7 +315,7 @@ class JobStore:
         info = {k: full[k] for k in full.keys() if k not in ("params", "robot")}  # noqa: SIM118
         return ClaimedJob(
             record=JobRecord(**info),
-            params=orjson.loads(full["params"]),
+            params=orjson.loads(full["params"]) if params is None else params,
             robot=orjson.loads(full["robot"]),
             chunks=chunks,
         )

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import multiprocessing
+import sqlite3
 import threading
 import time
 from pathlib import Path
@@ -74,6 +75,30 @@ def test_a_sweep_on_dask_equals_the_local_pool(tmp_path: Path) -> None:
         assert sum(prefix.state_counts.values()) >= 6
     assert len(local["points"]) == 6
     assert _without_timing(on_dask) == _without_timing(local)
+
+
+def test_a_finished_job_reaches_the_database_file_itself(tmp_path: Path) -> None:
+    # The store's commits leave checkpoints to the runner: a copy of the .db file alone, as a
+    # backup that skips the -wal file would make, must still hold the finished job.
+    store = JobStore(tmp_path / "jobs.db")
+    params = {"targets": [{"position": [0.0, 0.0, 0.3]}], "method": "cost3"}
+    job_id = store.submit("ik_batch", params, robot_to_dict(ROBOT))
+    with JobRunner(store, robot=ROBOT, in_process=True) as runner:
+        runner.wake()
+        assert _wait(store, job_id) == "done"
+
+        def copied_status() -> str | None:
+            copy = tmp_path / "copy.db"
+            copy.write_bytes((tmp_path / "jobs.db").read_bytes())
+            try:
+                with sqlite3.connect(copy) as db:
+                    row = db.execute("SELECT status FROM jobs WHERE id = ?", (job_id,)).fetchone()
+            except sqlite3.DatabaseError:  # not there yet (or copied mid-checkpoint)
+                row = None
+            copy.unlink()
+            return None if row is None else row[0]
+
+        wait_for(lambda: copied_status() == "done", timeout=20, what="a checkpoint")
 
 
 def test_a_failing_chunk_fails_the_job_with_its_error(tmp_path: Path) -> None:

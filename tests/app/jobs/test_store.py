@@ -143,3 +143,17 @@ def test_concurrent_submissions_from_threads_and_connections(tmp_path: Path) -> 
     while (job := stores[0].claim_next()) is not None:
         claimed.add(job.record.id)
     assert claimed == set(ids)
+
+
+def test_claimed_params_are_the_same_from_this_store_or_another(tmp_path: Path) -> None:
+    params = {"targets": [{"position": [0.1, -0.2, 0.3], "axis": [0.0, 0.0, 1.0]}], "n": 7}
+    here = JobStore(tmp_path / "jobs.db")
+    elsewhere = JobStore(tmp_path / "jobs.db")  # another server process on the file
+    first = here.submit("ik_batch", params, ROBOT)
+    second = here.submit("ik_batch", params, ROBOT)
+    claimed_here = here.claim_next()
+    claimed_elsewhere = elsewhere.claim_next()
+    assert claimed_here is not None and claimed_here.record.id == first
+    assert claimed_elsewhere is not None and claimed_elsewhere.record.id == second
+    assert claimed_here.params == claimed_elsewhere.params == params
+    assert claimed_here.robot == claimed_elsewhere.robot == ROBOT

@@ -407,7 +407,12 @@ class JobRunner:
             robot_json=robot_json,
             params=claimed.params,
             payloads=payloads,
-            results={i: r for i, r in claimed.chunks.items() if i < len(payloads)},
+            # A chunk stored in another encoding (by an older server) is computed again.
+            results={
+                i: r
+                for i, r in claimed.chunks.items()
+                if i < len(payloads) and isinstance(r, bytes) == (kind.json_of_arrays is not None)
+            },
         )
         if self.dask_scheduler is not None and self._executor is None:
             self.store.set_note([job_id], WAITING_FOR_DASK)

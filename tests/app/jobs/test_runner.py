@@ -13,7 +13,7 @@ from typing import Any
 
 import pytest
 from dask_processes import local_dask_cluster
-from job_testing import job_result
+from job_testing import job_result, pick_and_place_target_dicts
 from origami_testing import wait_for
 
 from app.jobs import runner as runner_module
@@ -99,6 +99,23 @@ def test_a_finished_job_reaches_the_database_file_itself(tmp_path: Path) -> None
             return None if row is None else row[0]
 
         wait_for(lambda: copied_status() == "done", timeout=20, what="a checkpoint")
+
+
+def test_a_job_resumed_from_json_chunks_of_an_older_server_computes_them_again(
+    tmp_path: Path,
+) -> None:
+    targets = pick_and_place_target_dicts(ROBOT, steps=1003)  # two chunks
+    store = JobStore(tmp_path / "jobs.db")
+    job_id = store.submit("ik_batch", {"targets": targets, "method": "cost3"}, robot_to_dict(ROBOT))
+    store.claim_next()
+    store.set_plan(job_id, 2)
+    store.save_chunk(job_id, 0, '{"results":[]}')  # as servers that stored JSON chunks did
+    store.requeue_interrupted()
+    with JobRunner(store, robot=ROBOT, in_process=True) as runner:
+        runner.wake()
+        assert _wait(store, job_id) == "done", store.get(job_id)
+    results = job_result(store, job_id)["results"]
+    assert len(results) == 1003 and {r["status"] for r in results} == {"converged"}
 
 
 def test_a_failing_chunk_fails_the_job_with_its_error(tmp_path: Path) -> None:

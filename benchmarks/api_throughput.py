@@ -79,6 +79,7 @@ def bench_ik_batch(robot: Robot, poses: int, rounds: int) -> None:
         for i in range(0, poses, size)
     ]
     elapsed: list[float] = []
+    records: list[JobRecord] = []
     with tempfile.TemporaryDirectory() as tmp:
         store = JobStore(Path(tmp) / "bench.db")
         with JobRunner(store, robot=robot) as runner:

@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import gc
 import json
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
+from typing import Any, TypeVar
 
 from app.jobs.array_result import NPZ_MEDIA_TYPE, arrays_of_npz, joined_arrays, joined_npz
 from app.jobs.kind import JobKind
@@ -19,6 +20,9 @@ STORED_FORMATS = ("png", "npz", "ply")
 """Result formats served from files stored with the result (or, for NPZ, made from arrays)."""
 
 
+T = TypeVar("T")
+
+
 class JobResultError(RuntimeError):
     """A done job's stored result cannot be read (a damaged database)."""
 
@@ -28,13 +32,24 @@ def result_json(
 ) -> str:
     """The result of the done job ``record`` as JSON text: as stored, or made from its arrays
     (kinds with :attr:`JobKind.json_of_arrays`)."""
-    kind = kinds.get(record.kind)
+    text = _from_arrays(store, record, kinds.get(record.kind), encode_json)
+    return text if text is not None else store.result_json(record.id) or "null"
+
+
+def _from_arrays(
+    store: JobStore,
+    record: JobRecord,
+    kind: JobKind | None,
+    make: Callable[[dict[str, Any]], T],
+) -> T | None:
+    """``make`` of the result (as the kind's JSON) made from the job's arrays; None for a kind
+    without array results, or a job done before its kind kept arrays."""
     chunks = _npz_chunks(store, record, kind)
-    if kind is not None and kind.json_of_arrays is not None and chunks:
-        arrays = joined_arrays([arrays_of_npz(c) for c in chunks])
-        with _collections_paused():
-            return encode_json(kind.json_of_arrays(arrays))
-    return store.result_json(record.id) or "null"
+    if kind is None or kind.json_of_arrays is None or not chunks:
+        return None
+    arrays = joined_arrays([arrays_of_npz(c) for c in chunks])
+    with _collections_paused():
+        return make(kind.json_of_arrays(arrays))
 
 
 @contextmanager
@@ -89,9 +104,12 @@ def result_file(
         return stored
     if fmt not in ("json", "csv"):
         raise InvalidInput("format", f"unknown result format {fmt!r}")
-    text = result_json(store, record, kinds=kinds)
     if fmt == "json":
-        return "application/json", text.encode()
+        return "application/json", result_json(store, record, kinds=kinds).encode()
     if kind is None or kind.to_csv is None:
         raise InvalidInput("format", f"a {record.kind} job has no csv export; use json")
-    return "text/csv", kind.to_csv(json.loads(text)).encode()
+    to_csv = kind.to_csv
+    table = _from_arrays(store, record, kind, to_csv)  # without a round trip through JSON text
+    if table is None:
+        table = to_csv(json.loads(store.result_json(record.id) or "null"))
+    return "text/csv", table.encode()

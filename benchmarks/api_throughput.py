@@ -140,7 +140,7 @@ def bench_chunk_rate(robot: Robot) -> None:
     for _ in range(5):
         execute_chunk("ik_batch", robot_json, payload, None)
     rate = 5 * CHUNK_TARGETS / (time.perf_counter() - t0)
-    print(f"  one chunk in-process (1 core)      : {rate:10.0f} poses/s  (solve + JSON encode)")
+    print(f"  one chunk in-process (1 core)      : {rate:10.0f} poses/s  (solve + NPZ encode)")
 
 
 def bench_ik_latency(robot: Robot, requests: int, clients: int) -> None:

@@ -1,5 +1,6 @@
 """Batch jobs: kinds, the SQLite store, the runner (process pool or Dask), the worker entry
-points and the ``python -m app batch`` client.
+points, results in each format (``results``; array results as NPZ: ``array_result``) and the
+``python -m app batch`` client.
 
 Names are imported from their own module on first use, so ``python -m app batch`` and a job
 worker import only what they run.

@@ -22,7 +22,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0 if args and args[0] in ("-h", "--help") else 2
     import importlib
 
-    from app.interrupt import ctrl_c_received, remember_ctrl_c
+    from app.interrupt import ctrl_c_received, leave_interrupted, remember_ctrl_c
 
     remember_ctrl_c()
     try:
@@ -35,8 +35,7 @@ def main(argv: list[str] | None = None) -> int:
             raise KeyboardInterrupt
         return int(module.main(args[1:]) or 0)
     except KeyboardInterrupt:  # Ctrl-C while the command still imports: no traceback
-        print("interrupted", file=sys.stderr)
-        return 130
+        leave_interrupted()
 
 
 if __name__ == "__main__":

@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING
 from fastapi import FastAPI
 
 from app.devices.base import Device
-from app.interrupt import ctrl_c_received
+from app.interrupt import ctrl_c_received, leave_interrupted
 from app.scenes.robots import DEFAULT_ROBOT_FILE, load_robot
 from app.scenes.scene import Scene, load_scene
 from core.errors import SceneNotFound
@@ -200,8 +200,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return _serve(args)
     except KeyboardInterrupt:  # Ctrl-C while loading or warming up: no traceback
-        print("interrupted", file=sys.stderr)
-        return 130
+        leave_interrupted()
 
 
 def _check_database(db_path: Path) -> str | None:
@@ -431,9 +430,13 @@ def _run(
     startup.end()  # start-up's objects frozen, collections back on (see app.startup)
     if ctrl_c_received():
         raise KeyboardInterrupt
-    # uvicorn handles SIGINT from here (a graceful stop), then raises it again: main() says
-    # "interrupted" and returns 130, as for a Ctrl-C at any other time.
-    server.run(sockets=[api_socket])
+    # uvicorn handles SIGINT from here (a graceful stop), then raises it again: say
+    # "interrupted" and return 130, as for a Ctrl-C at any other time.
+    try:
+        server.run(sockets=[api_socket])
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
     if studio_failed.is_set() or not server.started:
         return 1
     return 130 if ctrl_c_received() else 0

@@ -19,6 +19,8 @@ Three things a fresh server process did before it could answer a request, and di
 made, so no collection walks it again (as the studio does with what it builds later), turns
 collections back on for the objects of requests, and lets models defined from then on build at
 once. Only the server process does this: compute and job workers import as usual.
+:data:`WORKERS_AFTER_LIMIT` bounds how long the server keeps its worker processes from
+spawning while the studio builds.
 """
 
 from __future__ import annotations
@@ -27,6 +29,10 @@ import gc
 import sys
 
 from pydantic import BaseModel
+
+WORKERS_AFTER_LIMIT = 10.0
+"""Seconds after the start that worker processes deferred until the studio is up spawn at the
+latest (the job runner's and the API's compute pool's)."""
 
 _begun = False
 _gc_was_enabled = False

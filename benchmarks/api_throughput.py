@@ -14,6 +14,7 @@ import gc
 import json
 import multiprocessing
 import os
+import pickle
 import statistics
 import tempfile
 import threading
@@ -28,7 +29,7 @@ from app.http import create_api
 from app.http.local_server import serve_in_thread
 from app.jobs.array_result import arrays_of_npz
 from app.jobs.kind import CHUNK_TARGETS
-from app.jobs.kinds import IkBatchParams
+from app.jobs.kinds import IK_BATCH, IkBatchParams
 from app.jobs.results import result_file, result_json
 from app.jobs.runner import JobRunner
 from app.jobs.store import JobRecord, JobStore
@@ -130,17 +131,23 @@ def _serve(db_path: str, port_file: str) -> None:
 
 
 def bench_chunk_rate(robot: Robot) -> None:
-    """Poses/s of one worker's ik_batch chunk function in this process (one core's share)."""
+    """Poses/s of one worker's ik_batch chunk in this process (one core's share): the planned
+    payload as a worker receives it (pickled), the solve and the NPZ encoding."""
     targets = _targets(robot, CHUNK_TARGETS)
     initial = solve_ik(robot, target_from_dict(targets[0])).tendons.tolist()
-    payload = {"targets": targets, "initial_tendons": initial, "method": "cost3"}
+    params = {"targets": targets, "initial_tendons": initial, "method": "cost3"}
+    (payload,) = IK_BATCH.plan(robot, params)
+    shipped = pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL)
     robot_json = json.dumps(robot_to_dict(robot))
-    execute_chunk("ik_batch", robot_json, payload, None)
+    execute_chunk("ik_batch", robot_json, pickle.loads(shipped), None)
     t0 = time.perf_counter()
     for _ in range(5):
-        execute_chunk("ik_batch", robot_json, payload, None)
+        execute_chunk("ik_batch", robot_json, pickle.loads(shipped), None)
     rate = 5 * CHUNK_TARGETS / (time.perf_counter() - t0)
-    print(f"  one chunk in-process (1 core)      : {rate:10.0f} poses/s  (solve + NPZ encode)")
+    print(
+        f"  one chunk in-process (1 core)      : {rate:10.0f} poses/s  "
+        "(unpickle the payload, solve, NPZ encode)"
+    )
 
 
 def bench_ik_latency(robot: Robot, requests: int, clients: int) -> None:

@@ -12,8 +12,10 @@ single-start, no-restart success rate, for the three ("compiled": one call per s
 "starts": one call per start, "python": the Python loop) and the speed ratios; then the
 largest tendon difference between the loops where both converged (and whether the one-call
 solve returned exactly what the Python-chosen restarts return); finally
-``solve_ik_batch`` (each first start's whole loop in a mapped compiled kernel, restarts one by
-one) against one-by-one solves with the Python loop, in poses/s. Kernels are loaded
+``solve_ik_batch`` (each problem's whole solve, restarts included, in a mapped compiled
+kernel) against its reference in the same run (each start of all problems one mapped call,
+the restarts chosen in Python: the same bits) and one-by-one solves with the Python loop, in
+poses/s. Kernels are loaded
 (and, on the first run after a change to core, compiled) before timing. The rows "table"
 start from the opt-in tabulated first guess (``IKOptions(first_guess="table")``) instead of
 straight: their single-start success is what a better first guess buys.
@@ -205,9 +207,21 @@ def main() -> None:
         for method in methods:
             warm = TargetBatch(batch.positions[:2], None if batch.axes is None else batch.axes[:2])
             solve_ik_batch(robot, warm, method=method)
+            solve_ik_batch(robot, warm, method=method, compiled_restarts=False)
             t0 = time.perf_counter()
             solved = solve_ik_batch(robot, batch, method=method)
             t_batch = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            per_round = solve_ik_batch(robot, batch, method=method, compiled_restarts=False)
+            t_round = time.perf_counter() - t0
+            differ = sum(
+                not (
+                    np.array_equal(solved.tendons[i], per_round.tendons[i])
+                    and solved.statuses[i] == per_round.statuses[i]
+                    and solved.iterations[i] == per_round.iterations[i]
+                )
+                for i in range(len(batch))
+            )
             _, t_one = solve_all(
                 robot, singles, method=method, options=options, compiled_loop=False
             )
@@ -218,7 +232,9 @@ def main() -> None:
             )
             t_table = time.perf_counter() - t0
             print(
-                f"{kind:14} {method:6} batch {len(batch) / t_batch:8.0f} poses/s,"
+                f"{kind:14} {method:6} batch {len(batch) / t_batch:8.0f} poses/s"
+                f" (restarts chosen in Python {len(batch) / t_round:8.0f},"
+                f" x{t_round / t_batch:.2f}; {differ} differ),"
                 f" one-by-one python loop {len(batch) / t_one.sum():8.0f} poses/s"
                 f" (x{t_one.sum() / t_batch:.1f}), batch success {rate:.1f} %;"
                 f" from the table {len(batch) / t_table:8.0f} poses/s"

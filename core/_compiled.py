@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import threading
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import casadi as ca
@@ -34,12 +34,15 @@ def _identifier(name: str) -> str:
     return cleaned if cleaned[:1].isalpha() else "k_" + cleaned
 
 
-def _mapped(function: ca.Function, chunk: int) -> ca.Function:
-    """``function`` with vector inputs/output, mapped serially over ``chunk`` columns."""
+def _mapped(function: ca.Function, chunk: int, shared: Sequence[int] = ()) -> ca.Function:
+    """``function`` with vector inputs/output, mapped serially over ``chunk`` columns; the
+    ``shared`` inputs are given once for all columns."""
     vec_in = [ca.MX.sym(f"x{i}", function.nnz_in(i)) for i in range(function.n_in())]
     args = [ca.reshape(x, function.size_in(i)) for i, x in enumerate(vec_in)]
     vec_fn = ca.Function(function.name() + "_vec", vec_in, [ca.vec(function(*args))])
-    return vec_fn.map(chunk, "serial")
+    if not shared:
+        return vec_fn.map(chunk, "serial")
+    return vec_fn.map(f"map{chunk}_{vec_fn.name()}", "serial", chunk, list(shared), [])
 
 
 class CompiledFunction:
@@ -116,15 +119,18 @@ class CompiledFunction:
 class CompiledBatchFunction:
     """A casadi Function mapped over ``chunk`` problems per call.
 
-    Each input is given as a (B, d) array of B problems (or a (d,) array shared by all);
-    the output is (B, out_dim). Any B works: problems are processed ``chunk`` at a time.
+    Each input is given as a (B, d) array of B problems (or a (d,) array, copied to every
+    problem; inputs the kernel was mapped with as ``shared`` are one (d,) array the kernel
+    reads once); the output is (B, out_dim). Any B works: problems are processed ``chunk`` at a
+    time, and rows of a last partial chunk past B hold earlier inputs, whose outputs are
+    dropped.
     """
 
     def __init__(self, function: ca.Function, *, chunk: int = 64, jit: bool = True) -> None:
         if function.n_out() != 1:
             raise InvalidInput("CompiledBatchFunction", "expected exactly one output")
         mapped = _mapped(function, chunk)
-        self._setup(_jit(mapped) if jit else mapped, chunk)
+        self._setup(_jit(mapped) if jit else mapped, chunk, ())
 
     @classmethod
     def cached(
@@ -134,25 +140,37 @@ class CompiledBatchFunction:
         build: Callable[[], ca.Function],
         *,
         chunk: int = 64,
+        shared: Sequence[int] = (),
     ) -> CompiledBatchFunction:
         """The kernel ``name`` (``spec``) mapped over ``chunk`` problems, from the kernel cache.
 
         ``build`` returns the unmapped casadi Function; it is only called on a cache miss.
+        The inputs numbered in ``shared`` are given once for all problems (a (d,) array).
         """
         self = cls.__new__(cls)
-        mapped = load_kernel(name, {**spec, "mapped_chunk": chunk}, lambda: _mapped(build(), chunk))
+        key = {**spec, "mapped_chunk": chunk}
+        if shared:
+            key["mapped_shared"] = list(shared)
+        mapped = load_kernel(name, key, lambda: _mapped(build(), chunk, shared))
         if mapped.n_out() != 1:
             raise InvalidInput("CompiledBatchFunction", "expected exactly one output")
-        self._setup(mapped, chunk)
+        self._setup(mapped, chunk, shared)
         return self
 
-    def _setup(self, mapped: ca.Function, chunk: int) -> None:
+    def _setup(self, mapped: ca.Function, chunk: int, shared: Sequence[int]) -> None:
         self.chunk = chunk
-        self.in_dims = [mapped.nnz_in(i) // chunk for i in range(mapped.n_in())]
+        self.shared = frozenset(shared)
+        self.in_dims = [
+            mapped.nnz_in(i) if i in self.shared else mapped.nnz_in(i) // chunk
+            for i in range(mapped.n_in())
+        ]
         self.out_dim = mapped.nnz_out(0) // chunk
         self.function = mapped
         # (chunk, d) C-ordered arrays are (d, chunk) column-major: casadi's layout.
-        self._inputs = [np.zeros((chunk, d)) for d in self.in_dims]
+        self._inputs = [
+            np.zeros(d) if i in self.shared else np.zeros((chunk, d))
+            for i, d in enumerate(self.in_dims)
+        ]
         self._output = np.zeros((chunk, self.out_dim))
         self._buffer, self._evaluate = self.function.buffer()
         for i, arr in enumerate(self._inputs):
@@ -163,15 +181,24 @@ class CompiledBatchFunction:
     def __call__(self, *args: ArrayLike) -> NDArray[np.float64]:
         """Evaluate B problems; returns (B, out_dim)."""
         arrays = [np.asarray(a, dtype=float) for a in args]
+        for i in self.shared:
+            if arrays[i].ndim != 1:
+                raise InvalidInput("CompiledBatchFunction", f"input {i} is shared: give one (d,)")
         sizes = {a.shape[0] for a in arrays if a.ndim == 2}
         if len(sizes) > 1:
             raise InvalidInput("CompiledBatchFunction", f"inconsistent batch sizes {sorted(sizes)}")
         B = sizes.pop() if sizes else 1
         out = np.empty((B, self.out_dim))
         with self._lock:
+            for i in self.shared:
+                self._inputs[i][:] = arrays[i]
             for start in range(0, B, self.chunk):
                 stop = min(start + self.chunk, B)
-                for buf, a, d in zip(self._inputs, arrays, self.in_dims, strict=True):
+                for i, (buf, a, d) in enumerate(
+                    zip(self._inputs, arrays, self.in_dims, strict=True)
+                ):
+                    if i in self.shared:
+                        continue
                     if a.ndim == 2:
                         buf[: stop - start] = a[start:stop].reshape(stop - start, d)
                     else:

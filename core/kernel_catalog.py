@@ -1,6 +1,8 @@
 """Which compiled kernels a robot needs: every IK method x target kind (single-target steps
-and whole solves, restarts included; batches), the trajectory residuals, the arc backbone,
-the grow steps of the studio/REST and the workspace's batched tip kernel."""
+and whole solves, restarts included; whole solves and SQP steps mapped over batches), the
+trajectory residuals, the arc backbone, the grow steps of the studio/REST and the workspace's
+batched tip kernel. (The batch solver's reference path, one mapped call per start, compiles
+its loops on first use.)"""
 
 from __future__ import annotations
 
@@ -13,8 +15,8 @@ from core.grow.optimization import GrowBounds
 from core.ik._solvers import (
     compiled_dls_solve,
     compiled_dls_step,
-    compiled_loop_batch,
     compiled_residual_batch,
+    compiled_solve_batch,
     compiled_sqp_solve,
     compiled_sqp_step,
     compiled_sqp_step_batch,
@@ -80,8 +82,8 @@ def default_kernels(robot: Robot) -> list[KernelEntry]:
         for method in IK_METHODS:
             entries.append(
                 KernelEntry(
-                    f"ik batch {method} loop {kind}",
-                    lambda kind=kind, method=method: compiled_loop_batch(robot, kind, method),
+                    f"ik batch {method} solve {kind}",
+                    lambda kind=kind, method=method: compiled_solve_batch(robot, kind, method),
                 )
             )
         for cost in costs:

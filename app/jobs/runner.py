@@ -53,15 +53,12 @@ from app.jobs.registry import JOB_KINDS
 from app.jobs.store import ClaimedJob, JobStore
 from app.jobs.worker import DEFAULT_WARM_UP, encode_json, robot_from_json, warm_up
 from app.jobs.worker_process import DEFAULT_MEMORY_LIMIT_MB, prepare_worker, run_chunk
+from app.startup import WORKERS_AFTER_LIMIT
 from app.threads import hold_sigint_for_children
 from core import IKMethod, Robot, robot_to_dict
 from core.kernel_cache import remove_orphaned_builds
 
 log = logging.getLogger(__name__)
-
-WORKERS_AFTER_LIMIT = 10.0
-"""Seconds after the start that workers deferred by ``workers_after`` spawn at the latest (the
-job runner's and the API's compute pool's)."""
 
 CHECKPOINT_INTERVAL = 0.5
 """Seconds between the runner's checkpoints of the job store's write-ahead log."""

@@ -20,7 +20,6 @@ from core import (
     IKSolution,
     Robot,
     Target,
-    TargetBatch,
     smoothness,
     solve_trajectory,
 )
@@ -155,22 +154,34 @@ def dicts_of_ik_arrays(arrays: Mapping[str, NDArray[Any]]) -> list[dict[str, Any
     ]
 
 
-def target_batch(targets: Sequence[Mapping[str, Any]]) -> TargetBatch | None:
-    """Target dicts packed as a core TargetBatch, or None if they are not all of one kind."""
+def target_arrays(targets: Sequence[Mapping[str, Any]]) -> dict[str, NDArray[np.float64]] | None:
+    """The :class:`~core.TargetBatch` fields of target dicts (base frame, m): ``positions``
+    (B, 3), then ``axes`` (B, 3) or ``rotations`` (B, 3, 3) by their kind; None if they are
+    not all of one kind. Shapes are checked; values are checked by the TargetBatch."""
     has_rotation = {t.get("rotation") is not None for t in targets}
     has_axis = {t.get("axis") is not None for t in targets}
     if len(has_rotation) > 1 or (True not in has_rotation and len(has_axis) > 1):
         return None
-    positions = np.array([t["position"] for t in targets], dtype=float)
+    arrays = {"positions": _stacked(targets, "position", (3,))}
     if True in has_rotation:
-        return TargetBatch(
-            positions=positions, rotations=np.array([t["rotation"] for t in targets], dtype=float)
+        arrays["rotations"] = _stacked(targets, "rotation", (3, 3))
+    elif True in has_axis:
+        arrays["axes"] = _stacked(targets, "axis", (3,))
+    return arrays
+
+
+def _stacked(
+    targets: Sequence[Mapping[str, Any]], key: str, shape: tuple[int, ...]
+) -> NDArray[np.float64]:
+    try:
+        stacked = np.array([t[key] for t in targets], dtype=float)
+    except ValueError as exc:  # ragged
+        raise InvalidInput(f"targets.{key}", f"every {key} must be {shape}: {exc}") from None
+    if stacked.shape[1:] != shape:
+        raise InvalidInput(
+            f"targets.{key}", f"every {key} must be {shape}, got {stacked.shape[1:]}"
         )
-    if True in has_axis:
-        return TargetBatch(
-            positions=positions, axes=np.array([t["axis"] for t in targets], dtype=float)
-        )
-    return TargetBatch(positions=positions)
+    return stacked
 
 
 def solution_to_dict(solution: IKSolution) -> dict[str, Any]:

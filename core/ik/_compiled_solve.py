@@ -279,6 +279,16 @@ def cost_solve_function(dls_loop: ca.Function, cost_loop: ca.Function) -> ca.Fun
     return _with_transform(_cost_solve_core(dls_loop, cost_loop, n), n, "ik_sqp_solve")
 
 
+def skippable(solve: ca.Function) -> ca.Function:
+    """``solve`` with a first input ``active``: where it is 0 the solve is skipped and the
+    output is zeros (the padding of a mapped call), else the solve's output, unchanged."""
+    args = solve.mx_in()
+    skip = ca.Function(solve.name() + "_skip", args, [ca.MX.zeros(solve.sparsity_out(0))])
+    switch = ca.Function.if_else(solve.name() + "_active", solve, skip)
+    active = ca.MX.sym("active")
+    return ca.Function(solve.name() + "_or_skip", [active, *args], [switch(active, *args)])
+
+
 def state_n(loop: ca.Function) -> int:
     """The number of tendons of a compiled loop (its state is 2n + 20 long)."""
     return (loop.nnz_in(0) - state_size(0)) // 2

@@ -12,6 +12,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
@@ -20,7 +21,12 @@ from core.errors import InvalidInput
 from core.ik._compiled_loop import (
     loop_function,
 )
-from core.ik._compiled_solve import MAX_RESTARTS, cost_solve_function, dls_solve_function
+from core.ik._compiled_solve import (
+    MAX_RESTARTS,
+    cost_solve_function,
+    dls_solve_function,
+    skippable,
+)
 from core.ik._dls_step import dls_step_function
 from core.ik._loop_context import POSE_TO_TRANSFORM, ZERO_ONE, LoopContext, SolveRun
 from core.ik._residual import residual_function
@@ -188,13 +194,24 @@ def compiled_sqp_loop(robot: Robot, kind: TargetKind, cost: OptimizationCost) ->
     )
 
 
+def _dls_solve_graph(robot: Robot, kind: TargetKind, *, fixed: bool) -> ca.Function:
+    return dls_solve_function(loop_function(dls_step_function(robot, kind, fixed=fixed)))
+
+
+def _sqp_solve_graph(robot: Robot, kind: TargetKind, cost: OptimizationCost) -> ca.Function:
+    return cost_solve_function(
+        loop_function(dls_step_function(robot, kind, fixed=False)),
+        loop_function(sqp_step_function(robot, kind, cost)),
+    )
+
+
 @functools.lru_cache(maxsize=64)
 def compiled_dls_solve(robot: Robot, kind: TargetKind, *, fixed: bool) -> CompiledFunction:
     """A whole damped least-squares solve, restarts included, compiled (memoized, cached)."""
     return CompiledFunction.cached(
         "ik_dls_solve",
         {"robot": robot_spec(robot), "kind": kind, "fixed": fixed},
-        lambda: dls_solve_function(loop_function(dls_step_function(robot, kind, fixed=fixed))),
+        lambda: _dls_solve_graph(robot, kind, fixed=fixed),
     )
 
 
@@ -205,11 +222,46 @@ def compiled_sqp_solve(robot: Robot, kind: TargetKind, cost: OptimizationCost) -
     return CompiledFunction.cached(
         "ik_sqp_solve",
         {"robot": robot_spec(robot), "kind": kind, "cost": cost},
-        lambda: cost_solve_function(
-            loop_function(dls_step_function(robot, kind, fixed=False)),
-            loop_function(sqp_step_function(robot, kind, cost)),
-        ),
+        lambda: _sqp_solve_graph(robot, kind, cost),
     )
+
+
+@functools.lru_cache(maxsize=64)
+def compiled_solve_batch(robot: Robot, kind: TargetKind, method: IKMethod) -> CompiledBatchFunction:
+    """The whole solve of ``method`` (:func:`compiled_dls_solve`, :func:`compiled_sqp_solve`),
+    mapped over many problems (memoized, cached).
+
+    Inputs per problem: (active, q0, [q_prev for Costs 1-3], p_des, R_des), then the constant
+    inputs of :func:`solve_constants`, shared by all problems. A problem with active = 0 is
+    skipped (its output is zeros): padding of a last partial chunk.
+    """
+    spec = {"robot": robot_spec(robot), "kind": kind, "method": method}
+    dls = method in ("dls", "dls_fixed")
+    per_problem = 4 if dls else 5  # active, q0, [q_prev], p_des, R_des
+    shared = tuple(range(per_problem, per_problem + (4 if dls else 5)))
+
+    def build() -> ca.Function:
+        if dls:
+            solve = _dls_solve_graph(robot, kind, fixed=method == "dls_fixed")
+        else:
+            solve = _sqp_solve_graph(robot, kind, method)  # type: ignore[arg-type]
+        return skippable(solve)
+
+    name = "ik_dls_solve_batch" if dls else "ik_sqp_solve_batch"
+    return CompiledBatchFunction.cached(name, spec, build, shared=shared)
+
+
+def solve_constants(
+    robot: Robot, method: IKMethod, options: IKOptions
+) -> list[NDArray[np.float64]]:
+    """The whole-solve kernel's inputs that do not change between solves with ``options``:
+    step parameters ([DLS parameters for Costs 1-3]), loop parameters, the restart count and
+    the table of restart seeds (3N x MAX_RESTARTS, column k: restart k + 1, flat)."""
+    step_params, loop_params = loop_inputs(method, options)
+    dls = method in ("dls", "dls_fixed")
+    constants = [step_params] if dls else [step_params, _dls_params(options)]
+    seeds = np.concatenate(restart_seeds(robot, MAX_RESTARTS))
+    return [*constants, loop_params, np.array([float(options.restarts)]), seeds]
 
 
 @functools.lru_cache(maxsize=64)
@@ -339,16 +391,11 @@ def _new_loop_context(
 def _new_solve_context(
     robot: Robot, kind: TargetKind, method: IKMethod, options: IKOptions
 ) -> SolveContext:
-    step_params, loop_params = loop_inputs(method, options)
-    dls = method in ("dls", "dls_fixed")
-    constants = [step_params] if dls else [step_params, _dls_params(options)]
-    seeds = np.concatenate(restart_seeds(robot, MAX_RESTARTS))  # column k: restart k + 1
-    constants += [loop_params, np.array([float(options.restarts)]), seeds]
     return SolveContext(
         _loop_kernel(robot, kind, method, whole=True),
         n_tendons=robot.n_tendons,
-        with_previous=not dls,
-        constants=np.concatenate(constants),
+        with_previous=method not in ("dls", "dls_fixed"),
+        constants=np.concatenate(solve_constants(robot, method, options)),
     )
 
 

@@ -1,12 +1,13 @@
 """Many independent IK problems at once, on mapped compiled kernels.
 
-Every problem's first start runs its whole iteration loop (the single-target loop of
-:mod:`core.ik._compiled_loop`, backtracking included) in one mapped kernel call per chunk of
-problems; the problems it does not converge go through the single-target solver's restarts
-in the same order, each restart again one mapped call for all of them, so the batch returns
-what :func:`core.ik.solve.solve_ik` would, only faster. Without finishing (workspace
-sampling), problems instead iterate in lockstep through a mapped SQP step for a short phase
-and whatever has not converged is reported unreachable.
+Every problem's whole solve (the single-target solve of :mod:`core.ik._compiled_solve`: its
+first start, then the restarts while none has converged) runs in one mapped kernel call per
+chunk of problems, so the batch returns what :func:`core.ik.solve.solve_ik` would, bit for
+bit, only faster. The reference (``compiled_restarts=False``) runs each start of all the
+problems still unconverged as one mapped call of the single-start loop and chooses between
+starts in Python. Without finishing (workspace sampling), problems instead iterate in
+lockstep through a mapped SQP step for a short phase and whatever has not converged is
+reported unreachable.
 """
 
 from __future__ import annotations
@@ -24,12 +25,15 @@ from core.ik._compiled_loop import (
     STATUS_CONVERGED,
     STATUS_FAILED,
     initial_state,
+    state_size,
 )
 from core.ik._solvers import (
     compiled_loop_batch,
+    compiled_solve_batch,
     compiled_sqp_step_batch,
     loop_inputs,
     restart_seeds,
+    solve_constants,
     target_rotation,
 )
 from core.ik.first_guess import first_guess_table
@@ -338,6 +342,34 @@ def _solve_rows(
     return best
 
 
+def _solve_whole(
+    robot: Robot,
+    kind: TargetKind,
+    method: IKMethod,
+    P: NDArray[np.float64],
+    R: NDArray[np.float64],
+    Q0: NDArray[np.float64],
+    options: IKOptions,
+    *,
+    first: NDArray[np.float64] | None = None,
+) -> tuple[_Rows, NDArray[np.float64]]:
+    """:func:`_solve_rows` as one mapped call of the whole-solve kernel per chunk of problems
+    (restarts run in the compiled code, per problem); also returns T_base_tip (B, 4, 4)."""
+    fn = compiled_solve_batch(robot, kind, method)
+    B, n = len(P), robot.n_tendons
+    pad = -B % fn.chunk
+    active = np.concatenate([np.ones(B), np.zeros(pad)])[:, None]
+    per_problem = [Q0 if first is None else first, P, R]
+    if method not in ("dls", "dls_fixed"):
+        per_problem.insert(1, Q0)
+    per_problem = [np.concatenate([x, np.zeros((pad, x.shape[1]))]) for x in per_problem]
+    out = fn(active, *per_problem, *solve_constants(robot, method, options))[:B]
+    size = state_size(n)
+    rows = _Rows.from_states(out[:, :size], n)
+    rows.iterations = out[:, size].astype(np.int64)
+    return rows, out[:, size + 1 : size + 17].reshape(B, 4, 4)
+
+
 def solve_ik_batch(
     robot: Robot,
     targets: Sequence[Target] | TargetBatch,
@@ -346,6 +378,7 @@ def solve_ik_batch(
     initial: ArrayLike | None = None,
     options: IKOptions | None = None,
     finish_unconverged: bool = True,
+    compiled_restarts: bool = True,
 ) -> BatchSolution:
     """Solve B independent targets (all of one kind).
 
@@ -362,6 +395,10 @@ def solve_ik_batch(
             only): a short lockstep phase of SQP steps, and whatever has not converged is
             reported "unreachable" with its last errors (cheap; for callers that only keep
             what converges, e.g. workspace sampling).
+        compiled_restarts: With ``finish_unconverged``, each problem's whole solve, restarts
+            included, runs in the compiled code (one mapped call per chunk of problems).
+            False runs each start of all problems as one mapped call and chooses between
+            starts in Python: the same results bit for bit (the reference).
 
     Raises:
         ValueError: bad targets, method or initial tendons.
@@ -381,16 +418,12 @@ def solve_ik_batch(
         first = None
         if options.first_guess == "table":
             first = first_guess_table(robot).nearest(targets.kind, targets.positions, targets.axes)
-        rows = _solve_rows(
-            robot,
-            targets.kind,
-            method,
-            targets.positions,
-            _single_rotations(targets),
-            Q0,
-            options,
-            first=first,
-        )
+        problems = (robot, targets.kind, method, targets.positions, _single_rotations(targets))
+        if compiled_restarts:
+            rows, transforms = _solve_whole(*problems, Q0, options, first=first)
+        else:
+            rows = _solve_rows(*problems, Q0, options, first=first)
+            transforms = _transforms(rows.poses)
         names: dict[float, IKStatus] = {
             STATUS_CONVERGED: "converged",
             STATUS_FAILED: "failed",
@@ -398,7 +431,7 @@ def solve_ik_batch(
         }
         return BatchSolution(
             tendons=rows.q.reshape(B, robot.n_modules, 3),
-            tip_transforms=_transforms(rows.poses),
+            tip_transforms=transforms,
             position_errors=rows.position_errors,
             orientation_errors=rows.orientation_errors,
             statuses=tuple(names[float(c)] for c in rows.codes),

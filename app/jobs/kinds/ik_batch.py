@@ -36,12 +36,13 @@ from app.schemas.ik_results import (
     dicts_of_ik_arrays,
     options_from_dict,
     solutions_arrays,
-    target_batch,
+    target_arrays,
     target_from_dict,
 )
 from core import (
     IKMethod,
     Robot,
+    TargetBatch,
     solve_ik,
     solve_ik_batch,
 )
@@ -74,8 +75,17 @@ class IkBatchResult(BaseModel):
 
 
 def _plan_ik_batch(robot: Robot, params: dict[str, Any]) -> list[Payload]:
+    """Chunks of the targets: as arrays (``target_arrays``, cheap to ship and to solve in
+    lockstep) when they are all of one kind and independent, else as target dicts."""
     common = {k: params.get(k) for k in ("method", "initial_tendons", "options", "warm_start")}
-    return [{**common, "targets": c} for c in split_chunks(params["targets"], CHUNK_TARGETS)]
+    targets = params["targets"]
+    arrays = None if params.get("warm_start") == "previous" else target_arrays(targets)
+    if arrays is None:
+        return [{**common, "targets": c} for c in split_chunks(targets, CHUNK_TARGETS)]
+    return [
+        {**common, "target_arrays": {k: v[i : i + CHUNK_TARGETS] for k, v in arrays.items()}}
+        for i in range(0, len(targets), CHUNK_TARGETS)
+    ]
 
 
 def _run_ik_batch(robot: Robot, payload: Payload, carry: ChunkResult | None) -> ChunkResult:
@@ -83,7 +93,8 @@ def _run_ik_batch(robot: Robot, payload: Payload, carry: ChunkResult | None) -> 
     method: IKMethod = payload["method"]
     initial = payload.get("initial_tendons")
     chained = payload.get("warm_start", "initial") == "previous"
-    batch = None if chained else target_batch(payload["targets"])
+    arrays = payload.get("target_arrays")
+    batch = None if arrays is None else TargetBatch(**arrays)
     if batch is None:  # chained, or mixed target kinds (the lockstep batch needs one kind)
         targets = [target_from_dict(t) for t in payload["targets"]]
         q = None if initial is None else robot.check_tendons(initial, name="initial_tendons")

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from app.jobs._csv import csv_text
+from app.jobs.array_result import NPZ_MEDIA_TYPE
 from app.jobs.kind import ChunkResult, JobKind, Payload
 from app.schemas.workspace import CHUNK_SAMPLES, WorkspaceJobParams, WorkspaceJobResult
 from app.workspace import voxel_result, workspace_npz, workspace_ply, workspace_png
@@ -103,7 +104,7 @@ WORKSPACE = JobKind(
     to_csv=_workspace_csv,
     render_png=workspace_png,
     exports={
-        "npz": ("application/octet-stream", workspace_npz),
+        "npz": (NPZ_MEDIA_TYPE, workspace_npz),
         "ply": ("application/octet-stream", workspace_ply),
     },
 )

@@ -29,7 +29,7 @@ def test_ik_batch_chunks_equal_solve_ik_and_combine_in_order() -> None:
     targets = pick_and_place_target_dicts(ROBOT, steps=CHUNK_TARGETS + 7)
     params = {"targets": targets, "method": "cost3", "initial_tendons": None, "options": None}
     payloads = IK_BATCH.plan(ROBOT, params)
-    assert [len(p["targets"]) for p in payloads] == [CHUNK_TARGETS, 7]
+    assert [len(p["target_arrays"]["positions"]) for p in payloads] == [CHUNK_TARGETS, 7]
     chunks = [execute_chunk("ik_batch", ROBOT_JSON, p, None) for p in payloads]
     assert all(isinstance(c, bytes) for c in chunks)  # NPZ arrays, not JSON text
     assert IK_BATCH.json_of_arrays is not None
@@ -40,6 +40,27 @@ def test_ik_batch_chunks_equal_solve_ik_and_combine_in_order() -> None:
         expected = solve_ik(ROBOT, target_from_dict(targets[i]))
         assert np.allclose(results[i]["tendons"], expected.tendons, atol=1e-12)
         assert results[i]["status"] == expected.status
+
+
+def test_ik_batch_chunks_of_arrays_and_of_target_dicts_give_the_same_solutions() -> None:
+    targets = pick_and_place_target_dicts(ROBOT, steps=40)
+    params = {"targets": targets, "method": "cost3", "initial_tendons": None, "options": None}
+    (arrays,) = IK_BATCH.plan(ROBOT, params)
+    assert "targets" not in arrays
+    np.testing.assert_array_equal(arrays["target_arrays"]["axes"][3], targets[3]["axis"])
+    dicts = {**{k: v for k, v in arrays.items() if k != "target_arrays"}, "targets": targets}
+    a, b = (arrays_of_npz(execute_chunk("ik_batch", ROBOT_JSON, p, None)) for p in (arrays, dicts))  # type: ignore[arg-type]
+    for name in a:
+        if name != "solve_time":
+            np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+
+
+def test_ik_batch_chains_and_mixed_kinds_are_planned_as_target_dicts() -> None:
+    targets = pick_and_place_target_dicts(ROBOT, steps=6)
+    chained = IK_BATCH.plan(ROBOT, {"targets": targets, "warm_start": "previous"})
+    mixed = IK_BATCH.plan(ROBOT, {"targets": [*targets, {"position": [0.0, 0.0, 0.3]}]})
+    assert [p["targets"] for p in chained] == [targets]
+    assert len(mixed[0]["targets"]) == 7
 
 
 def test_mixed_target_kinds_are_solved_one_by_one() -> None:

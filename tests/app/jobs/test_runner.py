@@ -121,7 +121,7 @@ def test_a_job_resumed_from_json_chunks_of_an_older_server_computes_them_again(
 def test_a_failing_chunk_fails_the_job_with_its_error(tmp_path: Path) -> None:
     store = JobStore(tmp_path / "jobs.db")
     robot = robot_to_dict(ROBOT)
-    # Params that bypassed validation (as from an older server): the worker's error is kept.
+    # Params that bypassed validation (as from an older server): the error names the field.
     broken = store.submit("ik_batch", {"targets": [{"position": [0, 0]}], "method": "cost3"}, robot)
     unknown = store.submit("teleport", {}, robot)
     good = store.submit(
@@ -133,7 +133,8 @@ def test_a_failing_chunk_fails_the_job_with_its_error(tmp_path: Path) -> None:
         assert _wait(store, unknown) == "failed"
         assert _wait(store, good) == "done", store.get(good)
     error = store.get(broken).error  # type: ignore[union-attr]
-    assert error is not None and error.startswith("chunk 0: InvalidInput: targets.positions")
+    assert error is not None and error.startswith("InvalidInput: targets.position: ")
+    assert "(3,)" in error
     assert "unknown job kind 'teleport'" in (store.get(unknown).error or "")  # type: ignore[union-attr]
 
 

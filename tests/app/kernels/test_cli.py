@@ -48,7 +48,7 @@ def test_catalog_covers_every_method_and_kind(robot: Robot) -> None:
         for kind in ("pose", "position_axis", "position"):
             assert f"ik {method} {kind}" in labels
             assert f"ik {method} solve {kind}" in labels
-            assert f"ik batch {method} loop {kind}" in labels
+            assert f"ik batch {method} solve {kind}" in labels
     for bounds in ("physical", "paper", "free"):
         assert any(label.startswith("grow step") and bounds in label for label in labels)
     assert any(label.startswith("arc backbone") for label in labels)

@@ -4,14 +4,17 @@ it comes from a batch solve or from single solutions packed as arrays."""
 import json
 
 import numpy as np
+import pytest
 
 from app.schemas.ik_results import (
     batch_arrays,
     dicts_of_ik_arrays,
     solution_to_dict,
     solutions_arrays,
+    target_arrays,
 )
 from core import Robot, Target, forward_kinematics, solve_ik, solve_ik_batch
+from core.errors import InvalidInput
 
 
 def test_batch_rows_are_the_single_responses_and_nonfinite_errors_are_null(robot: Robot) -> None:
@@ -40,3 +43,23 @@ def test_batch_rows_are_the_single_responses_and_nonfinite_errors_are_null(robot
     assert [r["position_error"] for i, r in enumerate(rows) if i != 2] == [
         float(e) for i, e in enumerate(errors) if i != 2
     ]
+
+
+def test_target_dicts_pack_as_arrays_of_their_kind() -> None:
+    frame = np.eye(3).tolist()
+    pose = target_arrays([{"position": [0, 0, 0.3], "rotation": frame, "axis": None}] * 2)
+    assert pose is not None and pose["rotations"].shape == (2, 3, 3) and "axes" not in pose
+    axis = target_arrays([{"position": [0, 0, 0.3], "axis": [0, 0, 1]}])
+    assert axis is not None and axis["axes"].tolist() == [[0, 0, 1]]
+    position = target_arrays([{"position": [0.1, 0, 0.3]}])
+    assert position is not None and position.keys() == {"positions"}
+    assert (
+        target_arrays([{"position": [0, 0, 0.3]}, {"position": [0, 0, 0.3], "axis": [0, 0, 1]}])
+        is None
+    )
+
+
+@pytest.mark.parametrize("bad", [[0.0, 0.3], [[0.0], [0.1, 0.2]]])
+def test_target_arrays_name_the_field_of_a_misshapen_position(bad: list) -> None:
+    with pytest.raises(InvalidInput, match=r"targets\.position"):
+        target_arrays([{"position": [0.0, 0.0, 0.3]}, {"position": bad}])

@@ -85,3 +85,67 @@ def test_without_finishing_unconverged_targets_are_reported_unreachable() -> Non
         if quick.statuses[i] == "converged":
             assert full.statuses[i] == "converged"
             np.testing.assert_allclose(quick.tendons[i], full.tendons[i], atol=1e-12)
+
+
+def _mixed_batch(count: int, seed: int, kind: str) -> TargetBatch:
+    """Reachable targets of ``kind`` with every fourth pushed beyond reach (so restarts run)."""
+    rng = np.random.default_rng(seed)
+    T = np.stack([forward_kinematics(ROBOT, q) for q in rng.uniform(0, 0.1, (count, 3, 3))])
+    P = T[:, :3, 3].copy()
+    P[::4] *= 1.8
+    if kind == "position":
+        return TargetBatch(positions=P)
+    if kind == "position_axis":
+        return TargetBatch(positions=P, axes=T[:, :3, 2])
+    return TargetBatch(positions=P, rotations=T[:, :3, :3])
+
+
+def _assert_same_bits(a: object, b: object) -> None:
+    for field in ("tendons", "tip_transforms", "position_errors", "orientation_errors"):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=field)
+    np.testing.assert_array_equal(a.iterations, b.iterations)  # pyright: ignore[reportAttributeAccessIssue]
+    assert a.statuses == b.statuses  # pyright: ignore[reportAttributeAccessIssue]
+
+
+@pytest.mark.parametrize(
+    ("method", "kind"),
+    [
+        ("dls", "position"),
+        ("dls_fixed", "position_axis"),
+        ("cost1", "pose"),
+        ("cost2", "position_axis"),
+        ("cost3", "position"),
+        ("cost3", "position_axis"),
+    ],
+)
+def test_whole_solves_in_compiled_code_give_the_same_bits(method: str, kind: str) -> None:
+    # 70 problems: one whole chunk of the mapped kernel and a padded partial one.
+    targets = _mixed_batch(70, seed=11, kind=kind)
+    options = IKOptions(restarts=3, max_iterations=300)
+    whole = solve_ik_batch(ROBOT, targets, method=method, options=options)  # pyright: ignore[reportArgumentType]
+    assert 0 < whole.statuses.count("converged") < 70  # restarts ran, and some still failed
+    reference = solve_ik_batch(
+        ROBOT,
+        targets,
+        method=method,  # pyright: ignore[reportArgumentType]
+        options=options,
+        compiled_restarts=False,
+    )
+    _assert_same_bits(whole, reference)
+    for i in (0, 1, 4, 69):  # 0, 4: beyond reach
+        single = solve_ik(ROBOT, targets.target(i), method=method, options=options)  # pyright: ignore[reportArgumentType]
+        np.testing.assert_array_equal(single.tendons, whole.tendons[i])
+        np.testing.assert_array_equal(single.T_base_tip, whole.tip_transforms[i])
+        assert (single.status, single.iterations) == (whole.statuses[i], whole.iterations[i])
+
+
+def test_whole_solves_follow_the_first_guess_and_fewer_restarts() -> None:
+    targets = _mixed_batch(9, seed=12, kind="position_axis")  # fewer than one chunk
+    table = IKOptions(first_guess="table", restarts=2)
+    _assert_same_bits(
+        solve_ik_batch(ROBOT, targets, options=table),
+        solve_ik_batch(ROBOT, targets, options=table, compiled_restarts=False),
+    )
+    fewer = solve_ik_batch(ROBOT, targets, options=IKOptions(restarts=1))
+    more = solve_ik_batch(ROBOT, targets, options=IKOptions(restarts=2))
+    assert fewer.iterations[0] < more.iterations[0]  # beyond reach: one more start tried

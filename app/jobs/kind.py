@@ -40,8 +40,9 @@ class JobKind:
         plan: (robot, params) -> chunk payloads (JSON-able); deterministic in the params.
         run_chunk: (robot, payload, carry) -> chunk result; runs in a worker process. ``carry``
             is the previous chunk's result for sequential kinds, else None.
-        combine: (robot, params, chunk results in order) -> the job result (JSON-able).
         to_csv: result -> CSV text, or None (no CSV export).
+        combine: (robot, params, chunk results in order) -> the job result (JSON-able); for
+            kinds of JSON chunks (every kind without ``json_of_arrays``).
         check: (robot, params) -> None, raising ValueError("field: ...") for params that only
             the robot can judge (e.g. tendon bounds); runs at submission.
         render_png: result -> PNG bytes, for kinds with a plot (``/result?format=png``).
@@ -57,8 +58,8 @@ class JobKind:
         json_of_arrays: For kinds whose chunks return named arrays, one row per item (see
             :mod:`app.jobs.array_result`): the joined arrays -> the result as JSON-able dict.
             Chunks then travel and are stored as NPZ, the stored chunks are the result (its
-            ``npz`` export joins them), ``combine_json`` and ``exports`` are not used, and the
-            kind cannot be ``sequential``.
+            ``npz`` export joins them), ``exports`` are not used, and the kind has no
+            ``combine`` or ``combine_json`` and cannot be ``sequential``.
     """
 
     name: str
@@ -67,8 +68,8 @@ class JobKind:
     result_model: type[BaseModel]
     plan: Callable[[Robot, dict[str, Any]], list[Payload]]
     run_chunk: Callable[[Robot, Payload, ChunkResult | None], ChunkResult]
-    combine: Callable[[Robot, dict[str, Any], list[ChunkResult]], dict[str, Any]]
     to_csv: Callable[[dict[str, Any]], str] | None
+    combine: Callable[[Robot, dict[str, Any], list[ChunkResult]], dict[str, Any]] | None = None
     check: Callable[[Robot, dict[str, Any]], None] | None = None
     render_png: Callable[[dict[str, Any]], bytes] | None = None
     sequential: bool = False
@@ -78,6 +79,16 @@ class JobKind:
     )
     light: bool = False
     json_of_arrays: Callable[[dict[str, Any]], dict[str, Any]] | None = None
+
+    def __post_init__(self) -> None:
+        if self.json_of_arrays is None and self.combine is None:
+            raise TypeError(f"job kind {self.name!r}: JSON chunks need a combine")
+        if self.json_of_arrays is not None and (
+            self.combine is not None or self.combine_json is not None or self.sequential
+        ):
+            raise TypeError(
+                f"job kind {self.name!r}: array chunks are the result (no combine, not sequential)"
+            )
 
 
 Progress = Callable[[float], None]

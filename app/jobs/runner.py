@@ -609,6 +609,7 @@ def _combined(job: _ActiveJob, texts: list[str]) -> tuple[str, dict[str, tuple[s
         needs_result = kind.render_png is not None or bool(kind.exports)
         result = json.loads(text) if needs_result else None
     else:
+        assert kind.combine is not None  # a kind of JSON chunks has one (JobKind)
         result = kind.combine(job.robot, job.params, [json.loads(t) for t in texts])
         text = encode_json(result)
     artifacts = {}

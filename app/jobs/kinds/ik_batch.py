@@ -12,7 +12,6 @@ from typing import Any, Literal
 from pydantic import BaseModel, Field
 
 from app.jobs._csv import csv_text, solve_header
-from app.jobs.array_result import joined_arrays
 from app.jobs.kind import (
     CHUNK_TARGETS,
     ChunkResult,
@@ -141,7 +140,6 @@ IK_BATCH = JobKind(
     result_model=IkBatchResult,
     plan=_plan_ik_batch,
     run_chunk=_run_ik_batch,
-    combine=lambda robot, params, chunks: _ik_batch_json(joined_arrays(chunks)),
     to_csv=_ik_batch_csv,
     check=check_initial_tendons,
     light=True,

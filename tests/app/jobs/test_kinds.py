@@ -6,10 +6,11 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 from job_testing import pick_and_place_target_dicts
 
 from app.jobs.array_result import arrays_of_npz, joined_npz
-from app.jobs.kind import CHUNK_TARGETS, single_step_kind
+from app.jobs.kind import CHUNK_TARGETS, JobKind, single_step_kind
 from app.jobs.kinds import IK_BATCH
 from app.jobs.registry import JOB_KINDS
 from app.jobs.worker import execute_chunk
@@ -78,6 +79,7 @@ def test_trajectory_chunks_carry_the_last_tendons() -> None:
     a = execute_chunk("ik_trajectory", ROBOT_JSON, first, None)
     assert isinstance(a, str)  # a JSON kind
     b = execute_chunk("ik_trajectory", ROBOT_JSON, second, a)
+    assert kind.combine is not None
     combined = kind.combine(ROBOT, params, [json.loads(a), json.loads(b)])
     whole = solve_trajectory_dict(ROBOT, params)
     assert np.allclose(combined["tendons"], whole["tendons"], atol=1e-12)
@@ -94,7 +96,17 @@ def test_a_one_function_kind() -> None:
 
     kind = single_step_kind(name="double", description="2x", run=double)
     (payload,) = kind.plan(ROBOT, {"x": 21})
+    assert kind.combine is not None
     result = kind.combine(ROBOT, {"x": 21}, [kind.run_chunk(ROBOT, payload, None)])
     # The function runs for the server's robot unless the params name one.
     assert result == {"twice": 42} and seen == [{"robot": robot_to_dict(ROBOT), "x": 21}]
     assert kind.params_model.model_validate({"x": 21}).model_dump() == {"x": 21}
+
+
+def test_a_kind_combines_json_chunks_and_keeps_array_chunks_as_they_are() -> None:
+    json_kind = {**IK_BATCH.__dict__, "json_of_arrays": None}
+    with pytest.raises(TypeError, match="need a combine"):
+        JobKind(**json_kind)
+    for extra in ({"combine": lambda robot, params, chunks: {}}, {"sequential": True}):
+        with pytest.raises(TypeError, match="array chunks are the result"):
+            JobKind(**{**IK_BATCH.__dict__, **extra})

@@ -121,8 +121,11 @@ def test_the_reach_past_each_wall_appears_and_hides_with_its_checkbox(
     )
     page.screenshot(path=str(REACH_SCREENSHOT))
     page.get_by_text("Show reach past each wall", exact=True).click()
-    wait_for(  # a still view again (viser may still be restoring its resolution), as before
-        lambda: steady() and _changed_pixels(without, shots[-1]) < 300,
+    # Some view like the one before the clouds: under load, viser keeps changing its render
+    # resolution, so two consecutive views need not agree, but one at the resolution of the
+    # view before does (the clouds alone changed more than 1500 pixels).
+    wait_for(
+        lambda: _changed_pixels(without, page.screenshot()) < 300,
         timeout=90.0,
         what="the clouds hidden again",
     )

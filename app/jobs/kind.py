@@ -37,7 +37,8 @@ class JobKind:
         description: One line for the API docs.
         params_model: Pydantic model of ``params`` (validated at submission).
         result_model: Pydantic model of the result (documents ``/result``).
-        plan: (robot, params) -> chunk payloads (JSON-able); deterministic in the params.
+        plan: (robot, params) -> chunk payloads (picklable: they travel to worker processes
+            or Dask workers); deterministic in the params.
         run_chunk: (robot, payload, carry) -> chunk result; runs in a worker process. ``carry``
             is the previous chunk's result for sequential kinds, else None.
         to_csv: result -> CSV text, or None (no CSV export).

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from core.ik import IKOptions, TargetBatch, solve_ik, solve_ik_batch
+from core.ik import BatchSolution, IKOptions, TargetBatch, solve_ik, solve_ik_batch
 from core.kinematics import forward_kinematics
 from core.robot import Robot
 from core.targets import Target
@@ -100,11 +100,11 @@ def _mixed_batch(count: int, seed: int, kind: str) -> TargetBatch:
     return TargetBatch(positions=P, rotations=T[:, :3, :3])
 
 
-def _assert_same_bits(a: object, b: object) -> None:
+def _assert_same_bits(a: BatchSolution, b: BatchSolution) -> None:
     for field in ("tendons", "tip_transforms", "position_errors", "orientation_errors"):
         np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=field)
-    np.testing.assert_array_equal(a.iterations, b.iterations)  # pyright: ignore[reportAttributeAccessIssue]
-    assert a.statuses == b.statuses  # pyright: ignore[reportAttributeAccessIssue]
+    np.testing.assert_array_equal(a.iterations, b.iterations)
+    assert a.statuses == b.statuses
 
 
 @pytest.mark.parametrize(

@@ -24,12 +24,13 @@ JobStatus = Literal["queued", "running", "done", "failed", "cancelled"]
 JOB_STATUSES: tuple[JobStatus, ...] = ("queued", "running", "done", "failed", "cancelled")
 ACTIVE_STATUSES: tuple[JobStatus, ...] = ("queued", "running")
 
+# A job's inputs (10,000 targets are a megabyte of JSON) live in their own table, written once:
+# SQLite rewrites a whole row, overflow pages and all, whenever an update changes the size of
+# one of its values, and a running job's row changes with every chunk.
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS jobs (
     id TEXT PRIMARY KEY,
     kind TEXT NOT NULL,
-    params TEXT NOT NULL,
-    robot TEXT NOT NULL,
     status TEXT NOT NULL,
     progress REAL NOT NULL DEFAULT 0,
     chunks_done INTEGER NOT NULL DEFAULT 0,
@@ -43,6 +44,11 @@ CREATE TABLE IF NOT EXISTS jobs (
     note TEXT
 );
 CREATE INDEX IF NOT EXISTS jobs_status ON jobs (status, created_at);
+CREATE TABLE IF NOT EXISTS job_inputs (
+    job_id TEXT PRIMARY KEY REFERENCES jobs (id) ON DELETE CASCADE,
+    params TEXT NOT NULL,
+    robot TEXT NOT NULL
+);
 CREATE TABLE IF NOT EXISTS chunks (
     job_id TEXT NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
     idx INTEGER NOT NULL,
@@ -127,6 +133,27 @@ class JobStoreError(RuntimeError):
         super().__init__(f"cannot use the job database {path}: {reason}")
 
 
+def _move_inputs_out_of_jobs(db: sqlite3.Connection) -> None:
+    """Move the params and robot of a database written before ``job_inputs`` existed into that
+    table, and drop them from ``jobs`` (once; the table is rewritten)."""
+    db.execute("BEGIN IMMEDIATE")
+    try:
+        columns = {row["name"] for row in db.execute("PRAGMA table_info(jobs)")}
+        if "params" not in columns:  # another process moved them meanwhile
+            db.execute("ROLLBACK")
+            return
+        db.execute(
+            "INSERT OR IGNORE INTO job_inputs (job_id, params, robot) "
+            "SELECT id, params, robot FROM jobs"
+        )
+        db.execute("ALTER TABLE jobs DROP COLUMN params")
+        db.execute("ALTER TABLE jobs DROP COLUMN robot")
+    except BaseException:
+        db.execute("ROLLBACK")
+        raise
+    db.execute("COMMIT")
+
+
 class JobStore:
     """Jobs persisted in a SQLite database file.
 
@@ -149,6 +176,8 @@ class JobStore:
             columns = {row["name"] for row in db.execute("PRAGMA table_info(jobs)")}
             if "note" not in columns:  # a database written before notes existed
                 db.execute("ALTER TABLE jobs ADD COLUMN note TEXT")
+            if "params" in columns:  # written before the inputs had their own table
+                _move_inputs_out_of_jobs(db)
         except (sqlite3.Error, OSError) as exc:
             self.close()
             raise JobStoreError(self.path, exc) from None
@@ -201,9 +230,12 @@ class JobStore:
         job_id = uuid.uuid4().hex
         with self._transaction() as db:
             db.execute(
-                "INSERT INTO jobs (id, kind, params, robot, status, created_at) "
-                "VALUES (?, ?, ?, ?, 'queued', ?)",
-                (job_id, kind, _json_text(params), _json_text(robot), time.time()),
+                "INSERT INTO jobs (id, kind, status, created_at) VALUES (?, ?, 'queued', ?)",
+                (job_id, kind, time.time()),
+            )
+            db.execute(
+                "INSERT INTO job_inputs (job_id, params, robot) VALUES (?, ?, ?)",
+                (job_id, _json_text(params), _json_text(robot)),
             )
         with self._submitted_lock:
             self._submitted[job_id] = params
@@ -304,19 +336,20 @@ class JobStore:
             )
             with self._submitted_lock:
                 params = self._submitted.pop(job_id, None)
+            info = db.execute(f"SELECT {_INFO_COLUMNS} FROM jobs WHERE id = ?", (job_id,))
+            record = JobRecord(**dict(info.fetchone()))
             columns = "robot" if params is not None else "params, robot"
-            full = db.execute(
-                f"SELECT {_INFO_COLUMNS}, {columns} FROM jobs WHERE id = ?", (job_id,)
+            inputs = db.execute(
+                f"SELECT {columns} FROM job_inputs WHERE job_id = ?", (job_id,)
             ).fetchone()
             chunks = {
                 int(c["idx"]): c["result"]
                 for c in db.execute("SELECT idx, result FROM chunks WHERE job_id = ?", (job_id,))
             }
-        info = {k: full[k] for k in full.keys() if k not in ("params", "robot")}  # noqa: SIM118
         return ClaimedJob(
-            record=JobRecord(**info),
-            params=orjson.loads(full["params"]) if params is None else params,
-            robot=orjson.loads(full["robot"]),
+            record=record,
+            params=orjson.loads(inputs["params"]) if params is None else params,
+            robot=orjson.loads(inputs["robot"]),
             chunks=chunks,
         )
 

@@ -157,3 +157,36 @@ def test_claimed_params_are_the_same_from_this_store_or_another(tmp_path: Path) 
     assert claimed_elsewhere is not None and claimed_elsewhere.record.id == second
     assert claimed_here.params == claimed_elsewhere.params == params
     assert claimed_here.robot == claimed_elsewhere.robot == ROBOT
+
+
+def test_a_database_of_the_older_layout_keeps_its_jobs(tmp_path: Path) -> None:
+    # An older server kept each job's params and robot in its row of `jobs`.
+    path = tmp_path / "jobs.db"
+    with sqlite3.connect(path) as con:
+        con.executescript(
+            """
+            CREATE TABLE jobs (
+                id TEXT PRIMARY KEY, kind TEXT NOT NULL, params TEXT NOT NULL,
+                robot TEXT NOT NULL, status TEXT NOT NULL, progress REAL NOT NULL DEFAULT 0,
+                chunks_done INTEGER NOT NULL DEFAULT 0, chunks_total INTEGER,
+                attempts INTEGER NOT NULL DEFAULT 0, created_at REAL NOT NULL,
+                started_at REAL, finished_at REAL, error TEXT, result TEXT
+            );
+            INSERT INTO jobs (id, kind, params, robot, status, created_at, result)
+                VALUES ('done1', 'ik_batch', '{"targets": [1]}', '{"name": "r"}', 'done', 1.0,
+                        '{"ok": true}');
+            INSERT INTO jobs (id, kind, params, robot, status, created_at)
+                VALUES ('queued1', 'ik_batch', '{"targets": [2, 3]}', '{"name": "r"}',
+                        'queued', 2.0);
+            """
+        )
+    stores = [JobStore(path), JobStore(path)]  # the second opens the file already moved
+    assert stores[0].result_json("done1") == '{"ok": true}'
+    claimed = stores[1].claim_next()
+    assert claimed is not None and claimed.record.id == "queued1"
+    assert claimed.params == {"targets": [2, 3]} and claimed.robot == ROBOT
+    with sqlite3.connect(path) as con:
+        columns = {row[1] for row in con.execute("PRAGMA table_info(jobs)")}
+    assert "params" not in columns and "robot" not in columns and "note" in columns
+    stores[0].submit("ik_batch", {"targets": [4]}, ROBOT)
+    assert JobStore(path).claim_next().params == {"targets": [4]}  # type: ignore[union-attr]

@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import socket
 import statistics
 import subprocess
@@ -192,7 +193,12 @@ def _run_server(job_file: Path, tmp: Path, cache: str) -> dict[str, float]:
     log = (tmp / f"serve-{api}.log").open("w")  # a file: a full pipe would stall the server
     t0 = time.perf_counter()
     server = subprocess.Popen(
-        command, cwd=ROOT, env=_env(cache), stdout=subprocess.DEVNULL, stderr=log
+        command,
+        cwd=ROOT,
+        env=_env(cache),
+        stdout=subprocess.DEVNULL,
+        stderr=log,
+        start_new_session=True,  # its workers and compilers too: see _stop_session
     )
     try:
         with httpx.Client(base_url=f"http://127.0.0.1:{api}/api/v1", timeout=300) as client:
@@ -204,7 +210,7 @@ def _run_server(job_file: Path, tmp: Path, cache: str) -> dict[str, float]:
                     pass
                 if server.poll() is not None or time.perf_counter() - t0 > 600:
                     raise RuntimeError("server did not start")
-                time.sleep(0.02)
+                time.sleep(0.005)
             figures["up"] = time.perf_counter() - t0
             body = {"target": {"position": [0.05, 0.0, 0.40], "axis": [0, 0, 1]}}
             t1 = time.perf_counter()
@@ -230,8 +236,28 @@ def _run_server(job_file: Path, tmp: Path, cache: str) -> dict[str, float]:
             server.wait(timeout=30)
         except subprocess.TimeoutExpired:
             server.kill()
+        _stop_session(server.pid)
         log.close()
     return figures
+
+
+def _stop_session(session: int) -> None:
+    """Kill what is left of a stopped server's session and wait until it is gone.
+
+    A server stopped while its workers still compile (cache off) leaves them and their gcc
+    running for a second or two; the next server measured would share the cores with them.
+    """
+    try:
+        os.killpg(session, signal.SIGKILL)
+    except ProcessLookupError:
+        return
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        try:
+            os.killpg(session, 0)
+        except ProcessLookupError:
+            return
+        time.sleep(0.02)
 
 
 def _run_benchmark(script: str, args: list[str], cache: str) -> str:

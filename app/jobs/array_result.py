@@ -2,8 +2,9 @@
 them, and they travel to the runner and are stored as NPZ bytes instead of JSON text.
 
 Every array has one row per item (target, sample) along axis 0; a 0-d array (e.g. the IK method)
-is the same for every chunk. The job's result is its chunks' arrays joined row-wise, stored as
-its ``npz`` export; its JSON view is made from them when asked for.
+is the same for every chunk. The job's result is its chunks' arrays (as the kind's
+:attr:`JobKind.result_arrays` shows them) joined row-wise: its ``npz`` export, and its JSON view,
+made from them when asked for.
 """
 
 from __future__ import annotations
@@ -48,8 +49,3 @@ def joined_arrays(parts: Sequence[Arrays]) -> dict[str, NDArray[np.generic]]:
         else np.concatenate([p[name] for p in parts])
         for name in names
     }
-
-
-def joined_npz(chunks: Sequence[bytes]) -> bytes:
-    """NPZ chunks joined row-wise into one NPZ (:func:`joined_arrays`)."""
-    return npz_bytes(joined_arrays([arrays_of_npz(c) for c in chunks]))

@@ -61,6 +61,10 @@ class JobKind:
             Chunks then travel and are stored as NPZ, the stored chunks are the result (its
             ``npz`` export joins them), ``exports`` are not used, and the kind has no
             ``combine`` or ``combine_json`` and cannot be ``sequential``.
+        result_arrays: For kinds with ``json_of_arrays`` whose chunks store less than their
+            result shows (values the robot derives, constants): (robot, one stored chunk's
+            arrays) -> that chunk's rows of the result (what the ``npz`` export holds and
+            ``json_of_arrays`` reads). None: the stored arrays are the result's.
     """
 
     name: str
@@ -80,6 +84,7 @@ class JobKind:
     )
     light: bool = False
     json_of_arrays: Callable[[dict[str, Any]], dict[str, Any]] | None = None
+    result_arrays: Callable[[Robot, dict[str, Any]], dict[str, Any]] | None = None
 
     def __post_init__(self) -> None:
         if self.json_of_arrays is None and self.combine is None:
@@ -90,6 +95,8 @@ class JobKind:
             raise TypeError(
                 f"job kind {self.name!r}: array chunks are the result (no combine, not sequential)"
             )
+        if self.result_arrays is not None and self.json_of_arrays is None:
+            raise TypeError(f"job kind {self.name!r}: result_arrays needs array chunks")
 
 
 Progress = Callable[[float], None]

@@ -9,11 +9,11 @@ from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from typing import Any, TypeVar
 
-from app.jobs.array_result import NPZ_MEDIA_TYPE, arrays_of_npz, joined_arrays, joined_npz
+from app.jobs.array_result import NPZ_MEDIA_TYPE, arrays_of_npz, joined_arrays, npz_bytes
 from app.jobs.kind import JobKind
 from app.jobs.registry import JOB_KINDS
 from app.jobs.store import JobRecord, JobStore
-from app.jobs.worker import encode_json
+from app.jobs.worker import encode_json, robot_from_json
 from core.errors import InvalidInput
 
 STORED_FORMATS = ("png", "npz", "ply")
@@ -47,9 +47,24 @@ def _from_arrays(
     chunks = _npz_chunks(store, record, kind)
     if kind is None or kind.json_of_arrays is None or not chunks:
         return None
-    arrays = joined_arrays([arrays_of_npz(c) for c in chunks])
+    arrays = _result_arrays(store, record, kind, chunks)
     with _collections_paused():
         return make(kind.json_of_arrays(arrays))
+
+
+def _result_arrays(
+    store: JobStore, record: JobRecord, kind: JobKind, chunks: list[bytes]
+) -> dict[str, Any]:
+    """The result's arrays from a job's stored NPZ chunks (each shown by the kind's
+    ``result_arrays``, if it has one, before they are joined)."""
+    parts: list[dict[str, Any]] = [arrays_of_npz(c) for c in chunks]
+    if kind.result_arrays is not None:
+        robot_json = store.robot_json(record.id)
+        if robot_json is None:
+            raise JobResultError(f"job {record.id}: its robot is not stored")
+        robot = robot_from_json(robot_json)
+        parts = [kind.result_arrays(robot, p) for p in parts]
+    return joined_arrays(parts)
 
 
 @contextmanager
@@ -92,8 +107,8 @@ def result_file(
         InvalidInput: the job's kind has no such format (field ``format``).
     """
     kind = kinds.get(record.kind)
-    if fmt == "npz" and (chunks := _npz_chunks(store, record, kind)):
-        return NPZ_MEDIA_TYPE, joined_npz(chunks)
+    if fmt == "npz" and kind is not None and (chunks := _npz_chunks(store, record, kind)):
+        return NPZ_MEDIA_TYPE, npz_bytes(_result_arrays(store, record, kind, chunks))
     if fmt in STORED_FORMATS:
         stored = store.artifact(record.id, fmt)
         if stored is None:

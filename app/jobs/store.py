@@ -282,6 +282,15 @@ class JobStore:
         )
         return None if row is None else row["result"]
 
+    def robot_json(self, job_id: str) -> str | None:
+        """The robot a job was submitted for, as JSON text, or None if there is no such job."""
+        row = (
+            self._connection()
+            .execute("SELECT robot FROM job_inputs WHERE job_id = ?", (job_id,))
+            .fetchone()
+        )
+        return None if row is None else row["robot"]
+
     def artifact(self, job_id: str, name: str) -> tuple[str, bytes] | None:
         """(media type, bytes) of a stored artifact (e.g. the sweep's PNG), or None."""
         row = (

@@ -1,14 +1,18 @@
 """Job kind ``ik_batch``: many independent IK problems (each result is what ``/ik`` returns).
 
 Chunks return the solutions as arrays (:func:`app.schemas.ik_results.batch_arrays`), so a job
-of 10,000 targets moves and stores a few MB of NPZ instead of ten times that in JSON; the JSON
-result, one ``/ik`` body per target, is made from them when asked for.
+of 10,000 targets moves and stores 2 MB of NPZ instead of fifty times that in JSON; the JSON
+result, one ``/ik`` body per target, is made from them when asked for. A chunk leaves out what
+the robot and its tendons give back exactly (arcs, the tip transforms' constant bottom row) and
+stores statuses as codes: 201 bytes a target instead of 340 (:func:`stored_arrays`).
 """
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
+import numpy as np
+from numpy.typing import NDArray
 from pydantic import BaseModel, Field
 
 from app.jobs._csv import csv_text, solve_header
@@ -40,11 +44,13 @@ from app.schemas.ik_results import (
 )
 from core import (
     IKMethod,
+    IKStatus,
     Robot,
     TargetBatch,
     solve_ik,
     solve_ik_batch,
 )
+from core.kinematics import arc_parameters_unchecked
 
 
 class IkBatchParams(StrictModel):
@@ -103,9 +109,39 @@ def _run_ik_batch(robot: Robot, payload: Payload, carry: ChunkResult | None) -> 
             solutions.append(solution)
             if chained and solution.status != "failed":
                 q = solution.tendons
-        return solutions_arrays(solutions)
+        return stored_arrays(solutions_arrays(solutions))
     solution = solve_ik_batch(robot, batch, method=method, initial=initial, options=options)
-    return batch_arrays(robot, solution)
+    return stored_arrays(batch_arrays(robot, solution))
+
+
+_STATUSES: tuple[IKStatus, ...] = get_args(IKStatus)
+
+
+def stored_arrays(arrays: dict[str, NDArray[Any]]) -> ChunkResult:
+    """A chunk's solution arrays (:func:`~app.schemas.ik_results.batch_arrays`) as stored:
+    without ``arcs``, ``T_base_tip`` (B, 3, 4) and ``status`` as uint8 codes (the order of
+    :data:`core.IKStatus`); :func:`result_arrays` gives the rest back, bit for bit."""
+    stored = {name: value for name, value in arrays.items() if name != "arcs"}
+    stored["T_base_tip"] = arrays["T_base_tip"][:, :3, :]
+    codes = {status: code for code, status in enumerate(_STATUSES)}
+    stored["status"] = np.array([codes[s] for s in arrays["status"].tolist()], dtype=np.uint8)
+    return stored
+
+
+def result_arrays(robot: Robot, stored: dict[str, NDArray[Any]]) -> dict[str, NDArray[Any]]:
+    """The solution arrays of a stored chunk (:func:`stored_arrays`); a chunk an older server
+    stored whole comes back as it is."""
+    if "arcs" in stored:
+        return dict(stored)
+    T = np.zeros((len(stored["T_base_tip"]), 4, 4))
+    T[:, :3, :] = stored["T_base_tip"]
+    T[:, 3, 3] = 1.0
+    tendons = stored["tendons"]
+    shown = {"tendons": tendons, "arcs": arc_parameters_unchecked(robot, tendons)}
+    shown |= {name: value for name, value in stored.items() if name not in shown}  # in order
+    shown["T_base_tip"] = T
+    shown["status"] = np.array(_STATUSES)[stored["status"]]
+    return shown
 
 
 def _ik_batch_json(arrays: dict[str, Any]) -> dict[str, Any]:
@@ -144,4 +180,5 @@ IK_BATCH = JobKind(
     check=check_initial_tendons,
     light=True,
     json_of_arrays=_ik_batch_json,
+    result_arrays=result_arrays,
 )

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.jobs.array_result import arrays_of_npz, joined_arrays, joined_npz, npz_bytes
+from app.jobs.array_result import arrays_of_npz, joined_arrays, npz_bytes
 
 
 def _chunk(start: int, rows: int) -> dict[str, np.ndarray]:
@@ -28,7 +28,8 @@ def test_npz_keeps_values_strings_and_non_finite_numbers() -> None:
 
 
 def test_chunks_join_row_wise_in_order_with_their_shared_scalars() -> None:
-    joined = arrays_of_npz(joined_npz([npz_bytes(_chunk(0, 5)), npz_bytes(_chunk(5, 3))]))
+    parts = [arrays_of_npz(npz_bytes(_chunk(0, 5))), arrays_of_npz(npz_bytes(_chunk(5, 3)))]
+    joined = joined_arrays(parts)
     whole = _chunk(0, 8)
     assert joined["tendons"].shape == (8, 3, 3)
     for name in whole:

@@ -9,13 +9,20 @@ import numpy as np
 import pytest
 from job_testing import pick_and_place_target_dicts
 
-from app.jobs.array_result import arrays_of_npz, joined_npz
+from app.jobs.array_result import arrays_of_npz, joined_arrays, npz_bytes
 from app.jobs.kind import CHUNK_TARGETS, JobKind, single_step_kind
 from app.jobs.kinds import IK_BATCH
+from app.jobs.kinds.ik_batch import result_arrays
 from app.jobs.registry import JOB_KINDS
 from app.jobs.worker import execute_chunk
-from app.schemas.ik_results import solve_trajectory_dict, target_from_dict
-from core import Robot, robot_to_dict, solve_ik
+from app.schemas.ik_results import (
+    batch_arrays,
+    solutions_arrays,
+    solve_trajectory_dict,
+    target_arrays,
+    target_from_dict,
+)
+from core import Robot, TargetBatch, robot_to_dict, solve_ik, solve_ik_batch
 
 ROBOT = Robot()
 ROBOT_JSON = json.dumps(robot_to_dict(ROBOT))
@@ -34,8 +41,8 @@ def test_ik_batch_chunks_equal_solve_ik_and_combine_in_order() -> None:
     chunks = [execute_chunk("ik_batch", ROBOT_JSON, p, None) for p in payloads]
     assert all(isinstance(c, bytes) for c in chunks)  # NPZ arrays, not JSON text
     assert IK_BATCH.json_of_arrays is not None
-    joined = arrays_of_npz(joined_npz([c for c in chunks if isinstance(c, bytes)]))
-    results = IK_BATCH.json_of_arrays(joined)["results"]
+    shown = [result_arrays(ROBOT, arrays_of_npz(c)) for c in chunks if isinstance(c, bytes)]
+    results = IK_BATCH.json_of_arrays(joined_arrays(shown))["results"]
     assert len(results) == len(targets)
     for i in (0, CHUNK_TARGETS, len(targets) - 1):
         expected = solve_ik(ROBOT, target_from_dict(targets[i]))
@@ -56,6 +63,38 @@ def test_ik_batch_chunks_of_arrays_and_of_target_dicts_give_the_same_solutions()
             np.testing.assert_array_equal(a[name], b[name], err_msg=name)
 
 
+def _same_bits(shown: dict[str, np.ndarray], whole: dict[str, np.ndarray]) -> None:
+    assert list(shown) == list(whole)
+    for name, array in whole.items():
+        if name == "solve_time":  # the clock's
+            continue
+        assert shown[name].tolist() == array.tolist(), name
+        if array.dtype.kind == "f":
+            assert shown[name].tobytes() == array.tobytes(), name
+
+
+def test_ik_batch_chunks_store_less_and_give_every_value_back() -> None:
+    targets = pick_and_place_target_dicts(ROBOT, steps=30)
+    targets[4] = {"position": [0.0, 0.0, 9.0], "axis": [0.0, 0.0, 1.0]}  # beyond reach
+    params = {"targets": targets, "method": "cost3"}
+    (payload,) = IK_BATCH.plan(ROBOT, params)
+    stored = execute_chunk("ik_batch", ROBOT_JSON, payload, None)
+    assert isinstance(stored, bytes)
+    batch = solve_ik_batch(ROBOT, TargetBatch(**target_arrays(targets)), method="cost3")  # type: ignore[arg-type]
+    whole = batch_arrays(ROBOT, batch)
+    assert len(stored) < 0.7 * len(npz_bytes(whole))  # the job database's share
+    shown = result_arrays(ROBOT, arrays_of_npz(stored))
+    assert set(shown["status"].tolist()) == {"converged", "unreachable"}
+    _same_bits(shown, whole)
+    chained = execute_chunk("ik_batch", ROBOT_JSON, {**params, "warm_start": "previous"}, None)
+    solutions, q = [], None
+    for target in targets:
+        solutions.append(solve_ik(ROBOT, target_from_dict(target), method="cost3", initial=q))
+        q = solutions[-1].tendons if solutions[-1].status != "failed" else q
+    assert isinstance(chained, bytes)
+    _same_bits(result_arrays(ROBOT, arrays_of_npz(chained)), solutions_arrays(solutions))
+
+
 def test_ik_batch_chains_and_mixed_kinds_are_planned_as_target_dicts() -> None:
     targets = pick_and_place_target_dicts(ROBOT, steps=6)
     chained = IK_BATCH.plan(ROBOT, {"targets": targets, "warm_start": "previous"})
@@ -68,7 +107,7 @@ def test_mixed_target_kinds_are_solved_one_by_one() -> None:
     mixed = [{"position": [0.0, 0.0, 0.3]}, {"position": [0.0, 0.0, 0.3], "axis": [0, 0, 1]}]
     data = execute_chunk("ik_batch", ROBOT_JSON, {"targets": mixed, "method": "dls"}, None)
     assert isinstance(data, bytes)
-    assert arrays_of_npz(data)["status"].tolist() == ["converged"] * 2
+    assert result_arrays(ROBOT, arrays_of_npz(data))["status"].tolist() == ["converged"] * 2
 
 
 def test_trajectory_chunks_carry_the_last_tendons() -> None:

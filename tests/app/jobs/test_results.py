@@ -7,17 +7,20 @@ from __future__ import annotations
 import csv
 import io
 import json
+import sqlite3
 from pathlib import Path
 
 import numpy as np
 import pytest
 from job_testing import job_record, pick_and_place_target_dicts
 
+from app.jobs.array_result import npz_bytes
+from app.jobs.kind import CHUNK_TARGETS
 from app.jobs.kinds import IK_BATCH
 from app.jobs.results import result_file, result_json
 from app.jobs.store import JobStore
 from app.jobs.worker import execute_chunk
-from app.schemas.ik_results import target_from_dict
+from app.schemas.ik_results import solutions_arrays, target_from_dict
 from core import Robot, robot_to_dict, solve_ik
 from core.errors import InvalidInput
 
@@ -56,6 +59,28 @@ def test_an_ik_batch_result_is_the_same_rows_as_json_csv_and_npz(tmp_path: Path)
         assert npz["arcs"][:, :, 0].tolist() == [[a["length"] for a in r["arcs"]] for r in rows]
     table = list(csv.reader(io.StringIO(result_file(store, record, "csv")[1].decode())))
     assert len(table) == 1201 and table[1 + 1000][1] == rows[1000]["status"]
+
+
+def test_chunks_an_older_server_stored_whole_give_the_same_result(tmp_path: Path) -> None:
+    store = JobStore(tmp_path / "jobs.db")
+    job_id, targets = _done_ik_batch(store, 1200)
+    record = job_record(store, job_id)
+    new_json, new_npz = result_json(store, record), result_file(store, record, "npz")[1]
+    # The older server stored every value of a chunk, arcs and statuses as text included.
+    first = [target_from_dict(t) for t in targets[:CHUNK_TARGETS]]
+    whole = solutions_arrays([solve_ik(ROBOT, t) for t in first])
+    with sqlite3.connect(tmp_path / "jobs.db") as db:
+        db.execute(
+            "UPDATE chunks SET result = ? WHERE job_id = ? AND idx = 0", (npz_bytes(whole), job_id)
+        )
+    mixed = json.loads(result_json(store, record))["results"]
+    for old, new in zip(mixed, json.loads(new_json)["results"], strict=True):
+        assert {**old, "solve_time": 0} == {**new, "solve_time": 0}
+    with (
+        np.load(io.BytesIO(new_npz)) as a,
+        np.load(io.BytesIO(result_file(store, record, "npz")[1])) as b,
+    ):
+        assert a.files == b.files and np.array_equal(a["arcs"], b["arcs"])
 
 
 def test_a_result_stored_as_json_text_is_still_served(tmp_path: Path) -> None:

@@ -19,13 +19,15 @@ import time
 from pathlib import Path
 from typing import Any
 
+import httpx
 import numpy as np
-from fastapi.testclient import TestClient
 
 from app.grow.plan import plan_from_result
 from app.grow.service import run_plan, scene_collider
 from app.grow.wall_reach import REGION_SAMPLES, wall_regions
 from app.http import create_api
+from app.http.compute import ComputePool
+from app.http.local_server import serve_in_thread
 from app.jobs.runner import JobRunner
 from app.jobs.store import JobStore
 from app.schemas import validated
@@ -196,23 +198,36 @@ def main() -> None:
                 f"the FK loop would take {args.samples / fk_rate:,.0f} s on one core"
             )
 
-        app = create_api(robot=robot, db_path=Path(tmp) / "api.db")
-        client = TestClient(app)  # no lifespan: no job pool competing for the cores
-        for target in ("position", "axis"):
-            body = {"target": target, "samples": MAX_REQUEST_SAMPLES}
-            client.post("/api/v1/workspace", json=body)
-            times = []
-            points = 0
-            for seed in range(5):
-                t0 = time.perf_counter()
-                r = client.post("/api/v1/workspace", json={**body, "seed": seed})
-                times.append(time.perf_counter() - t0)
-                assert r.status_code == 200, r.text
-                points = len(r.json()["points"])
-            print(
-                f"POST /workspace {target:<8} {MAX_REQUEST_SAMPLES:,} samples: median "
-                f"{1e3 * float(np.median(times)):.0f} ms, {points:,} points"
-            )
+        compute = ComputePool()
+        app = create_api(robot=robot, db_path=Path(tmp) / "api.db", compute=compute)
+        # Over loopback, as a client meets it; no lifespan: no job pool competing for the cores.
+        try:
+            with (
+                serve_in_thread(app, lifespan=False) as url,
+                httpx.Client(base_url=url, timeout=60) as client,
+            ):
+                _time_requests(client)
+        finally:
+            compute.shutdown()
+
+
+def _time_requests(client: httpx.Client) -> None:
+    """Median time of POST /workspace at the largest synchronous request, per target kind."""
+    for target in ("position", "axis"):
+        body = {"target": target, "samples": MAX_REQUEST_SAMPLES}
+        client.post("/api/v1/workspace", json=body)
+        times = []
+        points = 0
+        for seed in range(5):
+            t0 = time.perf_counter()
+            r = client.post("/api/v1/workspace", json={**body, "seed": seed})
+            times.append(time.perf_counter() - t0)
+            assert r.status_code == 200, r.text
+            points = len(r.json()["points"])
+        print(
+            f"POST /workspace {target:<8} {MAX_REQUEST_SAMPLES:,} samples: median "
+            f"{1e3 * float(np.median(times)):.0f} ms, {points:,} points"
+        )
 
 
 if __name__ == "__main__":

@@ -115,6 +115,7 @@ def _run_ik_batch(robot: Robot, payload: Payload, carry: ChunkResult | None) -> 
 
 
 _STATUSES: tuple[IKStatus, ...] = get_args(IKStatus)
+_STATUS_CODES = {status: code for code, status in enumerate(_STATUSES)}
 
 
 def stored_arrays(arrays: dict[str, NDArray[Any]]) -> ChunkResult:
@@ -123,8 +124,8 @@ def stored_arrays(arrays: dict[str, NDArray[Any]]) -> ChunkResult:
     :data:`core.IKStatus`); :func:`result_arrays` gives the rest back, bit for bit."""
     stored = {name: value for name, value in arrays.items() if name != "arcs"}
     stored["T_base_tip"] = arrays["T_base_tip"][:, :3, :]
-    codes = {status: code for code, status in enumerate(_STATUSES)}
-    stored["status"] = np.array([codes[s] for s in arrays["status"].tolist()], dtype=np.uint8)
+    statuses = arrays["status"].tolist()
+    stored["status"] = np.array([_STATUS_CODES[s] for s in statuses], dtype=np.uint8)
     return stored
 
 
@@ -138,7 +139,8 @@ def result_arrays(robot: Robot, stored: dict[str, NDArray[Any]]) -> dict[str, ND
     T[:, 3, 3] = 1.0
     tendons = stored["tendons"]
     shown = {"tendons": tendons, "arcs": arc_parameters_unchecked(robot, tendons)}
-    shown |= {name: value for name, value in stored.items() if name not in shown}  # in order
+    # The names in batch_arrays' order, so the NPZ export lists them as it always did.
+    shown |= {name: value for name, value in stored.items() if name not in shown}
     shown["T_base_tip"] = T
     shown["status"] = np.array(_STATUSES)[stored["status"]]
     return shown

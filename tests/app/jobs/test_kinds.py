@@ -80,7 +80,9 @@ def test_ik_batch_chunks_store_less_and_give_every_value_back() -> None:
     (payload,) = IK_BATCH.plan(ROBOT, params)
     stored = execute_chunk("ik_batch", ROBOT_JSON, payload, None)
     assert isinstance(stored, bytes)
-    batch = solve_ik_batch(ROBOT, TargetBatch(**target_arrays(targets)), method="cost3")  # type: ignore[arg-type]
+    arrays = target_arrays(targets)
+    assert arrays is not None
+    batch = solve_ik_batch(ROBOT, TargetBatch(**arrays), method="cost3")
     whole = batch_arrays(ROBOT, batch)
     assert len(stored) < 0.7 * len(npz_bytes(whole))  # the job database's share
     shown = result_arrays(ROBOT, arrays_of_npz(stored))

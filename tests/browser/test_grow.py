@@ -82,19 +82,23 @@ def test_plan_and_play_wall_two_holes_ends_beyond_the_wall(studio: Studio, page:
 REACH_SCREENSHOT = SCREENSHOT.with_name("grow_reach.png")
 
 
-def _changed_pixels(before: bytes, after: bytes) -> int:
-    """Pixels of the 3D view (left of the GUI) that differ by more than 30 in some channel."""
+def _cloud_pixels(png: bytes) -> int:
+    """Pixels of the 3D view (left of the GUI) in the reach clouds' hues (cyan and pink).
+
+    Counted by colour, not against an earlier screenshot: under load viser lowers the
+    resolution of its canvas and may keep it lowered, so two screenshots of one view can
+    differ in thousands of edge pixels; the clouds' hues stay theirs at any resolution.
+    """
     import io
 
     from PIL import Image
 
-    a, b = (
-        np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
-        for png in (before, after)
-    )
-    h, w, _ = a.shape
-    crop = (slice(h // 8, 7 * h // 8), slice(w // 10, 7 * w // 10))
-    return int(np.count_nonzero(np.abs(a[crop] - b[crop]).max(axis=2) > 30))
+    hsv = np.asarray(Image.open(io.BytesIO(png)).convert("HSV")).astype(float)
+    h, w, _ = hsv.shape
+    hsv = hsv[h // 8 : 7 * h // 8, w // 10 : 7 * w // 10]
+    hue, saturation, value = hsv[..., 0] * 360 / 255, hsv[..., 1] / 255, hsv[..., 2] / 255
+    cyan, pink = (hue > 180) & (hue < 195), (hue > 305) & (hue < 330)
+    return int(np.count_nonzero((saturation > 0.3) & (value > 0.4) & (cyan | pink)))
 
 
 def test_the_reach_past_each_wall_appears_and_hides_with_its_checkbox(
@@ -102,30 +106,19 @@ def test_the_reach_past_each_wall_appears_and_hides_with_its_checkbox(
 ) -> None:
     panel = studio.grow_panel
     assert panel.plan is not None  # the growth planned above
-    shots = [page.screenshot()]
-
-    def steady() -> bool:  # two screenshots 0.5 s apart that (almost) agree
-        time.sleep(0.5)
-        shots.append(page.screenshot())
-        return _changed_pixels(shots[-2], shots[-1]) < 100
-
-    wait_for(steady, timeout=30.0, what="a still view before the clouds")
-    without = shots[-1]
+    before = _cloud_pixels(page.screenshot())  # the gizmo has a few such pixels
     page.get_by_text("Show reach past each wall", exact=True).click()  # the checkbox's label
     wait_for(lambda: len(panel.wall_nodes) == 2, timeout=60.0, what="both walls' regions")
     page.get_by_text("wall_b (pink)", exact=False).wait_for(timeout=20_000)
-    wait_for(
-        lambda: _changed_pixels(without, page.screenshot()) > 1500,
+    wait_for(  # the two clouds cover about 2,000 pixels
+        lambda: _cloud_pixels(page.screenshot()) > before + 500,
         timeout=30.0,
         what="the see-through clouds drawn",
     )
     page.screenshot(path=str(REACH_SCREENSHOT))
     page.get_by_text("Show reach past each wall", exact=True).click()
-    # Some view like the one before the clouds: under load, viser keeps changing its render
-    # resolution, so two consecutive views need not agree, but one at the resolution of the
-    # view before does (the clouds alone changed more than 1500 pixels).
     wait_for(
-        lambda: _changed_pixels(without, page.screenshot()) < 300,
-        timeout=90.0,
+        lambda: _cloud_pixels(page.screenshot()) < before + 100,
+        timeout=60.0,
         what="the clouds hidden again",
     )

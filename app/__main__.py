@@ -20,11 +20,14 @@ def main(argv: list[str] | None = None) -> int:
             "   (python -m app serve --help)"
         )
         return 0 if args and args[0] in ("-h", "--help") else 2
+    from app.interrupt import ctrl_c_received, exit_on_ctrl_c, leave_interrupted, remember_ctrl_c
+
+    if args[0] == "serve":  # until it serves, nothing to wind down: Ctrl-C exits at once
+        exit_on_ctrl_c()
+    else:
+        remember_ctrl_c()
     import importlib
 
-    from app.interrupt import ctrl_c_received, leave_interrupted, remember_ctrl_c
-
-    remember_ctrl_c()
     try:
         if args[0] == "serve":  # answers its first request sooner (see app.startup)
             from app import startup

@@ -8,6 +8,10 @@ as a server that kept serving after one Ctrl-C at start-up). :func:`remember_ctr
 handler that records the signal before raising, so start-up can check
 :func:`ctrl_c_received` at its milestones and stop (an interrupt that Python could only report
 as "ignored" is not printed), and :func:`leave_interrupted` then exits.
+
+A server has nothing to wind down while it starts: :func:`exit_on_ctrl_c` makes SIGINT leave at
+once instead (no exception is raised into whatever code is running, so none can swallow it or
+turn it into another error), until the server hands the signal to its graceful shutdown.
 """
 
 from __future__ import annotations
@@ -36,6 +40,15 @@ def remember_ctrl_c() -> None:
         sys.unraisablehook = _report_unraisable
 
 
+def exit_on_ctrl_c() -> None:
+    """Handle SIGINT by saying "interrupted" and exiting with 130 at once
+    (:func:`leave_interrupted`).
+
+    Call from the main thread, first thing in a command that has nothing to wind down yet.
+    """
+    signal.signal(signal.SIGINT, _leave_on_signal)
+
+
 def ctrl_c_received() -> bool:
     """Whether SIGINT reached this process since :func:`remember_ctrl_c`."""
     return _received.is_set()
@@ -46,6 +59,10 @@ def _on_sigint(signum: int, frame: FrameType | None) -> None:
     raise KeyboardInterrupt
 
 
+def _leave_on_signal(signum: int, frame: FrameType | None) -> None:
+    leave_interrupted(signum)
+
+
 def _report_unraisable(unraisable: sys.UnraisableHookArgs) -> None:
     # A Ctrl-C raised inside a finalizer or weakref callback (importlib's module locks) is
     # remembered: the command stops at its next milestone, so no traceback is printed.
@@ -54,16 +71,17 @@ def _report_unraisable(unraisable: sys.UnraisableHookArgs) -> None:
     _reported_by(unraisable)
 
 
-def leave_interrupted() -> NoReturn:
-    """Say "interrupted" and exit with 130 at once, for a Ctrl-C that stopped a command (its
-    ``with`` blocks and ``finally`` clauses ran on the way here).
+def leave_interrupted(signum: int = signal.SIGINT) -> NoReturn:
+    """Say "interrupted" and exit with 128 + ``signum`` (130 for Ctrl-C) at once, for a signal
+    that stopped a command (its ``with`` blocks and ``finally`` clauses ran on the way here, or
+    it had nothing to wind down).
 
     The interpreter's own exit would stop the daemon threads that may still be loading compiled
     kernels, and one stopped inside casadi's C++ code aborts the process ("FATAL: exception not
     rethrown") instead of exiting 130. Exit handlers are skipped: worker processes die with
     their parent.
     """
-    print("interrupted", file=sys.stderr)
+    print("interrupted" if signum == signal.SIGINT else "terminated", file=sys.stderr)
     sys.stdout.flush()
     sys.stderr.flush()
-    os._exit(130)
+    os._exit(128 + signum)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
 import gc
 import io
 import ipaddress
@@ -30,7 +31,7 @@ from typing import TYPE_CHECKING
 from fastapi import FastAPI
 
 from app.devices.base import Device
-from app.interrupt import ctrl_c_received, leave_interrupted
+from app.interrupt import leave_interrupted
 from app.scenes.robots import DEFAULT_ROBOT_FILE, load_robot
 from app.scenes.scene import Scene, load_scene
 from core.errors import SceneNotFound
@@ -369,8 +370,6 @@ def _run(
         api.state.studio_upstream = StudioUpstream(port=studio.port, secret=secret)
         api.state.context.studio_starting = False
         studio_up.set()  # the compute and job workers spawn now
-        if ctrl_c_received() and server is not None:  # pressed before uvicorn took SIGINT
-            server.should_exit = True  # over, and swallowed by library code
         # Start-up leaves hundreds of thousands of tracked objects (FastAPI, viser, the scene,
         # the kernels); every full collection walked them all, holding the GIL and so the
         # event loop for 60-300 ms (measured under load). Frozen, they are never walked again.
@@ -413,7 +412,7 @@ def _run(
         try:
             yield
         finally:
-            await anyio.to_thread.run_sync(launch.stop)
+            await anyio.to_thread.run_sync(functools.partial(launch.stop, wait_for_build=False))
 
     api = create_api(
         robot=robot,
@@ -428,15 +427,9 @@ def _run(
     config = uvicorn.Config(api, log_level="warning", **uvicorn_limits())
     server = uvicorn.Server(config)
     startup.end()  # start-up's objects frozen, collections back on (see app.startup)
-    if ctrl_c_received():
-        raise KeyboardInterrupt
-    # uvicorn handles SIGINT from here (a graceful stop), then raises it again: say
-    # "interrupted" and return 130, as for a Ctrl-C at any other time.
-    try:
-        server.run(sockets=[api_socket])
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+    # uvicorn handles SIGINT from here (a graceful stop, not waiting for a studio still being
+    # built), then raises it again: "interrupted", exit 130 (app.interrupt.exit_on_ctrl_c).
+    server.run(sockets=[api_socket])
     if studio_failed.is_set() or not server.started:
         return 1
-    return 130 if ctrl_c_received() else 0
+    return 0

@@ -43,15 +43,24 @@ def robot() -> Robot:
     return Robot()
 
 
+_handed_out: set[int] = set()
+"""Ports :func:`_free_port` gave this session: the kernel may offer a closed one again."""
+
+
 def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+    while True:
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            port = s.getsockname()[1]
+        if port not in _handed_out:
+            _handed_out.add(port)
+            return port
 
 
 @pytest.fixture(scope="session")
 def free_port() -> Callable[[], int]:
-    """``free_port()`` -> a TCP port that is free on 127.0.0.1 now."""
+    """``free_port()`` -> a TCP port that is free on 127.0.0.1 now and that no earlier call
+    of this session returned (two calls never give one port for two servers)."""
     return _free_port
 
 

@@ -140,6 +140,7 @@ class ComputePool:
         self._busy: set[_Worker] = set()
         self._spawn_requests: queue.Queue[int | None] = queue.Queue()
         self._spawner: threading.Thread | None = None
+        self._starting: BaseProcess | None = None  # the worker being spawned, not yet ready
         self._dispatch: ThreadPoolExecutor | None = None
         self._closed = False
         if in_server_until_ready is None:
@@ -271,6 +272,9 @@ class ComputePool:
         with self._lock:
             self._closed = True
             busy = list(self._busy)
+            starting = self._starting
+        if starting is not None:
+            starting.kill()  # a worker still warming up: the spawner sees it gone at once
         self._spawn_requests.put(None)
         if self._dispatch is not None:
             self._dispatch.shutdown(wait=False, cancel_futures=True)
@@ -404,10 +408,19 @@ class ComputePool:
                 continue
             theirs.close()
             worker = _Worker(process, ours, process.pid or 0)
+            with self._lock:
+                closed = self._closed
+                if not closed:
+                    self._starting = process  # shutdown kills it rather than wait for it
+            if closed:
+                worker.kill()
+                return
             try:
                 ready = ours.poll(SPAWN_TIMEOUT) and ours.recv()[0] == READY
             except (EOFError, OSError):
                 ready = False
+            with self._lock:
+                self._starting = None
             if not ready or self._closed:
                 worker.kill()
                 if not self._closed:

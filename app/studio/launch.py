@@ -51,11 +51,18 @@ class StudioLaunch(Generic[S]):
         """Start building in the background."""
         self._thread.start()
 
-    def stop(self) -> None:
-        """Stop the studio (after a build under way has ended) and wait until it is stopped;
-        idempotent."""
+    def stop(self, *, wait_for_build: bool = True) -> None:
+        """Stop the studio and wait until it is stopped; idempotent.
+
+        Args:
+            wait_for_build: Wait for a build under way to end (then stop what it made).
+                False returns at once while it builds (a server stopped while it starts
+                exits at once); the build then closes what it made when it ends.
+        """
         self._stop.set()
-        if self._thread.ident is not None:
+        if self._thread.ident is None:
+            return
+        if wait_for_build or self.ready.is_set() or self.failed is not None:
             self._thread.join()
 
     def _run(self) -> None:

@@ -119,12 +119,19 @@ def test_an_unusable_database_is_one_clear_line(
         assert "in use by another server" in err
 
 
+def _has_loaded(pid: int, library: str) -> bool:
+    try:
+        return library in Path(f"/proc/{pid}/maps").read_text()
+    except OSError:
+        return False
+
+
 @pytest.mark.parametrize(
-    "after",
-    [0.5, 4.0, 12.0],  # while the modules import; while the workers warm up; serving
+    "phase",
+    ["importing", "building the studio", "serving"],
 )
 def test_ctrl_c_stops_the_server_with_130_and_no_traceback(
-    tmp_path: Path, free_port: Callable[[], int], after: float
+    tmp_path: Path, free_port: Callable[[], int], phase: str
 ) -> None:
     server = subprocess.Popen(
         [sys.executable, "-m", "app", "serve", *_serve_args(free_port, tmp_path / "jobs.db")],
@@ -133,18 +140,24 @@ def test_ctrl_c_stops_the_server_with_130_and_no_traceback(
         text=True,
         start_new_session=True,  # a terminal's Ctrl-C: SIGINT to the whole process group
     )
-    time.sleep(after)
-    os.killpg(server.pid, signal.SIGINT)
     try:
-        _, err = server.communicate(timeout=120)
+        assert server.stdout is not None
+        if phase == "importing":  # pydantic's Rust core loads early in the imports
+            deadline = time.monotonic() + 60.0
+            while not _has_loaded(server.pid, "pydantic_core") and time.monotonic() < deadline:
+                time.sleep(0.002)
+        else:
+            printed = "REST API:" if phase == "building the studio" else "Origami Studio:"
+            while not (line := server.stdout.readline()).startswith(printed):
+                assert line, "the server stopped before it printed " + printed
+        os.killpg(server.pid, signal.SIGINT)
+        _, err = server.communicate(timeout=60)
     finally:
         server.kill()
     assert "Traceback" not in err, err
-    assert "KeyboardInterrupt" not in err, err
-    # 130, or killed by SIGINT itself: Python's exit after a Ctrl-C that landed in code an
-    # extension module ran while importing (both are what a shell expects of Ctrl-C).
-    assert server.returncode in (130, -signal.SIGINT), err
-    assert err.strip().endswith("interrupted"), err
+    assert "KeyboardInterrupt" not in err and "leaked" not in err, err
+    assert server.returncode == 130, err
+    assert err.strip().splitlines()[-1] == "interrupted", err
 
 
 def test_a_port_left_in_time_wait_by_a_stopped_server_counts_as_free(free_port: Any) -> None:

@@ -40,6 +40,24 @@ def test_stop_waits_for_a_build_under_way() -> None:
     assert closed == ["studio"]
 
 
+def test_stop_without_waiting_leaves_the_build_to_close_what_it_made() -> None:
+    release = threading.Event()
+    closed = threading.Event()
+
+    def slow_build() -> str:
+        release.wait(30)
+        return "studio"
+
+    launch = StudioLaunch(
+        build=slow_build, close=lambda studio: closed.set(), on_failure=lambda exc: None
+    )
+    launch.start()
+    launch.stop(wait_for_build=False)  # returns while the build is still under way
+    assert not closed.is_set() and not launch.ready.is_set()
+    release.set()
+    assert closed.wait(30)  # the build ended and closed what it made at once
+
+
 def test_a_failed_build_is_reported_and_nothing_is_closed() -> None:
     failures: list[BaseException] = []
     closed: list[object] = []

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import multiprocessing
 import socket
+import subprocess
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -53,6 +54,35 @@ def _free_port() -> int:
 def free_port() -> Callable[[], int]:
     """``free_port()`` -> a TCP port that is free on 127.0.0.1 now."""
     return _free_port
+
+
+@pytest.fixture
+def small_filesystem(tmp_path: Path) -> Iterator[Callable[[int], Path]]:
+    """``small_filesystem(kib)`` -> the directory of a new tmpfs of ``kib`` KiB under
+    ``tmp_path``: a real filesystem that fills up. Unmounted at the end; skips where mounting
+    is not permitted (it needs root, as the CI has)."""
+    mounted: list[Path] = []
+
+    def mount(kib: int) -> Path:
+        directory = tmp_path / f"tmpfs{len(mounted)}"
+        directory.mkdir()
+        command = ["mount", "-t", "tmpfs", "-o", f"size={kib}k", "tmpfs", str(directory)]
+        try:
+            done = subprocess.run(command, capture_output=True, text=True, timeout=30)
+        except FileNotFoundError:
+            pytest.skip("no mount command to make a small filesystem with")
+        if done.returncode != 0:
+            pytest.skip(f"mounting a small tmpfs is not permitted here: {done.stderr.strip()}")
+        mounted.append(directory)
+        return directory
+
+    try:
+        yield mount
+    finally:
+        for directory in reversed(mounted):
+            # SQLite connections of finished threads close when collected: files may be open.
+            if subprocess.run(["umount", str(directory)], capture_output=True).returncode:
+                subprocess.run(["umount", "--lazy", str(directory)], check=True)
 
 
 @contextmanager

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable, Iterator
 from contextlib import AbstractContextManager, contextmanager
@@ -37,6 +38,20 @@ def wait_for(
         if time.monotonic() > deadline:
             raise AssertionError(f"timed out after {timeout} s waiting for {what}")
         time.sleep(poll)
+
+
+def fill_filesystem(directory: Path, *, leave_bytes: int = 0) -> Path:
+    """Take the free space of ``directory``'s filesystem but ``leave_bytes`` with one file;
+    returns that file (delete it to give the space back)."""
+    ballast = directory / "ballast"
+    free = os.statvfs(directory)
+    size = free.f_bavail * free.f_frsize - leave_bytes
+    fd = os.open(ballast, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+    try:
+        os.posix_fallocate(fd, 0, size)
+    finally:
+        os.close(fd)
+    return ballast
 
 
 def project_to_page(studio: Studio, point: Any) -> Any:

@@ -22,6 +22,10 @@ and the other jobs' chunks in flight are queued again). When the Dask scheduler 
 chunks in flight are queued again, the jobs show "waiting for the Dask scheduler", and the
 runner reconnects with backoff. Cancelling a job stops its chunks running on Dask workers too
 (:mod:`app.jobs.dask_chunks`).
+
+A chunk counts as finished only once the store holds it, and a job is done only with all of
+them stored (:meth:`JobStore.finish` counts them); a chunk, plan or result the database cannot
+take (a full disk) fails its job with the cause.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ import json
 import logging
 import multiprocessing
 import os
+import sqlite3
 import threading
 import time
 from collections.abc import Mapping, Sequence
@@ -50,7 +55,7 @@ from app.jobs.dask_chunks import interrupt_job, run_interruptible
 from app.jobs.db_lock import DatabaseLock
 from app.jobs.kind import EncodedChunk, JobKind, Payload
 from app.jobs.registry import JOB_KINDS
-from app.jobs.store import ClaimedJob, JobStore
+from app.jobs.store import ChunksMissingError, ClaimedJob, JobStore, database_error_text
 from app.jobs.worker import DEFAULT_WARM_UP, encode_json, robot_from_json, warm_up
 from app.jobs.worker_process import DEFAULT_MEMORY_LIMIT_MB, prepare_worker, run_chunk
 from app.startup import WORKERS_AFTER_LIMIT
@@ -315,6 +320,10 @@ class JobRunner:
                 log.warning("dask warm-up failed: %s", _describe(exc))
 
     def _step(self) -> None:
+        try:
+            self.store.store_failures()  # those a full disk refused before
+        except sqlite3.Error as exc:
+            log.debug("job failures not stored yet: %s", _describe(exc))
         self._claim()
         if self.dask_scheduler is not None and not self._dask_connected():
             self._wake.wait(self.poll_interval)
@@ -387,16 +396,20 @@ class JobRunner:
         job_id = claimed.record.id
         kind = self.kinds.get(claimed.record.kind)
         if kind is None:
-            self.store.fail(job_id, f"unknown job kind {claimed.record.kind!r} on this server")
+            self._fail(job_id, f"unknown job kind {claimed.record.kind!r} on this server")
             return
         try:
             robot_json = json.dumps(claimed.robot)
             robot = robot_from_json(robot_json)
             payloads = kind.plan(robot, claimed.params)
         except Exception as exc:
-            self.store.fail(job_id, _describe(exc))
+            self._fail(job_id, _describe(exc))
             return
-        self.store.set_plan(job_id, len(payloads))
+        try:
+            self.store.set_plan(job_id, len(payloads))
+        except sqlite3.Error as exc:
+            self._fail(job_id, f"its plan could not be stored: {database_error_text(exc)}")
+            return
         self._active[job_id] = _ActiveJob(
             id=job_id,
             kind=kind,
@@ -507,22 +520,36 @@ class JobRunner:
                 return  # queued again by _lose_scheduler on the next step
             self._abandon(job, error=error)
             return
-        job.results[index] = future.result()
-        if not self.store.save_chunk(job.id, index, job.results[index]):
+        result = future.result()
+        try:
+            stored = self.store.save_chunk(job.id, index, result)
+        except sqlite3.Error as exc:  # e.g. "database or disk is full"
+            error = f"chunk {index} could not be stored: {database_error_text(exc)}"
+            self._abandon(job, error=error)
+            return
+        if not stored:
             self._abandon(job, error=None)  # cancelled meanwhile
+            return
+        job.results[index] = result  # only a stored chunk counts as finished
 
     def _finish(self, job: _ActiveJob) -> None:
-        if job.kind.json_of_arrays is not None:  # the stored chunks are the result
-            self.store.finish(job.id, None, keep_chunks=True)
-            self._active.pop(job.id, None)
-            return
+        text, artifacts = None, None
+        if job.kind.json_of_arrays is None:  # else the stored chunks are the result
+            try:
+                chunks = [job.results[i] for i in range(len(job.payloads))]
+                text, artifacts = _combined(job, [c for c in chunks if isinstance(c, str)])
+            except Exception as exc:
+                self._abandon(job, error=f"combining results: {_describe(exc)}")
+                return
         try:
-            chunks = [job.results[i] for i in range(len(job.payloads))]
-            text, artifacts = _combined(job, [c for c in chunks if isinstance(c, str)])
-        except Exception as exc:
-            self._abandon(job, error=f"combining results: {_describe(exc)}")
+            keep_chunks = job.kind.json_of_arrays is not None
+            self.store.finish(job.id, text, artifacts, keep_chunks=keep_chunks)
+        except ChunksMissingError as exc:
+            self._abandon(job, error=str(exc))
             return
-        self.store.finish(job.id, text, artifacts)
+        except sqlite3.Error as exc:
+            self._abandon(job, error=f"the result could not be stored: {database_error_text(exc)}")
+            return
         self._active.pop(job.id, None)
 
     def _scheduler_lost(self, future: Future[EncodedChunk]) -> bool:
@@ -564,7 +591,20 @@ class JobRunner:
             future.cancel()
         self._active.pop(job.id, None)
         if error is not None:
-            self.store.fail(job.id, error)
+            self._fail(job.id, error)
+
+    def _fail(self, job_id: str, error: str) -> None:
+        """Mark the job failed with ``error``; one the database cannot take yet (a full disk)
+        is reported failed by the store and written by a later step."""
+        try:
+            self.store.fail(job_id, error)
+        except sqlite3.Error as exc:
+            log.warning(
+                "job %s failed (%s); its database cannot store that yet: %s",
+                job_id,
+                error,
+                database_error_text(exc),
+            )
 
     def _worker_death(self) -> str:
         """Why the local pool broke: a worker's exit, and the memory cap when one is set."""

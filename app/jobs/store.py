@@ -3,7 +3,8 @@
 Every state change is a committed transaction, so a job accepted by :meth:`JobStore.submit` is
 never lost; finished chunks are kept so a job interrupted by a shutdown resumes where it stopped
 (:meth:`JobStore.requeue_interrupted`). Connections are per thread; writers from several threads
-or processes serialize on SQLite's lock (``busy_timeout``).
+or processes serialize on SQLite's lock (``busy_timeout``). A job's failure that a full disk has
+no room for is reported by this store object until it can be written (:meth:`JobStore.fail`).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import time
 import uuid
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -124,13 +125,30 @@ class ClaimedJob:
     chunks: dict[int, str | bytes]
 
 
+def database_error_text(exc: BaseException) -> str:
+    """The message of a database error, with the likely cause where SQLite's is vague."""
+    text = str(exc) or type(exc).__name__
+    if getattr(exc, "sqlite_errorname", None) == "SQLITE_IOERR_SHMSIZE":
+        text += " (its -shm file cannot grow: the disk is likely full)"
+    return text
+
+
 class JobStoreError(RuntimeError):
     """The job database cannot be opened or written (read-only, not a database, no space)."""
 
     def __init__(self, path: Path, cause: BaseException) -> None:
         self.path = path
-        reason = str(cause) or type(cause).__name__
-        super().__init__(f"cannot use the job database {path}: {reason}")
+        super().__init__(f"cannot use the job database {path}: {database_error_text(cause)}")
+
+
+class ChunksMissingError(RuntimeError):
+    """A job cannot be marked done: some of its planned chunks are not stored."""
+
+    def __init__(self, job_id: str, *, stored: int, total: int) -> None:
+        self.job_id = job_id
+        self.stored = stored
+        self.total = total
+        super().__init__(f"only {stored} of {total} chunks are stored")
 
 
 def _move_inputs_out_of_jobs(db: sqlite3.Connection) -> None:
@@ -169,6 +187,7 @@ class JobStore:
         self._local = threading.local()
         self._submitted: dict[str, dict[str, Any]] = {}  # params of the last jobs submitted here
         self._submitted_lock = threading.Lock()
+        self._unstored_failures: dict[str, tuple[str, float]] = {}  # id -> (error, finished_at)
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             db = self._connection()
@@ -207,10 +226,13 @@ class JobStore:
         db.execute("BEGIN IMMEDIATE")
         try:
             yield db
+            db.execute("COMMIT")
         except BaseException:
-            db.execute("ROLLBACK")
+            # On a full disk SQLite may have rolled back by itself (a second ROLLBACK would
+            # hide the error), or not (left open, it would refuse every later BEGIN here).
+            if db.in_transaction:
+                db.execute("ROLLBACK")
             raise
-        db.execute("COMMIT")
 
     def close(self) -> None:
         """Close this thread's connection (others close when their threads end)."""
@@ -250,7 +272,15 @@ class JobStore:
             .execute(f"SELECT {_INFO_COLUMNS} FROM jobs WHERE id = ?", (job_id,))
             .fetchone()
         )
-        return None if row is None else JobRecord(**dict(row))
+        return None if row is None else self._reported(JobRecord(**dict(row)))
+
+    def _reported(self, record: JobRecord) -> JobRecord:
+        """``record`` as this store reports it: failed if :meth:`fail` could not store that."""
+        failure = self._unstored_failures.get(record.id)
+        if failure is None or record.status != "running":
+            return record
+        error, finished_at = failure
+        return replace(record, status="failed", error=error, finished_at=finished_at, note=None)
 
     def list_jobs(
         self,
@@ -260,7 +290,7 @@ class JobStore:
         limit: int = 100,
         offset: int = 0,
     ) -> list[JobRecord]:
-        """Jobs, newest first, optionally filtered by status and kind."""
+        """Jobs, newest first, optionally filtered by status (as stored) and kind."""
         where, args = [], []
         if statuses:
             where.append(f"status IN ({', '.join('?' * len(statuses))})")
@@ -273,7 +303,7 @@ class JobStore:
             sql += " WHERE " + " AND ".join(where)
         sql += " ORDER BY created_at DESC, rowid DESC LIMIT ? OFFSET ?"
         rows = self._connection().execute(sql, (*args, limit, offset)).fetchall()
-        return [JobRecord(**dict(r)) for r in rows]
+        return [self._reported(JobRecord(**dict(r))) for r in rows]
 
     def result_json(self, job_id: str) -> str | None:
         """The stored result of a done job as JSON text, or None."""
@@ -318,11 +348,14 @@ class JobStore:
     # --- used by the runner -----------------------------------------------------------
 
     def requeue_interrupted(self) -> int:
-        """Put jobs left 'running' by a stopped runner back in the queue (chunks kept)."""
+        """Put jobs left 'running' by a stopped runner back in the queue (chunks kept); a
+        failure :meth:`fail` could not store is dropped: that job runs again."""
         with self._transaction() as db:
-            return db.execute(
+            requeued = db.execute(
                 "UPDATE jobs SET status = 'queued', note = NULL WHERE status = 'running'"
             ).rowcount
+        self._unstored_failures.clear()
+        return requeued
 
     def checkpoint(self) -> None:
         """Copy the committed write-ahead log into the database file, without waiting for
@@ -405,22 +438,36 @@ class JobStore:
     ) -> bool:
         """Mark the job done with its result; False if the job is not running.
 
+        The chunks stored are counted in the same transaction: a job is done only with every
+        planned chunk stored (a job never planned has none to count).
+
         Args:
             job_id: The job.
             result_json: The result as JSON text; None for a result kept as its chunks.
             artifacts: Files made from the result, by name: (media type, bytes).
             keep_chunks: The finished chunks are the result (read by :meth:`chunk_results`),
                 so they are kept instead of deleted.
+
+        Raises:
+            ChunksMissingError: fewer chunks are stored than were planned (nothing changes).
         """
         with self._transaction() as db:
-            cur = db.execute(
+            row = db.execute(
+                "SELECT status, chunks_total FROM jobs WHERE id = ?", (job_id,)
+            ).fetchone()
+            if row is None or row["status"] != "running":
+                return False
+            total = row["chunks_total"] or 0
+            stored = db.execute(
+                "SELECT COUNT(*) FROM chunks WHERE job_id = ? AND idx < ?", (job_id, total)
+            ).fetchone()[0]
+            if stored < total:
+                raise ChunksMissingError(job_id, stored=stored, total=total)
+            db.execute(
                 "UPDATE jobs SET status = 'done', progress = 1, result = ?, note = NULL, "
-                "finished_at = ? "
-                "WHERE id = ? AND status = 'running'",
+                "finished_at = ? WHERE id = ?",
                 (result_json, time.time(), job_id),
             )
-            if not cur.rowcount:
-                return False
             for name, (media_type, data) in (artifacts or {}).items():
                 db.execute(
                     "INSERT OR REPLACE INTO artifacts (job_id, name, media_type, data) "
@@ -439,14 +486,40 @@ class JobStore:
         return [row["result"] for row in rows]
 
     def fail(self, job_id: str, error: str) -> None:
-        """Mark a running job failed with ``error``."""
+        """Mark a running job failed with ``error``.
+
+        If the database cannot take even that (a full disk), this store object reports the job
+        failed all the same (:meth:`get`, :meth:`list_jobs`, :meth:`statuses`) until
+        :meth:`store_failures` writes it.
+
+        Raises:
+            sqlite3.Error: the failure is not stored (yet).
+        """
+        finished_at = time.time()
+        try:
+            self._store_failure(job_id, error, finished_at)
+        except sqlite3.Error:
+            self._unstored_failures[job_id] = (error, finished_at)
+            raise
+
+    def store_failures(self) -> None:
+        """Write the failures :meth:`fail` could not store before.
+
+        Raises:
+            sqlite3.Error: the database still cannot take them.
+        """
+        for job_id, (error, finished_at) in list(self._unstored_failures.items()):
+            self._store_failure(job_id, error, finished_at)
+
+    def _store_failure(self, job_id: str, error: str, finished_at: float) -> None:
         with self._transaction() as db:
             db.execute(
                 "UPDATE jobs SET status = 'failed', error = ?, note = NULL, finished_at = ? "
                 "WHERE id = ? AND status = 'running'",
-                (error, time.time(), job_id),
+                (error, finished_at, job_id),
             )
             db.execute("DELETE FROM chunks WHERE job_id = ?", (job_id,))
+        self._unstored_failures.pop(job_id, None)
 
     def set_note(self, job_ids: Sequence[str], note: str | None) -> None:
         """Show ``note`` (None: nothing) on the running jobs among ``job_ids``."""
@@ -471,4 +544,8 @@ class JobStore:
             )
             .fetchall()
         )
-        return {r["id"]: r["status"] for r in rows}
+        failed = self._unstored_failures
+        return {
+            r["id"]: "failed" if r["status"] == "running" and r["id"] in failed else r["status"]
+            for r in rows
+        }

@@ -16,6 +16,7 @@ import httpx
 import numpy as np
 import pytest
 from job_testing import pick_and_place_target_dicts, slow_ik_batch
+from origami_testing import fill_filesystem
 
 from app.http import create_api
 from app.http.local_server import serve_in_thread
@@ -258,6 +259,28 @@ def test_jobs_survive_a_restart_mid_run(tmp_path: Path, wait_for_job: Wait) -> N
             assert len(results) == len(params["targets"])
             for got, want in zip(results, expected, strict=True):
                 assert np.allclose(got["tendons"], want, atol=1e-12)
+
+
+def test_a_job_that_fills_the_disk_fails_saying_so_and_the_server_serves_on(
+    small_filesystem: Callable[[int], Path], wait_for_job: Wait
+) -> None:
+    directory = small_filesystem(8 * 1024)
+    app = create_api(robot=Robot(), db_path=directory / "studio.db", max_workers=1)
+    params = {"targets": _targets(4000)}  # 0.5 MB of params, 0.8 MB of chunks: over 1 MiB
+    with serve_in_thread(app) as url, httpx.Client(base_url=url, timeout=60) as client:
+        ballast = fill_filesystem(directory, leave_bytes=1024 * 1024)
+        job_id = _submit(client, "ik_batch", params)
+        info = wait_for_job(client, job_id, timeout=120)
+        assert info["status"] == "failed", info
+        assert "could not be stored: database or disk is full" in info["error"]
+        result = client.get(f"/api/v1/jobs/{job_id}/result")
+        assert result.status_code == 409, result.text  # no half result
+        assert client.get("/api/v1/robot").status_code == 200
+        ballast.unlink()
+        again = _submit(client, "ik_batch", params)
+        assert wait_for_job(client, again, timeout=120)["status"] == "done"
+        results = client.get(f"/api/v1/jobs/{again}/result").json()["results"]
+        assert len(results) == 4000
 
 
 def _robot_of(modules: int) -> dict[str, Any]:

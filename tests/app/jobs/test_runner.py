@@ -8,13 +8,14 @@ import multiprocessing
 import sqlite3
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import pytest
 from dask_processes import local_dask_cluster
-from job_testing import job_result, pick_and_place_target_dicts
-from origami_testing import wait_for
+from job_testing import job_record, job_result, pick_and_place_target_dicts
+from origami_testing import fill_filesystem, wait_for
 
 from app.jobs import runner as runner_module
 from app.jobs.kinds import SweepParams
@@ -116,6 +117,31 @@ def test_a_job_resumed_from_json_chunks_of_an_older_server_computes_them_again(
         assert _wait(store, job_id) == "done", store.get(job_id)
     results = job_result(store, job_id)["results"]
     assert len(results) == 1003 and {r["status"] for r in results} == {"converged"}
+
+
+def test_a_job_whose_chunks_do_not_fit_on_the_disk_fails_saying_so_and_runs_once_there_is_room(
+    small_filesystem: Callable[[int], Path],
+) -> None:
+    directory = small_filesystem(8 * 1024)
+    store = JobStore(directory / "jobs.db")
+    # 4 chunks: 0.5 MB of params and 0.8 MB of stored chunks, more than the 1 MiB left.
+    params = {"targets": pick_and_place_target_dicts(ROBOT, steps=4000), "method": "cost3"}
+    ballast = fill_filesystem(directory, leave_bytes=1024 * 1024)
+    with JobRunner(store, robot=ROBOT, in_process=True) as runner:
+        job_id = store.submit("ik_batch", params, robot_to_dict(ROBOT))
+        runner.wake()
+        assert _wait(store, job_id) == "failed"
+        record = job_record(store, job_id)
+        assert record.error is not None
+        assert "could not be stored: database or disk is full" in record.error
+        assert record.chunks_total == 4 and record.progress < 1
+        assert store.result_json(job_id) is None and store.chunk_results(job_id) == []
+        ballast.unlink()  # space is back: the same runner runs the same job, whole
+        again = store.submit("ik_batch", params, robot_to_dict(ROBOT))
+        runner.wake()
+        assert _wait(store, again) == "done", store.get(again)
+    results = job_result(store, again)["results"]
+    assert len(results) == 4000 and {r["status"] for r in results} == {"converged"}
 
 
 def test_a_failing_chunk_fails_the_job_with_its_error(tmp_path: Path) -> None:

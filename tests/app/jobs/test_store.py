@@ -4,9 +4,14 @@ from __future__ import annotations
 
 import sqlite3
 import threading
+from collections.abc import Callable
 from pathlib import Path
 
-from app.jobs.store import JobStore
+import pytest
+from job_testing import job_record
+from origami_testing import fill_filesystem
+
+from app.jobs.store import ChunksMissingError, JobStore
 
 ROBOT = {"name": "r"}
 
@@ -190,3 +195,62 @@ def test_a_database_of_the_older_layout_keeps_its_jobs(tmp_path: Path) -> None:
     assert "params" not in columns and "robot" not in columns and "note" in columns
     stores[0].submit("ik_batch", {"targets": [4]}, ROBOT)
     assert JobStore(path).claim_next().params == {"targets": [4]}  # type: ignore[union-attr]
+
+
+def test_a_job_is_done_only_once_every_planned_chunk_is_stored(tmp_path: Path) -> None:
+    store = JobStore(tmp_path / "jobs.db")
+    job_id = store.submit("ik_batch", {}, ROBOT)
+    store.claim_next()
+    store.set_plan(job_id, 3)
+    store.save_chunk(job_id, 0, b"PK first")
+    store.save_chunk(job_id, 2, b"PK third")
+    with pytest.raises(ChunksMissingError, match="only 2 of 3 chunks are stored") as missing:
+        store.finish(job_id, None, keep_chunks=True)
+    assert (missing.value.job_id, missing.value.stored, missing.value.total) == (job_id, 2, 3)
+    record = job_record(store, job_id)
+    assert record.status == "running" and record.progress < 1
+    assert store.chunk_results(job_id) == [b"PK first", b"PK third"]
+    store.save_chunk(job_id, 1, b"PK second")
+    assert store.finish(job_id, None, keep_chunks=True)
+    assert job_record(store, job_id).status == "done"
+    assert store.chunk_results(job_id) == [b"PK first", b"PK second", b"PK third"]
+
+
+def test_a_full_disk_fails_a_chunk_and_the_store_writes_again_once_space_is_back(
+    small_filesystem: Callable[[int], Path],
+) -> None:
+    directory = small_filesystem(1024)
+    store = JobStore(directory / "jobs.db")
+    job_id = store.submit("ik_batch", {}, ROBOT)
+    store.claim_next()
+    store.set_plan(job_id, 2)
+    ballast = fill_filesystem(directory, leave_bytes=64 * 1024)
+    with pytest.raises(sqlite3.OperationalError, match="database or disk is full"):
+        store.save_chunk(job_id, 0, bytes(256 * 1024))
+    assert store.chunk_results(job_id) == []
+    assert job_record(store, job_id).chunks_done == 0
+    ballast.unlink()
+    assert store.save_chunk(job_id, 0, bytes(256 * 1024))  # the same connection, no restart
+    assert job_record(store, job_id).chunks_done == 1
+
+
+def test_a_failure_the_full_disk_cannot_take_is_reported_and_stored_once_there_is_room(
+    small_filesystem: Callable[[int], Path],
+) -> None:
+    directory = small_filesystem(1024)
+    store = JobStore(directory / "jobs.db")
+    job_id = store.submit("ik_batch", {"targets": list(range(20_000))}, ROBOT)
+    store.claim_next()
+    ballast = fill_filesystem(directory)
+    with pytest.raises(sqlite3.OperationalError, match="database or disk is full"):
+        store.fail(job_id, "chunk 0 could not be stored: database or disk is full")
+    record = job_record(store, job_id)  # what this server reports (its routes read this store)
+    assert record.status == "failed" and record.error is not None
+    assert record.error.startswith("chunk 0 could not be stored") and record.finished_at
+    assert [r.status for r in store.list_jobs()] == ["failed"]
+    assert store.statuses([job_id]) == {job_id: "failed"}
+    assert job_record(JobStore(directory / "jobs.db"), job_id).status == "running"  # on disk
+    ballast.unlink()
+    store.store_failures()
+    stored = job_record(JobStore(directory / "jobs.db"), job_id)
+    assert (stored.status, stored.error) == ("failed", record.error)

@@ -9,6 +9,7 @@ no room for is reported by this store object until it can be written (:meth:`Job
 
 from __future__ import annotations
 
+import os
 import sqlite3
 import threading
 import time
@@ -151,6 +152,33 @@ class ChunksMissingError(RuntimeError):
         super().__init__(f"only {stored} of {total} chunks are stored")
 
 
+def _create_database(path: Path) -> None:
+    """Create the job database ``path`` whole or not at all.
+
+    It is made under a temporary name beside ``path`` and linked into place, so a failure (a
+    full disk) leaves neither an empty nor a half-made database at ``path``.
+    """
+    temporary = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.new")
+    try:
+        db = sqlite3.connect(temporary, isolation_level=None)
+        try:
+            db.executescript(f"BEGIN IMMEDIATE; {_SCHEMA} COMMIT;")
+            db.execute("PRAGMA journal_mode=WAL")
+            db.execute("SELECT COUNT(*) FROM jobs").fetchone()  # room for the WAL's files too
+        finally:
+            db.close()
+        try:
+            os.link(temporary, path)
+        except FileExistsError:
+            pass  # another process created it meanwhile: that one is used
+        except OSError:  # a filesystem without hard links
+            if not path.exists():
+                os.rename(temporary, path)
+    finally:
+        for suffix in ("", "-journal", "-wal", "-shm"):
+            temporary.with_name(temporary.name + suffix).unlink(missing_ok=True)
+
+
 def _move_inputs_out_of_jobs(db: sqlite3.Connection) -> None:
     """Move the params and robot of a database written before ``job_inputs`` existed into that
     table, and drop them from ``jobs`` (once; the table is rewritten)."""
@@ -176,7 +204,7 @@ class JobStore:
     """Jobs persisted in a SQLite database file.
 
     Args:
-        path: Database file; created (with its directory) if missing.
+        path: Database file; created (with its directory) if missing, and then only whole.
 
     Raises:
         JobStoreError: the file cannot be created, read or written as a job database.
@@ -190,6 +218,8 @@ class JobStore:
         self._unstored_failures: dict[str, tuple[str, float]] = {}  # id -> (error, finished_at)
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
+            if not self.path.exists():  # (a symlink to nothing yet: its target is made)
+                _create_database(Path(os.path.realpath(self.path)))
             db = self._connection()
             db.executescript(_SCHEMA)
             columns = {row["name"] for row in db.execute("PRAGMA table_info(jobs)")}

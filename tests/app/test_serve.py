@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from origami_testing import fill_filesystem
 from simavr_bridge import BridgeUnderTest
 
 from app.devices.link_process import LinkProcessDevice
@@ -92,16 +93,20 @@ def test_a_busy_studio_port_is_refused(
     assert f"--viser-port {port} on 127.0.0.1 is in use" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("problem", ["not a database", "not a directory", "in use"])
+@pytest.mark.parametrize("problem", ["not a database", "not a directory", "in use", "full"])
 def test_an_unusable_database_is_one_clear_line(
     tmp_path: Path,
     free_port: Callable[[], int],
+    small_filesystem: Callable[[int], Path],
     capsys: pytest.CaptureFixture[str],
     problem: str,
 ) -> None:
     db = tmp_path / "jobs.db"
     lock = DatabaseLock(db)
-    if problem == "not a database":
+    if problem == "full":
+        db = small_filesystem(256) / "jobs.db"
+        fill_filesystem(db.parent)
+    elif problem == "not a database":
         db.write_bytes(b"this is not SQLite" * 100)
     elif problem == "not a directory":
         (tmp_path / "file").write_text("")
@@ -117,6 +122,9 @@ def test_an_unusable_database_is_one_clear_line(
     assert str(db) in err
     if problem == "in use":
         assert "in use by another server" in err
+    if problem == "full":
+        assert err.endswith("database or disk is full")
+        assert sorted(p.name for p in db.parent.iterdir()) == ["ballast"]  # no empty database
 
 
 @pytest.mark.parametrize(

@@ -11,7 +11,7 @@ import pytest
 from job_testing import job_record
 from origami_testing import fill_filesystem
 
-from app.jobs.store import ChunksMissingError, JobStore
+from app.jobs.store import ChunksMissingError, JobStore, JobStoreError
 
 ROBOT = {"name": "r"}
 
@@ -232,6 +232,26 @@ def test_a_full_disk_fails_a_chunk_and_the_store_writes_again_once_space_is_back
     ballast.unlink()
     assert store.save_chunk(job_id, 0, bytes(256 * 1024))  # the same connection, no restart
     assert job_record(store, job_id).chunks_done == 1
+
+
+@pytest.mark.parametrize(
+    "leave_bytes",
+    [0, 16 * 1024, 48 * 1024],  # the last holds the tables but not the WAL's index (-shm)
+    ids=["no space", "a few pages", "no room for the WAL"],
+)
+def test_a_database_that_cannot_be_created_on_a_full_disk_leaves_no_file(
+    small_filesystem: Callable[[int], Path], leave_bytes: int
+) -> None:
+    directory = small_filesystem(256)
+    ballast = fill_filesystem(directory, leave_bytes=leave_bytes)
+    with pytest.raises(JobStoreError, match=r"disk is (likely )?full") as refused:
+        JobStore(directory / "jobs.db")
+    assert refused.value.path == directory / "jobs.db"
+    assert sorted(p.name for p in directory.iterdir()) == ["ballast"]
+    ballast.unlink()
+    store = JobStore(directory / "jobs.db")  # created whole once there is space
+    job_id = store.submit("ik_batch", {"targets": [1]}, ROBOT)
+    assert job_record(store, job_id).status == "queued"
 
 
 def test_a_failure_the_full_disk_cannot_take_is_reported_and_stored_once_there_is_room(

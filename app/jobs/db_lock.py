@@ -3,7 +3,8 @@
 A second server (or in-process batch run) on the same database would re-run the first one's
 running jobs; with the lock it refuses with :class:`DatabaseInUseError` instead. The lock is an
 ``flock`` on an open file, so the kernel drops it when its holder dies (even by SIGKILL) and a
-restart is never blocked by a stale lock.
+restart is never blocked by a stale lock. The lock file is found through the database's fully
+resolved path, so every path naming the same database (a symlink, ``x/../jobs.db``) shares it.
 """
 
 from __future__ import annotations
@@ -25,8 +26,9 @@ class DatabaseInUseError(RuntimeError):
 
 
 def lock_path(db_path: Path) -> Path:
-    """The lock file of a job database."""
-    return db_path.with_name(db_path.name + ".lock")
+    """The lock file of a job database: beside the file ``db_path`` names (symlinks followed)."""
+    resolved = Path(os.path.realpath(db_path))
+    return resolved.with_name(resolved.name + ".lock")
 
 
 class DatabaseLock:

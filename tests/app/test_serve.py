@@ -93,7 +93,9 @@ def test_a_busy_studio_port_is_refused(
     assert f"--viser-port {port} on 127.0.0.1 is in use" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("problem", ["not a database", "not a directory", "in use", "full"])
+@pytest.mark.parametrize(
+    "problem", ["not a database", "not a directory", "in use", "in use through a symlink", "full"]
+)
 def test_an_unusable_database_is_one_clear_line(
     tmp_path: Path,
     free_port: Callable[[], int],
@@ -106,6 +108,10 @@ def test_an_unusable_database_is_one_clear_line(
     if problem == "full":
         db = small_filesystem(256) / "jobs.db"
         fill_filesystem(db.parent)
+    elif problem == "in use through a symlink":
+        lock.acquire()
+        db = tmp_path / "link.db"
+        db.symlink_to(tmp_path / "jobs.db")
     elif problem == "not a database":
         db.write_bytes(b"this is not SQLite" * 100)
     elif problem == "not a directory":
@@ -120,7 +126,7 @@ def test_an_unusable_database_is_one_clear_line(
     err = capsys.readouterr().err.strip()
     assert err.startswith("error: --db: ") and "\n" not in err and "Traceback" not in err
     assert str(db) in err
-    if problem == "in use":
+    if problem.startswith("in use"):
         assert "in use by another server" in err
     if problem == "full":
         assert err.endswith("database or disk is full")

@@ -90,6 +90,7 @@ class LinkStats:
         link_losses: Times the link was dropped.
         reconnects: Successful (re)connections.
         unanswered: Requests that got no valid reply after every attempt (link kept open).
+        process_restarts: Link processes the server replaced (it stalled or exited).
     """
 
     requests: int = 0
@@ -100,6 +101,7 @@ class LinkStats:
     link_losses: int = 0
     reconnects: int = 0
     unanswered: int = 0
+    process_restarts: int = 0
 
 
 SerialFactory = Callable[..., serial.Serial]
@@ -231,17 +233,25 @@ class SerialLinkDevice(Device):
 
     # -- Device interface ------------------------------------------------------------------
 
-    def connect(self) -> None:
+    def connect(self, *, keep_trying: bool = False) -> None:
         """Open the port, handshake, and start the heartbeat/reconnect thread.
+
+        Args:
+            keep_trying: If the first handshake fails, start the thread anyway: it reopens
+                the port every ``reconnect_period`` (a replacement link process).
 
         Raises:
             LinkError: the port cannot be opened or the bridge is incompatible (the thread
-                is not started; call again after fixing the cause).
+                is not started; call again after fixing the cause). Not with ``keep_trying``.
         """
         if self._thread is not None:
             return
         with self._io:
-            self._open_and_handshake()
+            try:
+                self._open_and_handshake()
+            except LinkError:
+                if not keep_trying:
+                    raise
         self._closing.clear()
         self._thread = threading.Thread(target=self._run, name="serial-link", daemon=True)
         self._thread.start()
@@ -335,6 +345,18 @@ class SerialLinkDevice(Device):
         elif reply is None:
             with self._lock:
                 self._fault("cannot reset the e-stop: the bridge did not answer")
+
+    def take_over(
+        self, *, stops: tuple[StopReason, ...], stats: dict[str, int], faults: tuple[str, ...]
+    ) -> None:
+        """Continue from a link that was replaced (before :meth:`connect`): its latched
+        ``stops`` hold here (the handshake sends STOP), its counters and fault log go on."""
+        with self._lock:
+            for reason in stops:
+                self._latch(reason.code, reason.text)
+            known = {f.name for f in dataclasses.fields(LinkStats)}
+            self.stats = LinkStats(**{k: int(v) for k, v in stats.items() if k in known})
+            self._faults.extend(faults)
 
     def suspend(self, text: str) -> None:
         """Stop the arm and stop heartbeating (the port is released, so the bridge watchdog

@@ -22,12 +22,13 @@ StopCode = Literal[
 - ``module_fault``: a module board failed (latched; reset is refused while it is missing).
 - ``bridge_stopped``: the bridge reports a stop this server did not ask for (e.g. another
   host's e-stop, or a watchdog stop from before this server connected).
-- ``link_lost``: the serial link was lost; whatever the bridge did meanwhile, the arm stays
-  stopped until the e-stop is reset (latched).
+- ``link_lost``: the serial link was lost (or its link process); whatever the bridge did
+  meanwhile, the arm stays stopped until the e-stop is reset (latched).
 - ``disconnected``: the serial link is down now (reset is refused until it is back).
 - ``server_silent``: the server stopped talking to its link process for too long, so the link
   process stopped the arm and let the bridge watchdog trip (latched).
-- ``link_process``: the link process exited; nothing reaches the bridge.
+- ``link_process``: no link process answers (it stalled or exited); nothing reaches the
+  bridge until the server has started a new one.
 """
 
 PERSISTENT_CODES: frozenset[str] = frozenset({"disconnected", "link_process"})

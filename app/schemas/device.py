@@ -39,6 +39,9 @@ class LinkStatsOut(BaseModel):
     link_losses: int = Field(description="Times the link was dropped.")
     reconnects: int = Field(description="Successful (re)connections.")
     unanswered: int = Field(description="Requests with no valid reply after every attempt.")
+    process_restarts: int = Field(
+        default=0, description="Link processes replaced after they stalled or exited."
+    )
 
 
 class DeviceOut(BaseModel):
@@ -58,6 +61,10 @@ class DeviceOut(BaseModel):
         default=None, description="I2C addresses of the module boards, base first ('0x10')."
     )
     link: LinkStatsOut | None = Field(default=None, description="Serial link counters.")
+    link_pid: int | None = Field(
+        default=None,
+        description="Process id of the serial link process (None while it is being replaced).",
+    )
 
     @classmethod
     def from_block(cls, block: dict[str, Any]) -> DeviceOut:

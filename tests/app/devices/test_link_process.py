@@ -1,10 +1,11 @@
 """The serial link in its own process, over a real pty to the emulated bridge: no watchdog
 trip at start-up, every link loss keeps the arm stopped until an explicit reset, the port is
 exclusive, garbage on the line neither crashes the link nor clears a stop, a silent or dead
-server stops the arm."""
+server stops the arm, and a stalled or killed link process is reaped and replaced."""
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
@@ -215,3 +216,50 @@ def test_a_killed_server_takes_its_link_process_with_it_and_the_arm_stops(
     finally:
         if server.poll() is None:
             server.kill()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGSTOP, signal.SIGKILL], ids=["stopped", "killed"])
+def test_a_stalled_or_killed_link_process_is_reaped_and_replaced_and_the_stop_holds(
+    device: LinkProcessDevice, bridge: EmulatedBridge, sig: signal.Signals
+) -> None:
+    old = device.pid
+    assert old is not None and device.read_state().connected
+    os.kill(old, sig)
+    # The bridge stops the arm itself: its heartbeats stopped with the process.
+    wait_for(lambda: bridge.stopped, what="the bridge watchdog to stop the arm")
+    wait_for(lambda: "link_lost" in codes(device), what="the host to show the link loss")
+    assert device.read_state().estopped
+    wait_for(lambda: device.pid not in (None, old), what="a new link process")
+    wait_for(lambda: not Path(f"/proc/{old}").exists(), what="the old process reaped")
+    with pytest.raises(LinkError, match="another process"):
+        probe_port(bridge.port)  # the new one holds the port
+    wait_for(lambda: device.read_state().connected, what="the new link process to connect")
+    state = device.read_state()
+    assert state.estopped and "link_lost" in codes(device), state.why
+    assert bridge.stopped
+    extras = device.extra_state()
+    assert extras["link_pid"] == device.pid and extras["link"]["process_restarts"] == 1
+    assert any(f"link process {old}" in fault for fault in state.faults)
+    device.reset_stop()
+    assert not device.read_state().estopped, device.read_state().why
+    device.send_tendon_targets(np.full((3, 3), 0.01))
+    wait_for(lambda: bridge.true_tendons().min() > 0.005, what="the arm to move again")
+
+
+def test_a_link_process_replaced_while_the_bridge_is_unplugged_connects_when_it_returns(
+    device: LinkProcessDevice, bridge: EmulatedBridge
+) -> None:
+    bridge.unplug()
+    wait_for(lambda: not device.read_state().connected, what="the link loss")
+    old = device.pid
+    assert old is not None
+    os.kill(old, signal.SIGKILL)
+    wait_for(lambda: device.pid not in (None, old), what="a new link process")
+    assert {"link_lost", "disconnected"} <= codes(device)
+    device.reset_stop()  # refused while the port is missing
+    assert "disconnected" in codes(device)
+    bridge.replug()
+    wait_for(lambda: device.read_state().connected, what="the new link process to connect")
+    assert "link_lost" in codes(device) and bridge.stopped
+    device.reset_stop()
+    assert not device.read_state().estopped, device.read_state().why

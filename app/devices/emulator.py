@@ -41,6 +41,7 @@ from app.protocol.framing import FrameDecoder, encode_frame
 from app.protocol.messages import (
     PROTOCOL_VERSION,
     Ack,
+    ClearBoot,
     Discover,
     ErrorCode,
     ErrorReply,
@@ -67,7 +68,7 @@ from app.threads import StoppableThread
 from core.control import MotorParams, MotorState, motor_step
 from core.robot import Robot
 
-FIRMWARE_VERSION = (1, 0)
+FIRMWARE_VERSION = (1, 1)
 FIRST_MODULE_ADDRESS = 0x10
 MAX_GAPS = 200_000
 """Frame gaps the emulator keeps for its statistics (about 80 min of 40 ms heartbeats)."""
@@ -226,6 +227,7 @@ class EmulatedBridge:
         self._fault_flag = False
         self._led = False
         self._armed = False  # the watchdog arms at the first valid frame
+        self._booted = True  # until CLEAR_BOOT: targets are refused
         self._last_rx = clock()
         self._faults = FaultInjection()
         self._outbox: list[tuple[float, bytes]] = []
@@ -432,7 +434,7 @@ class EmulatedBridge:
         if isinstance(msg, SetTargets):
             if msg.n_modules != self.n_modules:
                 return ErrorReply(code=ErrorCode.MODULE_COUNT, detail=self.n_modules)
-            if self._stopped:
+            if self._stopped or self._booted:
                 return ErrorReply(code=ErrorCode.STOPPED, detail=msg.TYPE)
             counts = np.asarray(msg.counts, dtype=float).reshape(self.n_modules, 3)
             target = self._zero + counts * self.params.metres_per_count
@@ -450,6 +452,9 @@ class EmulatedBridge:
             return Ack(acked=msg.TYPE)
         if isinstance(msg, Stop):
             self._halt()
+            return Ack(acked=msg.TYPE)
+        if isinstance(msg, ClearBoot):
+            self._booted = False
             return Ack(acked=msg.TYPE)
         if isinstance(msg, ResetStop):
             lost = np.flatnonzero(self._module_faults & ModuleFault.NO_RESPONSE)
@@ -473,6 +478,8 @@ class EmulatedBridge:
             flags |= StateFlag.LED
         if self._fault_flag:
             flags |= StateFlag.FAULT
+        if self._booted:
+            flags |= StateFlag.BOOTED
         counts = np.rint((self._motors.position - self._zero) / self.params.metres_per_count)
         modules = tuple(
             ModuleState(

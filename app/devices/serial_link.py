@@ -43,6 +43,7 @@ from app.protocol.errors import ProtocolError
 from app.protocol.messages import (
     PROTOCOL_VERSION,
     Ack,
+    ClearBoot,
     Discover,
     ErrorCode,
     ErrorReply,
@@ -473,6 +474,12 @@ class SerialLinkDevice(Device):
             state = self._transact(Heartbeat())
             if not isinstance(state, State):
                 raise LinkError(f"bridge answered HEARTBEAT with {state.TYPE.name}")
+            if state.flags & StateFlag.BOOTED:  # it refuses targets until told
+                if not isinstance(ack := self._transact(ClearBoot()), Ack):
+                    raise LinkError(f"bridge answered CLEAR_BOOT with {ack.TYPE.name}")
+                state = self._transact(Heartbeat())
+                if not isinstance(state, State):
+                    raise LinkError(f"bridge answered HEARTBEAT with {state.TYPE.name}")
         except LinkError as exc:
             self._close_port()
             if is_port_url(self.port) and _closed_by_far_end(exc):

@@ -14,7 +14,7 @@ from typing import ClassVar
 
 from app.protocol.errors import ProtocolError
 
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
 MAX_MODULES = 8
 MAX_PAYLOAD = 3 + 2 + MAX_MODULES * 13
 """Largest payload (a STATE report for MAX_MODULES modules)."""
@@ -33,6 +33,7 @@ class MessageType(enum.IntEnum):
     LED = 0x06
     STOP = 0x07
     RESET_STOP = 0x08
+    CLEAR_BOOT = 0x09
     ACK = 0x80
     HELLO_REPLY = 0x81
     MODULES = 0x82
@@ -41,12 +42,14 @@ class MessageType(enum.IntEnum):
 
 
 class StateFlag(enum.IntFlag):
-    """Bridge flags in a STATE report."""
+    """Bridge flags in a STATE report (``BOOTED``: the bridge has booted and no host has sent
+    CLEAR_BOOT since; it refuses targets meanwhile)."""
 
     STOPPED = 0x01
     WATCHDOG = 0x02
     LED = 0x04
     FAULT = 0x08
+    BOOTED = 0x10
 
 
 class ModuleFault(enum.IntFlag):
@@ -70,7 +73,9 @@ class ErrorCode(enum.IntEnum):
     MODULE_FAULT = 0x07
 
 
-_STATE_FLAGS_MASK = int(StateFlag.STOPPED | StateFlag.WATCHDOG | StateFlag.LED | StateFlag.FAULT)
+_STATE_FLAGS_MASK = int(
+    StateFlag.STOPPED | StateFlag.WATCHDOG | StateFlag.LED | StateFlag.FAULT | StateFlag.BOOTED
+)
 _MODULE_FAULT_MASK = int(
     ModuleFault.NO_RESPONSE | ModuleFault.DRIVER | ModuleFault.ENCODER | ModuleFault.FOLLOWING
 )
@@ -156,6 +161,14 @@ class ResetStop(Message):
 
 
 @dataclass(frozen=True)
+class ClearBoot(Message):
+    """The host accepts the bridge's encoder zero since its boot (at the first connection, or
+    once the arm is homed): clears BOOTED; reply :class:`Ack`."""
+
+    TYPE: ClassVar[MessageType] = MessageType.CLEAR_BOOT
+
+
+@dataclass(frozen=True)
 class SetTargets(Message):
     """Encoder-count targets for every tendon of every module, base module first.
 
@@ -233,7 +246,7 @@ class Led(Message):
 
 @dataclass(frozen=True)
 class Ack(Message):
-    """Positive reply to ZERO, LED, STOP, RESET_STOP."""
+    """Positive reply to ZERO, LED, STOP, RESET_STOP, CLEAR_BOOT."""
 
     TYPE: ClassVar[MessageType] = MessageType.ACK
     acked: int = 0
@@ -418,6 +431,7 @@ _CLASSES: dict[int, type[Message]] = {
         Led,
         Stop,
         ResetStop,
+        ClearBoot,
         Ack,
         HelloReply,
         Modules,

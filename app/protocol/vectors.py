@@ -20,6 +20,7 @@ from app.protocol.framing import encode_frame
 from app.protocol.messages import (
     PROTOCOL_VERSION,
     Ack,
+    ClearBoot,
     Discover,
     ErrorCode,
     ErrorReply,
@@ -94,6 +95,7 @@ def _valid_packets() -> list[tuple[str, Packet]]:
         ("hello", Packet(0, Hello())),
         ("discover", Packet(1, Discover())),
         ("heartbeat", Packet(255, Heartbeat())),
+        ("clear_boot", Packet(13, ClearBoot())),
         ("stop", Packet(7, Stop())),
         ("reset_stop", Packet(8, ResetStop())),
         ("set_targets_1", Packet(2, SetTargets(counts=(0, 0, 0)))),
@@ -114,6 +116,7 @@ def _valid_packets() -> list[tuple[str, Packet]]:
                 State(flags=int(StateFlag.STOPPED | StateFlag.WATCHDOG), modules=three[:1]),
             ),
         ),
+        ("state_booted", Packet(14, State(flags=int(StateFlag.BOOTED), modules=three[:1]))),
         ("error_stopped", Packet(3, ErrorReply(code=ErrorCode.STOPPED, detail=0x03))),
     ]
 
@@ -128,7 +131,8 @@ def _invalid_frames() -> list[tuple[str, bytes]]:
         ("truncated", good[:-3] + b"\x00"),
         ("cobs_code_overruns", b"\x05\x01\x02\x00"),
         ("too_short", cobs.encode(b"\x01\x01\x00\x00") + b"\x00"),
-        ("wrong_version", _raw_frame(bytes([2, 0x01, 0]))),
+        ("wrong_version", _raw_frame(bytes([v + 1, 0x01, 0]))),
+        ("former_version", _raw_frame(bytes([v - 1, 0x01, 0]))),
         ("unknown_type", _raw_frame(bytes([v, 0x42, 0]))),
         ("reply_type_unknown", _raw_frame(bytes([v, 0x84, 0]))),
         ("hello_with_body", _raw_frame(bytes([v, 0x01, 0, 0]))),
@@ -139,7 +143,8 @@ def _invalid_frames() -> list[tuple[str, bytes]]:
         ("led_value_2", _raw_frame(bytes([v, 0x06, 0, 2]))),
         ("zero_empty_mask", _raw_frame(bytes([v, 0x05, 0, 0]))),
         ("ack_of_reply", _raw_frame(bytes([v, 0x80, 0, 0x83]))),
-        ("state_reserved_flag", _raw_frame(bytes([v, 0x83, 0, 0x10, 1, 0]) + bytes(12))),
+        ("state_reserved_flag", _raw_frame(bytes([v, 0x83, 0, 0x20, 1, 0]) + bytes(12))),
+        ("clear_boot_with_body", _raw_frame(bytes([v, 0x09, 0, 1]))),
         ("state_reserved_fault", _raw_frame(bytes([v, 0x83, 0, 0, 1, 0x80]) + bytes(12))),
         ("modules_bad_address", _raw_frame(bytes([v, 0x82, 0, 1, 0x03]))),
         ("modules_duplicate", _raw_frame(bytes([v, 0x82, 0, 2, 0x10, 0x10]))),
@@ -172,8 +177,9 @@ def build_vectors() -> dict[str, Any]:
     frames += _invalid_frames() + _stream_vectors()
     return {
         "description": (
-            "Origami Studio link protocol v1 test vectors (docs/protocol.md). CRC-16/CCITT-FALSE"
-            " (poly 0x1021, init 0xFFFF, no reflection, xorout 0). Each 'wire' is fed byte by"
+            f"Origami Studio link protocol v{PROTOCOL_VERSION} test vectors (docs/protocol.md)."
+            " CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF, no reflection, xorout 0). Each"
+            " 'wire' is fed byte by"
             " byte to a stream decoder; 'expect' lists the results (' ; '-separated): canonical"
             " message text ' | ' its re-encoded wire bytes, or error=<reason>."
         ),

@@ -5,6 +5,8 @@
 // Safety: the modules are stopped (hold position) when no valid frame arrived for
 // WATCHDOG_MS, when a module stops answering, or on STOP. Every stop is latched until the
 // host sends RESET_STOP. The watchdog arms at the first valid frame after power-up.
+// A boot (power-up or reset) sets BOOTED: targets are refused until the host sends CLEAR_BOOT,
+// so a host that knew the encoder zero from before the boot never drives from the new one.
 
 #include <Wire.h>
 
@@ -15,7 +17,7 @@ static const uint32_t BAUD = 500000;      // exact on a 16 MHz Mega (U2X), 0% er
 static const uint16_t WATCHDOG_MS = 150;  // protocol promise: stopped within 200 ms
 static const uint16_t POLL_MS = 5;        // I2C state poll period
 static const uint8_t MISSES_TO_FAULT = 3; // consecutive failed polls before a module is lost
-static const uint8_t FW_MAJOR = 1, FW_MINOR = 0;
+static const uint8_t FW_MAJOR = 1, FW_MINOR = 1;
 
 static op_reader reader;
 static op_message request, reply;
@@ -29,6 +31,7 @@ static uint8_t misses[OP_MAX_MODULES];
 
 static bool stopped = false, watchdog_tripped = false, fault_latched = false, led_on = false;
 static bool armed = false;
+static bool booted = true;  // cleared by CLEAR_BOOT; a reset starts it again
 static uint32_t last_rx_ms = 0, last_poll_ms = 0;
 
 static bool module_write(uint8_t index, uint8_t cmd, const int32_t *counts, uint8_t value) {
@@ -93,7 +96,8 @@ static void poll_modules() {
 static void fill_state(op_message *m) {
   m->type = OP_STATE;
   m->flags = (stopped ? OP_FLAG_STOPPED : 0) | (watchdog_tripped ? OP_FLAG_WATCHDOG : 0) |
-             (led_on ? OP_FLAG_LED : 0) | (fault_latched ? OP_FLAG_FAULT : 0);
+             (led_on ? OP_FLAG_LED : 0) | (fault_latched ? OP_FLAG_FAULT : 0) |
+             (booted ? OP_FLAG_BOOTED : 0);
   m->n = n_modules;
   for (uint8_t i = 0; i < n_modules; ++i) {
     m->faults[i] = module_faults[i];
@@ -133,7 +137,7 @@ static void handle(const op_message *req) {
     case OP_SET_TARGETS:
       if (req->n != n_modules) {
         error_reply(OP_E_MODULE_COUNT, n_modules);
-      } else if (stopped) {
+      } else if (stopped || booted) {
         error_reply(OP_E_STOPPED, OP_SET_TARGETS);
       } else {
         for (uint8_t i = 0; i < n_modules; ++i) {
@@ -178,6 +182,11 @@ static void handle(const op_message *req) {
       }
       break;
     }
+    case OP_CLEAR_BOOT:
+      booted = false;
+      reply.type = OP_ACK;
+      reply.value = OP_CLEAR_BOOT;
+      break;
     default:  // replies sent to the bridge
       error_reply(OP_E_UNKNOWN_TYPE, req->type);
       break;

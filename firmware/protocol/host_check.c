@@ -31,6 +31,7 @@ static const char *type_name(uint8_t t) {
     case OP_LED: return "LED";
     case OP_STOP: return "STOP";
     case OP_RESET_STOP: return "RESET_STOP";
+    case OP_CLEAR_BOOT: return "CLEAR_BOOT";
     case OP_ACK: return "ACK";
     case OP_HELLO_REPLY: return "HELLO_REPLY";
     case OP_MODULES: return "MODULES";

@@ -1,4 +1,4 @@
-/* Origami Studio link protocol v1: see origami_protocol.h and docs/protocol.md. */
+/* Origami Studio link protocol v2: see origami_protocol.h and docs/protocol.md. */
 #include "origami_protocol.h"
 
 #include <string.h>
@@ -102,7 +102,7 @@ static void put_i32(uint8_t *p, int32_t value) {
   p[3] = (uint8_t)(v >> 24);
 }
 
-static int is_request(uint8_t t) { return t >= OP_HELLO && t <= OP_RESET_STOP; }
+static int is_request(uint8_t t) { return t >= OP_HELLO && t <= OP_CLEAR_BOOT; }
 
 static int is_error_code(uint8_t c) { return c >= OP_E_BAD_VERSION && c <= OP_E_MODULE_FAULT; }
 
@@ -133,6 +133,7 @@ op_status op_decode_payload(const uint8_t *payload, size_t len, op_message *msg)
     case OP_HEARTBEAT:
     case OP_STOP:
     case OP_RESET_STOP:
+    case OP_CLEAR_BOOT:
       return blen == 0 ? OP_OK : OP_ERR_LENGTH;
     case OP_SET_TARGETS:
       if (blen < 1) return OP_ERR_LENGTH;
@@ -186,7 +187,7 @@ op_status op_decode_payload(const uint8_t *payload, size_t len, op_message *msg)
       if (blen < 2) return OP_ERR_LENGTH;
       msg->flags = body[0];
       n = body[1];
-      if (msg->flags & 0xF0) return OP_ERR_VALUE;
+      if (msg->flags & 0xE0) return OP_ERR_VALUE;
       if (n < 1 || n > OP_MAX_MODULES) return OP_ERR_VALUE;
       if (blen != 2u + 13u * n) return OP_ERR_LENGTH;
       msg->n = n;
@@ -222,6 +223,7 @@ size_t op_encode_payload(const op_message *msg, uint8_t *out, size_t cap) {
     case OP_HEARTBEAT:
     case OP_STOP:
     case OP_RESET_STOP:
+    case OP_CLEAR_BOOT:
       break;
     case OP_SET_TARGETS:
       if (msg->n < 1 || msg->n > OP_MAX_MODULES) return 0;

@@ -1,4 +1,4 @@
-/* Origami Studio link protocol v1 (docs/protocol.md): CRC-16/CCITT-FALSE, COBS framing,
+/* Origami Studio link protocol v2 (docs/protocol.md): CRC-16/CCITT-FALSE, COBS framing,
  * message codec. Plain C99, no allocation, no I/O: compiled into the Arduino sketches and,
  * on the host, by tests/firmware/test_protocol_c.py against firmware/protocol/test_vectors.json.
  */
@@ -12,7 +12,7 @@
 extern "C" {
 #endif
 
-#define OP_PROTOCOL_VERSION 1
+#define OP_PROTOCOL_VERSION 2
 #define OP_MAX_MODULES 8
 #define OP_MAX_PAYLOAD (3 + 2 + OP_MAX_MODULES * 13)
 #define OP_MAX_FRAME (OP_MAX_PAYLOAD + 2 + 2) /* COBS body without the 0x00 delimiter */
@@ -27,6 +27,7 @@ enum op_type {
   OP_LED = 0x06,
   OP_STOP = 0x07,
   OP_RESET_STOP = 0x08,
+  OP_CLEAR_BOOT = 0x09,
   OP_ACK = 0x80,
   OP_HELLO_REPLY = 0x81,
   OP_MODULES = 0x82,
@@ -34,7 +35,13 @@ enum op_type {
   OP_ERROR = 0xEE
 };
 
-enum op_state_flag { OP_FLAG_STOPPED = 0x01, OP_FLAG_WATCHDOG = 0x02, OP_FLAG_LED = 0x04, OP_FLAG_FAULT = 0x08 };
+enum op_state_flag {
+  OP_FLAG_STOPPED = 0x01,
+  OP_FLAG_WATCHDOG = 0x02,
+  OP_FLAG_LED = 0x04,
+  OP_FLAG_FAULT = 0x08,
+  OP_FLAG_BOOTED = 0x10 /* booted, and no CLEAR_BOOT since: targets are refused */
+};
 enum op_module_fault { OP_FAULT_NO_RESPONSE = 0x01, OP_FAULT_DRIVER = 0x02, OP_FAULT_ENCODER = 0x04, OP_FAULT_FOLLOWING = 0x08 };
 enum op_error_code {
   OP_E_BAD_VERSION = 0x01,

@@ -82,7 +82,7 @@ def test_the_emulator_prints_a_socket_url_and_the_link_handshakes_over_it(
     state = device.read_state()
     assert state.connected and not state.estopped, state.why
     extra = device.extra_state()
-    assert extra["firmware"] == "1.0" and extra["watchdog_ms"] == 150
+    assert extra["firmware"] == "1.1" and extra["watchdog_ms"] == 150
     assert extra["modules"] == ["0x10", "0x11", "0x12"]
 
 

@@ -61,7 +61,7 @@ def test_repeated_starts_of_the_studio_never_trip_the_watchdog(link: Path) -> No
                 wait_for(lambda: bridge.stats.frames_ok > 20, what="heartbeats")
                 state = device.read_state()
                 assert state.connected and not state.estopped, state.why
-                assert device.extra_state()["firmware"] == "1.0"
+                assert device.extra_state()["firmware"] == "1.1"
                 assert bridge.stats.watchdog_trips == 0
             finally:
                 controller.close()  # stops the arm (STOP), then releases the port

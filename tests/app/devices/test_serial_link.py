@@ -52,9 +52,9 @@ def near(a: np.ndarray, b: np.ndarray, counts: float = 1.5) -> bool:
 def test_handshake_reports_firmware_and_modules(device: SerialLinkDevice) -> None:
     state = device.read_state()
     assert state.connected and not state.estopped
-    assert device.firmware is not None and device.firmware.protocol_version == 1
+    assert device.firmware is not None and device.firmware.protocol_version == 2
     assert device.addresses == (0x10, 0x11, 0x12)
-    assert "connected to bridge firmware 1.0" in state.faults[-1]
+    assert "connected to bridge firmware 1.1" in state.faults[-1]
 
 
 def test_targets_reach_the_motors_in_encoder_counts(

@@ -49,7 +49,7 @@ def client(tmp_path: Path, bridge: EmulatedBridge) -> Iterator[httpx.Client]:
 def test_device_reports_kind_link_firmware_and_modules(client: httpx.Client) -> None:
     body = client.get("/api/v1/device").json()
     assert body["kind"] == "serial" and body["connected"] and not body["estopped"], body["why"]
-    assert body["firmware"] == "1.0" and body["watchdog_ms"] == 150
+    assert body["firmware"] == "1.1" and body["watchdog_ms"] == 150
     assert body["modules"] == ["0x10", "0x11", "0x12"]
     assert body["link"]["replies"] > 0 and body["link"]["link_losses"] == 0
 

@@ -6,6 +6,7 @@ from hypothesis import strategies as st
 
 from app.protocol import (
     MAX_MODULES,
+    PROTOCOL_VERSION,
     Ack,
     ErrorReply,
     HelloReply,
@@ -50,7 +51,7 @@ def test_set_targets_round_trip_any_counts(counts: list[int], seq: int) -> None:
         min_size=1,
         max_size=MAX_MODULES,
     ),
-    st.integers(0, 15),
+    st.integers(0, 31),
 )
 def test_state_round_trip(modules: list[tuple[int, tuple[int, int, int]]], flags: int) -> None:
     state = State(flags=flags, modules=tuple(ModuleState(faults=f, counts=c) for f, c in modules))
@@ -79,16 +80,22 @@ def test_invalid_messages_cannot_be_built(build: object) -> None:
         build()  # type: ignore[operator]
 
 
+V = PROTOCOL_VERSION
+
+
 @pytest.mark.parametrize(
     ("payload", "reason"),
     [
-        (b"\x02\x01\x00", "version"),
-        (b"\x01\x7f\x00", "type"),
-        (b"\x01\x01\x00\x00", "length"),
-        (b"\x01\x03\x00\x01" + bytes(13), "length"),
-        (b"\x01\x03\x00\x00", "value"),
-        (b"\x01\x06\x00\x05", "value"),
-        (b"\x01\x83\x00\x00\x02" + bytes(13), "length"),
+        (bytes([V + 1, 0x01, 0]), "version"),
+        (bytes([V - 1, 0x01, 0]), "version"),
+        (bytes([V, 0x7F, 0]), "type"),
+        (bytes([V, 0x01, 0, 0]), "length"),
+        (bytes([V, 0x09, 0, 0]), "length"),
+        (bytes([V, 0x03, 0, 1]) + bytes(13), "length"),
+        (bytes([V, 0x03, 0, 0]), "value"),
+        (bytes([V, 0x06, 0, 5]), "value"),
+        (bytes([V, 0x83, 0, 0x20, 1]) + bytes(13), "value"),
+        (bytes([V, 0x83, 0, 0, 2]) + bytes(13), "length"),
     ],
 )
 def test_malformed_payloads_are_refused_with_a_reason(payload: bytes, reason: str) -> None:

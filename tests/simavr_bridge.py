@@ -4,7 +4,8 @@
 arduino-core-avr, and the host harness ``firmware/simavr/bridge_sim.c``). :class:`SimavrBridge`
 starts the harness on the bridge ELF: its UART0 is a pty and three module boards answer on its
 I2C bus. It offers what the tests use of :class:`app.devices.emulator.EmulatedBridge`:
-``port``, ``set_faults``, ``unplug``/``replug``, ``stopped``, ``true_tendons`` and ``stats``.
+``port``, ``set_faults``, ``unplug``/``replug``, ``restart``, ``stopped``, ``true_tendons`` and
+``stats``.
 """
 
 from __future__ import annotations
@@ -127,6 +128,7 @@ class BridgeUnderTest(Protocol):
     def set_faults(self, **changes: object) -> object: ...
     def unplug(self) -> None: ...
     def replug(self) -> None: ...
+    def restart(self) -> None: ...
     def true_tendons(self) -> NDArray[np.float64]: ...
 
 
@@ -269,6 +271,14 @@ class SimavrBridge:
     def replug(self) -> None:
         """Plug it back in: a fresh pty behind the same link."""
         self._expect("pty ", "replug")
+
+    def restart(self) -> None:
+        """Power-cycle the bridge and its boards: a new harness on a fresh pty behind the same
+        link, the firmware booting from its reset vector, every spool at count 0."""
+        self.close()
+        self.start()
+        if self._faults != _Faults():
+            self.set_faults()
 
     # -- inspection ------------------------------------------------------------------------
 

@@ -19,6 +19,7 @@ if TYPE_CHECKING:
         ESTOP_MESSAGE,
         CollisionRefused,
         EStopActive,
+        HomingRefused,
         MotionRefused,
         ResetRefused,
     )
@@ -40,6 +41,7 @@ _MODULES: dict[str, str] = {
     "ESTOP_MESSAGE": "motion_refused",
     "CollisionRefused": "motion_refused",
     "EStopActive": "motion_refused",
+    "HomingRefused": "motion_refused",
     "MotionRefused": "motion_refused",
     "ResetRefused": "motion_refused",
     "SafetyLayer": "safety",
@@ -67,6 +69,7 @@ __all__ = [
     "EmulatedBridge",
     "EmulatorStats",
     "FaultInjection",
+    "HomingRefused",
     "LinkError",
     "LinkStats",
     "MotionRefused",

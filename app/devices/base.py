@@ -24,6 +24,8 @@ class DeviceState:
         led: LED state at the tip.
         faults: Human-readable fault descriptions, newest last.
         why: Why the device refuses motion (empty unless ``estopped``).
+        needs_homing: Whether the encoders' zero must be confirmed (the arm homed) before
+            the device may move again: its bridge restarted since the first connection.
     """
 
     measured_tendons: NDArray[np.float64]
@@ -34,6 +36,7 @@ class DeviceState:
     led: bool = False
     faults: tuple[str, ...] = field(default_factory=tuple)
     why: tuple[StopReason, ...] = field(default_factory=tuple)
+    needs_homing: bool = False
 
 
 class Device(abc.ABC):

@@ -10,7 +10,8 @@ follow :func:`core.control.motor_model.motor_step` (the simulator's model) and r
 encoder counts.
 
 Faults can be injected live (:meth:`EmulatedBridge.set_faults`, :meth:`unplug`,
-:meth:`replug`): dropped and corrupted bytes, slow replies, module boards that stop answering.
+:meth:`replug`, :meth:`restart`): dropped and corrupted bytes, slow replies, module boards that
+stop answering, a bridge that reboots (``kill -USR1`` does that to ``python -m app emulator``).
 """
 
 from __future__ import annotations
@@ -309,6 +310,26 @@ class EmulatedBridge:
         if self.link_path is not None:
             with contextlib.suppress(FileNotFoundError):
                 self.link_path.unlink()
+
+    def restart(self) -> None:
+        """The bridge reboots, as after a glitch of the supply it shares with the module boards:
+        its latches return to their power-up state (not stopped, watchdog unarmed, LED off,
+        BOOTED set, so targets are refused until CLEAR_BOOT), the bytes in flight are lost, and
+        the module boards' counters restart at 0 where the spools are (the arm does not move,
+        but its counts no longer measure from home). The line stays: the USB-serial converter
+        is powered by the host."""
+        with self._lock:
+            here = self._motors.position.copy()
+            self._motors = MotorState.at_rest(here)
+            self._target = here.copy()
+            self._zero = here.copy()
+            self._misses[:] = 0
+            self._module_faults[:] = 0
+            self._stopped = self._watchdog_flag = self._fault_flag = self._led = False
+            self._armed = False
+            self._booted = True
+            self._decoder.reset()
+            self._outbox.clear()
 
     def set_faults(self, **changes: object) -> FaultInjection:
         """Change injected faults (fields of :class:`FaultInjection`); returns the new set."""
@@ -614,6 +635,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(str(exc))
     done = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: done.set())
+    signal.signal(signal.SIGUSR1, lambda *_: _restart(bridge))
     if args.realtime:  # a microcontroller's timing: a loaded host must not delay the replies
         refused = request_realtime()
         if refused:
@@ -630,7 +652,8 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"emulated bridge: {robot.n_modules} modules at I2C "
             f"{', '.join(hex(a) for a in bridge.addresses)}; "
-            f"watchdog {args.watchdog * 1000:.0f} ms; Ctrl-C to stop",
+            f"watchdog {args.watchdog * 1000:.0f} ms; Ctrl-C to stop, "
+            f"kill -USR1 {os.getpid()} to restart it",
             flush=True,
         )
         with contextlib.suppress(KeyboardInterrupt):
@@ -640,6 +663,14 @@ def main(argv: list[str] | None = None) -> int:
         if args.stats is not None:
             _write_stats(bridge, args.stats)
     return 0
+
+
+def _restart(bridge: EmulatedBridge) -> None:
+    """``kill -USR1``: reboot the emulated bridge (:meth:`EmulatedBridge.restart`) and say so."""
+    bridge.restart()
+    print(
+        "emulated bridge: restarted (SIGUSR1); counts restart at 0 where the spools are", flush=True
+    )
 
 
 def _listen_address(parser: argparse.ArgumentParser, text: str) -> tuple[str, int]:

@@ -54,8 +54,8 @@ KEEPALIVE_PERIOD = 0.25
 
 CALL_TIMEOUT = 2.0
 """Longest wait for the link process to answer one call (s), after which it is killed and
-replaced. A call takes < 0.7 s: a reset is two requests of up to 3 attempts each, behind one
-already in flight; link-process stalls of up to 0.7 s were measured on a loaded
+replaced. A call takes < 0.7 s: a reset or a homing is two requests of up to 3 attempts each,
+behind one already in flight; link-process stalls of up to 0.7 s were measured on a loaded
 2-core machine."""
 
 RESPAWN_PERIOD = 1.0
@@ -234,6 +234,12 @@ class LinkProcessDevice(Device):
     def zero(self, *, modules: tuple[int, ...] | None = None) -> None:
         """Home ``modules`` (all): the current position becomes count 0."""
         self._call("zero", modules)
+
+    def home(self) -> str:
+        """Confirm the home pose (:meth:`~app.devices.serial_link.SerialLinkDevice.home`);
+        returns "" once homed, else why not."""
+        refusal = self._call("home")
+        return "no link process is running" if refusal is None else str(refusal)
 
     def close(self) -> None:
         """Stop the arm, end the link process and release the port."""
@@ -434,6 +440,7 @@ class LinkProcessDevice(Device):
             led=state.led,
             faults=(*state.faults, fault)[-50:] if fault else state.faults,
             why=tuple(why),
+            needs_homing=state.needs_homing,
         )
 
 
@@ -582,6 +589,8 @@ def _dispatch(device: SerialLinkDevice, op: str, args: tuple[Any, ...]) -> Any:
         device.reset_stop()
     elif op == "zero":
         device.zero(modules=args[0])
+    elif op == "home":
+        return device.home()
     elif op == "close":
         device.close()
     elif op != "state":

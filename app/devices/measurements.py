@@ -1,7 +1,8 @@
 """What some devices measure beyond their tendons: the tip pose, and device-specific readouts.
 
 Optional capabilities next to :class:`app.devices.base.Device` (whose interface every device
-shares): the physics twin measures its tip and reports contacts; others do not.
+shares): the physics twin measures its tip and reports contacts; the serial link is homed;
+others do neither.
 """
 
 from __future__ import annotations
@@ -34,6 +35,16 @@ class ReportsExtras(Protocol):
 
     def extra_state(self) -> dict[str, Any]:
         """Device-specific readouts, e.g. contacts and payload."""
+        ...
+
+
+@runtime_checkable
+class Homes(Protocol):
+    """A device whose encoders count from a home pose the operator confirms (the serial link)."""
+
+    def home(self) -> str:
+        """The arm, stopped, stands at its home pose: make that pose count 0 (every tendon at
+        extension 0) and clear ``needs_homing``. Returns "" when done, else why not."""
         ...
 
 

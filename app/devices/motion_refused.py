@@ -7,6 +7,12 @@ from app.devices.stop_reason import StopReason
 ESTOP_MESSAGE = "E-stop active: motion is held. Reset the e-stop first."
 """What every motion source (teleop, playback, growth, LED, REST, feedback) says while stopped."""
 
+HOMING_MESSAGE = (
+    "E-stop active: motion is held. The bridge restarted: put the arm at its home pose, "
+    "confirm it (Confirm home pose), then reset the e-stop."
+)
+"""What a refused command says while the arm also needs homing (``needs_homing``)."""
+
 
 class MotionRefused(ValueError):
     """A motion was not started or a command not sent; ``reason`` says why (for the user).
@@ -20,10 +26,11 @@ class MotionRefused(ValueError):
 
 
 class EStopActive(MotionRefused):
-    """The e-stop is active: nothing may move until it is reset."""
+    """The e-stop is active: nothing may move until it is reset (and, with ``needs_homing``,
+    the arm homed first)."""
 
-    def __init__(self) -> None:
-        super().__init__(ESTOP_MESSAGE)
+    def __init__(self, *, needs_homing: bool = False) -> None:
+        super().__init__(HOMING_MESSAGE if needs_homing else ESTOP_MESSAGE)
 
 
 class ResetRefused(MotionRefused):
@@ -33,6 +40,11 @@ class ResetRefused(MotionRefused):
         texts = " ".join(reason.text for reason in why) or "the device is still stopped."
         super().__init__(f"E-stop not reset: {texts}")
         self.why = why
+
+
+class HomingRefused(MotionRefused):
+    """The home pose was not confirmed (no encoders, link down, arm not stopped, a module
+    missing, or the bridge did not acknowledge); ``needs_homing`` is unchanged."""
 
 
 class CollisionRefused(MotionRefused):

@@ -80,9 +80,11 @@ class SafetyLayer:
         return self._stopped or self.device.read_state().estopped
 
     def check_motion(self) -> None:
-        """Raise :class:`EStopActive` if nothing may move now."""
-        if self.estopped:
-            raise EStopActive()
+        """Raise :class:`EStopActive` if nothing may move now (saying so when the arm must be
+        homed before the reset)."""
+        state = self.device.read_state()
+        if self._stopped or state.estopped:
+            raise EStopActive(needs_homing=state.needs_homing)
 
     def set_guard(self, guard: MotionGuard | None) -> None:
         """Check every command with ``guard`` before it is sent (None: no check)."""

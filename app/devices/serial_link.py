@@ -13,6 +13,12 @@ e-stop, the bridge watchdog, a module fault, and any link loss. After a reconnec
 stopped (the host sends STOP to the bridge, whatever the bridge remembers) until
 :meth:`reset_stop`, which is refused while the link is down.
 
+A bridge reports BOOTED from its boot until a host sends CLEAR_BOOT, and refuses targets
+meanwhile. The first connection accepts the bridge's encoder zero (CLEAR_BOOT at once); BOOTED
+seen later (the bridge restarted: a power blip, its reset, a reconnect that reset it) stops the
+arm and latches ``link_lost`` and ``needs_homing``: the reset is refused until :meth:`home`
+confirms that the arm stands at its home pose, makes that pose count 0 and clears BOOTED.
+
 The port is opened exclusively (``flock``): a second process on the same port gets a
 :class:`LinkError` naming it. The port may also be a pyserial URL (``socket://HOST:PORT``, e.g.
 the emulator's TCP wire); that end serves one host at a time and closes any other connection,
@@ -225,6 +231,8 @@ class SerialLinkDevice(Device):
         self._bridge_stopped = False
         self._latched: dict[StopCode, str] = {}  # stops that hold until reset_stop
         self._suspended = threading.Event()  # heartbeats paused: the bridge watchdog trips
+        self._bridge_seen = False  # after the first handshake, BOOTED means a restart
+        self._stop_unsent = False  # a restart was seen in a reply: STOP goes out next
         self._led = False
         self._flags = 0
         self._module_faults = [0] * robot.n_modules
@@ -291,6 +299,7 @@ class SerialLinkDevice(Device):
                 led=self._led,
                 faults=tuple(self._faults),
                 why=why,
+                needs_homing="needs_homing" in self._latched,
             )
 
     def extra_state(self) -> dict[str, Any]:
@@ -330,16 +339,23 @@ class SerialLinkDevice(Device):
 
     def reset_stop(self) -> None:
         """Clear every latched stop (e-stop, watchdog, module fault, link loss) if the bridge
-        agrees; refused (recorded, ``why`` unchanged) while the link is down or a module is
-        missing."""
+        agrees; refused (recorded, ``why`` unchanged) while the link is down, a module is
+        missing or the arm needs homing (:meth:`home`)."""
         with self._lock:
             if not self._connected:
                 self._fault("cannot reset the e-stop: serial link is down")
                 return
+            if "needs_homing" in self._latched:
+                self._fault("cannot reset the e-stop: the bridge restarted; home the arm first")
+                return
         reply = self._request_or_drop(ResetStop())
         if isinstance(reply, Ack):
             with self._lock:
+                # A restart seen meanwhile still needs homing: the RESET_STOP did not clear it.
+                homing = self._latched.get("needs_homing")
                 self._latched.clear()
+                if homing is not None:
+                    self._latched["needs_homing"] = homing
                 self._bridge_stopped = False
                 self._commanded = self._measured.copy()
             self._request_or_drop(Heartbeat())
@@ -347,17 +363,55 @@ class SerialLinkDevice(Device):
             with self._lock:
                 self._fault("cannot reset the e-stop: the bridge did not answer")
 
+    def home(self) -> str:
+        """Confirm the home pose: the arm, stopped, stands at its home pose (count 0: every
+        tendon at extension 0, straight and fully compressed). After a STOP (the bridge holds
+        meanwhile), ZERO makes that pose count 0 on every module and CLEAR_BOOT accepts it,
+        which clears ``needs_homing``; the e-stop stays latched until :meth:`reset_stop`.
+        Refused (nothing sent) while the link is down, the arm is not stopped or a module is
+        missing.
+
+        Returns:
+            "" once homed, else why not (also in the faults).
+        """
+        with self._lock:
+            refusal = ""
+            if not self._connected:
+                refusal = "the serial link is down"
+            elif not self._why():
+                refusal = "the arm is not stopped; press the e-stop first"
+            elif any(f & ModuleFault.NO_RESPONSE for f in self._module_faults):
+                refusal = "a module is not responding"
+        every = (1 << self.robot.n_modules) - 1
+        # STOP first: the bridge holds while its zero moves, even if it restarted a moment ago.
+        for message in () if refusal else (Stop(), Zero(mask=every), ClearBoot()):
+            if not isinstance(self._request_or_drop(message), Ack):
+                refusal = f"the bridge did not acknowledge {message.TYPE.name}"
+                break
+        if refusal:
+            with self._lock:
+                self._fault(f"cannot home the arm: {refusal}")
+            return refusal
+        self._request_or_drop(Heartbeat())
+        with self._lock:
+            self._latched.pop("needs_homing", None)
+            self._commanded = self._measured.copy()
+            self._fault("homed: the arm's pose is count 0 on every module")
+        return ""
+
     def take_over(
         self, *, stops: tuple[StopReason, ...], stats: dict[str, int], faults: tuple[str, ...]
     ) -> None:
         """Continue from a link that was replaced (before :meth:`connect`): its latched
-        ``stops`` hold here (the handshake sends STOP), its counters and fault log go on."""
+        ``stops`` hold here (the handshake sends STOP), its counters and fault log go on, and
+        the bridge counts as met, so BOOTED means it restarted."""
         with self._lock:
             for reason in stops:
                 self._latch(reason.code, reason.text)
             known = {f.name for f in dataclasses.fields(LinkStats)}
             self.stats = LinkStats(**{k: int(v) for k, v in stats.items() if k in known})
             self._faults.extend(faults)
+            self._bridge_seen = True
 
     def suspend(self, text: str) -> None:
         """Stop the arm and stop heartbeating (the port is released, so the bridge watchdog
@@ -426,6 +480,10 @@ class SerialLinkDevice(Device):
                     break
                 if self._clock() - self._last_request < self.heartbeat_period:
                     continue
+            if self._stop_unsent:
+                self._stop_unsent = False
+                self._request_or_drop(Stop())
+                continue
             self._request_or_drop(Heartbeat())
 
     def _open_and_handshake(self) -> None:
@@ -474,8 +532,13 @@ class SerialLinkDevice(Device):
             state = self._transact(Heartbeat())
             if not isinstance(state, State):
                 raise LinkError(f"bridge answered HEARTBEAT with {state.TYPE.name}")
-            if state.flags & StateFlag.BOOTED:  # it refuses targets until told
-                if not isinstance(ack := self._transact(ClearBoot()), Ack):
+            if state.flags & StateFlag.BOOTED:
+                if self._bridge_seen:  # it restarted: its zero is not the one we knew
+                    with self._lock:
+                        self._latch_restart()
+                    if not stop_requested:
+                        self._transact(Stop())
+                elif not isinstance(ack := self._transact(ClearBoot()), Ack):
                     raise LinkError(f"bridge answered CLEAR_BOOT with {ack.TYPE.name}")
                 state = self._transact(Heartbeat())
                 if not isinstance(state, State):
@@ -500,6 +563,8 @@ class SerialLinkDevice(Device):
             )
         with self._lock:
             was_lost = self.stats.link_losses > 0
+            self._bridge_seen = True
+            self._stop_unsent = False  # the handshake stopped the arm if it had to
             self._connected = True
             self._last_reply = self._clock()
             self.stats.reconnects += 1
@@ -635,6 +700,10 @@ class SerialLinkDevice(Device):
             if rising & StateFlag.FAULT:
                 self._fault("bridge stopped the arm after a module fault; reset the e-stop")
             self._latch("module_fault", "The bridge stopped the arm after a module fault.")
+        if state.flags & StateFlag.BOOTED and self._bridge_seen and self._connected:
+            self._latch_restart()
+            if not stopped:  # restarted under a live link: the heartbeat thread sends STOP
+                self._stop_unsent = True
         self._flags = state.flags
         self._bridge_stopped = stopped
         self._led = bool(state.flags & StateFlag.LED)
@@ -673,6 +742,23 @@ class SerialLinkDevice(Device):
         """Add ``text`` to the fault log (e.g. a timing warning)."""
         with self._lock:
             self._fault(text)
+
+    def _latch_restart(self) -> None:
+        """The bridge reports BOOTED after the first connection (holding ``_lock``): latch
+        ``needs_homing`` and ``link_lost`` (it forgot every stop; the reset re-arms)."""
+        if "needs_homing" not in self._latched:
+            self._fault("the bridge restarted; its encoder zero may be off: home the arm")
+        self._latch(
+            "needs_homing",
+            "The bridge restarted, so its encoders may no longer count from the arm's home "
+            "pose: put the arm at its home pose (straight, fully compressed) and confirm it "
+            "(Confirm home pose, POST /api/v1/device/home), then reset the e-stop.",
+        )
+        self._latch(
+            "link_lost",
+            f"The bridge on {self.port} restarted and forgot its stops; the arm stays stopped "
+            "until the e-stop is reset.",
+        )
 
     def _latch(self, code: StopCode, text: str) -> None:
         """Hold a stop for ``code`` until :meth:`reset_stop` (holding ``_lock``)."""

@@ -16,12 +16,13 @@ from numpy.typing import ArrayLike, NDArray
 from app.devices.base import Device, DeviceState
 from app.devices.measurements import (
     CarriesPayload,
+    Homes,
     MeasuresTip,
     NoPayload,
     ReportsExtras,
     tip_to_dict,
 )
-from app.devices.motion_refused import ResetRefused
+from app.devices.motion_refused import HomingRefused, ResetRefused
 from app.devices.safety import MotionGuard, SafetyLayer
 from app.live.control_loop import ControlFrame, ControlLoop
 from app.live.playback import TrajectoryPlayback
@@ -170,6 +171,7 @@ class StudioController:
             "connected": device.connected,
             "estopped": device.estopped,
             "why": [reason.to_dict() for reason in device.why],
+            "needs_homing": device.needs_homing,
             "led": device.led,
             "faults": list(device.faults),
             "timestamp": device.timestamp,
@@ -274,6 +276,36 @@ class StudioController:
         self.faults_at_reset = state.faults
         self._announce_target(target, "reset-estop")
         return target
+
+    def home_device(self) -> None:
+        """Confirm the home pose: the arm, stopped, stands at its home pose (straight, fully
+        compressed: every tendon at extension 0), which becomes encoder count 0 from now on;
+        clears ``needs_homing``. The e-stop stays active until :meth:`reset_estop`; nothing
+        moves.
+
+        Raises:
+            HomingRefused: the device has no encoders to home, is not connected, the arm is
+                not stopped, or the device refused (the reason is given); nothing changes.
+        """
+        if not isinstance(self.device, Homes):
+            raise HomingRefused(f"The {self.device.kind!r} device has no encoders to home.")
+        state = self.safety.state()
+        if not state.connected:
+            raise HomingRefused("Homing refused: the device is not connected.")
+        if not state.estopped:
+            raise HomingRefused(
+                "Homing refused: press the e-stop first, then put the arm at its home pose "
+                "(straight, fully compressed)."
+            )
+        refusal = self.device.home()
+        if refusal:
+            raise HomingRefused(f"Homing refused: {refusal}.")
+        measured = np.clip(
+            self.safety.state().measured_tendons, self.robot.tendon_lower, self.robot.tendon_upper
+        )
+        target = self.tip_target(measured)
+        self.loop.hold_at(measured, target=target)  # the arm is where it now measures
+        self._announce_target(target, "home")
 
     def set_collision_guard(self, guard: MotionGuard | None) -> None:
         """Check every command against ``guard`` (e.g. a scene's

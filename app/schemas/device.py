@@ -15,6 +15,7 @@ StopCodeOut = Literal[
     "disconnected",
     "server_silent",
     "link_process",
+    "needs_homing",
 ]
 
 
@@ -22,8 +23,9 @@ class StopReasonOut(BaseModel):
     """One reason the device refuses motion."""
 
     code: StopCodeOut = Field(
-        description="estop, watchdog, module_fault, bridge_stopped, link_lost (latched until "
-        "reset); disconnected, link_process (reset refused while they last); server_silent."
+        description="estop, watchdog, module_fault, bridge_stopped, link_lost, server_silent "
+        "(latched until reset); disconnected, link_process (reset refused while they last); "
+        "needs_homing (reset refused until the arm is homed: POST /api/v1/device/home)."
     )
     text: str = Field(description="One sentence for the user.")
 
@@ -51,6 +53,12 @@ class DeviceOut(BaseModel):
     connected: bool
     estopped: bool = Field(description="Whether motion is refused (then ``why`` says why).")
     why: list[StopReasonOut] = Field(description="Reasons motion is refused; empty when not.")
+    needs_homing: bool = Field(
+        default=False,
+        description="The bridge restarted since the server connected, so its encoders may not "
+        "count from the arm's home pose: stop the arm, put it at its home pose and POST "
+        "/api/v1/device/home before the reset re-arms it.",
+    )
     led: bool = Field(default=False, description="Tip LED state.")
     faults: list[str] = Field(default_factory=list, description="Fault log, newest last.")
     port: str | None = Field(default=None, description="Serial port (serial devices).")

@@ -2,7 +2,8 @@
 server's link process opening it as a pyserial URL: the handshake, targets reaching the
 emulated motors, one host at a time (the next one gets the wire when the first leaves), and a
 killed emulator leaving the arm stopped (latched) until an explicit reset, also after it comes
-back; bad ``--listen`` addresses are errors naming the option."""
+back, and then until the arm is homed; bad ``--listen`` addresses are errors naming the
+option."""
 
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ from origami_testing import wait_for
 
 from app.devices.emulator import EmulatedBridge
 from app.devices.link_process import LinkProcessDevice, probe_port
-from app.devices.motion_refused import EStopActive
+from app.devices.motion_refused import EStopActive, ResetRefused
 from app.devices.serial_link import LinkError, SerialLinkDevice
 from app.live import StudioController
 from core.robot import Robot
@@ -109,7 +110,7 @@ def test_a_second_host_is_refused_naming_the_port(
     assert state.connected and not state.estopped, state.why
 
 
-def test_a_killed_emulator_latches_the_stop_through_its_restart_until_reset(
+def test_a_killed_emulator_latches_the_stop_through_its_restart_until_homed_and_reset(
     emulator: tuple[subprocess.Popen[str], str], device: LinkProcessDevice
 ) -> None:
     process, url = emulator
@@ -128,9 +129,13 @@ def test_a_killed_emulator_latches_the_stop_through_its_restart_until_reset(
         assert again == url
         wait_for(lambda: device.read_state().connected, what="the reconnect", timeout=30)
         state = device.read_state()
-        assert state.estopped and "link_lost" in codes(device), state.why
+        assert state.estopped and {"link_lost", "needs_homing"} <= codes(device), state.why
         measured = state.measured_tendons
         assert np.abs(measured - ROBOT.straight_tendons()).max() < TOLERANCE  # nothing driven
+        with pytest.raises(ResetRefused, match="The bridge restarted"):
+            controller.reset_estop()
+        controller.home_device()
+        assert not device.read_state().needs_homing
         controller.reset_estop()
         wait_for(lambda: not device.read_state().estopped, what="the reset")
         controller.set_target(controller.tip_target(ROBOT.straight_tendons(extension=0.02)))

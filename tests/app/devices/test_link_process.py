@@ -1,7 +1,8 @@
 """The serial link in its own process, over a real pty to the emulated bridge: no watchdog
-trip at start-up, every link loss keeps the arm stopped until an explicit reset, the port is
-exclusive, garbage on the line neither crashes the link nor clears a stop, a silent or dead
-server stops the arm, and a stalled or killed link process is reaped and replaced."""
+trip at start-up, every link loss keeps the arm stopped until an explicit reset, a restarted
+bridge until the arm is homed too, the port is exclusive, garbage on the line neither crashes
+the link nor clears a stop, a silent or dead server stops the arm, and a stalled or killed link
+process is reaped and replaced."""
 
 from __future__ import annotations
 
@@ -67,7 +68,7 @@ def test_repeated_starts_of_the_studio_never_trip_the_watchdog(link: Path) -> No
                 controller.close()  # stops the arm (STOP), then releases the port
 
 
-def test_a_restarted_bridge_keeps_the_arm_stopped_and_drops_targets_until_reset(
+def test_a_restarted_bridge_keeps_the_arm_stopped_until_it_is_homed_and_reset(
     link: Path,
 ) -> None:
     first = EmulatedBridge(ROBOT, link_path=link).start()
@@ -78,6 +79,7 @@ def test_a_restarted_bridge_keeps_the_arm_stopped_and_drops_targets_until_reset(
     target = controller.tip_target(ROBOT.straight_tendons(extension=0.03))
     try:
         wait_for(lambda: device.read_state().connected, what="the link")
+        assert not device.read_state().needs_homing  # the first connection adopts its zero
         controller.set_target(target)
         first.close()  # the bridge is killed
         wait_for(lambda: not device.read_state().connected, what="the link loss")
@@ -89,18 +91,25 @@ def test_a_restarted_bridge_keeps_the_arm_stopped_and_drops_targets_until_reset(
         second = EmulatedBridge(ROBOT, link_path=link).start()  # restarted, remembers nothing
         wait_for(lambda: device.read_state().connected, what="the reconnect")
         state = device.read_state()
-        assert state.estopped and "link_lost" in codes(device), state.why
+        assert state.estopped and state.needs_homing, state.why
+        assert {"link_lost", "needs_homing"} <= codes(device)
         assert second.stopped, "the host must tell a fresh bridge to hold"
         with pytest.raises(EStopActive):
             controller.set_target(target)
-        held = second.true_tendons()
-        time.sleep(0.3)
-        assert np.array_equal(second.true_tendons(), held)
+        with pytest.raises(ResetRefused, match="The bridge restarted"):
+            controller.reset_estop()
+        assert second.stopped
+        controller.home_device()  # the operator put the arm at its home pose
+        state = device.read_state()
+        assert not state.needs_homing and state.estopped and "needs_homing" not in codes(device)
         controller.reset_estop()
         state = device.read_state()
         assert not state.estopped and state.why == ()
-        time.sleep(0.3)  # a reset moves nothing: no target from before is driven
-        assert np.abs(second.true_tendons() - held).max() < 2 * ROBOT.actuation.metres_per_count
+        # A reset moves nothing: the plan holds the measured arm, no target from before.
+        planned = np.asarray(controller.state()["planned_tendons"])
+        assert np.abs(planned - state.measured_tendons).max() < 1e-9
+        controller.set_target(target)
+        wait_for(lambda: second.true_tendons().max() > 0.02, timeout=30.0, what="the arm to move")
     finally:
         controller.close()
         first.close()

@@ -2,7 +2,8 @@
 the Python emulator or the compiled bridge firmware running in simavr (``firmware``).
 
 Includes injected faults: dropped/corrupted bytes, slow replies, unplug/replug, a mute module,
-and link loss (the bridge watchdog must stop the modules within 200 ms).
+link loss (the bridge watchdog must stop the modules within 200 ms), and a bridge that
+restarts (the arm must be homed before it moves again).
 """
 
 from __future__ import annotations
@@ -52,6 +53,7 @@ def near(a: np.ndarray, b: np.ndarray, counts: float = 1.5) -> bool:
 def test_handshake_reports_firmware_and_modules(device: SerialLinkDevice) -> None:
     state = device.read_state()
     assert state.connected and not state.estopped
+    assert not state.needs_homing, "the first connection adopts the bridge's encoder zero"
     assert device.firmware is not None and device.firmware.protocol_version == 2
     assert device.addresses == (0x10, 0x11, 0x12)
     assert "connected to bridge firmware 1.1" in state.faults[-1]
@@ -176,6 +178,46 @@ def test_unplug_stops_the_arm_within_200_ms_and_replug_reconnects_stopped(
     assert not device.read_state().estopped
     device.send_tendon_targets(np.full((3, 3), 0.09))
     assert wait_until(lambda: near(bridge.true_tendons(), np.full((3, 3), 0.09)))
+
+
+def test_a_restarted_bridge_needs_homing_before_the_arm_moves_again(
+    device: SerialLinkDevice, bridge: BridgeUnderTest
+) -> None:
+    device.send_tendon_targets(np.full((3, 3), 0.01))
+    assert wait_until(lambda: near(bridge.true_tendons(), np.full((3, 3), 0.01)))
+    bridge.restart()
+    assert wait_until(lambda: device.read_state().needs_homing, timeout=20.0)
+    assert wait_until(lambda: device.read_state().connected, timeout=20.0)
+    assert wait_until(lambda: bridge.stopped), "the host must stop the rebooted bridge"
+    state = device.read_state()
+    assert state.estopped and "needs_homing" in {r.code for r in state.why}, state.why
+    held = bridge.true_tendons()
+    device.send_tendon_targets(np.full((3, 3), 0.03))
+    assert "command ignored: e-stop is active" in device.read_state().faults
+    device.reset_stop()
+    state = device.read_state()
+    assert state.estopped and state.needs_homing
+    assert "cannot reset the e-stop: the bridge restarted; home the arm first" in state.faults
+    assert device.home() == ""  # the operator put the arm at its home pose
+    state = device.read_state()
+    assert state.estopped and not state.needs_homing, "homing does not re-arm"
+    assert near(state.measured_tendons, np.zeros((3, 3)))  # this pose is count 0 now
+    device.reset_stop()
+    assert not device.read_state().estopped, device.read_state().why
+    device.send_tendon_targets(np.full((3, 3), 0.02))
+    assert wait_until(lambda: near(bridge.true_tendons(), held + 0.02))
+    assert wait_until(lambda: near(device.read_state().measured_tendons, np.full((3, 3), 0.02)))
+
+
+def test_homing_is_refused_while_the_arm_may_move(
+    device: SerialLinkDevice, bridge: BridgeUnderTest
+) -> None:
+    target = np.full((3, 3), 0.01)
+    device.send_tendon_targets(target)
+    assert wait_until(lambda: near(device.read_state().measured_tendons, target))
+    assert "not stopped" in device.home()
+    assert wait_until(lambda: near(device.read_state().measured_tendons, target))  # same zero
+    assert not device.read_state().estopped
 
 
 def test_silent_host_trips_the_watchdog_within_200_ms(bridge: BridgeUnderTest) -> None:

@@ -1,4 +1,5 @@
-"""The studio's device: /api/v1/device (state, stop reasons, link), /device/stop, /device/reset.
+"""The studio's device: /api/v1/device (state, stop reasons, link), /device/stop, /device/reset,
+/device/home.
 
 The same state the studio shows (both read the controller's device block).
 """
@@ -52,6 +53,29 @@ def build_router(context: ApiContext) -> APIRouter:
         the reason while a cause persists (link down, module missing)."""
         try:
             studio.reset_estop()
+        except MotionRefused as exc:
+            raise HTTPException(status_code=409, detail=str(exc)) from None
+        return current(studio)
+
+    @router.post(
+        "/home",
+        response_model=DeviceOut,
+        summary="Confirm the home pose",
+        responses={
+            409: {
+                "model": ErrorMessage,
+                "description": "Homing refused (no encoders, not connected, not stopped, a "
+                "module missing); the reason is given.",
+            }
+        },
+    )
+    def home(studio: Studio) -> DeviceOut:
+        """With the arm stopped and standing at its home pose (straight, fully compressed:
+        every tendon at extension 0), make that pose encoder count 0 and clear
+        ``needs_homing``; then reset the e-stop to move again. Needed after the bridge
+        restarted. 409 with the reason when refused."""
+        try:
+            studio.home_device()
         except MotionRefused as exc:
             raise HTTPException(status_code=409, detail=str(exc)) from None
         return current(studio)

@@ -48,6 +48,15 @@ class StudioPort(Protocol):
         """
         ...
 
+    def home_device(self) -> None:
+        """Confirm the home pose: the stopped arm's pose becomes encoder count 0 and
+        ``needs_homing`` clears (the e-stop stays active).
+
+        Raises:
+            HomingRefused: no encoders, not connected, not stopped, or the device refused.
+        """
+        ...
+
     def reset_estop(self) -> Any:
         """Clear the e-stop without moving (the target snaps to the measured tip).
 

@@ -17,6 +17,7 @@ import viser
 import viser.transforms as vtf
 from numpy.typing import NDArray
 
+from app.devices.measurements import Homes
 from app.devices.motion_refused import MotionRefused
 from app.grow.service import scene_collider
 from app.live.collision_guard import CollisionGuard
@@ -361,6 +362,12 @@ class Studio:
         with gui.add_folder("Device"):
             self.estop = gui.add_button("E-STOP", color="red", icon=viser.Icon.HAND_STOP)
             self.reset_estop = gui.add_button("Reset e-stop", icon=viser.Icon.PLAYER_PLAY)
+            # Only a device with encoders (the serial bridge) is homed.
+            self.confirm_home = (
+                gui.add_button("Confirm home pose", icon=viser.Icon.HOME_CHECK)
+                if isinstance(self.controller.device, Homes)
+                else None
+            )
             self.device_readout = gui.add_markdown("Device: …")
         with gui.add_folder("Tendons"):
             self.colour_by = gui.add_dropdown(
@@ -427,6 +434,16 @@ class Studio:
                 self.controller.reset_estop()
             except MotionRefused as exc:
                 self.refuse(exc)
+
+        if self.confirm_home is not None:
+
+            @self.confirm_home.on_click
+            def _(event: viser.GuiEvent) -> None:
+                del event
+                try:
+                    self.controller.home_device()
+                except MotionRefused as exc:
+                    self.refuse(exc)
 
         @self.show_ghost.on_update
         def _(event: viser.GuiEvent) -> None:
@@ -607,7 +624,8 @@ class Studio:
             f"**{self.controller.device.kind}** · "
             f"{'connected' if device.connected else 'disconnected'} · "
             f"e-stop **{'ACTIVE' if device.estopped else 'off'}** · "
-            f"LED {'on' if device.led else 'off'}{faults}{why}"
+            + ("**needs homing** · " if device.needs_homing else "")
+            + f"LED {'on' if device.led else 'off'}{faults}{why}"
             + (f"\n\n{self.context.collision_status}" if self.context.collision_status else "")
         )
         status = frame.playback

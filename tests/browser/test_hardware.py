@@ -3,7 +3,8 @@
 One studio whose device is ``--device serial:<pty>`` (:func:`app.serve.make_device`) in front
 of the emulated bridge board on a real pty, shared by the tests of this file in order: the
 Device line says the serial link is connected and a target moves the emulated motors; E-STOP
-stops the modules and shows "e-stop ACTIVE", Reset e-stop clears it. Saves
+stops the modules and shows "e-stop ACTIVE", Reset e-stop clears it; after a bridge restart the
+line says "needs homing" until Confirm home pose, and only then does Reset e-stop re-arm. Saves
 ``docs/hardware.png``.
 """
 
@@ -72,3 +73,22 @@ def test_estop_stops_the_modules_and_reset_clears_it(
     page.get_by_text("serial · connected · e-stop off", exact=False).wait_for(timeout=30_000)
     wait_for(lambda: not bridge.stopped, timeout=10.0, what="the modules re-armed")
     assert not studio.controller.state()["device"]["estopped"]
+
+
+def test_a_restarted_bridge_asks_for_homing_and_confirm_home_pose_gives_it(
+    studio: Studio, bridge: EmulatedBridge, page: Any
+) -> None:
+    bridge.restart()  # a power blip: the arm stays, its counts restart at 0
+    page.get_by_text("e-stop ACTIVE · needs homing", exact=False).wait_for(timeout=30_000)
+    page.get_by_role("button", name="Reset e-stop", exact=True).click()
+    page.get_by_text("E-stop not reset: ", exact=False).wait_for(timeout=30_000)
+    assert studio.controller.state()["device"]["needs_homing"]
+    page.get_by_role("button", name="Confirm home pose", exact=True).click()
+    wait_for(
+        lambda: not studio.controller.state()["device"]["needs_homing"],
+        timeout=30.0,
+        what="the homing to reach the device",
+    )
+    page.get_by_role("button", name="Reset e-stop", exact=True).click()
+    page.get_by_text("serial · connected · e-stop off", exact=False).wait_for(timeout=30_000)
+    wait_for(lambda: not bridge.stopped, timeout=10.0, what="the modules re-armed")

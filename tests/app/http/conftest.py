@@ -12,6 +12,7 @@ from fastapi import FastAPI
 from numpy.typing import NDArray
 
 from app.devices.measurements import NoPayload
+from app.devices.motion_refused import HomingRefused
 from app.http import create_api
 from core import Robot, Target
 from core.targets import TargetKind
@@ -49,6 +50,9 @@ class RecordingStudio:
 
     def reset_estop(self) -> None:
         self.stops = 0
+
+    def home_device(self) -> None:
+        raise HomingRefused("The 'simulator' device has no encoders to home.")
 
 
 def _wait_for_job(client: Any, job_id: str, *, timeout: float = 90.0) -> dict[str, Any]:

@@ -1,6 +1,6 @@
 """/api/v1/device: the studio's device over REST, on the real serial path (link process, pty,
-emulated bridge): state with reasons, stop, reset refused (409) while the cause persists, and
-the same state as the studio's."""
+emulated bridge): state with reasons, stop, reset refused (409) while the cause persists,
+homing after a bridge restart, and the same state as the studio's."""
 
 from __future__ import annotations
 
@@ -101,6 +101,36 @@ def test_a_missing_module_refuses_the_reset_with_the_reason(
     )
 
 
+def test_a_restarted_bridge_refuses_motion_until_the_arm_is_homed_and_reset(
+    client: httpx.Client, bridge: EmulatedBridge
+) -> None:
+    assert client.get("/api/v1/device").json()["needs_homing"] is False
+    bridge.restart()  # a power blip: the arm stays, its counts restart at 0
+    body = wait_for(
+        lambda: (b := client.get("/api/v1/device").json()) and b["needs_homing"] and b,
+        what="needs_homing over REST",
+    )
+    assert body["estopped"] and "needs_homing" in codes(body) and body["connected"]
+    refused = client.post("/api/v1/studio/target", json=TARGET)
+    assert (
+        refused.status_code == 409 and "confirm it (Confirm home pose)" in refused.json()["detail"]
+    )
+    refused = client.post("/api/v1/device/reset")
+    assert refused.status_code == 409 and "The bridge restarted" in refused.json()["detail"]
+    homed = client.post("/api/v1/device/home")
+    assert homed.status_code == 200, homed.text
+    assert not homed.json()["needs_homing"] and homed.json()["estopped"]
+    assert client.post("/api/v1/studio/target", json=TARGET).status_code == 409
+    assert client.post("/api/v1/device/reset").status_code == 200
+    assert client.post("/api/v1/studio/target", json=TARGET).status_code == 200
+
+
+def test_homing_is_refused_while_the_arm_may_move(client: httpx.Client) -> None:
+    refused = client.post("/api/v1/device/home")
+    assert refused.status_code == 409 and "press the e-stop first" in refused.json()["detail"]
+    assert not client.get("/api/v1/device").json()["estopped"]
+
+
 def test_the_simulator_and_no_studio(tmp_path: Path) -> None:
     controller = StudioController(ROBOT, SimulatorDevice(ROBOT))
     app = create_api(robot=ROBOT, db_path=tmp_path / "s.db", studio=controller)
@@ -109,6 +139,8 @@ def test_the_simulator_and_no_studio(tmp_path: Path) -> None:
         assert body["kind"] == "sim" and not body["estopped"] and body["link"] is None
         assert codes(client.post("/api/v1/device/stop").json()) == {"estop"}
         assert not client.post("/api/v1/device/reset").json()["estopped"]
+        refused = client.post("/api/v1/device/home")
+        assert refused.status_code == 409 and "no encoders" in refused.json()["detail"]
     bare = create_api(robot=ROBOT, db_path=tmp_path / "b.db")
     with serve_in_thread(bare, lifespan=False) as url, httpx.Client(base_url=url) as client:
         assert client.get("/api/v1/device").status_code == 503
@@ -137,3 +169,27 @@ def test_the_studio_shows_the_state_rest_reports(
                 lambda: "e-stop **off**" in studio.device_readout.content,
                 what="the studio to show the reset",
             )
+
+
+def test_the_studio_shows_needs_homing_until_the_arm_is_homed(
+    tmp_path: Path, bridge: EmulatedBridge, running_studio: RunningStudio
+) -> None:
+    device = LinkProcessDevice(ROBOT, port=bridge.port, reconnect_period=0.05)
+    with running_studio(device=device, start=True) as studio:
+        app = create_api(robot=ROBOT, db_path=tmp_path / "s.db", studio=studio.controller)
+        with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+            assert studio.confirm_home is not None  # a device with encoders gets the button
+            bridge.restart()
+            wait_for(
+                lambda: "**needs homing**" in studio.device_readout.content,
+                what="the studio's device line to ask for homing",
+            )
+            why = client.get("/api/v1/device").json()["why"]
+            assert all(r["text"] in studio.device_readout.content for r in why)
+            assert client.post("/api/v1/device/home").status_code == 200
+            wait_for(
+                lambda: "**needs homing**" not in studio.device_readout.content,
+                what="the device line after homing",
+            )
+    with running_studio() as studio:
+        assert studio.confirm_home is None  # the simulator has no encoders to home

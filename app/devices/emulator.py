@@ -10,7 +10,8 @@ follow :func:`core.control.motor_model.motor_step` (the simulator's model) and r
 encoder counts.
 
 Faults can be injected live (:meth:`EmulatedBridge.set_faults`, :meth:`unplug`,
-:meth:`replug`): dropped and corrupted bytes, slow replies, module boards that stop answering.
+:meth:`replug`, :meth:`restart`): dropped and corrupted bytes, slow replies, module boards that
+stop answering, a bridge that reboots (``kill -USR1`` does that to ``python -m app emulator``).
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ from app.protocol.framing import FrameDecoder, encode_frame
 from app.protocol.messages import (
     PROTOCOL_VERSION,
     Ack,
+    ClearBoot,
     Discover,
     ErrorCode,
     ErrorReply,
@@ -67,7 +69,7 @@ from app.threads import StoppableThread
 from core.control import MotorParams, MotorState, motor_step
 from core.robot import Robot
 
-FIRMWARE_VERSION = (1, 0)
+FIRMWARE_VERSION = (1, 1)
 FIRST_MODULE_ADDRESS = 0x10
 MAX_GAPS = 200_000
 """Frame gaps the emulator keeps for its statistics (about 80 min of 40 ms heartbeats)."""
@@ -226,6 +228,7 @@ class EmulatedBridge:
         self._fault_flag = False
         self._led = False
         self._armed = False  # the watchdog arms at the first valid frame
+        self._booted = True  # until CLEAR_BOOT: targets are refused
         self._last_rx = clock()
         self._faults = FaultInjection()
         self._outbox: list[tuple[float, bytes]] = []
@@ -307,6 +310,26 @@ class EmulatedBridge:
         if self.link_path is not None:
             with contextlib.suppress(FileNotFoundError):
                 self.link_path.unlink()
+
+    def restart(self) -> None:
+        """The bridge reboots, as after a glitch of the supply it shares with the module boards:
+        its latches return to their power-up state (not stopped, watchdog unarmed, LED off,
+        BOOTED set, so targets are refused until CLEAR_BOOT), the bytes in flight are lost, and
+        the module boards' counters restart at 0 where the spools are (the arm does not move,
+        but its counts no longer measure from home). The line stays: the USB-serial converter
+        is powered by the host."""
+        with self._lock:
+            here = self._motors.position.copy()
+            self._motors = MotorState.at_rest(here)
+            self._target = here.copy()
+            self._zero = here.copy()
+            self._misses[:] = 0
+            self._module_faults[:] = 0
+            self._stopped = self._watchdog_flag = self._fault_flag = self._led = False
+            self._armed = False
+            self._booted = True
+            self._decoder.reset()
+            self._outbox.clear()
 
     def set_faults(self, **changes: object) -> FaultInjection:
         """Change injected faults (fields of :class:`FaultInjection`); returns the new set."""
@@ -432,7 +455,7 @@ class EmulatedBridge:
         if isinstance(msg, SetTargets):
             if msg.n_modules != self.n_modules:
                 return ErrorReply(code=ErrorCode.MODULE_COUNT, detail=self.n_modules)
-            if self._stopped:
+            if self._stopped or self._booted:
                 return ErrorReply(code=ErrorCode.STOPPED, detail=msg.TYPE)
             counts = np.asarray(msg.counts, dtype=float).reshape(self.n_modules, 3)
             target = self._zero + counts * self.params.metres_per_count
@@ -450,6 +473,9 @@ class EmulatedBridge:
             return Ack(acked=msg.TYPE)
         if isinstance(msg, Stop):
             self._halt()
+            return Ack(acked=msg.TYPE)
+        if isinstance(msg, ClearBoot):
+            self._booted = False
             return Ack(acked=msg.TYPE)
         if isinstance(msg, ResetStop):
             lost = np.flatnonzero(self._module_faults & ModuleFault.NO_RESPONSE)
@@ -473,6 +499,8 @@ class EmulatedBridge:
             flags |= StateFlag.LED
         if self._fault_flag:
             flags |= StateFlag.FAULT
+        if self._booted:
+            flags |= StateFlag.BOOTED
         counts = np.rint((self._motors.position - self._zero) / self.params.metres_per_count)
         modules = tuple(
             ModuleState(
@@ -607,6 +635,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(str(exc))
     done = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: done.set())
+    signal.signal(signal.SIGUSR1, lambda *_: _restart(bridge))
     if args.realtime:  # a microcontroller's timing: a loaded host must not delay the replies
         refused = request_realtime()
         if refused:
@@ -623,7 +652,8 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"emulated bridge: {robot.n_modules} modules at I2C "
             f"{', '.join(hex(a) for a in bridge.addresses)}; "
-            f"watchdog {args.watchdog * 1000:.0f} ms; Ctrl-C to stop",
+            f"watchdog {args.watchdog * 1000:.0f} ms; Ctrl-C to stop, "
+            f"kill -USR1 {os.getpid()} to restart it",
             flush=True,
         )
         with contextlib.suppress(KeyboardInterrupt):
@@ -633,6 +663,14 @@ def main(argv: list[str] | None = None) -> int:
         if args.stats is not None:
             _write_stats(bridge, args.stats)
     return 0
+
+
+def _restart(bridge: EmulatedBridge) -> None:
+    """``kill -USR1``: reboot the emulated bridge (:meth:`EmulatedBridge.restart`) and say so."""
+    bridge.restart()
+    print(
+        "emulated bridge: restarted (SIGUSR1); counts restart at 0 where the spools are", flush=True
+    )
 
 
 def _listen_address(parser: argparse.ArgumentParser, text: str) -> tuple[str, int]:

@@ -15,6 +15,7 @@ StopCodeOut = Literal[
     "disconnected",
     "server_silent",
     "link_process",
+    "needs_homing",
 ]
 
 
@@ -22,8 +23,9 @@ class StopReasonOut(BaseModel):
     """One reason the device refuses motion."""
 
     code: StopCodeOut = Field(
-        description="estop, watchdog, module_fault, bridge_stopped, link_lost (latched until "
-        "reset); disconnected, link_process (reset refused while they last); server_silent."
+        description="estop, watchdog, module_fault, bridge_stopped, link_lost, server_silent "
+        "(latched until reset); disconnected, link_process (reset refused while they last); "
+        "needs_homing (reset refused until the arm is homed: POST /api/v1/device/home)."
     )
     text: str = Field(description="One sentence for the user.")
 
@@ -39,6 +41,9 @@ class LinkStatsOut(BaseModel):
     link_losses: int = Field(description="Times the link was dropped.")
     reconnects: int = Field(description="Successful (re)connections.")
     unanswered: int = Field(description="Requests with no valid reply after every attempt.")
+    process_restarts: int = Field(
+        default=0, description="Link processes replaced after they stalled or exited."
+    )
 
 
 class DeviceOut(BaseModel):
@@ -48,6 +53,12 @@ class DeviceOut(BaseModel):
     connected: bool
     estopped: bool = Field(description="Whether motion is refused (then ``why`` says why).")
     why: list[StopReasonOut] = Field(description="Reasons motion is refused; empty when not.")
+    needs_homing: bool = Field(
+        default=False,
+        description="The bridge restarted since the server connected, so its encoders may not "
+        "count from the arm's home pose: stop the arm, put it at its home pose and POST "
+        "/api/v1/device/home before the reset re-arms it.",
+    )
     led: bool = Field(default=False, description="Tip LED state.")
     faults: list[str] = Field(default_factory=list, description="Fault log, newest last.")
     port: str | None = Field(default=None, description="Serial port (serial devices).")
@@ -58,6 +69,10 @@ class DeviceOut(BaseModel):
         default=None, description="I2C addresses of the module boards, base first ('0x10')."
     )
     link: LinkStatsOut | None = Field(default=None, description="Serial link counters.")
+    link_pid: int | None = Field(
+        default=None,
+        description="Process id of the serial link process (None while it is being replaced).",
+    )
 
     @classmethod
     def from_block(cls, block: dict[str, Any]) -> DeviceOut:

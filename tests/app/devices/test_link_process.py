@@ -1,10 +1,12 @@
 """The serial link in its own process, over a real pty to the emulated bridge: no watchdog
-trip at start-up, every link loss keeps the arm stopped until an explicit reset, the port is
-exclusive, garbage on the line neither crashes the link nor clears a stop, a silent or dead
-server stops the arm."""
+trip at start-up, every link loss keeps the arm stopped until an explicit reset, a restarted
+bridge until the arm is homed too, the port is exclusive, garbage on the line neither crashes
+the link nor clears a stop, a silent or dead server stops the arm, and a stalled or killed link
+process is reaped and replaced."""
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
@@ -60,13 +62,13 @@ def test_repeated_starts_of_the_studio_never_trip_the_watchdog(link: Path) -> No
                 wait_for(lambda: bridge.stats.frames_ok > 20, what="heartbeats")
                 state = device.read_state()
                 assert state.connected and not state.estopped, state.why
-                assert device.extra_state()["firmware"] == "1.0"
+                assert device.extra_state()["firmware"] == "1.1"
                 assert bridge.stats.watchdog_trips == 0
             finally:
                 controller.close()  # stops the arm (STOP), then releases the port
 
 
-def test_a_restarted_bridge_keeps_the_arm_stopped_and_drops_targets_until_reset(
+def test_a_restarted_bridge_keeps_the_arm_stopped_until_it_is_homed_and_reset(
     link: Path,
 ) -> None:
     first = EmulatedBridge(ROBOT, link_path=link).start()
@@ -77,6 +79,7 @@ def test_a_restarted_bridge_keeps_the_arm_stopped_and_drops_targets_until_reset(
     target = controller.tip_target(ROBOT.straight_tendons(extension=0.03))
     try:
         wait_for(lambda: device.read_state().connected, what="the link")
+        assert not device.read_state().needs_homing  # the first connection adopts its zero
         controller.set_target(target)
         first.close()  # the bridge is killed
         wait_for(lambda: not device.read_state().connected, what="the link loss")
@@ -88,18 +91,25 @@ def test_a_restarted_bridge_keeps_the_arm_stopped_and_drops_targets_until_reset(
         second = EmulatedBridge(ROBOT, link_path=link).start()  # restarted, remembers nothing
         wait_for(lambda: device.read_state().connected, what="the reconnect")
         state = device.read_state()
-        assert state.estopped and "link_lost" in codes(device), state.why
+        assert state.estopped and state.needs_homing, state.why
+        assert {"link_lost", "needs_homing"} <= codes(device)
         assert second.stopped, "the host must tell a fresh bridge to hold"
         with pytest.raises(EStopActive):
             controller.set_target(target)
-        held = second.true_tendons()
-        time.sleep(0.3)
-        assert np.array_equal(second.true_tendons(), held)
+        with pytest.raises(ResetRefused, match="The bridge restarted"):
+            controller.reset_estop()
+        assert second.stopped
+        controller.home_device()  # the operator put the arm at its home pose
+        state = device.read_state()
+        assert not state.needs_homing and state.estopped and "needs_homing" not in codes(device)
         controller.reset_estop()
         state = device.read_state()
         assert not state.estopped and state.why == ()
-        time.sleep(0.3)  # a reset moves nothing: no target from before is driven
-        assert np.abs(second.true_tendons() - held).max() < 2 * ROBOT.actuation.metres_per_count
+        # A reset moves nothing: the plan holds the measured arm, no target from before.
+        planned = np.asarray(controller.state()["planned_tendons"])
+        assert np.abs(planned - state.measured_tendons).max() < 1e-9
+        controller.set_target(target)
+        wait_for(lambda: second.true_tendons().max() > 0.02, timeout=30.0, what="the arm to move")
     finally:
         controller.close()
         first.close()
@@ -215,3 +225,50 @@ def test_a_killed_server_takes_its_link_process_with_it_and_the_arm_stops(
     finally:
         if server.poll() is None:
             server.kill()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGSTOP, signal.SIGKILL], ids=["stopped", "killed"])
+def test_a_stalled_or_killed_link_process_is_reaped_and_replaced_and_the_stop_holds(
+    device: LinkProcessDevice, bridge: EmulatedBridge, sig: signal.Signals
+) -> None:
+    old = device.pid
+    assert old is not None and device.read_state().connected
+    os.kill(old, sig)
+    # The bridge stops the arm itself: its heartbeats stopped with the process.
+    wait_for(lambda: bridge.stopped, what="the bridge watchdog to stop the arm")
+    wait_for(lambda: "link_lost" in codes(device), what="the host to show the link loss")
+    assert device.read_state().estopped
+    wait_for(lambda: device.pid not in (None, old), what="a new link process")
+    wait_for(lambda: not Path(f"/proc/{old}").exists(), what="the old process reaped")
+    with pytest.raises(LinkError, match="another process"):
+        probe_port(bridge.port)  # the new one holds the port
+    wait_for(lambda: device.read_state().connected, what="the new link process to connect")
+    state = device.read_state()
+    assert state.estopped and "link_lost" in codes(device), state.why
+    assert bridge.stopped
+    extras = device.extra_state()
+    assert extras["link_pid"] == device.pid and extras["link"]["process_restarts"] == 1
+    assert any(f"link process {old}" in fault for fault in state.faults)
+    device.reset_stop()
+    assert not device.read_state().estopped, device.read_state().why
+    device.send_tendon_targets(np.full((3, 3), 0.01))
+    wait_for(lambda: bridge.true_tendons().min() > 0.005, what="the arm to move again")
+
+
+def test_a_link_process_replaced_while_the_bridge_is_unplugged_connects_when_it_returns(
+    device: LinkProcessDevice, bridge: EmulatedBridge
+) -> None:
+    bridge.unplug()
+    wait_for(lambda: not device.read_state().connected, what="the link loss")
+    old = device.pid
+    assert old is not None
+    os.kill(old, signal.SIGKILL)
+    wait_for(lambda: device.pid not in (None, old), what="a new link process")
+    assert {"link_lost", "disconnected"} <= codes(device)
+    device.reset_stop()  # refused while the port is missing
+    assert "disconnected" in codes(device)
+    bridge.replug()
+    wait_for(lambda: device.read_state().connected, what="the new link process to connect")
+    assert "link_lost" in codes(device) and bridge.stopped
+    device.reset_stop()
+    assert not device.read_state().estopped, device.read_state().why

@@ -18,9 +18,12 @@ MAX_POINTS_PER_STROKE = 5_000
 MAX_DRAWING_STROKES = 200
 
 Point3 = Annotated[list[FiniteFloat], Field(min_length=3, max_length=3)]
-CanvasCoordinate = Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False)]
+StrokeCoordinate = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+"""A stroke point's coordinate (m): a JSON number; ``true`` is not 1 (nor "1" one)."""
+StrokePoint3 = Annotated[list[StrokeCoordinate], Field(min_length=3, max_length=3)]
+CanvasCoordinate = Annotated[float, Field(strict=True, ge=0.0, le=1.0, allow_inf_nan=False)]
 Point2 = Annotated[list[CanvasCoordinate], Field(min_length=2, max_length=2)]
-Stroke3 = Annotated[list[Point3], Field(min_length=1, max_length=MAX_POINTS_PER_STROKE)]
+Stroke3 = Annotated[list[StrokePoint3], Field(min_length=1, max_length=MAX_POINTS_PER_STROKE)]
 Stroke2 = Annotated[list[Point2], Field(min_length=1, max_length=MAX_POINTS_PER_STROKE)]
 
 

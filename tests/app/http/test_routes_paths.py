@@ -94,6 +94,8 @@ def test_drawing_maps_the_canvas_onto_the_plane(client: TestClient) -> None:
     [
         ({"strokes": []}, "strokes: List should have at least 1 item"),
         ({"strokes": [[[0.1, 1.5]]]}, "strokes.0.0.1: Input should be less than or equal to 1"),
+        ({"strokes": [[[0.5, 0.5], [True, 0.5]]]}, "strokes.0.1.0: Input should be a valid number"),
+        ({"strokes": [[["0.5", 0.5]]]}, "strokes.0.0.0: Input should be a valid number"),
         (
             {"strokes": [[[0, 0], [1, 1], [1, 0], [0, 1]]]},
             "strokes.0: stroke crosses itself (segments 0 and 2)",
@@ -158,6 +160,7 @@ def test_plan_flags_unreachable_strokes_before_anything_moves(client: TestClient
         ),
         ({"strokes": [[[90.0, 0, 0]]]}, "far outside the arm's reach"),
         ({"strokes": [[[0.2, 0]]]}, "strokes.0.0: List should have at least 3 items"),
+        ({"strokes": [[[0.2, False, 0.1]]]}, "strokes.0.0.1: Input should be a valid number"),
         (
             {"strokes": [[[0.2, 0, 0.1]]], "initial_tendons": [[0, 0, 0.5]] * 3},
             "body.initial_tendons.0.2: 0.5 m is outside",

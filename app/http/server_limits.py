@@ -5,18 +5,22 @@ uvicorn bounds idle keep-alive connections and concurrency, but not a client tha
 headers or body slowly; :class:`HeaderDeadlineProtocol` closes a connection whose request
 headers are not complete ``HEADER_TIMEOUT`` seconds after it opened (or after its previous
 response), and :class:`BodyDeadline` answers 408 to a body that takes longer than
-``BODY_TIMEOUT``. Both ``python -m app serve`` and :func:`app.http.local_server.serve_in_thread`
-use :func:`uvicorn_limits`.
+``BODY_TIMEOUT`` (one log line, no traceback). Both ``python -m app serve`` and
+:func:`app.http.local_server.serve_in_thread` use :func:`uvicorn_limits`.
 """
 
 from __future__ import annotations
 
 import asyncio
 import json
+import logging
 from typing import Any
 
+from starlette.requests import ClientDisconnect
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 from uvicorn.protocols.http.httptools_impl import HttpToolsProtocol
+
+log = logging.getLogger(__name__)
 
 HEADER_TIMEOUT = 10.0
 """Seconds a connection may take to send a request's headers."""
@@ -171,7 +175,21 @@ class BodyDeadline:
                 started = True
             await send(message)
 
-        await self.app(scope, timed_receive, guarded_send)
+        try:
+            await self.app(scope, timed_receive, guarded_send)
+        except ClientDisconnect:
+            if not timed_out:
+                raise
+            # The route saw the disconnect this deadline made up: the 408 was its answer.
+        if timed_out:
+            client = scope.get("client")
+            log.warning(
+                "408 %s %s from %s: the request body did not arrive within %g s",
+                scope.get("method"),
+                scope.get("path"),
+                client[0] if client else "unknown",
+                self.timeout,
+            )
 
 
 async def _send_408(send: Send, timeout: float) -> None:

@@ -1,13 +1,17 @@
 """Slow clients against the real uvicorn server: headers that never finish close the
-connection, a body that arrives too slowly answers 408, and others are served meanwhile."""
+connection, a body that arrives too slowly answers 408 (one log line), and others are served
+meanwhile."""
 
 from __future__ import annotations
 
+import logging
 import socket
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import httpx
+import pytest
 
 from app.http import create_api
 from app.http.local_server import serve_in_thread
@@ -45,19 +49,43 @@ def test_slow_headers_are_cut_off_and_others_are_served(tmp_path: Path) -> None:
         slow.close()
 
 
-def test_a_slow_body_answers_408(tmp_path: Path) -> None:
+@pytest.fixture
+def server_log(caplog: pytest.LogCaptureFixture) -> Iterator[pytest.LogCaptureFixture]:
+    """Every record the server logs, uvicorn's own (which do not reach the root logger)
+    included."""
+    uvicorn_log = logging.getLogger("uvicorn.error")
+    uvicorn_log.addHandler(caplog.handler)
+    try:
+        with caplog.at_level(logging.INFO):
+            yield caplog
+    finally:
+        uvicorn_log.removeHandler(caplog.handler)
+
+
+def _slow_body(path: str) -> bytes:
+    return (
+        f"POST {path} HTTP/1.1\r\nHost: x\r\ncontent-type: application/json\r\n"
+        'content-length: 1000\r\n\r\n{"target":'
+    ).encode()
+
+
+def test_a_slow_body_answers_408_and_logs_one_line(
+    tmp_path: Path, server_log: pytest.LogCaptureFixture
+) -> None:
     app = create_api(robot=Robot(), db_path=tmp_path / "jobs.db", body_timeout=1.0)
     with serve_in_thread(app, lifespan=False) as url:
-        slow = _connect(url)
-        slow.sendall(
-            b"POST /api/v1/ik HTTP/1.1\r\nHost: x\r\ncontent-type: application/json\r\n"
-            b'content-length: 1000\r\n\r\n{"target":'
-        )
-        reply = _read_all(slow).decode()
-        slow.close()
-        assert reply.startswith("HTTP/1.1 408"), reply
-        assert "request body too slow" in reply
+        for path in ("/api/v1/ik", "/api/v1/paths/text"):  # read raw, and by FastAPI
+            slow = _connect(url)
+            slow.sendall(_slow_body(path))
+            reply = _read_all(slow).decode()
+            slow.close()
+            assert reply.startswith("HTTP/1.1 408"), reply
+            assert "request body too slow" in reply
         assert httpx.get(f"{url}/api/v1/robot").status_code == 200
+    assert not [r for r in server_log.records if r.exc_info], server_log.text
+    lines = [r.getMessage() for r in server_log.records if "408" in r.getMessage()]
+    assert len(lines) == 2 and "did not arrive within 1 s" in lines[0], lines
+    assert "POST /api/v1/ik from 127.0.0.1" in lines[0]
 
 
 def test_an_oversized_request_head_answers_400_and_others_are_served(tmp_path: Path) -> None:

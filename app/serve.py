@@ -325,7 +325,7 @@ def _run(
     from app import startup
     from app.http import create_api
     from app.http.front_door import LOGIN_PATH, loopback_hosts
-    from app.http.server_limits import uvicorn_limits
+    from app.http.server_limits import raise_open_file_limit, uvicorn_limits
     from app.http.studio_proxy import STUDIO_PATH, StudioUpstream
     from app.live.controller import StudioController
     from app.studio.launch import StudioLaunch
@@ -425,6 +425,7 @@ def _run(
         lifespan=studio_lifespan,
         workers_after=studio_up,
     )
+    raise_open_file_limit()  # room for the connection budget, not the shell's 1,024 files
     config = uvicorn.Config(api, log_level="warning", **uvicorn_limits())
     server = uvicorn.Server(config)
     startup.end()  # start-up's objects frozen, collections back on (see app.startup)

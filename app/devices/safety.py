@@ -79,6 +79,12 @@ class SafetyLayer:
         """Whether the e-stop is active (ours or the device's): every command is refused."""
         return self._stopped or self.device.read_state().estopped
 
+    @property
+    def stop_latched(self) -> bool:
+        """Whether :meth:`estop` was called and not yet :meth:`reset` (whatever the device
+        reports)."""
+        return self._stopped
+
     def check_motion(self) -> None:
         """Raise :class:`EStopActive` if nothing may move now."""
         if self.estopped:

@@ -63,8 +63,24 @@ async def get_studio(request: Request) -> StudioPort:
     return studio
 
 
+async def get_stop_target(request: Request) -> StudioPort:
+    """FastAPI dependency: what an e-stop stops, even while the studio is being built (the
+    controller and its device exist before the studio does); 503 only on a server without a
+    live studio at all."""
+    studio = request.app.state.context.studio
+    if studio is None:
+        raise HTTPException(
+            status_code=503,
+            detail="no live studio on this server: there is no arm to stop",
+        )
+    return studio
+
+
 Context = Annotated[ApiContext, Depends(get_context)]
 """Route parameter type: the API context."""
 
 Studio = Annotated[StudioPort, Depends(get_studio)]
 """Route parameter type: the live studio (503 without one)."""
+
+StopTarget = Annotated[StudioPort, Depends(get_stop_target)]
+"""Route parameter type of the e-stop routes: the live studio, built or still starting."""

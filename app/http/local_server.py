@@ -11,7 +11,7 @@ from contextlib import contextmanager
 import uvicorn
 from fastapi import FastAPI
 
-from app.http.server_limits import HEADER_TIMEOUT, uvicorn_limits
+from app.http.server_limits import HEADER_TIMEOUT, MAX_CONNECTIONS, MAX_REQUESTS, uvicorn_limits
 
 
 @contextmanager
@@ -22,6 +22,8 @@ def serve_in_thread(
     lifespan: bool = True,
     startup_timeout: float = 60.0,
     header_timeout: float = HEADER_TIMEOUT,
+    max_connections: int = MAX_CONNECTIONS,
+    max_requests: int = MAX_REQUESTS,
 ) -> Iterator[str]:
     """Serve ``app`` with uvicorn on 127.0.0.1 until the block ends; yields the base URL.
 
@@ -31,6 +33,8 @@ def serve_in_thread(
         lifespan: Run the app's lifespan (the job runner); False serves requests only.
         startup_timeout: Seconds to wait for the server (and lifespan) to start.
         header_timeout: Seconds a connection may take to send a request's headers.
+        max_connections: Open connections beyond which the longest idle one is closed.
+        max_requests: Requests in progress beyond which new ones but an e-stop answer 503.
     """
     sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
@@ -42,7 +46,11 @@ def serve_in_thread(
         log_level="warning",
         lifespan="on" if lifespan else "off",
         access_log=False,
-        **uvicorn_limits(header_timeout=header_timeout),
+        **uvicorn_limits(
+            header_timeout=header_timeout,
+            max_connections=max_connections,
+            max_requests=max_requests,
+        ),
     )
     server = uvicorn.Server(config)
     thread = threading.Thread(

@@ -1,6 +1,7 @@
 """The studio's device: /api/v1/device (state, stop reasons, link), /device/stop, /device/reset.
 
-The same state the studio shows (both read the controller's device block).
+The same state the studio shows (both read the controller's device block). ``/device/stop``
+is answered while the studio is still starting too (:mod:`app.http.stop_requests`).
 """
 
 from __future__ import annotations
@@ -10,7 +11,8 @@ from typing import Any
 from fastapi import APIRouter, HTTPException
 
 from app.devices.motion_refused import MotionRefused
-from app.http.context import ApiContext, Studio
+from app.http.context import ApiContext, StopTarget, Studio
+from app.http.stop_requests import stop_and_read, stop_threads
 from app.schemas import DeviceOut, ErrorMessage
 
 _NO_STUDIO: dict[int | str, dict[str, Any]] = {
@@ -28,6 +30,7 @@ def build_router(context: ApiContext) -> APIRouter:
     """The device routes."""
     del context
     router = APIRouter(prefix="/device", tags=["device"], responses=_NO_STUDIO)
+    threads = stop_threads()
 
     def current(studio: Studio) -> DeviceOut:
         return DeviceOut.from_block(studio.state().get("device") or {})
@@ -39,10 +42,12 @@ def build_router(context: ApiContext) -> APIRouter:
         return current(studio)
 
     @router.post("/stop", response_model=DeviceOut, summary="E-stop")
-    def stop(studio: Studio) -> DeviceOut:
-        """Halt playback and the arm at once; motion is refused until a reset."""
-        studio.stop()
-        return current(studio)
+    async def stop(studio: StopTarget) -> DeviceOut:
+        """Halt playback and the arm at once; motion is refused until a reset. Answered while
+        the studio starts too (the arm then stays stopped once it is up), never rate-limited
+        nor turned away for lack of room."""
+        state = await stop_and_read(studio, threads=threads)
+        return DeviceOut.from_block(state.get("device") or {})
 
     @router.post(
         "/reset", response_model=DeviceOut, summary="Reset the e-stop", responses=_RESET_REFUSED

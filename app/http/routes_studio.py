@@ -10,8 +10,9 @@ from fastapi import APIRouter, HTTPException
 
 from app.devices.measurements import NoPayload
 from app.devices.motion_refused import MotionRefused
-from app.http.context import ApiContext, Context, Studio
+from app.http.context import ApiContext, Context, StopTarget, Studio
 from app.http.errors import invalid, invalid_input, motion_refused
+from app.http.stop_requests import stop_and_read, stop_threads
 from app.schemas import (
     ErrorMessage,
     PayloadRequest,
@@ -33,6 +34,7 @@ _REFUSED: dict[int | str, dict[str, Any]] = {
 def build_router(context: ApiContext) -> APIRouter:
     """The studio routes."""
     router = APIRouter(prefix="/studio", tags=["studio"], responses=_NO_STUDIO)
+    threads = stop_threads()
 
     @router.get("/state", response_model=StudioState, summary="Live studio state")
     def state(studio: Studio) -> dict[str, Any]:
@@ -107,9 +109,10 @@ def build_router(context: ApiContext) -> APIRouter:
         return StudioAck(status="ok")
 
     @router.post("/stop", response_model=StudioAck, summary="E-stop")
-    def stop(studio: Studio) -> StudioAck:
-        """Halt playback and the device at once."""
-        studio.stop()
+    async def stop(studio: StopTarget) -> StudioAck:
+        """Halt playback and the device at once (as ``POST /device/stop``: answered while the
+        studio starts too)."""
+        await stop_and_read(studio, threads=threads)
         return StudioAck(status="stopped")
 
     return router

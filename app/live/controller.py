@@ -87,8 +87,14 @@ class StudioController:
 
     # Lifecycle.
     def start(self) -> None:
-        """Connect the device and start the control loop."""
+        """Connect the device and start the control loop.
+
+        An e-stop before this (``POST /device/stop`` while the studio is built) holds: the
+        device is stopped again as soon as it is connected, before the loop runs.
+        """
         self.device.connect()
+        if self.safety.stop_latched:
+            self.safety.estop()  # a serial link could not take the stop before it connected
         self.loop.start()
 
     def close(self) -> None:

@@ -1,6 +1,7 @@
 """``python -m app serve`` answers REST while the studio is still being built (``/studio/``
-says "starting" meanwhile), then the studio serves; a studio that cannot start stops the
-server with the reason."""
+says "starting" meanwhile), then the studio serves; an e-stop sent right after launch is
+answered and still holds once the studio is up; a studio that cannot start stops the server
+with the reason."""
 
 from __future__ import annotations
 
@@ -49,6 +50,35 @@ def test_rest_answers_first_and_the_studio_follows(
             assert client.get("/api/v1/studio/state").status_code == 200
         printed = out.read_text()
         assert printed.index("REST API:") < printed.index("Origami Studio:"), printed
+    finally:
+        server.terminate()
+        server.wait(timeout=60)
+
+
+def test_a_stop_right_after_launch_is_answered_and_holds_once_the_studio_is_up(
+    tmp_path: Path, free_port: Callable[[], int]
+) -> None:
+    api = free_port()
+    command = [sys.executable, "-m", "app", "serve", "--api-port", str(api)]
+    command += ["--viser-port", str(free_port()), "--db", str(tmp_path / "jobs.db")]
+    server = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        with httpx.Client(base_url=f"http://127.0.0.1:{api}", timeout=120) as client:
+
+            def stopped() -> httpx.Response | None:
+                try:
+                    return client.post("/api/v1/device/stop")
+                except httpx.TransportError:  # not listening yet
+                    return None
+
+            stop = wait_for(stopped, timeout=240, poll=0.01, what="the API")
+            assert stop.status_code == 200, stop.text  # not 503, studio or not
+            assert stop.json()["estopped"]
+            wait_for(lambda: _answers(client, "/studio/"), timeout=240, what="the studio")
+            device = client.get("/api/v1/device").json()
+            assert device["estopped"] and "estop" in {why["code"] for why in device["why"]}
+            target = {"position": [0.05, 0.0, 0.35], "axis": [0, 0, 1]}
+            assert client.post("/api/v1/studio/target", json=target).status_code == 409
     finally:
         server.terminate()
         server.wait(timeout=60)

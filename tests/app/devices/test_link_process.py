@@ -107,6 +107,23 @@ def test_a_restarted_bridge_keeps_the_arm_stopped_and_drops_targets_until_reset(
             second.close()
 
 
+def test_a_stop_before_the_link_connects_holds_the_arm_once_it_does(
+    bridge: EmulatedBridge,
+) -> None:
+    device = LinkProcessDevice(ROBOT, port=bridge.port)
+    controller = StudioController(ROBOT, device)
+    controller.stop()  # POST /device/stop while the studio is still being built
+    controller.start()  # what the studio does once it is up
+    try:
+        wait_for(lambda: device.read_state().connected, what="the link")
+        assert bridge.stopped, "the bridge must be told to hold once it is connected"
+        assert device.read_state().estopped and "estop" in codes(device)
+        with pytest.raises(EStopActive):
+            controller.set_target(controller.tip_target(ROBOT.straight_tendons(extension=0.03)))
+    finally:
+        controller.close()
+
+
 def test_a_second_open_of_the_port_is_refused_naming_it(
     device: LinkProcessDevice, bridge: EmulatedBridge
 ) -> None:

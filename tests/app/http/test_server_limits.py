@@ -1,6 +1,7 @@
-"""Slow clients against the real uvicorn server: headers that never finish close the
+"""Slow and many clients against the real uvicorn server: headers that never finish close the
 connection, a body that arrives too slowly answers 408 (one log line), and others are served
-meanwhile."""
+meanwhile; beyond the connection budget the longest idle connections make room, beyond it in
+requests others wait (503) while an e-stop is still served."""
 
 from __future__ import annotations
 
@@ -12,11 +13,16 @@ from pathlib import Path
 
 import httpx
 import pytest
+from origami_testing import wait_for
 
 from app.http import create_api
 from app.http.local_server import serve_in_thread
 from app.http.server_limits import MAX_HEADER_BYTES
 from core import Robot
+
+from .conftest import RecordingStudio
+
+BUDGET = 16
 
 
 def _connect(url: str) -> socket.socket:
@@ -86,6 +92,46 @@ def test_a_slow_body_answers_408_and_logs_one_line(
     lines = [r.getMessage() for r in server_log.records if "408" in r.getMessage()]
     assert len(lines) == 2 and "did not arrive within 1 s" in lines[0], lines
     assert "POST /api/v1/ik from 127.0.0.1" in lines[0]
+
+
+def test_idle_connections_beyond_the_budget_make_room_oldest_first(tmp_path: Path) -> None:
+    studio = RecordingStudio()
+    app = create_api(robot=Robot(), studio=studio, db_path=tmp_path / "jobs.db")
+    with serve_in_thread(app, lifespan=False, max_connections=BUDGET) as url:
+        idle = [_connect(url) for _ in range(3 * BUDGET)]  # open, and never a byte sent
+        try:
+            assert httpx.post(f"{url}/api/v1/device/stop").status_code == 200
+            assert studio.stops == 1
+            assert httpx.get(f"{url}/api/v1/robot").status_code == 200
+            assert _read_all(idle[0]) == b""  # closed by the server, without an answer
+        finally:
+            for sock in idle:
+                sock.close()
+
+
+def test_with_every_request_slot_busy_others_wait_and_a_stop_is_served(tmp_path: Path) -> None:
+    studio = RecordingStudio()
+    app = create_api(robot=Robot(), studio=studio, db_path=tmp_path / "jobs.db", body_timeout=120.0)
+    with serve_in_thread(app, lifespan=False, max_requests=BUDGET) as url:
+        busy = [_connect(url) for _ in range(BUDGET)]
+        try:
+            for sock in busy:
+                sock.sendall(_slow_body("/api/v1/ik"))  # each a request waiting for its body
+
+            def refused() -> httpx.Response | None:
+                r = httpx.get(f"{url}/api/v1/robot")
+                return r if r.status_code == 503 else None
+
+            shed = wait_for(refused, what="a 503 once every slot is busy")
+            assert shed.headers["retry-after"] == "1" and "server busy" in shed.json()["detail"]
+            stop = httpx.post(f"{url}/api/v1/device/stop")
+            assert stop.status_code == 200 and stop.json()["estopped"]
+            assert httpx.post(f"{url}/api/v1/studio/stop").status_code == 200
+            assert studio.stops == 2
+        finally:
+            for sock in busy:
+                sock.close()
+        wait_for(lambda: httpx.get(f"{url}/api/v1/robot").status_code == 200, what="a free slot")
 
 
 def test_an_oversized_request_head_answers_400_and_others_are_served(tmp_path: Path) -> None:

@@ -1,5 +1,6 @@
 """While the studio is being built, ``/studio/`` answers a page that reloads itself, its
-websocket "try again later", and ``/api/v1/studio`` 503 "starting"; then they serve."""
+websocket "try again later", and ``/api/v1/studio`` 503 "starting"; then they serve. An
+e-stop is executed meanwhile, and holds once the studio is up."""
 
 from __future__ import annotations
 
@@ -11,10 +12,13 @@ import httpx
 import pytest
 import viser
 import websockets
+from origami_testing import wait_for
 from websockets.asyncio.client import connect
 
+from app.devices.simulator import SimulatorDevice
 from app.http import create_api
 from app.http.local_server import serve_in_thread
+from app.live import StudioController
 from core import Robot
 
 
@@ -41,3 +45,30 @@ def test_while_the_studio_starts_its_page_socket_and_routes_say_so(
         assert asyncio.run(socket_close()) == 1013  # "try again later"
         app.state.context.studio_starting = False
         assert httpx.get(f"{url}/api/v1/studio/state").status_code == 200
+
+
+def test_a_stop_while_the_studio_starts_is_executed_and_holds_once_it_is_up(
+    tmp_path: Path,
+) -> None:
+    robot = Robot()
+    controller = StudioController(robot, SimulatorDevice(robot))  # as serve makes it at once
+    app = create_api(robot=robot, studio=controller, db_path=tmp_path / "jobs.db")
+    app.state.context.studio_starting = True
+    before = controller.state()["measured_tendons"]
+    try:
+        with serve_in_thread(app, lifespan=False) as url:
+            assert httpx.get(f"{url}/api/v1/studio/state").status_code == 503
+            stop = httpx.post(f"{url}/api/v1/device/stop")
+            assert stop.status_code == 200, stop.text
+            assert stop.json()["estopped"] and stop.json()["why"][0]["code"] == "estop"
+            assert httpx.post(f"{url}/api/v1/studio/stop").json()["status"] == "stopped"
+            controller.start()  # the studio is up: its control loop runs
+            app.state.context.studio_starting = False
+            wait_for(lambda: controller.loop.latest is not None, what="a control-loop frame")
+            target = {"position": [0.05, 0.0, 0.35], "axis": [0, 0, 1]}
+            refused = httpx.post(f"{url}/api/v1/studio/target", json=target)
+            assert refused.status_code == 409 and "E-stop active" in refused.json()["detail"]
+            state = httpx.get(f"{url}/api/v1/studio/state").json()
+            assert state["device"]["estopped"] and state["measured_tendons"] == before
+    finally:
+        controller.close()

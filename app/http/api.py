@@ -40,6 +40,7 @@ from app.http.front_door import FrontDoor
 from app.http.limits import MAX_BODY_BYTES, BodySizeLimit, bearer_guard
 from app.http.login import build_login_router
 from app.http.server_limits import BODY_TIMEOUT, BodyDeadline
+from app.http.sessions import Sessions
 from app.http.studio_proxy import build_studio_proxy_router
 from app.http.token_attempts import TokenAttempts
 from app.jobs.registry import JOB_KINDS
@@ -82,6 +83,7 @@ def create_api(
     compute: ComputePool | None = None,
     body_timeout: float = BODY_TIMEOUT,
     token_attempts: TokenAttempts | None = None,
+    sessions: Sessions | None = None,
     workers_after: threading.Event | None = None,
 ) -> FastAPI:
     """The FastAPI app. Its lifespan runs the job runner (and ``lifespan``, inside it).
@@ -97,7 +99,7 @@ def create_api(
         dask_scheduler: "tcp://HOST:PORT" to run jobs on a Dask cluster; None for local
             processes.
         api_token: If set, every route but the login page requires
-            ``Authorization: Bearer <token>`` or the session cookie ``POST /login`` sets.
+            ``Authorization: Bearer <token>`` or a session cookie ``POST /login`` sets.
         trusted_hosts: ``Host`` header values accepted (e.g.
             :func:`app.http.front_door.loopback_hosts`); None accepts any.
         lifespan: Optional factory app -> async context manager entered after the job runner
@@ -109,11 +111,14 @@ def create_api(
         token_attempts: Failed token attempts per client address, which earn a growing wait
             (429); default :class:`~app.http.token_attempts.TokenAttempts` (5 free, then 1 s
             doubling to 300 s).
+        sessions: The browser sessions ``POST /login`` opens; default
+            :class:`~app.http.sessions.Sessions` (12 h each, in memory).
         workers_after: The compute and job worker processes spawn once this is set
             (``serve``: once the studio is up), a task needs one, or after 10 s, while heavy
             requests and light job chunks can run in this process meanwhile; None: at start.
     """
     attempts = token_attempts if token_attempts is not None else TokenAttempts()
+    sessions = sessions if sessions is not None else Sessions()
     compute = compute or ComputePool()
     if compute.robot is None:
         compute.robot = robot  # its workers warm up this robot's kernels
@@ -164,11 +169,17 @@ def create_api(
     app.add_middleware(BodySizeLimit, max_bytes=MAX_BODY_BYTES)
     app.add_middleware(BodyDeadline, timeout=body_timeout)
     # Outermost (added last): Host, Origin, credentials and content type before any body.
-    app.add_middleware(FrontDoor, token=api_token, trusted_hosts=trusted_hosts, attempts=attempts)
+    app.add_middleware(
+        FrontDoor,
+        token=api_token,
+        sessions=sessions,
+        trusted_hosts=trusted_hosts,
+        attempts=attempts,
+    )
     app.add_exception_handler(RequestValidationError, validation_error_handler)
     app.add_exception_handler(sqlite3.Error, database_error_handler)
     app.add_exception_handler(StarletteHTTPException, http_error_handler)
-    guards = [Depends(bearer_guard(api_token))] if api_token else []
+    guards = [Depends(bearer_guard(api_token, sessions=sessions))] if api_token else []
     responses: dict[int | str, dict[str, Any]] = {
         403: {"model": ErrorMessage, "description": "Another origin, or an unknown Host."},
         413: {"model": ErrorMessage, "description": "Request body too large."},
@@ -187,7 +198,8 @@ def create_api(
     app.include_router(routes_paths.build_pages_router(context))  # GET /draw
     app.include_router(build_studio_proxy_router())  # /studio/: the page and its websocket
     if api_token:
-        app.include_router(build_login_router(api_token, attempts=attempts))  # /login, /logout
+        login = build_login_router(api_token, attempts=attempts, sessions=sessions)
+        app.include_router(login)  # /login, /logout
     add_docs_pages(app, api_prefix=API_PREFIX)  # /, /api/v1, /docs and /redoc, offline
     _document_job_results(app, context)
     return app

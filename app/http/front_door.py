@@ -9,32 +9,35 @@ In this order it refuses:
    served from another port of the same machine, to which the browser sends the same cookies.
    Browsers always send ``Origin`` there, so a request without one comes from a non-browser
    client;
-3. with a token configured, a request that presents a token (bearer header, session cookie,
+3. with a token configured: a request that presents the token to be compared (a bearer header,
    ``POST /login``) from a client address that sent too many wrong ones (429 with
    ``Retry-After``, a wait that grows with each further failure; see
-   :mod:`app.http.token_attempts`), and a request without ``Authorization: Bearer <token>`` or
-   the session cookie set by ``POST /login`` (401; for an HTML page the 401 is the login page;
-   a wrong cookie is deleted, so a stale one counts as one wrong attempt);
+   :mod:`app.http.token_attempts`), except an e-stop (:mod:`app.http.stop_requests`), whose
+   token is always compared; then a request with neither ``Authorization: Bearer <token>`` nor
+   a valid session cookie (401; for an HTML page the 401 is the login page; a stale cookie is
+   deleted); then a websocket or state-changing request authenticated by its session cookie
+   only that has no ``Origin`` (403: a browser always sends one, so such a request is a
+   replayed cookie, not the operator's browser). Sessions (:mod:`app.http.sessions`) are
+   random and unguessable: they are never slowed down nor counted, so no one's wrong tokens
+   lock a logged-in browser out;
 4. a state-changing ``/api`` request with a body that is not JSON (415 naming
    ``Content-Type``): a form or ``text/plain`` body is what another site can send unasked.
 """
 
 from __future__ import annotations
 
-import hashlib
 import hmac
 import html
 import json
 from collections.abc import Iterable
+from typing import Literal
 
 from starlette.datastructures import Headers
-from starlette.requests import cookie_parser
 from starlette.types import ASGIApp, Receive, Scope, Send
 
+from app.http.sessions import Sessions, session_cookie_name
+from app.http.stop_requests import is_stop_request
 from app.http.token_attempts import TokenAttempts
-
-SESSION_COOKIE = "origami_session"
-"""Name of the session cookie ``POST /login`` sets (HttpOnly, SameSite=Strict)."""
 
 LOGIN_PATH = "/login"
 """The login page (GET) and form / JSON endpoint (POST)."""
@@ -47,11 +50,8 @@ BODY_MEDIA_TYPES: dict[str, frozenset[str]] = {"/api/v1/paths/svg": frozenset({"
 
 JSON = frozenset({"application/json"})
 
-
-def session_value(token: str) -> str:
-    """The session cookie's value for ``token``: a keyed hash, so the cookie never carries the
-    token itself and stays valid across restarts with the same token."""
-    return hmac.new(token.encode(), b"origami-studio session", hashlib.sha256).hexdigest()
+Credential = Literal["bearer", "session"]
+"""How a request proved it may come in."""
 
 
 def loopback_hosts(port: int) -> frozenset[str]:
@@ -59,21 +59,41 @@ def loopback_hosts(port: int) -> frozenset[str]:
     return frozenset(f"{name}:{port}" for name in ("127.0.0.1", "localhost", "[::1]"))
 
 
-def is_authenticated(headers: Headers, token: str) -> bool:
-    """Whether the request carries the bearer token or a valid session cookie (constant
-    time)."""
+def cookie_name_for(scope: Scope) -> str:
+    """The session cookie's name on the port ``scope``'s request came in on."""
+    server = scope.get("server")
+    return session_cookie_name(server[1] if server and server[1] else None)
+
+
+def cookie_values(headers: Headers, name: str) -> list[str]:
+    """Every value of cookie ``name`` (a browser may send several: another server on this
+    host may have set one of the same name)."""
+    values = []
+    for header in headers.getlist("cookie"):
+        for part in header.split(";"):
+            key, sep, value = part.partition("=")
+            if sep and key.strip() == name:
+                values.append(value.strip().strip('"'))
+    return values
+
+
+def bearer_token(headers: Headers) -> str | None:
+    """The token of ``Authorization: Bearer <token>``, or None."""
     scheme, _, given = headers.get("authorization", "").partition(" ")
-    if scheme.lower() == "bearer" and hmac.compare_digest(given.strip().encode(), token.encode()):
-        return True
-    cookie = cookie_parser(headers.get("cookie", "")).get(SESSION_COOKIE, "")
-    return hmac.compare_digest(cookie.encode(), session_value(token).encode())
+    return given.strip() if scheme.lower() == "bearer" else None
 
 
-def presents_token(headers: Headers) -> bool:
-    """Whether the request offers a token at all (a bearer header or a session cookie)."""
-    if headers.get("authorization", "").partition(" ")[0].lower() == "bearer":
-        return True
-    return SESSION_COOKIE in cookie_parser(headers.get("cookie", ""))
+def credential(
+    headers: Headers, *, token: str, sessions: Sessions, cookie_name: str
+) -> Credential | None:
+    """How the request is authenticated: the bearer token (compared in constant time), a valid
+    session cookie, or neither (None). Counts nothing."""
+    given = bearer_token(headers)
+    if given is not None and hmac.compare_digest(given.encode(), token.encode()):
+        return "bearer"
+    if any(sessions.is_valid(value) for value in cookie_values(headers, cookie_name)):
+        return "session"
+    return None
 
 
 def client_address(scope: Scope) -> str:
@@ -119,6 +139,7 @@ class FrontDoor:
     Args:
         app: The ASGI app behind the door.
         token: The API token; None serves without credentials (loopback only).
+        sessions: The sessions ``POST /login`` opens (shared with it); default none open.
         trusted_hosts: ``Host`` header values accepted (lower case); None accepts any.
         public_paths: Paths that need no credentials (the login page).
         attempts: Failed token attempts per client address (shared with ``POST /login``);
@@ -130,12 +151,14 @@ class FrontDoor:
         app: ASGIApp,
         *,
         token: str | None,
+        sessions: Sessions | None = None,
         trusted_hosts: Iterable[str] | None = None,
         public_paths: Iterable[str] = (LOGIN_PATH,),
         attempts: TokenAttempts | None = None,
     ) -> None:
         self.app = app
         self.token = token
+        self.sessions = sessions if sessions is not None else Sessions()
         self.attempts = attempts if attempts is not None else TokenAttempts()
         self.trusted_hosts = None if trusted_hosts is None else frozenset(trusted_hosts)
         self.public_paths = frozenset(public_paths)
@@ -153,33 +176,67 @@ class FrontDoor:
             await _refuse(scope, receive, send, 403, f"unknown Host {host!r}: use {_one(self)}")
             return
         origin = headers.get("origin")
+        changes = kind == "websocket" or method in STATE_CHANGING
         if (
-            (kind == "websocket" or method in STATE_CHANGING)
+            changes
             and origin is not None
             and origin.lower() not in (f"http://{host}", f"https://{host}")
         ):
             message = f"cross-origin request refused: Origin {origin!r} is not this server"
             await _refuse(scope, receive, send, 403, message)
             return
-        if self.token is not None:
-            client = client_address(scope)
-            offered = presents_token(headers)
-            if offered or (path == LOGIN_PATH and method == "POST"):
-                wait = self.attempts.retry_after(client)
-                if wait:  # the token is not even compared: no answer tells right from wrong
-                    await _refuse_throttled(scope, receive, send, headers, wait)
-                    return
-            if path not in self.public_paths and not is_authenticated(headers, self.token):
-                if offered:
-                    self.attempts.failed(client)
-                await _refuse_unauthenticated(scope, receive, send, headers)
-                return
+        if self.token is not None and not await self._let_in(
+            scope, receive, send, headers, changes=changes and origin is None
+        ):
+            return
         if kind == "http" and method in STATE_CHANGING and path.startswith("/api/"):
             problem = _body_type_problem(headers, BODY_MEDIA_TYPES.get(path, JSON))
             if problem is not None:
                 await _send_json(send, 415, problem)
                 return
         await self.app(scope, receive, send)
+
+    async def _let_in(
+        self, scope: Scope, receive: Receive, send: Send, headers: Headers, *, changes: bool
+    ) -> bool:
+        """Whether the request's credentials let it in; if not, it has been answered.
+
+        Args:
+            changes: The request may change something and says no ``Origin``.
+        """
+        assert self.token is not None
+        method = scope.get("method", "GET")
+        path: str = scope["path"]
+        client = client_address(scope)
+        cookie_name = cookie_name_for(scope)
+        given = bearer_token(headers)
+        if (given is not None or (path == LOGIN_PATH and method == "POST")) and not (
+            scope["type"] == "http" and is_stop_request(method, path)
+        ):
+            wait = self.attempts.retry_after(client)
+            if wait:  # the token is not even compared: no answer tells right from wrong
+                await _refuse_throttled(scope, receive, send, headers, wait)
+                return False
+        if path in self.public_paths:
+            return True
+        found = credential(
+            headers, token=self.token, sessions=self.sessions, cookie_name=cookie_name
+        )
+        if found == "bearer":
+            return True
+        if found == "session":
+            if changes:
+                message = (
+                    "a request authenticated by the session cookie must say Origin (browsers "
+                    "do); raw clients send 'Authorization: Bearer <token>'"
+                )
+                await _refuse(scope, receive, send, 403, message)
+                return False
+            return True
+        if given is not None:
+            self.attempts.failed(client)
+        await _refuse_unauthenticated(scope, receive, send, headers, cookie_name)
+        return False
 
 
 def _one(door: FrontDoor) -> str:
@@ -201,7 +258,9 @@ def _body_type_problem(headers: Headers, allowed: frozenset[str]) -> str | None:
     return f"unsupported Content-Type: send the body with {wanted} (got {got})"
 
 
-DELETE_SESSION_COOKIE = f"{SESSION_COOKIE}=; Max-Age=0; Path=/; HttpOnly; SameSite=Strict".encode()
+def delete_cookie_header(cookie_name: str) -> bytes:
+    """A ``Set-Cookie`` value that deletes the session cookie ``cookie_name``."""
+    return f"{cookie_name}=; Max-Age=0; Path=/; HttpOnly; SameSite=Strict".encode()
 
 
 def _wants_html(scope: Scope, headers: Headers) -> bool:
@@ -218,11 +277,11 @@ def _asked_path(scope: Scope) -> str:
 
 
 async def _refuse_unauthenticated(
-    scope: Scope, receive: Receive, send: Send, headers: Headers
+    scope: Scope, receive: Receive, send: Send, headers: Headers, cookie_name: str
 ) -> None:
     stale = (
-        [(b"set-cookie", DELETE_SESSION_COOKIE)]
-        if SESSION_COOKIE in headers.get("cookie", "")
+        [(b"set-cookie", delete_cookie_header(cookie_name))]
+        if cookie_values(headers, cookie_name)
         else []
     )
     if _wants_html(scope, headers) and scope["method"] == "GET":

@@ -10,7 +10,8 @@ from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from starlette.requests import ClientDisconnect
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-from app.http.front_door import is_authenticated
+from app.http.front_door import cookie_name_for, credential
+from app.http.sessions import Sessions
 
 MAX_BODY_BYTES = 8 * 1024 * 1024
 """Largest request body (bytes): room for 10,000 full-pose targets."""
@@ -84,8 +85,9 @@ class BodySizeLimit:
 _bearer = HTTPBearer(auto_error=False, description="API token (set with --api-token).")
 
 
-def bearer_guard(token: str) -> Any:
-    """A dependency requiring ``Authorization: Bearer <token>`` or the login session cookie.
+def bearer_guard(token: str, *, sessions: Sessions) -> Any:
+    """A dependency requiring ``Authorization: Bearer <token>`` or a session cookie of
+    ``sessions``.
 
     :class:`app.http.front_door.FrontDoor` already refused such requests before their body was
     read; this keeps the bearer scheme in the OpenAPI document (the docs' "Authorize").
@@ -95,7 +97,8 @@ def bearer_guard(token: str) -> Any:
         request: Request,
         credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)],
     ) -> None:
-        if not is_authenticated(request.headers, token):
+        name = cookie_name_for(request.scope)
+        if credential(request.headers, token=token, sessions=sessions, cookie_name=name) is None:
             raise HTTPException(
                 status_code=401,
                 detail="missing or wrong API token: send 'Authorization: Bearer <token>'",

@@ -1,8 +1,9 @@
 """``/login`` and ``/logout``: a session cookie for browsers when the server has an API token.
 
 The token is POSTed in the body (an HTML form or ``{"token": ...}``), never in a URL; the
-cookie holds a keyed hash of it (:func:`app.http.front_door.session_value`), is HttpOnly and
-SameSite=Strict. Raw clients send ``Authorization: Bearer <token>`` instead.
+cookie holds a new random session id (:class:`~app.http.sessions.Sessions`: it expires, ends
+at ``/logout`` and with the server), is named after the port, HttpOnly and SameSite=Strict.
+Raw clients send ``Authorization: Bearer <token>`` instead.
 
 Wrong tokens count against the client's address (:class:`~app.http.token_attempts.TokenAttempts`,
 shared with the front door, which answers 429 with ``Retry-After`` before reading the body of a
@@ -21,21 +22,22 @@ from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Resp
 
 from app.http.front_door import (
     LOGIN_PATH,
-    SESSION_COOKIE,
     client_address,
+    cookie_name_for,
+    cookie_values,
     login_page,
     safe_next,
-    session_value,
 )
+from app.http.sessions import Sessions
 from app.http.token_attempts import TokenAttempts
 
 MAX_LOGIN_BYTES = 4096
 """Largest login body (bytes)."""
 
 
-def build_login_router(token: str, *, attempts: TokenAttempts) -> APIRouter:
+def build_login_router(token: str, *, attempts: TokenAttempts, sessions: Sessions) -> APIRouter:
     """The login and logout routes for a server whose API token is ``token``; wrong tokens
-    are counted in ``attempts`` (per client address)."""
+    are counted in ``attempts`` (per client address), logins open ``sessions``."""
     router = APIRouter(include_in_schema=False)
 
     @router.get(LOGIN_PATH)
@@ -66,8 +68,9 @@ def build_login_router(token: str, *, attempts: TokenAttempts) -> APIRouter:
             JSONResponse({"detail": "logged in"}) if as_json else RedirectResponse(next_path, 303)
         )
         response.set_cookie(
-            SESSION_COOKIE,
-            session_value(token),
+            cookie_name_for(request.scope),
+            sessions.open(),
+            max_age=int(sessions.max_age),
             httponly=True,
             samesite="strict",
             secure=request.url.scheme == "https",
@@ -76,9 +79,12 @@ def build_login_router(token: str, *, attempts: TokenAttempts) -> APIRouter:
         return response
 
     @router.post("/logout")
-    def logout() -> Response:
+    def logout(request: Request) -> Response:
+        name = cookie_name_for(request.scope)
+        for session_id in cookie_values(request.headers, name):
+            sessions.close(session_id)  # the cookie is worth nothing from here on
         response = RedirectResponse(LOGIN_PATH, 303)
-        response.delete_cookie(SESSION_COOKIE, path="/", httponly=True, samesite="strict")
+        response.delete_cookie(name, path="/", httponly=True, samesite="strict")
         return response
 
     return router

@@ -1,10 +1,11 @@
 """The e-stop's way through the server: which requests are stops, and the threads they run on.
 
 A stop only makes the arm safer, so nothing that protects the server from its clients may hold
-one back: the connection budget always admits it (:mod:`app.http.server_limits`), it is
-executed while the studio is still being built (the controller exists from the start), and it
-runs on threads of its own rather than waiting behind other requests for one of the shared
-pool's.
+one back: the connection budget always admits it (:mod:`app.http.server_limits`), the wait
+after wrong tokens does not apply to it (:mod:`app.http.front_door`; it still needs the token
+or a session when the server has a token), it is executed while the studio is still being
+built (the controller exists from the start), and it runs on threads of its own rather than
+waiting behind other requests for one of the shared pool's.
 """
 
 from __future__ import annotations

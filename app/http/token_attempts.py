@@ -1,12 +1,15 @@
 """Failed token attempts per client address, and the growing wait they earn.
 
-A wrong token sent to ``POST /login``, as ``Authorization: Bearer``, or as a session cookie
-counts against the client's address. After ``free_failures`` of them in a row the address must
-wait ``first_delay`` seconds before its next attempt, twice as long after each further failure
-(at most ``max_delay``); meanwhile every request of that address that presents a token is
-answered 429 with ``Retry-After`` and the token is not even compared, so the answer never tells
-a right token from a wrong one. A successful ``POST /login`` resets the count (a right bearer
-header or cookie does not: on a shared address, such as loopback, another client's good requests
+A wrong token sent to ``POST /login`` or as ``Authorization: Bearer`` counts against the
+client's address (a wrong session cookie does not: session ids cannot be guessed, and a page on
+another port of the host can plant one in the operator's browser). After ``free_failures`` of
+them in a row the address must wait ``first_delay`` seconds before its next attempt, twice as
+long after each further failure (at most ``max_delay``); meanwhile every request of that
+address that presents a token is answered 429 with ``Retry-After`` and the token is not even
+compared, so the answer never tells a right token from a wrong one. Two requests go past the
+wait (:mod:`app.http.front_door`): an e-stop, whose token is compared (it must never be held
+back), and a browser's valid session. A successful ``POST /login`` resets the count (a right
+bearer header does not: on a shared address, such as loopback, another client's good requests
 must not wipe a guesser's failures).
 """
 

@@ -74,7 +74,8 @@ def test_one_port_one_token_and_the_token_in_no_log(
             assert login.status_code == 303 and TOKEN not in login.headers["location"]
             assert browser.get("/studio/").status_code == 200
             assert browser.get("/draw").status_code == 200
-            cookie = {"cookie": f"origami_session={browser.cookies['origami_session']}"}
+            name = f"origami_session_{port}"
+            cookie = {"cookie": f"{name}={browser.cookies[name]}"}
         ws = f"ws://127.0.0.1:{port}/studio"
         assert asyncio.run(_one_studio_message(ws, {**cookie, "origin": base}))
     printed = out.read_text() + err.read_text()

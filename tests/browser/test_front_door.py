@@ -151,7 +151,7 @@ def test_after_logging_in_the_studio_renders_and_moves(
         timeout=30.0,
     )
     cookies = {c["name"]: c for c in context.cookies()}
-    session = cookies["origami_session"]
+    session = cookies[f"origami_session_{door.rsplit(':', 1)[1]}"]
     assert session["httpOnly"] and session["sameSite"] == "Strict"
     assert TOKEN not in session["value"]
     page.close()
@@ -160,7 +160,8 @@ def test_after_logging_in_the_studio_renders_and_moves(
 def test_a_page_from_another_origin_cannot_drive_the_arm(
     door: str, context: Any, studio: Studio, internal_port: int, free_port: Callable[[], int]
 ) -> None:
-    assert "origami_session" in {c["name"] for c in context.cookies()}  # logged in already
+    name = f"origami_session_{door.rsplit(':', 1)[1]}"
+    assert name in {c["name"] for c in context.cookies()}  # logged in already
     server = _other_origin(door, internal_port, free_port)
     try:
         page = context.new_page()

@@ -1,5 +1,6 @@
-"""The front door with raw HTTP clients: a token guards every route, the login cookie, Origin,
-Host and content-type checks, and credentials checked before any body is read.
+"""The front door with raw HTTP clients: a token guards every route, the login cookie (a new
+random session each login, gone after logout or a restart), Origin, Host and content-type
+checks, and credentials checked before any body is read.
 
 A real uvicorn server on a free port of 127.0.0.1 (the API with a recording studio).
 """
@@ -8,6 +9,8 @@ from __future__ import annotations
 
 import socket
 from collections.abc import Callable, Iterator
+from contextlib import AbstractContextManager
+from pathlib import Path
 
 import httpx
 import pytest
@@ -15,6 +18,7 @@ import pytest
 from app.http import create_api
 from app.http.front_door import loopback_hosts
 from app.http.local_server import serve_in_thread
+from app.http.sessions import Sessions
 from core import Robot
 
 from .conftest import RecordingStudio
@@ -89,6 +93,84 @@ def test_the_login_form_sets_a_strict_http_only_cookie_without_the_token(url: st
         assert stop.status_code == 200, stop.text
         assert client.post("/logout", headers=own).status_code == 303
         assert client.get("/draw").status_code == 401
+
+
+def _session_of(response: httpx.Response, port: str) -> str:
+    """The session id a login response sets (its cookie is named after the port)."""
+    name, _, rest = response.headers["set-cookie"].partition("=")
+    assert name == f"origami_session_{port}"
+    return rest.split(";", 1)[0]
+
+
+def _replayed(url: str, session: str, port: str) -> httpx.Response:
+    """A stop sent with ``session`` as curl would replay a copied cookie (with an Origin)."""
+    cookie = {"cookie": f"origami_session_{port}={session}", "origin": url}
+    return httpx.post(url + "/api/v1/studio/stop", headers=cookie)
+
+
+def test_every_login_is_a_new_session_that_logout_ends(url: str, studio: RecordingStudio) -> None:
+    port = url.rsplit(":", 1)[1]
+    first = httpx.post(url + "/login", json={"token": TOKEN})
+    second = httpx.post(url + "/login", json={"token": TOKEN})
+    session, other = _session_of(first, port), _session_of(second, port)
+    assert session != other and TOKEN not in session
+    assert "max-age=43200" in first.headers["set-cookie"].lower()  # 12 h
+    stops = studio.stops
+    assert _replayed(url, session, port).status_code == 200
+    cookie = {"cookie": f"origami_session_{port}={session}", "origin": url}
+    assert httpx.post(url + "/logout", headers=cookie).status_code == 303
+    after = _replayed(url, session, port)
+    assert after.status_code == 401 and studio.stops == stops + 1
+    assert _replayed(url, other, port).status_code == 200  # another login's session lives on
+
+
+def test_a_cookie_authenticated_change_must_say_origin(url: str, studio: RecordingStudio) -> None:
+    port = url.rsplit(":", 1)[1]
+    session = _session_of(httpx.post(url + "/login", json={"token": TOKEN}), port)
+    cookie = {"cookie": f"origami_session_{port}={session}"}
+    stops = studio.stops
+    bare = httpx.post(url + "/api/v1/studio/stop", headers=cookie)
+    assert bare.status_code == 403 and "must say Origin" in bare.json()["detail"]
+    assert studio.stops == stops
+    assert httpx.get(url + "/api/v1/robot", headers=cookie).status_code == 200  # reading is fine
+    own = httpx.post(url + "/api/v1/studio/stop", headers={**cookie, "origin": url})
+    assert own.status_code == 200
+    assert httpx.post(url + "/api/v1/studio/stop", headers=BEARER).status_code == 200
+    assert studio.stops == stops + 2
+
+
+def test_a_session_expires(tmp_path: Path, free_port: Callable[[], int]) -> None:
+    now = [0.0]
+    app = create_api(
+        robot=Robot(),
+        db_path=tmp_path / "jobs.db",
+        api_token=TOKEN,
+        sessions=Sessions(max_age=60.0, clock=lambda: now[0]),
+    )
+    with (
+        serve_in_thread(app, port=free_port(), lifespan=False) as base,
+        httpx.Client(base_url=base) as browser,
+    ):
+        assert browser.post("/login", json={"token": TOKEN}).status_code == 200
+        assert browser.get("/api/v1/robot").status_code == 200
+        now[0] = 61.0
+        assert browser.get("/api/v1/robot").status_code == 401
+
+
+def test_a_session_ends_with_the_server(tmp_path: Path, free_port: Callable[[], int]) -> None:
+    port = free_port()
+
+    def server() -> AbstractContextManager[str]:
+        app = create_api(robot=Robot(), db_path=tmp_path / "jobs.db", api_token=TOKEN)
+        return serve_in_thread(app, port=port, lifespan=False)
+
+    with server() as base:
+        session = _session_of(httpx.post(base + "/login", json={"token": TOKEN}), str(port))
+        cookie = {"cookie": f"origami_session_{port}={session}"}
+        assert httpx.get(base + "/api/v1/robot", headers=cookie).status_code == 200
+    with server() as base:  # restarted with the same token on the same port
+        assert httpx.get(base + "/api/v1/robot", headers=cookie).status_code == 401
+        assert httpx.get(base + "/api/v1/robot", headers=BEARER).status_code == 200
 
 
 def test_login_takes_json_and_never_redirects_off_this_server(url: str) -> None:

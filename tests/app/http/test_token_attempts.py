@@ -1,6 +1,8 @@
 """Wrong API tokens from one client address, against a real uvicorn server: after a few the
-address must wait (429, ``Retry-After``, growing), whatever it sends meanwhile, right token or
-wrong, gets the same answer; a successful login starts the count afresh."""
+address must wait (429, ``Retry-After``, growing), whatever token it sends meanwhile, right or
+wrong, gets the same answer; a successful login starts the count afresh. The lockout never
+holds back an e-stop with the right token, nor a browser already logged in, and session
+cookies, random and unguessable, never count."""
 
 from __future__ import annotations
 
@@ -23,10 +25,19 @@ FREE = 3
 
 
 @pytest.fixture
-def url(tmp_path_factory: pytest.TempPathFactory, free_port: Callable[[], int]) -> Iterator[str]:
+def studio() -> RecordingStudio:
+    return RecordingStudio()
+
+
+@pytest.fixture
+def url(
+    tmp_path_factory: pytest.TempPathFactory,
+    free_port: Callable[[], int],
+    studio: RecordingStudio,
+) -> Iterator[str]:
     app = create_api(
         robot=Robot(),
-        studio=RecordingStudio(),
+        studio=studio,
         db_path=tmp_path_factory.mktemp("attempts") / "jobs.db",
         api_token=TOKEN,
         trusted_hosts=loopback_hosts(port := free_port()),
@@ -100,13 +111,49 @@ def test_requests_without_a_token_never_count(url: str) -> None:
     assert login(url, TOKEN).status_code == 200
 
 
-def test_a_stale_session_cookie_is_deleted_so_it_counts_once(url: str) -> None:
+def test_a_stale_session_cookie_is_deleted_and_never_counts(url: str) -> None:
+    name = f"origami_session_{url.rsplit(':', 1)[1]}"
     with httpx.Client(base_url=url) as client:
-        client.cookies.set("origami_session", "from-an-old-token", domain="127.0.0.1", path="/")
-        r = client.get("/api/v1/robot")
-        assert r.status_code == 401
-        assert "origami_session=" in r.headers["set-cookie"]
-        assert "max-age=0" in r.headers["set-cookie"].lower()
-        for _ in range(2 * FREE):  # the browser dropped it: plain unauthenticated requests
-            assert client.get("/api/v1/robot").status_code == 401
+        for _ in range(3 * FREE):  # what a page on another port of this host can plant
+            client.cookies.set(name, "planted-by-another-page", domain="127.0.0.1", path="/")
+            r = client.get("/api/v1/robot")
+            assert r.status_code == 401
+            assert f"{name}=" in r.headers["set-cookie"]
+            assert "max-age=0" in r.headers["set-cookie"].lower()
         assert client.post("/login", json={"token": TOKEN}).status_code == 200
+
+
+def lock_out(url: str) -> None:
+    """Someone else on this address sends wrong tokens until it must wait."""
+    for _ in range(FREE):
+        assert login(url, "wrong").status_code == 401
+    assert login(url, "wrong").status_code == 429
+
+
+def test_during_a_lockout_the_right_token_still_stops_the_arm(
+    url: str, studio: RecordingStudio
+) -> None:
+    lock_out(url)
+    bearer = {"authorization": f"Bearer {TOKEN}"}
+    assert httpx.get(url + "/api/v1/robot", headers=bearer).status_code == 429
+    device = httpx.post(url + "/api/v1/device/stop", headers=bearer)
+    assert device.status_code == 200 and device.json()["estopped"]
+    assert httpx.post(url + "/api/v1/studio/stop", headers=bearer).status_code == 200
+    assert studio.stops == 2
+    wrong = httpx.post(url + "/api/v1/device/stop", headers={"authorization": "Bearer wrong"})
+    assert wrong.status_code == 401 and studio.stops == 2  # a stop still needs the token
+    assert httpx.post(url + "/api/v1/device/stop").status_code == 401
+    reset = httpx.post(url + "/api/v1/device/reset", headers=bearer)
+    assert reset.status_code == 429  # only the stop goes past the wait
+
+
+def test_during_a_lockout_a_logged_in_browser_keeps_working(
+    url: str, studio: RecordingStudio
+) -> None:
+    with httpx.Client(base_url=url, headers={"origin": url}) as browser:
+        assert browser.post("/login", data={"token": TOKEN}).status_code == 303
+        lock_out(url)
+        assert browser.get("/api/v1/robot").status_code == 200
+        assert browser.post("/api/v1/device/stop").status_code == 200
+        assert browser.post("/api/v1/device/reset").status_code == 200
+    assert studio.stops == 0  # stopped, then reset

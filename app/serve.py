@@ -240,12 +240,27 @@ def read_token_file(path: Path) -> str:
 
 
 def _token(args: argparse.Namespace) -> str | None:
-    """The API token from ``--api-token``, ``--api-token-file`` or the environment."""
+    """The API token from ``--api-token``, ``--api-token-file`` or the environment.
+
+    Raises:
+        ValueError: it is given twice, its file cannot be read, or it is shorter than
+            :data:`app.http.front_door.MIN_TOKEN_LENGTH` (the message names where it came
+            from, never the token).
+    """
     if args.api_token and args.api_token_file is not None:
         raise ValueError("--api-token-file: give the token once, not also as --api-token")
     if args.api_token_file is not None:
-        return read_token_file(args.api_token_file)
-    return args.api_token or os.environ.get(TOKEN_ENV) or None
+        token = read_token_file(args.api_token_file)
+        option = f"--api-token-file {args.api_token_file}"
+    elif args.api_token:
+        token, option = args.api_token, "--api-token"
+    else:
+        token, option = os.environ.get(TOKEN_ENV) or None, TOKEN_ENV
+    if token is not None:
+        from app.http.front_door import check_token
+
+        check_token(token, option=option)
+    return token
 
 
 def _serve(args: argparse.Namespace) -> int:

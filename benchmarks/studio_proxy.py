@@ -27,7 +27,7 @@ import viser
 import websockets
 from websockets.asyncio.client import connect
 
-TOKEN = "benchmark-token"
+TOKEN = "benchmark-token-of-the-proxy"
 PROTOCOL = [websockets.Subprotocol(f"viser-v{viser.__version__}")]
 
 

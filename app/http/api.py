@@ -36,7 +36,7 @@ from app.http.errors import (
     http_error_handler,
     validation_error_handler,
 )
-from app.http.front_door import FrontDoor
+from app.http.front_door import FrontDoor, check_token
 from app.http.limits import MAX_BODY_BYTES, BodySizeLimit, bearer_guard
 from app.http.login import build_login_router
 from app.http.server_limits import BODY_TIMEOUT, BodyDeadline
@@ -98,8 +98,10 @@ def create_api(
         db_path: SQLite job database (created if missing).
         dask_scheduler: "tcp://HOST:PORT" to run jobs on a Dask cluster; None for local
             processes.
-        api_token: If set, every route but the login page requires
-            ``Authorization: Bearer <token>`` or a session cookie ``POST /login`` sets.
+        api_token: If set (at least
+            :data:`~app.http.front_door.MIN_TOKEN_LENGTH` characters), every route but the
+            login page requires ``Authorization: Bearer <token>`` or a session cookie
+            ``POST /login`` sets.
         trusted_hosts: ``Host`` header values accepted (e.g.
             :func:`app.http.front_door.loopback_hosts`); None accepts any.
         lifespan: Optional factory app -> async context manager entered after the job runner
@@ -116,7 +118,12 @@ def create_api(
         workers_after: The compute and job worker processes spawn once this is set
             (``serve``: once the studio is up), a task needs one, or after 10 s, while heavy
             requests and light job chunks can run in this process meanwhile; None: at start.
+
+    Raises:
+        InvalidInput: ``api_token`` is too short (field ``api_token``).
     """
+    if api_token is not None:
+        check_token(api_token, option="api_token")
     attempts = token_attempts if token_attempts is not None else TokenAttempts()
     sessions = sessions if sessions is not None else Sessions()
     compute = compute or ComputePool()

@@ -38,6 +38,7 @@ from starlette.types import ASGIApp, Receive, Scope, Send
 from app.http.sessions import Sessions, session_cookie_name
 from app.http.stop_requests import is_stop_request
 from app.http.token_attempts import TokenAttempts
+from core.errors import InvalidInput
 
 LOGIN_PATH = "/login"
 """The login page (GET) and form / JSON endpoint (POST)."""
@@ -50,8 +51,27 @@ BODY_MEDIA_TYPES: dict[str, frozenset[str]] = {"/api/v1/paths/svg": frozenset({"
 
 JSON = frozenset({"application/json"})
 
+MIN_TOKEN_LENGTH = 16
+"""Shortest API token accepted (characters). The wait after wrong tokens is not all that stands
+against guessing: an e-stop's bearer token is compared even while its address must wait."""
+
 Credential = Literal["bearer", "session"]
 """How a request proved it may come in."""
+
+
+def check_token(token: str, *, option: str) -> None:
+    """Refuse an API token too short to withstand guessing.
+
+    Raises:
+        InvalidInput: ``token`` has fewer than :data:`MIN_TOKEN_LENGTH` characters (the field
+            is ``option``; the message never quotes the token).
+    """
+    if len(token) < MIN_TOKEN_LENGTH:
+        raise InvalidInput(
+            option,
+            f"the API token must have at least {MIN_TOKEN_LENGTH} characters, got "
+            f"{len(token)} (e.g. python -c 'import secrets; print(secrets.token_urlsafe(24))')",
+        )
 
 
 def loopback_hosts(port: int) -> frozenset[str]:

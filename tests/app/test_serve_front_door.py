@@ -2,7 +2,7 @@
 
 Starts the real server as an operator would, logs in as a browser does (form POST, cookie),
 uses the bearer header as a raw client does, opens the studio's websocket through the one
-port, and reads everything the server printed.
+port, and reads everything the server printed. A token too short is refused at start.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ import viser
 import websockets
 from websockets.asyncio.client import connect
 
+from app.serve import TOKEN_ENV
 from app.serve import main as serve_main
 
 TOKEN = "operator-token-7d1f"
@@ -119,3 +120,26 @@ def test_an_unreadable_or_empty_token_file_is_an_error_naming_the_option(
         token_file.write_text(content)
     assert serve_main(["--api-token-file", str(token_file)]) == 2
     assert f"--api-token-file {token_file}: {message}" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("source", ["--api-token", "--api-token-file", TOKEN_ENV])
+def test_a_short_token_is_refused_at_start_naming_where_it_came_from(
+    tmp_path: Path,
+    source: str,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    short = "s3cret-7"
+    argv = ["--db", str(tmp_path / "jobs.db")]
+    if source == "--api-token":
+        argv += ["--api-token", short]
+    elif source == "--api-token-file":
+        (tmp_path / "token").write_text(short + "\n")
+        argv += ["--api-token-file", str(tmp_path / "token")]
+        source = f"--api-token-file {tmp_path / 'token'}"
+    else:
+        monkeypatch.setenv(TOKEN_ENV, short)
+    assert serve_main(argv) == 2
+    err = capsys.readouterr().err
+    assert f"error: {source}: the API token must have at least 16 characters, got 8" in err
+    assert short not in err

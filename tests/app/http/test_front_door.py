@@ -20,6 +20,7 @@ from app.http.front_door import loopback_hosts
 from app.http.local_server import serve_in_thread
 from app.http.sessions import Sessions
 from core import Robot
+from core.errors import InvalidInput
 
 from .conftest import RecordingStudio
 
@@ -171,6 +172,12 @@ def test_a_session_ends_with_the_server(tmp_path: Path, free_port: Callable[[], 
     with server() as base:  # restarted with the same token on the same port
         assert httpx.get(base + "/api/v1/robot", headers=cookie).status_code == 401
         assert httpx.get(base + "/api/v1/robot", headers=BEARER).status_code == 200
+
+
+def test_a_short_token_is_refused(tmp_path: Path) -> None:
+    with pytest.raises(InvalidInput) as refused:
+        create_api(robot=Robot(), db_path=tmp_path / "jobs.db", api_token="s3cret")
+    assert refused.value.field == "api_token" and "at least 16 characters" in str(refused.value)
 
 
 def test_login_takes_json_and_never_redirects_off_this_server(url: str) -> None:

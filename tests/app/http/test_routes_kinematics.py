@@ -241,17 +241,18 @@ def test_openapi_documents_the_contract(client: httpx.Client) -> None:
 
 
 def test_api_token_is_required_when_set(tmp_path: Path) -> None:
-    app = create_api(robot=Robot(), db_path=tmp_path / "s.db", api_token="s3cret")
+    token = "s3cret-long-enough"
+    app = create_api(robot=Robot(), db_path=tmp_path / "s.db", api_token=token)
     with serve_in_thread(app, lifespan=False) as url:
         assert httpx.get(f"{url}/api/v1/robot").status_code == 401
         wrong = httpx.get(f"{url}/api/v1/robot", headers={"Authorization": "Bearer nope"})
         assert wrong.status_code == 401
-        ok = httpx.get(f"{url}/api/v1/robot", headers={"Authorization": "Bearer s3cret"})
+        ok = httpx.get(f"{url}/api/v1/robot", headers={"Authorization": f"Bearer {token}"})
         assert ok.status_code == 200
         posted = httpx.post(f"{url}/api/v1/jobs", json={"kind": "sweep", "params": {}})
         assert posted.status_code == 401
         assert httpx.get(f"{url}/openapi.json").status_code == 401  # every page needs it too
-        bearer = {"Authorization": "Bearer s3cret"}
+        bearer = {"Authorization": f"Bearer {token}"}
         schema = httpx.get(f"{url}/openapi.json", headers=bearer).json()
         assert "HTTPBearer" in json.dumps(schema["components"].get("securitySchemes", {}))
 

@@ -19,7 +19,7 @@ from websockets.asyncio.client import connect
 
 from app.studio import Studio
 
-TOKEN = "another-s3cret"
+TOKEN = "another-s3cret-for-the-proxy"
 BEARER = {"authorization": f"Bearer {TOKEN}"}
 PROTOCOL = [websockets.Subprotocol(f"viser-v{viser.__version__}")]
 

@@ -354,7 +354,8 @@ def _run(
         print(f"error: --db: {problem}", file=sys.stderr)
         return 2
     controller = StudioController(robot, device)
-    base_url = f"http://{args.host}:{args.port}/"
+    url_host = f"[{args.host}]" if ":" in args.host else args.host
+    base_url = f"http://{url_host}:{args.port}/"
     server: uvicorn.Server | None = None
     studio_failed = threading.Event()
     # Worker processes importing and warming up at once take the cores the studio is being
@@ -436,7 +437,9 @@ def _run(
         db_path=args.db,
         dask_scheduler=args.dask_scheduler,
         api_token=token,
-        trusted_hosts=loopback_hosts(args.port) if is_loopback(args.host) else None,
+        trusted_hosts=loopback_hosts(args.port, address=args.host)
+        if is_loopback(args.host)
+        else None,
         lifespan=studio_lifespan,
         workers_after=studio_up,
     )

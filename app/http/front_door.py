@@ -29,6 +29,7 @@ from __future__ import annotations
 import hmac
 import html
 import json
+import socket
 from collections.abc import Iterable
 from typing import Literal
 
@@ -55,6 +56,9 @@ MIN_TOKEN_LENGTH = 16
 """Shortest API token accepted (characters). The wait after wrong tokens is not all that stands
 against guessing: an e-stop's bearer token is compared even while its address must wait."""
 
+USUAL_LOOPBACK = ("127.0.0.1", "localhost", "::1")
+"""Loopback binds whose server is named 127.0.0.1, localhost or [::1]."""
+
 Credential = Literal["bearer", "session"]
 """How a request proved it may come in."""
 
@@ -74,9 +78,40 @@ def check_token(token: str, *, option: str) -> None:
         )
 
 
-def loopback_hosts(port: int) -> frozenset[str]:
-    """``Host`` header values that name this machine's ``port``."""
-    return frozenset(f"{name}:{port}" for name in ("127.0.0.1", "localhost", "[::1]"))
+def loopback_hosts(port: int, *, address: str = "127.0.0.1") -> frozenset[str]:
+    """``Host`` header values that name a server on ``port`` of the loopback ``address``.
+
+    127.0.0.1, localhost and ::1 give ``127.0.0.1``, ``localhost`` and ``[::1]``; another
+    loopback address (127.0.0.2) gives itself and the names this machine resolves to it (its
+    hosts file), looked up once here, never per request: a name that some DNS server resolves
+    to it later is exactly what DNS rebinding sends.
+    """
+    if address.lower() in USUAL_LOOPBACK:
+        names = {"127.0.0.1", "localhost", "[::1]"}
+    else:
+        names = {f"[{address}]" if ":" in address else address}
+        names |= _names_of(address)
+    hosts = {f"{name}:{port}" for name in names}
+    if port == 80:  # browsers leave the default port out of Host
+        hosts |= names
+    return frozenset(hosts)
+
+
+def _names_of(address: str) -> set[str]:
+    """Host names that this machine resolves to ``address`` and back."""
+    try:
+        primary, aliases, _ = socket.gethostbyaddr(address)
+    except OSError:
+        return set()
+    names = set()
+    for name in (primary, *aliases):
+        try:
+            resolved = {info[4][0] for info in socket.getaddrinfo(name, None)}
+        except OSError:
+            continue
+        if address in resolved:
+            names.add(name.lower())
+    return names
 
 
 def cookie_name_for(scope: Scope) -> str:

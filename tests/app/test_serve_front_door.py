@@ -2,7 +2,8 @@
 
 Starts the real server as an operator would, logs in as a browser does (form POST, cookie),
 uses the bearer header as a raw client does, opens the studio's websocket through the one
-port, and reads everything the server printed. A token too short is refused at start.
+port, and reads everything the server printed. A token too short is refused at start; a
+loopback address other than 127.0.0.1 answers at the address it prints.
 """
 
 from __future__ import annotations
@@ -143,3 +144,22 @@ def test_a_short_token_is_refused_at_start_naming_where_it_came_from(
     err = capsys.readouterr().err
     assert f"error: {source}: the API token must have at least 16 characters, got 8" in err
     assert short not in err
+
+
+def test_another_loopback_address_answers_at_the_address_it_prints(
+    tmp_path: Path, free_port: Callable[[], int]
+) -> None:
+    port = free_port()
+    command = [sys.executable, "-m", "app", "serve", "--host", "127.0.0.2", "--port", str(port)]
+    with _serving([*command, "--db", str(tmp_path / "jobs.db")], tmp_path) as (_, out, _err):
+        printed = out.read_text()
+        api = next(line for line in printed.splitlines() if line.startswith("REST API:"))
+        url = api.split()[2]
+        assert url == f"http://127.0.0.2:{port}/api/v1"
+        assert httpx.get(url + "/robot").status_code == 200
+        studio = printed.split("Origami Studio: ", 1)[1].split()[0]
+        assert httpx.get(studio).status_code == 200
+        rebound = httpx.get(url + "/robot", headers={"host": f"evil.example:{port}"})
+        assert rebound.status_code == 403  # DNS rebinding: still a foreign name
+        elsewhere = httpx.get(url + "/robot", headers={"host": f"127.0.0.1:{port}"})
+        assert elsewhere.status_code == 403  # not the address this server is bound to

@@ -3,13 +3,20 @@
 viser listens on 127.0.0.1 on an internal port that refuses everything without the proxy's
 secret header (:mod:`app.studio.proxy_gate`); the browser only ever talks to the public port,
 through :class:`app.http.front_door.FrontDoor`. Websocket frames are relayed as they come, binary
-as binary, in both directions at once, with no per-message work beyond the copy.
+as binary, in both directions at once. What the browser sends is bounded per connection: more
+than :data:`MESSAGE_BURST` messages at once or :data:`MESSAGES_PER_SECOND` a second on average
+(viser's client throttles its camera and drags to 20-50 per second each), or a frame that is not
+a msgpack map as every viser client message is, closes that connection with a close code and
+reason, logged once, before viser sees it.
 """
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
+import logging
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -24,8 +31,60 @@ from app.studio.proxy_gate import PROXY_SECRET_HEADER
 if TYPE_CHECKING:
     from websockets.asyncio.client import ClientConnection
 
+log = logging.getLogger(__name__)
+
 STUDIO_PATH = "/studio/"
 """Where the studio is served on the public port."""
+
+MESSAGES_PER_SECOND = 200.0
+"""Messages a second one browser connection may send to the studio on average."""
+
+MESSAGE_BURST = 400
+"""Messages one browser connection may send at once."""
+
+TOO_MANY_MESSAGES = 1008
+"""Close code (policy violation) of a connection that sent too many messages."""
+
+NOT_A_MESSAGE = 1003
+"""Close code (unsupported data) of a connection that sent something viser's client never
+sends."""
+
+_MSGPACK_MAP = frozenset({*range(0x80, 0x90), 0xDE, 0xDF})
+"""First bytes of a msgpack map (fixmap, map 16, map 32)."""
+
+
+class MessageBudget:
+    """A token bucket of messages: :data:`MESSAGE_BURST` at once, refilled at
+    :data:`MESSAGES_PER_SECOND`.
+
+    Args:
+        rate: Messages a second (average).
+        burst: Messages at once.
+        clock: Monotonic clock (s).
+    """
+
+    def __init__(
+        self,
+        *,
+        rate: float = MESSAGES_PER_SECOND,
+        burst: int = MESSAGE_BURST,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.rate = float(rate)
+        self.burst = float(burst)
+        self._clock = clock
+        self._tokens = self.burst
+        self._last = clock()
+
+    def take(self) -> bool:
+        """Spend one message; False when none is left."""
+        now = self._clock()
+        self._tokens = min(self.burst, self._tokens + (now - self._last) * self.rate)
+        self._last = now
+        if self._tokens < 1.0:
+            return False
+        self._tokens -= 1.0
+        return True
 
 
 @dataclass(frozen=True)
@@ -134,8 +193,13 @@ def build_studio_proxy_router() -> APIRouter:
     return router
 
 
+Refusal = tuple[int, str]
+"""Why the proxy closed a browser's connection: close code and reason."""
+
+
 async def _relay(browser: WebSocket, studio: ClientConnection) -> None:
-    """Copy frames both ways until either side closes, then close the other."""
+    """Copy frames both ways until either side closes (or the browser's frames are refused),
+    then close the other."""
 
     async def to_browser() -> None:
         async for message in studio:
@@ -144,21 +208,35 @@ async def _relay(browser: WebSocket, studio: ClientConnection) -> None:
             else:
                 await browser.send_text(message)
 
-    async def to_studio() -> None:
+    async def to_studio() -> Refusal | None:
+        budget = MessageBudget()
         while True:
             message = await browser.receive()
             if message["type"] == "websocket.disconnect":
-                return
+                return None
             data = message.get("bytes")
-            await studio.send(data if data is not None else message.get("text") or "")
+            if not data or data[0] not in _MSGPACK_MAP:
+                return NOT_A_MESSAGE, "not a studio message: expected binary msgpack"
+            if not budget.take():
+                reason = f"too many messages: at most {MESSAGES_PER_SECOND:g} a second"
+                return TOO_MANY_MESSAGES, reason
+            await studio.send(data)
 
-    tasks = [asyncio.create_task(to_browser()), asyncio.create_task(to_studio())]
+    upstream = asyncio.create_task(to_studio())
+    tasks = [asyncio.create_task(to_browser()), upstream]
+    refusal: Refusal | None = None
     try:
         await asyncio.wait(tasks, return_when=asyncio.FIRST_COMPLETED)
+        if upstream.done() and not upstream.cancelled() and upstream.exception() is None:
+            refusal = upstream.result()
     finally:
         for task in tasks:
             task.cancel()
         await asyncio.gather(*tasks, return_exceptions=True)
         await studio.close()
+        code, reason = refusal or (studio.close_code or 1000, "")
+        if refusal is not None:
+            client = browser.client.host if browser.client else "unknown"
+            log.warning("studio websocket from %s closed (%d): %s", client, code, reason)
         with contextlib.suppress(RuntimeError, WebSocketDisconnect, OSError):
-            await browser.close(code=studio.close_code or 1000)
+            await browser.close(code=code, reason=reason)

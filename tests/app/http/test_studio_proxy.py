@@ -1,16 +1,21 @@
 """The studio through the front door, with raw clients: a real viser studio behind the proxy.
 
 Its page and websocket answer on the public port with the token, and nothing without it or
-from another origin; viser's own (internal) port refuses everyone but the proxy.
+from another origin; viser's own (internal) port refuses everyone but the proxy. A browser
+connection that floods the studio with messages, or sends what viser's client never sends, is
+closed with a code and a reason, logged once.
 """
 
 from __future__ import annotations
 
 import asyncio
+import contextlib
+import logging
 from collections.abc import Callable, Iterator
 from typing import Any
 
 import httpx
+import msgspec
 import pytest
 import viser
 import websockets
@@ -92,3 +97,59 @@ def test_the_internal_viser_port_refuses_direct_clients(url: str, internal: int)
     assert asyncio.run(_refused(f"ws://127.0.0.1:{internal}/")) == 403
     assert asyncio.run(_refused(f"ws://127.0.0.1:{internal}/", additional_headers=BEARER)) == 403
     assert httpx.get(f"http://127.0.0.1:{internal}/").status_code == 403
+
+
+CAMERA = msgspec.msgpack.encode(
+    {
+        "type": "ViewerCameraMessage",
+        "wxyz": [1.0, 0.0, 0.0, 0.0],
+        "position": [0.5, 0.5, 0.5],
+        "fov": 1.0,
+        "near": 0.01,
+        "far": 100.0,
+        "image_height": 600,
+        "image_width": 800,
+        "look_at": [0.0, 0.0, 0.3],
+        "up_direction": [0.0, 0.0, 1.0],
+    }
+)
+"""A message viser's client sends whenever its camera moves."""
+
+
+async def _close_after_sending(uri: str, frame: bytes | str, *, most: int) -> tuple[int, str]:
+    """Send ``frame`` up to ``most`` times as fast as possible; the close code and reason."""
+    async with connect(uri, subprotocols=PROTOCOL, additional_headers=BEARER, max_size=None) as ws:
+        with contextlib.suppress(websockets.ConnectionClosed):
+            for _ in range(most):
+                await ws.send(frame)
+        await asyncio.wait_for(ws.wait_closed(), 30.0)
+        assert ws.close_code is not None
+        return ws.close_code, ws.close_reason or ""
+
+
+def _proxy_lines(caplog: pytest.LogCaptureFixture) -> list[str]:
+    return [r.getMessage() for r in caplog.records if r.name == "app.http.studio_proxy"]
+
+
+def test_a_flood_of_messages_closes_the_connection_with_a_reason_logged_once(
+    url: str, caplog: pytest.LogCaptureFixture
+) -> None:
+    with caplog.at_level(logging.INFO):
+        code, reason = asyncio.run(_close_after_sending(_ws(url), CAMERA, most=100_000))
+    assert code == 1008 and reason.startswith("too many messages"), (code, reason)
+    (line,) = _proxy_lines(caplog)
+    assert "too many messages" in line and "127.0.0.1" in line
+    assert not [r for r in caplog.records if r.exc_info], caplog.text
+    again = asyncio.run(_first_messages(_ws(url), 1, additional_headers=BEARER))
+    assert again  # one connection's flood closes that connection only
+
+
+@pytest.mark.parametrize("frame", ["not msgpack", b"\x00garbage"])
+def test_a_frame_viser_never_sends_closes_the_connection_without_a_traceback(
+    url: str, caplog: pytest.LogCaptureFixture, frame: bytes | str
+) -> None:
+    with caplog.at_level(logging.INFO):
+        code, reason = asyncio.run(_close_after_sending(_ws(url), frame, most=50))
+    assert code == 1003 and reason.startswith("not a studio message"), (code, reason)
+    assert len(_proxy_lines(caplog)) == 1
+    assert not [r for r in caplog.records if r.exc_info], caplog.text

@@ -241,12 +241,27 @@ def read_token_file(path: Path) -> str:
 
 
 def _token(args: argparse.Namespace) -> str | None:
-    """The API token from ``--api-token``, ``--api-token-file`` or the environment."""
+    """The API token from ``--api-token``, ``--api-token-file`` or the environment.
+
+    Raises:
+        ValueError: it is given twice, its file cannot be read, or it is shorter than
+            :data:`app.http.front_door.MIN_TOKEN_LENGTH` (the message names where it came
+            from, never the token).
+    """
     if args.api_token and args.api_token_file is not None:
         raise ValueError("--api-token-file: give the token once, not also as --api-token")
     if args.api_token_file is not None:
-        return read_token_file(args.api_token_file)
-    return args.api_token or os.environ.get(TOKEN_ENV) or None
+        token = read_token_file(args.api_token_file)
+        option = f"--api-token-file {args.api_token_file}"
+    elif args.api_token:
+        token, option = args.api_token, "--api-token"
+    else:
+        token, option = os.environ.get(TOKEN_ENV) or None, TOKEN_ENV
+    if token is not None:
+        from app.http.front_door import check_token
+
+        check_token(token, option=option)
+    return token
 
 
 def _serve(args: argparse.Namespace) -> int:
@@ -326,7 +341,7 @@ def _run(
     from app import startup
     from app.http import create_api
     from app.http.front_door import LOGIN_PATH, loopback_hosts
-    from app.http.server_limits import uvicorn_limits
+    from app.http.server_limits import raise_open_file_limit, uvicorn_limits
     from app.http.studio_proxy import STUDIO_PATH, StudioUpstream
     from app.live.controller import StudioController
     from app.studio.launch import StudioLaunch
@@ -340,7 +355,8 @@ def _run(
         print(f"error: --db: {problem}", file=sys.stderr)
         return 2
     controller = StudioController(robot, device)
-    base_url = f"http://{args.host}:{args.port}/"
+    url_host = f"[{args.host}]" if ":" in args.host else args.host
+    base_url = f"http://{url_host}:{args.port}/"
     server: uvicorn.Server | None = None
     studio_failed = threading.Event()
     # Worker processes importing and warming up at once take the cores the studio is being
@@ -420,10 +436,13 @@ def _run(
         db_path=args.db,
         dask_scheduler=args.dask_scheduler,
         api_token=token,
-        trusted_hosts=loopback_hosts(args.port) if is_loopback(args.host) else None,
+        trusted_hosts=loopback_hosts(args.port, address=args.host)
+        if is_loopback(args.host)
+        else None,
         lifespan=studio_lifespan,
         workers_after=studio_up,
     )
+    raise_open_file_limit()  # room for the connection budget, not the shell's 1,024 files
     config = uvicorn.Config(api, log_level="warning", **uvicorn_limits())
     server = uvicorn.Server(config)
     startup.end()  # start-up's objects frozen, collections back on (see app.startup)

@@ -2,7 +2,8 @@
 
 Starts the real server as an operator would, logs in as a browser does (form POST, cookie),
 uses the bearer header as a raw client does, opens the studio's websocket through the one
-port, and reads everything the server printed.
+port, and reads everything the server printed. A token too short is refused at start; a
+loopback address other than 127.0.0.1 answers at the address it prints.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import viser
 import websockets
 from websockets.asyncio.client import connect
 
+from app.serve import TOKEN_ENV
 from app.serve import main as serve_main
 
 TOKEN = "operator-token-7d1f"
@@ -74,7 +76,8 @@ def test_one_port_one_token_and_the_token_in_no_log(
             assert login.status_code == 303 and TOKEN not in login.headers["location"]
             assert browser.get("/studio/").status_code == 200
             assert browser.get("/draw").status_code == 200
-            cookie = {"cookie": f"origami_session={browser.cookies['origami_session']}"}
+            name = f"origami_session_{port}"
+            cookie = {"cookie": f"{name}={browser.cookies[name]}"}
         ws = f"ws://127.0.0.1:{port}/studio"
         assert asyncio.run(_one_studio_message(ws, {**cookie, "origin": base}))
     printed = out.read_text() + err.read_text()
@@ -118,3 +121,45 @@ def test_an_unreadable_or_empty_token_file_is_an_error_naming_the_option(
         token_file.write_text(content)
     assert serve_main(["--api-token-file", str(token_file)]) == 2
     assert f"--api-token-file {token_file}: {message}" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("source", ["--api-token", "--api-token-file", TOKEN_ENV])
+def test_a_short_token_is_refused_at_start_naming_where_it_came_from(
+    tmp_path: Path,
+    source: str,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    short = "s3cret-7"
+    argv = ["--db", str(tmp_path / "jobs.db")]
+    if source == "--api-token":
+        argv += ["--api-token", short]
+    elif source == "--api-token-file":
+        (tmp_path / "token").write_text(short + "\n")
+        argv += ["--api-token-file", str(tmp_path / "token")]
+        source = f"--api-token-file {tmp_path / 'token'}"
+    else:
+        monkeypatch.setenv(TOKEN_ENV, short)
+    assert serve_main(argv) == 2
+    err = capsys.readouterr().err
+    assert f"error: {source}: the API token must have at least 16 characters, got 8" in err
+    assert short not in err
+
+
+def test_another_loopback_address_answers_at_the_address_it_prints(
+    tmp_path: Path, free_port: Callable[[], int]
+) -> None:
+    port = free_port()
+    command = [sys.executable, "-m", "app", "serve", "--host", "127.0.0.2", "--port", str(port)]
+    with _serving([*command, "--db", str(tmp_path / "jobs.db")], tmp_path) as (_, out, _err):
+        printed = out.read_text()
+        api = next(line for line in printed.splitlines() if line.startswith("REST API:"))
+        url = api.split()[2]
+        assert url == f"http://127.0.0.2:{port}/api/v1"
+        assert httpx.get(url + "/robot").status_code == 200
+        studio = printed.split("Origami Studio: ", 1)[1].split()[0]
+        assert httpx.get(studio).status_code == 200
+        rebound = httpx.get(url + "/robot", headers={"host": f"evil.example:{port}"})
+        assert rebound.status_code == 403  # DNS rebinding: still a foreign name
+        elsewhere = httpx.get(url + "/robot", headers={"host": f"127.0.0.1:{port}"})
+        assert elsewhere.status_code == 403  # not the address this server is bound to

@@ -4,7 +4,8 @@ Installed in the :class:`~app.devices.safety.SafetyLayer` (``safety.set_guard``)
 playback, growth, LED paths, REST and feedback are all checked by the same rule: a command
 whose body (a tube of the module radius along the backbone) would penetrate an obstacle of the
 loaded scene is not sent, unless it penetrates less than the last command sent (moving out of
-a contact is allowed). The arm then stays at the last safe configuration.
+a contact is allowed). The arm then stays at the last safe configuration. The same check of
+the *measured* arm (:meth:`CollisionGuard.contact`) is what the readouts report as a contact.
 """
 
 from __future__ import annotations
@@ -53,6 +54,30 @@ class GuardVerdict:
         )
 
 
+@dataclass(frozen=True, eq=False)
+class ArmContact:
+    """An arm's body against the loaded scene at one instant.
+
+    Attributes:
+        backbone: The backbone points checked (P, 3) (world, m).
+        check: The clearance of each segment between them (P - 1 segments).
+    """
+
+    backbone: NDArray[np.float64]
+    check: BodyCheck
+
+    @property
+    def touching(self) -> frozenset[str]:
+        """Names of the obstacles the body touches, as the scene's shapes are named
+        ("wall/4")."""
+        return frozenset(self.check.nearest_obstacle[i] for i in self.check.colliding_segments)
+
+    @property
+    def obstacles(self) -> tuple[str, ...]:
+        """The scene's names of the obstacles touched ("wall"), sorted."""
+        return tuple(sorted({obstacle_label(name) for name in self.touching}))
+
+
 class CollisionGuard:
     """Refuses tendon commands that push the arm's body into the scene's obstacles.
 
@@ -82,6 +107,12 @@ class CollisionGuard:
 
     def check(self, tendons: NDArray[np.float64]) -> BodyCheck | None:
         """The body at ``tendons`` (N, 3) (m) against the obstacles (None without a scene)."""
+        contact = self.contact(tendons)
+        return None if contact is None else contact.check
+
+    def contact(self, tendons: NDArray[np.float64]) -> ArmContact | None:
+        """The body at ``tendons`` (N, 3) (m) against the obstacles, with the backbone
+        checked (None without a scene); e.g. the measured arm's, for the readouts."""
         collider = self.collider()
         if collider is None or not collider.scene.obstacles:
             return None
@@ -89,7 +120,7 @@ class CollisionGuard:
         backbone = backbone_points(self.robot, clipped, points_per_module=POINTS_PER_MODULE)
         T = self.T_world_base()
         world = backbone @ T[:3, :3].T + T[:3, 3]
-        return collider.check_body(world, float(self.robot.radii.max()))
+        return ArmContact(world, collider.check_body(world, float(self.robot.radii.max())))
 
     def __call__(self, command: NDArray[np.float64], previous: NDArray[np.float64]) -> str:
         """Why ``command`` must not follow ``previous`` (both (N, 3), m), or "" to send it."""

@@ -6,6 +6,13 @@ commands the device through the :class:`~app.devices.safety.SafetyLayer` and han
 :class:`ControlFrame` to its listener (the studio pushes the scene inside ``server.atomic()``).
 While a trajectory plays, the playback supplies the plan instead of IK.
 
+One source drives the arm at a time, the current playback or the teleop target:
+
+- While a playback drives, the target follows the measured arm's tip (the gizmo drawn on it),
+  so a new target always starts from where the arm is.
+- A new target during a playback takes over: the playback pauses and stays the current one
+  (it can be resumed), and IK starts from the measured arm, not from the playback's plan.
+
 The rules of motion live here and in the safety layer, not in the panels that start motion:
 
 - While the e-stop is active nothing moves: new targets and playbacks are refused with
@@ -24,6 +31,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -31,6 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 from app.devices.base import DeviceState
 from app.devices.motion_refused import ESTOP_MESSAGE, CollisionRefused, EStopActive
 from app.devices.safety import SafetyLayer
+from app.live.collision_guard import ArmContact
 from app.live.playback import PlaybackStatus, TrajectoryPlayback
 from core.errors import InvalidInput
 from core.ik import IKMethod, IKOptions, IKSolution, check_method, solve_ik
@@ -45,6 +54,16 @@ TARGET_KINDS: tuple[TargetKind, ...] = ("pose", "position_axis", "position")
 
 TELEOP_IK_OPTIONS = IKOptions(restarts=0)
 """Live teleop keeps to one warm-started solve per target: restarts cost frames."""
+CONTACT_PERIOD = 0.25
+"""Least time between checks of the measured arm against the scene (s): a check costs
+milliseconds, a readout needs no more."""
+
+MotionSource = Literal["teleop", "playback"]
+"""What supplies the plan: IK towards the teleop target, or the current playback."""
+CommandRoute = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+"""Where plans go instead of ``safety.command``; returns what was commanded."""
+ContactCheck = Callable[[NDArray[np.float64]], ArmContact | None]
+"""The measured arm's body (tendons (N, 3), m) against the scene; None without one."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,6 +88,10 @@ class ControlFrame:
         first_use: How the latest solve's time was spent: "compiling" (it built a kernel:
             the time is the compiler's), "loading" (the first solve of this loop: kernels
             loaded), or "" (a plain solve).
+        source: What supplied the plan: the teleop target's IK or the current playback
+            (``playback`` is the current playback's status either way).
+        contact: The measured arm against the scene (at most :data:`CONTACT_PERIOD` old),
+            or None without a scene or a check.
     """
 
     time: float
@@ -86,6 +109,8 @@ class ControlFrame:
     held: bool = False
     blocked: bool = False
     first_use: str = ""
+    source: MotionSource = "teleop"
+    contact: ArmContact | None = None
 
 
 class ControlLoop:
@@ -143,6 +168,7 @@ class ControlLoop:
         self._commanded = self._planned.copy()
         self._solution: IKSolution | None = None
         self._playback: TrajectoryPlayback | None = None
+        self._playback_drives = False  # False while a teleop target has taken over from it
         self._last_time: float | None = None
         self._rejected = ""
         self._blocked = False
@@ -151,9 +177,13 @@ class ControlLoop:
         self._synced_playback: tuple[int, float] | None = None  # (playback id, step) snapped to
         self._latest: ControlFrame | None = None
         self._led_driven = False  # whether a playback switched the LED on
-        self.command_route: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None
+        self.command_route: CommandRoute | None = None
         """Where plans go instead of ``safety.command`` (e.g. a feedback loop); returns what
         was commanded. It must send through the same safety layer."""
+        self.contact_check: ContactCheck | None = None
+        """Checks the measured arm against the scene for :attr:`ControlFrame.contact`."""
+        self._contact: ArmContact | None = None
+        self._contact_time = -np.inf
         self._stop_event = threading.Event()
         self._thread: threading.Thread | None = None
 
@@ -169,8 +199,14 @@ class ControlLoop:
             )
 
     # Inputs: cheap, thread-safe, latest wins.
-    def set_target(self, target: Target) -> None:
-        """Track ``target`` from the next iteration on (stops any playback).
+    def set_target(self, target: Target) -> TrajectoryPlayback | None:
+        """Track ``target`` from the next iteration on.
+
+        A playback that drives the arm is taken over: it pauses (it stays the current one
+        and can be resumed) and IK starts from the measured arm.
+
+        Returns:
+            The playback taken over, or None.
 
         Raises:
             EStopActive: the e-stop is active; the target does not change.
@@ -180,8 +216,25 @@ class ControlLoop:
         self.safety.check_motion()
         with self._lock:
             self._target = target
-            self._playback = None
             self._revision += 1
+            return self._take_over()
+
+    def _take_over(self) -> TrajectoryPlayback | None:
+        """Pause a driving playback; plan from the measured arm (call with the lock held)."""
+        playback = self._playback if self._playback_drives else None
+        if playback is None:
+            return None
+        playback.pause()
+        self._playback_drives = False
+        self._planned = self._measured_plan()
+        self._solution = None
+        return playback
+
+    def _measured_plan(self) -> NDArray[np.float64]:
+        measured = self.safety.state().measured_tendons
+        return self.robot.check_tendons(
+            np.clip(measured, self.robot.tendon_lower, self.robot.tendon_upper)
+        )
 
     def set_method(self, method: IKMethod) -> None:
         """Switch the IK method once its kernels are loaded: they load on a background thread
@@ -213,15 +266,21 @@ class ControlLoop:
             self._kind = kind
             self._revision += 1
 
-    def reset_plan(self, tendons: ArrayLike, *, target: Target) -> None:
-        """Restart from ``tendons`` (N, 3) (m) with ``target`` (e.g. "reset to straight")."""
+    def reset_plan(self, tendons: ArrayLike, *, target: Target) -> TrajectoryPlayback | None:
+        """Restart from ``tendons`` (N, 3) (m) with ``target`` (e.g. "reset to straight"); a
+        driving playback is taken over (paused), as by :meth:`set_target`.
+
+        Returns:
+            The playback taken over, or None.
+        """
         plan = self.robot.check_tendons(tendons)
         with self._lock:
+            taken = self._take_over()
             self._planned = plan
             self._target = target
-            self._playback = None
             self._solution = None
             self._revision += 1
+            return taken
 
     def set_playback(self, playback: TrajectoryPlayback | None) -> None:
         """Play ``playback`` (None returns to teleop at the current target).
@@ -233,22 +292,73 @@ class ControlLoop:
             self.safety.check_motion()
         with self._lock:
             self._playback = playback
+            self._playback_drives = playback is not None
             if playback is None:
                 self._revision += 1
 
-    def resume_playback(self) -> TrajectoryPlayback:
-        """Resume the active playback (from the start if it has ended); returns it.
+    def resume_playback(self, playback: TrajectoryPlayback | None = None) -> TrajectoryPlayback:
+        """Resume the current playback (from the start if it has ended); it drives the arm
+        again. Returns it.
+
+        Args:
+            playback: The playback meant; refused unless it is the current one (None: the
+                current one, whichever it is).
 
         Raises:
             EStopActive: the e-stop is active.
-            InvalidInput: there is no playback to resume.
+            InvalidInput: there is no playback to resume, or ``playback`` is not the current
+                one (field ``playback``).
         """
         self.safety.check_motion()
-        playback = self._playback
-        if playback is None:
+        with self._lock:
+            current = self._current(playback)
+            current.play()
+            self._playback_drives = True
+            self._synced_playback = None
+        return current
+
+    def seek_playback(self, playback: TrajectoryPlayback, step: float) -> None:
+        """Pause the current ``playback`` at ``step``; it drives the arm there.
+
+        Raises:
+            EStopActive: the e-stop is active.
+            InvalidInput: ``playback`` is not the current one, or ``step`` is not finite
+                (field ``playback``).
+        """
+        self.safety.check_motion()
+        with self._lock:
+            current = self._current(playback)
+            current.pause()
+            current.seek(step)
+            self._playback_drives = True
+
+    def stop_playback(self, playback: TrajectoryPlayback) -> bool:
+        """End ``playback`` if it is the current one: the arm holds where it is measured and
+        the target moves to its tip. Returns whether it was the current one."""
+        with self._lock:
+            if self._playback is not playback:
+                return False
+            playback.pause()
+            plan = self._measured_plan()
+            self._target = Target.from_transform(forward_kinematics(self.robot, plan))
+            self._planned = plan
+            self._playback = None
+            self._playback_drives = False
+            self._solution = None
+            self._revision += 1
+            self._solved_revision = self._revision
+            target = self._target
+        if self.on_target is not None:
+            self.on_target(target)
+        return True
+
+    def _current(self, playback: TrajectoryPlayback | None) -> TrajectoryPlayback:
+        current = self._playback
+        if current is None:
             raise InvalidInput("playback", "no trajectory is loaded")
-        playback.play()
-        return playback
+        if playback is not None and playback is not current:
+            raise InvalidInput("playback", f"{playback.name} is no longer the current playback")
+        return current
 
     def hold_at(self, tendons: ArrayLike, *, target: Target) -> None:
         """Plan to stay at ``tendons`` (N, 3) (m) with ``target`` and drop any playback.
@@ -263,14 +373,20 @@ class ControlLoop:
             self._commanded = plan.copy()
             self._target = target
             self._playback = None
+            self._playback_drives = False
             self._solution = None
             self._revision += 1
             self._solved_revision = self._revision
 
     @property
     def playback(self) -> TrajectoryPlayback | None:
-        """The active playback, if any."""
+        """The current playback, if any (driving the arm or taken over by a target)."""
         return self._playback
+
+    def drives(self, playback: TrajectoryPlayback) -> bool:
+        """Whether ``playback`` is the current playback and supplies the plan now."""
+        with self._lock:
+            return self._playback is playback and self._playback_drives
 
     @property
     def target(self) -> Target:
@@ -307,14 +423,15 @@ class ControlLoop:
         with self._lock:
             target, kind, method = self._target, self._kind, self._method
             revision, playback = self._revision, self._playback
+            driving = playback if self._playback_drives else None
             planned = self._planned
         solved = False
         if self.safety.estopped:
             return self._hold(now, target, kind, method, playback)
-        if playback is not None:
-            playback.advance(elapsed)
+        if driving is not None:
+            driving.advance(elapsed)
             planned = self.robot.check_tendons(
-                np.clip(playback.sample(), self.robot.tendon_lower, self.robot.tendon_upper)
+                np.clip(driving.sample(), self.robot.tendon_lower, self.robot.tendon_upper)
             )
         elif revision != self._solved_revision:
             goal = self.effective_target(target, kind)
@@ -336,30 +453,29 @@ class ControlLoop:
             planned = solution.tendons
             self._solution = solution
         with self._lock:
-            if self._revision == revision or playback is not None:
+            if self._revision == revision:  # not when a new target took over meanwhile
                 self._planned = planned
-        device = self.safety.state()
         try:
             self._commanded = (self.command_route or self.safety.command)(planned)
             self._rejected, self._blocked = "", False
         except CollisionRefused as exc:
             self._rejected, self._blocked = exc.reason, True
-            if playback is not None:
-                playback.pause()  # stop at the last safe configuration
+            if driving is not None:
+                driving.pause()  # stop at the last safe configuration
         except EStopActive as exc:  # stopped between the check above and the command
             self._rejected, self._blocked = exc.reason, False
         except ValueError as exc:
             self._rejected, self._blocked = str(exc), False
         device = self.safety.state()
-        led = playback.led_on() if playback is not None else None
+        led = driving.led_on() if driving is not None else None
         if (led is None and self._led_driven) or (led and device.estopped):
             led = False  # the playback that switched the LED on has ended, or the arm stopped
         if led is not None and led != self._led_driven:
             self.safety.device.set_led(led)
             self._led_driven = led
             device = self.safety.state()
-        if playback is not None:  # after the LED: a finished drawing's LED goes off first
-            self._snap_target_when_stopped(playback)
+        if driving is not None:  # after the LED: a finished drawing's LED goes off first
+            self._follow_arm(driving, device.measured_tendons)
             with self._lock:
                 target = self._target
         frame = ControlFrame(
@@ -377,8 +493,24 @@ class ControlLoop:
             rejected=self._rejected,
             blocked=self._blocked,
             first_use=self._first_use,
+            source="playback" if driving is not None else "teleop",
+            contact=self._check_contact(now, device.measured_tendons),
         )
         return self._publish(frame)
+
+    def _check_contact(self, now: float, measured: NDArray[np.float64]) -> ArmContact | None:
+        """The measured arm against the scene, checked at most every :data:`CONTACT_PERIOD`."""
+        check = self.contact_check
+        if check is None:
+            self._contact = None
+        elif now - self._contact_time >= CONTACT_PERIOD or now < self._contact_time:
+            self._contact_time = now
+            try:
+                self._contact = check(measured)
+            except Exception:  # a readout must not stop the arm's commands
+                _log.exception("the measured arm's contact check failed")
+                self._contact = None
+        return self._contact
 
     def _publish(self, frame: ControlFrame) -> ControlFrame:
         self._latest = frame
@@ -423,21 +555,27 @@ class ControlLoop:
                 playback=playback.status() if playback is not None else None,
                 rejected=ESTOP_MESSAGE,
                 held=True,
+                contact=self._check_contact(now, device.measured_tendons),
             )
         )
 
-    def _snap_target_when_stopped(self, playback: TrajectoryPlayback) -> None:
-        """Once a playback stops advancing, put the target at the tip of where the arm went."""
+    def _follow_arm(self, playback: TrajectoryPlayback, measured: NDArray[np.float64]) -> None:
+        """Keep the target on the arm a playback drives: on the measured tip while it plays,
+        and once it stops advancing, on the tip of where the arm was sent (where it stops)."""
         status = playback.status()
-        key = (id(playback), status.step)
-        if status.playing or self._synced_playback == key:
-            return
-        self._synced_playback = key
-        sent = self._commanded if self._blocked else self._planned
-        target = Target.from_transform(forward_kinematics(self.robot, sent))
-        with self._lock:
-            if self._playback is not playback:
+        if status.playing:
+            self._synced_playback = None
+            tendons = np.clip(measured, self.robot.tendon_lower, self.robot.tendon_upper)
+        else:
+            key = (id(playback), status.step)
+            if self._synced_playback == key:
                 return
+            self._synced_playback = key
+            tendons = self._commanded if self._blocked else self._planned
+        target = Target.from_transform(forward_kinematics(self.robot, tendons))
+        with self._lock:
+            if self._playback is not playback or not self._playback_drives:
+                return  # a new target or playback took over meanwhile
             self._target = target
         if self.on_target is not None:
             self.on_target(target)

@@ -1,12 +1,16 @@
 """The live studio's state and actions, shared by the viser GUI and the REST API.
 
 Implements :class:`app.live.port.StudioPort`. Owns the device, its safety layer and the
-control loop; the viser studio (``app.studio``) subscribes to frames and target changes.
+control loop, and so motion: which playback is the current one and who started it (``play``
+returns a :class:`~app.live.playback_handle.PlaybackHandle`), whether it or the teleop target
+drives the arm, where the plans go (``route_commands``). The viser studio (``app.studio``) and
+its panels only draw: they subscribe to frames and target changes and call these methods.
 """
 
 from __future__ import annotations
 
 import threading
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -16,16 +20,21 @@ from numpy.typing import ArrayLike, NDArray
 from app.devices.base import Device, DeviceState
 from app.devices.measurements import (
     CarriesPayload,
+    FollowsScene,
     Homes,
     MeasuresTip,
     NoPayload,
     ReportsExtras,
     tip_to_dict,
 )
+from app.devices.mocap import PoseSource
 from app.devices.motion_refused import HomingRefused, ResetRefused
 from app.devices.safety import MotionGuard, SafetyLayer
-from app.live.control_loop import ControlFrame, ControlLoop
+from app.live.control_loop import ContactCheck, ControlFrame, ControlLoop
 from app.live.playback import TrajectoryPlayback
+from app.live.playback_handle import PlaybackHandle
+from app.live.pose_feedback_loop import PoseFeedbackLoop, device_truth
+from core.control import FeedbackGains, ModelMismatch
 from core.errors import InvalidInput
 from core.ik import IKMethod, solve_trajectory
 from core.kinematics import forward_kinematics
@@ -38,6 +47,14 @@ START_EXTENSION = 0.05
 
 TargetListener = Callable[[Target, str], None]
 FrameListener = Callable[[ControlFrame], None]
+
+TAKE_OVER_NOTES = {
+    "gizmo": "you took over with the gizmo",
+    "api": "a REST target took over",
+    "snap": "Snap target to tip took over",
+    "reset": "Reset to straight took over",
+}
+"""Why a playback paused, by the source of the target that took over from it."""
 
 
 def target_to_dict(target: Target) -> dict[str, Any]:
@@ -57,12 +74,20 @@ class StudioController:
         robot: The robot.
         device: The device (connected by :meth:`start`).
         rate_hz: Control loop rate (Hz).
+        clock: Monotonic clock (s) of the control loop and the safety layer (tests step it).
     """
 
-    def __init__(self, robot: Robot, device: Device, *, rate_hz: float = 30.0) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        device: Device,
+        *,
+        rate_hz: float = 30.0,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
         self.robot = robot
         self.device = device
-        self.safety = SafetyLayer(device, robot)
+        self.safety = SafetyLayer(device, robot, clock=clock)
         straight = robot.straight_tendons(extension=self._start_extension())
         self.loop = ControlLoop(
             robot,
@@ -71,12 +96,15 @@ class StudioController:
             initial_target=self.tip_target(straight),
             on_frame=self._on_frame,
             on_target=lambda target: self._announce_target(target, "playback"),
+            clock=clock,
         )
         self.loop.reset_plan(straight, target=self.tip_target(straight))
         self._listeners_lock = threading.Lock()
         self._frame_listeners: list[FrameListener] = []
         self._target_listeners: list[TargetListener] = []
         self._preset: tuple[NDArray[np.float64], str] | None = None
+        self._motion_lock = threading.Lock()
+        self._handle: PlaybackHandle | None = None  # of the latest playback played
         self.led_drawing: dict[str, Any] | None = None
         """What the studio's LED "Plan" uses now: ``tip_speed`` (m/s) and ``plane`` (origin,
         normal, up; base frame, m); None without a studio."""
@@ -159,6 +187,7 @@ class StudioController:
                 "playing": status.playing,
                 "speed": status.speed,
                 "dt": status.dt,
+                "drives": self.loop.drives(playback) if playback is not None else False,
             },
             "device": self._device_block(device),
             "led_drawing": None
@@ -208,25 +237,97 @@ class StudioController:
         self.safety.check_motion()
         if kind is not None:
             self.loop.set_target_kind(kind)
-        self.loop.set_target(target)
+        self._took_over(self.loop.set_target(target), source)
         self._announce_target(target, source)
         return self.loop.target_kind
 
-    def play(self, tendons: ArrayLike, *, dt: float, name: str = "trajectory") -> None:
-        """Play a tendon trajectory (K, N, 3) (m) at ``dt`` s per step.
+    def _took_over(self, playback: TrajectoryPlayback | None, source: str) -> None:
+        handle = self._handle
+        if playback is not None and handle is not None and handle.playback is playback:
+            handle.note = TAKE_OVER_NOTES.get(source, f"{source} took over")
+
+    def play(
+        self,
+        playback: TrajectoryPlayback | ArrayLike,
+        *,
+        dt: float | None = None,
+        name: str = "trajectory",
+        owner: str = "the REST API",
+    ) -> PlaybackHandle:
+        """Make ``playback`` the current playback: it drives the arm from the next frame on
+        (a paused one holds its step), and the one before stops.
+
+        Args:
+            playback: A playback, or tendons (K, N, 3) (m) to play at ``dt`` s per step.
+            dt: Seconds per step of tendons (not given with a playback).
+            name: What the tendons are called in readouts.
+            owner: Who plays it, as the user knows it (the note of the one it stops).
+
+        Returns:
+            The handle the caller keeps to follow, resume, seek and stop its playback.
 
         Raises:
             EStopActive: the e-stop is active; nothing changes.
-            ValueError: wrong shape, non-finite or out-of-bound tendons; nothing changes.
+            InvalidInput: wrong shape, non-finite or out-of-bound tendons, or no ``dt``;
+                nothing changes.
         """
         self.safety.check_motion()
-        samples = np.asarray(tendons, dtype=float)
+        samples = (
+            playback.tendons
+            if isinstance(playback, TrajectoryPlayback)
+            else np.asarray(playback, dtype=float)
+        )
         n = self.robot.n_modules
         if samples.ndim != 3 or samples.shape[1:] != (n, 3) or samples.shape[0] < 1:
             raise InvalidInput("tendons", f"expected shape (K, {n}, 3), got {samples.shape}")
         for k, step in enumerate(samples):
             self.robot.check_tendons(step, name=f"tendons[{k}]")
-        self.loop.set_playback(TrajectoryPlayback(samples, dt=dt, name=name))
+        if isinstance(playback, TrajectoryPlayback):
+            chosen = playback
+        elif dt is None:
+            raise InvalidInput("dt", "tendons need dt, the seconds per step")
+        else:
+            chosen = TrajectoryPlayback(samples, dt=dt, name=name)
+        handle = PlaybackHandle(
+            chosen,
+            owner=owner,
+            drives=self.loop.drives,
+            current=lambda p: self.loop.playback is p,
+        )
+        with self._motion_lock:
+            before = self._handle
+            self.loop.set_playback(chosen)
+            self._handle = handle
+        if before is not None and before.playback is not chosen and before.phase == "stopped":
+            before.note = f"{owner} took over"
+        return handle
+
+    @property
+    def current_playback(self) -> PlaybackHandle | None:
+        """The handle of the current playback (None without one, or for a playback the
+        control loop was given directly)."""
+        handle = self._handle
+        return handle if handle is not None and handle.current else None
+
+    def stop_playback(self, handle: PlaybackHandle) -> bool:
+        """End ``handle``'s playback if it is the current one: the arm holds where it is and
+        the target moves to its tip. Returns whether it was the current one."""
+        stopped = self.loop.stop_playback(handle.playback)
+        if stopped:
+            handle.note = ""  # its owner stopped it: nothing to explain
+        return stopped
+
+    def seek_playback(self, handle: PlaybackHandle, step: float) -> None:
+        """Pause ``handle``'s playback at ``step`` (fractional, clamped into its steps); it
+        drives the arm there, also after a target took over.
+
+        Raises:
+            EStopActive: the e-stop is active; nothing changes.
+            InvalidInput: it is not the current playback, or ``step`` is not finite (field
+                ``playback``).
+        """
+        self.loop.seek_playback(handle.playback, step)
+        handle.note = ""
 
     def set_payload(self, grams: float) -> None:
         """Hang ``grams`` at the device's tip (0 removes it).
@@ -248,15 +349,105 @@ class StudioController:
         if playback is not None:
             playback.pause()
         self.safety.estop()
+        handle = self.current_playback
+        if handle is not None:
+            handle.note = "E-STOP"
 
-    def resume_playback(self) -> None:
-        """Resume the loaded trajectory (from the start if it has ended).
+    def resume_playback(self, handle: PlaybackHandle | None = None) -> None:
+        """Resume ``handle``'s playback (default the current one; from the start if it has
+        ended): it drives the arm again, also after a target took over.
 
         Raises:
             EStopActive: the e-stop is active.
-            InvalidInput: no trajectory is loaded.
+            InvalidInput: no trajectory is loaded, or ``handle``'s is no longer the current
+                playback (field ``playback``).
         """
-        self.loop.resume_playback()
+        resumed = handle or self.current_playback
+        self.loop.resume_playback(None if handle is None else handle.playback)
+        if resumed is not None:
+            resumed.note = ""
+
+    # Where the plans go, what the arm touches, what the device follows.
+    def route_commands(self, feedback: PoseFeedbackLoop | None) -> None:
+        """Send the control loop's plans through ``feedback`` (None: straight to the safety
+        layer again).
+
+        Each plan becomes the feedback loop's feed-forward, and the plan's model tip (reduced
+        to the teleop target kind) the pose it holds the measured tip to; the feedback loop
+        streams plan + correction through this controller's safety layer at its own rate.
+        """
+        if feedback is None:
+            self.loop.command_route = None
+            return
+        lower, upper = self.robot.tendon_lower, self.robot.tendon_upper
+
+        def route(planned: NDArray[np.float64]) -> NDArray[np.float64]:
+            plan = np.clip(planned, lower, upper)
+            goal = self.loop.effective_target(self.tip_target(plan), self.loop.target_kind)
+            feedback.set_target(goal, plan)
+            return np.clip(plan + feedback.offset, lower, upper)
+
+        route(np.asarray(self.state()["planned_tendons"]))  # a target before the first frame
+        self.loop.command_route = route
+
+    def feedback_loop(
+        self, source: PoseSource, *, gains: FeedbackGains | None = None
+    ) -> PoseFeedbackLoop:
+        """A pose feedback loop on ``source`` that sends through this controller's safety
+        layer (not started, not routed: see :meth:`route_commands`)."""
+        return PoseFeedbackLoop(self.safety, self.robot, source, gains=gains)
+
+    def mocap_truth(self, mismatch: ModelMismatch) -> Callable[[], NDArray[np.float64]]:
+        """What simulated mocap of this device sees (T_base_tip (4, 4)): the tip the device
+        measures (the physics twin), else the simulated arm under ``mismatch``."""
+        return device_truth(self.robot, mismatch, self.device)
+
+    def set_contact_check(self, check: ContactCheck | None) -> None:
+        """Check the measured arm against the scene with ``check`` (e.g. the collision
+        guard's :meth:`~app.live.collision_guard.CollisionGuard.contact`) for every frame's
+        ``contact``; None: no check. Independent of the guard that refuses commands."""
+        self.loop.contact_check = check
+
+    def set_stage(self, insertion: float) -> None:
+        """Move a device's base stage that rides the scene (the physics twin's) to
+        ``insertion`` (m) along the base axis; other devices have none."""
+        if isinstance(self.device, FollowsScene):
+            self.device.set_stage(insertion)
+
+    @property
+    def estopped(self) -> bool:
+        """Whether the e-stop is active (ours or the device's)."""
+        return self.safety.estopped
+
+    def check_motion(self) -> None:
+        """Raise :class:`~app.devices.motion_refused.EStopActive` if nothing may move now."""
+        self.safety.check_motion()
+
+    @property
+    def max_tendon_speed(self) -> float:
+        """The safety layer's tendon speed limit (m/s)."""
+        return self.safety.max_speed
+
+    @property
+    def device_kind(self) -> str:
+        """What the device is ("sim", "physics", "serial", ...)."""
+        return self.device.kind
+
+    def measured_tendons(self) -> NDArray[np.float64]:
+        """The tendons the device measures (N, 3) (m), clipped into the bounds."""
+        return np.clip(
+            self.safety.state().measured_tendons, self.robot.tendon_lower, self.robot.tendon_upper
+        )
+
+    @property
+    def target(self) -> Target:
+        """The teleop target (base frame); on the arm's tip while a playback drives it."""
+        return self.loop.target
+
+    @property
+    def target_kind(self) -> TargetKind:
+        """Which part of the target IK meets."""
+        return self.loop.target_kind
 
     # Studio actions.
     def reset_estop(self) -> Target:
@@ -273,6 +464,9 @@ class StudioController:
             self.safety.state().measured_tendons, self.robot.tendon_lower, self.robot.tendon_upper
         )
         target = self.tip_target(measured)
+        handle = self.current_playback
+        if handle is not None:
+            handle.note = "the e-stop reset dropped it"
         self.loop.hold_at(measured, target=target)  # before the reset: no stale plan is sent
         self.safety.reset()
         state = self.safety.state()
@@ -348,7 +542,7 @@ class StudioController:
         self.safety.check_motion()
         straight = self.robot.straight_tendons(extension=self._start_extension())
         target = self.tip_target(straight)
-        self.loop.reset_plan(straight, target=target)
+        self._took_over(self.loop.reset_plan(straight, target=target), "reset")
         self._announce_target(target, "reset")
         return target
 

@@ -27,8 +27,9 @@ class StudioPort(Protocol):
         """
         ...
 
-    def play(self, tendons: NDArray[np.float64], *, dt: float) -> None:
-        """Play a tendon trajectory (K, N, 3) (m) at ``dt`` seconds per step.
+    def play(self, tendons: NDArray[np.float64], /, *, dt: float) -> object:
+        """Play a tendon trajectory (K, N, 3) (m) at ``dt`` seconds per step; it stops any
+        playback before it. Returns the studio's handle of it (the API does not use it).
 
         Raises:
             EStopActive: the e-stop is active; nothing changes.

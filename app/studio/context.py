@@ -30,8 +30,9 @@ class StudioContext:
         scene_name: The scene file shown (``scenes/<name>.json``).
         T_world_base: Where the arm's base is mounted in the viser world (4, 4) (m); changed
             only through :meth:`mount`.
-        collision_status: What the live collision check of the measured arm against the
-            scene says (markdown, "" when nothing is to say); shown in Teleop and Device.
+        collision_status: What the measured arm's contact with the scene (each control
+            frame's ``contact``) says (markdown, "" when nothing is to say); shown in Teleop
+            and Device.
     """
 
     server: viser.ViserServer
@@ -49,7 +50,7 @@ class StudioContext:
         if robot is not None:
             robot.wxyz = wxyz_from_matrices(self.T_world_base[:3, :3])
             robot.position = self.T_world_base[:3, 3]
-        self.move_gizmo(self.controller.loop.target)
+        self.move_gizmo(self.controller.target)
 
     def move_gizmo(self, target: Target) -> None:
         """Put the teleop gizmo on ``target`` (base frame) without moving the arm."""

@@ -4,7 +4,8 @@ Everything shown is shared (``server.scene`` / ``server.gui``), so every tab see
 robot and a reload replays the current state; per-client extras are rebuilt on connect. GUI
 callbacks only store inputs in the :class:`~app.live.controller.StudioController`; scene
 updates come from the control loop thread (:meth:`Studio.push_frame`) inside
-``server.atomic()``.
+``server.atomic()``. The controller owns motion: while a playback drives the arm the gizmo
+follows the tip, and a drag takes over from the playback (it pauses).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from numpy.typing import NDArray
 from app.devices.measurements import Homes
 from app.devices.motion_refused import MotionRefused
 from app.grow.service import scene_collider
-from app.live.collision_guard import CollisionGuard
+from app.live.collision_guard import ArmContact, CollisionGuard
 from app.live.control_loop import ControlFrame
 from app.live.controller import StudioController
 from app.live.kernel_preload import preload_methods
@@ -35,6 +36,7 @@ from app.studio.panels.centreline import add_centreline_panel
 from app.studio.panels.feedback import add_feedback_panel
 from app.studio.panels.grow import add_grow_panel
 from app.studio.panels.paths import add_paths_panel
+from app.studio.panels.trajectory import add_trajectory_panel
 from app.studio.panels.workspace import add_workspace_panel
 from app.studio.physics_arm import add_physics_arm
 from app.studio.scene_obstacles import add_scene_obstacles
@@ -87,6 +89,16 @@ def base_pose(mounting: str, max_reach: float) -> NDArray[np.float64]:
     return T
 
 
+def contact_status(contact: ArmContact | None) -> str:
+    """What Teleop and Device say about the measured arm touching the scene ("" if not)."""
+    if contact is None or not contact.check.collides:
+        return ""
+    return (
+        f"**COLLISION**: the arm touches {', '.join(contact.obstacles)} · clearance "
+        f"{contact.check.min_clearance * 1e3:.1f} mm"
+    )
+
+
 def rotation_with_z(axis: NDArray[np.float64]) -> NDArray[np.float64]:
     """The smallest rotation taking +z onto the unit vector ``axis``."""
     z = np.array([0.0, 0.0, 1.0])
@@ -134,8 +146,6 @@ class Studio:
         """A one-off refusal shown in Teleop's readout until the next frame that moves."""
         self._kernel_progress: tuple[int, int, IKMethod | None] = (0, 0, None)
         self._kernels_built_mark = 0
-        self.loaded_preset: tuple[NDArray[np.float64], str] | None = None
-        """The pick-and-place trajectory and its name, loaded but not started (Play starts it)."""
         self._planned = self._measured = np.zeros((self.robot.n_modules, 3))
         self._build_scene()
         self._build_gui()
@@ -145,6 +155,7 @@ class Studio:
             T_world_base=lambda: self.context.T_world_base,
         )
         controller.set_collision_guard(self.collision_guard)
+        controller.set_contact_check(self.collision_guard.contact)
         self.server.on_client_connect(self._on_client_connect)
         controller.add_frame_listener(self.push_frame)
         controller.add_target_listener(self._on_target_moved)
@@ -292,7 +303,7 @@ class Studio:
         self.held_label = scene.add_label(
             "/target/held", "held (e-stop)", position=(0.0, 0.0, 0.03), visible=False
         )
-        self._move_gizmo(self.controller.loop.target)
+        self._move_gizmo(self.controller.target)
         self.gizmo.on_update(self._on_gizmo_update)
         centre = T @ np.array([0.0, 0.0, 0.5 * reach, 1.0])
         self.server.initial_camera.look_at = centre[:3]
@@ -322,22 +333,32 @@ class Studio:
     def _on_target_moved(self, target: Target, source: str) -> None:
         if source != "gizmo":
             self._move_gizmo(target)
-        label = next(k for k, v in KIND_LABELS.items() if v == self.controller.loop.target_kind)
+        label = next(k for k, v in KIND_LABELS.items() if v == self.controller.target_kind)
         if self.kind.value != label:  # e.g. a REST target of another kind
             self.kind.value = label
 
     def _on_gizmo_update(self, event: viser.TransformControlsEvent) -> None:
-        # Only store the latest target: the control loop solves it.
-        del event
+        # Only store the latest target: the control loop solves it. Grabbing the gizmo
+        # ("start", before it moves) already takes over from a playback: it sits on the tip.
         T_world_target = np.eye(4)
         T_world_target[:3, :3] = vtf.SO3(np.asarray(self.gizmo.wxyz)).as_matrix()
         T_world_target[:3, 3] = self.gizmo.position
         T_base_target = np.linalg.inv(self.T_world_base) @ T_world_target
+        current = self.controller.current_playback
+        playing = current is not None and current.phase == "playing"
         try:
             self.controller.set_target(Target.from_transform(T_base_target), source="gizmo")
         except MotionRefused as exc:  # the e-stop: the gizmo goes back to the held target
             self.refuse(exc)
-            self._move_gizmo(self.controller.loop.target)
+            self._move_gizmo(self.controller.target)
+            return
+        if playing and current is not None and event.client is not None:
+            event.client.add_notification(
+                "Playback paused",
+                f"You took over with the gizmo: {current.name} is paused; "
+                f"Play in {current.owner} resumes it.",
+                auto_close_seconds=8.0,
+            )
 
     def refuse(self, exc: MotionRefused) -> None:
         """Show why a motion was refused in Teleop's readout."""
@@ -377,13 +398,7 @@ class Studio:
             self.chart = TendonChart(self.server, self.robot, key="tendon")
         with gui.add_folder("Colour key", expand_by_default=False):
             self.colour_legend = gui.add_markdown(COLOUR_LEGEND)
-        with gui.add_folder("Trajectory playback", expand_by_default=True):
-            self.load_preset = gui.add_button("Load pick-and-place")
-            self.play = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY, disabled=True)
-            self.pause = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE, disabled=True)
-            self.scrub = gui.add_slider("Step", min=0, max=99, step=1, initial_value=0)
-            self.speed = gui.add_slider("Speed", min=0.25, max=4.0, step=0.25, initial_value=1.0)
-            self.playback_readout = gui.add_markdown("No trajectory loaded.")
+        self.trajectory_panel = add_trajectory_panel(self.context)
         self.paths_panel = add_paths_panel(self.context, obstacles=self.scene_obstacles)
         self.feedback_panel = add_feedback_panel(self.context)
         self.physics_arm = add_physics_arm(self.context)  # only with --device physics
@@ -450,82 +465,6 @@ class Studio:
             del event
             self._show_ghost_if_apart(self._planned, self._measured)
 
-        self.load_preset.on_click(lambda _: self._load_preset())
-
-        @self.play.on_click
-        def _(event: viser.GuiEvent) -> None:
-            del event
-            try:
-                self.start_playback()
-            except MotionRefused as exc:
-                self.playback_readout.content = f"**Refused:** {exc.reason}"
-                self.refuse(exc)
-
-        @self.pause.on_click
-        def _(event: viser.GuiEvent) -> None:
-            del event
-            playback = self.controller.loop.playback
-            if playback is not None:
-                playback.pause()
-
-        @self.scrub.on_update
-        def _(event: viser.GuiEvent) -> None:
-            playback = self.controller.loop.playback
-            if event.client is not None and playback is not None:  # a user, not our echo
-                playback.pause()
-                playback.seek(float(self.scrub.value))
-
-        @self.speed.on_update
-        def _(event: viser.GuiEvent) -> None:
-            del event
-            playback = self.controller.loop.playback
-            if playback is not None:
-                playback.set_speed(float(self.speed.value))
-
-    def start_playback(self) -> None:
-        """Play: start the loaded trajectory, or resume the paused playback.
-
-        Raises:
-            MotionRefused: the e-stop is active; nothing starts.
-        """
-        loaded = self.loaded_preset
-        if loaded is not None:
-            tendons, name = loaded
-            self.controller.play(tendons, dt=0.1, name=name)
-            self.loaded_preset = None
-            playback = self.controller.loop.playback
-            assert playback is not None
-            playback.set_speed(float(self.speed.value))
-            self.scrub.max = playback.steps - 1
-            self.pause.disabled = False
-        elif self.controller.loop.playback is not None:
-            self.controller.resume_playback()
-        else:
-            self._load_preset()
-
-    def _load_preset(self) -> None:
-        """Solve the pick-and-place preset and load it; nothing moves until Play."""
-        self.load_preset.disabled = True
-        try:
-            self.controller.safety.check_motion()  # before the solve: refused at once
-            self.playback_readout.content = "Solving the pick-and-place trajectory …"
-            tendons, reached = self.controller.pick_and_place()
-            self.loaded_preset = (tendons, f"pick-and-place ({reached} reached)")
-            self.scrub.max = len(tendons) - 1
-            self.scrub.value = 0
-            self.play.disabled = False
-            self.playback_readout.content = (
-                f"**Loaded** pick-and-place ({reached} reached, {len(tendons)} steps): "
-                "press **Play** to move the arm."
-            )
-        except MotionRefused as exc:
-            self.playback_readout.content = f"**Refused:** {exc.reason}"
-            self.refuse(exc)
-        except ValueError as exc:
-            self.playback_readout.content = f"Could not load the preset: {exc}"
-        finally:
-            self.load_preset.disabled = False
-
     def set_colour_key(self, key: ColourKey) -> None:
         """Colour the chart's lines and the 3D tendons by tendon index or by module."""
         self.chart.set_key(key)
@@ -556,7 +495,7 @@ class Studio:
     def push_frame(self, frame: ControlFrame) -> None:
         """Show one control-loop frame: arms, target colour, readouts, chart."""
         solution = frame.solution
-        reachable = frame.playback is not None or solution is None or solution.status == "converged"
+        reachable = frame.source == "playback" or solution is None or solution.status == "converged"
         colour = (
             HELD_COLOUR
             if frame.held
@@ -568,6 +507,7 @@ class Studio:
         )
         now = time.monotonic()
         self._planned, self._measured = frame.planned, frame.measured
+        self.context.collision_status = contact_status(frame.contact)
         with self.server.atomic():
             self.actual.update(frame.measured)
             self.ghost.update(frame.planned)
@@ -597,7 +537,18 @@ class Studio:
             lines.append(self._notice)
         if not frame.held:
             self._notice = ""
-        if solution is not None and not frame.held:
+        current = self.controller.current_playback
+        if frame.source == "playback" and current is not None and not frame.held:
+            lines.append(
+                f"**{current.name}** ({current.owner}) drives the arm; the gizmo follows its "
+                "tip: drag it to take over."
+            )
+        elif not frame.held and current is not None and current.note:
+            lines.append(
+                f"**Playback paused**: {current.note} ({current.name}, step "
+                f"{current.status().step:.0f}; **Play** in {current.owner} resumes it)."
+            )
+        if solution is not None and not frame.held and frame.source == "teleop":
             solve = (
                 f"**Compiling** the IK kernel (first use, once per machine): "
                 f"{solution.solve_time:.1f} s"
@@ -628,15 +579,6 @@ class Studio:
             + f"LED {'on' if device.led else 'off'}{faults}{why}"
             + (f"\n\n{self.context.collision_status}" if self.context.collision_status else "")
         )
-        status = frame.playback
-        if status is not None:
-            if self.scrub.max != status.steps - 1:  # e.g. an LED drawing's playback
-                self.scrub.max = status.steps - 1
-            self.scrub.value = round(status.step)
-            state = "playing" if status.playing else "paused"
-            self.playback_readout.content = (
-                f"{status.name}: step {status.step:.0f} / {status.steps - 1} ({state})"
-            )
 
     def new_faults(self, faults: tuple[str, ...]) -> tuple[str, ...]:
         """The device's ``faults`` since the last e-stop reset (older ones are not shown)."""

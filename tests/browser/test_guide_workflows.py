@@ -45,7 +45,7 @@ def measured_tip(studio: Studio) -> np.ndarray:
 
 def shown_step(studio: Studio) -> int:
     """The step the playback readout shows (-1 if none)."""
-    match = STEP.search(studio.playback_readout.content)
+    match = STEP.search(studio.trajectory_panel.readout.content)
     return int(match.group(1)) if match else -1
 
 

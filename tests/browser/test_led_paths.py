@@ -77,8 +77,9 @@ def test_type_wpi_plan_play_and_see_the_trail(studio: Studio, page: Any) -> None
     wait_for(lambda: device.read_state().led, what="the LED on at the device")
     wait_for(lambda: playback.status().finished, timeout=30.0, what="the drawing to finish")
     steps = playback.status().steps
-    assert studio.scrub.max == steps - 1  # the step slider spans this playback, not 0-99
-    assert f"/ {steps - 1}" in studio.playback_readout.content
+    transport = studio.trajectory_panel  # shows whatever plays
+    assert transport.scrub.max == steps - 1  # the step slider spans this playback, not 0-99
+    assert f"/ {steps - 1}" in transport.readout.content
     assert not device.read_state().led
     assert len(panel.trail.points) > 20
     assert panel.reach_map is not None  # shown with the first text; hidden for the picture

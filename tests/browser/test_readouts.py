@@ -80,7 +80,7 @@ def test_loading_pick_and_place_moves_nothing_until_play(studio: Studio, page: A
     time.sleep(1.0)  # the control loop runs meanwhile: a playing trajectory would move the arm
     assert studio.controller.loop.playback is None
     np.testing.assert_allclose(measured(studio), before, atol=1e-6)
-    assert studio.scrub.max == 99
+    assert studio.trajectory_panel.scrub.max == 99
     page.get_by_role("button", name="Play", exact=True).click()
     wait_for(lambda: np.abs(measured(studio) - before).max() > 1e-4, timeout=20.0, what="motion")
     playback = studio.controller.loop.playback

@@ -130,7 +130,7 @@ def test_a_gizmo_dragged_during_the_stop_springs_back_and_reset_moves_nothing(
 def test_the_gizmo_snaps_to_the_tip_when_a_playback_ends(studio: Studio, page: Any) -> None:
     controller = studio.controller
     page.get_by_role("button", name="Load pick-and-place").click()
-    wait_for(lambda: studio.loaded_preset, timeout=60.0, what="the preset loaded")
+    wait_for(lambda: studio.trajectory_panel.loaded, timeout=60.0, what="the preset loaded")
     page.get_by_role("button", name="Play", exact=True).click()  # loading alone moves nothing
     playback = wait_for(lambda: controller.loop.playback, timeout=60.0, what="the preset")
     playback.set_speed(4.0)

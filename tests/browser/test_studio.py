@@ -123,7 +123,7 @@ def test_dragging_the_gizmo_moves_the_simulated_arm(studio: Studio, page: Any) -
 def test_playback_and_estop_buttons_drive_the_device(studio: Studio, page: Any) -> None:
     controller = studio.controller
     page.get_by_role("button", name="Load pick-and-place").click()
-    wait_for(lambda: studio.loaded_preset, timeout=30.0, what="the preset loaded")
+    wait_for(lambda: studio.trajectory_panel.loaded, timeout=30.0, what="the preset loaded")
     page.get_by_role("button", name="Play", exact=True).click()  # loading alone moves nothing
     playback = wait_for(lambda: controller.loop.playback, timeout=30.0, what="the preset loaded")
     wait_for(lambda: playback.status().step > 2, what="the playback to advance")

@@ -9,7 +9,9 @@ at the base along the arm's axis: "Fit arcs" fits a G1 chain of arcs from there
 S/K/Phi, the fit error and whether the modules can make each arc. "Grow along it" runs
 grow-to-shape along the fitted arcs in a worker thread; "Play growth" plays it through the
 controller (first moving the measured arm to the growth's compressed start at the tendon speed
-limit), so the device and the drawn arm follow.
+limit), so the device and the drawn arm follow. Play resumes a paused growth and leaves a
+playing one alone; after another playback or a dragged gizmo took over, it starts again from
+the measured arm.
 """
 
 from __future__ import annotations
@@ -22,12 +24,13 @@ import numpy as np
 import viser
 from numpy.typing import ArrayLike, NDArray
 
+from app.devices.motion_refused import MotionRefused
 from app.grow.centreline import centreline_fit
 from app.grow.plan import SAMPLE_DT, SPEED_MARGIN, GrowPlan, plan_from_result
 from app.grow.polyline_file import parse_polyline, path_points
 from app.grow.service import run_grow
 from app.live.control_loop import ControlFrame
-from app.live.playback import TrajectoryPlayback
+from app.live.playback_handle import PlaybackHandle
 from app.scenes.scene import load_scene, scene_names
 from app.studio.arm_drawing import wxyz_from_matrices
 from app.studio.context import StudioContext
@@ -59,6 +62,8 @@ DEFAULT_HEIGHT_MM = 250.0
 """The studio's teleop gizmo: hidden while clicks add waypoints (it would take them)."""
 READOUT_PERIOD = 0.25
 """Least time between readout updates of the measured tip (s)."""
+OWNER = "Grow along a curve"
+"""This panel's name, as other panels' readouts name it when it takes over."""
 
 
 def lead_in(
@@ -92,7 +97,8 @@ class CentrelinePanel:
         """The centreline's points (base frame, m), base end first (the base is implied)."""
         self.fit_result: CentrelineFit | None = None
         self.plan: GrowPlan | None = None
-        self.playback: TrajectoryPlayback | None = None
+        self.playback: PlaybackHandle | None = None
+        """The growth's playback (the latest played)."""
         self.base_stage: float | None = None
         """Base-stage insertion (m) of an imported scene path; None otherwise."""
         self._lock = threading.RLock()
@@ -181,8 +187,10 @@ class CentrelinePanel:
 
         @self.play_button.on_click
         def _(event: viser.GuiEvent) -> None:
-            del event
-            self.play()
+            try:
+                self.play()
+            except MotionRefused as exc:
+                self._notify(event.client, "Refused", exc.reason, error=True)
 
     def _build_scene(self) -> None:
         scene = self.server.scene
@@ -467,60 +475,59 @@ class CentrelinePanel:
             self.grow_button.disabled = self.fit_result is None
 
     # Playback.
-    def _active_playback(self) -> TrajectoryPlayback | None:
-        playback = self.controller.loop.playback
-        return playback if playback is not None and playback is self.playback else None
+    def _active_playback(self) -> PlaybackHandle | None:
+        playback = self.playback
+        return playback if playback is not None and playback.current else None
 
-    def play(self) -> TrajectoryPlayback | None:
-        """Play the growth from the measured arm (lead-in to the compressed start first)."""
+    def play(self) -> PlaybackHandle | None:
+        """Play the growth from the measured arm (lead-in to the compressed start first);
+        resume it if paused; while it plays, nothing (the readout says so).
+
+        Raises:
+            MotionRefused: the e-stop is active; nothing starts.
+        """
         plan = self.plan
         if plan is None:
             return None
-        playback = self._active_playback()
-        if playback is not None and not playback.status().finished:
-            playback.play()
-            return playback
+        handle = self._active_playback()
+        if handle is not None and handle.phase == "playing":
+            self._notify(None, "Already playing", f"{handle.name} is already playing.")
+            return handle
+        if handle is not None and handle.phase == "paused" and handle.drives:
+            self.controller.resume_playback(handle)
+            return handle
         max_speed = self.robot.actuation.max_tendon_speed
         samples, _ = plan.timeline(max_speed)
-        measured = np.clip(
-            np.asarray(self.controller.state()["measured_tendons"]),
-            self.robot.tendon_lower,
-            self.robot.tendon_upper,
-        )
+        measured = self.controller.measured_tendons()
         start = lead_in(measured, samples[0], max_tendon_speed=max_speed, dt=SAMPLE_DT)
         self._lead_in_samples = len(start)
-        self.controller.play(
-            np.concatenate([start, samples]), dt=SAMPLE_DT, name=f"curve ({plan.method})"
+        handle = self.controller.play(
+            np.concatenate([start, samples]),
+            dt=SAMPLE_DT,
+            name=f"curve ({plan.method})",
+            owner=OWNER,
         )
-        playback = self.controller.loop.playback
         with self._lock:
-            self.playback = playback
-        return playback
+            self.playback = handle
+        return handle
 
     def pause(self) -> None:
         """Hold the growth."""
-        playback = self._active_playback()
-        if playback is not None:
-            playback.pause()
+        handle = self._active_playback()
+        if handle is not None:
+            handle.pause()
 
     def _stop_our_playback(self) -> None:
-        playback = self._active_playback()
-        if playback is not None:
-            playback.pause()
-            self.controller.loop.set_playback(None)
-            self.controller.snap_target_to_tip()
+        handle = self._active_playback()
+        if handle is not None:
+            self.controller.stop_playback(handle)
 
     def measured_tip(self) -> NDArray[np.float64]:
         """The measured arm's tip (base frame, m)."""
-        measured = np.clip(
-            np.asarray(self.controller.state()["measured_tendons"]),
-            self.robot.tendon_lower,
-            self.robot.tendon_upper,
-        )
-        return forward_kinematics(self.robot, measured)[:3, 3]
+        return forward_kinematics(self.robot, self.controller.measured_tendons())[:3, 3]
 
     def _on_frame(self, frame: ControlFrame) -> None:
-        plan, playback = self.plan, self._active_playback()
+        plan, playback = self.plan, self.playback
         if plan is None or playback is None or not self.waypoints:
             return
         now = time.monotonic()
@@ -531,9 +538,11 @@ class CentrelinePanel:
             measured = np.clip(frame.measured, self.robot.tendon_lower, self.robot.tendon_upper)
             tip = forward_kinematics(self.robot, measured)[:3, 3]
             distance = float(np.linalg.norm(tip - self.waypoints[-1]))
-            status = playback.status()
+            status, state = playback.status(), playback.phase
             phase = (
-                "moving to the start"
+                f"{state}: {playback.note}"
+                if state in ("stopped", "paused") and playback.note
+                else "moving to the start"
                 if status.step < self._lead_in_samples
                 else ("done" if status.finished else "growing")
             )

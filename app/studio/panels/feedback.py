@@ -1,9 +1,10 @@
 """The "Feedback (mocap)" folder: closed-loop tracking with simulated motion capture.
 
-While tracking is on, the control loop's plans go to a :class:`~app.live.pose_feedback_loop.
-PoseFeedbackLoop` instead of straight to the safety layer: it streams ``plan + correction``
-through the same safety layer at the mocap rate (120 Hz). The target it holds the *true* tip to
-is the model tip of the plan (FK), reduced to the teleop target kind. The simulated arm differs
+While tracking is on, the controller routes the control loop's plans to a
+:class:`~app.live.pose_feedback_loop.PoseFeedbackLoop` instead of straight to the safety layer
+(``controller.route_commands``): it streams ``plan + correction`` through the same safety layer
+at the mocap rate (120 Hz). The target it holds the *true* tip to is the model tip of the plan
+(FK), reduced to the teleop target kind. The simulated arm differs
 from the model (:class:`core.control.ModelMismatch`: radius errors, slack, gravity sag),
 so with feedback off the error plot shows the open-loop error and with it on, its decay.
 An e-stop switches tracking off (no correction winds up against a stopped arm).
@@ -15,17 +16,14 @@ import threading
 import time
 
 import numpy as np
-from numpy.typing import NDArray
 from viser import uplot
 
 from app.devices.mocap import SimulatedMocap
 from app.devices.motion_refused import ESTOP_MESSAGE
 from app.live.control_loop import ControlFrame
-from app.live.pose_feedback_loop import PoseFeedbackLoop, device_truth
+from app.live.pose_feedback_loop import PoseFeedbackLoop
 from app.studio.context import StudioContext
 from core.control import ModelMismatch
-from core.kinematics import forward_kinematics
-from core.targets import Target
 
 MOCAP_COLOUR = (250, 200, 40)
 
@@ -62,7 +60,7 @@ class FeedbackPanel:
         self._mocap: SimulatedMocap | None = None
         self._loop: PoseFeedbackLoop | None = None
         self._last_push = -np.inf
-        self.simulated = self.controller.device.kind in ("sim", "physics")
+        self.simulated = self.controller.device_kind in ("sim", "physics")
         self._build()
         self.controller.add_frame_listener(self._on_frame)
 
@@ -115,23 +113,19 @@ class FeedbackPanel:
 
     def set_tracking(self, on: bool) -> None:
         """Start or stop mocap tracking; off also switches feedback off (refused while stopped)."""
-        if on and self.controller.safety.estopped:
+        if on and self.controller.estopped:
             self.readout.content = f"**Refused:** {ESTOP_MESSAGE}"
             on = False
         with self._lock:
             if on and self._loop is None and self.simulated:
-                mocap = SimulatedMocap().start(
-                    device_truth(self.robot, self.mismatch, self.controller.device)
-                )
-                loop = PoseFeedbackLoop(self.controller.safety, self.robot, mocap)
-                planned = np.asarray(self.controller.state()["planned_tendons"])
-                self._route_to(loop, planned)
+                mocap = SimulatedMocap().start(self.controller.mocap_truth(self.mismatch))
+                loop = self.controller.feedback_loop(mocap)
+                self.controller.route_commands(loop)  # its target is set before it starts
                 self._mocap, self._loop = mocap, loop.start()
-                self.controller.loop.command_route = self._route
                 self.marker.visible = True
                 self.readout.content = "Tracking (open loop) …"
             elif not on and self._loop is not None:
-                self.controller.loop.command_route = None
+                self.controller.route_commands(None)
                 self._loop.close()
                 if self._mocap is not None:
                     self._mocap.close()
@@ -152,22 +146,6 @@ class FeedbackPanel:
                 self._loop.set_enabled(on)
         if self.feedback.value != (on and self._loop is not None):
             self.feedback.value = on and self._loop is not None
-
-    def _route_to(self, loop: PoseFeedbackLoop, planned: NDArray[np.float64]) -> None:
-        plan = np.clip(planned, self.robot.tendon_lower, self.robot.tendon_upper)
-        control = self.controller.loop
-        target = control.effective_target(
-            Target.from_transform(forward_kinematics(self.robot, plan)), control.target_kind
-        )
-        loop.set_target(target, plan)
-
-    def _route(self, planned: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The control loop's command route while tracking: the feedback loop sends."""
-        loop = self._loop
-        if loop is None:
-            return self.controller.safety.command(planned)
-        self._route_to(loop, planned)
-        return np.clip(planned + loop.offset, self.robot.tendon_lower, self.robot.tendon_upper)
 
     # Per frame (control loop thread).
     def _on_frame(self, frame: ControlFrame) -> None:

@@ -5,10 +5,12 @@ the GUI callback only starts it. The growth plays through the
 :class:`~app.live.controller.StudioController`, so the device and the actual arm follow and
 the ghost shows the plan; a base linear stage (the maze) moves the drawn arm along its axis.
 The growth is timed so that at speed 1 no tendon needs more than 90% of its speed limit, and
-it starts once the measured arm has reached the growth's first (compressed) state.
+it starts once the measured arm has reached the growth's first (compressed) state (after a
+dragged gizmo took over, Play first brings the arm back to where the growth paused).
 Drawn under ``/grow`` (the stage base frame): the desired path and the traces of the module
-tips P1..Pn over the growth (paper Fig. 7C/D). The actual arm is checked against the obstacles
-a few times a second; collisions turn the obstacle red and mark the touching body segments.
+tips P1..Pn over the growth (paper Fig. 7C/D). The control loop checks the actual arm against
+the obstacles a few times a second (each frame's ``contact``); collisions turn the obstacle red
+and mark the touching body segments.
 "Show reach past each wall" draws, for every wall of the scene, the tips the arm can reach past
 it once grown through its opening as planned (:mod:`app.grow.wall_reach`), as a see-through
 cloud in one colour per wall, computed in a worker thread.
@@ -26,21 +28,20 @@ import numpy as np
 import viser
 from numpy.typing import NDArray
 
-from app.devices.measurements import FollowsScene
 from app.devices.motion_refused import MotionRefused
 from app.grow.plan import SAMPLE_DT, GrowPlan, plan_from_result
-from app.grow.service import path_to_arcs, run_grow, run_plan, scene_collider
+from app.grow.service import path_to_arcs, run_grow, run_plan
 from app.grow.wall_reach import WallRegion, wall_regions
-from app.live.collision_guard import obstacle_label
+from app.live.collision_guard import ArmContact
 from app.live.control_loop import ControlFrame
 from app.live.playback import TrajectoryPlayback
+from app.live.playback_handle import PlaybackHandle
 from app.scenes.scene import Scene, scene_names
 from app.studio.arm_drawing import wxyz_from_matrices
 from app.studio.context import StudioContext
 from app.studio.scene_obstacles import SceneObstacles
 from app.studio.translucent_points import add_translucent_points
 from core.grow import GROW_METHODS, GrowMethod, compiled_grow_step
-from core.kinematics import backbone_points
 
 _log = logging.getLogger(__name__)
 
@@ -48,10 +49,10 @@ ROOT = "/grow"
 GROWTH_STEPS = 30
 POINTS_PER_MODULE = 10
 """Backbone points per module of the growth (grow-to-shape's default: its kernel is warmed)."""
-CHECK_POINTS_PER_MODULE = 5
-"""Backbone points per module of the live collision check of the actual arm."""
 CHECK_PERIOD = 0.25
-"""Least time between live collision checks and readout updates (s)."""
+"""Least time between readout updates (s)."""
+OWNER = "Grow to shape"
+"""This panel's name, as other panels' readouts name it when it takes over."""
 DEFAULT_GOAL_BASE = np.array([0.10, 0.0, 0.36])
 """Goal (base frame, m) offered in a scene without one."""
 TRACE_COLOURS = ((214, 39, 40), (44, 160, 44), (31, 119, 180), (148, 103, 189), (255, 127, 14))
@@ -109,12 +110,14 @@ class GrowPanel:
             obstacles if obstacles is not None else SceneObstacles(context)
         )
         self.plan: GrowPlan | None = None
-        self.playback: TrajectoryPlayback | None = None
+        self.playback: PlaybackHandle | None = None
+        """The growth's playback (the latest played)."""
         self.stage = 0.0
         self.compiled = threading.Event()
         self._lock = threading.Lock()
         self._worker: threading.Thread | None = None
         self._last_check = -np.inf
+        self._last_contact: ArmContact | None = None
         self.collision_checks = 0
         """Live checks that found the actual arm in collision during the current growth."""
         self._sample_steps = np.zeros(1)
@@ -210,7 +213,10 @@ class GrowPanel:
         @self.step_slider.on_update
         def _(event: viser.GuiEvent) -> None:
             if event.client is not None:  # a user, not our own echo
-                self.seek(float(self.step_slider.value))
+                try:
+                    self.seek(float(self.step_slider.value))
+                except MotionRefused as exc:
+                    self.readout.content = f"**Refused:** {exc.reason}"
 
         @self.speed.on_update
         def _(event: viser.GuiEvent) -> None:
@@ -558,28 +564,29 @@ class GrowPanel:
             self.start_wall_reach()
 
     # Playback.
-    def _active_playback(self) -> TrajectoryPlayback | None:
-        """Our growth's playback if it is the one the controller plays."""
-        playback = self.controller.loop.playback
-        return playback if playback is not None and playback is self.playback else None
+    def _active_playback(self) -> PlaybackHandle | None:
+        """Our growth's playback if it is the controller's current one."""
+        playback = self.playback
+        return playback if playback is not None and playback.current else None
 
-    def _load(self) -> TrajectoryPlayback | None:
-        """Our growth's playback, loaded into the controller (paused) if it is not playing."""
+    def _load(self) -> PlaybackHandle | None:
+        """Our growth's playback, made the controller's current one (paused) if it is not."""
         plan = self.plan
         if plan is None:
             return None
-        playback = self._active_playback()
-        if playback is None:
+        handle = self._active_playback()
+        if handle is None:
             samples, self._sample_steps = plan.timeline(self.robot.actuation.max_tendon_speed)
-            self.controller.play(samples, dt=SAMPLE_DT, name=f"grow {plan.scene} ({plan.method})")
-            playback = self.controller.loop.playback
-            assert playback is not None
+            playback = TrajectoryPlayback(
+                samples, dt=SAMPLE_DT, name=f"grow {plan.scene} ({plan.method})"
+            )
             playback.pause()
             playback.set_speed(float(self.speed.value))
+            handle = self.controller.play(playback, owner=OWNER)
             self.collision_checks = 0
             with self._lock:
-                self.playback = playback
-        return playback
+                self.playback = handle
+        return handle
 
     @property
     def _sample_index(self) -> NDArray[np.float64]:
@@ -594,8 +601,10 @@ class GrowPanel:
 
         The growth's first state is the compressed arm; the device may be far from it, so the
         playback waits at step 0 until the measured arm arrives (pressing Play again while it
-        waits starts at once). Refused (False, with the reason in the readout) for a plan that
-        collides and while the e-stop is active.
+        waits starts at once). After a dragged gizmo took over, it waits the same way for the
+        arm to get back to where the growth paused. While it plays, nothing (the readout says
+        so). Refused (False, with the reason in the readout) for a plan that collides and
+        while the e-stop is active.
         """
         plan = self.plan
         if plan is not None and plan.status == "collision":
@@ -612,63 +621,70 @@ class GrowPanel:
         return True
 
     def _play(self) -> None:
-        playback = self._active_playback()
-        if playback is not None and self.awaiting_start:
+        handle = self._active_playback()
+        if handle is not None and handle.phase == "playing":
+            for client in self.server.get_clients().values():
+                client.add_notification(
+                    "Already playing", f"{handle.name} is already playing.", auto_close_seconds=6.0
+                )
+            return
+        if handle is not None and self.awaiting_start:
             self.awaiting_start = False
-            self.controller.resume_playback()
+            self.controller.resume_playback(handle)
             return
-        playback = self._load()
-        if playback is None:
+        handle = self._load()
+        if handle is None:
             return
-        status = playback.status()
+        status = handle.status()
         if status.finished or status.step == 0.0:
-            playback.pause()
-            playback.seek(0.0)
+            self.controller.seek_playback(handle, 0.0)
+            self.awaiting_start = True
+        elif not handle.drives:  # a target took over: back on the growth before it goes on
+            self.controller.seek_playback(handle, status.step)
             self.awaiting_start = True
         else:
-            self.controller.resume_playback()
+            self.controller.resume_playback(handle)
 
     def pause(self) -> None:
         """Hold the growth."""
         self.awaiting_start = False
-        playback = self._active_playback()
-        if playback is not None:
-            playback.pause()
+        handle = self._active_playback()
+        if handle is not None:
+            handle.pause()
 
     def seek(self, step: float) -> None:
-        """Pause the growth at ``step`` (loading it if needed)."""
-        playback = self._load()
+        """Pause the growth at ``step`` (loading it if needed).
+
+        Raises:
+            MotionRefused: the e-stop is active.
+        """
+        handle = self._load()
         self.awaiting_start = False
-        if playback is not None:
-            playback.pause()
-            playback.seek(float(np.interp(step, self._sample_steps, self._sample_index)))
+        if handle is not None:
+            sample = float(np.interp(step, self._sample_steps, self._sample_index))
+            self.controller.seek_playback(handle, sample)
 
     def _stop_our_playback(self) -> None:
-        playback = self._active_playback()
-        if playback is not None:
-            playback.pause()
-            self.controller.loop.set_playback(None)
-            with contextlib.suppress(MotionRefused):  # stopped: the e-stop holds it already
-                self.controller.snap_target_to_tip()
+        handle = self._active_playback()
+        if handle is not None:
+            self.controller.stop_playback(handle)
 
     # Per frame (control loop thread).
     def _on_frame(self, frame: ControlFrame) -> None:
         plan, playback = self.plan, self._active_playback()
         if plan is not None and playback is not None and self.awaiting_start:
-            if frame.held:
-                self.awaiting_start = False  # the e-stop: Play must be pressed again
-            elif np.abs(frame.measured - plan.tendons[0]).max() < START_TOLERANCE:
+            if frame.held or not playback.drives:
+                self.awaiting_start = False  # the e-stop or a target: Play must be pressed again
+            elif np.abs(frame.measured - playback.playback.sample()).max() < START_TOLERANCE:
                 self.awaiting_start = False
                 with contextlib.suppress(MotionRefused):
-                    self.controller.resume_playback()
+                    self.controller.resume_playback(playback)
         elif plan is not None and playback is not None and frame.playback is not None:
             stage = plan.stage_at(self.plan_step(frame.playback.step))
             if abs(stage - self.stage) > 1e-6:
                 self.stage = stage
                 self.obstacles.mount(stage=stage)
-                device = self.controller.device
-                if isinstance(device, FollowsScene):  # the physics twin's base rides along
-                    device.set_stage(stage)
+                self.controller.set_stage(stage)  # the physics twin's base rides along
         now = time.monotonic()
         if now - self._last_check < CHECK_PERIOD:
             return
@@ -679,9 +695,14 @@ class GrowPanel:
             _log.exception("grow readout failed")
 
     def _check_and_report(
-        self, frame: ControlFrame, plan: GrowPlan | None, playback: TrajectoryPlayback | None
+        self, frame: ControlFrame, plan: GrowPlan | None, playback: PlaybackHandle | None
     ) -> None:
         lines: list[str] = []
+        mine = self.playback
+        if plan is not None and mine is not None and playback is None and mine.note:
+            lines.append(f"Growth **stopped**: {mine.note}.")
+        elif playback is not None and playback.phase == "paused" and playback.note:
+            lines.append(f"Growth **paused**: {playback.note}.")
         if plan is not None:
             step = (
                 self.plan_step(frame.playback.step)
@@ -699,20 +720,17 @@ class GrowPanel:
                     f"**plan clearance** {_mm(plan.clearance[k])} mm"
                     + (" ⚠️ plan collides here" if plan.collides[k] else "")
                 )
-        scene = self.obstacles.scene
+        scene, contact = self.obstacles.scene, frame.contact
         if scene is None or not scene.obstacles:
-            self.context.collision_status = ""
+            contact = None
+        if contact is None:
+            self.obstacles.highlight(())
+            if self.contact.visible:
+                self.contact.visible = False
         else:
-            measured = np.clip(frame.measured, self.robot.tendon_lower, self.robot.tendon_upper)
-            backbone = backbone_points(
-                self.robot, measured, points_per_module=CHECK_POINTS_PER_MODULE
-            )
-            T = self.context.T_world_base
-            world = backbone @ T[:3, :3].T + T[:3, 3]
-            check = scene_collider(scene.name).check_body(world, float(self.robot.radii.max()))
+            check, world = contact.check, contact.backbone
             hit = check.colliding_segments
-            names = {check.nearest_obstacle[i] for i in hit}
-            self.obstacles.highlight(names)
+            self.obstacles.highlight(contact.touching)
             with self.server.atomic():
                 if hit.size:
                     T_stage = self.obstacles.T_world_stage_base
@@ -723,15 +741,11 @@ class GrowPanel:
                     self.contact.visible = True
                 else:
                     self.contact.visible = False
-            if playback is not None and check.collides and not self.awaiting_start:
+            new_check = contact is not self._last_contact
+            self._last_contact = contact
+            if playback is not None and check.collides and not self.awaiting_start and new_check:
                 self.collision_checks += 1
-            touched = ", ".join(sorted({obstacle_label(n) for n in names}))
-            self.context.collision_status = (
-                f"**COLLISION**: the arm touches {touched} · clearance "
-                f"{_mm(check.min_clearance)} mm"
-                if check.collides
-                else ""
-            )
+            touched = ", ".join(contact.obstacles)
             if check.collides:
                 lines.append(
                     f"⚠️ **Actual arm in COLLISION** with {touched} · "

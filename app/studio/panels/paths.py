@@ -4,8 +4,10 @@ LED; the long-exposure trail; exports.
 Strokes live in the robot base frame on the drawing plane (m). Planning runs
 :func:`core.paths.led_plan.plan_led_path` (whole-trajectory smooth IK); a plan with out-of-reach
 parts is refused before anything is sent. Playing hands an :class:`app.paths.playback.LedPlayback`
-to the control loop, which switches the device's LED in the command stream. The trail records
-the *measured* tip (FK of the device's reported tendons) while the device reports the LED on.
+to the controller (the control loop switches the device's LED in the command stream); the
+panel keeps its handle, so Play resumes or leaves alone its own drawing, and the readout says
+when another playback or the gizmo took over. The trail records the *measured* tip (FK of the
+device's reported tendons) while the device reports the LED on.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from app.devices.motion_refused import MotionRefused
 from app.live.control_loop import ControlFrame
+from app.live.playback_handle import PlaybackHandle
 from app.paths.canvas_plane import canvas_plane
 from app.paths.exports import plan_to_csv, plan_to_json
 from app.paths.playback import LedPlayback
@@ -83,6 +86,8 @@ trail as the camera facing the LED sees them; from the arm's side they show thro
 REACH_MAP_OPACITY = 0.6
 RENDER_SIZE = (720, 960)
 """Largest (height, width) of the exported trail PNG (px); at most the browser's view."""
+OWNER = "LED paths"
+"""This panel's name, as other panels' readouts name it when it takes over."""
 
 
 def look_at_wxyz(
@@ -122,7 +127,9 @@ class PathsPanel:
         self._waypoints: list[list[NDArray[np.float64]]] = []
         self._plan: LedPathPlan | None = None
         self._plan_strokes: tuple[NDArray[np.float64], ...] = ()
-        self._playback: LedPlayback | None = None
+        self.handle: PlaybackHandle | None = None
+        """The drawing's playback (the latest played)."""
+        self._handle_plan: LedPathPlan | None = None  # the plan it plays
         self._recorder: Any = None  # viser's StateSerializer while a run is recorded
         self._record_time: float | None = None
         self._recording: bytes | None = None
@@ -574,8 +581,7 @@ class PathsPanel:
             return None
         self.plan_button.disabled = True
         self.plan_readout.content = "Planning (whole-trajectory smooth IK) …"
-        measured = self.controller.state()["measured_tendons"]
-        initial = np.clip(measured, self.robot.tendon_lower, self.robot.tendon_upper)
+        initial = self.controller.measured_tendons()
         try:
             plan = plan_led_path(
                 self.robot,
@@ -629,9 +635,12 @@ class PathsPanel:
         )
 
     def play(self, *, client: viser.ClientHandle | None = None) -> bool:
-        """Play (or resume) the plan on the device; refused (False) if out of reach."""
+        """Play the plan on the device, or resume it if paused; while it plays, nothing
+        (a notice says so). After a target took over the arm it starts again (from where the
+        arm is), so the LED never traces the way back to the path. Refused (False) if out of
+        reach or while the e-stop is active."""
         with self._lock:
-            plan, playback = self._plan, self._playback
+            plan, handle = self._plan, self.handle
             if plan is None:
                 self._notify(client, "Nothing to play", "Plan a path first.", error=True)
                 return False
@@ -643,46 +652,45 @@ class PathsPanel:
                     error=True,
                 )
                 return False
+            ours = handle is not None and self._handle_plan is plan
+            if ours and handle is not None and handle.phase == "playing":
+                self._notify(client, "Already playing", "This drawing is already playing.")
+                return True
             try:
-                self.controller.safety.check_motion()
-                if playback is not None and playback is self.controller.loop.playback:
-                    status = playback.status()
-                    if not status.playing and not status.finished:
-                        self.trail.break_line()
-                        self.controller.resume_playback()
-                        return True
+                if ours and handle is not None and handle.phase == "paused" and handle.drives:
+                    self.controller.resume_playback(handle)
+                    self.trail.break_line()
+                    return True
+                self.controller.check_motion()
+                playback = LedPlayback.from_plan(
+                    plan,
+                    max_tendon_speed=self.controller.max_tendon_speed,
+                    speed=float(self.speed.value),
+                    start=self.controller.measured_tendons(),
+                    name="LED drawing",
+                )
+                handle = self.controller.play(playback, owner=OWNER)
             except MotionRefused as exc:
                 self._notify(client, "Refused", exc.reason, error=True)
                 return False
-            measured = np.asarray(self.controller.state()["measured_tendons"])
-            playback = LedPlayback.from_plan(
-                plan,
-                max_tendon_speed=self.controller.safety.max_speed,
-                speed=float(self.speed.value),
-                start=np.clip(measured, self.robot.tendon_lower, self.robot.tendon_upper),
-                name="LED drawing",
-            )
-            try:
-                self.controller.loop.set_playback(playback)
-            except MotionRefused as exc:
-                self._notify(client, "Refused", exc.reason, error=True)
+            except ValueError as exc:
+                self._notify(client, "Cannot play", str(exc), error=True)
                 return False
-            self._playback = playback
+            self.handle, self._handle_plan = handle, plan
             self._start_recording()
         return True
 
     def pause(self) -> None:
         """Hold the drawing where it is (the LED goes off)."""
-        playback = self._playback
-        if playback is not None:
-            playback.pause()
+        handle = self.handle
+        if handle is not None and handle.current:
+            handle.pause()
             self.trail.break_line()
 
     def stop(self) -> None:
         """End the drawing: the arm holds where it is, the LED goes off."""
-        if self._playback is not None and self._playback is self.controller.loop.playback:
-            with contextlib.suppress(MotionRefused):  # stopped: the e-stop holds it already
-                self.controller.snap_target_to_tip()
+        if self.handle is not None:
+            self.controller.stop_playback(self.handle)
         self._finish_run()
 
     # Per frame (control loop thread).
@@ -692,23 +700,24 @@ class PathsPanel:
         else:
             self.trail.add(np.zeros(3), led=False)
         with self._lock:
-            recorder, playback = self._recorder, self._playback
+            recorder, handle = self._recorder, self.handle
             if recorder is not None and self._record_time is not None:
                 recorder.insert_sleep(max(frame.time - self._record_time, 0.0))
             self._record_time = frame.time
-        if playback is None or recorder is None:  # no run in progress
+        if handle is None or recorder is None:  # no run in progress
             return
-        active = playback is self.controller.loop.playback
-        status = playback.status()
-        if not active or status.finished:
+        phase = handle.phase
+        if phase in ("done", "stopped"):
             self._finish_run()
             return
         now = time.monotonic()
-        if active and now - self._last_readout > 0.25:
+        if now - self._last_readout > 0.25:
             self._last_readout = now
-            state = "playing" if status.playing else "paused"
+            status = handle.status()
+            why = f" ({handle.note})" if phase == "paused" and handle.note else ""
             self.run_readout.content = (
-                f"{state}: {status.step * playback.dt:.1f} / {playback.duration:.1f} s · "
+                f"{phase}{why}: {status.step * status.dt:.1f} / "
+                f"{(status.steps - 1) * status.dt:.1f} s · "
                 f"LED {'on' if frame.device.led else 'off'}"
             )
 
@@ -723,17 +732,20 @@ class PathsPanel:
             recorder, self._recorder = self._recorder, None
             if recorder is not None:
                 self._recording = recorder.serialize()
-            strokes = self._plan_strokes
+            strokes, handle = self._plan_strokes, self.handle
         self.trail.push(force=True)
         points = self.trail.points
+        done = handle is not None and handle.phase == "done"
+        note = handle.note if handle is not None else ""
+        head = "Done." if done else f"**Stopped**: {note}." if note else "Stopped."
         if len(points) and strokes:
             d = distances_to_strokes(points, strokes)
             self.run_readout.content = (
-                f"Done. **Trail** {len(points)} points · deviation from the strokes "
+                f"{head} **Trail** {len(points)} points · deviation from the strokes "
                 f"RMS {np.sqrt(np.mean(d**2)) * 1e3:.2f} mm, max {d.max() * 1e3:.2f} mm"
             )
         else:
-            self.run_readout.content = "Stopped."
+            self.run_readout.content = head
 
     def trail_deviation(self) -> NDArray[np.float64]:
         """Distance (M,) (m) of every trail point from the planned strokes."""

@@ -77,8 +77,9 @@ def test_scrubbing_drives_the_controller_and_the_readout(studio: Studio, panel: 
     plan = panel.plan
     assert plan is not None
     panel.seek(plan.steps - 1)  # loads the growth, paused at its end
-    playback = studio.controller.loop.playback
+    playback = studio.controller.current_playback
     assert playback is not None and playback is panel.playback
+    assert playback.owner == "Grow to shape" and playback.phase == "done"
     assert not playback.status().playing
     panel._last_check = -np.inf  # report on this frame
     frame = studio.controller.loop.step()

@@ -55,8 +55,8 @@ def test_wpi_plays_with_the_led_and_leaves_a_trail_only_while_it_is_on(studio: S
     controller.start()
     panel.speed.value = 2.0
     assert panel.play()
-    playback = controller.loop.playback
-    assert playback is not None and playback is panel._playback
+    playback = controller.current_playback
+    assert playback is not None and playback is panel.handle and playback.owner == "LED paths"
     wait_for(lambda: playback.status().finished, timeout=60.0, what="the drawing to finish")
     wait_for(lambda: panel.recording is not None, timeout=5.0, what="the recording")
     n = len(frames)

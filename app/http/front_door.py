@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import hmac
 import html
-import json
 import socket
 from collections.abc import Iterable
 from typing import Literal
@@ -36,6 +35,7 @@ from typing import Literal
 from starlette.datastructures import Headers
 from starlette.types import ASGIApp, Receive, Scope, Send
 
+from app.http.early_answer import send_answer, send_error
 from app.http.sessions import Sessions, session_cookie_name
 from app.http.stop_requests import is_stop_request
 from app.http.token_attempts import TokenAttempts
@@ -341,7 +341,7 @@ async def _refuse_unauthenticated(
     )
     if _wants_html(scope, headers) and scope["method"] == "GET":
         page = login_page(next_path=_asked_path(scope)).encode()
-        await _send(send, 401, page, b"text/html; charset=utf-8", stale)
+        await send_answer(send, 401, page, b"text/html; charset=utf-8", stale)
         return
     message = (
         "missing or wrong API token: send 'Authorization: Bearer <token>' or log in at "
@@ -362,7 +362,7 @@ async def _refuse_throttled(
     if _wants_html(scope, headers):
         next_path = _asked_path(scope) if scope["method"] == "GET" else "/"
         page = login_page(next_path=next_path, message=message[0].upper() + message[1:] + ".")
-        await _send(send, 429, page.encode(), b"text/html; charset=utf-8", retry)
+        await send_answer(send, 429, page.encode(), b"text/html; charset=utf-8", retry)
         return
     if scope["type"] == "http":
         await _send_json(send, 429, message, retry)
@@ -384,27 +384,4 @@ async def _send_json(
     send: Send, status: int, message: str, extra: list[tuple[bytes, bytes]] | None = None
 ) -> None:
     headers = [(b"www-authenticate", b"Bearer")] if status == 401 else []
-    body = json.dumps({"detail": message}).encode()
-    await _send(send, status, body, b"application/json", headers + (extra or []))
-
-
-async def _send(
-    send: Send,
-    status: int,
-    body: bytes,
-    content_type: bytes,
-    extra: list[tuple[bytes, bytes]] | None = None,
-) -> None:
-    await send(
-        {
-            "type": "http.response.start",
-            "status": status,
-            "headers": [
-                (b"content-type", content_type),
-                (b"content-length", str(len(body)).encode()),
-                (b"cache-control", b"no-store"),
-                *(extra or []),
-            ],
-        }
-    )
-    await send({"type": "http.response.body", "body": body})
+    await send_error(send, status, message, headers + (extra or []))

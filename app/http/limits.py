@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from typing import Annotated, Any
 
 from fastapi import Depends, HTTPException, Request
@@ -10,6 +9,7 @@ from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from starlette.requests import ClientDisconnect
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
+from app.http.early_answer import send_error
 from app.http.front_door import cookie_name_for, credential
 from app.http.sessions import Sessions
 
@@ -67,19 +67,7 @@ class BodySizeLimit:
             # A route reading the raw body stops at the disconnect: the 413 is its answer.
 
     async def _reject(self, send: Send) -> None:
-        message = f"request body too large: at most {self.max_bytes} bytes"
-        body = json.dumps({"detail": message, "message": message}).encode()
-        await send(
-            {
-                "type": "http.response.start",
-                "status": 413,
-                "headers": [
-                    (b"content-type", b"application/json"),
-                    (b"content-length", str(len(body)).encode()),
-                ],
-            }
-        )
-        await send({"type": "http.response.body", "body": body})
+        await send_error(send, 413, f"request body too large: at most {self.max_bytes} bytes")
 
 
 _bearer = HTTPBearer(auto_error=False, description="API token (set with --api-token).")

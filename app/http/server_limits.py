@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import asyncio
 import collections
-import json
 import logging
 import resource
 import urllib.parse
@@ -34,6 +33,7 @@ from starlette.requests import ClientDisconnect
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 from uvicorn.protocols.http.httptools_impl import HttpToolsProtocol
 
+from app.http.early_answer import send_error
 from app.http.stop_requests import is_stop_request
 
 log = logging.getLogger(__name__)
@@ -194,19 +194,7 @@ async def _server_busy(scope: Scope, receive: Receive, send: Send) -> None:
     """What a request beyond the budget gets (503, ``Retry-After``)."""
     message = "server busy: too many requests in progress; retry in a moment (an e-stop is "
     message += "always served)"
-    body = json.dumps({"detail": message, "message": message}).encode()
-    await send(
-        {
-            "type": "http.response.start",
-            "status": 503,
-            "headers": [
-                (b"content-type", b"application/json"),
-                (b"content-length", str(len(body)).encode()),
-                (b"retry-after", b"1"),
-            ],
-        }
-    )
-    await send({"type": "http.response.body", "body": body})
+    await send_error(send, 503, message, [(b"retry-after", b"1")])
 
 
 def uvicorn_limits(
@@ -331,16 +319,4 @@ class BodyDeadline:
 
 async def _send_408(send: Send, timeout: float) -> None:
     message = f"request body too slow: it must arrive within {timeout:g} s"
-    body = json.dumps({"detail": message, "message": message}).encode()
-    await send(
-        {
-            "type": "http.response.start",
-            "status": 408,
-            "headers": [
-                (b"content-type", b"application/json"),
-                (b"content-length", str(len(body)).encode()),
-                (b"connection", b"close"),
-            ],
-        }
-    )
-    await send({"type": "http.response.body", "body": body})
+    await send_error(send, 408, message, [(b"connection", b"close")])

@@ -213,6 +213,7 @@ def test_a_body_that_is_not_json_is_415_naming_the_header(
         headers={**BEARER, "content-type": "text/plain"},
     )
     assert r.status_code == 415 and "Content-Type: application/json" in r.json()["detail"]
+    assert r.json()["message"] == r.json()["detail"]  # the shape of every early answer
     assert studio.stops == stops
     svg = httpx.post(
         url + "/api/v1/paths/svg",

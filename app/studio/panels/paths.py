@@ -39,9 +39,11 @@ from app.paths.text_strokes import DEFAULT_FONT, TEXT_FONTS, TEXT_PRESETS, text_
 from app.scenes.scene import Scene
 from app.studio.context import StudioContext
 from app.studio.led_trail import LedTrail
+from app.studio.number_field import NumberField
 from app.studio.scene_click_mode import SceneClickMode
 from app.studio.scene_obstacles import SceneObstacles
 from app.workspace.colours import scale_colours
+from core.errors import InvalidInput
 from core.kinematics import forward_kinematics
 from core.paths import (
     DrawingPlane,
@@ -205,7 +207,7 @@ class PathsPanel:
     def _publish_settings(self) -> None:
         """Tell the controller what Plan uses now (the REST state shows it to /draw)."""
         self.controller.led_drawing = {
-            "tip_speed": float(self.tip_speed.value) * 1e-3,
+            "tip_speed": self.tip_speed.value * 1e-3,
             "plane": {
                 "origin": self.plane.origin.tolist(),
                 "normal": self.plane.normal.tolist(),
@@ -349,12 +351,14 @@ class PathsPanel:
             )
             self.text = gui.add_text("Text", initial_value="")
             self.font = gui.add_dropdown("Font", TEXT_FONTS, initial_value=DEFAULT_FONT)
-            self.height = gui.add_number(
+            self.height = NumberField(
+                gui,
                 "Text height (mm)",
+                name="Text height",
+                unit="mm",
                 initial_value=0.0,
                 min=0.0,
                 max=300.0,
-                step=1.0,
                 hint="Cap height; 0 fits the text into the reachable region.",
             )
             self.preset = gui.add_button("WPI preset", icon=viser.Icon.LETTER_CASE)
@@ -370,8 +374,14 @@ class PathsPanel:
             self.reach_readout = gui.add_markdown("")
             self.new_stroke = gui.add_button("New stroke", icon=viser.Icon.PLUS)
             self.clear_strokes = gui.add_button("Clear strokes", icon=viser.Icon.ERASER)
-            self.tip_speed = gui.add_number(
-                "Tip speed (mm/s)", initial_value=20.0, min=1.0, max=100.0, step=1.0
+            self.tip_speed = NumberField(
+                gui,
+                "Tip speed (mm/s)",
+                name="Tip speed",
+                unit="mm/s",
+                initial_value=20.0,
+                min=1.0,
+                max=100.0,
             )
             self.plan_button = gui.add_button("Plan LED path", icon=viser.Icon.ROUTE)
             self.plan_readout = gui.add_markdown("No strokes yet.")
@@ -399,8 +409,8 @@ class PathsPanel:
                 self.export_viser = gui.add_button("Recording (.viser)", icon=viser.Icon.MOVIE)
 
         self.text.on_update(lambda event: self._on_text_changed(event.client))
-        for option in (self.font, self.height):
-            option.on_update(lambda event: self._on_text_option_changed(event.client))
+        self.font.on_update(lambda event: self._on_text_option_changed(event.client))
+        self.height.on_update(lambda _: self._on_text_option_changed(None))
         self.preset.on_click(lambda event: self._on_preset(event.client))
         self.svg.on_upload(lambda event: self._on_svg(event.client))
         # The teleop gizmo is drawn over everything: hidden, it cannot catch the clicks meant
@@ -491,7 +501,7 @@ class PathsPanel:
             revision = self._text_revision
         if not text.strip():
             return False
-        height = float(self.height.value) * 1e-3 or None
+        height = self.height.value * 1e-3 or None
         try:
             strokes = text_strokes(text, self.region(), height=height, font=self.font.value)
         except ValueError as exc:
@@ -575,6 +585,19 @@ class PathsPanel:
 
     def plan(self, *, client: viser.ClientHandle | None = None) -> LedPathPlan | None:
         """Plan the current strokes from the measured arm; None (and a notice) on bad input."""
+        refused: list[str] = []
+        for field in (self.height, self.tip_speed):  # each refused entry is put back and noted
+            try:
+                field.checked()
+            except InvalidInput as exc:
+                refused.append(str(exc))
+        if refused:
+            self.plan_readout.content = (
+                f"**Cannot plan**: {'; '.join(refused)}. Nothing was planned."
+            )
+            self._notify(client, "Cannot plan", "; ".join(refused), error=True)
+            return None
+        tip_speed = self.tip_speed.value * 1e-3
         strokes = self._strokes
         if not strokes:
             self._notify(client, "Nothing to plan", "Add strokes first.", error=True)
@@ -586,7 +609,7 @@ class PathsPanel:
             plan = plan_led_path(
                 self.robot,
                 strokes,
-                tip_speed=float(self.tip_speed.value) * 1e-3,
+                tip_speed=tip_speed,
                 plane=self.plane,
                 initial=initial,
             )

@@ -64,6 +64,9 @@ BLOCKED_COLOUR = (220, 20, 30)
 """The target's colour while the collision guard holds the arm short of it."""
 HELD_COLOUR = (120, 120, 130)
 """The target's colour while the e-stop holds the arm."""
+IDLE_READOUT = "Holding where the arm is: drag the gizmo to move it."
+"""Teleop's readout while nothing drives the arm and no solve is to report (e.g. after an
+e-stop reset)."""
 ACTUAL_COLOUR = (150, 178, 214)
 GHOST_COLOUR = (255, 150, 60)
 ACTUAL_OPACITY = 0.88
@@ -565,8 +568,8 @@ class Studio:
             )
             if not reachable:
                 lines.append("⚠️ **Target out of reach** — the arm shows its best effort.")
-        if lines:
-            self.readout.content = "\n\n".join(lines)
+        # Always from this frame: a line whose cause is gone (the e-stop, a refusal) goes too.
+        self.readout.content = "\n\n".join(lines) if lines else IDLE_READOUT
         device = frame.device
         new_faults = self.new_faults(device.faults)
         faults = f" · last event: {new_faults[-1]}" if new_faults else ""  # faults and notes

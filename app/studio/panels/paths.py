@@ -131,6 +131,7 @@ class PathsPanel:
         self._plan_strokes: tuple[NDArray[np.float64], ...] = ()
         self.handle: PlaybackHandle | None = None
         """The drawing's playback (the latest played)."""
+        self._stopped: PlaybackHandle | None = None  # the playback Stop LED path ended
         self._handle_plan: LedPathPlan | None = None  # the plan it plays
         self._recorder: Any = None  # viser's StateSerializer while a run is recorded
         self._record_time: float | None = None
@@ -500,11 +501,24 @@ class PathsPanel:
             self._text_revision += 1
             revision = self._text_revision
         if not text.strip():
+            with self._lock:
+                if revision == self._text_revision and self._source.startswith("text"):
+                    self.set_strokes((), source="")  # the text is gone: so is its drawing
             return False
         height = self.height.value * 1e-3 or None
         try:
             strokes = text_strokes(text, self.region(), height=height, font=self.font.value)
         except ValueError as exc:
+            with self._lock:
+                if revision != self._text_revision:  # a newer edit won
+                    return False
+                if self._source.startswith("text") or not self._strokes:
+                    # The previous text's strokes and plan would pass for this text's: gone.
+                    self.set_strokes((), source="")
+                    kept = "No strokes."
+                else:  # an SVG or clicked drawing is kept, and said to be
+                    kept = f"The strokes shown are still from {self._source}."
+                self.plan_readout.content = f"**Cannot draw this text**: {exc}. {kept}"
             self._notify(client, "Cannot draw this text", str(exc), error=True)
             return False
         with self._lock:
@@ -700,6 +714,7 @@ class PathsPanel:
                 self._notify(client, "Cannot play", str(exc), error=True)
                 return False
             self.handle, self._handle_plan = handle, plan
+            self.run_readout.content = "playing: 0.0 s · LED off"
             self._start_recording()
         return True
 
@@ -711,7 +726,10 @@ class PathsPanel:
             self.trail.break_line()
 
     def stop(self) -> None:
-        """End the drawing: the arm holds where it is, the LED goes off."""
+        """End the drawing: the arm holds where it is, the LED goes off; the readout says
+        "Stopped" (the trail is kept)."""
+        with self._lock:
+            self._stopped = self.handle
         if self.handle is not None:
             self.controller.stop_playback(self.handle)
         self._finish_run()
@@ -756,15 +774,17 @@ class PathsPanel:
             if recorder is not None:
                 self._recording = recorder.serialize()
             strokes, handle = self._plan_strokes, self.handle
+            stopped = handle is not None and handle is self._stopped  # by Stop LED path
         self.trail.push(force=True)
         points = self.trail.points
-        done = handle is not None and handle.phase == "done"
-        note = handle.note if handle is not None else ""
+        done = handle is not None and handle.phase == "done" and not stopped
+        note = handle.note if handle is not None and not stopped else ""
         head = "Done." if done else f"**Stopped**: {note}." if note else "Stopped."
         if len(points) and strokes:
             d = distances_to_strokes(points, strokes)
+            kept = " (kept)" if stopped else ""
             self.run_readout.content = (
-                f"{head} **Trail** {len(points)} points · deviation from the strokes "
+                f"{head} **Trail**{kept} {len(points)} points · deviation from the strokes "
                 f"RMS {np.sqrt(np.mean(d**2)) * 1e3:.2f} mm, max {d.max() * 1e3:.2f} mm"
             )
         else:

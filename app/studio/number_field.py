@@ -71,8 +71,8 @@ class NumberField:
     @property
     def range_message(self) -> str:
         """What the field takes, e.g. "enter a number from 1 to 100 mm/s"."""
-        unit = f" {self.unit}" if self.unit else ""
-        return f"enter a number from {self.format(self.min)} to {self.format(self.max)}{unit}"
+        low, high = self.format(self.min), self.format(self.max)
+        return f"enter a number from {low} to {high}{self._unit_suffix}"
 
     @staticmethod
     def format(value: float) -> str:

@@ -1,0 +1,61 @@
+"""NumberField on a real viser server: what is typed is parsed and range-checked here."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+
+import pytest
+import viser
+
+from app.studio.number_field import NumberField
+from core.errors import InvalidInput
+
+
+@pytest.fixture
+def server(free_port: Callable[[], int]) -> Iterator[viser.ViserServer]:
+    server = viser.ViserServer(port=free_port(), verbose=False)
+    yield server
+    server.stop()
+
+
+def tip_speed(server: viser.ViserServer) -> NumberField:
+    return NumberField(
+        server.gui,
+        "Tip speed (mm/s)",
+        name="Tip speed",
+        unit="mm/s",
+        initial_value=20.0,
+        min=1.0,
+        max=100.0,
+    )
+
+
+@pytest.mark.parametrize("typed", ["1e9", "abc", "-1e12", "", "nan", "inf", "0.5"])
+def test_an_entry_out_of_range_is_noted_and_refused_by_the_action(
+    server: viser.ViserServer, typed: str
+) -> None:
+    field = tip_speed(server)
+    field.input.value = typed
+    assert field.value == 20.0  # still in use
+    assert field.note.visible and "still 20 mm/s" in field.note.content
+    assert "enter a number from 1 to 100 mm/s" in field.note.content
+    with pytest.raises(InvalidInput) as refused:
+        field.checked()
+    assert refused.value.field == "Tip speed"
+    assert str(refused.value) == "Tip speed: enter a number from 1 to 100 mm/s"
+    assert field.input.value == "20" and "back at 20 mm/s" in field.note.content
+
+
+def test_a_valid_entry_is_taken_into_use_and_clears_the_note(server: viser.ViserServer) -> None:
+    field = tip_speed(server)
+    used: list[float] = []
+    field.on_update(used.append)
+    field.input.value = "abc"
+    field.input.value = " 2.5e1 "
+    assert field.value == 25.0 and used == [25.0] and not field.note.visible
+    assert field.checked() == 25.0
+    field.value = 40.0
+    assert field.input.value == "40" and used == [25.0, 40.0]
+    with pytest.raises(InvalidInput):
+        field.value = 500.0
+    assert field.value == 40.0

@@ -169,7 +169,8 @@ class TrajectoryPanel:
         if own is not None and own is not shown and own.phase == "stopped" and own.note:
             lines.insert(0, f"{own.name} **stopped**: {own.note}.")
         if current is None and shown.phase == "stopped":  # e.g. dropped by an e-stop reset
-            lines.append("**No playback** now: **Play** starts this folder's trajectory again.")
+            again = ": **Play** starts the loaded trajectory again" if self.loaded else ""
+            lines.append(f"**No playback** now{again}.")
         self.readout.content = "\n\n".join(lines)
 
 

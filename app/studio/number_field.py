@@ -9,7 +9,8 @@ browser sends every keystroke; once the text has settled (:data:`SETTLE_TIME`, s
 note right under the field says what is wrong (naming the field and its range) and which
 value is still in use. The action that uses the value (:meth:`NumberField.checked`) reads the
 text as it is, refuses a refused entry and puts the field back to the value in use, so nothing
-runs with a value the field does not show.
+runs with a value the field does not show. :class:`TypedField` is that behaviour for any typed
+value (:class:`app.studio.vector_field.VectorField`: three numbers).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from __future__ import annotations
 import math
 import threading
 from collections.abc import Callable
+from typing import Generic, TypeVar
 
 import viser
 
@@ -25,18 +27,21 @@ from core.errors import InvalidInput
 SETTLE_TIME = 0.4
 """Seconds the typed text must stay unchanged before it is taken into use or refused."""
 
+T = TypeVar("T")
 
-class NumberField:
-    """A labelled number input with a note under it.
+
+class TypedField(Generic[T]):
+    """A text input of numbers the server parses, with a note under it (see the module).
+
+    Subclasses say what the text must be: :meth:`parse`, :meth:`format`, :meth:`coerce` and
+    :attr:`range_message`.
 
     Args:
         gui: Where to add it (inside the current folder).
         label: The input's label, e.g. "Tip speed (mm/s)".
         name: The field's name in messages, e.g. "Tip speed".
         unit: The unit named in messages ("mm/s"; "" for none).
-        initial_value: The value in use at first (within ``min``..``max``).
-        min: Smallest value accepted.
-        max: Largest value accepted.
+        initial_value: The value in use at first (valid).
         hint: Tooltip of the input.
     """
 
@@ -47,23 +52,17 @@ class NumberField:
         *,
         name: str,
         unit: str,
-        initial_value: float,
-        min: float,
-        max: float,
+        initial_value: T,
         hint: str | None = None,
     ) -> None:
-        if not min <= initial_value <= max:
-            raise InvalidInput(name, f"initial value {initial_value} outside {min}..{max}")
         self.name = name
         self.unit = unit
-        self.min = float(min)
-        self.max = float(max)
-        self._value = float(initial_value)
+        self._value = self.coerce(initial_value)
         self._lock = threading.RLock()
         self._putting_back = False
         self._settle: threading.Timer | None = None
-        self._listeners: list[Callable[[float], None]] = []
-        self.input = gui.add_text(label, initial_value=self.format(initial_value), hint=hint)
+        self._listeners: list[Callable[[T], None]] = []
+        self.input = gui.add_text(label, initial_value=self.format(self._value), hint=hint)
         self.note = gui.add_markdown("", visible=False)
         """The line under the input: why an entry was refused, which value is in use."""
         self.input.on_update(self._on_input)
@@ -71,27 +70,50 @@ class NumberField:
     @property
     def range_message(self) -> str:
         """What the field takes, e.g. "enter a number from 1 to 100 mm/s"."""
-        low, high = self.format(self.min), self.format(self.max)
-        return f"enter a number from {low} to {high}{self._unit_suffix}"
+        raise NotImplementedError
 
-    @staticmethod
-    def format(value: float) -> str:
-        """``value`` as the field shows it (``20``, ``2.5``)."""
-        return f"{value:g}"
+    def format(self, value: T) -> str:
+        """``value`` as the field shows it."""
+        raise NotImplementedError
+
+    def parse(self, text: str) -> T:
+        """The value ``text`` says.
+
+        Raises:
+            InvalidInput: not what the field takes (field :attr:`name`).
+        """
+        raise NotImplementedError
+
+    def coerce(self, value: T) -> T:
+        """``value`` checked as :meth:`parse` checks text.
+
+        Raises:
+            InvalidInput: not what the field takes (field :attr:`name`).
+        """
+        raise NotImplementedError
 
     @property
-    def value(self) -> float:
+    def disabled(self) -> bool:
+        """Whether the input is greyed out."""
+        return self.input.disabled
+
+    @disabled.setter
+    def disabled(self, disabled: bool) -> None:
+        self.input.disabled = disabled
+
+    @property
+    def value(self) -> T:
         """The value in use: the last valid entry."""
         return self._value
 
     @value.setter
-    def value(self, value: float) -> None:
+    def value(self, value: T) -> None:
         """Show and use ``value``.
 
         Raises:
-            InvalidInput: not a finite number within the range (field :attr:`name`).
+            InvalidInput: not what the field takes (field :attr:`name`).
         """
-        checked = self.parse(str(value))
+        checked = self.coerce(value)
         with self._lock:
             self._cancel_settle()
             self.input.value = self.format(checked)  # the update callback takes it into use
@@ -99,25 +121,11 @@ class NumberField:
             if self._value != checked:  # the text was already shown: no callback ran
                 self._accept(checked)
 
-    def on_update(self, callback: Callable[[float], None]) -> None:
+    def on_update(self, callback: Callable[[T], None]) -> None:
         """Call ``callback(value)`` whenever a new valid value is taken into use."""
         self._listeners.append(callback)
 
-    def parse(self, text: str) -> float:
-        """The number ``text`` says, if within the range.
-
-        Raises:
-            InvalidInput: not a finite number within the range (field :attr:`name`).
-        """
-        try:
-            number = float(text.strip())
-        except ValueError:
-            number = math.nan
-        if not math.isfinite(number) or not self.min <= number <= self.max:
-            raise InvalidInput(self.name, self.range_message)
-        return number
-
-    def checked(self) -> float:
+    def checked(self) -> T:
         """The value for an action that uses it now (Plan, Compute, ...).
 
         Raises:
@@ -183,7 +191,7 @@ class NumberField:
             if number != self._value:
                 self._accept(number)
 
-    def _accept(self, number: float) -> None:
+    def _accept(self, number: T) -> None:
         self._value = number
         self._show_note("")
         for callback in self._listeners:
@@ -192,6 +200,71 @@ class NumberField:
     def _show_note(self, content: str) -> None:
         self.note.content = content
         self.note.visible = bool(content)
+
+
+class NumberField(TypedField[float]):
+    """A labelled number input with a note under it.
+
+    Args:
+        gui: Where to add it (inside the current folder).
+        label: The input's label, e.g. "Tip speed (mm/s)".
+        name: The field's name in messages, e.g. "Tip speed".
+        unit: The unit named in messages ("mm/s"; "" for none).
+        initial_value: The value in use at first (within ``min``..``max``).
+        min: Smallest value accepted.
+        max: Largest value accepted.
+        hint: Tooltip of the input.
+    """
+
+    def __init__(
+        self,
+        gui: viser.GuiApi,
+        label: str,
+        *,
+        name: str,
+        unit: str,
+        initial_value: float,
+        min: float,
+        max: float,
+        hint: str | None = None,
+    ) -> None:
+        self.min = float(min)
+        self.max = float(max)
+        super().__init__(
+            gui, label, name=name, unit=unit, initial_value=float(initial_value), hint=hint
+        )
+
+    @property
+    def range_message(self) -> str:
+        """What the field takes, e.g. "enter a number from 1 to 100 mm/s"."""
+        low, high = self.format(self.min), self.format(self.max)
+        return f"enter a number from {low} to {high}{self._unit_suffix}"
+
+    def format(self, value: float) -> str:
+        """``value`` as the field shows it (``20``, ``2.5``)."""
+        return f"{value:g}"
+
+    def coerce(self, value: float) -> float:
+        """``value`` if a finite number within the range.
+
+        Raises:
+            InvalidInput: it is not (field :attr:`name`).
+        """
+        return self.parse(repr(float(value)))
+
+    def parse(self, text: str) -> float:
+        """The number ``text`` says, if within the range.
+
+        Raises:
+            InvalidInput: not a finite number within the range (field :attr:`name`).
+        """
+        try:
+            number = float(text.strip())
+        except ValueError:
+            number = math.nan
+        if not math.isfinite(number) or not self.min <= number <= self.max:
+            raise InvalidInput(self.name, self.range_message)
+        return number
 
 
 def shown(text: str) -> str:

@@ -1,8 +1,9 @@
 """Number fields refuse what is not a number in range, in a real browser (headless Chromium).
 
-One in-process studio on the simulator. The user types into the LED paths' number fields as a
-new user did (``1e9``, ``abc``, ``-1e12``, an empty field) and presses Plan: the note under the
-field names the field and its range, Plan refuses, and the field shows the value in use again.
+One in-process studio on the simulator. The user types into the number fields as a new user did
+(``1e9``, ``abc``, ``-1e12``, an empty field) and presses Plan (LED paths, Grow to shape) or
+Compute workspace: the note under the field names the field and its range, the action refuses,
+and the field shows the value in use again.
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ pytestmark = [pytest.mark.browser]
 
 TIP_SPEED_RULE = "Tip speed: enter a number from 1 to 100 mm/s"
 HEIGHT_RULE = "Text height: enter a number from 0 to 300 mm"
+GOAL_RULE = "Goal: enter three numbers x, y, z from -2000 to 2000 mm"
+AXIS_RULE = "Tip axis (base): enter three numbers x, y, z from -100 to 100"
 
 
 @pytest.fixture(scope="module")
@@ -116,3 +119,46 @@ def test_a_refused_text_height_keeps_the_drawing_and_plan_refuses(
     wait_for(lambda: "Cannot plan" in panel.plan_readout.content, what="Plan refused")
     assert HEIGHT_RULE in panel.plan_readout.content and panel.plan_result is None
     wait_for(lambda: field(led_page, "Text height (mm)").input_value() == "0", what="put back")
+
+
+def open_folder(page: Any, folder: str, label: str) -> None:
+    """Open ``folder`` unless its field ``label`` shows already (a second click closes it)."""
+    if not field(page, label).is_visible():
+        page.get_by_text(folder, exact=True).click()
+    field(page, label).wait_for(timeout=10_000)
+
+
+@pytest.mark.parametrize("typed", ["1e9, 0, 0", "abc", "-1e12"])
+def test_a_grow_goal_that_is_not_three_numbers_in_range_is_refused(
+    studio: Studio, page: Any, typed: str
+) -> None:
+    panel = studio.grow_panel
+    panel.select_scene("default")  # its goal in the field
+    goal = panel.goal.value
+    shown = panel.goal.input.value
+    open_folder(page, "Grow to shape", "Goal (mm, world)")
+    retype(page, "Goal (mm, world)", typed)
+    note = panel.goal.note
+    wait_for(lambda: f"still {shown} mm" in note.content, what="the note: the goal in use")
+    assert GOAL_RULE in note.content.replace("**", "")
+    page.get_by_role("button", name="Plan", exact=True).click()
+    wait_for(lambda: "Cannot plan" in panel.status.content, what="Plan refused")
+    assert GOAL_RULE in panel.status.content and panel.plan is None
+    wait_for(lambda: field(page, "Goal (mm, world)").input_value() == shown, what="put back")
+    assert panel.goal.value == goal and f"back at {shown} mm" in note.content
+
+
+def test_a_typed_tip_axis_out_of_range_is_refused_by_compute(studio: Studio, page: Any) -> None:
+    from app.studio.panels.workspace import CUSTOM_AXIS_LABEL
+
+    panel = studio.workspace_panel
+    panel.target.value = CUSTOM_AXIS_LABEL
+    panel.axis.value = (0.0, 0.0, 1.0)
+    before = panel.voxels
+    open_folder(page, "Workspace", "Tip axis (base)")
+    retype(page, "Tip axis (base)", "0, 1e9, 1")
+    wait_for(lambda: "still 0, 0, 1" in panel.axis.note.content, what="the note")
+    page.get_by_role("button", name="Compute workspace").click()
+    wait_for(lambda: "Cannot compute" in panel.readout.content, what="Compute refused")
+    assert AXIS_RULE in panel.readout.content and panel.voxels is before
+    wait_for(lambda: field(page, "Tip axis (base)").input_value() == "0, 0, 1", what="put back")

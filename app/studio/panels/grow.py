@@ -41,6 +41,8 @@ from app.studio.arm_drawing import wxyz_from_matrices
 from app.studio.context import StudioContext
 from app.studio.scene_obstacles import SceneObstacles
 from app.studio.translucent_points import add_translucent_points
+from app.studio.vector_field import VectorField
+from core.errors import InvalidInput
 from core.grow import GROW_METHODS, GrowMethod, compiled_grow_step
 
 _log = logging.getLogger(__name__)
@@ -55,6 +57,8 @@ OWNER = "Grow to shape"
 """This panel's name, as other panels' readouts name it when it takes over."""
 DEFAULT_GOAL_BASE = np.array([0.10, 0.0, 0.36])
 """Goal (base frame, m) offered in a scene without one."""
+GOAL_LIMIT_MM = 2000.0
+"""Largest |x|, |y|, |z| (mm, world) the Goal field takes."""
 TRACE_COLOURS = ((214, 39, 40), (44, 160, 44), (31, 119, 180), (148, 103, 189), (255, 127, 14))
 PATH_COLOUR = (25, 25, 30)
 GOAL_COLOUR = (250, 190, 0)
@@ -156,7 +160,16 @@ class GrowPanel:
             self.method_dropdown = gui.add_dropdown(
                 "Growth method", GROW_METHODS, initial_value="heuristic"
             )
-            self.goal = gui.add_vector3("Goal (mm, world)", initial_value=(0.0, 0.0, 0.0), step=1.0)
+            self.goal = VectorField(
+                gui,
+                "Goal (mm, world)",
+                name="Goal",
+                unit="mm",
+                initial_value=(0.0, 0.0, 0.0),
+                min=-GOAL_LIMIT_MM,
+                max=GOAL_LIMIT_MM,
+                hint="x, y, z of the goal in the world frame (mm)",
+            )
             self.plan_button = gui.add_button("Plan", icon=viser.Icon.ROUTE)
             self.progress = gui.add_progress_bar(0.0, animated=False)
             self.status = gui.add_markdown("")
@@ -197,9 +210,8 @@ class GrowPanel:
                 self.select_scene(self.scene_dropdown.value)
 
         @self.goal.on_update
-        def _(event: viser.GuiEvent) -> None:
-            del event
-            self.goal_marker.position = np.asarray(self.goal.value, dtype=float) * 1e-3
+        def _(goal: tuple[float, float, float]) -> None:
+            self.goal_marker.position = np.asarray(goal, dtype=float) * 1e-3
 
         self.plan_button.on_click(lambda _: self._on_plan_click())
 
@@ -309,7 +321,7 @@ class GrowPanel:
             goal = (
                 scene.goal if scene.goal is not None else (T @ np.append(DEFAULT_GOAL_BASE, 1))[:3]
             )
-            self.goal.value = np.round(goal * 1e3, 1)
+            self.goal.value = self.goal.coerce(np.round(goal * 1e3, 1))
             along_path = scene.goal is None and scene.path is not None
             self.goal.disabled = along_path
             self.goal_marker.position = goal
@@ -433,7 +445,11 @@ class GrowPanel:
                 self._set_plan_state("⚠️ No scene to plan in.")
                 return None
             method: GrowMethod = self.method_dropdown.value  # pyright: ignore[reportAssignmentType]
-            goal_world = np.asarray(self.goal.value, dtype=float) * 1e-3
+            try:
+                goal_world = np.asarray(self.goal.checked(), dtype=float) * 1e-3
+            except InvalidInput as exc:  # put back and noted at the field
+                self._set_plan_state(f"**Cannot plan**: {exc}. Nothing was planned.")
+                return None
             worker = threading.Thread(
                 target=self._plan, args=(scene, method, goal_world), name="grow-plan", daemon=True
             )

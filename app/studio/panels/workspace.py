@@ -26,6 +26,7 @@ import viser
 from numpy.typing import NDArray
 
 from app.studio.context import StudioContext
+from app.studio.vector_field import VectorField
 from app.workspace.colours import scale_colours, scale_key_image
 from core.errors import InvalidInput
 from core.paths import resample_strokes
@@ -48,6 +49,8 @@ NODE = "/robot/workspace"
 """Scene node of the point cloud (a child of the arm's base frame)."""
 
 CUSTOM_AXIS_LABEL = "Tip along the axis below"
+AXIS_LIMIT = 100.0
+"""Largest |component| of a typed tip axis (any length but zero is fine)."""
 TARGET_LABELS: dict[str, WorkspaceTarget] = {
     "Position (any tip axis)": "position",
     "End plate level (axis +z)": "axis",
@@ -114,9 +117,17 @@ class WorkspacePanel:
             self.target = gui.add_dropdown(
                 "Reach target", tuple(TARGET_LABELS), initial_value=next(iter(TARGET_LABELS))
             )
-            self.axis = gui.add_vector3(
-                "Tip axis (base)", initial_value=DEFAULT_AXIS, step=0.05, disabled=True
+            self.axis = VectorField(
+                gui,
+                "Tip axis (base)",
+                name="Tip axis (base)",
+                unit="",
+                initial_value=DEFAULT_AXIS,
+                min=-AXIS_LIMIT,
+                max=AXIS_LIMIT,
+                hint="x, y, z of the tip axis in the base frame (any non-zero length)",
             )
+            self.axis.disabled = True
             self.samples = gui.add_slider(
                 "Samples", min=10_000, max=1_000_000, step=10_000, initial_value=100_000
             )
@@ -163,11 +174,15 @@ class WorkspacePanel:
         self.axis.disabled = self.target.value != CUSTOM_AXIS_LABEL
 
     def chosen_axis(self) -> tuple[float, float, float] | None:
-        """The tip axis of the chosen target (base frame, any length), or None for position."""
+        """The tip axis of the chosen target (base frame, any length), or None for position.
+
+        Raises:
+            InvalidInput: the typed axis was refused (field "Tip axis (base)"; put back).
+        """
         if TARGET_LABELS[self.target.value] == "position":
             return None
         if self.target.value == CUSTOM_AXIS_LABEL:
-            return tuple(float(v) for v in self.axis.value)  # type: ignore[return-value]
+            return self.axis.checked()
         return DEFAULT_AXIS
 
     # Computing.
@@ -180,7 +195,11 @@ class WorkspacePanel:
             if self._worker is not None and self._worker.is_alive():
                 return None
             kind = TARGET_LABELS[self.target.value]
-            axis = self.chosen_axis()
+            try:
+                axis = self.chosen_axis()
+            except InvalidInput as exc:  # put back and noted at the field
+                self.readout.content = f"**Cannot compute**: {exc}. Nothing was computed."
+                return None
             if axis is None:
                 what = "positions"
             elif self.target.value == CUSTOM_AXIS_LABEL:

@@ -8,6 +8,7 @@ import pytest
 import viser
 
 from app.studio.number_field import NumberField
+from app.studio.vector_field import VectorField
 from core.errors import InvalidInput
 
 
@@ -59,3 +60,35 @@ def test_a_valid_entry_is_taken_into_use_and_clears_the_note(server: viser.Viser
     with pytest.raises(InvalidInput):
         field.value = 500.0
     assert field.value == 40.0
+
+
+def goal_field(server: viser.ViserServer) -> VectorField:
+    return VectorField(
+        server.gui,
+        "Goal (mm, world)",
+        name="Goal",
+        unit="mm",
+        initial_value=(100.0, 0.0, 360.0),
+        min=-2000.0,
+        max=2000.0,
+    )
+
+
+@pytest.mark.parametrize("typed", ["1e9, 0, 0", "abc", "1, 2", "1, 2, 3, 4", "nan, 0, 0"])
+def test_a_vector_that_is_not_three_numbers_in_range_is_refused(
+    server: viser.ViserServer, typed: str
+) -> None:
+    field = goal_field(server)
+    field.input.value = typed
+    assert field.value == (100.0, 0.0, 360.0) and "still 100, 0, 360 mm" in field.note.content
+    with pytest.raises(InvalidInput) as refused:
+        field.checked()
+    assert refused.value.field == "Goal"
+    assert "enter three numbers x, y, z from -2000 to 2000 mm" in str(refused.value)
+    assert field.input.value == "100, 0, 360"
+
+
+def test_a_vector_takes_commas_or_spaces(server: viser.ViserServer) -> None:
+    field = goal_field(server)
+    field.input.value = "540 300, 1e2"
+    assert field.value == (540.0, 300.0, 100.0) and not field.note.visible

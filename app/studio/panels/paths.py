@@ -39,9 +39,11 @@ from app.paths.text_strokes import DEFAULT_FONT, TEXT_FONTS, TEXT_PRESETS, text_
 from app.scenes.scene import Scene
 from app.studio.context import StudioContext
 from app.studio.led_trail import LedTrail
+from app.studio.number_field import NumberField
 from app.studio.scene_click_mode import SceneClickMode
 from app.studio.scene_obstacles import SceneObstacles
 from app.workspace.colours import scale_colours
+from core.errors import InvalidInput
 from core.kinematics import forward_kinematics
 from core.paths import (
     DrawingPlane,
@@ -129,6 +131,7 @@ class PathsPanel:
         self._plan_strokes: tuple[NDArray[np.float64], ...] = ()
         self.handle: PlaybackHandle | None = None
         """The drawing's playback (the latest played)."""
+        self._stopped: PlaybackHandle | None = None  # the playback Stop LED path ended
         self._handle_plan: LedPathPlan | None = None  # the plan it plays
         self._recorder: Any = None  # viser's StateSerializer while a run is recorded
         self._record_time: float | None = None
@@ -205,7 +208,7 @@ class PathsPanel:
     def _publish_settings(self) -> None:
         """Tell the controller what Plan uses now (the REST state shows it to /draw)."""
         self.controller.led_drawing = {
-            "tip_speed": float(self.tip_speed.value) * 1e-3,
+            "tip_speed": self.tip_speed.value * 1e-3,
             "plane": {
                 "origin": self.plane.origin.tolist(),
                 "normal": self.plane.normal.tolist(),
@@ -349,12 +352,14 @@ class PathsPanel:
             )
             self.text = gui.add_text("Text", initial_value="")
             self.font = gui.add_dropdown("Font", TEXT_FONTS, initial_value=DEFAULT_FONT)
-            self.height = gui.add_number(
+            self.height = NumberField(
+                gui,
                 "Text height (mm)",
+                name="Text height",
+                unit="mm",
                 initial_value=0.0,
                 min=0.0,
                 max=300.0,
-                step=1.0,
                 hint="Cap height; 0 fits the text into the reachable region.",
             )
             self.preset = gui.add_button("WPI preset", icon=viser.Icon.LETTER_CASE)
@@ -370,8 +375,14 @@ class PathsPanel:
             self.reach_readout = gui.add_markdown("")
             self.new_stroke = gui.add_button("New stroke", icon=viser.Icon.PLUS)
             self.clear_strokes = gui.add_button("Clear strokes", icon=viser.Icon.ERASER)
-            self.tip_speed = gui.add_number(
-                "Tip speed (mm/s)", initial_value=20.0, min=1.0, max=100.0, step=1.0
+            self.tip_speed = NumberField(
+                gui,
+                "Tip speed (mm/s)",
+                name="Tip speed",
+                unit="mm/s",
+                initial_value=20.0,
+                min=1.0,
+                max=100.0,
             )
             self.plan_button = gui.add_button("Plan LED path", icon=viser.Icon.ROUTE)
             self.plan_readout = gui.add_markdown("No strokes yet.")
@@ -399,8 +410,8 @@ class PathsPanel:
                 self.export_viser = gui.add_button("Recording (.viser)", icon=viser.Icon.MOVIE)
 
         self.text.on_update(lambda event: self._on_text_changed(event.client))
-        for option in (self.font, self.height):
-            option.on_update(lambda event: self._on_text_option_changed(event.client))
+        self.font.on_update(lambda event: self._on_text_option_changed(event.client))
+        self.height.on_update(lambda _: self._on_text_option_changed(None))
         self.preset.on_click(lambda event: self._on_preset(event.client))
         self.svg.on_upload(lambda event: self._on_svg(event.client))
         # The teleop gizmo is drawn over everything: hidden, it cannot catch the clicks meant
@@ -490,11 +501,24 @@ class PathsPanel:
             self._text_revision += 1
             revision = self._text_revision
         if not text.strip():
+            with self._lock:
+                if revision == self._text_revision and self._source.startswith("text"):
+                    self.set_strokes((), source="")  # the text is gone: so is its drawing
             return False
-        height = float(self.height.value) * 1e-3 or None
+        height = self.height.value * 1e-3 or None
         try:
             strokes = text_strokes(text, self.region(), height=height, font=self.font.value)
         except ValueError as exc:
+            with self._lock:
+                if revision != self._text_revision:  # a newer edit won
+                    return False
+                if self._source.startswith("text") or not self._strokes:
+                    # The previous text's strokes and plan would pass for this text's: gone.
+                    self.set_strokes((), source="")
+                    kept = "No strokes."
+                else:  # an SVG or clicked drawing is kept, and said to be
+                    kept = f"The strokes shown are still from {self._source}."
+                self.plan_readout.content = f"**Cannot draw this text**: {exc}. {kept}"
             self._notify(client, "Cannot draw this text", str(exc), error=True)
             return False
         with self._lock:
@@ -575,6 +599,19 @@ class PathsPanel:
 
     def plan(self, *, client: viser.ClientHandle | None = None) -> LedPathPlan | None:
         """Plan the current strokes from the measured arm; None (and a notice) on bad input."""
+        refused: list[str] = []
+        for field in (self.height, self.tip_speed):  # each refused entry is put back and noted
+            try:
+                field.checked()
+            except InvalidInput as exc:
+                refused.append(str(exc))
+        if refused:
+            self.plan_readout.content = (
+                f"**Cannot plan**: {'; '.join(refused)}. Nothing was planned."
+            )
+            self._notify(client, "Cannot plan", "; ".join(refused), error=True)
+            return None
+        tip_speed = self.tip_speed.value * 1e-3
         strokes = self._strokes
         if not strokes:
             self._notify(client, "Nothing to plan", "Add strokes first.", error=True)
@@ -586,7 +623,7 @@ class PathsPanel:
             plan = plan_led_path(
                 self.robot,
                 strokes,
-                tip_speed=float(self.tip_speed.value) * 1e-3,
+                tip_speed=tip_speed,
                 plane=self.plane,
                 initial=initial,
             )
@@ -677,6 +714,7 @@ class PathsPanel:
                 self._notify(client, "Cannot play", str(exc), error=True)
                 return False
             self.handle, self._handle_plan = handle, plan
+            self.run_readout.content = "playing: 0.0 s · LED off"
             self._start_recording()
         return True
 
@@ -688,7 +726,10 @@ class PathsPanel:
             self.trail.break_line()
 
     def stop(self) -> None:
-        """End the drawing: the arm holds where it is, the LED goes off."""
+        """End the drawing: the arm holds where it is, the LED goes off; the readout says
+        "Stopped" (the trail is kept)."""
+        with self._lock:
+            self._stopped = self.handle
         if self.handle is not None:
             self.controller.stop_playback(self.handle)
         self._finish_run()
@@ -733,15 +774,17 @@ class PathsPanel:
             if recorder is not None:
                 self._recording = recorder.serialize()
             strokes, handle = self._plan_strokes, self.handle
+            stopped = handle is not None and handle is self._stopped  # by Stop LED path
         self.trail.push(force=True)
         points = self.trail.points
-        done = handle is not None and handle.phase == "done"
-        note = handle.note if handle is not None else ""
+        done = handle is not None and handle.phase == "done" and not stopped
+        note = handle.note if handle is not None and not stopped else ""
         head = "Done." if done else f"**Stopped**: {note}." if note else "Stopped."
         if len(points) and strokes:
             d = distances_to_strokes(points, strokes)
+            kept = " (kept)" if stopped else ""
             self.run_readout.content = (
-                f"{head} **Trail** {len(points)} points · deviation from the strokes "
+                f"{head} **Trail**{kept} {len(points)} points · deviation from the strokes "
                 f"RMS {np.sqrt(np.mean(d**2)) * 1e3:.2f} mm, max {d.max() * 1e3:.2f} mm"
             )
         else:

@@ -25,13 +25,28 @@ def _answers(client: httpx.Client, path: str) -> bool:
         return False
 
 
+def _serve_command(tmp_path: Path, free_port: Callable[[], int], *extra: str) -> list[str]:
+    """``python -m app serve`` on free ports and a fresh job database, plus ``extra``."""
+    db = str(tmp_path / "jobs.db")
+    return [
+        sys.executable,
+        "-m",
+        "app",
+        "serve",
+        *extra,
+        "--viser-port",
+        str(free_port()),
+        "--db",
+        db,
+    ]
+
+
 def test_rest_answers_first_and_the_studio_follows(
     tmp_path: Path, free_port: Callable[[], int]
 ) -> None:
     api = free_port()
     out, err = tmp_path / "stdout.txt", tmp_path / "stderr.txt"
-    command = [sys.executable, "-m", "app", "serve", "--api-port", str(api)]
-    command += ["--viser-port", str(free_port()), "--db", str(tmp_path / "jobs.db")]
+    command = _serve_command(tmp_path, free_port, "--api-port", str(api))
     with out.open("w") as stdout, err.open("w") as stderr:
         server = subprocess.Popen(command, stdout=stdout, stderr=stderr)
     try:
@@ -59,8 +74,7 @@ def test_a_stop_right_after_launch_is_answered_and_holds_once_the_studio_is_up(
     tmp_path: Path, free_port: Callable[[], int]
 ) -> None:
     api = free_port()
-    command = [sys.executable, "-m", "app", "serve", "--api-port", str(api)]
-    command += ["--viser-port", str(free_port()), "--db", str(tmp_path / "jobs.db")]
+    command = _serve_command(tmp_path, free_port, "--api-port", str(api))
     server = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         with httpx.Client(base_url=f"http://127.0.0.1:{api}", timeout=120) as client:
@@ -98,9 +112,8 @@ def test_a_bridge_that_hangs_up_stops_the_server_with_the_reason(
 
     threading.Thread(target=hang_up, daemon=True).start()
     device = f"serial:socket://127.0.0.1:{bridge}"
-    command = [sys.executable, "-m", "app", "serve", "--device", device]
-    command += ["--api-port", str(free_port()), "--viser-port", str(free_port())]
-    command += ["--db", str(tmp_path / "jobs.db")]
+    command = _serve_command(tmp_path, free_port, "--device", device)
+    command += ["--api-port", str(free_port())]
     try:
         done = subprocess.run(command, capture_output=True, text=True, timeout=240)
     finally:
@@ -114,8 +127,7 @@ def test_a_fresh_server_runs_a_job_at_once_and_documents_every_model(
     tmp_path: Path, free_port: Callable[[], int]
 ) -> None:
     api = free_port()
-    command = [sys.executable, "-m", "app", "serve", "--api-port", str(api)]
-    command += ["--viser-port", str(free_port()), "--db", str(tmp_path / "jobs.db")]
+    command = _serve_command(tmp_path, free_port, "--api-port", str(api))
     server = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         with httpx.Client(base_url=f"http://127.0.0.1:{api}/api/v1", timeout=120) as client:

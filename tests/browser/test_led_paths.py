@@ -80,7 +80,8 @@ def test_type_wpi_plan_play_and_see_the_trail(studio: Studio, page: Any) -> None
     transport = studio.trajectory_panel  # shows whatever plays
     assert transport.scrub.max == steps - 1  # the step slider spans this playback, not 0-99
     assert f"/ {steps - 1}" in transport.readout.content
-    assert not device.read_state().led
+    # The LED goes off in the loop's frame after the last step (the status may be read between).
+    wait_for(lambda: not device.read_state().led, timeout=10.0, what="the LED off")
     assert len(panel.trail.points) > 20
     assert panel.reach_map is not None  # shown with the first text; hidden for the picture
     page.get_by_text("Reach heat map", exact=True).click()

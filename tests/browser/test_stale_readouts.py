@@ -105,7 +105,8 @@ def test_stop_led_path_says_stopped_and_keeps_the_trail(studio: Studio, page: An
     handle = panel.handle
     assert handle is not None and handle.phase == "stopped"
     assert "**Trail** (kept)" in panel.run_readout.content and len(panel.trail.points) > 5
-    assert not device.read_state().led
+    # The control loop switches the LED off in its next frame (the readout is set at once).
+    wait_for(lambda: not device.read_state().led, timeout=10.0, what="the LED off")
     page.get_by_text("Stopped.", exact=False).first.wait_for(timeout=10_000)
 
 

@@ -726,8 +726,8 @@ class PathsPanel:
             self.trail.break_line()
 
     def stop(self) -> None:
-        """End the drawing: the arm holds where it is, the LED goes off; the readout says
-        "Stopped" (the trail is kept)."""
+        """End the drawing: the arm holds where it is, the LED goes off (in the control loop's
+        next frame); the readout says "Stopped" (the trail is kept)."""
         with self._lock:
             self._stopped = self.handle
         if self.handle is not None:

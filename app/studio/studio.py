@@ -452,6 +452,8 @@ class Studio:
                 self.controller.reset_estop()
             except MotionRefused as exc:
                 self.refuse(exc)
+            else:
+                self._notice = ""
 
         if self.confirm_home is not None:
 
@@ -462,6 +464,8 @@ class Studio:
                     self.controller.home_device()
                 except MotionRefused as exc:
                     self.refuse(exc)
+                else:
+                    self._notice = ""
 
         @self.show_ghost.on_update
         def _(event: viser.GuiEvent) -> None:
@@ -534,6 +538,8 @@ class Studio:
             lines.append(self.context.collision_status)
         if frame.held:
             lines.append(f"**{frame.rejected}**")
+            if self._notice:  # a reset or homing refused while held: why, until one succeeds
+                lines.append(self._notice)
         elif frame.blocked:
             lines.append(f"**Collision ahead**: the arm {frame.rejected}.")
         elif self._notice and not frame.solved:

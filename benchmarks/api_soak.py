@@ -38,7 +38,6 @@ import multiprocessing
 import os
 import random
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -52,6 +51,7 @@ from pathlib import Path
 from typing import Any
 
 import httpx
+from _harness import free_port
 
 from app.http.compute_worker import NICENESS
 from core import Robot, pick_and_place_targets
@@ -91,12 +91,6 @@ ROUTES: list[tuple[str, float]] = [
     ("POST /paths/text", 0.10),
     ("POST /paths/svg", 0.10),
 ]
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 async def _request(client: httpx.AsyncClient, route: str) -> httpx.Response:
@@ -268,7 +262,7 @@ class Cluster:
 
     def __init__(self, *, nice: int) -> None:
         self.nice = nice
-        self.port = _free_port()
+        self.port = free_port()
         self.address = f"tcp://127.0.0.1:{self.port}"
         self.processes: list[subprocess.Popen[bytes]] = []
         self.start()
@@ -298,7 +292,7 @@ class Server:
     """``python -m app serve`` as a process."""
 
     def __init__(self, db: Path, dask: str) -> None:
-        self.api_port, self.viser_port = _free_port(), _free_port()
+        self.api_port, self.viser_port = free_port(), free_port()
         self.db, self.dask = db, dask
         self.url = f"http://127.0.0.1:{self.api_port}"
         self.process: subprocess.Popen[str] | None = None

@@ -25,7 +25,6 @@ import argparse
 import json
 import os
 import signal
-import socket
 import statistics
 import subprocess
 import sys
@@ -33,6 +32,8 @@ import tempfile
 import textwrap
 import time
 from pathlib import Path
+
+from _harness import checkout_env, free_port
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -110,10 +111,7 @@ _IMPORTS = "import app.serve, app.jobs.cli, app.studio, app.jobs.kinds.ik_batch,
 
 
 def _env(cache: str) -> dict[str, str]:
-    env = dict(os.environ)
-    env["ORIGAMI_KERNEL_CACHE"] = cache
-    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
-    env.update(_BYTECODE)
+    env = checkout_env(ORIGAMI_KERNEL_CACHE=cache, **_BYTECODE)
     if _BYTECODE:
         env.pop("PYTHONDONTWRITEBYTECODE", None)
     return env
@@ -161,12 +159,6 @@ def _run_batch_cli(job_file: Path, db: Path, cache: str) -> tuple[float, float]:
     return wall, wall
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def _cpu_seconds(pid: int) -> float:
     """CPU time (s) every thread of process ``pid`` has used so far (Linux), else NaN."""
     total = 0
@@ -183,7 +175,7 @@ def _run_server(job_file: Path, tmp: Path, cache: str) -> dict[str, float]:
     until then, an ik_batch job."""
     import httpx
 
-    api, studio_port = _free_port(), _free_port()
+    api, studio_port = free_port(), free_port()
     db = tmp / f"serve-{api}.db"
     command = [sys.executable, "-m", "app", "serve", "--api-port", str(api)]
     command += ["--viser-port", str(studio_port), "--db", str(db)]

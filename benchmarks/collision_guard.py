@@ -15,17 +15,13 @@ import itertools
 import time
 
 import numpy as np
+from _harness import median_p95_ms
 
 from app.grow.service import scene_collider
 from app.live.collision_guard import CollisionGuard
 from app.live.control_loop import TELEOP_IK_OPTIONS
 from core import Robot, Target
 from core.ik import solve_ik
-
-
-def percentiles(samples: list[float]) -> tuple[float, float]:
-    ms = 1e3 * np.asarray(samples)
-    return float(np.median(ms)), float(np.percentile(ms, 95))
 
 
 def main() -> None:
@@ -47,7 +43,7 @@ def main() -> None:
         ).tendons
         solves.append(time.perf_counter() - start)
         plans.append(plan)
-    ik_med, ik_p95 = percentiles(solves)
+    ik_med, ik_p95 = median_p95_ms(solves)
     print(f"teleop IK solve (baseline): median {ik_med:.3f} ms, p95 {ik_p95:.3f} ms")
     for name in ("wall_one_hole", "wall_two_holes", "maze"):
         collider = scene_collider(name)
@@ -62,7 +58,7 @@ def main() -> None:
             start = time.perf_counter()
             guard(command, previous)
             checks.append(time.perf_counter() - start)
-        med, p95 = percentiles(checks)
+        med, p95 = median_p95_ms(checks)
         n = len(collider.scene.obstacles)
         print(
             f"guard, {name} ({n} obstacle shapes): median {med:.3f} ms, p95 {p95:.3f} ms, "

@@ -26,18 +26,11 @@ from pathlib import Path
 import httpx
 import viser
 import websockets
+from _harness import free_port
 from websockets.sync.client import connect
 
 ROOT = Path(__file__).resolve().parent.parent
 SPIN = "while True: pass"
-
-
-def _free_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _launch(command: list[str]) -> subprocess.Popen[str]:
@@ -68,7 +61,7 @@ def _interrupt(process: subprocess.Popen[str]) -> tuple[float, int | None, str]:
 
 
 def _server(tmp: Path) -> subprocess.Popen[str]:
-    port = str(_free_port())
+    port = str(free_port())
     db = tempfile.mkdtemp(dir=tmp) + "/jobs.db"
     return _launch([sys.executable, "-m", "app", "serve", "--port", port, "--db", db])
 

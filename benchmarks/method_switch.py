@@ -21,6 +21,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from _harness import checkout_env
+
 ROOT = Path(__file__).resolve().parent.parent
 METHODS = ("dls", "cost2", "cost1", "dls_fixed", "cost3")
 FRAME_BUDGET = 0.050
@@ -100,19 +102,12 @@ print("RESULT " + json.dumps({{"baseline": baseline, "switches": switches, "prel
 """
 
 
-def _env(cache: str) -> dict[str, str]:
-    env = dict(os.environ)
-    env["ORIGAMI_KERNEL_CACHE"] = cache
-    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
-    return env
-
-
 def measure(cache: str) -> dict:
     """One fresh process with ``ORIGAMI_KERNEL_CACHE=cache``: baseline and per-switch frames."""
     done = subprocess.run(
         [sys.executable, "-c", _SCENARIO.format(methods=METHODS)],
         cwd=ROOT,
-        env=_env(cache),
+        env=checkout_env(ORIGAMI_KERNEL_CACHE=cache),
         capture_output=True,
         text=True,
         check=False,

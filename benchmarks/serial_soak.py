@@ -31,7 +31,6 @@ import json
 import os
 import random
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -40,6 +39,7 @@ from pathlib import Path
 from typing import Any
 
 import httpx
+from _harness import free_port
 
 from core import Robot, pick_and_place_targets
 
@@ -95,12 +95,6 @@ json.dump({"p50": late[len(late) // 2], "p99": late[int(len(late) * 0.99)], "max
 """
 """The second baseline, same run: how late a pty delivers a real-time process's line to another
 (the emulator's wire; a real bridge's UART takes the host's bytes at once)."""
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 async def _rest_client(client: httpx.AsyncClient, until: float, counts: dict[str, int]) -> None:
@@ -229,7 +223,7 @@ def soak(
     try:
         assert emulator.stdout is not None
         port = emulator.stdout.readline().strip()
-        api_port, viser_port = _free_port(), _free_port()
+        api_port, viser_port = free_port(), free_port()
         command = [
             sys.executable, "-m", "app", "serve", "--device", f"serial:{port}",
             "--api-port", str(api_port), "--viser-port", str(viser_port),

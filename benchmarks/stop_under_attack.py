@@ -30,7 +30,6 @@ import contextlib
 import os
 import secrets
 import signal
-import socket
 import statistics
 import subprocess
 import sys
@@ -40,6 +39,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import httpx
+from _harness import checkout_env, free_port
 
 ROOT = Path(__file__).resolve().parents[1]
 GOAL = 0.100
@@ -97,24 +97,12 @@ print(statuses, flush=True)
 """Sends wrong bearer tokens to ``port`` until its stdin closes; prints the answers' counts."""
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _env() -> dict[str, str]:
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
-    return env
-
-
 class Server:
     """``python -m app serve`` in a session of its own, until :meth:`stop`."""
 
     def __init__(self, *, port: int, token_file: Path, db: Path, log: Path) -> None:
         command = [sys.executable, "-m", "app", "serve", "--port", str(port)]
-        command += ["--viser-port", str(_free_port()), "--db", str(db)]
+        command += ["--viser-port", str(free_port()), "--db", str(db)]
         command += ["--api-token-file", str(token_file)]
         self.base = f"http://127.0.0.1:{port}"
         self._log = log.open("a")
@@ -122,7 +110,7 @@ class Server:
         self.process = subprocess.Popen(
             command,
             cwd=ROOT,
-            env=_env(),
+            env=checkout_env(),
             stdout=self._log,
             stderr=self._log,
             start_new_session=True,
@@ -181,7 +169,7 @@ def _attacker(code: str, port: int, *args: str) -> subprocess.Popen[str]:
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         text=True,
-        env=_env(),
+        env=checkout_env(),
     )
     assert process.stdout is not None
     if process.stdout.readline().strip() != "ready":
@@ -267,7 +255,7 @@ def main() -> None:
     parser.add_argument("--idle", type=int, default=1000, help="idle connections (default 1000)")
     args = parser.parse_args()
     token = secrets.token_urlsafe(24)
-    port = _free_port()
+    port = free_port()
     with tempfile.TemporaryDirectory(prefix="stop-under-attack-") as tmp:
         token_file = Path(tmp) / "token"
         token_file.write_text(token + "\n")

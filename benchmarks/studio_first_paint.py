@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import io
 import os
-import socket
 import statistics
 import sys
 import time
@@ -29,6 +28,8 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's app, not another
+
+from _harness import free_port
 
 from app.devices.simulator import SimulatorDevice
 from app.live.controller import StudioController
@@ -53,12 +54,6 @@ def _chromium_args() -> list[str]:
     return list(module.CHROMIUM_ARGS)
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def arm_pixels(png: bytes) -> int:
     """Pixels of the arm's blue-grey colour in the central crop of the 3D view."""
     from PIL import Image
@@ -74,7 +69,7 @@ def bare_scene(studio: Studio) -> Any:
     """A viser server with only the studio's camera and one arm-coloured box where the arm is."""
     import viser
 
-    server = viser.ViserServer(host="127.0.0.1", port=_free_port(), verbose=False)
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
     server.scene.set_up_direction("+z")
     reach = studio.robot.max_reach
     centre = studio.T_world_base @ np.array([0.0, 0.0, 0.5 * reach, 1.0])
@@ -177,7 +172,7 @@ def main() -> None:
 
     robot = load_robot()
     controller = StudioController(robot, SimulatorDevice(robot))
-    studio = Studio(controller, port=_free_port())
+    studio = Studio(controller, port=free_port())
     controller.start()
     bare = bare_scene(studio)
     bare_url = f"http://127.0.0.1:{bare.get_port()}/"

@@ -14,6 +14,7 @@ import argparse
 import time
 
 import numpy as np
+from _harness import median_p95_ms
 
 from app.devices.simulator import SimulatorDevice
 from app.live.controller import StudioController
@@ -29,11 +30,6 @@ def drag_targets(centre: np.ndarray, frames: int) -> list[Target]:
         Target(position=centre + 0.04 * np.array([np.cos(a) - 1.0, np.sin(a), 0.0]), axis=[0, 0, 1])
         for a in angles
     ]
-
-
-def percentiles(samples: list[float]) -> tuple[float, float]:
-    ms = 1e3 * np.asarray(samples)
-    return float(np.median(ms)), float(np.percentile(ms, 95))
 
 
 def main() -> None:
@@ -101,8 +97,8 @@ def main() -> None:
     device.close()
     studio.stop()
 
-    med, p95 = percentiles(ours_times)
-    bmed, bp95 = percentiles(base_times)
+    med, p95 = median_p95_ms(ours_times)
+    bmed, bp95 = median_p95_ms(base_times)
     n_bones = studio.actual.mesh.n_bones
     print(f"studio frame (gizmo drag path), {args.frames} frames, {robot.n_modules} modules")
     print(f"  bone poses ({2 * n_bones} bones, 2 arms): median {med:.2f} ms  p95 {p95:.2f} ms")

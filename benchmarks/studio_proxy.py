@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import socket
 import sys
 import tempfile
 import threading
@@ -25,16 +24,11 @@ from typing import Any
 
 import viser
 import websockets
+from _harness import free_port
 from websockets.asyncio.client import connect
 
 TOKEN = "benchmark-token-of-the-proxy"
 PROTOCOL = [websockets.Subprotocol(f"viser-v{viser.__version__}")]
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 async def _read(uri: str, headers: dict[str, str], seconds: float) -> tuple[int, int, float]:
@@ -104,7 +98,7 @@ def main() -> None:
         with (
             tempfile.TemporaryDirectory() as tmp,
             front_door(
-                studio, db_path=Path(tmp) / "j.db", token=TOKEN, port=_free_port(), secret=secret
+                studio, db_path=Path(tmp) / "j.db", token=TOKEN, port=free_port(), secret=secret
             ) as url,
         ):
             results = asyncio.run(

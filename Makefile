@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 
 KERNELS := $(VENV)/.kernels
 
-.PHONY: run test lint typecheck unit bench kernels clean
+.PHONY: run test lint typecheck unit bench kernels screenshots clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -36,6 +36,10 @@ unit: $(KERNELS)
 	$(BIN)/python -m pytest -q
 
 test: lint typecheck unit
+
+# The guide's pictures in docs/, taken by the browser tests (which otherwise save to tmp_path).
+screenshots: $(KERNELS)
+	ORIGAMI_SCREENSHOTS_DIR=$(CURDIR)/docs $(BIN)/python -m pytest -q tests/browser
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/ik_pick_and_place.py

@@ -3,6 +3,7 @@ Playwright."""
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -35,6 +36,22 @@ def chromium() -> Iterator[Any]:
         browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
         yield browser
         browser.close()
+
+
+SCREENSHOTS_DIR_ENV = "ORIGAMI_SCREENSHOTS_DIR"
+"""Set by ``make screenshots`` to the guide's ``docs/``: the tests then refresh its pictures."""
+
+
+@pytest.fixture
+def screenshots(tmp_path: Path) -> Path:
+    """The folder a test saves its screenshots in: the test's own ``tmp_path``, or the folder
+    named by ``ORIGAMI_SCREENSHOTS_DIR`` (``make screenshots`` names ``docs/``)."""
+    folder = os.environ.get(SCREENSHOTS_DIR_ENV)
+    if not folder:
+        return tmp_path
+    path = Path(folder)
+    path.mkdir(parents=True, exist_ok=True)
+    return path
 
 
 DEFAULT_VIEWPORT = {"width": 1300, "height": 800}

@@ -20,8 +20,6 @@ pytest.importorskip("playwright.sync_api")
 
 pytestmark = [pytest.mark.browser]
 
-SCREENSHOT = Path(__file__).resolve().parents[2] / "docs" / "api_docs.png"
-
 
 @pytest.fixture(scope="module")
 def api_url(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
@@ -48,7 +46,9 @@ def offline_page(chromium: Any) -> Iterator[tuple[Any, list[str]]]:
     page.close()
 
 
-def test_docs_render_offline(api_url: str, offline_page: tuple[Any, list[str]]) -> None:
+def test_docs_render_offline(
+    api_url: str, offline_page: tuple[Any, list[str]], screenshots: Path
+) -> None:
     page, outside = offline_page
     page.goto(f"{api_url}/docs")
     page.locator(".swagger-ui .info .title").get_by_text("Origami Studio API").wait_for(
@@ -56,8 +56,7 @@ def test_docs_render_offline(api_url: str, offline_page: tuple[Any, list[str]]) 
     )
     page.get_by_text("/api/v1/studio/target").first.wait_for(timeout=10_000)
     assert outside == []
-    SCREENSHOT.parent.mkdir(exist_ok=True)
-    page.screenshot(path=str(SCREENSHOT))
+    page.screenshot(path=str(screenshots / "api_docs.png"))
 
 
 def test_the_index_links_to_the_docs(api_url: str, offline_page: tuple[Any, list[str]]) -> None:

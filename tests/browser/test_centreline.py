@@ -26,7 +26,6 @@ pytestmark = [
 ]
 
 VIEWPORT = {"width": 1400, "height": 800}
-SCREENSHOT = Path(__file__).resolve().parents[2] / "docs" / "centreline.png"
 WAYPOINTS = np.array(
     [
         [0.0, 0.0, 0.1],
@@ -67,7 +66,7 @@ def click(page: Any, pixel: np.ndarray) -> None:
 
 
 def test_click_six_waypoints_fit_grow_play_and_the_tip_ends_at_the_last(
-    studio: Studio, page: Any
+    studio: Studio, page: Any, screenshots: Path
 ) -> None:
     panel = studio.centreline_panel
     page.get_by_text("Grow along a curve", exact=True).click()  # open the folder
@@ -122,6 +121,5 @@ def test_click_six_waypoints_fit_grow_play_and_the_tip_ends_at_the_last(
     )
     page.get_by_text("measured tip to the last waypoint", exact=False).wait_for(timeout=10_000)
     time.sleep(1.0)  # let the last frames render
-    SCREENSHOT.parent.mkdir(exist_ok=True)
-    page.screenshot(path=str(SCREENSHOT))
-    assert SCREENSHOT.stat().st_size > 10_000
+    page.screenshot(path=str(screenshots / "centreline.png"))
+    assert (screenshots / "centreline.png").stat().st_size > 10_000

@@ -29,7 +29,6 @@ pytestmark = [pytest.mark.browser]
 
 TOKEN = "correct-horse-battery-staple"
 VIEWPORT = {"width": 1300, "height": 800}
-SCREENSHOT = Path(__file__).resolve().parents[2] / "docs" / "login.png"
 
 
 @pytest.fixture(scope="module")
@@ -126,7 +125,7 @@ def test_without_a_session_the_studio_and_draw_are_the_login_page(door: str, con
 
 
 def test_after_logging_in_the_studio_renders_and_moves(
-    door: str, context: Any, studio: Studio
+    door: str, context: Any, studio: Studio, screenshots: Path
 ) -> None:
     page = context.new_page()
     page.goto(door + "/studio/")
@@ -134,8 +133,7 @@ def test_after_logging_in_the_studio_renders_and_moves(
     page.get_by_role("button", name="Log in").click()
     page.get_by_text("Wrong token").wait_for(timeout=10_000)
     page.get_by_label("API token").fill(TOKEN)
-    SCREENSHOT.parent.mkdir(exist_ok=True)
-    page.screenshot(path=str(SCREENSHOT))
+    page.screenshot(path=str(screenshots / "login.png"))
     page.get_by_role("button", name="Log in").click()
     page.get_by_role("button", name="Snap target to tip").wait_for(timeout=60_000)
     assert page.url.startswith(door + "/studio/")  # back where the login began

@@ -27,7 +27,6 @@ pytestmark = [
 ]
 
 VIEWPORT = {"width": 1400, "height": 800}
-SCREENSHOT = Path(__file__).resolve().parents[2] / "docs" / "grow.png"
 WALL_B_BACK = 0.43
 """World x of the back face of the second wall (m)."""
 
@@ -44,7 +43,9 @@ def measured_tip_world(studio: Studio) -> np.ndarray:
     return (studio.T_world_base @ np.append(tip, 1.0))[:3]
 
 
-def test_plan_and_play_wall_two_holes_ends_beyond_the_wall(studio: Studio, page: Any) -> None:
+def test_plan_and_play_wall_two_holes_ends_beyond_the_wall(
+    studio: Studio, page: Any, screenshots: Path
+) -> None:
     panel = studio.grow_panel
     page.get_by_text("Grow to shape", exact=True).click()  # open the folder
     page.get_by_role("combobox", name="Scene").click()
@@ -74,12 +75,8 @@ def test_plan_and_play_wall_two_holes_ends_beyond_the_wall(studio: Studio, page:
     assert not panel.obstacles.highlighted
     dismiss_webgl_notice(page, timeout=500)  # in case it came late
     time.sleep(1.0)  # let the last frames render
-    SCREENSHOT.parent.mkdir(exist_ok=True)
-    page.screenshot(path=str(SCREENSHOT))
-    assert SCREENSHOT.stat().st_size > 10_000
-
-
-REACH_SCREENSHOT = SCREENSHOT.with_name("grow_reach.png")
+    page.screenshot(path=str(screenshots / "grow.png"))
+    assert (screenshots / "grow.png").stat().st_size > 10_000
 
 
 def _cloud_pixels(png: bytes) -> int:
@@ -102,7 +99,7 @@ def _cloud_pixels(png: bytes) -> int:
 
 
 def test_the_reach_past_each_wall_appears_and_hides_with_its_checkbox(
-    studio: Studio, page: Any
+    studio: Studio, page: Any, screenshots: Path
 ) -> None:
     panel = studio.grow_panel
     assert panel.plan is not None  # the growth planned above
@@ -115,7 +112,7 @@ def test_the_reach_past_each_wall_appears_and_hides_with_its_checkbox(
         timeout=30.0,
         what="the see-through clouds drawn",
     )
-    page.screenshot(path=str(REACH_SCREENSHOT))
+    page.screenshot(path=str(screenshots / "grow_reach.png"))
     page.get_by_text("Show reach past each wall", exact=True).click()
     wait_for(
         lambda: _cloud_pixels(page.screenshot()) < before + 100,

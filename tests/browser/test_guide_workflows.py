@@ -26,7 +26,6 @@ pytest.importorskip("playwright.sync_api")
 pytestmark = [pytest.mark.browser]
 
 VIEWPORT = {"width": 1300, "height": 900}
-DOCS = Path(__file__).resolve().parents[2] / "docs"
 STEP = re.compile(r"step (\d+) / (\d+)")
 POSITION_ERROR = re.compile(r"\*\*pos\*\* ([\d.]+) mm")
 
@@ -55,7 +54,7 @@ def shown_position_error(studio: Studio) -> float:
     return float(match.group(1)) if match else np.inf
 
 
-def test_pick_and_place_plays_after_load(studio: Studio, page: Any) -> None:
+def test_pick_and_place_plays_after_load(studio: Studio, page: Any, screenshots: Path) -> None:
     before = measured_tip(studio)
     page.get_by_role("button", name="Load pick-and-place").click()
     page.get_by_text("press Play to move the arm", exact=False).wait_for(timeout=60_000)
@@ -67,10 +66,9 @@ def test_pick_and_place_plays_after_load(studio: Studio, page: Any) -> None:
         timeout=30.0,
         what="the measured tip moving",
     )
-    DOCS.mkdir(exist_ok=True)
     page.get_by_text("Trajectory playback", exact=True).scroll_into_view_if_needed()
     dismiss_webgl_notice(page, timeout=2_000)  # shown late on a loaded machine
-    page.screenshot(path=str(DOCS / "pick_and_place.png"))
+    page.screenshot(path=str(screenshots / "pick_and_place.png"))
     playback = studio.controller.loop.playback
     assert playback is not None
     playback.set_speed(4.0)
@@ -78,7 +76,9 @@ def test_pick_and_place_plays_after_load(studio: Studio, page: Any) -> None:
     wait_for(lambda: shown_step(studio) == 99, what="the readout at the last step")
 
 
-def test_feedback_reports_the_tip_error_and_removes_it(studio: Studio, page: Any) -> None:
+def test_feedback_reports_the_tip_error_and_removes_it(
+    studio: Studio, page: Any, screenshots: Path
+) -> None:
     controller = studio.controller
     start = Target(position=np.array([0.02, 0.0, 0.33]), axis=np.array([0.0, 0.0, 1.0]))
     controller.set_target(start)
@@ -105,10 +105,9 @@ def test_feedback_reports_the_tip_error_and_removes_it(studio: Studio, page: Any
 
     wait_for(lambda: mocap_tip_error() < 0.002, timeout=30.0, what="the tracked arm following")
     wait_for(lambda: shown_position_error(studio) < 1.0, timeout=30.0, what="the error down again")
-    DOCS.mkdir(exist_ok=True)
     page.locator(".uplot").last.scroll_into_view_if_needed()  # the readout and error plot
     dismiss_webgl_notice(page, timeout=2_000)  # shown late on a loaded machine
-    page.screenshot(path=str(DOCS / "feedback.png"))
+    page.screenshot(path=str(screenshots / "feedback.png"))
     page.get_by_text("Mocap tracking", exact=True).click()
     page.get_by_text("Tracking off.", exact=True).wait_for(timeout=20_000)
     assert studio.feedback_panel.feedback_loop is None

@@ -27,8 +27,6 @@ pytest.importorskip("playwright.sync_api")
 
 pytestmark = [pytest.mark.browser]
 
-DOCS = Path(__file__).resolve().parents[2] / "docs"
-
 
 @pytest.fixture(scope="module")
 def bridge(tmp_path_factory: pytest.TempPathFactory) -> Iterator[EmulatedBridge]:
@@ -60,15 +58,14 @@ def test_the_device_line_shows_the_connected_serial_link(
 
 
 def test_estop_stops_the_modules_and_reset_clears_it(
-    studio: Studio, bridge: EmulatedBridge, page: Any
+    studio: Studio, bridge: EmulatedBridge, page: Any, screenshots: Path
 ) -> None:
     page.get_by_role("button", name="E-STOP", exact=True).click()
     page.get_by_text("serial · connected · e-stop ACTIVE", exact=False).wait_for(timeout=30_000)
     wait_for(lambda: bridge.stopped, timeout=10.0, what="the modules stopped")
-    DOCS.mkdir(exist_ok=True)
     page.get_by_text("Device", exact=True).scroll_into_view_if_needed()
     dismiss_webgl_notice(page, timeout=2_000)  # shown late on a loaded machine
-    page.screenshot(path=str(DOCS / "hardware.png"))
+    page.screenshot(path=str(screenshots / "hardware.png"))
     page.get_by_role("button", name="Reset e-stop", exact=True).click()
     page.get_by_text("serial · connected · e-stop off", exact=False).wait_for(timeout=30_000)
     wait_for(lambda: not bridge.stopped, timeout=10.0, what="the modules re-armed")

@@ -26,7 +26,6 @@ pytestmark = [
 ]
 
 VIEWPORT = {"width": 1400, "height": 760}  # wide: the drawing shows left of the GUI
-SCREENSHOT = Path(__file__).resolve().parents[2] / "docs" / "led_trail.png"
 
 
 def trail_pixels(image: np.ndarray) -> int:
@@ -52,7 +51,7 @@ def studio(running_studio: RunningStudio) -> Iterator[Studio]:
         yield studio
 
 
-def test_type_wpi_plan_play_and_see_the_trail(studio: Studio, page: Any) -> None:
+def test_type_wpi_plan_play_and_see_the_trail(studio: Studio, page: Any, screenshots: Path) -> None:
     panel = studio.paths_panel
     device = studio.controller.device
     panel.height.value = 20.0  # mm: a small drawing, quick to play
@@ -88,8 +87,7 @@ def test_type_wpi_plan_play_and_see_the_trail(studio: Studio, page: Any) -> None
     wait_for(lambda: not panel.reach_map.visible, what="the heat map hidden")  # type: ignore[union-attr]
     page.get_by_role("button", name="Camera-side view").click()
     wait_for(lambda: screenshot_pixels(page) > 300, timeout=20.0, what="the trail drawn")
-    SCREENSHOT.parent.mkdir(exist_ok=True)
-    page.screenshot(path=str(SCREENSHOT))
+    page.screenshot(path=str(screenshots / "led_trail.png"))
 
     from PIL import Image
 
@@ -101,8 +99,8 @@ def test_type_wpi_plan_play_and_see_the_trail(studio: Studio, page: Any) -> None
     arm = (rgb[..., 2] - rgb[..., 0] > 25) & (rgb[..., 2] > 120)
     assert np.count_nonzero(arm) < 50  # the trail alone: no blue-grey arm in front of it
     assert studio.actual.visible and studio.gizmo.visible  # shown again after the render
-    (SCREENSHOT.parent / "led_trail_export.png").write_bytes(png)
-    assert SCREENSHOT.stat().st_size > 10_000
+    (screenshots / "led_trail_export.png").write_bytes(png)
+    assert (screenshots / "led_trail.png").stat().st_size > 10_000
 
 
 def project(studio: Studio, point: np.ndarray) -> np.ndarray:

@@ -30,7 +30,6 @@ pytest.importorskip("playwright.sync_api")
 pytestmark = [pytest.mark.browser]
 
 VIEWPORT = {"width": 1300, "height": 900}
-DOCS = Path(__file__).resolve().parents[2] / "docs"
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +42,9 @@ def measured(studio: Studio) -> np.ndarray:
     return np.asarray(studio.controller.state()["measured_tendons"])
 
 
-def test_chart_and_3d_tendons_share_one_colour_key(studio: Studio, page: Any) -> None:
+def test_chart_and_3d_tendons_share_one_colour_key(
+    studio: Studio, page: Any, screenshots: Path
+) -> None:
     title = "Tendon extension (mm) vs time (s, 0 = now)"  # both units (the axes repeat them)
     page.get_by_text(title, exact=False).wait_for(timeout=20_000)
     page.get_by_text("m3 t2 meas", exact=True).wait_for(timeout=5_000)  # the legend
@@ -68,9 +69,8 @@ def test_chart_and_3d_tendons_share_one_colour_key(studio: Studio, page: Any) ->
     assert studio.chart.key == "module"
     assert same_key()
     assert [studio.chart.stroke_of(k) for k in range(3)] != by_tendon[:3]
-    DOCS.mkdir(exist_ok=True)
     page.get_by_text("Tendons", exact=True).scroll_into_view_if_needed()
-    page.screenshot(path=str(DOCS / "tendon_chart.png"))
+    page.screenshot(path=str(screenshots / "tendon_chart.png"))
 
 
 def test_loading_pick_and_place_moves_nothing_until_play(studio: Studio, page: Any) -> None:

@@ -33,7 +33,6 @@ pytest.importorskip("playwright.sync_api")
 pytestmark = [pytest.mark.browser]
 
 VIEWPORT = {"width": 1300, "height": 800}
-DOCS = Path(__file__).resolve().parents[2] / "docs"
 
 
 @pytest.fixture(scope="module")
@@ -98,7 +97,7 @@ def test_the_estop_refuses_play_rest_and_teleop_with_one_message(
 
 
 def test_a_gizmo_dragged_during_the_stop_springs_back_and_reset_moves_nothing(
-    studio: Studio, page: Any
+    studio: Studio, page: Any, screenshots: Path
 ) -> None:
     controller = studio.controller
     assert controller.state()["device"]["estopped"]
@@ -111,8 +110,7 @@ def test_a_gizmo_dragged_during_the_stop_springs_back_and_reset_moves_nothing(
     )
     assert studio.held_label.visible
     page.get_by_text(ESTOP_MESSAGE).first.wait_for(timeout=10_000)
-    DOCS.mkdir(exist_ok=True)
-    page.screenshot(path=str(DOCS / "estop_held.png"))
+    page.screenshot(path=str(screenshots / "estop_held.png"))
     page.get_by_role("button", name="Reset e-stop").click()
     wait_for(lambda: not controller.state()["device"]["estopped"], what="the reset")
     np.testing.assert_allclose(
@@ -147,7 +145,9 @@ def body_clearance(studio: Studio) -> float:
     return np.inf if check is None else check.min_clearance
 
 
-def test_teleop_stops_short_of_the_wall_and_says_why(studio: Studio, page: Any) -> None:
+def test_teleop_stops_short_of_the_wall_and_says_why(
+    studio: Studio, page: Any, screenshots: Path
+) -> None:
     panel = studio.grow_panel
     page.get_by_role("button", name="Reset to straight").click()
     straight = studio.robot.straight_tendons(extension=0.05)
@@ -188,7 +188,7 @@ def test_teleop_stops_short_of_the_wall_and_says_why(studio: Studio, page: Any) 
         time.sleep(0.1)
     assert lowest > -2e-3  # never pushed into the wall
     assert tuple(studio.marker.color) == BLOCKED_COLOUR
-    page.screenshot(path=str(DOCS / "teleop_wall.png"))
+    page.screenshot(path=str(screenshots / "teleop_wall.png"))
     page.get_by_role("button", name="Snap target to tip").click()
 
 

@@ -29,7 +29,6 @@ pytestmark = [
 ]
 
 VIEWPORT = {"width": 1200, "height": 760}
-SCREENSHOT = Path(__file__).resolve().parents[2] / "docs" / "studio.png"
 
 
 def arm_pixels(png: bytes) -> int:
@@ -72,7 +71,9 @@ def test_page_shows_the_arm(studio: Studio, page: Any) -> None:
     wait_for(lambda: arm_pixels(page.screenshot()) > 2000, timeout=30.0, what="the arm drawn")
 
 
-def test_dragging_the_gizmo_moves_the_simulated_arm(studio: Studio, page: Any) -> None:
+def test_dragging_the_gizmo_moves_the_simulated_arm(
+    studio: Studio, page: Any, screenshots: Path
+) -> None:
     controller = studio.controller
     device = controller.device
     assert isinstance(device, SimulatorDevice)
@@ -116,8 +117,8 @@ def test_dragging_the_gizmo_moves_the_simulated_arm(studio: Studio, page: Any) -
         what="the measured (actual) arm to reach the target",
     )
     wait_for(lambda: arm_pixels(page.screenshot()) > 2000, what="the bent arm drawn")
-    SCREENSHOT.parent.mkdir(exist_ok=True)
-    page.screenshot(path=str(SCREENSHOT))
+    page.screenshot(path=str(screenshots / "studio.png"))
+    assert (screenshots / "studio.png").stat().st_size > 10_000
 
 
 def test_playback_and_estop_buttons_drive_the_device(studio: Studio, page: Any) -> None:
@@ -195,7 +196,3 @@ def test_a_fresh_page_shows_the_arm_lit_without_an_environment_map(
         assert set(opacities) <= {"", "1"}  # not faded out waiting for a map
     finally:
         context.close()
-
-
-def test_docs_screenshot_was_saved() -> None:
-    assert SCREENSHOT.stat().st_size > 10_000

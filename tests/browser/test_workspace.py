@@ -24,7 +24,6 @@ pytestmark = [
 ]
 
 VIEWPORT = {"width": 1400, "height": 800}
-SCREENSHOT = Path(__file__).resolve().parents[2] / "docs" / "workspace.png"
 
 
 def scale_pixels(page: Any) -> int:
@@ -45,7 +44,9 @@ def studio(running_studio: RunningStudio) -> Iterator[Studio]:
         yield studio
 
 
-def test_compute_shows_the_workspace_coloured_by_dexterity(studio: Studio, page: Any) -> None:
+def test_compute_shows_the_workspace_coloured_by_dexterity(
+    studio: Studio, page: Any, screenshots: Path
+) -> None:
     panel = studio.workspace_panel
     page.get_by_text("Workspace", exact=True).click(timeout=60_000)  # open the folder
     panel.samples.value = 30_000  # fewer points for the software renderer
@@ -65,7 +66,7 @@ def test_compute_shows_the_workspace_coloured_by_dexterity(studio: Studio, page:
     panel.cut.value = 0.25
     panel.draw()
     wait_for(lambda: 0 < panel.shown < everything, what="the cut applied")
-    page.screenshot(path=str(SCREENSHOT))
+    page.screenshot(path=str(screenshots / "workspace.png"))
 
     page.get_by_text("Show workspace", exact=True).click()  # hide it
     wait_for(lambda: panel.shown == 0, what="the cloud hidden")

@@ -18,6 +18,17 @@ RunningStudio = Callable[..., AbstractContextManager["Studio"]]
 """The type of the ``running_studio`` fixture (a context-manager factory)."""
 
 
+class SteppedClock:
+    """A monotonic clock (s) that moves only when a test sets or adds to ``now``: for code that
+    takes a ``clock`` argument, so that waits are stepped instead of slept."""
+
+    def __init__(self, now: float = 0.0) -> None:
+        self.now = now
+
+    def __call__(self) -> float:
+        return self.now
+
+
 def wait_for(
     condition: Callable[[], Any],
     *,

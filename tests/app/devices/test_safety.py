@@ -4,23 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from origami_testing import SteppedClock
 
 from app.devices.safety import SafetyLayer
 from app.devices.simulator import SimulatorDevice
 from core import Robot
 
 
-class Clock:
-    def __init__(self) -> None:
-        self.now = 0.0
-
-    def __call__(self) -> float:
-        return self.now
-
-
-def make() -> tuple[Robot, SimulatorDevice, SafetyLayer, Clock]:
+def make() -> tuple[Robot, SimulatorDevice, SafetyLayer, SteppedClock]:
     robot = Robot()
-    clock = Clock()
+    clock = SteppedClock()
     sim = SimulatorDevice(robot)
     return robot, sim, SafetyLayer(sim, robot, clock=clock), clock
 

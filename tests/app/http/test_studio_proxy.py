@@ -118,7 +118,10 @@ CAMERA = msgspec.msgpack.encode(
 
 async def _close_after_sending(uri: str, frame: bytes | str, *, most: int) -> tuple[int, str]:
     """Send ``frame`` up to ``most`` times as fast as possible; the close code and reason."""
-    async with connect(uri, subprotocols=PROTOCOL, additional_headers=BEARER, max_size=None) as ws:
+    # No cap on the messages queued unread: a client that stops reading would never see the
+    # server's close frame behind the scene the studio streams to it.
+    options = {"additional_headers": BEARER, "max_size": None, "max_queue": None}
+    async with connect(uri, subprotocols=PROTOCOL, **options) as ws:
         with contextlib.suppress(websockets.ConnectionClosed):
             for _ in range(most):
                 await ws.send(frame)

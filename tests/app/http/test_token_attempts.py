@@ -6,11 +6,11 @@ cookies, random and unguessable, never count."""
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Iterator
 
 import httpx
 import pytest
+from origami_testing import SteppedClock
 
 from app.http import create_api
 from app.http.front_door import loopback_hosts
@@ -30,10 +30,17 @@ def studio() -> RecordingStudio:
 
 
 @pytest.fixture
+def clock() -> SteppedClock:
+    """The lockout's clock: it stands still unless a test moves it, however loaded the machine."""
+    return SteppedClock(now=1000.0)
+
+
+@pytest.fixture
 def url(
     tmp_path_factory: pytest.TempPathFactory,
     free_port: Callable[[], int],
     studio: RecordingStudio,
+    clock: SteppedClock,
 ) -> Iterator[str]:
     app = create_api(
         robot=Robot(),
@@ -41,8 +48,9 @@ def url(
         db_path=tmp_path_factory.mktemp("attempts") / "jobs.db",
         api_token=TOKEN,
         trusted_hosts=loopback_hosts(port := free_port()),
-        # A first wait of 3 s: long enough that a loaded machine does not outlast it mid-test.
-        token_attempts=TokenAttempts(free_failures=FREE, first_delay=3.0, max_delay=24.0),
+        token_attempts=TokenAttempts(
+            free_failures=FREE, first_delay=3.0, max_delay=24.0, clock=clock
+        ),
     )
     with serve_in_thread(app, port=port, lifespan=False) as base:
         yield base.rstrip("/")
@@ -52,18 +60,21 @@ def login(url: str, token: str) -> httpx.Response:
     return httpx.post(url + "/login", json={"token": token})
 
 
-def wait_out(response: httpx.Response) -> None:
-    time.sleep(int(response.headers["retry-after"]) + 0.2)
+def wait_out(response: httpx.Response, clock: SteppedClock) -> None:
+    """Let the time the answer asks for pass."""
+    clock.now += int(response.headers["retry-after"]) + 0.2
 
 
-def test_after_a_few_wrong_tokens_the_address_must_wait_longer_each_time(url: str) -> None:
+def test_after_a_few_wrong_tokens_the_address_must_wait_longer_each_time(
+    url: str, clock: SteppedClock
+) -> None:
     for _ in range(FREE):
         assert login(url, "wrong").status_code == 401
     first = login(url, "wrong")
     assert first.status_code == 429, first.text
     assert int(first.headers["retry-after"]) >= 1
     assert "try again in" in first.json()["detail"]
-    wait_out(first)
+    wait_out(first, clock)
     assert login(url, "still wrong").status_code == 401  # one more try, then a longer wait
     second = login(url, "wrong")
     assert second.status_code == 429
@@ -91,7 +102,7 @@ def test_wrong_bearer_tokens_count_too(url: str) -> None:
     assert login(url, TOKEN).status_code == 429
 
 
-def test_a_successful_login_starts_the_count_afresh(url: str) -> None:
+def test_a_successful_login_starts_the_count_afresh(url: str, clock: SteppedClock) -> None:
     for _ in range(FREE - 1):
         assert login(url, "wrong").status_code == 401
     ok = login(url, TOKEN)
@@ -100,7 +111,7 @@ def test_a_successful_login_starts_the_count_afresh(url: str) -> None:
         assert login(url, "wrong").status_code == 401
     locked = login(url, "wrong")
     assert locked.status_code == 429
-    wait_out(locked)
+    wait_out(locked, clock)
     assert login(url, TOKEN).status_code == 200
     assert login(url, "wrong").status_code == 401
 

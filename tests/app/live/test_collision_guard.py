@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from origami_testing import SteppedClock
 
 from app.devices.safety import SafetyLayer
 from app.devices.simulator import SimulatorDevice
@@ -13,23 +14,14 @@ from app.live.playback import TrajectoryPlayback
 from core import Robot, Target
 from core.ik import solve_ik
 
-
-class Clock:
-    def __init__(self) -> None:
-        self.now = 0.0
-
-    def __call__(self) -> float:
-        return self.now
-
-
 WALL = "wall_one_hole"
 SIDEWAYS = Target(position=[0.13, 0.0, 0.33], axis=[0.0, 0.0, 1.0])
 """A target (base frame) 13 cm off the hole's axis beyond the wall: the body would cross it."""
 
 
-def make(*, guarded: bool = True) -> tuple[Robot, SimulatorDevice, ControlLoop, Clock]:
+def make(*, guarded: bool = True) -> tuple[Robot, SimulatorDevice, ControlLoop, SteppedClock]:
     robot = Robot()
-    clock = Clock()
+    clock = SteppedClock()
     sim = SimulatorDevice(robot, initial=robot.straight_tendons(extension=0.0))
     safety = SafetyLayer(sim, robot, clock=clock)
     collider = scene_collider(WALL)
@@ -52,12 +44,14 @@ def clearance(robot: Robot, tendons: np.ndarray) -> float:
     return check.min_clearance
 
 
-def next_frame(loop: ControlLoop, clock: Clock) -> ControlFrame:
+def next_frame(loop: ControlLoop, clock: SteppedClock) -> ControlFrame:
     clock.now += 1.0 / 30.0
     return loop.step()
 
 
-def run(loop: ControlLoop, sim: SimulatorDevice, clock: Clock, seconds: float) -> list[float]:
+def run(
+    loop: ControlLoop, sim: SimulatorDevice, clock: SteppedClock, seconds: float
+) -> list[float]:
     """Step loop and simulator; returns the measured body clearance after every step (m)."""
     dt = 1.0 / 30.0
     seen: list[float] = []

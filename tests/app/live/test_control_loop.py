@@ -6,6 +6,7 @@ import time
 
 import numpy as np
 import pytest
+from origami_testing import SteppedClock
 
 from app.devices.motion_refused import ESTOP_MESSAGE, EStopActive
 from app.devices.safety import SafetyLayer
@@ -15,23 +16,15 @@ from app.live.playback import TrajectoryPlayback
 from core import Robot, Target, forward_kinematics
 
 
-class Clock:
-    def __init__(self) -> None:
-        self.now = 0.0
-
-    def __call__(self) -> float:
-        return self.now
-
-
-def make(start: float = 0.05) -> tuple[Robot, SimulatorDevice, ControlLoop, Clock]:
+def make(start: float = 0.05) -> tuple[Robot, SimulatorDevice, ControlLoop, SteppedClock]:
     robot = Robot()
-    clock = Clock()
+    clock = SteppedClock()
     sim = SimulatorDevice(robot, initial=robot.straight_tendons(extension=start))
     loop = ControlLoop(robot, SafetyLayer(sim, robot, clock=clock), clock=clock)
     return robot, sim, loop, clock
 
 
-def run(loop: ControlLoop, sim: SimulatorDevice, clock: Clock, seconds: float) -> None:
+def run(loop: ControlLoop, sim: SimulatorDevice, clock: SteppedClock, seconds: float) -> None:
     dt = 1.0 / 30.0
     for _ in range(round(seconds / dt)):
         clock.now += dt

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from origami_testing import wait_for
+from origami_testing import SteppedClock, wait_for
 
 from app.devices.motion_refused import EStopActive
 from app.devices.simulator import SimulatorDevice
@@ -90,24 +90,14 @@ def test_reset_estop_rearms_without_moving_the_arm() -> None:
     np.testing.assert_allclose(controller.state()["measured_tendons"], held, atol=5e-4)
 
 
-class Clock:
-    """The control loop's and safety layer's clock, stepped by the test."""
-
-    def __init__(self) -> None:
-        self.now = 0.0
-
-    def __call__(self) -> float:
-        return self.now
-
-
-def on_clock(*, initial: np.ndarray | None = None) -> tuple[StudioController, Clock]:
+def on_clock(*, initial: np.ndarray | None = None) -> tuple[StudioController, SteppedClock]:
     robot = Robot()
-    clock = Clock()
+    clock = SteppedClock()
     device = SimulatorDevice(robot, initial=initial, clock=clock)
     return StudioController(robot, device, clock=clock), clock
 
 
-def run(controller: StudioController, clock: Clock, seconds: float) -> None:
+def run(controller: StudioController, clock: SteppedClock, seconds: float) -> None:
     """Run the control loop and the simulated arm for ``seconds`` of the test's clock."""
     device = controller.device
     assert isinstance(device, SimulatorDevice)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from app.grow.exports import growth_to_csv
 from app.grow.service import run_grow
 from app.jobs.kind import Progress, single_step_kind
 from app.scenes import job_robot
@@ -31,4 +32,5 @@ GROW = single_step_kind(
     "POST /grow's).",
     run=grow_job,
     params_model=GrowJobParams,
+    to_csv=growth_to_csv,
 )

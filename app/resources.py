@@ -24,3 +24,10 @@ FIRMWARE_DIR = PROJECT_ROOT / "firmware"
 
 DOCS_DIR = PROJECT_ROOT / "docs"
 """The user guide, protocol description and the screenshots the browser tests make."""
+
+
+def work_file(db_path: Path) -> Path:
+    """The file a server keeps its studio work in: beside its job database ``db_path``
+    (``data/studio.db`` -> ``data/studio.work.json``), so each server (one database each)
+    keeps its own."""
+    return db_path.with_name(f"{db_path.stem}.work.json")

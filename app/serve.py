@@ -87,7 +87,12 @@ def _parser() -> argparse.ArgumentParser:
         metavar="GRAMS",
         help="tip payload of --device physics (g, default 0)",
     )
-    parser.add_argument("--db", type=Path, default=Path("data/studio.db"), help="job database")
+    parser.add_argument(
+        "--db",
+        type=Path,
+        default=Path("data/studio.db"),
+        help="job database; the studio keeps its work beside it (data/studio.work.json)",
+    )
     parser.add_argument("--dask-scheduler", default=None, help="Dask scheduler URL for jobs")
     parser.add_argument(
         "--api-token",
@@ -344,6 +349,7 @@ def _run(
     from app.http.server_limits import raise_open_file_limit, uvicorn_limits
     from app.http.studio_proxy import STUDIO_PATH, StudioUpstream
     from app.live.controller import StudioController
+    from app.resources import work_file
     from app.studio.launch import StudioLaunch
     from app.studio.proxy_gate import new_proxy_secret, require_proxy_secret
 
@@ -369,7 +375,11 @@ def _run(
         # viser prints its own (internal) URL, which browsers must not use: swallow it.
         with contextlib.redirect_stdout(io.StringIO()):
             studio = Studio(
-                controller, host=STUDIO_HOST, port=args.viser_port, scene_name=args.scene
+                controller,
+                host=STUDIO_HOST,
+                port=args.viser_port,
+                scene_name=args.scene,
+                work_file=work_file(args.db),  # the user's work comes back after a restart
             )
         try:
             secret = new_proxy_secret()
@@ -383,6 +393,7 @@ def _run(
         import websockets.asyncio.client  # noqa: F401
 
         api.state.context.on_drawing = studio.paths_panel.show_drawing  # /draw strokes at once
+        api.state.context.studio_work = studio.work
         api.state.studio_upstream = StudioUpstream(port=studio.port, secret=secret)
         api.state.context.studio_starting = False
         studio_up.set()  # the compute and job workers spawn now
@@ -396,6 +407,7 @@ def _run(
 
     def close_studio(studio: Studio) -> None:
         api.state.studio_upstream = None
+        api.state.context.studio_work = None
         controller.close()
         studio.stop()
 

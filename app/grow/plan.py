@@ -3,7 +3,8 @@ tendon speed limits (no viser here)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -41,6 +42,8 @@ class GrowPlan:
         goal_error: Final tip distance to the goal (m); NaN without a goal.
         min_clearance: Smallest clearance along the path and the growth (m).
         solve_time: Planning time (s).
+        result: The planner's answer the plan was made from, as ``POST /plan`` or
+            ``POST /grow`` answers it (what the studio exports and keeps).
     """
 
     scene: str
@@ -57,6 +60,7 @@ class GrowPlan:
     goal_error: float
     min_clearance: float
     solve_time: float
+    result: Mapping[str, Any] = field(default_factory=dict, repr=False)
 
     @property
     def steps(self) -> int:
@@ -123,4 +127,5 @@ def plan_from_result(
         goal_error=float(result.get("tip_error", np.nan)) if "growth" in result else np.nan,
         min_clearance=float(result.get("min_clearance", clearance.min())),
         solve_time=float(result.get("solve_time", sum(s["solve_time"] for s in steps))),
+        result=result,
     )

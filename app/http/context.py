@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any, Protocol
 
 import numpy as np
 from fastapi import Depends, HTTPException, Request
@@ -17,6 +17,25 @@ from app.jobs.runner import JobRunner
 from app.jobs.store import JobStore
 from app.live.port import StudioPort
 from core import Robot
+
+if TYPE_CHECKING:
+    from app.schemas.studio_work import StudioWork
+
+
+class WorkPort(Protocol):
+    """The studio's work as the REST API sees it (the studio's work keeper)."""
+
+    def capture(self) -> StudioWork:
+        """The work shown now."""
+        ...
+
+    def load(self, data: StudioWork) -> list[str]:
+        """Show ``data``'s work in place of the current one; what was not taken as it was.
+
+        Raises:
+            InvalidInput: a field is wrong (named); nothing changes.
+        """
+        ...
 
 
 @dataclass
@@ -36,6 +55,8 @@ class ApiContext:
     """Called with the strokes of every ``POST /drawings`` (the studio shows them at once)."""
     latest_drawing: dict[str, Any] | None = None
     """The last ``POST /drawings`` response (base frame, m)."""
+    studio_work: WorkPort | None = None
+    """The studio's work (``/api/v1/studio/work``), once the studio is up."""
 
 
 async def get_context(request: Request) -> ApiContext:
@@ -63,6 +84,15 @@ async def get_studio(request: Request) -> StudioPort:
     return studio
 
 
+async def get_work(request: Request) -> WorkPort:
+    """FastAPI dependency: the studio's work, or 503 as :func:`get_studio`."""
+    await get_studio(request)
+    work = request.app.state.context.studio_work
+    if work is None:
+        raise HTTPException(status_code=503, detail="this studio keeps no work")
+    return work
+
+
 async def get_stop_target(request: Request) -> StudioPort:
     """FastAPI dependency: what an e-stop stops, even while the studio is being built (the
     controller and its device exist before the studio does); 503 only on a server without a
@@ -81,6 +111,9 @@ Context = Annotated[ApiContext, Depends(get_context)]
 
 Studio = Annotated[StudioPort, Depends(get_studio)]
 """Route parameter type: the live studio (503 without one)."""
+
+Work = Annotated[WorkPort, Depends(get_work)]
+"""Route parameter type: the studio's work (503 without a studio)."""
 
 StopTarget = Annotated[StudioPort, Depends(get_stop_target)]
 """Route parameter type of the e-stop routes: the live studio, built or still starting."""

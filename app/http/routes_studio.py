@@ -1,5 +1,5 @@
-"""The live studio: /api/v1/studio/state, /target, /play, /payload, /stop (503 without a
-studio)."""
+"""The live studio: /api/v1/studio/state, /target, /play, /payload, /stop, /work (503 without
+a studio)."""
 
 from __future__ import annotations
 
@@ -7,10 +7,11 @@ from typing import Any
 
 import numpy as np
 from fastapi import APIRouter, HTTPException
+from fastapi.responses import Response
 
 from app.devices.measurements import NoPayload
 from app.devices.motion_refused import MotionRefused
-from app.http.context import ApiContext, Context, StopTarget, Studio
+from app.http.context import ApiContext, Context, StopTarget, Studio, Work
 from app.http.errors import invalid, invalid_input, motion_refused
 from app.http.stop_requests import stop_and_read, stop_threads
 from app.schemas import (
@@ -21,6 +22,7 @@ from app.schemas import (
     StudioState,
     TargetIn,
 )
+from app.schemas.studio_work import StudioWork, WorkLoaded, work_to_json
 from core.errors import InvalidInput
 
 _NO_STUDIO: dict[int | str, dict[str, Any]] = {
@@ -107,6 +109,24 @@ def build_router(context: ApiContext) -> APIRouter:
         except InvalidInput as exc:
             invalid_input(exc, known=("grams",), default="grams")
         return StudioAck(status="ok")
+
+    @router.get("/work", response_model=StudioWork, summary="The studio's work")
+    def get_work(work: Work) -> Response:
+        """What the user made in the studio: the chosen scene, the grow goal and plan, the
+        LED text, strokes, plan and trail, the curve's waypoints and growth. The same
+        document as the studio's "Save session…" file (kept across restarts)."""
+        return Response(work_to_json(work.capture()), media_type="application/json")
+
+    @router.put("/work", response_model=WorkLoaded, summary="Load work into the studio")
+    def put_work(body: StudioWork, work: Work) -> WorkLoaded:
+        """Show a document's work in the studio in place of the current one, as the studio's
+        "Load session…" does; the arm does not move. A kept plan that now collides with the
+        scene is shown but cannot be played (``notes`` says so)."""
+        try:
+            notes = work.load(body)
+        except InvalidInput as exc:
+            invalid_input(exc)
+        return WorkLoaded(notes=notes)
 
     @router.post("/stop", response_model=StudioAck, summary="E-stop")
     async def stop(studio: StopTarget) -> StudioAck:

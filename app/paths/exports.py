@@ -1,4 +1,5 @@
-"""LED drawing plans as JSON-able dicts, JSON text and CSV of the timed tendon + LED commands.
+"""LED drawing plans as JSON-able dicts (and back), JSON text and CSV of the timed tendon + LED
+commands.
 
 Units: seconds, metres (SI), booleans for the LED. CSV columns: ``t_s, led,
 q{module}_{tendon}_m...`` (module and tendon numbered from 1); ``led`` is 1 or 0, already
@@ -11,12 +12,15 @@ import csv
 import io
 import json
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from core.errors import InvalidInput
 from core.paths import LedPathPlan, uniform_samples
+from core.paths.timing import PathTiming
 
 
 def _finite(value: float | None) -> float | None:
@@ -31,8 +35,10 @@ def plan_to_dict(plan: LedPathPlan) -> dict[str, Any]:
         "led": plan.led.tolist(),
         "stroke_index": plan.stroke_index.tolist(),
         "tip_positions": plan.tip_positions.tolist(),
+        "tip_axes": plan.tip_axes.tolist(),
         "desired_positions": plan.desired_positions.tolist(),
         "axis": plan.axis.tolist(),
+        "deviations": plan.deviations.tolist(),
         "smoothness": plan.smoothness,
         "stepwise_smoothness": _finite(plan.stepwise_smoothness),
         "smoothness_ratio": _finite(plan.smoothness_ratio),
@@ -52,6 +58,77 @@ def plan_to_dict(plan: LedPathPlan) -> dict[str, Any]:
         "out_of_reach_positions": plan.out_of_reach_positions.tolist(),
         "led_delay": plan.led_delay,
     }
+
+
+def plan_from_dict(data: Mapping[str, Any], *, field: str = "plan") -> LedPathPlan:
+    """The plan :func:`plan_to_dict` gave (e.g. kept in a saved studio session).
+
+    Raises:
+        InvalidInput: a key is missing or an array has the wrong shape (the field is named,
+            under ``field``).
+    """
+
+    def array(key: str, dtype: Any, shape: tuple[int | None, ...]) -> NDArray[Any]:
+        if key not in data:
+            raise InvalidInput(f"{field}.{key}", "missing")
+        try:
+            value = np.asarray(data[key], dtype=dtype)
+        except (TypeError, ValueError) as exc:
+            raise InvalidInput(f"{field}.{key}", f"not an array of numbers ({exc})") from None
+        if value.size == 0 and len(shape) > 1:
+            value = value.reshape(0, *(n or 0 for n in shape[1:]))
+        if value.ndim != len(shape) or any(
+            n is not None and n != m for n, m in zip(shape, value.shape, strict=True)
+        ):
+            raise InvalidInput(f"{field}.{key}", f"expected shape {shape}, got {value.shape}")
+        return value
+
+    def number(key: str, *, optional: bool = False) -> Any:
+        value = data.get(key)
+        if value is None and optional and key in data:
+            return None
+        if not isinstance(value, int | float) or isinstance(value, bool):
+            raise InvalidInput(f"{field}.{key}", "expected a number")
+        return float(value)
+
+    times = array("times", float, (None,))
+    k = len(times)
+    tendons = array("tendons", float, (k, None, 3))
+    ik_mode = data.get("ik_mode")
+    if ik_mode not in ("whole", "stepwise"):
+        raise InvalidInput(f"{field}.ik_mode", "expected 'whole' or 'stepwise'")
+    return LedPathPlan(
+        times=times,
+        tendons=tendons,
+        led=array("led", bool, (k,)),
+        stroke_index=array("stroke_index", np.int64, (k,)),
+        desired_positions=array("desired_positions", float, (k, 3)),
+        tip_positions=array("tip_positions", float, (k, 3)),
+        tip_axes=array("tip_axes", float, (k, 3)),
+        axis=array("axis", float, (3,)),
+        deviations=array("deviations", float, (None,)),
+        max_deviation=number("max_deviation"),
+        rms_deviation=number("rms_deviation"),
+        max_axis_error=number("max_axis_error"),
+        smoothness=number("smoothness"),
+        stepwise_smoothness=number("stepwise_smoothness", optional=True),
+        smoothness_ratio=number("smoothness_ratio", optional=True),
+        duration=number("duration"),
+        timing=PathTiming(
+            times=times,
+            duration=number("duration"),
+            peak_tendon_speed=number("peak_tendon_speed"),
+            peak_tendon_acceleration=number("peak_tendon_acceleration"),
+            peak_tip_speed=number("peak_tip_speed"),
+        ),
+        ik_mode=ik_mode,
+        solve_time=number("solve_time"),
+        out_of_reach=array("out_of_reach", np.int64, (None,)),
+        out_of_reach_positions=array("out_of_reach_positions", float, (None, 3)),
+        path_length=number("path_length"),
+        travel_length=number("travel_length"),
+        led_delay=number("led_delay"),
+    )
 
 
 def plan_to_json(plan: LedPathPlan) -> str:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Sequence
 
 import numpy as np
 import viser
@@ -56,6 +57,7 @@ class LedTrail:
         self._halo_lift, self._core_lift = HALO_LIFT * toward, CORE_LIFT * toward
         self._lock = threading.Lock()
         self._points: list[NDArray[np.float64]] = []  # every LED-on point
+        self._starts: list[int] = []  # index in _points of each line's first point
         self._segments: list[NDArray[np.float64]] = []  # (2, 3) each
         self._previous: NDArray[np.float64] | None = None  # last point if the LED was on
         self._nodes: list[tuple[viser.LineSegmentsHandle, viser.LineSegmentsHandle]] = []
@@ -76,6 +78,22 @@ class LedTrail:
         with self._lock:
             return np.array(self._points, dtype=float).reshape(-1, 3)
 
+    def lines(self) -> list[NDArray[np.float64]]:
+        """The trail as its lines (M_i, 3) (m): a line ends where the LED went off."""
+        with self._lock:
+            points = np.array(self._points, dtype=float).reshape(-1, 3)
+            starts = list(self._starts)
+        return [part for part in np.split(points, starts[1:]) if len(part)]
+
+    def set_lines(self, lines: Sequence[ArrayLike]) -> None:
+        """Replace the trail with ``lines`` (M_i, 3) (m) (e.g. a kept session's)."""
+        self.clear()
+        for line in lines:
+            for point in np.asarray(line, dtype=float).reshape(-1, 3):
+                self.add(point, led=True)
+            self.break_line()
+        self.push(force=True)
+
     @property
     def segment_count(self) -> int:
         """Number of drawn segments."""
@@ -94,6 +112,8 @@ class LedTrail:
             if not led:
                 self._previous = None
                 return
+            if self._previous is None:
+                self._starts.append(len(self._points))
             self._points.append(p)
             if self._previous is not None:
                 self._segments.append(np.stack([self._previous, p]))
@@ -150,7 +170,7 @@ class LedTrail:
         """Forget and remove the whole trail."""
         with self._lock:
             nodes, self._nodes = self._nodes, []
-            self._points, self._segments = [], []
+            self._points, self._segments, self._starts = [], [], []
             self._previous, self._sent, self._dirty = None, 0, False
             with self.server.atomic():
                 for halo, core in nodes:

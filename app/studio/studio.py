@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import viser
@@ -36,11 +37,14 @@ from app.studio.panels.centreline import add_centreline_panel
 from app.studio.panels.feedback import add_feedback_panel
 from app.studio.panels.grow import add_grow_panel
 from app.studio.panels.paths import add_paths_panel
+from app.studio.panels.session import add_session_panel
 from app.studio.panels.trajectory import add_trajectory_panel
 from app.studio.panels.workspace import add_workspace_panel
 from app.studio.physics_arm import add_physics_arm
 from app.studio.scene_obstacles import add_scene_obstacles
 from app.studio.tendon_chart import TendonChart
+from app.studio.work import StudioWorkKeeper
+from app.studio.work_store import WorkStore
 from core.ik import IKMethod
 from core.kernel_cache import kernels_built
 from core.targets import Target, TargetKind
@@ -120,6 +124,8 @@ class Studio:
         host: Bind address of the viser server (keep it 127.0.0.1 unless protected).
         port: Preferred port; viser takes the next free one if busy (see :attr:`port`).
         scene_name: Name of the scene file under ``scenes/`` to show (none yet: nothing extra).
+        work_file: Where the user's work is kept across restarts (restored from it now, saved
+            to it as it changes); None keeps nothing.
     """
 
     def __init__(
@@ -129,6 +135,7 @@ class Studio:
         host: str = "127.0.0.1",
         port: int = 8080,
         scene_name: str = "default",
+        work_file: Path | None = None,
     ) -> None:
         self.controller = controller
         self.robot = controller.robot
@@ -159,6 +166,18 @@ class Studio:
         )
         controller.set_collision_guard(self.collision_guard)
         controller.set_contact_check(self.collision_guard.contact)
+        self.work = StudioWorkKeeper(
+            robot=self.robot,
+            obstacles=self.scene_obstacles,
+            grow=self.grow_panel,
+            paths=self.paths_panel,
+            curve=self.centreline_panel,
+            guard=self.collision_guard,
+            store=None if work_file is None else WorkStore(work_file),
+        )
+        self.work.restore()  # the user's work as it was before a restart; the arm stays put
+        self.session_panel = add_session_panel(self.context, self.work)
+        self.work.start()
         self.server.on_client_connect(self._on_client_connect)
         controller.add_frame_listener(self.push_frame)
         controller.add_target_listener(self._on_target_moved)
@@ -215,7 +234,8 @@ class Studio:
         return f"http://{host}:{self.port}/"
 
     def stop(self) -> None:
-        """Stop the viser server."""
+        """Keep the work (an unsaved change) and stop the viser server."""
+        self.work.close()
         self.server.stop()
 
     # Scene.

@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from app.devices.motion_refused import MotionRefused
 from app.grow.centreline import centreline_fit
+from app.grow.exports import growth_to_csv, growth_to_json
 from app.grow.plan import SAMPLE_DT, SPEED_MARGIN, GrowPlan, plan_from_result
 from app.grow.polyline_file import parse_polyline, path_points
 from app.grow.service import run_grow
@@ -34,6 +35,7 @@ from app.live.playback_handle import PlaybackHandle
 from app.scenes.scene import load_scene, scene_names
 from app.studio.arm_drawing import wxyz_from_matrices
 from app.studio.context import StudioContext
+from app.studio.downloads import send_download
 from app.studio.scene_click_mode import SceneClickMode
 from core.grow import GROW_METHODS, CentrelineFit, GrowMethod
 from core.kinematics import forward_kinematics
@@ -164,6 +166,13 @@ class CentrelinePanel:
                 "Pause curve growth", icon=viser.Icon.PLAYER_PAUSE, disabled=True
             )
             self.readout = gui.add_markdown("")
+            with gui.add_folder("Export curve growth", expand_by_default=False):
+                self.export_csv = gui.add_button(
+                    "Curve growth CSV", icon=viser.Icon.FILE_SPREADSHEET
+                )
+                self.export_json = gui.add_button("Curve growth JSON", icon=viser.Icon.JSON)
+        self.export_csv.on_click(lambda event: self._download(event.client, "csv"))
+        self.export_json.on_click(lambda event: self._download(event.client, "json"))
         self.click_mode = SceneClickMode(
             self.server,
             on_click=self._on_scene_click,
@@ -473,6 +482,38 @@ class CentrelinePanel:
             self.readout.content = f"⛔ Growth failed: {exc}"
         finally:
             self.grow_button.disabled = self.fit_result is None
+
+    def restore_plan(self, plan: GrowPlan, *, refusal: str = "") -> None:
+        """Show a kept growth along the fitted curve; Play stays off with ``refusal`` (why,
+        e.g. it collides with the scene) shown if not ""."""
+        with self._lock:
+            if self.fit_result is None:
+                return
+            self.plan, self.playback = plan, None
+        self.play_button.disabled = self.pause_button.disabled = bool(refusal)
+        self.readout.content = (
+            f"⛔ **Kept growth not playable**: {refusal}. Grow again."
+            if refusal
+            else f"**Kept growth** from the last session · {plan.method} · {plan.steps} steps · "
+            f"final tip err {plan.tip_errors[-1] * 1e3:.2f} mm: press **Play curve growth**."
+        )
+
+    def export(self, kind: str) -> str | None:
+        """The growth as ``POST /grow`` answers it with ``format`` "csv" or "json" (None: no
+        growth)."""
+        plan = self.plan
+        if plan is None:
+            return None
+        return growth_to_csv(plan.result) if kind == "csv" else growth_to_json(plan.result)
+
+    def _download(self, client: viser.ClientHandle | None, kind: str) -> None:
+        text, plan = self.export(kind), self.plan
+        if client is None:
+            return
+        if text is None or plan is None:
+            self._notify(client, "Nothing to export", "Grow along the curve first.", error=True)
+            return
+        send_download(client, f"curve_growth_{plan.method}.{kind}", text.encode())
 
     # Playback.
     def _active_playback(self) -> PlaybackHandle | None:

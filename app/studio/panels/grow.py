@@ -29,6 +29,7 @@ import viser
 from numpy.typing import NDArray
 
 from app.devices.motion_refused import MotionRefused
+from app.grow.exports import growth_to_csv, growth_to_json
 from app.grow.plan import SAMPLE_DT, GrowPlan, plan_from_result
 from app.grow.service import path_to_arcs, run_grow, run_plan
 from app.grow.wall_reach import WallRegion, wall_regions
@@ -39,6 +40,7 @@ from app.live.playback_handle import PlaybackHandle
 from app.scenes.scene import Scene, scene_names
 from app.studio.arm_drawing import wxyz_from_matrices
 from app.studio.context import StudioContext
+from app.studio.downloads import send_download
 from app.studio.scene_obstacles import SceneObstacles
 from app.studio.translucent_points import add_translucent_points
 from app.studio.vector_field import VectorField
@@ -199,6 +201,9 @@ class GrowPanel:
             )
             self.wall_readout = gui.add_markdown("")
             self.readout = gui.add_markdown("No growth planned.")
+            with gui.add_folder("Export growth", expand_by_default=False):
+                self.export_csv = gui.add_button("Growth CSV", icon=viser.Icon.FILE_SPREADSHEET)
+                self.export_json = gui.add_button("Growth JSON", icon=viser.Icon.JSON)
         self._kernel_state = "compiling"
         self._plan_state = "No growth planned."
 
@@ -214,6 +219,8 @@ class GrowPanel:
             self.goal_marker.position = np.asarray(goal, dtype=float) * 1e-3
 
         self.plan_button.on_click(lambda _: self._on_plan_click())
+        self.export_csv.on_click(lambda event: self._download(event.client, "csv"))
+        self.export_json.on_click(lambda event: self._download(event.client, "json"))
 
         @self.play_button.on_click
         def _(event: viser.GuiEvent) -> None:
@@ -525,6 +532,36 @@ class GrowPanel:
             },
         )
         return plan_from_result(result, scene=scene.name, method=method, status=result["status"])
+
+    def export(self, kind: str) -> str | None:
+        """The plan as ``POST /plan`` (or ``POST /grow``) answers it with ``format`` "csv" or
+        "json" (None: no plan)."""
+        plan = self.plan
+        if plan is None:
+            return None
+        return growth_to_csv(plan.result) if kind == "csv" else growth_to_json(plan.result)
+
+    def _download(self, client: viser.ClientHandle | None, kind: str) -> None:
+        text, plan = self.export(kind), self.plan
+        if client is None:
+            return
+        if text is None or plan is None:
+            client.add_notification(
+                "Nothing to export", "Plan a growth first.", color="red", auto_close_seconds=8.0
+            )
+            return
+        send_download(client, f"growth_{plan.scene}_{plan.method}.{kind}", text.encode())
+
+    def restore_plan(self, plan: GrowPlan) -> None:
+        """Show a kept ``plan`` of the scene shown (checked against it already: a plan that
+        collides now has status "collision" and cannot be played)."""
+        self._show_plan(plan)
+        verdict = "⚠️ **collides** with the scene" if plan.status == "collision" else plan.status
+        self._set_plan_state(
+            f"Kept growth from the last session: {verdict} · {plan.method} · {plan.steps} "
+            f"steps · min clearance {_mm(plan.min_clearance)} mm",
+            progress=100.0,
+        )
 
     def _show_plan(self, plan: GrowPlan) -> None:
         for handle in self._drawings:

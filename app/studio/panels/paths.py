@@ -38,6 +38,7 @@ from app.paths.svg_strokes import svg_strokes
 from app.paths.text_strokes import DEFAULT_FONT, TEXT_FONTS, TEXT_PRESETS, text_strokes
 from app.scenes.scene import Scene
 from app.studio.context import StudioContext
+from app.studio.downloads import send_download
 from app.studio.led_trail import LedTrail
 from app.studio.number_field import NumberField
 from app.studio.scene_click_mode import SceneClickMode
@@ -129,6 +130,7 @@ class PathsPanel:
         self._waypoints: list[list[NDArray[np.float64]]] = []
         self._plan: LedPathPlan | None = None
         self._plan_strokes: tuple[NDArray[np.float64], ...] = ()
+        self._plan_refusal = ""  # why a kept plan may not be played ("" if it may)
         self.handle: PlaybackHandle | None = None
         """The drawing's playback (the latest played)."""
         self._stopped: PlaybackHandle | None = None  # the playback Stop LED path ended
@@ -458,6 +460,38 @@ class PathsPanel:
         """The current strokes (K_i, 3) (base frame, m)."""
         return self._strokes
 
+    @property
+    def source(self) -> str:
+        """Where the strokes came from ("clicks", 'text "WPI"', "SVG", ...; "" for none)."""
+        return self._source
+
+    def restore_drawing(
+        self,
+        strokes: Sequence[ArrayLike],
+        *,
+        source: str,
+        plan: LedPathPlan | None = None,
+        refusal: str = "",
+    ) -> None:
+        """Show kept ``strokes`` (K_i, 3) (base frame, m) and their ``plan``; Play stays off
+        with ``refusal`` (why, e.g. the plan collides with the scene) shown if not "".
+        Clicked strokes (``source`` "clicks") take further waypoints."""
+        with self._lock:
+            self.set_strokes(strokes, source=source)
+            if source == "clicks":
+                self._waypoints = [list(np.asarray(s, dtype=float)) for s in self._strokes]
+            if plan is None:
+                return
+            self._plan, self._plan_strokes, self._plan_refusal = plan, self._strokes, refusal
+            self.play_button.disabled = bool(refusal) or not plan.reachable
+            self._draw_out_of_reach(plan.out_of_reach_positions)
+            summary = self._plan_summary(plan)
+            self.plan_readout.content = (
+                f"{summary}\n\n**Kept plan not playable**: {refusal}. Plan again."
+                if refusal
+                else f"{summary}\n\n(kept from the last session)"
+            )
+
     def region(self) -> ReachableRegion:
         """The drawing plane's reachable region (sampled once per machine), its rectangle
         kept inside the drawn plane (a scene's canvas)."""
@@ -479,7 +513,7 @@ class PathsPanel:
             self._strokes, self._source = checked, source
             if source != "clicks":
                 self._waypoints = []
-            self._plan = None
+            self._plan, self._plan_refusal = None, ""
             self.play_button.disabled = True
             self._draw_strokes()
             self._draw_out_of_reach(np.zeros((0, 3)))
@@ -636,7 +670,7 @@ class PathsPanel:
         with self._lock:
             if strokes is not self._strokes:  # the strokes changed meanwhile
                 return None
-            self._plan, self._plan_strokes = plan, strokes
+            self._plan, self._plan_strokes, self._plan_refusal = plan, strokes, ""
             self.play_button.disabled = not plan.reachable
             self._draw_out_of_reach(plan.out_of_reach_positions)
             self.plan_readout.content = self._plan_summary(plan)
@@ -680,6 +714,9 @@ class PathsPanel:
             plan, handle = self._plan, self.handle
             if plan is None:
                 self._notify(client, "Nothing to play", "Plan a path first.", error=True)
+                return False
+            if self._plan_refusal:
+                self._notify(client, "Refused", f"{self._plan_refusal}: plan again.", error=True)
                 return False
             if not plan.reachable:
                 self._notify(
@@ -893,7 +930,7 @@ class PathsPanel:
         except (TimeoutError, RuntimeError) as exc:
             self._notify(client, "Render failed", str(exc), error=True)
             return
-        client.send_file_download("led_trail.png", data)
+        send_download(client, "led_trail.png", data)
 
     def export_commands(self, kind: str) -> str | None:
         """The plan's timed tendon + LED commands as "csv" or "json" text (None: no plan)."""
@@ -909,7 +946,7 @@ class PathsPanel:
         if text is None:
             self._notify(client, "Nothing to export", "Plan a path first.", error=True)
             return
-        client.send_file_download(f"led_commands.{kind}", text.encode())
+        send_download(client, f"led_commands.{kind}", text.encode())
 
     @property
     def recording(self) -> bytes | None:
@@ -925,7 +962,7 @@ class PathsPanel:
         if self._recording is None:
             self._notify(client, "No recording", "Play a drawing first.", error=True)
             return
-        client.send_file_download("led_run.viser", self._recording)
+        send_download(client, "led_run.viser", self._recording)
 
 
 def add_paths_panel(

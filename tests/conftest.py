@@ -101,6 +101,7 @@ def _running_studio(
     device: Any = None,
     scene_name: str = "default",
     start: bool = False,
+    work_file: Path | None = None,
 ) -> Iterator[Studio]:
     from app.devices.simulator import SimulatorDevice
     from app.live import StudioController
@@ -108,7 +109,7 @@ def _running_studio(
 
     robot = robot or Robot()
     controller = StudioController(robot, device or SimulatorDevice(robot))
-    studio = Studio(controller, port=_free_port(), scene_name=scene_name)
+    studio = Studio(controller, port=_free_port(), scene_name=scene_name, work_file=work_file)
     if start:
         controller.start()
     try:
@@ -121,9 +122,10 @@ def _running_studio(
 
 @pytest.fixture(scope="session")
 def running_studio() -> RunningStudio:
-    """``with running_studio(robot=..., device=..., scene_name=..., start=...) as studio:`` a
-    real viser studio on a free port, on the simulator unless ``device`` is given; ``start``
-    runs its control loop. Everything is stopped on exit."""
+    """``with running_studio(robot=..., device=..., scene_name=..., start=..., work_file=...)
+    as studio:`` a real viser studio on a free port, on the simulator unless ``device`` is
+    given; ``start`` runs its control loop; ``work_file`` keeps its work. Everything is
+    stopped on exit."""
     return _running_studio
 
 

@@ -221,7 +221,9 @@ class StudioWorkKeeper:
             try:
                 with self._lock:
                     notes = self._apply(self._check(work))
-            except InvalidInput as exc:
+            except Exception as exc:  # a file that cannot be shown must not stop the studio
+                if not isinstance(exc, InvalidInput):
+                    _log.exception("the kept studio work could not be shown")
                 notice = self.store.set_aside(f"is damaged ({exc})", kind="damaged")
             else:
                 notice = " ".join(notes)

@@ -47,7 +47,7 @@ class WorkStore:
             return parse_work(data), ""
         except NewerWork as exc:
             return None, self.set_aside(f"is from a newer studio ({exc})", kind="newer")
-        except InvalidInput as exc:
+        except (InvalidInput, RecursionError) as exc:  # RecursionError: absurdly nested JSON
             return None, self.set_aside(f"is damaged ({exc})", kind="damaged")
 
     def set_aside(self, problem: str, *, kind: str | None) -> str:

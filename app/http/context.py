@@ -85,11 +85,12 @@ async def get_studio(request: Request) -> StudioPort:
 
 
 async def get_work(request: Request) -> WorkPort:
-    """FastAPI dependency: the studio's work, or 503 as :func:`get_studio`."""
+    """FastAPI dependency: the studio's work; 503 as :func:`get_studio`, 404 for a studio
+    that has none (one driven from outside the viser studio)."""
     await get_studio(request)
     work = request.app.state.context.studio_work
     if work is None:
-        raise HTTPException(status_code=503, detail="this studio keeps no work")
+        raise HTTPException(status_code=404, detail="this studio has no work to keep")
     return work
 
 

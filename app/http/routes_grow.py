@@ -3,7 +3,7 @@
 Grow-to-shape along a path of constant-curvature arcs (the paper's "Grow-to-shape algorithm"),
 insertion planning in a scene, and the scene files. SI units: m, 1/m, rad, s. ``?format=csv``
 answers a growth or plan as the CSV of its steps (:func:`app.grow.exports.growth_to_csv`, the
-studio's "Plan CSV" download too).
+studio's "Growth CSV" download too).
 """
 
 from __future__ import annotations

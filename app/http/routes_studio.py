@@ -31,6 +31,9 @@ _NO_STUDIO: dict[int | str, dict[str, Any]] = {
 _REFUSED: dict[int | str, dict[str, Any]] = {
     409: {"model": ErrorMessage, "description": "Motion refused: the e-stop is active."}
 }
+_NO_WORK: dict[int | str, dict[str, Any]] = {
+    404: {"model": ErrorMessage, "description": "This studio has no work to keep."}
+}
 
 
 def build_router(context: ApiContext) -> APIRouter:
@@ -110,14 +113,19 @@ def build_router(context: ApiContext) -> APIRouter:
             invalid_input(exc, known=("grams",), default="grams")
         return StudioAck(status="ok")
 
-    @router.get("/work", response_model=StudioWork, summary="The studio's work")
+    @router.get("/work", response_model=StudioWork, summary="The studio's work", responses=_NO_WORK)
     def get_work(work: Work) -> Response:
         """What the user made in the studio: the chosen scene, the grow goal and plan, the
         LED text, strokes, plan and trail, the curve's waypoints and growth. The same
         document as the studio's "Save session…" file (kept across restarts)."""
         return Response(work_to_json(work.capture()), media_type="application/json")
 
-    @router.put("/work", response_model=WorkLoaded, summary="Load work into the studio")
+    @router.put(
+        "/work",
+        response_model=WorkLoaded,
+        summary="Load work into the studio",
+        responses=_NO_WORK,
+    )
     def put_work(body: StudioWork, work: Work) -> WorkLoaded:
         """Show a document's work in the studio in place of the current one, as the studio's
         "Load session…" does; the arm does not move. A kept plan that now collides with the

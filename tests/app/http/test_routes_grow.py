@@ -1,3 +1,5 @@
+import csv
+import io
 import math
 
 import pytest
@@ -33,6 +35,30 @@ def test_grow_returns_one_entry_per_step(client: TestClient) -> None:
     assert set(steps[0]["modules"][0]) == {"length", "theta", "phi"}
     assert steps[-1]["tip_error"] < 1e-6
     assert len(steps[0]["tendons"]) == 3
+
+
+def test_grow_and_plan_as_csv_give_one_row_per_step(client: TestClient) -> None:
+    body = {"path": PATH, "method": "heuristic", "steps": 10, "bounds": "seed"}
+    steps = client.post("/api/v1/grow", json=body).json()["steps"]
+    r = client.post("/api/v1/grow", params={"format": "csv"}, json=body)
+    assert r.status_code == 200 and r.headers["content-type"].startswith("text/csv")
+    rows = list(csv.DictReader(io.StringIO(r.text)))
+    assert len(rows) == len(steps)
+    for row, step in zip(rows, steps, strict=True):
+        assert float(row["q3_2_m"]) == pytest.approx(step["tendons"][2][1], abs=1e-9)
+        assert float(row["tip_error_m"]) == pytest.approx(step["tip_error"], abs=1e-9)
+        assert row["clearance_m"] == row["collides"] == ""  # no scene checked
+    plan = {"scene": "wall_two_holes", "method": "heuristic"}
+    growth = client.post("/api/v1/plan", json=plan).json()["growth"]["steps"]
+    rows = list(
+        csv.DictReader(
+            io.StringIO(client.post("/api/v1/plan", params={"format": "csv"}, json=plan).text)
+        )
+    )
+    assert [float(r["clearance_m"]) for r in rows] == pytest.approx(
+        [s["clearance"] for s in growth], abs=1e-9
+    )
+    assert {r["collides"] for r in rows} == {"0"}  # a collision-free plan
 
 
 def test_grow_rejects_bad_input_with_field_and_limit(client: TestClient) -> None:

@@ -31,8 +31,10 @@ def reachable(grid: VoxelGrid) -> np.ndarray:
     return VoxelTally.of_points(grid, found.positions, found.dexterity).flat
 
 
-def _all_reachable(grid: VoxelGrid, reachable: np.ndarray, points: np.ndarray) -> bool:
-    return bool(np.isin(grid.flat(grid.ijk(points)), reachable).all())
+def _all_reachable(grid: VoxelGrid, reachable: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """For points (..., P, 3): whether all P of each path lie in reachable voxels (...)."""
+    flat = grid.flat(grid.ijk(points.reshape(-1, 3))).reshape(points.shape[:-1])
+    return np.asarray(np.isin(flat, reachable).all(axis=-1))
 
 
 def test_every_placed_path_point_is_in_a_reachable_voxel(
@@ -45,18 +47,15 @@ def test_every_placed_path_point_is_in_a_reachable_voxel(
     path = np.concatenate([outline, rng.uniform(0, 0.06, (20, 3)) * [1, 1, 0]]) + 0.003
     placed = path_placements(grid, reachable, path)
     assert 0 < len(placed.translations) < len(reachable)
-    for t in placed.translations:
-        assert _all_reachable(grid, reachable, path + t)
+    translations = np.asarray(placed.translations)
+    assert _all_reachable(grid, reachable, path + translations[:, None, :]).all()
     # And no placement is missed: an anchor voxel left out has a point outside.
-    found = {tuple(np.round(t, 9)) for t in placed.translations}
+    found = {tuple(np.round(t, 9)) for t in translations}
     anchors = grid.centres(grid.unflat(reachable))
-    missed = [
-        a - path[0]
-        for a in anchors
-        if tuple(np.round(a - path[0], 9)) not in found
-        and _all_reachable(grid, reachable, path + (a - path[0]))
-    ]
-    assert not missed
+    shifts = anchors - path[0]
+    left_out = np.array([tuple(np.round(t, 9)) not in found for t in shifts])
+    fits = _all_reachable(grid, reachable, path + shifts[:, None, :])
+    assert not (left_out & fits).any(), shifts[left_out & fits][:5]
 
 
 def test_a_single_point_path_gives_the_workspace_itself(

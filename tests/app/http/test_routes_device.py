@@ -21,6 +21,11 @@ from core import Robot
 
 ROBOT = Robot()
 TARGET = {"position": [0.01, 0.0, 0.3]}
+WATCHDOG = 2.0
+"""The emulated bridge's watchdog (s), and below the link's patience: these tests are about what
+REST reports, and an emulator starved of CPU on a loaded machine answers late (the shipped 150 ms
+and 0.5 s hold on the link's own tests)."""
+LINK = {"reconnect_period": 0.05, "reply_timeout": 0.2, "link_timeout": 10.0}
 
 
 def codes(body: dict) -> set[str]:
@@ -29,13 +34,13 @@ def codes(body: dict) -> set[str]:
 
 @pytest.fixture
 def bridge(tmp_path: Path) -> Iterator[EmulatedBridge]:
-    with EmulatedBridge(ROBOT, link_path=tmp_path / "ttyEMU0") as em:
+    with EmulatedBridge(ROBOT, link_path=tmp_path / "ttyEMU0", watchdog=WATCHDOG) as em:
         yield em
 
 
 @pytest.fixture
 def client(tmp_path: Path, bridge: EmulatedBridge) -> Iterator[httpx.Client]:
-    device = LinkProcessDevice(ROBOT, port=bridge.port, reconnect_period=0.05)
+    device = LinkProcessDevice(ROBOT, port=bridge.port, **LINK)
     controller = StudioController(ROBOT, device)
     controller.start()
     app = create_api(robot=ROBOT, db_path=tmp_path / "s.db", studio=controller)
@@ -49,7 +54,7 @@ def client(tmp_path: Path, bridge: EmulatedBridge) -> Iterator[httpx.Client]:
 def test_device_reports_kind_link_firmware_and_modules(client: httpx.Client) -> None:
     body = client.get("/api/v1/device").json()
     assert body["kind"] == "serial" and body["connected"] and not body["estopped"], body["why"]
-    assert body["firmware"] == "1.1" and body["watchdog_ms"] == 150
+    assert body["firmware"] == "1.1" and body["watchdog_ms"] == WATCHDOG * 1000
     assert body["modules"] == ["0x10", "0x11", "0x12"]
     assert body["link"]["replies"] > 0 and body["link"]["link_losses"] == 0
 
@@ -150,7 +155,7 @@ def test_the_simulator_and_no_studio(tmp_path: Path) -> None:
 def test_the_studio_shows_the_state_rest_reports(
     tmp_path: Path, bridge: EmulatedBridge, running_studio: RunningStudio
 ) -> None:
-    device = LinkProcessDevice(ROBOT, port=bridge.port, reconnect_period=0.05)
+    device = LinkProcessDevice(ROBOT, port=bridge.port, **LINK)
     with running_studio(device=device, start=True) as studio:
         app = create_api(robot=ROBOT, db_path=tmp_path / "s.db", studio=studio.controller)
         with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
@@ -174,7 +179,7 @@ def test_the_studio_shows_the_state_rest_reports(
 def test_the_studio_shows_needs_homing_until_the_arm_is_homed(
     tmp_path: Path, bridge: EmulatedBridge, running_studio: RunningStudio
 ) -> None:
-    device = LinkProcessDevice(ROBOT, port=bridge.port, reconnect_period=0.05)
+    device = LinkProcessDevice(ROBOT, port=bridge.port, **LINK)
     with running_studio(device=device, start=True) as studio:
         app = create_api(robot=ROBOT, db_path=tmp_path / "s.db", studio=studio.controller)
         with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from app.devices.measurements import FollowsScene
 from app.grow.service import scene_collider
+from app.scenes.mounting import scene_base_pose
 from app.scenes.scene import Box, Cylinder, Scene, Shape, Sphere, load_scene
 from app.studio.arm_drawing import wxyz_from_matrices
 from app.studio.camera_framing import frame_points
@@ -44,19 +45,6 @@ _AXIS_WXYZ = {
     "y": vtf.SO3.from_x_radians(-np.pi / 2).wxyz,
     "z": np.array([1.0, 0.0, 0.0, 0.0]),
 }
-
-
-def scene_base_pose(scene: Scene, default: NDArray[np.float64]) -> NDArray[np.float64]:
-    """T_world_base (4, 4) of the arm in ``scene`` (the stage base where there is a stage).
-
-    A scene that leaves the arm upright at the origin with nothing to collide with keeps the
-    studio's own ``default`` mounting (standing on its motor block, or hanging); any other
-    scene places the base exactly where the scene says, so drawings and collision checks agree.
-    """
-    T = scene.T_world_base
-    if np.allclose(T, np.eye(4)) and not scene.obstacles:
-        return np.array(default, dtype=np.float64)
-    return T
 
 
 def _is_floor(shape: Shape) -> bool:

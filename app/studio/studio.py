@@ -27,6 +27,7 @@ from app.live.control_loop import ControlFrame
 from app.live.controller import StudioController
 from app.live.kernel_preload import preload_methods
 from app.scenes.collision import SceneCollider
+from app.scenes.mounting import base_pose
 from app.studio.arm_drawing import ArmDrawing, wxyz_from_matrices
 from app.studio.colour_key import COLOUR_KEY_LABELS, ColourKey, key_description
 from app.studio.colour_legend import COLOUR_LEGEND
@@ -79,21 +80,6 @@ GHOST_OPACITY = 0.35
 GHOST_MIN_DIFFERENCE = 1e-3
 """The ghost (plan) is drawn only where it differs from the measured arm: by more than this
 much of any tendon (m). Drawn on top of the arm it matches, it would only blot it."""
-HANGING_CLEARANCE = 0.15
-"""Height of a hanging arm's base above its fully extended tip (m)."""
-UPRIGHT_BASE_HEIGHT = 0.045
-"""Height of an upright arm's base plane above the ground: the motor block sits below (m)."""
-
-
-def base_pose(mounting: str, max_reach: float) -> NDArray[np.float64]:
-    """T_world_base (4, 4): upright on the ground, or hanging with the arm pointing down."""
-    T = np.eye(4)
-    if mounting == "hanging":
-        T[:3, :3] = np.diag([1.0, -1.0, -1.0])  # half turn about x: base z points down
-        T[2, 3] = max_reach + HANGING_CLEARANCE
-    else:
-        T[2, 3] = UPRIGHT_BASE_HEIGHT
-    return T
 
 
 def contact_status(contact: ArmContact | None) -> str:

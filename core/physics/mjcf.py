@@ -37,7 +37,7 @@ from core.errors import InvalidInput
 from core.kinematics import arc_parameters
 from core.robot import TENDONS_PER_MODULE, Robot
 
-ShapeKind = Literal["box", "sphere", "cylinder"]
+ShapeKind = Literal["box", "sphere", "cylinder", "plane"]
 
 ARM_GROUP = 1
 """contype of the arm's geoms; the obstacles' conaffinity (the arm never collides with itself)."""
@@ -45,6 +45,10 @@ OBSTACLE_GROUP = 2
 """contype of the obstacles' geoms; the arm's conaffinity."""
 PLATE_HALF_THICKNESS = 0.0025
 """Half thickness of a drawn/colliding end plate (m)."""
+CONTACT_TIME_CONSTANT = 0.002
+"""Contact stiffness as MuJoCo's time constant (s), on every geom (a pair mixes its two), and
+at least two time steps (what MuJoCo keeps stable): an arm folding onto the floor under a
+payload sinks under a millimetre into it, ten times less than at MuJoCo's default 0.02 s."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,11 +57,12 @@ class ObstacleShape:
 
     Attributes:
         name: Shape name (reported with contacts).
-        kind: "box", "sphere" or "cylinder".
-        center: Centre (3,) (m).
+        kind: "box", "sphere", "cylinder" or "plane" (an endless floor: solid below it).
+        center: Centre (3,) (m); for a plane, any point on it.
         size: Box full extents (3,); sphere (radius,); cylinder (radius, height) along the
-            shape's local z (m).
-        rotation: Orientation of the shape (3, 3), base frame.
+            shape's local z (m); a plane has none (0,).
+        rotation: Orientation of the shape (3, 3), base frame; a plane's local z is its
+            normal, pointing out of the solid side.
     """
 
     name: str
@@ -183,6 +188,10 @@ def _obstacle_xml(shape: ObstacleShape) -> str:
                 f"obstacles.{shape.name}.size", "a cylinder needs radius and height > 0 (m)"
             )
         geom_size = _v([size[0], size[1] / 2.0])
+    elif shape.kind == "plane":
+        if size.size != 0:
+            raise InvalidInput(f"obstacles.{shape.name}.size", "a plane has no size")
+        geom_size = "0 0 1"  # endless (MuJoCo draws it with 1 m grid lines)
     else:
         raise InvalidInput(f"obstacles.{shape.name}.kind", f"unknown shape {shape.kind!r}")
     return (
@@ -217,6 +226,9 @@ def arm_mjcf(robot: Robot, *, options: TwinOptions | None = None) -> str:
         '  <compiler angle="radian" autolimits="true"/>',
         f'  <option timestep="{_f(opts.timestep)}" gravity="{_v(opts.gravity)}" '
         'integrator="implicitfast"/>',
+        "  <default>",
+        f'    <geom solref="{_f(max(CONTACT_TIME_CONSTANT, 2.0 * opts.timestep))} 1"/>',
+        "  </default>",
         "  <worldbody>",
     ]
     lines.extend(_obstacle_xml(shape) for shape in opts.obstacles)

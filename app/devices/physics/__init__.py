@@ -2,8 +2,9 @@
 
 from app.devices.physics.device import PhysicsDevice, PhysicsSnapshot
 from app.devices.physics.scene_shapes import (
+    FLOOR_NAME,
+    floor_in_base,
     gravity_in_base,
-    mounting_pose,
     obstacles_in_base,
     twin_base_pose,
     twin_options,
@@ -11,12 +12,13 @@ from app.devices.physics.scene_shapes import (
 from app.devices.physics.twin import ArmTwin, Contact
 
 __all__ = [
+    "FLOOR_NAME",
     "ArmTwin",
     "Contact",
     "PhysicsDevice",
     "PhysicsSnapshot",
+    "floor_in_base",
     "gravity_in_base",
-    "mounting_pose",
     "obstacles_in_base",
     "twin_base_pose",
     "twin_options",

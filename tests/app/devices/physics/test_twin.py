@@ -116,23 +116,27 @@ def test_the_device_follows_its_motors_in_real_time(robot: Robot) -> None:
 
 def test_switching_scenes_gives_the_twin_the_new_obstacles(robot: Robot) -> None:
     device = PhysicsDevice(robot, options=twin_options(robot, None))
-    assert device.obstacle_names() == []
+    assert device.obstacle_names() == ["floor"]  # the ground, in every scene
+
+    def walls_touched() -> set[str]:
+        return {c["obstacle"].split("/")[0] for c in device.extra_state()["contacts"]} - {"floor"}
+
     reach_into_the_wall = np.array([[0.0, 0.1, 0.1], [0.08] * 3, [0.08] * 3])
     device.send_tendon_targets(reach_into_the_wall)
     device.advance(4000)
-    assert device.extra_state()["contacts"] == []  # nothing there to touch
+    assert walls_touched() == set()  # nothing there to touch
     device.send_tendon_targets(robot.straight_tendons())  # back to the compressed arm
     device.advance(4000)
     device.set_scene(load_scene("wall_two_holes"))
-    assert {name.split("/")[0] for name in device.obstacle_names()} == {"wall_a", "wall_b"}
-    assert device.extra_state()["contacts"] == []  # short of the first wall
+    assert {name.split("/")[0] for name in device.obstacle_names()} == {"floor", "wall_a", "wall_b"}
+    assert device.extra_state()["contacts"] == []  # short of the first wall, above the floor
     device.send_tendon_targets(reach_into_the_wall)
     device.advance(4000)
-    assert device.extra_state()["contacts"], "the arm should now press on a wall"
+    assert walls_touched(), "the arm should now press on a wall"
     device.set_scene(None)
-    assert device.obstacle_names() == []
+    assert device.obstacle_names() == ["floor"]
     device.advance(500)
-    assert device.extra_state()["contacts"] == []
+    assert walls_touched() == set()
 
 
 def test_the_base_stage_moves_the_twin_along_its_axis(robot: Robot) -> None:

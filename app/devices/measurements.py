@@ -1,8 +1,8 @@
 """What some devices measure beyond their tendons: the tip pose, and device-specific readouts.
 
 Optional capabilities next to :class:`app.devices.base.Device` (whose interface every device
-shares): the physics twin measures its tip and reports contacts; the serial link is homed;
-others do neither.
+shares): the physics twin measures its tip, reports contacts and can be reset to its start;
+the serial link is homed; others do neither.
 """
 
 from __future__ import annotations
@@ -18,6 +18,11 @@ if TYPE_CHECKING:
 
 class NoPayload(Exception):
     """The device carries no payload (only the physics twin does)."""
+
+
+class NoTwin(Exception):
+    """The device has no simulated state to put back to its start (only the physics twin
+    has)."""
 
 
 @runtime_checkable
@@ -54,6 +59,16 @@ class CarriesPayload(Protocol):
 
     def set_payload(self, grams: float) -> None:
         """Hang ``grams`` at the tip (0 removes it)."""
+        ...
+
+
+@runtime_checkable
+class ResetsTwin(Protocol):
+    """A simulator whose whole state can be put back to how it started (the physics twin)."""
+
+    def reset_twin(self) -> NDArray[np.float64]:
+        """Body, motors and payload back to the start state; returns the start tendons
+        (N, 3) (m), where the motors now stand and are sent."""
         ...
 
 

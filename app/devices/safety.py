@@ -5,6 +5,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -12,6 +13,8 @@ from numpy.typing import ArrayLike, NDArray
 from app.devices.base import Device, DeviceState
 from app.devices.motion_refused import CollisionRefused, EStopActive
 from core.robot import Robot
+
+T = TypeVar("T")
 
 MotionGuard = Callable[[NDArray[np.float64], NDArray[np.float64]], str]
 """``guard(command, previous)`` -> why ``command`` (N, 3) (m) must not be sent after
@@ -145,6 +148,16 @@ class SafetyLayer:
             self.device.reset_stop()
             self._stopped = False
             self._last = None
+
+    def restart(self, reset: Callable[[], T]) -> T:
+        """Run ``reset`` (a simulator putting its state back, e.g. the physics twin's reset)
+        with no command in flight and return what it returns; the next command is
+        rate-limited from the measured state it leaves, as after an e-stop reset, so nothing
+        is sent far from where the motors are."""
+        with self._lock:
+            result = reset()
+            self._last = None
+            return result
 
     def state(self) -> DeviceState:
         """The device's latest state."""

@@ -1,5 +1,5 @@
-"""The live studio: /api/v1/studio/state, /target, /play, /payload, /stop, /work (503 without
-a studio)."""
+"""The live studio: /api/v1/studio/state, /target, /play, /payload, /twin/reset, /stop, /work
+(503 without a studio)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 from fastapi import APIRouter, HTTPException
 from fastapi.responses import Response
 
-from app.devices.measurements import NoPayload
+from app.devices.measurements import NoPayload, NoTwin
 from app.devices.motion_refused import MotionRefused
 from app.http.context import ApiContext, Context, StopTarget, Studio, Work
 from app.http.errors import invalid, invalid_input, motion_refused
@@ -111,6 +111,30 @@ def build_router(context: ApiContext) -> APIRouter:
             raise HTTPException(status_code=409, detail=str(exc)) from exc
         except InvalidInput as exc:
             invalid_input(exc, known=("grams",), default="grams")
+        return StudioAck(status="ok")
+
+    @router.post(
+        "/twin/reset",
+        response_model=StudioAck,
+        summary="Reset the physics twin",
+        responses={
+            409: {
+                "model": ErrorMessage,
+                "description": "The device has no twin to reset, or the e-stop is active.",
+            }
+        },
+    )
+    def reset_twin(studio: Studio) -> StudioAck:
+        """Put the physics twin back in its start state: its body at rest in the start shape,
+        its motors there, the start payload; the plan holds there, any playback is dropped and
+        the target moves to the start tip. 409 for a device without a twin or while the e-stop
+        is active."""
+        try:
+            studio.reset_twin()
+        except NoTwin as exc:
+            raise HTTPException(status_code=409, detail=str(exc)) from exc
+        except MotionRefused as exc:
+            motion_refused(exc)
         return StudioAck(status="ok")
 
     @router.get("/work", response_model=StudioWork, summary="The studio's work", responses=_NO_WORK)

@@ -24,7 +24,9 @@ from app.devices.measurements import (
     Homes,
     MeasuresTip,
     NoPayload,
+    NoTwin,
     ReportsExtras,
+    ResetsTwin,
     tip_to_dict,
 )
 from app.devices.mocap import PoseSource
@@ -342,6 +344,35 @@ class StudioController:
                 "--device physics"
             )
         self.device.set_payload(grams)
+
+    def reset_twin(self) -> Target:
+        """Put the physics twin back in its start state (its body at rest in the start shape,
+        its motors there, the start payload) and hold the plan there; any playback is dropped
+        and the target moves to the start tip. Commands restart from the twin's measured start
+        (rate-limited as always), where its motors already are: nothing jumps.
+
+        Returns:
+            The new target.
+
+        Raises:
+            NoTwin: the device has no start state to return to (only the physics twin has).
+            EStopActive: the e-stop is active; nothing changes.
+        """
+        device = self.device
+        if not isinstance(device, ResetsTwin):
+            raise NoTwin(
+                f"the {device.kind!r} device has no twin to reset: start the server with "
+                "--device physics"
+            )
+        self.safety.check_motion()
+        handle = self.current_playback
+        if handle is not None:
+            handle.note = "the twin reset dropped it"
+        start = self.safety.restart(device.reset_twin)
+        target = self.tip_target(start)
+        self.loop.hold_at(start, target=target)
+        self._announce_target(target, "reset-twin")
+        return target
 
     def stop(self) -> None:
         """E-stop: halt playback and the device at once."""

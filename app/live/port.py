@@ -49,6 +49,16 @@ class StudioPort(Protocol):
         """
         ...
 
+    def reset_twin(self) -> Any:
+        """Put the physics twin back in its start state (body, motors, payload); the plan
+        holds there and the target moves to the start tip.
+
+        Raises:
+            NoTwin: the device has no start state to return to (only the physics twin has).
+            EStopActive: the e-stop is active; nothing changes.
+        """
+        ...
+
     def home_device(self) -> None:
         """Confirm the home pose: the stopped arm's pose becomes encoder count 0 and
         ``needs_homing`` clears (the e-stop stays active).

@@ -3,8 +3,9 @@
 Shown only when the device is the physics twin (``--device physics``). The twin's links are
 drawn under ``/robot`` (the base frame) beside the constant-curvature arm of the measured
 tendons (the studio's "actual" arm, which is what the model believes); a "Physics twin" folder
-reads out the tip error between the two, the contacts (obstacle, where, force) and the
-real-time factor, and sets the tip payload.
+reads out the tip error between the two, the contacts (obstacle or floor, where, force), whether
+the twin has folded onto the floor (beyond what the arm can hold) and the real-time factor, sets
+the tip payload and resets the twin to its start state.
 """
 
 from __future__ import annotations
@@ -16,20 +17,28 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import trimesh
+import viser
 from numpy.typing import NDArray
 
+from app.devices.motion_refused import MotionRefused
 from app.live.control_loop import ControlFrame
 from app.studio.arm_drawing import wxyz_from_matrices
 from app.studio.context import StudioContext
 from core.kinematics import forward_kinematics
+from core.targets import Target
 
 if TYPE_CHECKING:  # MuJoCo is imported only when the device is the twin
     from app.devices.physics import PhysicsDevice, PhysicsSnapshot
+    from app.devices.physics.holding import Holding
 
 PHYSICS_COLOUR = (125, 95, 200)
 CONTACT_COLOUR = (225, 30, 30)
 PUSH_PERIOD = 1.0 / 15.0
 """Least time between two scene updates of the twin (s)."""
+PAYLOAD_SLIDER_MAX = 400
+"""Largest payload on the slider (g): short of what the paper's arm carries standing straight
+at its start pose, 445 g leaning 1 mm the weak way (docs/physics.md, "Payload and the floor").
+Bent or extended it may carry less; the readout says when the twin has folded onto the floor."""
 
 
 def link_segments(
@@ -76,8 +85,6 @@ class PhysicsArmView:
         self.server = context.server
         self._lock = threading.Lock()
         self._last_push = -math.inf
-        g = np.asarray(device.twin.options.gravity, dtype=float)
-        self._down = g / np.linalg.norm(g) if np.linalg.norm(g) > 0 else np.zeros(3)
         snapshot = device.snapshot()
         frames, self._owners = link_segments(snapshot, self.robot.n_modules)
         mesh = _unit_cylinder()
@@ -94,16 +101,41 @@ class PhysicsArmView:
             lod="off",
             cast_shadow=False,
         )
+        grams = round(snapshot.payload * 1e3)
         with self.server.gui.add_folder("Physics twin"):
             self.show = self.server.gui.add_checkbox("Show physics arm", initial_value=True)
             self.payload = self.server.gui.add_slider(
-                "Payload (g)", min=0, max=200, step=5, initial_value=round(snapshot.payload * 1e3)
+                "Payload (g)",
+                min=0,
+                max=max(PAYLOAD_SLIDER_MAX, grams),
+                step=5,
+                initial_value=grams,
+            )
+            self.reset = self.server.gui.add_button(
+                "Reset twin", icon=viser.Icon.REFRESH, hint="Back to the twin's start state"
             )
             self.readout = self.server.gui.add_markdown("Physics twin: …")
         self.show.on_update(lambda _: setattr(self.links, "visible", self.show.value))
         self.payload.on_update(lambda _: self.device.set_payload(float(self.payload.value)))
+        self.reset.on_click(self._on_reset)
         self.update(snapshot, frames=frames)
         context.controller.add_frame_listener(self._on_frame)
+        context.controller.add_target_listener(self._on_target)
+
+    def _on_reset(self, event: viser.GuiEvent) -> None:
+        try:
+            self.context.controller.reset_twin()
+        except MotionRefused as exc:
+            if event.client is not None:
+                event.client.add_notification(
+                    "Reset twin refused", exc.reason, color="red", auto_close_seconds=8.0
+                )
+
+    def _on_target(self, target: Target, source: str) -> None:
+        del target
+        if source == "reset-twin":  # from this panel or REST: the payload is the start one
+            self.payload.value = round(self.device.start_payload * 1e3)
+            self.update(self.device.snapshot())
 
     def _on_frame(self, frame: ControlFrame) -> None:
         del frame
@@ -135,23 +167,21 @@ class PhysicsArmView:
         axis_angle = math.degrees(
             math.acos(float(np.clip(snapshot.T_base_tip[:3, 2] @ model_tip[:3, 2], -1.0, 1.0)))
         )
+        hold = self.device.holding(snapshot)
         with self._lock, self.server.atomic():
             self.links.batched_positions = starts[:, :3, 3].astype(np.float32)
             self.links.batched_wxyzs = wxyz_from_matrices(starts[:, :3, :3]).astype(np.float32)
             self.links.batched_scales = np.stack([radii, radii, lengths], axis=1).astype(np.float32)
             self.links.batched_colors = colours
-            self.readout.content = self._readout(snapshot, error, axis_angle, self._down)
+            self.readout.content = self._readout(snapshot, error, axis_angle, hold)
 
     @staticmethod
     def _readout(
-        snapshot: PhysicsSnapshot,
-        error: NDArray[np.float64],
-        axis_angle: float,
-        down: NDArray[np.float64],
+        snapshot: PhysicsSnapshot, error: NDArray[np.float64], axis_angle: float, hold: Holding
     ) -> str:
         lines = [
             f"Tip vs constant curvature: **{np.linalg.norm(error) * 1e3:.1f} mm**, "
-            f"axis {axis_angle:.2f}° (sag {float(error @ down) * 1e3:+.1f} mm along gravity)",
+            f"axis {axis_angle:.2f}° (sag {hold.sag * 1e3:+.1f} mm along gravity)",
             f"Payload {snapshot.payload * 1e3:.0f} g · real time x{snapshot.real_time_factor:.2f}"
             f" · {snapshot.step_cost * 1e6:.0f} µs per 1 ms step",
         ]
@@ -165,7 +195,38 @@ class PhysicsArmView:
             )
         else:
             lines.append("No contact.")
+        if not hold.holds:
+            lines.append(_beyond_line(snapshot, hold))
         return "  \n".join(lines)
+
+
+BEYOND = "<span style='color:#e11'>**Beyond what the arm can hold**</span>"
+
+
+def _beyond_line(snapshot: PhysicsSnapshot, hold: Holding) -> str:
+    """What the readout says of a twin that does not hold its pose: folded onto the floor, or
+    sagging more than the limit."""
+    if hold.fold_clearance is None:
+        sag = f"the twin sags {hold.sag * 1e3:.0f} mm below the model's arm along gravity"
+        limit = f"more than a quarter of the arm's length ({hold.sag_limit * 1e3:.0f} mm)"
+        if snapshot.payload == 0.0:
+            return (
+                f"{BEYOND}: {sag}, {limit}, with no payload: the arm cannot hold itself up in "
+                "this pose. **Reset twin** restores the start state."
+            )
+        return f"{BEYOND}: {sag}, {limit}; a lighter payload or **Reset twin** helps."
+    where = f"where the model's arm stays {hold.fold_clearance * 1e3:.0f} mm clear of it"
+    if snapshot.payload == 0.0 and snapshot.at_rest:
+        return (
+            f"<span style='color:#e11'>**Folded**</span>: the twin rests on the floor {where}, "
+            "with no payload: a second rest pose the arm cannot lift itself out of. "
+            "**Reset twin** restores the start state."
+        )
+    return (
+        f"{BEYOND}: the twin has folded onto the floor {where}. Lowering the payload may not "
+        "lift it back (the floor can hold it in a second rest pose); **Reset twin** restores "
+        "the start state."
+    )
 
 
 def add_physics_arm(context: StudioContext) -> PhysicsArmView | None:

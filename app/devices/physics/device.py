@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.devices.motor_device import MotorDevice
+from app.devices.physics.holding import Holding, floor_of, holding
 from app.devices.physics.scene_shapes import twin_options
 from app.devices.physics.twin import ArmTwin, Contact
 from app.scenes import Scene
@@ -46,6 +47,10 @@ THREAD_PERIOD = 0.005
 """Seconds between the physics thread's catch-ups with the wall clock."""
 RECENT_WINDOW = 2.0
 """Wall time over which :attr:`PhysicsSnapshot.recent_real_time_factor` is measured (s)."""
+START_SETTLE = 1.0
+"""Most simulated time the twin settles in its start state, when built and when reset (s)."""
+REST_SPEED = 1e-3
+"""Joint speed (rad/s or m/s) below which every joint counts as at rest."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,6 +68,7 @@ class PhysicsSnapshot:
         step_cost: Mean wall time of one physics step, motor model included (s).
         recent_real_time_factor: Simulated over wall time in the last ``RECENT_WINDOW``
             seconds (the rate now, without start-up).
+        at_rest: Whether every joint moves slower than ``REST_SPEED``.
     """
 
     time: float
@@ -74,6 +80,7 @@ class PhysicsSnapshot:
     real_time_factor: float
     step_cost: float
     recent_real_time_factor: float = math.nan
+    at_rest: bool = False
 
 
 class PhysicsDevice(MotorDevice):
@@ -83,6 +90,7 @@ class PhysicsDevice(MotorDevice):
         robot: The robot file (modules, actuation, physics block).
         options: Gravity (base frame), payload, time step and obstacles of the twin.
         initial: Starting tendon extensions (N, 3) (m); default the straight, compressed arm.
+            :meth:`reset_twin` returns to them (and to the payload of ``options``).
         clock: Monotonic clock (s).
 
     Raises:
@@ -105,9 +113,12 @@ class PhysicsDevice(MotorDevice):
             robot.straight_tendons() if initial is None else initial, name="initial"
         )
         self.twin = ArmTwin(robot, options=options, tendons=start)
-        self.twin.settle(max_time=1.0)
+        self.twin.settle(max_time=START_SETTLE)
+        self._start = start.copy()
+        self._start_payload = self.twin.payload
         self._clock = clock
         self._lock = threading.Lock()
+        self._step_lock = threading.Lock()  # held while the twin steps, rebuilds or resets
         self._motors = MotorState.at_rest(start)
         self._target = start.copy()
         self._measured = self._read_encoders(start)
@@ -157,6 +168,10 @@ class PhysicsDevice(MotorDevice):
 
     def advance(self, steps: int) -> None:
         """Run ``steps`` physics steps now (the thread does this; callable without it)."""
+        with self._step_lock:
+            self._advance(steps)
+
+    def _advance(self, steps: int) -> None:
         dt = self.twin.timestep
         with self._lock:
             target = self._motors.position if self._estopped else self._target
@@ -223,6 +238,7 @@ class PhysicsDevice(MotorDevice):
             real_time_factor=real_time_factor,
             step_cost=self._step_time / self._steps if self._steps else math.nan,
             recent_real_time_factor=recent,
+            at_rest=self.twin.max_joint_speed() < REST_SPEED,
         )
 
     # What the twin adds.
@@ -237,10 +253,16 @@ class PhysicsDevice(MotorDevice):
             return self._snapshot
 
     def extra_state(self) -> dict[str, Any]:
-        """The twin's readouts for the studio state: payload, contacts, real-time factor."""
+        """The twin's readouts for the studio state: payload, whether it holds its pose (not
+        beyond what the arm can hold), has folded onto the floor, is at rest, its real-time
+        factor and contacts."""
         snap = self.snapshot()
+        hold = self.holding(snap)
         return {
             "payload": snap.payload,
+            "holds": hold.holds,
+            "folded": hold.fold_clearance is not None,
+            "at_rest": snap.at_rest,
             "simulated_time": snap.time,
             "real_time_factor": snap.real_time_factor,
             "recent_real_time_factor": snap.recent_real_time_factor,
@@ -255,6 +277,58 @@ class PhysicsDevice(MotorDevice):
                 for c in snap.contacts
             ],
         }
+
+    @property
+    def start_payload(self) -> float:
+        """The payload (kg) the twin started with and :meth:`reset_twin` returns to."""
+        return self._start_payload
+
+    def holding(self, snapshot: PhysicsSnapshot | None = None) -> Holding:
+        """Whether the twin (of ``snapshot``, default the latest) holds the pose of its measured
+        tendons, or has folded onto the floor or sags beyond what the arm can hold."""
+        snap = snapshot or self.snapshot()
+        measured = np.clip(
+            self.read_state().measured_tendons, self.robot.tendon_lower, self.robot.tendon_upper
+        )
+        options = self.twin.options
+        return holding(
+            self.robot,
+            T_base_tip=snap.T_base_tip,
+            contacts=snap.contacts,
+            tendons=measured,
+            gravity=options.gravity,
+            floor=floor_of(options.obstacles),
+        )
+
+    def reset_twin(self) -> NDArray[np.float64]:
+        """Put the twin back in its start state: the body at rest in the shape of the start
+        tendons (settled as when built), the motors there and stopped, the start payload.
+        The scene, the base stage, the e-stop and the clock carry on.
+
+        Returns:
+            The start tendons (N, 3) (m): the motors' position and target now.
+        """
+        with self._step_lock:
+            twin = self.twin
+            clock, stage = twin.time, twin.stage
+            twin.set_payload(self._start_payload)
+            twin.reset(self._start)
+            twin.set_stage(stage)
+            twin.settle(max_time=START_SETTLE)
+            twin.data.time = clock  # the clock runs on
+            with self._lock:
+                self._pending_payload = None
+                self._motors = MotorState.at_rest(self._start)
+                self._target = self._start.copy()
+                self._measured = self._read_encoders(self._start)
+                self._motor_clock = 0
+                self._timestamp = self._clock()
+                before = self._snapshot
+                self._snapshot = self._take_snapshot(
+                    real_time_factor=before.real_time_factor,
+                    recent=before.recent_real_time_factor,
+                )
+        return self._start.copy()
 
     def set_payload(self, grams: float) -> None:
         """Hang ``grams`` at the tip from the next step on (0 removes it).

@@ -140,6 +140,15 @@ class ArmTwin:
         """Move the base along its axis by ``insertion`` (m) (a base linear stage)."""
         self.data.mocap_pos[self._mocap] = (0.0, 0.0, float(insertion))
 
+    @property
+    def stage(self) -> float:
+        """Where the base stage has moved the base along its axis (m)."""
+        return float(self.data.mocap_pos[self._mocap][2])
+
+    def max_joint_speed(self) -> float:
+        """The fastest joint's speed now (rad/s or m/s)."""
+        return float(np.abs(self.data.qvel).max())
+
     def step(self, n: int = 1) -> None:
         """Advance the physics by ``n`` time steps."""
         mujoco.mj_step(self.model, self.data, nstep=int(n))

@@ -11,7 +11,7 @@ import pytest
 from fastapi import FastAPI
 from numpy.typing import NDArray
 
-from app.devices.measurements import NoPayload
+from app.devices.measurements import NoPayload, NoTwin
 from app.devices.motion_refused import HomingRefused
 from app.http import create_api
 from core import Robot, Target
@@ -47,6 +47,9 @@ class RecordingStudio:
 
     def set_payload(self, grams: float) -> None:
         raise NoPayload("the 'simulator' device carries no payload")
+
+    def reset_twin(self) -> None:
+        raise NoTwin("the 'simulator' device has no twin to reset")
 
     def reset_estop(self) -> None:
         self.stops = 0

@@ -1,4 +1,5 @@
-"""/api/v1/studio/state on the physics twin: its kind and the tip it measures."""
+"""/api/v1/studio/state on the physics twin: its kind and the tip it measures; its payload and
+its reset over REST."""
 
 from __future__ import annotations
 
@@ -9,10 +10,11 @@ import httpx
 import numpy as np
 from origami_testing import wait_for
 
-from app.devices.physics import PhysicsDevice
+from app.devices.physics import PhysicsDevice, twin_options
 from app.http import create_api
 from app.http.local_server import serve_in_thread
 from app.live.controller import StudioController
+from app.scenes.scene import load_scene
 from core import Robot
 from core.kinematics import forward_kinematics
 
@@ -87,3 +89,60 @@ def test_a_device_without_a_payload_answers_409(tmp_path: Path, recording_studio
         answer = client.post("/api/v1/studio/payload", json={"grams": 50})
     assert answer.status_code == 409
     assert "carries no payload" in answer.json()["detail"]
+
+
+def test_the_twin_is_reset_to_its_start_over_rest(tmp_path: Path, robot: Robot) -> None:
+    start = robot.straight_tendons(extension=0.05)
+    options = twin_options(robot, load_scene("default"))  # as serve builds the twin
+    fresh = PhysicsDevice(robot, options=options, initial=start).measured_tip()
+    controller = StudioController(robot, PhysicsDevice(robot, options=options, initial=start))
+    controller.start()
+    app = create_api(robot=robot, db_path=tmp_path / "s.db", studio=controller)
+    bent = start.copy()
+    bent[:, 0] -= 0.02
+
+    try:
+        with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+
+            def device() -> dict[str, Any]:
+                return client.get("/api/v1/studio/state").json()["device"]
+
+            wait_for(lambda: device()["connected"], what="the physics device to connect")
+            assert client.post("/api/v1/studio/payload", json={"grams": 300}).status_code == 200
+            body = {"tendons": [bent.tolist()], "dt": 0.1}
+            played = client.post("/api/v1/studio/play", json=body)
+            assert played.status_code == 200, played.text
+            wait_for(
+                lambda: (
+                    np.allclose(
+                        client.get("/api/v1/studio/state").json()["measured_tendons"],
+                        bent,
+                        atol=2e-5,
+                    )
+                    and device()["payload"] == 0.3
+                ),
+                timeout=60,
+                what="the twin to bend under 300 g",
+            )
+            answer = client.post("/api/v1/studio/twin/reset")
+            assert answer.status_code == 200, answer.text
+            state = client.get("/api/v1/studio/state").json()
+            assert np.allclose(state["measured_tendons"], start, atol=2e-5)
+            assert state["device"]["payload"] == 0.0 and not state["device"]["folded"]
+            tip = np.array(state["device"]["measured_tip"]["position"])
+            assert np.linalg.norm(tip - fresh[:3, 3]) < 1e-3
+            assert client.post("/api/v1/studio/stop").status_code == 200
+            refused = client.post("/api/v1/studio/twin/reset")
+            assert refused.status_code == 409 and "E-stop" in refused.json()["detail"]
+    finally:
+        controller.close()
+
+
+def test_a_device_without_a_twin_answers_409_to_a_reset(
+    tmp_path: Path, recording_studio: Any
+) -> None:
+    app = create_api(robot=Robot(), db_path=tmp_path / "s.db", studio=recording_studio)
+    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+        answer = client.post("/api/v1/studio/twin/reset")
+    assert answer.status_code == 409
+    assert "no twin to reset" in answer.json()["detail"]

@@ -37,3 +37,36 @@ def test_the_twin_is_drawn_and_a_wall_contact_turns_red(
     finally:
         controller.close()
         studio.stop()
+
+
+def test_a_twin_folded_onto_the_floor_says_so_and_reset_twin_stands_it_up(
+    robot: Robot, free_port: Callable[[], int]
+) -> None:
+    start = robot.straight_tendons(extension=0.05)
+    options = twin_options(robot, load_scene("default"))  # as serve builds the twin
+    device = PhysicsDevice(robot, options=options, initial=start)
+    controller = StudioController(robot, device)
+    studio = Studio(controller, port=free_port(), scene_name="default")
+    try:
+        view = studio.physics_arm
+        assert view is not None
+        assert "No contact" in view.readout.content and "Beyond" not in view.readout.content
+        # Fully extended and leaning 1 mm, the straight arm stands a while, then buckles.
+        device.send_tendon_targets(np.array([[0.099, 0.1, 0.1]] * 3))
+        for _ in range(60):
+            device.advance(500)
+            if device.holding().fold_clearance is not None and device.snapshot().at_rest:
+                break
+        view.update(device.snapshot())
+        text = view.readout.content
+        assert "on floor (module" in text, text
+        assert "Folded" in text and "second rest pose" in text, text  # no payload to blame
+        device.advance(10_000)  # ten more seconds without a payload: it stays there
+        assert device.holding().fold_clearance is not None
+        controller.reset_twin()
+        view.update(device.snapshot())
+        assert "No contact" in view.readout.content and "Beyond" not in view.readout.content
+        assert np.allclose(device.read_state().measured_tendons, start, atol=2e-5)
+    finally:
+        controller.close()
+        studio.stop()

@@ -9,9 +9,12 @@
 4. Grow to shape: the planned insertion of wall_two_holes and maze run on the twin; largest
    contact force and where.
 5. Real time: the twin's per-step cost against the CC simulator's, and its real-time factor
-   alongside the 30 Hz control loop.
+   alongside the 30 Hz control loop (the twin as ``serve`` builds it: default scene, floor).
+6. Payload: the largest tip payload the twin carries in a few poses (the start pose of the
+   studio among them) without folding onto the floor and coming back when it is taken off.
 
     .venv/bin/python benchmarks/physics_twin.py [--configs 200] [--hold 3]
+    .venv/bin/python benchmarks/physics_twin.py --only-realtime | --only-payload
 """
 
 from __future__ import annotations
@@ -32,7 +35,7 @@ from app.devices.physics import ArmTwin, PhysicsDevice, twin_options
 from app.devices.simulator import SimulatorDevice
 from app.grow.plan import plan_from_result
 from app.grow.service import run_plan
-from app.live.controller import StudioController
+from app.live.controller import START_EXTENSION, StudioController
 from app.scenes.scene import load_scene
 from core import Robot, Target, solve_ik, solve_trajectory
 from core.control import FeedbackGains, encoder_reading, feedback_step, pose_errors
@@ -42,6 +45,15 @@ from core.presets import pick_and_place_targets
 
 CHUNK = 4
 """Physics steps between two looks at the twin in the closed loop (4 ms)."""
+PAYLOAD_HOLD = 10.0
+"""Seconds a payload hangs, then as long without it, in the payload search (simulated)."""
+PAYLOAD_GRID = 5.0
+"""Resolution of the payload search (g): the studio slider's step."""
+IMPERFECTION = 1e-3
+"""How far tendon 1 of every module is off its pose in the payload search (m), shorter (the
+arm leans towards tendon 1) or longer (away from it, between tendons 2 and 3): a perfectly
+straight simulated column never buckles, a real one (or one the gizmo has touched) does, and
+the two directions are the weakest and the strongest of the three-tendon module."""
 
 
 def consistency(robot: Robot, *, links: int, configs: int, seed: int) -> NDArray[np.float64]:
@@ -165,6 +177,93 @@ def grow(robot: Robot, scene_name: str) -> str:
     )
 
 
+def shipped_options(robot: Robot) -> TwinOptions:
+    """The twin's options as ``python -m app serve --device physics`` builds them (its default
+    scene: upright on the floor)."""
+    return twin_options(robot, load_scene("default"))
+
+
+def imperfect(robot: Robot, tendons: NDArray[np.float64], lean: float) -> NDArray[np.float64]:
+    """``tendons`` (N, 3) with tendon 1 of every module ``lean`` longer (m); where that leaves
+    the bounds, the other tendons of the module ``lean`` shorter instead (the same lean)."""
+    q = np.array(tendons, dtype=float)
+    moved = q[:, 0] + lean
+    inside = (moved >= robot.tendon_lower[:, 0]) & (moved <= robot.tendon_upper[:, 0])
+    q[inside, 0] = moved[inside]
+    q[~inside, 1:] -= lean
+    return np.clip(q, robot.tendon_lower, robot.tendon_upper)
+
+
+def carries(robot: Robot, pose: NDArray[np.float64], grams: float) -> tuple[bool, str]:
+    """Whether the twin at ``pose`` (N, 3) (m) carries ``grams`` hung at once: for
+    ``PAYLOAD_HOLD`` s it stays within what the arm can hold (not folded onto the floor, sagging
+    less than a quarter of its length), and without the payload it is back (2 mm)."""
+    device = PhysicsDevice(robot, options=shipped_options(robot), initial=pose)
+    rest = device.measured_tip()[:3, 3]
+    device.set_payload(grams)
+    look = 50  # steps between two looks
+    worst = 0.0
+    for _ in range(round(PAYLOAD_HOLD / (look * device.twin.timestep))):
+        device.advance(look)
+        hold = device.holding()
+        worst = max(worst, hold.sag)
+        if hold.fold_clearance is not None:
+            return False, "folds onto the floor"
+        if not hold.holds:
+            return False, f"sags {hold.sag * 1e3:.0f} mm (limit {hold.sag_limit * 1e3:.0f} mm)"
+    device.set_payload(0.0)
+    device.advance(round(PAYLOAD_HOLD / device.twin.timestep))
+    back = float(np.linalg.norm(device.measured_tip()[:3, 3] - rest))
+    if back >= 2e-3:
+        return False, f"stays {back * 1e3:.0f} mm off once unloaded"
+    return True, f"sag up to {worst * 1e3:.1f} mm, back within {back * 1e3:.2f} mm"
+
+
+def payload_limit(robot: Robot, pose: NDArray[np.float64], *, top: float = 2000.0) -> str:
+    """The largest payload (g, on the slider's grid) the twin carries at ``pose``: 100 g steps,
+    then halving between the last carried and the first not carried."""
+    seen: dict[float, tuple[bool, str]] = {}
+
+    def trial(grams: float) -> bool:
+        seen[grams] = carries(robot, pose, grams)
+        return seen[grams][0]
+
+    if not trial(0.0):
+        return f"beyond what it can hold with no payload: it {seen[0.0][1]}"
+    held, grams = 0.0, 100.0  # the heaviest payload carried so far, the next to try (g)
+    while grams <= top and trial(grams):
+        held, grams = grams, grams + 100.0
+    if grams > top:
+        return f"carries {top:.0f} g and more"
+    failed = grams
+    while failed - held > PAYLOAD_GRID:
+        mid = round((held + failed) / 2 / PAYLOAD_GRID) * PAYLOAD_GRID
+        held, failed = (mid, failed) if trial(mid) else (held, mid)
+    return f"carries {held:.0f} g ({seen[held][1]}); at {failed:.0f} g it {seen[failed][1]}"
+
+
+def payloads(robot: Robot) -> None:
+    """Section 6: the largest payload the twin carries, pose by pose."""
+    print(
+        f"\n6. payload the twin carries (hung at once, {PAYLOAD_HOLD:g} s on, {PAYLOAD_HOLD:g} s "
+        f"off; tendon 1 of each module {IMPERFECTION * 1e3:g} mm off; default scene, floor)"
+    )
+    poses = {
+        f"start (straight, {START_EXTENSION * 1e3:g} mm)": robot.straight_tendons(
+            extension=START_EXTENSION
+        ),
+        "compressed (straight, 0 mm)": robot.straight_tendons(extension=0.0),
+        "extended (straight, 100 mm)": robot.straight_tendons(extension=0.1),
+        "bent (0, 20, 20 mm per module)": np.array([[0.0, 0.02, 0.02]] * robot.n_modules),
+    }
+    for name, pose in poses.items():
+        for lean, towards in ((-IMPERFECTION, "towards tendon 1"), (IMPERFECTION, "away")):
+            t0 = time.perf_counter()
+            limit = payload_limit(robot, imperfect(robot, pose, lean))
+            took = time.perf_counter() - t0
+            print(f"   {name:30s} leaning {towards:16s} {limit} ({took:.0f} s)", flush=True)
+
+
 def step_costs(robot: Robot, *, steps: int = 2000) -> tuple[float, float]:
     """CPU time of one 1 ms step: the CC simulator's and the twin's (motor model included)."""
     sim = SimulatorDevice(robot)
@@ -173,7 +272,9 @@ def step_costs(robot: Robot, *, steps: int = 2000) -> tuple[float, float]:
     for _ in range(steps):
         sim.step(0.001)
     cc = (time.process_time() - t0) / steps
-    twin = PhysicsDevice(robot, initial=robot.straight_tendons(extension=0.04))
+    twin = PhysicsDevice(
+        robot, options=shipped_options(robot), initial=robot.straight_tendons(extension=0.04)
+    )
     twin.send_tendon_targets(robot.straight_tendons(extension=0.05))
     t0 = time.process_time()
     twin.advance(steps)
@@ -186,7 +287,9 @@ def real_time_factor(robot: Robot, *, seconds: float) -> tuple[float, float]:
     connect (planning the path in the same process included) and over the last 2 s."""
     from app.studio import Studio
 
-    device = PhysicsDevice(robot, initial=robot.straight_tendons(extension=0.05))
+    device = PhysicsDevice(
+        robot, options=shipped_options(robot), initial=robot.straight_tendons(extension=0.05)
+    )
     controller = StudioController(robot, device)
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
@@ -216,12 +319,16 @@ def main() -> None:
     parser.add_argument(
         "--only-realtime", action="store_true", help="run section 5 (real time) only"
     )
+    parser.add_argument("--only-payload", action="store_true", help="run section 6 (payload) only")
     args = parser.parse_args()
     robot = Robot()
     print(f"robot: the paper's 3 modules; twin K = {robot.physics.links_per_module} links/module")
 
     if args.only_realtime:
         realtime(robot, args)
+        return
+    if args.only_payload:
+        payloads(robot)
         return
     print(f"\n1. consistency, gravity off, stiff tendons, {args.configs} random configurations")
     for links in (16, 8):
@@ -273,6 +380,7 @@ def main() -> None:
         print("   " + grow(robot, name))
 
     realtime(robot, args)
+    payloads(robot)
 
 
 def realtime(robot: Robot, args: argparse.Namespace) -> None:

@@ -1,6 +1,6 @@
 """Grow-to-shape: desired arc paths, follow-the-leader growth (heuristic, full and selective
-optimization), arc fitting, centrelines to grow along, parameter sweeps and insertion planning
-through obstacles.
+optimization), arc fitting, centrelines to grow along, parameter sweeps, insertion planning
+through obstacles and the retraction back to the compressed arm.
 """
 
 from core.grow.arc_fit import ArcLimits, fit_arcs
@@ -32,6 +32,7 @@ from core.grow.optimization import (
     compiled_grow_step,
     optimize_step,
 )
+from core.grow.retraction import RETRACTION_STEPS, retraction
 from core.grow.schedule import desired_backbone, final_configuration, growth_schedule
 from core.grow.selective import optimized_modules, straddling_modules
 from core.grow.sweep import (
@@ -47,6 +48,7 @@ __all__ = [
     "DEFAULT_MIN_LENGTHS",
     "DEFAULT_SEGMENT_LENGTHS",
     "GROW_METHODS",
+    "RETRACTION_STEPS",
     "ArcCheck",
     "ArcLimits",
     "ArcPath",
@@ -78,6 +80,7 @@ __all__ = [
     "optimize_step",
     "optimized_modules",
     "plan_insertion",
+    "retraction",
     "straddling_modules",
     "sweep_min_module_length",
     "sweep_segment_length",

@@ -49,3 +49,11 @@ class HomingRefused(MotionRefused):
 
 class CollisionRefused(MotionRefused):
     """The command would put the arm's body into an obstacle of the loaded scene."""
+
+
+class NoClearWay(MotionRefused):
+    """No way to a pose was found whose every step the collision guard lets through; the
+    reason says what each way would hit. Nothing moves."""
+
+    def __init__(self, refusals: str) -> None:
+        super().__init__(f"no way there the collision guard lets through: {refusals}")

@@ -43,13 +43,15 @@ def build_router(context: ApiContext) -> APIRouter:
 
     @router.get("/state", response_model=StudioState, summary="Live studio state")
     def state(studio: Studio) -> dict[str, Any]:
-        """Teleop target, commanded and measured tendons, device status (SI units)."""
+        """Teleop target, commanded and measured tendons, device status and the measured
+        arm's clearance to the scene (SI units)."""
         raw = studio.state()
         return {
             "target": raw.get("target"),
             "commanded_tendons": raw.get("commanded_tendons"),
             "measured_tendons": raw.get("measured_tendons"),
             "device": raw.get("device") or {},
+            "contact": raw.get("contact"),
             "led_drawing": raw.get("led_drawing"),
         }
 

@@ -46,12 +46,14 @@ class GuardVerdict:
     clearance: float
 
     @property
+    def hit(self) -> str:
+        """What the command would do, e.g. "would hit wall (clearance -12.7 mm)"."""
+        return f"would hit {', '.join(self.obstacles)} (clearance {self.clearance * 1e3:.1f} mm)"
+
+    @property
     def reason(self) -> str:
         """The user-facing sentence."""
-        return (
-            f"would hit {', '.join(self.obstacles)} (clearance {self.clearance * 1e3:.1f} mm): "
-            "held at the last safe configuration"
-        )
+        return f"{self.hit}: held at the last safe configuration"
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,6 +78,25 @@ class ArmContact:
     def obstacles(self) -> tuple[str, ...]:
         """The scene's names of the obstacles touched ("wall"), sorted."""
         return tuple(sorted({obstacle_label(name) for name in self.touching}))
+
+
+def body_contact(
+    robot: Robot,
+    tendons: NDArray[np.float64],
+    *,
+    collider: SceneCollider,
+    T_world_base: NDArray[np.float64],
+) -> ArmContact | None:
+    """The body at ``tendons`` (N, 3) (m, clipped into the bounds) against ``collider``'s
+    obstacles with the arm's base at ``T_world_base`` (4, 4) (world, m); None for a scene
+    without obstacles. E.g. the measured arm in a scene not shown yet."""
+    if not collider.scene.obstacles:
+        return None
+    clipped = np.clip(tendons, robot.tendon_lower, robot.tendon_upper)
+    backbone = backbone_points(robot, clipped, points_per_module=POINTS_PER_MODULE)
+    T = np.asarray(T_world_base, dtype=np.float64)
+    world = backbone @ T[:3, :3].T + T[:3, 3]
+    return ArmContact(world, collider.check_body(world, float(robot.radii.max())))
 
 
 class CollisionGuard:
@@ -114,30 +135,37 @@ class CollisionGuard:
         """The body at ``tendons`` (N, 3) (m) against the obstacles, with the backbone
         checked (None without a scene); e.g. the measured arm's, for the readouts."""
         collider = self.collider()
-        if collider is None or not collider.scene.obstacles:
+        if collider is None:
             return None
-        clipped = np.clip(tendons, self.robot.tendon_lower, self.robot.tendon_upper)
-        backbone = backbone_points(self.robot, clipped, points_per_module=POINTS_PER_MODULE)
-        T = self.T_world_base()
-        world = backbone @ T[:3, :3].T + T[:3, 3]
-        return ArmContact(world, collider.check_body(world, float(self.robot.radii.max())))
+        return body_contact(
+            self.robot, tendons, collider=collider, T_world_base=self.T_world_base()
+        )
+
+    def verdict(
+        self, command: NDArray[np.float64], previous: NDArray[np.float64]
+    ) -> GuardVerdict | None:
+        """The refusal of ``command`` after ``previous`` (both (N, 3), m), or None to send it;
+        nothing is recorded (a way is checked this way before it is played)."""
+        check = self.check(command)
+        if check is None or check.min_clearance >= -self.tolerance:
+            return None
+        before = self.check(previous)
+        if before is not None and check.min_clearance > before.min_clearance:
+            return None  # already in contact: moving out of it is allowed
+        hit = np.flatnonzero(check.segment_clearance < -self.tolerance)
+        names = tuple(sorted({obstacle_label(check.nearest_obstacle[i]) for i in hit}))
+        return GuardVerdict(obstacles=names, clearance=check.min_clearance)
 
     def __call__(self, command: NDArray[np.float64], previous: NDArray[np.float64]) -> str:
         """Why ``command`` must not follow ``previous`` (both (N, 3), m), or "" to send it."""
-        check = self.check(command)
-        if check is None or check.min_clearance >= -self.tolerance:
+        verdict = self.verdict(command, previous)
+        if verdict is None:
             return ""
-        before = self.check(previous)
-        if before is not None and check.min_clearance > before.min_clearance:
-            return ""  # already in contact: moving out of it is allowed
-        hit = np.flatnonzero(check.segment_clearance < -self.tolerance)
-        names = tuple(sorted({obstacle_label(check.nearest_obstacle[i]) for i in hit}))
-        verdict = GuardVerdict(obstacles=names, clearance=check.min_clearance)
         with self._lock:
             self._last_refusal = verdict
         return verdict.reason
 
     @property
     def last_refusal(self) -> GuardVerdict | None:
-        """The most recent refusal, if any."""
+        """The most recent refusal of a command, if any."""
         return self._last_refusal

@@ -29,11 +29,13 @@ from app.devices.measurements import (
 )
 from app.devices.mocap import PoseSource
 from app.devices.motion_refused import HomingRefused, ResetRefused
-from app.devices.safety import MotionGuard, SafetyLayer
+from app.devices.safety import SafetyLayer
+from app.live.collision_guard import ArmContact, CollisionGuard
 from app.live.control_loop import ContactCheck, ControlFrame, ControlLoop
 from app.live.playback import TrajectoryPlayback
 from app.live.playback_handle import PlaybackHandle
 from app.live.pose_feedback_loop import PoseFeedbackLoop, device_truth
+from app.live.way_to_pose import way_to_pose
 from core.control import FeedbackGains, ModelMismatch
 from core.errors import InvalidInput
 from core.ik import IKMethod, solve_trajectory
@@ -64,6 +66,17 @@ def target_to_dict(target: Target) -> dict[str, Any]:
         "position": target.position.tolist(),
         "axis": None if target.axis is None else target.axis.tolist(),
         "rotation": None if target.rotation is None else target.rotation.tolist(),
+    }
+
+
+def contact_to_dict(contact: ArmContact | None) -> dict[str, Any] | None:
+    """JSON form of the measured arm against the scene (None without obstacles)."""
+    if contact is None:
+        return None
+    return {
+        "clearance": contact.check.min_clearance,
+        "collides": contact.check.collides,
+        "obstacles": list(contact.obstacles),
     }
 
 
@@ -110,6 +123,7 @@ class StudioController:
         normal, up; base frame, m); None without a studio."""
         self.faults_at_reset: tuple[str, ...] = ()
         """The device's faults at the last e-stop reset: dealt with, not shown again."""
+        self._guard: CollisionGuard | None = None
 
     def _start_extension(self) -> float:
         return float(min(START_EXTENSION, self.robot.tendon_upper.min()))
@@ -190,6 +204,7 @@ class StudioController:
                 "drives": self.loop.drives(playback) if playback is not None else False,
             },
             "device": self._device_block(device),
+            "contact": None if frame is None else contact_to_dict(frame.contact),
             "led_drawing": None
             if self.led_drawing is None
             else {
@@ -507,10 +522,32 @@ class StudioController:
         self.loop.hold_at(measured, target=target)  # the arm is where it now measures
         self._announce_target(target, "home")
 
-    def set_collision_guard(self, guard: MotionGuard | None) -> None:
-        """Check every command against ``guard`` (e.g. a scene's
-        :class:`~app.live.collision_guard.CollisionGuard`) before it is sent."""
+    def set_collision_guard(self, guard: CollisionGuard | None) -> None:
+        """Check every command against ``guard`` (the scene's collision check) before it is
+        sent, and the ways of :meth:`go_to_pose` before they are played; None: no check."""
+        self._guard = guard
         self.safety.set_guard(guard)
+
+    def go_to_pose(self, tendons: ArrayLike, *, name: str, owner: str) -> PlaybackHandle:
+        """Drive the arm from where it is measured to ``tendons`` (N, 3) (m) along a way the
+        collision guard lets through at every step, played as the current playback ``name``
+        of ``owner`` (:func:`~app.live.way_to_pose.way_to_pose`: retracting tip first, else
+        straight in tendon space).
+
+        Raises:
+            EStopActive: the e-stop is active; nothing moves.
+            InvalidInput: ``tendons`` of the wrong shape or out of bounds (field ``pose``).
+            NoClearWay: the guard would refuse a step of every way; nothing moves.
+        """
+        self.safety.check_motion()
+        way = way_to_pose(
+            self.robot,
+            self.measured_tendons(),
+            np.asarray(tendons, dtype=float),
+            guard=self._guard,
+            max_tendon_speed=self.safety.max_speed,
+        )
+        return self.play(way.tendons, dt=way.dt, name=f"{name} ({way.how})", owner=owner)
 
     def set_method(self, method: IKMethod) -> None:
         """Switch the IK method."""

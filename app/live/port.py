@@ -15,7 +15,8 @@ class StudioPort(Protocol):
 
     def state(self) -> dict[str, Any]:
         """{"target": {...}, "commanded_tendons": [[...]], "measured_tendons": [[...]],
-        "device": {"kind", "connected", "estopped", ...}} in SI units."""
+        "device": {"kind", "connected", "estopped", ...}, "contact": {"clearance",
+        "collides", "obstacles"} or None} in SI units."""
         ...
 
     def set_target(self, target: Target, *, kind: TargetKind | None = None) -> TargetKind:

@@ -26,6 +26,12 @@ class StudioState(BaseModel):
     device: dict[str, Any] = Field(
         description="Device status: kind, connected, estopped, ... (see the studio)."
     )
+    contact: dict[str, Any] | None = Field(
+        default=None,
+        description="The measured arm against the scene shown: clearance (m, the body's "
+        "smallest; negative inside an obstacle), collides, obstacles (the names touched); "
+        "null in a scene without obstacles.",
+    )
     led_drawing: dict[str, Any] | None = Field(
         default=None,
         description="What the studio's LED Plan uses now: tip_speed (m/s), plane (origin, "

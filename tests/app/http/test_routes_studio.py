@@ -51,6 +51,7 @@ def test_studio_commands_reach_the_studio(tmp_path: Path, recording_studio: Any)
             "commanded_tendons",
             "measured_tendons",
             "device",
+            "contact",  # the measured arm against the scene (None without obstacles)
             "led_drawing",  # what the studio's LED Plan uses (None without a studio)
         }
 
@@ -130,3 +131,25 @@ def test_the_state_tells_what_the_studios_led_plan_uses(tmp_path: Path) -> None:
     assert drawing["tip_speed"] == 0.015 and drawing["plane"] == plane
     measured = controller.state()["measured_tendons"]
     np.testing.assert_allclose(drawing["initial_tendons"], measured, atol=1e-9)
+
+
+def test_the_state_tells_the_measured_arms_clearance_to_the_scene(tmp_path: Path) -> None:
+    from app.grow.service import scene_collider
+    from app.live.collision_guard import CollisionGuard
+
+    robot = Robot()
+    # Straight and fully extended through wall_a's hole: it runs into wall_b.
+    controller = StudioController(
+        robot, SimulatorDevice(robot, initial=robot.straight_tendons(extension=0.1))
+    )
+    collider = scene_collider("wall_two_holes")
+    guard = CollisionGuard(
+        robot, collider=lambda: collider, T_world_base=lambda: collider.scene.T_world_base
+    )
+    controller.set_contact_check(guard.contact)
+    controller.loop.step()
+    app = create_api(robot=robot, db_path=tmp_path / "s.db", studio=controller)
+    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+        contact = client.get("/api/v1/studio/state").json()["contact"]
+    assert contact["collides"] and contact["obstacles"] == ["wall_b"]
+    assert contact["clearance"] < -0.01

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from app.devices.measurements import FollowsScene
 from app.grow.service import scene_collider
+from app.live.collision_guard import ArmContact, body_contact
 from app.scenes.scene import Box, Cylinder, Scene, Shape, Sphere, load_scene
 from app.studio.arm_drawing import wxyz_from_matrices
 from app.studio.camera_framing import frame_points
@@ -249,6 +250,25 @@ class SceneObstacles:
             points.append(np.asarray(scene.goal, dtype=float))
         clearance = scene_collider(scene.name).point_clearance if scene.obstacles else None
         return frame_points(np.array(points), clearance=clearance)
+
+    def arm_contact(
+        self, tendons: NDArray[np.float64], *, scene: Scene | None = None
+    ) -> ArmContact | None:
+        """The arm's body at ``tendons`` (N, 3) (m) against the obstacles of ``scene`` (None:
+        the one shown, with the arm where it is mounted now; another: with the arm mounted
+        as :meth:`show` would mount it, at stage 0). None without obstacles."""
+        shown = scene is None or scene is self.scene
+        scene = self.scene if scene is None else scene
+        if scene is None or not scene.obstacles:
+            return None
+        T = (
+            self.context.T_world_base
+            if shown
+            else scene_base_pose(scene, self.default_T_world_base)
+        )
+        return body_contact(
+            self.context.robot, tendons, collider=scene_collider(scene.name), T_world_base=T
+        )
 
     def highlight(self, names: Collection[str]) -> None:
         """Colour the named obstacles red (collisions), the others back to normal."""

@@ -113,7 +113,10 @@ def test_the_ghost_shows_only_while_the_plan_is_ahead(studio: Studio, page: Any)
 
 def test_a_collision_shows_outside_the_grow_panel(studio: Studio, page: Any) -> None:
     assert studio.grow_panel.goal_marker.visible  # the default scene's goal is drawn
-    studio.grow_panel.select_scene("wall_one_hole")
+    straight = studio.controller.robot.straight_tendons(extension=0.05)
+    studio.controller.reset_to_straight()  # a bent arm would be inside the wall: not shown
+    wait_for(lambda: np.abs(measured(studio) - straight).max() < 1e-3, what="a straight arm")
+    assert studio.grow_panel.select_scene("wall_one_hole") is not None
     collider = scene_collider("wall_one_hole")
     T = studio.T_world_base
     rng = np.random.default_rng(7)

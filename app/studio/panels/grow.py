@@ -6,7 +6,12 @@ the GUI callback only starts it. The growth plays through the
 the ghost shows the plan; a base linear stage (the maze) moves the drawn arm along its axis.
 The growth is timed so that at speed 1 no tendon needs more than 90% of its speed limit, and
 it starts once the measured arm has reached the growth's first (compressed) state (after a
-dragged gizmo took over, Play first brings the arm back to where the growth paused).
+dragged gizmo took over, Play first brings the arm back to where the growth paused); it does
+not start while the measured arm is inside an obstacle.
+A scene whose obstacles the measured arm would be inside is not shown: "Go to the scene's start
+pose" first drives the arm to the start pose (the compressed arm) along a way the collision
+guard lets through in the scene shown (:meth:`~app.live.controller.StudioController.go_to_pose`)
+and then shows it. "Reset goal to the scene's" puts the Goal back.
 Drawn under ``/grow`` (the stage base frame): the desired path and the traces of the module
 tips P1..Pn over the growth (paper Fig. 7C/D). The control loop checks the actual arm against
 the obstacles a few times a second (each frame's ``contact``); collisions turn the obstacle red
@@ -37,7 +42,7 @@ from app.live.collision_guard import ArmContact
 from app.live.control_loop import ControlFrame
 from app.live.playback import TrajectoryPlayback
 from app.live.playback_handle import PlaybackHandle
-from app.scenes.scene import Scene, scene_names
+from app.scenes.scene import Scene, load_scene, scene_names
 from app.studio.arm_drawing import wxyz_from_matrices
 from app.studio.context import StudioContext
 from app.studio.downloads import send_download
@@ -129,6 +134,14 @@ class GrowPanel:
         self._sample_steps = np.zeros(1)
         self.awaiting_start = False
         """Whether Play waits for the measured arm to reach the growth's first state."""
+        self.pending_scene: Scene | None = None
+        """A scene chosen while the measured arm was inside its obstacles: shown once the arm
+        is at the start pose (:meth:`go_to_start_pose`)."""
+        self.way: PlaybackHandle | None = None
+        """The way to the start pose while the arm is on it."""
+        self._play_refusal = ""
+        """Why Play growth was refused while the arm is inside an obstacle (shown until it is
+        out)."""
         self._drawings: list[viser.SceneNodeHandle] = []
         self.wall_regions: list[WallRegion] = []
         """The regions past each wall of the current plan (empty until computed)."""
@@ -159,6 +172,14 @@ class GrowPanel:
                 tuple(names),
                 initial_value=current.name if current is not None else names[0],
             )
+            self.start_pose_button = gui.add_button(
+                "Go to the scene's start pose",
+                icon=viser.Icon.HOME_MOVE,
+                hint="Drive the arm to the start pose (straight, compressed: where a growth "
+                "starts) along a way clear of the obstacles shown; a scene not shown because "
+                "the arm was inside its obstacles is shown once the arm is there",
+            )
+            self.scene_readout = gui.add_markdown("")
             self.method_dropdown = gui.add_dropdown(
                 "Growth method", GROW_METHODS, initial_value="heuristic"
             )
@@ -171,6 +192,12 @@ class GrowPanel:
                 min=-GOAL_LIMIT_MM,
                 max=GOAL_LIMIT_MM,
                 hint="x, y, z of the goal in the world frame (mm)",
+            )
+            self.reset_goal_button = gui.add_button(
+                "Reset goal to the scene's",
+                icon=viser.Icon.RESTORE,
+                hint="Put the Goal back to the scene's goal (in a scene without one, the goal "
+                "offered in front of the arm)",
             )
             self.plan_button = gui.add_button("Plan", icon=viser.Icon.ROUTE)
             self.progress = gui.add_progress_bar(0.0, animated=False)
@@ -217,6 +244,13 @@ class GrowPanel:
         @self.goal.on_update
         def _(goal: tuple[float, float, float]) -> None:
             self.goal_marker.position = np.asarray(goal, dtype=float) * 1e-3
+
+        self.reset_goal_button.on_click(lambda _: self.reset_goal())
+
+        @self.start_pose_button.on_click
+        def _(event: viser.GuiEvent) -> None:
+            del event
+            self.go_to_start_pose()
 
         self.plan_button.on_click(lambda _: self._on_plan_click())
         self.export_csv.on_click(lambda event: self._download(event.client, "csv"))
@@ -309,7 +343,21 @@ class GrowPanel:
 
     # Scene.
     def select_scene(self, name: str, *, redraw: bool = True) -> Scene | None:
-        """Show scene ``name``: obstacles redrawn, arm remounted, plan cleared, goal reset."""
+        """Show scene ``name``: obstacles redrawn, arm remounted, plan cleared, goal reset.
+
+        Refused (None) while the measured arm, mounted as in ``name``, would be inside one of
+        its obstacles: the scene shown stays, the readout under the Scene dropdown names the
+        obstacle and the clearance, and **Go to the scene's start pose** takes the arm there
+        and then shows ``name``.
+        """
+        if redraw:
+            try:
+                chosen = load_scene(name)
+            except (KeyError, ValueError) as exc:
+                self._set_plan_state(f"⚠️ Scene {name!r} not shown: {exc}")
+                return None
+            if self._refused(chosen):
+                return None
         self._stop_our_playback()
         try:
             scene = self.obstacles.show(name) if redraw else self.obstacles.scene
@@ -319,20 +367,20 @@ class GrowPanel:
         assert scene is not None
         self.stage = 0.0
         self._clear_plan()
+        if self.pending_scene is not None:
+            self.pending_scene = None
+            self.scene_readout.content = ""
         T = self.obstacles.T_world_stage_base
         with self.server.atomic():
             self.frame.wxyz = wxyz_from_matrices(T[:3, :3])
             self.frame.position = T[:3, 3]
             if self.scene_dropdown.value != scene.name:
                 self.scene_dropdown.value = scene.name
-            goal = (
-                scene.goal if scene.goal is not None else (T @ np.append(DEFAULT_GOAL_BASE, 1))[:3]
-            )
-            self.goal.value = self.goal.coerce(np.round(goal * 1e3, 1))
             along_path = scene.goal is None and scene.path is not None
             self.goal.disabled = along_path
-            self.goal_marker.position = goal
+            self.reset_goal_button.disabled = along_path
             self.goal_marker.visible = not along_path  # the goal Plan plans to is always shown
+        self.reset_goal()
         how = (
             "grows along the scene's path"
             if scene.goal is None and scene.path is not None
@@ -340,6 +388,84 @@ class GrowPanel:
         )
         self._set_plan_state(f"**{scene.name}**: {scene.description} Plan {how}.", progress=0.0)
         return scene
+
+    def _refused(self, scene: Scene) -> bool:
+        """Whether ``scene`` must not be shown now: the measured arm would be inside one of
+        its obstacles (the readout and a notification say so, the dropdown goes back)."""
+        contact = self.obstacles.arm_contact(self.controller.measured_tendons(), scene=scene)
+        if contact is None or not contact.check.collides:
+            return False
+        shown = self.obstacles.scene
+        if shown is not None and self.scene_dropdown.value != shown.name:
+            self.scene_dropdown.value = shown.name
+        inside = (
+            f"the arm as it stands would be inside {', '.join(contact.obstacles)} "
+            f"(clearance {_mm(contact.check.min_clearance)} mm)"
+        )
+        start = self.obstacles.arm_contact(self.robot.straight_tendons(), scene=scene)
+        if start is not None and start.check.collides:
+            self.pending_scene = None
+            text = (
+                f"⚠️ **{scene.name} not shown**: {inside}, and its start pose too "
+                f"(clearance {_mm(start.check.min_clearance)} mm)."
+            )
+        else:
+            self.pending_scene = scene
+            text = (
+                f"⚠️ **{scene.name} not shown**: {inside}. **Go to the scene's start pose** "
+                f"takes the arm to {scene.name}'s start pose (straight, compressed) clear of "
+                "the obstacles shown, then shows the scene."
+            )
+        self.scene_readout.content = text
+        for client in self.server.get_clients().values():
+            client.add_notification(
+                f"{scene.name} not shown",
+                f"The arm as it stands would be inside {', '.join(contact.obstacles)} "
+                f"(clearance {_mm(contact.check.min_clearance)} mm).",
+                color="yellow",
+                auto_close_seconds=10.0,
+            )
+        return True
+
+    def scene_goal(self, scene: Scene) -> NDArray[np.float64]:
+        """The goal (world, m) of ``scene``, or the goal offered in front of the arm in a
+        scene without one."""
+        if scene.goal is not None:
+            return np.asarray(scene.goal, dtype=float)
+        T = self.obstacles.T_world_stage_base
+        return (T @ np.append(DEFAULT_GOAL_BASE, 1.0))[:3]
+
+    def reset_goal(self) -> None:
+        """Put the Goal field and its marker back to the shown scene's goal."""
+        scene = self.obstacles.scene
+        if scene is None:
+            return
+        goal = self.scene_goal(scene)
+        self.goal.value = self.goal.coerce(np.round(goal * 1e3, 1))
+        self.goal_marker.position = goal
+
+    def go_to_start_pose(self) -> bool:
+        """Drive the arm to the start pose (straight, compressed: a growth's first state)
+        along a way the collision guard lets through in the scene shown; a scene waiting for
+        it (:attr:`pending_scene`) is shown once the arm is there.
+
+        Refused (False, why under the Scene dropdown) while the e-stop is active or when the
+        guard would refuse a step of every way.
+        """
+        target = self.pending_scene or self.obstacles.scene
+        label = f"{target.name}'s start pose" if target is not None else "the start pose"
+        self._stop_our_playback()
+        try:
+            way = self.controller.go_to_pose(
+                self.robot.straight_tendons(), name=f"to {label}", owner=OWNER
+            )
+        except MotionRefused as exc:
+            self.scene_readout.content = f"**Go to the scene's start pose refused**: {exc.reason}."
+            return False
+        with self._lock:
+            self.way = way
+        self.scene_readout.content = f"**Going** {way.name} …"
+        return True
 
     def _clear_plan(self) -> None:
         with self._lock:
@@ -656,8 +782,8 @@ class GrowPanel:
         playback waits at step 0 until the measured arm arrives (pressing Play again while it
         waits starts at once). After a dragged gizmo took over, it waits the same way for the
         arm to get back to where the growth paused. While it plays, nothing (the readout says
-        so). Refused (False, with the reason in the readout) for a plan that collides and
-        while the e-stop is active.
+        so). Refused (False, with the reason in the readout) for a plan that collides, while
+        the measured arm is inside an obstacle and while the e-stop is active.
         """
         plan = self.plan
         if plan is not None and plan.status == "collision":
@@ -665,6 +791,17 @@ class GrowPanel:
                 f"Refused: this growth collides (min clearance {_mm(plan.min_clearance)} mm)."
             )
             return False
+        contact = self.obstacles.arm_contact(self.controller.measured_tendons())
+        if contact is not None and contact.check.collides:
+            self.awaiting_start = False
+            self._play_refusal = (
+                f"**Play growth refused**: the arm is inside {', '.join(contact.obstacles)} "
+                f"(clearance {_mm(contact.check.min_clearance)} mm) and a growth must not start "
+                "from inside an obstacle. **Go to the scene's start pose** first."
+            )
+            self.readout.content = self._play_refusal
+            return False
+        self._play_refusal = ""
         try:
             self._play()
         except MotionRefused as exc:
@@ -724,6 +861,9 @@ class GrowPanel:
 
     # Per frame (control loop thread).
     def _on_frame(self, frame: ControlFrame) -> None:
+        way = self.way
+        if way is not None:
+            self._follow_way(way, frame)
         plan, playback = self.plan, self._active_playback()
         if plan is not None and playback is not None and self.awaiting_start:
             if frame.held or not playback.drives:
@@ -746,6 +886,39 @@ class GrowPanel:
             self._check_and_report(frame, plan, playback)
         except Exception:  # never break the control loop over a readout
             _log.exception("grow readout failed")
+
+    def _follow_way(self, way: PlaybackHandle, frame: ControlFrame) -> None:
+        """On the way to the start pose: once there, show the scene waiting for it; say why
+        if something else took over or the guard held the arm."""
+        pending = self.pending_scene
+        label = f"{pending.name}'s start pose" if pending is not None else "the start pose"
+        phase = way.phase
+        if phase == "done":
+            if np.abs(frame.measured - way.playback.tendons[-1]).max() >= START_TOLERANCE:
+                return  # the arm catches up with the way's end
+            if not self._forget_way(way):
+                return
+            if pending is None:
+                self.scene_readout.content = "The arm is at the start pose."
+            else:  # drawing a scene takes a while: not on the control loop's thread
+                threading.Thread(
+                    target=self.select_scene, args=(pending.name,), name="grow-scene", daemon=True
+                ).start()
+        elif phase == "stopped" or (phase == "paused" and (way.note or frame.blocked)):
+            if not self._forget_way(way):
+                return  # a new way replaced it
+            why = way.note or frame.rejected or "it was stopped"
+            self.scene_readout.content = f"Going to {label} **stopped**: {why}." + (
+                f" {pending.name} is not shown." if pending is not None else ""
+            )
+
+    def _forget_way(self, way: PlaybackHandle) -> bool:
+        """Stop following ``way``; False if another way is followed by now."""
+        with self._lock:
+            if self.way is not way:
+                return False
+            self.way = None
+            return True
 
     def _check_and_report(
         self, frame: ControlFrame, plan: GrowPlan | None, playback: PlaybackHandle | None
@@ -776,6 +949,8 @@ class GrowPanel:
         scene, contact = self.obstacles.scene, frame.contact
         if scene is None or not scene.obstacles:
             contact = None
+        if contact is None or not contact.check.collides:
+            self._play_refusal = ""  # the arm is out: Play may start
         if contact is None:
             self.obstacles.highlight(())
             if self.contact.visible:
@@ -799,6 +974,8 @@ class GrowPanel:
             if playback is not None and check.collides and not self.awaiting_start and new_check:
                 self.collision_checks += 1
             touched = ", ".join(contact.obstacles)
+            if check.collides and self._play_refusal:
+                lines.append(self._play_refusal)
             if check.collides:
                 lines.append(
                     f"⚠️ **Actual arm in COLLISION** with {touched} · "

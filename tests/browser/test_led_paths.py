@@ -59,8 +59,8 @@ def test_type_wpi_plan_play_and_see_the_trail(studio: Studio, page: Any, screens
     panel.speed.value = 3.0  # a high playback speed
     page.get_by_text("LED paths", exact=True).click()
     text_box = page.locator(  # viser labels are <p> beside the input, in one flex row
-        "xpath=//p[normalize-space()='Text']/ancestor::div[contains(@class,'mantine-Flex-root')]"
-        "[1]//input"
+        "xpath=//p[normalize-space()='Text to draw']/ancestor::div"
+        "[contains(@class,'mantine-Flex-root')][1]//input"
     )
     text_box.click()
     text_box.press_sequentially("WPI", delay=50)

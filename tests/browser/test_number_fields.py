@@ -57,7 +57,7 @@ def retype(page: Any, label: str, text: str) -> None:
 def led_page(studio: Studio, page: Any) -> Any:
     """The page with the LED paths folder open and "WPI" typed into Text."""
     page.get_by_text("LED paths", exact=True).click()
-    retype(page, "Text", "WPI")
+    retype(page, "Text to draw", "WPI")
     panel = studio.paths_panel
     wait_for(lambda: 'text "WPI"' in panel.plan_readout.content, timeout=60.0, what="strokes")
     return page

@@ -31,9 +31,9 @@ def studio(running_studio: RunningStudio) -> Iterator[Studio]:
 
 
 def text_box(page: Any) -> Any:
-    """The LED paths' Text input (its <p> label sits beside it in one flex row)."""
+    """The LED paths' "Text to draw" input (its <p> label sits beside it in one flex row)."""
     return page.locator(
-        "xpath=//p[normalize-space()='Text']/ancestor::div"
+        "xpath=//p[normalize-space()='Text to draw']/ancestor::div"
         "[contains(@class,'mantine-Flex-root')][1]//input"
     )
 

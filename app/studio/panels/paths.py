@@ -38,6 +38,7 @@ from app.paths.svg_strokes import svg_strokes
 from app.paths.text_strokes import DEFAULT_FONT, TEXT_FONTS, TEXT_PRESETS, text_strokes
 from app.scenes.scene import Scene
 from app.studio.context import StudioContext
+from app.studio.counted import counted
 from app.studio.downloads import send_download
 from app.studio.led_trail import LedTrail
 from app.studio.number_field import NumberField
@@ -303,7 +304,8 @@ class PathsPanel:
         self.reach_map_bins = bins
         spacing, deepest = region.spacing * 1e3, bins[-1].margin[1] * 1e3
         self.reach_readout.content = (
-            f"Reach heat map: {int(region.reachable.sum())} reachable points of the plane "
+            f"Reach heat map: {counted(int(region.reachable.sum()), 'reachable point')} of the "
+            "plane "
             f"({spacing:.0f} mm grid, LED along the normal); colour = distance to the edge of "
             f"reach, dark {spacing:.0f} mm to bright {deepest:.0f} mm."
         )
@@ -352,7 +354,11 @@ class PathsPanel:
                 "Type text, upload an SVG, click waypoints on the plane or draw on **/draw**; "
                 "then **Plan** and **Play**."
             )
-            self.text = gui.add_text("Text", initial_value="")
+            self.text = gui.add_text(
+                "Text to draw",
+                initial_value="",
+                hint="Typed text becomes single-stroke letters on the drawing plane.",
+            )
             self.font = gui.add_dropdown("Font", TEXT_FONTS, initial_value=DEFAULT_FONT)
             self.height = NumberField(
                 gui,
@@ -519,7 +525,8 @@ class PathsPanel:
             self._draw_out_of_reach(np.zeros((0, 3)))
             points = sum(len(s) for s in checked)
             self.plan_readout.content = (
-                f"**{len(checked)} strokes** ({points} points) from {source} — press **Plan**."
+                f"**{counted(len(checked), 'stroke')}** ({counted(points, 'point')}) from "
+                f"{source} — press **Plan**."
                 if checked
                 else "No strokes yet."
             )
@@ -527,7 +534,9 @@ class PathsPanel:
     def show_drawing(self, strokes: Sequence[ArrayLike]) -> None:
         """Show strokes from the /draw page at once (hook for ``app.state.on_drawing``)."""
         self.set_strokes(strokes, source="the drawing page")
-        self._notify(None, "New drawing", f"{len(strokes)} strokes from the drawing page.")
+        self._notify(
+            None, "New drawing", f"{counted(len(strokes), 'stroke')} from the drawing page."
+        )
 
     def set_text(self, text: str, *, client: viser.ClientHandle | None = None) -> bool:
         """Strokes of ``text`` in the chosen font and height; False (and a notice) if bad."""
@@ -678,7 +687,7 @@ class PathsPanel:
             self._notify(
                 client,
                 "Out of reach",
-                f"{len(plan.out_of_reach)} samples of the path are out of reach (red); "
+                f"{counted(len(plan.out_of_reach), 'sample')} of the path out of reach (red): "
                 "playing is refused. Make the drawing smaller or move it.",
                 error=True,
             )
@@ -694,11 +703,13 @@ class PathsPanel:
         reach = (
             "✓ all within reach"
             if plan.reachable
-            else f"**{len(plan.out_of_reach)} samples out of reach** (red) — playing refused"
+            else f"**{counted(len(plan.out_of_reach), 'sample')} out of reach** (red) — "
+            "playing refused"
         )
         return (
             f"**Duration** {plan.duration:.1f} s · **path** {plan.path_length * 1e3:.0f} mm "
-            f"(+{plan.travel_length * 1e3:.0f} mm travel) · {len(plan.times)} samples\n\n"
+            f"(+{plan.travel_length * 1e3:.0f} mm travel) · {counted(len(plan.times), 'sample')}"
+            "\n\n"
             f"**Smoothness** {plan.smoothness * 1e3:.1f} mm{ratio} · "
             f"**max deviation** {plan.max_deviation * 1e3:.3f} mm "
             f"(RMS {plan.rms_deviation * 1e3:.3f}) · IK {plan.ik_mode}, "
@@ -722,7 +733,7 @@ class PathsPanel:
                 self._notify(
                     client,
                     "Refused: out of reach",
-                    f"{len(plan.out_of_reach)} samples are out of reach; nothing was sent.",
+                    f"{counted(len(plan.out_of_reach), 'sample')} out of reach; nothing was sent.",
                     error=True,
                 )
                 return False
@@ -821,7 +832,8 @@ class PathsPanel:
             d = distances_to_strokes(points, strokes)
             kept = " (kept)" if stopped else ""
             self.run_readout.content = (
-                f"{head} **Trail**{kept} {len(points)} points · deviation from the strokes "
+                f"{head} **Trail**{kept} {counted(len(points), 'point')} · deviation from the "
+                "strokes "
                 f"RMS {np.sqrt(np.mean(d**2)) * 1e3:.2f} mm, max {d.max() * 1e3:.2f} mm"
             )
         else:

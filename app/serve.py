@@ -392,7 +392,7 @@ def _run(
         import httpx  # noqa: F401
         import websockets.asyncio.client  # noqa: F401
 
-        api.state.context.on_drawing = studio.paths_panel.show_drawing  # /draw strokes at once
+        api.state.context.drawing_desk = studio.paths_panel  # /draw strokes and plans
         api.state.context.studio_work = studio.work
         api.state.studio_upstream = StudioUpstream(port=studio.port, secret=secret)
         api.state.context.studio_starting = False

@@ -135,7 +135,7 @@ def front_door(
     )
     app.state.studio_upstream = StudioUpstream(port=studio.port, secret=secret)
     app.state.studio_url = STUDIO_PATH
-    app.state.context.on_drawing = studio.paths_panel.show_drawing
+    app.state.context.drawing_desk = studio.paths_panel
     with serve_in_thread(app, port=port, lifespan=False) as url:
         yield url.rstrip("/")
 

@@ -2,20 +2,17 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Annotated, Any, Protocol
 
-import numpy as np
 from fastapi import Depends, HTTPException, Request
-from numpy.typing import NDArray
 
 from app.http.compute import ComputePool
 from app.jobs.kind import JobKind
 from app.jobs.registry import JOB_KINDS
 from app.jobs.runner import JobRunner
 from app.jobs.store import JobStore
-from app.live.port import StudioPort
+from app.live.port import DrawingDesk, StudioPort
 from core import Robot
 
 if TYPE_CHECKING:
@@ -51,8 +48,9 @@ class ApiContext:
     """Runs the CPU-heavy work of requests off the event loop."""
     studio_starting: bool = False
     """The live studio is still being built: its routes answer 503 "starting" meanwhile."""
-    on_drawing: Callable[[tuple[NDArray[np.float64], ...]], None] | None = None
-    """Called with the strokes of every ``POST /drawings`` (the studio shows them at once)."""
+    drawing_desk: DrawingDesk | None = None
+    """The studio's LED paths, in this process: every ``POST /drawings`` shows its strokes
+    there at once, and ``POST /studio/led-plan`` plans them there."""
     latest_drawing: dict[str, Any] | None = None
     """The last ``POST /drawings`` response (base frame, m)."""
     studio_work: WorkPort | None = None

@@ -11,10 +11,14 @@ Strokes are ``[[[x, y, z], ...], ...]`` in the robot base frame (m), on the draw
 
 Freehand mapping (``POST /drawings``): a canvas point ``[x, y]`` is given as fractions of the
 canvas, x from the left edge (0) to the right edge (1), y from the top edge (0) to the bottom
-edge (1). The canvas is mapped onto the largest reachable rectangle of the plane that has the
-canvas's aspect ratio (``aspect`` = width / height in pixels; ``GET /drawings/canvas`` tells the
-page which aspect fits the plane best), less a 5% margin: ``u = u0 + x (u1 - u0)``,
-``v = v1 - y (v1 - v0)``, point = ``origin + u * right + v * up``.
+edge (1), and mapped onto a rectangle ``area`` = (u0, u1, v0, v1) (m) of the plane:
+``u = u0 + x (u1 - u0)``, ``v = v1 - y (v1 - v0)``, point = ``origin + u * right + v * up``
+(:mod:`app.paths.drawing_canvas`). ``GET /drawings/canvas`` gives the LED canvas the page
+draws on: with a live studio, the studio's (a scene's canvas, e.g. ``led_canvas``'s 0.30 x
+0.30 m, else the largest reachable rectangle of its plane less a 5% margin); without one, the
+default plane's. A drawing without ``plane`` and ``area`` lands on that canvas (its centred
+part of the drawing's ``aspect``); with a ``plane`` but no ``area``, on the largest reachable
+rectangle of that plane with the drawing's aspect, less the margin.
 """
 
 from __future__ import annotations
@@ -25,13 +29,16 @@ import anyio.to_thread
 import numpy as np
 from fastapi import APIRouter, Query, Request
 from fastapi.responses import FileResponse, PlainTextResponse, Response
+from numpy.typing import NDArray
 
 from app.grow import run_fit_arcs
 from app.http.context import ApiContext
 from app.http.errors import invalid, invalid_input
 from app.paths import MAX_SVG_BYTES, plan_to_csv, plan_to_dict, svg_strokes, text_strokes
+from app.paths.drawing_canvas import DrawingCanvas, reachable_canvas, reachable_rectangle
 from app.resources import STATIC_DIR
 from app.schemas import (
+    DrawingCanvasOut,
     DrawingRequest,
     FitArcsRequest,
     FitArcsResponse,
@@ -50,8 +57,8 @@ from core.paths import (
     self_crossings,
 )
 
-CANVAS_MARGIN = 0.05
-"""Share of the canvas rectangle left free on each side."""
+PLANE_TOLERANCE = 1e-9
+"""How far (m, or unit-vector components) a drawing's plane may be from the studio's."""
 
 
 def _plane(
@@ -67,6 +74,18 @@ def _plane(
         )
     except InvalidInput as exc:
         invalid_input(exc, under=("body", "plane"))
+
+
+def _plane_from_dict(plane: dict[str, Any]) -> DrawingPlane:
+    return DrawingPlane(
+        origin=np.array(plane["origin"], dtype=float),
+        normal=np.array(plane["normal"], dtype=float),
+        up=np.array(plane["up"], dtype=float),
+    )
+
+
+def _same_plane(a: DrawingPlane, b: DrawingPlane) -> bool:
+    return bool(np.allclose(a.key(), b.key(), rtol=0.0, atol=PLANE_TOLERANCE))
 
 
 def _region(plane: DrawingPlane, robot: Robot) -> ReachableRegion:
@@ -95,25 +114,41 @@ def _strokes_response(strokes: tuple[np.ndarray, ...], region: ReachableRegion) 
     }
 
 
-def canvas_rectangle(
-    region: ReachableRegion, aspect: float | None
-) -> tuple[float, float, float, float]:
-    """(u0, u1, v0, v1) (m) the canvas maps onto: the best rectangle, shrunk to ``aspect``."""
-    u0, u1, v0, v1 = region.best_rectangle(aspect=aspect)
-    W, H = (u1 - u0) * (1 - 2 * CANVAS_MARGIN), (v1 - v0) * (1 - 2 * CANVAS_MARGIN)
-    if aspect is not None and H > 0:
-        if aspect < W / H:
-            W = H * aspect
-        else:
-            H = W / aspect
-    cu, cv = (u0 + u1) / 2, (v0 + v1) / 2
-    return cu - W / 2, cu + W / 2, cv - H / 2, cv + H / 2
+def _studio_drawing(context: ApiContext) -> dict[str, Any] | None:
+    """What the live studio's LED Plan uses now (plane, canvas, tip speed), or None."""
+    if context.studio is None or context.studio_starting:
+        return None
+    return context.studio.state().get("led_drawing")
+
+
+def _canvas(
+    drawing: dict[str, Any] | None, default_plane: DrawingPlane, robot: Robot
+) -> DrawingCanvas:
+    """The LED canvas of ``GET /drawings/canvas``: the studio's scene canvas, else the
+    reachable rectangle of the studio's plane (``drawing``), else of ``default_plane``."""
+    if drawing is not None and drawing.get("canvas") is not None:
+        canvas = drawing["canvas"]
+        return DrawingCanvas(
+            plane=_plane_from_dict(canvas["plane"]),
+            area=tuple(canvas["area"]),
+            label=canvas["label"],
+            scene=canvas["scene"],
+        )
+    plane = _plane_from_dict(drawing["plane"]) if drawing is not None else default_plane
+    try:
+        return reachable_canvas(_region(plane, robot))
+    except InvalidInput as exc:  # a single reachable point: no rectangle
+        invalid_input(exc, under=("body", "plane"))
 
 
 def _map_drawing(
-    body: DrawingRequest, robot: Robot
-) -> tuple[dict[str, Any], tuple[np.ndarray, ...]]:
-    """The response of ``POST /drawings`` and its strokes (base frame, m)."""
+    body: DrawingRequest,
+    robot: Robot,
+    plane: DrawingPlane,
+    area: tuple[float, float, float, float] | None,
+) -> tuple[dict[str, Any], tuple[NDArray[np.float64], ...]]:
+    """The response of ``POST /drawings`` and its strokes (base frame, m): the drawing on
+    ``area`` of ``plane`` (None: its largest reachable rectangle for the drawing's aspect)."""
     for i, stroke in enumerate(body.strokes):
         crossings = [] if body.allow_self_crossing else self_crossings(np.array(stroke))
         if crossings:
@@ -123,14 +158,17 @@ def _map_drawing(
                 f"stroke crosses itself (segments {a} and {b}); split it into separate strokes "
                 "or set allow_self_crossing",
             )
-    plane = _plane(body.plane, robot)
     region = _region(plane, robot)
-    u0, u1, v0, v1 = canvas_rectangle(region, body.aspect)
-    strokes = tuple(
-        plane.from_plane(np.column_stack([u0 + s[:, 0] * (u1 - u0), v1 - s[:, 1] * (v1 - v0)]))
-        for s in (np.asarray(st, dtype=float) for st in body.strokes)
-    )
-    return _strokes_response(strokes, region), strokes
+    if area is None:
+        area = reachable_rectangle(region, body.aspect)
+    try:
+        canvas = DrawingCanvas(plane=plane, area=area, label="")
+    except InvalidInput as exc:  # a single reachable point: no rectangle
+        invalid_input(exc, under=("body", "plane"))
+    strokes = canvas.place(list(body.strokes), aspect=body.aspect)
+    response = _strokes_response(strokes, region)
+    response["area"] = list(canvas.fitted(body.aspect))
+    return response, strokes
 
 
 def _text_strokes(body: TextRequest, plane: DrawingPlane, robot: Robot) -> dict[str, Any]:
@@ -202,24 +240,47 @@ def build_router(context: ApiContext) -> APIRouter:
 
         return await context.compute.run_json(StrokesResponse, _svg_strokes, data, height, robot)
 
-    @router.get("/drawings/canvas", summary="Canvas size that fits the drawing plane")
+    @router.get(
+        "/drawings/canvas", response_model=DrawingCanvasOut, summary="The LED canvas to draw on"
+    )
     def get_canvas() -> dict[str, Any]:
-        """The aspect (width / height) and size (m) of the plane region a canvas maps onto."""
-        region = _region(default_plane, robot)
-        u0, u1, v0, v1 = canvas_rectangle(region, None)
-        return {
-            "aspect": (u1 - u0) / (v1 - v0) if v1 > v0 else 1.0,
-            "width": u1 - u0,
-            "height": v1 - v0,
-        }
+        """The LED canvas a drawing page draws on: with a live studio the studio's (a scene's
+        canvas, else the largest reachable rectangle of its drawing plane less a 5% margin),
+        without one the default plane's. Its ``plane`` and ``area`` sent back with a drawing
+        put the page's edges on the canvas's edges; ``reach`` says which parts of it the LED
+        reaches (1 cm squares, rows from the top)."""
+        drawing = _studio_drawing(context)
+        canvas = _canvas(drawing, default_plane, robot)
+        reach = canvas.reach(_region(canvas.plane, robot))
+        return {**canvas.to_dict(), "studio": drawing is not None, "reach": reach}
 
     @router.post("/drawings", response_model=StrokesResponse, summary="Freehand drawing")
     async def post_drawing(body: DrawingRequest) -> dict[str, Any]:
-        """Freehand strokes from the drawing page, mapped onto the drawing plane."""
-        result, strokes = await context.compute.run(_map_drawing, body, robot)
+        """Freehand strokes from the drawing page, mapped onto the LED canvas (see the API
+        overview); with a live studio they show in its LED paths at once, and a ``plane``
+        other than the studio's is refused."""
+        drawing = await anyio.to_thread.run_sync(_studio_drawing, context)
+        area = None if body.area is None else tuple(body.area)
+        if body.plane is not None:
+            plane = _plane(body.plane, robot)
+            if drawing is not None and not _same_plane(plane, _plane_from_dict(drawing["plane"])):
+                canvas = drawing.get("canvas")
+                name = canvas["label"] if canvas else "its drawing plane"
+                invalid(
+                    ("body", "plane"),
+                    f"the studio draws on another plane now ({name}): "
+                    "GET /api/v1/drawings/canvas gives its plane and area",
+                )
+        elif drawing is not None:
+            plane = _plane_from_dict(drawing["plane"])
+            if area is None and drawing.get("canvas") is not None:
+                area = tuple(drawing["canvas"]["area"])
+        else:
+            plane = default_plane
+        result, strokes = await context.compute.run(_map_drawing, body, robot, plane, area)
         context.latest_drawing = result
-        if context.on_drawing is not None:  # the studio, in this process
-            await anyio.to_thread.run_sync(context.on_drawing, strokes)
+        if context.drawing_desk is not None:  # the studio, in this process
+            await anyio.to_thread.run_sync(context.drawing_desk.show_drawing, strokes)
         return result
 
     @router.post(

@@ -1,10 +1,11 @@
-"""The live studio: /api/v1/studio/state, /target, /play, /payload, /stop, /work (503 without
-a studio)."""
+"""The live studio: /api/v1/studio/state, /target, /play, /led-plan, /payload, /stop, /work
+(503 without a studio)."""
 
 from __future__ import annotations
 
 from typing import Any
 
+import anyio.to_thread
 import numpy as np
 from fastapi import APIRouter, HTTPException
 from fastapi.responses import Response
@@ -14,6 +15,8 @@ from app.devices.motion_refused import MotionRefused
 from app.http.context import ApiContext, Context, StopTarget, Studio, Work
 from app.http.errors import invalid, invalid_input, motion_refused
 from app.http.stop_requests import stop_and_read, stop_threads
+from app.paths.exports import plan_to_dict
+from app.paths.plan_refused import PlanRefused
 from app.schemas import (
     ErrorMessage,
     PayloadRequest,
@@ -95,6 +98,28 @@ def build_router(context: ApiContext) -> APIRouter:
         except MotionRefused as exc:
             motion_refused(exc)
         return StudioAck(status="playing", steps=len(steps), duration=len(steps) * body.dt)
+
+    @router.post(
+        "/led-plan",
+        summary="Plan the studio's LED drawing",
+        responses={
+            409: {"model": ErrorMessage, "description": "Nothing planned: the reason."},
+        },
+    )
+    async def led_plan(studio: Studio, ctx: Context) -> dict[str, Any]:
+        """Plan the strokes the studio's LED paths show (a drawing from ``POST /drawings``,
+        text, ...) as its **Plan** does: on its plane, at its tip speed, from the arm where it
+        is. The plan becomes the studio's, so its **Play LED path** plays it at once (unless
+        out of reach); the answer is the plan, as ``POST /paths/plan`` gives one. 409 with the
+        reason when nothing was planned (no strokes, a refused Tip speed entry, ...)."""
+        desk = ctx.drawing_desk
+        if desk is None:  # a studio without its GUI (a bare controller)
+            raise HTTPException(status_code=409, detail="this studio shows no LED paths")
+        try:
+            plan = await anyio.to_thread.run_sync(desk.plan_drawing)
+        except PlanRefused as exc:
+            raise HTTPException(status_code=409, detail=exc.reason) from exc
+        return plan_to_dict(plan)
 
     @router.post(
         "/payload",

@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from core.targets import Target, TargetKind
+
+if TYPE_CHECKING:
+    from core.paths import LedPathPlan
 
 
 class StudioPort(Protocol):
@@ -63,5 +67,24 @@ class StudioPort(Protocol):
 
         Raises:
             ResetRefused: a cause of the stop persists; the arm stays stopped.
+        """
+        ...
+
+
+class DrawingDesk(Protocol):
+    """The studio's LED paths as the drawing routes see them (implemented by its LED panel):
+    ``POST /api/v1/drawings`` shows its strokes there, ``POST /api/v1/studio/led-plan`` plans
+    them there."""
+
+    def show_drawing(self, strokes: Sequence[NDArray[np.float64]]) -> None:
+        """Show ``strokes`` (K_i, 3) (base frame, m) as the drawing to plan."""
+        ...
+
+    def plan_drawing(self) -> LedPathPlan:
+        """Plan the strokes shown, as the studio's **Plan** does: the plan becomes the
+        studio's, and its Play plays it.
+
+        Raises:
+            PlanRefused: nothing was planned (``reason`` says why).
         """
         ...

@@ -3,9 +3,9 @@ timed plan, and the params of the ``draw`` job (robot base frame, m, s)."""
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, Field, model_validator
+from pydantic import BaseModel, Field, field_validator, model_validator
 
 from app.paths.svg_strokes import MAX_SVG_BYTES
 from app.paths.text_strokes import DEFAULT_FONT, MAX_TEXT_LENGTH, TEXT_FONTS
@@ -16,6 +16,8 @@ from core.paths import DEFAULT_SPACING
 MAX_STROKES = 500
 MAX_POINTS_PER_STROKE = 5_000
 MAX_DRAWING_STROKES = 200
+MAX_AREA_EXTENT = 2.0
+"""Largest |bound| (m) of a drawing's area on its plane."""
 
 Point3 = Annotated[list[FiniteFloat], Field(min_length=3, max_length=3)]
 StrokeCoordinate = Annotated[float, Field(strict=True, allow_inf_nan=False)]
@@ -67,6 +69,45 @@ class DrawingRequest(StrictModel):
         default=False, description="Accept strokes that cross themselves."
     )
     plane: PlaneIn | None = None
+    area: list[FiniteFloat] | None = Field(
+        default=None,
+        min_length=4,
+        max_length=4,
+        description="The rectangle [u0, u1, v0, v1] (m, plane coordinates: u along the "
+        "plane's right, v along its up, from its origin) the canvas maps onto, as "
+        "GET /drawings/canvas gives it; default that canvas (or, with a plane, the plane's "
+        "largest reachable rectangle).",
+    )
+
+    @field_validator("area")
+    @classmethod
+    def _area_is_a_rectangle(cls, area: list[float] | None) -> list[float] | None:
+        if area is not None:
+            u0, u1, v0, v1 = area
+            if not (u0 < u1 and v0 < v1):
+                raise ValueError(f"expected [u0, u1, v0, v1] with u0 < u1 and v0 < v1, got {area}")
+            if max(abs(x) for x in area) > MAX_AREA_EXTENT:
+                raise ValueError(f"every bound must be within ±{MAX_AREA_EXTENT} m, got {area}")
+        return area
+
+
+class DrawingCanvasOut(BaseModel):
+    """The LED canvas a drawing page draws on (robot base frame, m)."""
+
+    aspect: float = Field(description="Width / height.")
+    width: float = Field(description="Extent along the plane's right (m).")
+    height: float = Field(description="Extent along the plane's up (m).")
+    area: list[float] = Field(
+        description="[u0, u1, v0, v1] (m, plane coordinates): send it back with a drawing."
+    )
+    plane: dict[str, list[float]] = Field(description="origin, normal, up (base frame).")
+    label: str = Field(description='What the studio calls it, e.g. "LED canvas 0.30 × 0.30 m".')
+    scene: str | None = Field(description="The scene whose canvas it is; null without one.")
+    studio: bool = Field(description="True when it is a live studio's canvas.")
+    reach: dict[str, Any] = Field(
+        description="Where the LED reaches: columns, rows and reachable (rows of booleans from "
+        "the top edge, each from the left edge), one per square of about 1 cm."
+    )
 
 
 class LedPlanRequest(StrictModel):
@@ -102,6 +143,9 @@ class StrokesResponse(BaseModel):
         description="[stroke, point] of points outside the plane's reachable region."
     )
     fits: bool = Field(description="True when every point is inside the reachable region.")
+    area: list[float] | None = Field(
+        default=None, description="[u0, u1, v0, v1] (m): where on the plane the canvas landed."
+    )
 
 
 class DrawJobParams(RobotParam):

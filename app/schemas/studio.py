@@ -29,7 +29,8 @@ class StudioState(BaseModel):
     led_drawing: dict[str, Any] | None = Field(
         default=None,
         description="What the studio's LED Plan uses now: tip_speed (m/s), plane (origin, "
-        "normal, up; base frame, m) and initial_tendons (the measured arm, (N, 3) m).",
+        "normal, up; base frame, m), initial_tendons (the measured arm, (N, 3) m) and canvas "
+        "(the scene's LED canvas as GET /drawings/canvas gives it, or null without one).",
     )
 
 

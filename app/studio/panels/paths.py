@@ -30,7 +30,9 @@ from app.devices.motion_refused import MotionRefused
 from app.live.control_loop import ControlFrame
 from app.live.playback_handle import PlaybackHandle
 from app.paths.canvas_plane import canvas_plane
+from app.paths.drawing_canvas import DrawingCanvas, metres, scene_canvas
 from app.paths.exports import plan_to_csv, plan_to_json
+from app.paths.plan_refused import PlanRefused
 from app.paths.playback import LedPlayback
 from app.paths.reach_map import ReachMapBin, reach_map_bins
 from app.paths.regions import stored_reachable_region
@@ -79,9 +81,15 @@ TRAIL_EXPORT_HIDDEN = (
     "/scene",
     "/grow",
     "/robot/led/plane",
+    "/robot/led/plane_label",
+    "/robot/led/reachable_rectangle",
     "/robot/led/reach_map",
 )
 """Nodes an exported trail hides if viser's node table cannot be read."""
+PLANE_LABEL_NODE = "/robot/led/plane_label"
+"""Scene node of the drawing plane's label: its name and size, above its top-left corner."""
+PLANE_LABEL_LIFT = 0.01
+"""How far above the plane's top edge its label sits (m)."""
 REACH_MAP_NODE = "/robot/led/reach_map"
 """Scene node of the reach heat map on the drawing plane."""
 REACH_MAP_DEPTH = 0.002
@@ -123,6 +131,8 @@ class PathsPanel:
         h = PLANE_HALF_SIZE * self.robot.max_reach
         self.half_size: tuple[float, float] = (h, h)
         """Half-extents (u, v) (m) of the drawn plane around its origin (a canvas: its size)."""
+        self.canvas_scene: str | None = None
+        """The scene whose canvas the plane is; None for the plane in front of the arm."""
         self._lock = threading.RLock()
         self._region_lock = threading.Lock()
         self._strokes: tuple[NDArray[np.float64], ...] = ()
@@ -140,8 +150,8 @@ class PathsPanel:
         self._record_time: float | None = None
         self._recording: bytes | None = None
         self._last_readout = -np.inf
-        self._build_scene()
         self._build_gui()
+        self._build_scene()
         self._publish_settings()
         self.controller.add_frame_listener(self._on_frame)
 
@@ -161,6 +171,7 @@ class PathsPanel:
     def _draw_plane(self) -> None:
         hu, hv = self.half_size
         corners = self.plane.from_plane(np.array([[-hu, -hv], [hu, -hv], [hu, hv], [-hu, hv]]))
+        shown = self.work_open
         self.plane_node = self.server.scene.add_mesh_simple(
             "/robot/led/plane",
             corners,
@@ -170,14 +181,67 @@ class PathsPanel:
             side="double",
             cast_shadow=False,
             receive_shadow=False,
+            visible=shown,
+        )
+        # Above the top-left corner (seen from the arm), the text ending there: running the
+        # other way, over the plane, it would reach under the GUI panel in the studio's views.
+        corner = corners[3] + PLANE_LABEL_LIFT * self.plane.up
+        self.plane_label = self.server.scene.add_label(
+            PLANE_LABEL_NODE,
+            self.plane_label_text,
+            position=tuple(corner),
+            anchor="bottom-right",
+            visible=shown,
         )
 
-    def set_plane(self, plane: DrawingPlane, *, half_size: tuple[float, float]) -> None:
+    @property
+    def plane_label_text(self) -> str:
+        """The drawing plane's label in the 3D view, e.g. "LED canvas 0.30 × 0.30 m"."""
+        canvas = self.canvas
+        if canvas is not None:
+            return canvas.label
+        hu, hv = self.half_size
+        return f"LED drawing plane {metres(2 * hu, 2 * hv)}"
+
+    @property
+    def canvas(self) -> DrawingCanvas | None:
+        """The scene's canvas the panel draws on, or None on the plane in front of the arm."""
+        if self.canvas_scene is None:
+            return None
+        return scene_canvas(self.plane, self.half_size, scene=self.canvas_scene)
+
+    @property
+    def work_open(self) -> bool:
+        """Whether LED work is under way: strokes shown, draw mode on, or a drawing playing
+        or paused. The plane, its label and its reach heat map show only meanwhile."""
+        handle = self.handle
+        playing = handle is not None and handle.phase in ("playing", "paused")
+        return bool(self._strokes) or bool(self.draw_mode.value) or playing
+
+    def _show_work(self) -> None:
+        """Show the plane, its label and the reach overlays while LED work is open."""
+        shown = self.work_open
+        with self.server.atomic():
+            for node in (self.plane_node, self.plane_label, self._rectangle_node):
+                if node is not None and node.visible != shown:
+                    node.visible = shown
+            if self._reach_map_node is not None:
+                self._reach_map_node.visible = shown and bool(self.show_reach.value)
+
+    def set_plane(
+        self,
+        plane: DrawingPlane,
+        *,
+        half_size: tuple[float, float],
+        canvas_scene: str | None = None,
+    ) -> None:
         """Draw on ``plane`` (base frame) from now on, within ``half_size`` (u, v) (m) of its
-        origin: strokes, plan and trail of the old plane are dropped."""
+        origin (the canvas of scene ``canvas_scene``, if given): strokes, plan and trail of the
+        old plane are dropped."""
         with self._lock:
             self.plane = plane
             self.half_size = (float(half_size[0]), float(half_size[1]))
+            self.canvas_scene = canvas_scene
             with self.server.atomic():
                 self._draw_plane()  # replaces the node of the same name
                 if self._rectangle_node is not None:
@@ -198,18 +262,25 @@ class PathsPanel:
         """Draw on ``scene``'s canvas (its drawing plane) if it has one, else on the default
         plane in front of the arm; ``T_world_base`` (4, 4) is where the scene mounts the arm."""
         canvas = scene.canvas if scene is not None else None
-        if canvas is None:
+        if scene is None or canvas is None:
             plane = default_drawing_plane(self.robot)
             h = PLANE_HALF_SIZE * self.robot.max_reach
-            half = (h, h)
+            half, name = (h, h), None
         else:
             plane = canvas_plane(canvas, T_world_base)
             half = (0.5 * float(canvas["size"][0]), 0.5 * float(canvas["size"][1]))
+            name = scene.name
         if plane.key() != self.plane.key() or half != self.half_size:
-            self.set_plane(plane, half_size=half)
+            self.set_plane(plane, half_size=half, canvas_scene=name)
+        elif name != self.canvas_scene:  # another scene with the same canvas: its name
+            self.canvas_scene = name
+            self.plane_label.text = self.plane_label_text
+            self._publish_settings()
 
     def _publish_settings(self) -> None:
-        """Tell the controller what Plan uses now (the REST state shows it to /draw)."""
+        """Tell the controller what Plan uses now and which canvas the panel draws on (the
+        REST state and ``GET /drawings/canvas`` show them to /draw)."""
+        canvas = self.canvas
         self.controller.led_drawing = {
             "tip_speed": self.tip_speed.value * 1e-3,
             "plane": {
@@ -217,6 +288,7 @@ class PathsPanel:
                 "normal": self.plane.normal.tolist(),
                 "up": self.plane.up.tolist(),
             },
+            "canvas": None if canvas is None else canvas.to_dict(),
         }
 
     def _draw_strokes(self) -> None:
@@ -274,6 +346,7 @@ class PathsPanel:
             np.stack([c, np.roll(c, -1, axis=0)], axis=1),
             PLANE_COLOUR,
             thickness=0.001,
+            visible=self.work_open,
         )
 
     def _draw_reach_map(self, region: ReachableRegion) -> None:
@@ -286,7 +359,9 @@ class PathsPanel:
         scene = self.server.scene
         with self.server.atomic():
             frame = scene.add_frame(
-                REACH_MAP_NODE, show_axes=False, visible=bool(self.show_reach.value)
+                REACH_MAP_NODE,
+                show_axes=False,
+                visible=bool(self.show_reach.value) and self.work_open,
             )
             for k, part in enumerate(bins):
                 (r, g, b), *_ = scale_colours([part.level], low=0.0, high=1.0).tolist()
@@ -340,9 +415,14 @@ class PathsPanel:
         worker.start()
         return worker
 
+    def _on_draw_mode(self) -> None:
+        self._show_work()
+        if self.draw_mode.value:
+            self._on_show_reach()
+
     def _on_show_reach(self) -> None:
         if self._reach_map_node is not None:
-            self._reach_map_node.visible = bool(self.show_reach.value)
+            self._reach_map_node.visible = bool(self.show_reach.value) and self.work_open
         elif self.show_reach.value:
             self.show_reach_map()
 
@@ -432,7 +512,7 @@ class PathsPanel:
         # The heat map appears with the first LED-path work (text, SVG, plan: they sample the
         # region; draw mode: here), not over the teleop view of a user who never draws.
         self.show_reach.on_update(lambda _: self._on_show_reach())
-        self.draw_mode.on_update(lambda _: self._on_show_reach() if self.draw_mode.value else None)
+        self.draw_mode.on_update(lambda _: self._on_draw_mode())
         self.clear_strokes.on_click(lambda _: self.set_strokes((), source=""))
 
         @self.plan_button.on_click
@@ -523,6 +603,7 @@ class PathsPanel:
             self.play_button.disabled = True
             self._draw_strokes()
             self._draw_out_of_reach(np.zeros((0, 3)))
+            self._show_work()
             points = sum(len(s) for s in checked)
             self.plan_readout.content = (
                 f"**{counted(len(checked), 'stroke')}** ({counted(points, 'point')}) from "
@@ -532,7 +613,7 @@ class PathsPanel:
             )
 
     def show_drawing(self, strokes: Sequence[ArrayLike]) -> None:
-        """Show strokes from the /draw page at once (hook for ``app.state.on_drawing``)."""
+        """Show strokes from the /draw page at once (the API's drawing desk)."""
         self.set_strokes(strokes, source="the drawing page")
         self._notify(
             None, "New drawing", f"{counted(len(strokes), 'stroke')} from the drawing page."
@@ -642,6 +723,19 @@ class PathsPanel:
 
     def plan(self, *, client: viser.ClientHandle | None = None) -> LedPathPlan | None:
         """Plan the current strokes from the measured arm; None (and a notice) on bad input."""
+        try:
+            return self.plan_drawing(client=client)
+        except PlanRefused:
+            return None
+
+    def plan_drawing(self, *, client: viser.ClientHandle | None = None) -> LedPathPlan:
+        """Plan the current strokes from the measured arm, as **Plan** does (what the /draw
+        page's Plan asks for): the plan becomes the panel's, and Play plays it if reachable.
+
+        Raises:
+            PlanRefused: nothing was planned (no strokes, a refused field, a plan that failed,
+                or strokes changed meanwhile); the readout and a notice say why.
+        """
         refused: list[str] = []
         for field in (self.height, self.tip_speed):  # each refused entry is put back and noted
             try:
@@ -653,12 +747,12 @@ class PathsPanel:
                 f"**Cannot plan**: {'; '.join(refused)}. Nothing was planned."
             )
             self._notify(client, "Cannot plan", "; ".join(refused), error=True)
-            return None
+            raise PlanRefused("; ".join(refused))
         tip_speed = self.tip_speed.value * 1e-3
         strokes = self._strokes
         if not strokes:
             self._notify(client, "Nothing to plan", "Add strokes first.", error=True)
-            return None
+            raise PlanRefused("no strokes to plan: add strokes first")
         self.plan_button.disabled = True
         self.plan_readout.content = "Planning (whole-trajectory smooth IK) …"
         initial = self.controller.measured_tendons()
@@ -673,12 +767,12 @@ class PathsPanel:
         except ValueError as exc:
             self.plan_readout.content = f"Cannot plan: {exc}"
             self._notify(client, "Cannot plan", str(exc), error=True)
-            return None
+            raise PlanRefused(str(exc)) from exc
         finally:
             self.plan_button.disabled = False
         with self._lock:
-            if strokes is not self._strokes:  # the strokes changed meanwhile
-                return None
+            if strokes is not self._strokes:
+                raise PlanRefused("the strokes changed while they were planned: plan again")
             self._plan, self._plan_strokes, self._plan_refusal = plan, strokes, ""
             self.play_button.disabled = not plan.reachable
             self._draw_out_of_reach(plan.out_of_reach_positions)
@@ -764,6 +858,7 @@ class PathsPanel:
             self.handle, self._handle_plan = handle, plan
             self.run_readout.content = "playing: 0.0 s · LED off"
             self._start_recording()
+            self._show_work()
         return True
 
     def pause(self) -> None:
@@ -824,6 +919,7 @@ class PathsPanel:
             strokes, handle = self._plan_strokes, self.handle
             stopped = handle is not None and handle is self._stopped  # by Stop LED path
         self.trail.push(force=True)
+        self._show_work()
         points = self.trail.points
         done = handle is not None and handle.phase == "done" and not stopped
         note = handle.note if handle is not None and not stopped else ""

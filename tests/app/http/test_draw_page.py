@@ -58,7 +58,7 @@ def test_mouse_stroke_is_sent_and_planned(server: tuple[str, FastAPI]) -> None:
                 page.mouse.move(x0 + i * 0.02 * box["width"], y0 - i * 0.01 * box["height"])
             page.mouse.up()
             page.get_by_role("button", name="Plan").click()
-            sync_api.expect(status).to_contain_text("Planned:", timeout=60_000)
+            sync_api.expect(status).to_contain_text("Planned (no live studio):", timeout=60_000)
             drawing = app.state.context.latest_drawing
             assert len(drawing["strokes"]) == 1 and len(drawing["strokes"][0]) >= 10
             assert drawing["fits"]

@@ -186,3 +186,51 @@ def test_an_svg_with_too_many_paths_is_a_quick_422(client: TestClient) -> None:
     r = client.post("/api/v1/paths/svg", content=svg.encode(), headers=SVG_TYPE)
     assert r.status_code == 422
     assert "svg: at most 500 paths" in _message(r)
+
+
+def test_the_canvas_without_a_studio_is_the_default_planes_reachable_rectangle(
+    client: TestClient,
+) -> None:
+    canvas = client.get("/api/v1/drawings/canvas").json()
+    u0, u1, v0, v1 = canvas["area"]
+    assert canvas["studio"] is False and canvas["scene"] is None
+    assert canvas["width"] == pytest.approx(u1 - u0) and canvas["height"] == pytest.approx(v1 - v0)
+    assert canvas["label"] == (
+        f"reachable rectangle {u1 - u0:.2f} × {v1 - v0:.2f} m of the drawing plane"
+    )
+    plane = default_drawing_plane(Robot())
+    np.testing.assert_allclose(canvas["plane"]["origin"], plane.origin)
+
+
+def test_a_drawing_sent_with_the_canvas_area_lands_on_its_edges(client: TestClient) -> None:
+    canvas = client.get("/api/v1/drawings/canvas").json()
+    corners = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
+    r = client.post(
+        "/api/v1/drawings",
+        json={
+            "strokes": [corners],
+            "aspect": canvas["aspect"],
+            "plane": canvas["plane"],
+            "area": canvas["area"],
+        },
+    )
+    assert r.status_code == 200, r.text
+    plane = default_drawing_plane(Robot())
+    uv = plane.to_plane(np.array(r.json()["strokes"][0]))
+    u0, u1, v0, v1 = canvas["area"]
+    np.testing.assert_allclose(uv, [[u0, v1], [u1, v1], [u1, v0], [u0, v0]], atol=1e-12)
+    assert r.json()["area"] == pytest.approx(canvas["area"])
+
+
+@pytest.mark.parametrize(
+    ("area", "fragment"),
+    [
+        ([0.1, -0.1, 0.0, 0.1], "area: Value error, expected [u0, u1, v0, v1] with u0 < u1"),
+        ([0.0, 0.1, 0.0], "area: List should have at least 4 items"),
+        ([0.0, 0.1, 0.0, 5.0], "area: Value error, every bound must be within ±2.0 m"),
+    ],
+)
+def test_a_bad_area_is_a_422_naming_it(client: TestClient, area: list, fragment: str) -> None:
+    r = client.post("/api/v1/drawings", json={"strokes": [[[0.5, 0.5]]], "area": area})
+    assert r.status_code == 422
+    assert fragment in _message(r), _message(r)

@@ -25,6 +25,7 @@ def test_without_a_studio_every_studio_route_is_503(tmp_path: Path) -> None:
             client.get("/api/v1/studio/state"),
             client.post("/api/v1/studio/target", json={"position": [0, 0, 0.3]}),
             client.post("/api/v1/studio/play", json={"tendons": [[[0.0] * 3] * 3]}),
+            client.post("/api/v1/studio/led-plan"),
             client.post("/api/v1/studio/stop"),
         ]
         for response in responses:

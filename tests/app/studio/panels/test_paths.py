@@ -145,7 +145,8 @@ def test_clicks_on_the_plane_add_waypoints_and_the_draw_page_hook_shows_strokes(
 
     drawing = [plane.from_plane(np.array([[0.0, 0.0], [0.03, 0.01], [0.05, 0.0]]))]
     panel.show_drawing(drawing)
-    assert len(panel.strokes) == 1 and "drawing page" in panel.plan_readout.content
+    assert len(panel.strokes) == 1
+    assert "**1 stroke** (3 points) from the drawing page" in panel.plan_readout.content
     d = distances_to_strokes(drawing[0], panel.strokes)
     assert d.max() < 1e-12
 
@@ -160,12 +161,19 @@ def test_the_led_canvas_scene_draws_on_its_canvas(running_studio: RunningStudio)
         assert np.abs(uv).max() <= 0.15  # "WPI" inside the 30 cm canvas
         state = studio.controller.state()["led_drawing"]
         np.testing.assert_allclose(state["plane"]["origin"], panel.plane.origin)
+        assert state["canvas"]["area"] == pytest.approx([-0.15, 0.15, -0.15, 0.15])
+        assert panel.plane_label.text == state["canvas"]["label"] == "LED canvas 0.30 × 0.30 m"
+        assert panel.plane_label.visible  # the text is LED work
         studio.grow_panel.select_scene("default")
         assert panel.half_size[0] > 0.15 and panel.strokes == ()
+        assert studio.controller.state()["led_drawing"]["canvas"] is None
+        assert panel.plane_label.text == "LED drawing plane 0.49 × 0.49 m"
+        assert not panel.plane_label.visible and not panel.plane_node.visible  # nothing open
 
 
 def test_the_reach_heat_map_shows_where_the_led_reaches_on_the_plane(studio: Studio) -> None:
     panel = studio.paths_panel
+    panel.set_draw_mode(True)  # LED work: the plane and its heat map show
     worker = panel.show_reach_map()
     if worker is not None:
         worker.join(timeout=120)
@@ -191,6 +199,10 @@ def test_the_reach_heat_map_shows_where_the_led_reaches_on_the_plane(studio: Stu
     assert not heat_map.visible
     panel.show_reach.value = True
     assert heat_map.visible
+    panel.set_draw_mode(False)  # no strokes, no drawing playing: no LED work shown
+    assert not heat_map.visible and not panel.plane_node.visible
+    panel.set_draw_mode(True)
+    assert heat_map.visible and panel.plane_node.visible
 
     old = region.plane
     lower = DrawingPlane(origin=old.origin - 0.05 * old.up, normal=old.normal, up=old.up)

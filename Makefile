@@ -5,6 +5,8 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
 KERNELS := $(VENV)/.kernels
+# Options for `python -m app serve`: make run ARGS="--port 9000 --db /tmp/jobs.db"
+ARGS ?=
 
 .PHONY: run test lint typecheck unit bench kernels clean
 
@@ -23,7 +25,7 @@ kernels: $(STAMP)
 	$(BIN)/python -m app kernels build
 
 run: $(KERNELS)
-	$(BIN)/python -m app serve
+	$(BIN)/python -m app serve $(ARGS)
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

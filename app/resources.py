@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
@@ -24,3 +25,27 @@ FIRMWARE_DIR = PROJECT_ROOT / "firmware"
 
 DOCS_DIR = PROJECT_ROOT / "docs"
 """The user guide, protocol description and the screenshots the browser tests make."""
+
+USER_DIRECTORY_NAME = "origami-studio"
+"""The product's folder in the user's data directory (and in the cache, for the kernels)."""
+
+JOB_DATABASE_NAME = "studio.db"
+"""File name of the default job database."""
+
+
+def user_data_directory() -> Path:
+    """The user's data directory of the product (not created here).
+
+    ``$XDG_DATA_HOME/origami-studio``, else ``~/.local/share/origami-studio``; a relative
+    ``XDG_DATA_HOME`` is ignored, as the XDG base directory specification says.
+    """
+    base = os.environ.get("XDG_DATA_HOME", "")
+    if not os.path.isabs(base):
+        base = str(Path.home() / ".local" / "share")
+    return Path(base) / USER_DIRECTORY_NAME
+
+
+def default_job_database() -> Path:
+    """The job database used when no ``--db`` is given: ``studio.db`` in
+    :func:`user_data_directory`, whatever the current directory."""
+    return user_data_directory() / JOB_DATABASE_NAME

@@ -32,6 +32,7 @@ from fastapi import FastAPI
 
 from app.devices.base import Device
 from app.interrupt import leave_interrupted
+from app.resources import default_job_database
 from app.scenes.robots import DEFAULT_ROBOT_FILE, load_robot
 from app.scenes.scene import Scene, load_scene
 from core.errors import SceneNotFound
@@ -87,7 +88,14 @@ def _parser() -> argparse.ArgumentParser:
         metavar="GRAMS",
         help="tip payload of --device physics (g, default 0)",
     )
-    parser.add_argument("--db", type=Path, default=Path("data/studio.db"), help="job database")
+    parser.add_argument(
+        "--db",
+        type=Path,
+        default=None,
+        metavar="PATH",
+        help="job database (default: studio.db in $XDG_DATA_HOME/origami-studio, else "
+        "~/.local/share/origami-studio)",
+    )
     parser.add_argument("--dask-scheduler", default=None, help="Dask scheduler URL for jobs")
     parser.add_argument(
         "--api-token",
@@ -198,6 +206,8 @@ def listening_socket(host: str, port: int) -> socket.socket | None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the server until interrupted; returns the exit code (130 after Ctrl-C)."""
     args = _parser().parse_args(list(argv) if argv is not None else None)
+    if args.db is None:
+        args.db = default_job_database()
     try:
         return _serve(args)
     except KeyboardInterrupt:  # Ctrl-C while loading or warming up: no traceback

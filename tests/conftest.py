@@ -38,6 +38,18 @@ def _request_workers_end_with_their_module() -> Iterator[None]:
             child.join(timeout=5.0)
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _user_data_in_a_temporary_directory(
+    tmp_path_factory: pytest.TempPathFactory,
+) -> Iterator[None]:
+    """``XDG_DATA_HOME`` points into the session's temporary directory: a server started
+    without ``--db`` (the servers the tests start pass one) keeps its job database there, not
+    in the user's own data directory. Processes the tests start inherit it."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("XDG_DATA_HOME", str(tmp_path_factory.mktemp("xdg-data")))
+        yield
+
+
 @pytest.fixture(scope="session")
 def robot() -> Robot:
     """The paper's robot (Santoso & Onal, Table 1)."""

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import os
+import signal
+import subprocess
 import time
 from collections.abc import Callable, Iterator
-from contextlib import AbstractContextManager, contextmanager
+from contextlib import AbstractContextManager, contextmanager, suppress
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -98,6 +100,39 @@ def dismiss_webgl_notice(page: Any, *, timeout: float = 5_000) -> None:
         close.first.click()
     except Error:
         pass  # no notice shown
+
+
+@contextmanager
+def serving(
+    command: list[str],
+    tmp_path: Path,
+    *,
+    cwd: Path | None = None,
+    env: dict[str, str] | None = None,
+) -> Iterator[tuple[subprocess.Popen[bytes], Path, Path]]:
+    """Run ``command`` (a ``serve``, or ``make run``) in a session of its own with its output
+    in files until the block ends, then Ctrl-C it as a terminal does (SIGINT to its process
+    group); yields ``(process, stdout, stderr)`` once it printed the studio's URL."""
+    out, err = tmp_path / "stdout.txt", tmp_path / "stderr.txt"
+    with out.open("w") as stdout, err.open("w") as stderr:
+        server = subprocess.Popen(
+            command, stdout=stdout, stderr=stderr, cwd=cwd, env=env, start_new_session=True
+        )
+    try:
+        deadline = time.monotonic() + 240
+        while "Origami Studio:" not in out.read_text():
+            assert server.poll() is None, err.read_text()
+            assert time.monotonic() < deadline, "the server did not start"
+            time.sleep(0.2)
+        yield server, out, err
+    finally:
+        with suppress(ProcessLookupError):
+            os.killpg(server.pid, signal.SIGINT)
+        try:
+            server.wait(timeout=120)
+        except subprocess.TimeoutExpired:
+            os.killpg(server.pid, signal.SIGKILL)
+            server.wait(timeout=30)
 
 
 @contextmanager

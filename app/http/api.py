@@ -47,6 +47,7 @@ from app.jobs.registry import JOB_KINDS
 from app.jobs.runner import JobRunner
 from app.jobs.store import JobStore
 from app.live.port import StudioPort
+from app.resources import default_job_database
 from app.schemas import ErrorMessage
 from core import Robot
 from core.kernel_cache import cache_directory
@@ -74,7 +75,7 @@ def create_api(
     *,
     robot: Robot,
     studio: StudioPort | None = None,
-    db_path: Path = Path("data/studio.db"),
+    db_path: Path | None = None,
     dask_scheduler: str | None = None,
     api_token: str | None = None,
     trusted_hosts: Iterable[str] | None = None,
@@ -95,7 +96,8 @@ def create_api(
     Args:
         robot: The robot every request plans for.
         studio: The live studio, or None (then /api/v1/studio answers 503).
-        db_path: SQLite job database (created if missing).
+        db_path: SQLite job database (created if missing); None:
+            :func:`app.resources.default_job_database`.
         dask_scheduler: "tcp://HOST:PORT" to run jobs on a Dask cluster; None for local
             processes.
         api_token: If set (at least
@@ -132,7 +134,8 @@ def create_api(
     compute.warm_up_in_server()  # and so does this process, until a worker is ready
     if workers_after is not None:
         compute.defer_workers(workers_after)
-    context = ApiContext(robot=robot, store=JobStore(db_path), studio=studio, compute=compute)
+    store = JobStore(db_path if db_path is not None else default_job_database())
+    context = ApiContext(robot=robot, store=store, studio=studio, compute=compute)
     context.kinds = dict(JOB_KINDS)
 
     @asynccontextmanager

@@ -22,6 +22,7 @@ from app.jobs.results import result_file
 from app.jobs.runner import JobRunner
 from app.jobs.schemas import job_request_model
 from app.jobs.store import JobStore
+from app.resources import default_job_database
 from app.scenes.robots import DEFAULT_ROBOT_FILE, load_robot
 from app.schemas import field_path
 from core import Robot, robot_to_dict
@@ -40,7 +41,12 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("file", type=Path, help="job file: {'kind': ..., 'params': {...}}")
     parser.add_argument("--server", help="URL of a running server, e.g. http://127.0.0.1:8000")
     parser.add_argument(
-        "--db", type=Path, default=Path("data/studio.db"), help="job database (in-process)"
+        "--db",
+        type=Path,
+        default=None,
+        metavar="PATH",
+        help="job database (in-process; default: the server's, studio.db in "
+        "$XDG_DATA_HOME/origami-studio, else ~/.local/share/origami-studio)",
     )
     parser.add_argument("--robot", type=Path, default=DEFAULT_ROBOT_FILE, help="robot file")
     parser.add_argument("--dask-scheduler", help="tcp://HOST:PORT of a Dask cluster (in-process)")
@@ -184,7 +190,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    store = JobStore(args.db)
+    store = JobStore(args.db if args.db is not None else default_job_database())
     backend = _LocalBackend(store, robot)
     try:
         job_id = backend.submit(job)  # validate before paying for the worker pool

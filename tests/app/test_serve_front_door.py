@@ -9,48 +9,22 @@ loopback address other than 127.0.0.1 answers at the address it prints.
 from __future__ import annotations
 
 import asyncio
-import contextlib
-import signal
 import subprocess
 import sys
-import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 
 import httpx
 import pytest
 import viser
 import websockets
+from origami_testing import serving
 from websockets.asyncio.client import connect
 
 from app.serve import TOKEN_ENV
 from app.serve import main as serve_main
 
 TOKEN = "operator-token-7d1f"
-
-
-@contextlib.contextmanager
-def _serving(
-    command: list[str], tmp_path: Path
-) -> Iterator[tuple[subprocess.Popen[bytes], Path, Path]]:
-    """Run ``command`` (a ``serve``) with its output in files until the block ends (then
-    Ctrl-C); yields ``(process, stdout, stderr)`` once it printed the studio's URL."""
-    out, err = tmp_path / "stdout.txt", tmp_path / "stderr.txt"
-    with out.open("w") as stdout, err.open("w") as stderr:
-        server = subprocess.Popen(command, stdout=stdout, stderr=stderr)
-    try:
-        deadline = time.monotonic() + 240
-        while "Origami Studio:" not in out.read_text():
-            assert server.poll() is None, err.read_text()
-            assert time.monotonic() < deadline, "the server did not start"
-            time.sleep(0.2)
-        yield server, out, err
-    finally:
-        server.send_signal(signal.SIGINT)
-        try:
-            server.wait(timeout=120)
-        except subprocess.TimeoutExpired:
-            server.kill()
 
 
 async def _one_studio_message(uri: str, headers: dict[str, str]) -> bytes | str:
@@ -65,7 +39,7 @@ def test_one_port_one_token_and_the_token_in_no_log(
     port = free_port()
     command = [sys.executable, "-m", "app", "serve", "--api-token", TOKEN, "--port", str(port)]
     base = f"http://127.0.0.1:{port}"
-    with _serving([*command, "--db", str(tmp_path / "jobs.db")], tmp_path) as (_, out, err):
+    with serving([*command, "--db", str(tmp_path / "jobs.db")], tmp_path) as (_, out, err):
         assert httpx.get(f"{base}/studio/").status_code == 401
         assert httpx.get(f"{base}/api/v1/robot").status_code == 401
         bearer = {"authorization": f"Bearer {TOKEN}"}
@@ -96,7 +70,7 @@ def test_the_token_file_keeps_the_token_out_of_ps(
     command = [sys.executable, "-m", "app", "serve", "--api-token-file", str(token_file)]
     command += ["--port", str(port), "--db", str(tmp_path / "jobs.db")]
     base = f"http://127.0.0.1:{port}"
-    with _serving(command, tmp_path) as (server, out, err):
+    with serving(command, tmp_path) as (server, out, err):
         processes = subprocess.run(
             ["ps", "-eo", "pid,args"], capture_output=True, text=True, check=True
         ).stdout
@@ -151,7 +125,7 @@ def test_another_loopback_address_answers_at_the_address_it_prints(
 ) -> None:
     port = free_port()
     command = [sys.executable, "-m", "app", "serve", "--host", "127.0.0.2", "--port", str(port)]
-    with _serving([*command, "--db", str(tmp_path / "jobs.db")], tmp_path) as (_, out, _err):
+    with serving([*command, "--db", str(tmp_path / "jobs.db")], tmp_path) as (_, out, _err):
         printed = out.read_text()
         api = next(line for line in printed.splitlines() if line.startswith("REST API:"))
         url = api.split()[2]

@@ -108,7 +108,9 @@ def _fields(body: bytes, *, as_json: bool) -> tuple[str, str]:
 
 
 def _json(status: int, message: str) -> JSONResponse:
-    return JSONResponse({"detail": message}, status_code=status, headers=_no_store())
+    """The error ``status`` in the shape of every other (``detail`` and ``message``)."""
+    body = {"detail": message, "message": message}
+    return JSONResponse(body, status_code=status, headers=_no_store())
 
 
 def _no_store() -> dict[str, str]:

@@ -11,6 +11,7 @@ import socket
 from collections.abc import Callable, Iterator
 from contextlib import AbstractContextManager
 from pathlib import Path
+from typing import Any
 
 import httpx
 import pytest
@@ -223,6 +224,23 @@ def test_a_body_that_is_not_json_is_415_naming_the_header(
     assert svg.status_code == 415 and "image/svg+xml" in svg.json()["detail"]
     bare = httpx.post(url + "/api/v1/studio/stop", headers=BEARER)  # no body: curl -X POST
     assert bare.status_code == 200 and studio.stops == stops + 1
+
+
+@pytest.mark.parametrize(
+    ("body", "status", "says"),
+    [
+        ({"content": b"token", "headers": {"content-type": "text/plain"}}, 415, "as a form"),
+        ({"content": b"x" * 5000, "headers": {"content-type": "application/json"}}, 413, "large"),
+        ({"json": {"token": "not it"}}, 401, "wrong API token"),
+    ],
+)
+def test_a_refused_login_answers_with_a_message(
+    url: str, body: dict[str, Any], status: int, says: str
+) -> None:
+    r = httpx.post(url + "/login", **body)
+    assert r.status_code == status
+    assert says in r.json()["message"]
+    assert r.json()["message"] == r.json()["detail"]  # the shape of every early answer
 
 
 def test_a_host_that_is_not_this_machine_is_refused(url: str) -> None:

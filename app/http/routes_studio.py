@@ -13,6 +13,7 @@ from app.devices.motion_refused import MotionRefused
 from app.http.context import ApiContext, Context, StopTarget, Studio
 from app.http.errors import invalid, invalid_input, motion_refused
 from app.http.stop_requests import stop_and_read, stop_threads
+from app.live.target_reach import TargetOutOfReach
 from app.schemas import (
     ErrorMessage,
     PayloadRequest,
@@ -59,13 +60,17 @@ def build_router(context: ApiContext) -> APIRouter:
 
         The request decides what IK meets: a rotation makes it a full pose, an axis a
         position + axis target, neither a position; ``target_kind`` in the answer says which
-        was used (the studio's "Target type" follows). 409 while the e-stop is active.
+        was used (the studio's "Target type" follows). 409 while the e-stop is active; 422
+        naming ``position`` (or ``axis``, ``rotation``) when the arm cannot put its tip on
+        the target, with the nearest point it reaches in the message; nothing moves then.
         """
         target = body.to_core()
         try:
-            kind = studio.set_target(target, kind=target.kind)
+            kind = studio.set_target(target, kind=target.kind, refuse_out_of_reach=True)
         except MotionRefused as exc:
             motion_refused(exc)
+        except TargetOutOfReach as exc:
+            invalid_input(exc)
         return StudioAck(status="ok", target_kind=kind)
 
     @router.post(

@@ -34,6 +34,7 @@ from app.live.control_loop import ContactCheck, ControlFrame, ControlLoop
 from app.live.playback import TrajectoryPlayback
 from app.live.playback_handle import PlaybackHandle
 from app.live.pose_feedback_loop import PoseFeedbackLoop, device_truth
+from app.live.target_reach import check_reach
 from core.control import FeedbackGains, ModelMismatch
 from core.errors import InvalidInput
 from core.ik import IKMethod, solve_trajectory
@@ -218,7 +219,12 @@ class StudioController:
         return block
 
     def set_target(
-        self, target: Target, *, kind: TargetKind | None = None, source: str = "api"
+        self,
+        target: Target,
+        *,
+        kind: TargetKind | None = None,
+        source: str = "api",
+        refuse_out_of_reach: bool = False,
     ) -> TargetKind:
         """Move the teleop target; the control loop solves and drives the device.
 
@@ -227,14 +233,24 @@ class StudioController:
             kind: Which part of it IK meets from now on (e.g. the REST caller's own target's
                 kind); None keeps the studio's current target type.
             source: Who moved it ("gizmo", "api", ...), for the listeners.
+            refuse_out_of_reach: Check first that the arm can put its tip on the target (as
+                IK meets ``kind`` of it), and refuse it if not (a REST target); a dragged
+                gizmo is not checked, the arm shows its best effort.
 
         Returns:
             The target kind IK meets.
 
         Raises:
             EStopActive: the e-stop is active; nothing changes.
+            TargetOutOfReach: ``refuse_out_of_reach`` and the arm cannot get there (the
+                field names the part of the target); nothing changes.
         """
         self.safety.check_motion()
+        if refuse_out_of_reach:
+            goal = self.loop.effective_target(target, kind or self.loop.target_kind)
+            commanded = self.safety.state().commanded_tendons
+            start = np.clip(commanded, self.robot.tendon_lower, self.robot.tendon_upper)
+            check_reach(self.robot, goal, initial=start)
         if kind is not None:
             self.loop.set_target_kind(kind)
         self._took_over(self.loop.set_target(target), source)

@@ -18,12 +18,20 @@ class StudioPort(Protocol):
         "device": {"kind", "connected", "estopped", ...}} in SI units."""
         ...
 
-    def set_target(self, target: Target, *, kind: TargetKind | None = None) -> TargetKind:
+    def set_target(
+        self,
+        target: Target,
+        *,
+        kind: TargetKind | None = None,
+        refuse_out_of_reach: bool = False,
+    ) -> TargetKind:
         """Move the teleop target (the control loop solves IK and drives the device); IK
         meets ``kind`` of it (None: the studio's current target type). Returns the kind used.
 
         Raises:
             EStopActive: the e-stop is active; nothing changes.
+            TargetOutOfReach: ``refuse_out_of_reach`` and the arm cannot put its tip on the
+                target (the field names its part); nothing changes.
         """
         ...
 

@@ -66,9 +66,11 @@ def test_a_rest_target_keeps_its_full_rotation(
     studio: Studio, api: httpx.Client, page: Any
 ) -> None:
     assert studio.kind.value == "Position + axis"  # the GUI's target type
-    rotation = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]  # 90 deg about z
+    bent = np.array([[0.02, 0.0, 0.0], [0.0, 0.03, 0.0], [0.01, 0.01, 0.04]])
+    pose = forward_kinematics(studio.robot, bent)  # a pose the arm reaches, twist and all
     response = api.post(
-        "/api/v1/studio/target", json={"position": [0.0, 0.0, 0.3], "rotation": rotation}
+        "/api/v1/studio/target",
+        json={"position": pose[:3, 3].tolist(), "rotation": pose[:3, :3].tolist()},
     )
     assert response.status_code == 200
     assert response.json()["target_kind"] == "pose"

@@ -35,7 +35,13 @@ class RecordingStudio:
             "device": {"kind": "simulator", "connected": True, "estopped": self.stops > 0},
         }
 
-    def set_target(self, target: Target, *, kind: TargetKind | None = None) -> TargetKind:
+    def set_target(
+        self,
+        target: Target,
+        *,
+        kind: TargetKind | None = None,
+        refuse_out_of_reach: bool = False,
+    ) -> TargetKind:
         self.targets.append(target)
         return kind or target.kind
 

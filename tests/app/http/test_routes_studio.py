@@ -3,6 +3,7 @@ e-stop refuses motion with 409; the caller's target kind is used and reported.""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -15,7 +16,11 @@ from app.devices.simulator import SimulatorDevice
 from app.http import create_api
 from app.http.local_server import serve_in_thread
 from app.live import StudioController
-from core import Robot
+from core import Robot, forward_kinematics
+
+BENT = np.array([[0.02, 0.0, 0.0], [0.0, 0.03, 0.0], [0.01, 0.01, 0.04]])
+"""Tendons (m) of an arm bent in two directions: its tip pose is reachable, twist and all."""
+NEAREST = re.compile(r"nearest reachable point is \[([^\]]+)\] m")
 
 
 def test_without_a_studio_every_studio_route_is_503(tmp_path: Path) -> None:
@@ -84,10 +89,11 @@ def test_a_full_rotation_is_honoured_whatever_the_studio_target_type(tmp_path: P
     controller = StudioController(robot, SimulatorDevice(robot))
     assert controller.loop.target_kind == "position_axis"  # the studio's default
     app = create_api(robot=robot, db_path=tmp_path / "s.db", studio=controller)
-    rotation = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]  # 90 deg about z
+    bent = forward_kinematics(robot, BENT)  # a pose the arm reaches
+    rotation, position = bent[:3, :3].tolist(), bent[:3, 3].tolist()
     with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
         pose = client.post(
-            "/api/v1/studio/target", json={"position": [0.0, 0.0, 0.3], "rotation": rotation}
+            "/api/v1/studio/target", json={"position": position, "rotation": rotation}
         )
         assert pose.status_code == 200 and pose.json()["target_kind"] == "pose"
         assert controller.loop.target_kind == "pose"
@@ -130,3 +136,39 @@ def test_the_state_tells_what_the_studios_led_plan_uses(tmp_path: Path) -> None:
     assert drawing["tip_speed"] == 0.015 and drawing["plane"] == plane
     measured = controller.state()["measured_tendons"]
     np.testing.assert_allclose(drawing["initial_tendons"], measured, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("body", "field", "says"),
+    [
+        ({"position": [0.6, 0.0, 0.1]}, "position", "nearest reachable point is ["),
+        ({"position": [0.0, 0.0, 0.3], "axis": [0, 0, -1]}, "axis", "with this axis"),
+        (
+            {"position": [0.0, 0.0, 0.3], "rotation": [[0, -1, 0], [1, 0, 0], [0, 0, 1]]},
+            "rotation",
+            "cannot twist",
+        ),
+    ],
+)
+def test_a_target_out_of_reach_is_refused_naming_the_field(
+    tmp_path: Path, body: dict[str, Any], field: str, says: str
+) -> None:
+    robot = Robot()
+    controller = StudioController(robot, SimulatorDevice(robot))
+    app = create_api(robot=robot, db_path=tmp_path / "s.db", studio=controller)
+    before = controller.state()["target"]
+    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+        refused = client.post("/api/v1/studio/target", json=body)
+        assert refused.status_code == 422
+        answer = refused.json()
+        assert answer["detail"][0]["loc"] == ["body", field]
+        assert answer["message"].startswith(f"{field}: the target is out of reach")
+        assert says in answer["message"]
+        assert controller.state()["target"] == before  # nothing moved
+        assert client.get("/api/v1/studio/state").status_code == 200  # and it serves on
+        nearest = NEAREST.search(answer["message"])
+        if nearest is not None:  # the point it names is one the arm reaches
+            point = [float(v) for v in nearest.group(1).split(",")]
+            moved = client.post("/api/v1/studio/target", json={"position": point})
+            assert moved.status_code == 200, moved.text
+            assert controller.state()["target"]["position"] == pytest.approx(point)

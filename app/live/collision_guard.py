@@ -61,10 +61,23 @@ class ArmContact:
     Attributes:
         backbone: The backbone points checked (P, 3) (world, m).
         check: The clearance of each segment between them (P - 1 segments).
+        tolerance: The penetration the guard allows (m): a contact no deeper is touching,
+            deeper is a collision.
     """
 
     backbone: NDArray[np.float64]
     check: BodyCheck
+    tolerance: float = PENETRATION_TOLERANCE
+
+    @property
+    def penetrates(self) -> bool:
+        """Whether the body is deeper in an obstacle than the guard allows (a collision)."""
+        return self.check.min_clearance < -self.tolerance
+
+    @property
+    def within_tolerance(self) -> bool:
+        """Whether the body touches an obstacle, but no deeper than the guard allows."""
+        return self.check.collides and not self.penetrates
 
     @property
     def touching(self) -> frozenset[str]:
@@ -120,7 +133,8 @@ class CollisionGuard:
         backbone = backbone_points(self.robot, clipped, points_per_module=POINTS_PER_MODULE)
         T = self.T_world_base()
         world = backbone @ T[:3, :3].T + T[:3, 3]
-        return ArmContact(world, collider.check_body(world, float(self.robot.radii.max())))
+        check = collider.check_body(world, float(self.robot.radii.max()))
+        return ArmContact(world, check, tolerance=self.tolerance)
 
     def __call__(self, command: NDArray[np.float64], previous: NDArray[np.float64]) -> str:
         """Why ``command`` must not follow ``previous`` (both (N, 3), m), or "" to send it."""

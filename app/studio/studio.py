@@ -46,12 +46,15 @@ from core.kernel_cache import kernels_built
 from core.targets import Target, TargetKind
 
 METHOD_LABELS: dict[str, IKMethod] = {
-    "DLS": "dls",
-    "Cost 1": "cost1",
-    "Cost 2": "cost2",
-    "Cost 3": "cost3",
+    "DLS, variable damping": "dls",
+    "DLS, fixed damping": "dls_fixed",
+    "Cost 1: weighted pose error": "cost1",
+    "Cost 2: least curvature": "cost2",
+    "Cost 3: least tendon change": "cost3",
 }
-PRELOADED_METHODS: tuple[IKMethod, ...] = ("dls", "dls_fixed", "cost1", "cost2", "cost3")
+"""The IK methods of the "IK method" dropdown, by what it shows (the paper's names and what
+each does; :mod:`core.ik`)."""
+PRELOADED_METHODS: tuple[IKMethod, ...] = tuple(METHOD_LABELS.values())
 """Every IK method the studio can switch to, loaded in the background after start."""
 KIND_LABELS: dict[str, TargetKind] = {
     "Position + axis": "position_axis",
@@ -92,14 +95,24 @@ def base_pose(mounting: str, max_reach: float) -> NDArray[np.float64]:
     return T
 
 
+def method_label(method: IKMethod) -> str:
+    """What the "IK method" dropdown shows for ``method``."""
+    return next(label for label, value in METHOD_LABELS.items() if value == method)
+
+
 def contact_status(contact: ArmContact | None) -> str:
-    """What Teleop and Device say about the measured arm touching the scene ("" if not)."""
+    """What Teleop and Device say about the measured arm touching the scene ("" if not):
+    a collision, or touching within the collision guard's tolerance."""
     if contact is None or not contact.check.collides:
         return ""
-    return (
-        f"**COLLISION**: the arm touches {', '.join(contact.obstacles)} · clearance "
-        f"{contact.check.min_clearance * 1e3:.1f} mm"
-    )
+    obstacles = ", ".join(contact.obstacles)
+    clearance = f"clearance {contact.check.min_clearance * 1e3:.1f} mm"
+    if contact.within_tolerance:
+        return (
+            f"**Touching** {obstacles} (within {contact.tolerance * 1e3:g} mm, as the "
+            f"collision guard allows) · {clearance}"
+        )
+    return f"**COLLISION**: the arm touches {obstacles} · {clearance}"
 
 
 def rotation_with_z(axis: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -188,9 +201,8 @@ class Studio:
         if method is None:
             return ""
         verb = "Compiling" if kernels_built() > self._kernels_built_mark else "Loading"
-        label = next((k for k, v in METHOD_LABELS.items() if v == method), method)
         return (
-            f"**{verb} IK kernels** ({done + 1}/{total}: {label}) … "
+            f"**{verb} IK kernels** ({done + 1}/{total}: {method_label(method)}) … "
             "switching the method meanwhile waits for its kernels."
         )
 
@@ -374,7 +386,13 @@ class Studio:
         gui.configure_theme(control_width="large", dark_mode=False)
         with gui.add_folder("Teleop"):
             self.method = gui.add_dropdown(
-                "IK method", tuple(METHOD_LABELS), initial_value="Cost 3"
+                "IK method",
+                tuple(METHOD_LABELS),
+                initial_value=method_label(self.controller.loop.method),
+                hint="How IK turns the target into tendon extensions. DLS: damped least "
+                "squares (variable damping is Chiaverini's; fixed is deliberately untuned); "
+                "Costs 1-3 optimise: the pose error, the curvature, or the change of the "
+                "tendons from the last solve (the paper's choice).",
             )
             self.kind = gui.add_dropdown(
                 "Target type", tuple(KIND_LABELS), initial_value="Position + axis"
@@ -573,7 +591,7 @@ class Studio:
                 + (" (of the target; the arm is held short of it)" if frame.blocked else "")
             )
             if not reachable:
-                lines.append("⚠️ **Target out of reach** — the arm shows its best effort.")
+                lines.append("**Target out of reach**: the arm shows its best effort.")
         # Always from this frame: a line whose cause is gone (the e-stop, a refusal) goes too.
         self.readout.content = "\n\n".join(lines) if lines else IDLE_READOUT
         device = frame.device

@@ -368,7 +368,7 @@ class CentrelinePanel:
         try:
             fit = centreline_fit(self.robot, {"points": points, "base_stage": stage})
         except ValueError as exc:
-            self.fit_table.content = f"⛔ Cannot fit: {exc}"
+            self.fit_table.content = f"**Cannot fit**: {exc}"
             self._notify(client, "Cannot fit", str(exc), error=True)
             return None
         elapsed = time.perf_counter() - started
@@ -406,12 +406,12 @@ class CentrelinePanel:
             check = fit.checks[i]
             rows.append(
                 f"| {i + 1} | {S * 1e3:.1f} | {K:.2f} | {np.degrees(P):.1f} | "
-                f"{check.curvature_limit:.2f} | {'✅' if check.within_limits else '⛔'} |"
+                f"{check.curvature_limit:.2f} | {'yes' if check.within_limits else '**no**'} |"
             )
         verdict = (
             "**within limits**"
             if fit.within_limits
-            else "⛔ **not within limits**: " + "; ".join(fit.reasons)
+            else "**not within limits**: " + "; ".join(fit.reasons)
         )
         return (
             "\n".join(rows) + f"\n\n**max error** {fit.fit.max_error * 1e3:.2f} mm · **RMS** "
@@ -467,10 +467,10 @@ class CentrelinePanel:
                 f"{plan.tip_errors[-1] * 1e3:.2f} mm: press **Play curve growth**."
             )
         except ValueError as exc:
-            self.readout.content = f"⛔ Cannot grow: {exc}"
+            self.readout.content = f"**Cannot grow**: {exc}"
         except Exception as exc:  # keep serving: a failed growth must not break the studio
             _log.exception("centreline growth failed")
-            self.readout.content = f"⛔ Growth failed: {exc}"
+            self.readout.content = f"**Growth failed**: {exc}"
         finally:
             self.grow_button.disabled = self.fit_result is None
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import threading
 import time
+from typing import Literal
 
 import numpy as np
 from viser import uplot
@@ -26,6 +27,29 @@ from app.studio.context import StudioContext
 from core.control import ModelMismatch
 
 MOCAP_COLOUR = (250, 200, 40)
+POSITION_COLOUR = "#d62728"
+ORIENTATION_COLOUR = "#1f77b4"
+AXIS_SIZE = 56
+"""Width of each error axis's ticks and values (px): five digits ("1,500", "0.025") fit whole."""
+AXIS_LABEL_SIZE = 18
+"""Room for an error axis's name, beside its values (px)."""
+TIME_AXIS_SIZE = 34
+"""Height of the time axis's ticks and values (px)."""
+PLOT_PADDING = (10, 6, 0, 6)
+"""Margins around the plot (px; top, right, bottom, left): values at the edges stay whole."""
+
+
+def _error_axis(scale: str, label: str, colour: str, *, side: Literal[1, 3]) -> uplot.Axis:
+    """A y axis of the error plot (side 3 left, 1 right), its values and name in its series'
+    colour."""
+    return {
+        "scale": scale,
+        "side": side,
+        "label": label,
+        "labelSize": AXIS_LABEL_SIZE,
+        "size": AXIS_SIZE,
+        "stroke": colour,
+    }
 
 
 class FeedbackPanel:
@@ -82,17 +106,31 @@ class FeedbackPanel:
             self.readout = gui.add_markdown("Tracking off.")
             series: tuple[uplot.Series, ...] = (
                 {"label": "t (s)"},
-                {"label": "position (mm)", "stroke": "#d62728", "width": 1.5, "scale": "mm"},
-                {"label": "orientation (deg)", "stroke": "#1f77b4", "width": 1.5, "scale": "deg"},
+                {"label": "position (mm)", "stroke": POSITION_COLOUR, "width": 1.5, "scale": "mm"},
+                {
+                    "label": "orientation (deg)",
+                    "stroke": ORIENTATION_COLOUR,
+                    "width": 1.5,
+                    "scale": "deg",
+                },
             )
             self.plot = gui.add_uplot(
                 data=tuple(np.zeros(2) for _ in range(3)),
                 series=series,
-                title="Tip error: red position (mm), blue orientation (deg)",
-                scales={"x": {"time": False, "auto": True}, "mm": {"auto": True}, "deg": {}},
-                axes=({}, {"scale": "mm"}, {"scale": "deg", "side": 1}),
+                title=f"Tip error over the last {self.window:g} s",
+                scales={
+                    "x": {"time": False, "auto": False, "range": (-self.window, 0.0)},
+                    "mm": {"auto": True},
+                    "deg": {},
+                },
+                axes=(
+                    {"size": TIME_AXIS_SIZE},
+                    _error_axis("mm", "position (mm)", POSITION_COLOUR, side=3),
+                    _error_axis("deg", "orientation (deg)", ORIENTATION_COLOUR, side=1),
+                ),
                 legend={"show": False},
-                aspect=1.6,
+                aspect=1.4,
+                padding=PLOT_PADDING,
             )
         self.marker = self.server.scene.add_icosphere(
             "/robot/mocap_tip",
@@ -179,7 +217,7 @@ class FeedbackPanel:
         last = recent[recent[:, 0] >= now - 1.0]
         last = last if len(last) else recent[-1:]
         state = "feedback **on**" if loop.enabled else "open loop"
-        error = f" · ⚠️ {loop.last_error}" if loop.last_error else ""
+        error = f" · **error**: {loop.last_error}" if loop.last_error else ""
         self.readout.content = (
             f"{state} · last 1 s RMS: **pos** {1e3 * np.sqrt(np.mean(last[:, 1] ** 2)):.2f} mm · "
             f"**orient** {np.degrees(np.sqrt(np.mean(last[:, 2] ** 2))):.2f} deg · "

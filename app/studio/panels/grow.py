@@ -87,7 +87,12 @@ def _polyline(points: NDArray[np.float64]) -> NDArray[np.float32]:
 
 
 def _mm(value: float) -> str:
-    return "∞" if not np.isfinite(value) else f"{value * 1e3:.1f}"
+    return f"{value * 1e3:.1f}"
+
+
+def _clearance(label: str, value: float) -> str:
+    """``label`` and a clearance (m) in mm, or what an infinite one means."""
+    return f"{label} {_mm(value)} mm" if np.isfinite(value) else "no obstacle in range"
 
 
 class GrowPanel:
@@ -307,7 +312,7 @@ class GrowPanel:
         try:
             scene = self.obstacles.show(name) if redraw else self.obstacles.scene
         except (KeyError, ValueError) as exc:
-            self._set_plan_state(f"⚠️ Scene {name!r} not shown: {exc}")
+            self._set_plan_state(f"**Scene {name!r} not shown**: {exc}")
             return None
         assert scene is not None
         self.stage = 0.0
@@ -325,13 +330,13 @@ class GrowPanel:
             along_path = scene.goal is None and scene.path is not None
             self.goal.disabled = along_path
             self.goal_marker.position = goal
-            self.goal_marker.visible = not along_path  # the goal Plan plans to is always shown
+            self.goal_marker.visible = not along_path  # the goal of Plan is always shown
         how = (
-            "grows along the scene's path"
-            if scene.goal is None and scene.path is not None
-            else "plans an insertion to the goal"
+            "grows the arm along the scene's path"
+            if along_path
+            else "finds how the arm grows in to reach the goal"
         )
-        self._set_plan_state(f"**{scene.name}**: {scene.description} Plan {how}.", progress=0.0)
+        self._set_plan_state(f"**{scene.name}**: {scene.description} **Plan** {how}.", progress=0.0)
         return scene
 
     def _clear_plan(self) -> None:
@@ -442,7 +447,7 @@ class GrowPanel:
                 return None
             scene = self.obstacles.scene
             if scene is None:
-                self._set_plan_state("⚠️ No scene to plan in.")
+                self._set_plan_state("**No scene to plan in.**")
                 return None
             method: GrowMethod = self.method_dropdown.value  # pyright: ignore[reportAssignmentType]
             try:
@@ -475,21 +480,21 @@ class GrowPanel:
             verdict = {
                 "ok": "**collision-free**",
                 "grown": "**grown** along the path",
-                "collision": "⚠️ **collides**",
-                "unreachable": "⚠️ **goal not reached**",
+                "collision": "**collides**",
+                "unreachable": "**goal not reached**",
             }[plan.status]
             goal = "" if np.isnan(plan.goal_error) else f" · goal err {_mm(plan.goal_error)} mm"
             self._set_plan_state(
                 f"{verdict} · {plan.method} · {plan.steps} steps · "
                 f"{time.perf_counter() - started:.1f} s{goal} · "
-                f"min clearance {_mm(plan.min_clearance)} mm",
+                f"{_clearance('min clearance', plan.min_clearance)}",
                 progress=100.0,
             )
         except (KeyError, ValueError) as exc:
-            self._set_plan_state(f"⚠️ Could not plan: {exc}", progress=0.0)
+            self._set_plan_state(f"**Could not plan**: {exc}", progress=0.0)
         except Exception as exc:  # keep serving: a failed plan must not break the studio
             _log.exception("grow plan failed")
-            self._set_plan_state(f"⚠️ Planning failed: {exc}", progress=0.0)
+            self._set_plan_state(f"**Planning failed**: {exc}", progress=0.0)
         finally:
             self.plan_button.disabled = False
 
@@ -733,8 +738,8 @@ class GrowPanel:
                 lines.append(
                     f"**Step** {k} / {plan.steps - 1} · **tip err** {_mm(plan.tip_errors[k])} mm · "
                     f"**path err** {_mm(plan.path_errors[k])} mm · "
-                    f"**plan clearance** {_mm(plan.clearance[k])} mm"
-                    + (" ⚠️ plan collides here" if plan.collides[k] else "")
+                    f"{_clearance('**plan clearance**', plan.clearance[k])}"
+                    + (" · **the plan collides here**" if plan.collides[k] else "")
                 )
         scene, contact = self.obstacles.scene, frame.contact
         if scene is None or not scene.obstacles:
@@ -759,17 +764,23 @@ class GrowPanel:
                     self.contact.visible = False
             new_check = contact is not self._last_contact
             self._last_contact = contact
-            if playback is not None and check.collides and not self.awaiting_start and new_check:
+            collides = contact.penetrates
+            if playback is not None and collides and not self.awaiting_start and new_check:
                 self.collision_checks += 1
             touched = ", ".join(contact.obstacles)
-            if check.collides:
+            if collides:
                 lines.append(
-                    f"⚠️ **Actual arm in COLLISION** with {touched} · "
+                    f"**Actual arm in COLLISION** with {touched} · "
                     f"clearance {_mm(check.min_clearance)} mm"
+                )
+            elif check.collides:
+                lines.append(
+                    f"**Actual arm touching** {touched} (within {contact.tolerance * 1e3:g} mm, "
+                    f"as the collision guard allows) · clearance {_mm(check.min_clearance)} mm"
                 )
             else:
                 lines.append(
-                    f"**Actual arm** clearance {_mm(check.min_clearance)} mm · no collision"
+                    f"**Actual arm** {_clearance('clearance', check.min_clearance)} · no collision"
                 )
             if playback is not None and self.collision_checks:
                 lines.append(f"Collisions seen in {self.collision_checks} checks of this growth.")

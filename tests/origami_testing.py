@@ -90,6 +90,14 @@ def drag_gizmo(
     page.mouse.up()
 
 
+def gui_input(page: Any, label: str) -> Any:
+    """The input of the viser GUI field labelled ``label`` (its <p> label sits beside it)."""
+    return page.locator(
+        f"xpath=//p[normalize-space()='{label}']/ancestor::div"
+        "[contains(@class,'mantine-Flex-root')][1]//input"
+    )
+
+
 def dismiss_webgl_notice(page: Any, *, timeout: float = 5_000) -> None:
     """Close viser's "Software WebGL rendering detected" notice (it would hide the view)."""
     from playwright.sync_api import Error

@@ -427,7 +427,7 @@ class Studio:
         self.centreline_panel = add_centreline_panel(self.context)
         paths_panel = self.paths_panel
         self.workspace_panel = add_workspace_panel(
-            self.context, drawing=lambda: paths_panel.strokes
+            self.context, drawing=lambda: paths_panel.strokes, plane=lambda: paths_panel.plane
         )
 
         @self.colour_by.on_update

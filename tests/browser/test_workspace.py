@@ -1,4 +1,5 @@
-"""The "Workspace" panel in a real browser: open it, compute, see the coloured point cloud.
+"""The "Workspace" panel in a real browser: open it, compute, see the coloured point cloud and
+the count of samples the Samples field shows.
 
 Headless Chromium (SwiftShader WebGL) drives the real studio in-process. Saves the screenshot
 ``docs/workspace.png``.
@@ -13,7 +14,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from origami_testing import RunningStudio, dismiss_webgl_notice, wait_for
+from origami_testing import RunningStudio, dismiss_webgl_notice, gui_input, wait_for
 
 from app.studio import Studio
 
@@ -53,6 +54,9 @@ def test_compute_shows_the_workspace_coloured_by_dexterity(studio: Studio, page:
     before = scale_pixels(page)
     page.get_by_role("button", name="Compute workspace").click()
     page.get_by_text("litres", exact=False).first.wait_for(timeout=60_000)  # the readout
+    shown = gui_input(page, "Samples").input_value()
+    assert shown == "30,000"  # the whole count, as the readout writes it
+    page.get_by_text(f"of {shown} samples", exact=False).first.wait_for(timeout=10_000)
     voxels = panel.voxels
     assert voxels is not None and len(voxels.count) > 1000
     assert panel.shown > 1000

@@ -9,9 +9,11 @@ the cut height plus the full cross-section at the cut, as one point cloud in the
 (``/robot/workspace``), coloured by each voxel's best dexterity with a key.
 "Placements for the current drawing" answers "where can I put this drawing so the arm follows
 all of it?": the translations of the LED drawing's points that keep every one of them in the
-computed workspace (:func:`core.workspace.path_placements`, on 2 cm voxels; the strokes sampled
-every 1 cm), drawn as where the
-drawing's centre goes (``/robot/workspace_placements``).
+workspace where the LED points along the drawing plane's normal, as it draws
+(:func:`core.workspace.path_placements`, on 2 cm voxels; the strokes sampled every 1 cm),
+drawn as where the drawing's centre goes (``/robot/workspace_placements``). That workspace is
+the one shown when it was computed for that reach target, else it is sampled for the
+placements (:data:`DEFAULT_SAMPLES`).
 """
 
 from __future__ import annotations
@@ -23,13 +25,14 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 import viser
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from app.studio.context import StudioContext
+from app.studio.count_field import CountField
 from app.studio.vector_field import VectorField
 from app.workspace.colours import scale_colours, scale_key_image
 from core.errors import InvalidInput
-from core.paths import resample_strokes
+from core.paths import DrawingPlane, default_drawing_plane, resample_strokes
 from core.workspace import (
     DEFAULT_AXIS,
     DEXTERITY_UNITS,
@@ -49,15 +52,21 @@ NODE = "/robot/workspace"
 """Scene node of the point cloud (a child of the arm's base frame)."""
 
 CUSTOM_AXIS_LABEL = "Tip along the axis below"
+LED_AXIS_LABEL = "LED along the drawing plane's normal"
 AXIS_LIMIT = 100.0
 """Largest |component| of a typed tip axis (any length but zero is fine)."""
 TARGET_LABELS: dict[str, WorkspaceTarget] = {
     "Position (any tip axis)": "position",
     "End plate level (axis +z)": "axis",
+    LED_AXIS_LABEL: "axis",
     CUSTOM_AXIS_LABEL: "axis",
 }
 DEFAULT_SAMPLES = {"position": 100_000, "axis": 300_000}
 """Samples per target kind: level end plates are about 1.5% of the samples."""
+MIN_SAMPLES, MAX_SAMPLES = 10_000, 1_000_000
+"""The range of the Samples field."""
+SAME_AXIS = 1e-9
+"""Largest difference of two unit axes taken as the same (a workspace for the LED reused)."""
 VOXEL_SIZE = 0.01
 """Voxel edge of the display (m)."""
 PLACEMENT_NODE = "/robot/workspace_placements"
@@ -68,6 +77,8 @@ PLACEMENT_COLOUR = (230, 230, 240)
 
 Drawing = Callable[[], Sequence[NDArray[np.float64]]]
 """Gives the current drawing's strokes, each (K_i, 3) (base frame, m)."""
+Plane = Callable[[], DrawingPlane]
+"""Gives the LED drawing plane in use (base frame; the LED points along its normal)."""
 
 
 class WorkspacePanel:
@@ -77,6 +88,7 @@ class WorkspacePanel:
         context: The studio's shared state.
         voxel_size: Voxel edge of the display (m).
         drawing: The LED drawing's strokes (base frame, m), for its placements; None: none.
+        plane: The LED drawing plane; None: the robot's default plane.
     """
 
     def __init__(
@@ -85,6 +97,7 @@ class WorkspacePanel:
         *,
         voxel_size: float = VOXEL_SIZE,
         drawing: Drawing | None = None,
+        plane: Plane | None = None,
     ) -> None:
         self.context = context
         self.server = context.server
@@ -92,12 +105,18 @@ class WorkspacePanel:
         self.grid = VoxelGrid.for_robot(self.robot, voxel_size=voxel_size)
         self.placement_grid = VoxelGrid.for_robot(self.robot, voxel_size=PLACEMENT_VOXEL_SIZE)
         self.drawing = drawing
+        default_plane = default_drawing_plane(self.robot)
+        self.plane: Plane = plane or (lambda: default_plane)
         self.voxels: Voxels | None = None
         """The last computed voxels (base frame), or None."""
         self.found: WorkspaceSamples | None = None
         """The reachable samples behind :attr:`voxels`, or None."""
         self.placements: PathPlacements | None = None
-        """The drawing's placements in the last workspace (when asked for), or None."""
+        """The drawing's placements (when asked for), or None."""
+        self.led_found: WorkspaceSamples | None = None
+        """The reachable samples with the LED along the drawing plane's normal behind
+        :attr:`placements`, or None."""
+        self._led_lock = threading.Lock()
         self._placement_node: viser.PointCloudHandle | None = None
         self.shown = 0
         """Points in the drawn cloud (0 when hidden or not computed)."""
@@ -128,8 +147,14 @@ class WorkspacePanel:
                 hint="x, y, z of the tip axis in the base frame (any non-zero length)",
             )
             self.axis.disabled = True
-            self.samples = gui.add_slider(
-                "Samples", min=10_000, max=1_000_000, step=10_000, initial_value=100_000
+            self.samples = CountField(
+                gui,
+                "Samples",
+                name="Samples",
+                initial_value=DEFAULT_SAMPLES["position"],
+                min=MIN_SAMPLES,
+                max=MAX_SAMPLES,
+                hint="Random tendon configurations to draw; more fill the workspace better.",
             )
             self.compute_button = gui.add_button("Compute workspace", icon=viser.Icon.CUBE)
             self.visible = gui.add_checkbox("Show workspace", initial_value=True)
@@ -148,7 +173,8 @@ class WorkspacePanel:
                 "Placements for the current drawing",
                 initial_value=False,
                 hint="Where the LED drawing can be moved (translated) so that the tip reaches "
-                "every point of it, for the target kind above: its centre at each light dot",
+                "every point of it with the LED along the drawing plane's normal: its centre "
+                "at each light dot",
             )
             self.placement_readout = gui.add_markdown("")
         self.target.on_update(lambda _: self._on_target_change())
@@ -172,6 +198,12 @@ class WorkspacePanel:
         kind = TARGET_LABELS[self.target.value]
         self.samples.value = DEFAULT_SAMPLES[kind]
         self.axis.disabled = self.target.value != CUSTOM_AXIS_LABEL
+        if self.target.value == LED_AXIS_LABEL:
+            self.axis.value = self._led_axis()
+
+    def _led_axis(self) -> tuple[float, float, float]:
+        x, y, z = (float(v) for v in self.plane().normal)
+        return (x, y, z)
 
     def chosen_axis(self) -> tuple[float, float, float] | None:
         """The tip axis of the chosen target (base frame, any length), or None for position.
@@ -183,6 +215,8 @@ class WorkspacePanel:
             return None
         if self.target.value == CUSTOM_AXIS_LABEL:
             return self.axis.checked()
+        if self.target.value == LED_AXIS_LABEL:
+            return self._led_axis()
         return DEFAULT_AXIS
 
     # Computing.
@@ -197,6 +231,7 @@ class WorkspacePanel:
             kind = TARGET_LABELS[self.target.value]
             try:
                 axis = self.chosen_axis()
+                samples = self.samples.checked()
             except InvalidInput as exc:  # put back and noted at the field
                 self.readout.content = f"**Cannot compute**: {exc}. Nothing was computed."
                 return None
@@ -204,9 +239,10 @@ class WorkspacePanel:
                 what = "positions"
             elif self.target.value == CUSTOM_AXIS_LABEL:
                 what = "positions with the tip along ({:.2f}, {:.2f}, {:.2f})".format(*axis)
+            elif self.target.value == LED_AXIS_LABEL:
+                what = "positions with the LED along the drawing plane's normal " + _axis(axis)
             else:
                 what = "positions with the end plate level"
-            samples = int(self.samples.value)
             worker = threading.Thread(
                 target=self._compute,
                 args=(kind, axis, samples, what),
@@ -260,7 +296,8 @@ class WorkspacePanel:
 
     # The drawing's placements.
     def update_placements(self) -> None:
-        """Compute and draw the drawing's placements in the last workspace, or hide them."""
+        """Compute and draw the drawing's placements with the LED along the drawing plane's
+        normal, or hide them; that workspace is sampled first unless it is the one shown."""
         with self.server.atomic():
             if self._placement_node is not None:
                 self._placement_node.remove()
@@ -269,15 +306,17 @@ class WorkspacePanel:
         if not self.show_placements.value:
             self.placement_readout.content = ""
             return
-        found = self.found
         strokes = [s for s in (self.drawing() if self.drawing is not None else ()) if len(s)]
-        if found is None:
-            self.placement_readout.content = "Placements: compute the workspace first."
-            return
         if not strokes:
             self.placement_readout.content = (
                 "Placements: no drawing; make one in **LED paths** (text, SVG or draw mode)."
             )
+            return
+        try:
+            found = self._led_workspace(np.asarray(self.plane().normal, dtype=float))
+        except Exception as exc:  # shown, not raised: a GUI thread has no caller
+            _log.exception("the LED workspace could not be sampled")
+            self.placement_readout.content = f"**Placements failed:** {exc}"
             return
         grid = self.placement_grid
         # Along the strokes, not only at their vertices: the tip follows the lines between.
@@ -293,10 +332,12 @@ class WorkspacePanel:
         size = (points.max(axis=0) - points.min(axis=0)) * 1e3
         extent = " x ".join(f"{v:.0f}" for v in size)
         what = f"The drawing ({extent} mm, {len(points):,} points along its strokes)"
+        workspace = (
+            f"with the LED along the drawing plane's normal {_axis(found.axis)} "
+            f"({found.samples:,} samples, 2 cm voxels)"
+        )
         if not len(placed.translations):
-            self.placement_readout.content = (
-                f"{what} fits **nowhere** in this workspace (2 cm voxels)."
-            )
+            self.placement_readout.content = f"{what} fits **nowhere** {workspace}."
             return
         here = bool(np.isin(grid.flat(grid.ijk(points)), tally.flat).all())
         with self.server.atomic():
@@ -309,11 +350,29 @@ class WorkspacePanel:
                 precision="float32",
             )
         self.placement_readout.content = (
-            f"{what} fits at **{len(placed.translations):,} placements** (2 cm steps): its "
-            f"centre at each light dot. Where it is now: "
+            f"{what} fits at **{len(placed.translations):,} placements** (2 cm steps) "
+            f"{workspace}: its centre at each light dot. Where it is now: "
             + ("**reachable**." if here else "**not** all reachable.")
             + " Tick again after changing the drawing."
         )
+
+    def _led_workspace(self, normal: NDArray[np.float64]) -> WorkspaceSamples:
+        """The reachable samples with the tip axis (the LED) along ``normal`` (base frame,
+        unit): the workspace shown if it is that one, else the last sampled for it, else
+        sampled now (:data:`DEFAULT_SAMPLES`)."""
+        with self._led_lock:
+            for found in (self.found, self.led_found):
+                if found is not None and _along(found, normal):
+                    self.led_found = found
+                    return found
+            samples = DEFAULT_SAMPLES["axis"]
+            self.placement_readout.content = (
+                f"Placements: sampling where the LED reaches along the drawing plane's normal "
+                f"{_axis(normal)} ({samples:,} samples) …"
+            )
+            found = sample_workspace(self.robot, target="axis", axis=normal, samples=samples)
+            self.led_found = found
+            return found
 
     # Drawing.
     def draw(self) -> None:
@@ -348,8 +407,20 @@ class WorkspacePanel:
             self.shown = int(chosen.sum())
 
 
+def _along(found: WorkspaceSamples, axis: NDArray[np.float64]) -> bool:
+    """Whether ``found`` is the workspace with the tip along the unit ``axis``."""
+    return found.axis is not None and bool(np.allclose(found.axis, axis, atol=SAME_AXIS))
+
+
+def _axis(axis: ArrayLike | None) -> str:
+    """A tip axis as the readouts write it: "(1.00, 0.00, 0.00)"."""
+    text = (f"{v:.2f}" for v in np.asarray(axis, dtype=float))
+    return "(" + ", ".join("0.00" if t == "-0.00" else t for t in text) + ")"
+
+
 def add_workspace_panel(
-    context: StudioContext, *, drawing: Drawing | None = None
+    context: StudioContext, *, drawing: Drawing | None = None, plane: Plane | None = None
 ) -> WorkspacePanel:
-    """Add the "Workspace" folder to the studio's GUI; ``drawing`` gives the LED strokes."""
-    return WorkspacePanel(context, drawing=drawing)
+    """Add the "Workspace" folder to the studio's GUI; ``drawing`` gives the LED strokes and
+    ``plane`` the drawing plane they are on."""
+    return WorkspacePanel(context, drawing=drawing, plane=plane)

@@ -9,7 +9,12 @@ import pytest
 from origami_testing import RunningStudio
 
 from app.studio import Studio
-from app.studio.panels.workspace import CUSTOM_AXIS_LABEL, PLACEMENT_NODE, WorkspacePanel
+from app.studio.panels.workspace import (
+    CUSTOM_AXIS_LABEL,
+    LED_AXIS_LABEL,
+    PLACEMENT_NODE,
+    WorkspacePanel,
+)
 from core.paths import resample_strokes
 from core.workspace import VoxelTally, path_placements, sample_workspace
 
@@ -71,7 +76,23 @@ def test_a_zero_axis_is_refused_naming_the_field(panel: WorkspacePanel) -> None:
     assert not panel.compute_button.disabled
 
 
-def test_the_current_drawing_s_placements_keep_all_of_it_in_the_workspace(
+def test_the_samples_field_shows_the_count_the_readout_names(panel: WorkspacePanel) -> None:
+    panel.target.value = "Position (any tip axis)"  # its default count: 100,000
+    assert panel.samples.input.value == "100,000"  # whole, as the readout writes it
+    worker = panel.start_compute()
+    assert worker is not None
+    worker.join(timeout=120)
+    assert "of 100,000 samples" in panel.readout.content
+    panel.samples.input.value = "250000"  # typed without separators
+    assert panel.samples.checked() == 250_000
+    assert panel.samples.input.value == "250000"
+    panel.samples.input.value = "5"  # out of range: refused at Compute, put back
+    assert panel.start_compute() is None
+    assert "Samples" in panel.readout.content and "10,000 to 1,000,000" in panel.readout.content
+    assert panel.samples.input.value == "250,000"
+
+
+def test_the_current_drawing_s_placements_keep_all_of_it_where_the_led_reaches(
     panel: WorkspacePanel, studio: Studio
 ) -> None:
     paths = studio.paths_panel
@@ -87,21 +108,36 @@ def test_the_current_drawing_s_placements_keep_all_of_it_in_the_workspace(
     square = [np.vstack([corners, corners[:1]])]  # its 5 vertices only
     paths.set_strokes(square, source="text")
     panel.update_placements()
-    placed = panel.placements
+    placed, led = panel.placements, panel.led_found
     assert placed is not None and len(placed.translations) > 0
-    found = panel.found
-    assert found is not None
+    normal = paths.plane.normal  # the LED points along it as it draws
+    assert led is not None and led.axis is not None
+    np.testing.assert_allclose(led.axis, normal, atol=1e-12)
     grid = panel.placement_grid
-    reachable = VoxelTally.of_points(grid, found.positions, found.dexterity).flat
+    reachable = VoxelTally.of_points(grid, led.positions, led.dexterity).flat
     points = np.concatenate(resample_strokes(square, spacing=0.01))  # along the lines too
     assert len(points) == 17  # a point every centimetre of the 16 cm outline
     expected = path_placements(grid, reachable, points)
     np.testing.assert_array_equal(placed.translations, expected.translations)
     for t in placed.translations:
         assert np.isin(grid.flat(grid.ijk(points + t)), reachable).all()
+    shown = panel.found  # any tip axis: far more room than with the LED along the normal
+    assert shown is not None
+    anywhere = VoxelTally.of_points(grid, shown.positions, shown.dexterity).flat
+    assert len(path_placements(grid, anywhere, points).translations) > len(placed.translations)
     node = studio.server.scene.get_handle_by_name(PLACEMENT_NODE)
     assert node is not None
-    assert f"{len(placed.translations):,} placements" in panel.placement_readout.content
+    readout = panel.placement_readout.content
+    assert f"{len(placed.translations):,} placements" in readout
+    assert "with the LED along the drawing plane's normal (1.00, 0.00, 0.00)" in readout
+
+    panel.target.value = LED_AXIS_LABEL  # the workspace shown is the LED's: used as it is
+    assert panel.axis.value == (1.0, 0.0, 0.0) and panel.axis.disabled  # shows the normal
+    worker = panel.start_compute()
+    assert worker is not None
+    worker.join(timeout=120)
+    assert "LED along the drawing plane's normal (1.00, 0.00, 0.00)" in panel.readout.content
+    assert panel.led_found is panel.found
 
     paths.set_strokes([[[-0.6, 0.0, 0.2], [0.6, 0.0, 0.2]]], source="text")  # wider than reach
     panel.update_placements()

@@ -63,10 +63,23 @@ class ArmContact:
     Attributes:
         backbone: The backbone points checked (P, 3) (world, m).
         check: The clearance of each segment between them (P - 1 segments).
+        tolerance: The penetration the guard allows (m): a contact no deeper is touching,
+            deeper is a collision.
     """
 
     backbone: NDArray[np.float64]
     check: BodyCheck
+    tolerance: float = PENETRATION_TOLERANCE
+
+    @property
+    def penetrates(self) -> bool:
+        """Whether the body is deeper in an obstacle than the guard allows (a collision)."""
+        return self.check.min_clearance < -self.tolerance
+
+    @property
+    def within_tolerance(self) -> bool:
+        """Whether the body touches an obstacle, but no deeper than the guard allows."""
+        return self.check.collides and not self.penetrates
 
     @property
     def touching(self) -> frozenset[str]:
@@ -86,17 +99,20 @@ def body_contact(
     *,
     collider: SceneCollider,
     T_world_base: NDArray[np.float64],
+    tolerance: float = PENETRATION_TOLERANCE,
 ) -> ArmContact | None:
     """The body at ``tendons`` (N, 3) (m, clipped into the bounds) against ``collider``'s
     obstacles with the arm's base at ``T_world_base`` (4, 4) (world, m); None for a scene
-    without obstacles. E.g. the measured arm in a scene not shown yet."""
+    without obstacles. E.g. the measured arm in a scene not shown yet. A contact no deeper
+    than ``tolerance`` (m) is touching, not a collision."""
     if not collider.scene.obstacles:
         return None
     clipped = np.clip(tendons, robot.tendon_lower, robot.tendon_upper)
     backbone = backbone_points(robot, clipped, points_per_module=POINTS_PER_MODULE)
     T = np.asarray(T_world_base, dtype=np.float64)
     world = backbone @ T[:3, :3].T + T[:3, 3]
-    return ArmContact(world, collider.check_body(world, float(robot.radii.max())))
+    check = collider.check_body(world, float(robot.radii.max()))
+    return ArmContact(world, check, tolerance=tolerance)
 
 
 class CollisionGuard:
@@ -138,7 +154,11 @@ class CollisionGuard:
         if collider is None:
             return None
         return body_contact(
-            self.robot, tendons, collider=collider, T_world_base=self.T_world_base()
+            self.robot,
+            tendons,
+            collider=collider,
+            T_world_base=self.T_world_base(),
+            tolerance=self.tolerance,
         )
 
     def verdict(

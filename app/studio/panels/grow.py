@@ -94,7 +94,12 @@ def _polyline(points: NDArray[np.float64]) -> NDArray[np.float32]:
 
 
 def _mm(value: float) -> str:
-    return "∞" if not np.isfinite(value) else f"{value * 1e3:.1f}"
+    return f"{value * 1e3:.1f}"
+
+
+def _clearance(label: str, value: float) -> str:
+    """``label`` and a clearance (m) in mm, or what an infinite one means."""
+    return f"{label} {_mm(value)} mm" if np.isfinite(value) else "no obstacle in range"
 
 
 class GrowPanel:
@@ -354,7 +359,7 @@ class GrowPanel:
             try:
                 chosen = load_scene(name)
             except (KeyError, ValueError) as exc:
-                self._set_plan_state(f"⚠️ Scene {name!r} not shown: {exc}")
+                self._set_plan_state(f"**Scene {name!r} not shown**: {exc}")
                 return None
             if self._refused(chosen):
                 return None
@@ -362,7 +367,7 @@ class GrowPanel:
         try:
             scene = self.obstacles.show(name) if redraw else self.obstacles.scene
         except (KeyError, ValueError) as exc:
-            self._set_plan_state(f"⚠️ Scene {name!r} not shown: {exc}")
+            self._set_plan_state(f"**Scene {name!r} not shown**: {exc}")
             return None
         assert scene is not None
         self.stage = 0.0
@@ -382,11 +387,11 @@ class GrowPanel:
             self.goal_marker.visible = not along_path  # the goal Plan plans to is always shown
         self.reset_goal()
         how = (
-            "grows along the scene's path"
-            if scene.goal is None and scene.path is not None
-            else "plans an insertion to the goal"
+            "grows the arm along the scene's path"
+            if along_path
+            else "finds how the arm grows in to reach the goal"
         )
-        self._set_plan_state(f"**{scene.name}**: {scene.description} Plan {how}.", progress=0.0)
+        self._set_plan_state(f"**{scene.name}**: {scene.description} **Plan** {how}.", progress=0.0)
         return scene
 
     def _refused(self, scene: Scene) -> bool:
@@ -406,13 +411,13 @@ class GrowPanel:
         if start is not None and start.check.collides:
             self.pending_scene = None
             text = (
-                f"⚠️ **{scene.name} not shown**: {inside}, and its start pose too "
+                f"**{scene.name} not shown**: {inside}, and its start pose too "
                 f"(clearance {_mm(start.check.min_clearance)} mm)."
             )
         else:
             self.pending_scene = scene
             text = (
-                f"⚠️ **{scene.name} not shown**: {inside}. **Go to the scene's start pose** "
+                f"**{scene.name} not shown**: {inside}. **Go to the scene's start pose** "
                 f"takes the arm to {scene.name}'s start pose (straight, compressed) clear of "
                 "the obstacles shown, then shows the scene."
             )
@@ -575,7 +580,7 @@ class GrowPanel:
                 return None
             scene = self.obstacles.scene
             if scene is None:
-                self._set_plan_state("⚠️ No scene to plan in.")
+                self._set_plan_state("**No scene to plan in.**")
                 return None
             method: GrowMethod = self.method_dropdown.value  # pyright: ignore[reportAssignmentType]
             try:
@@ -608,21 +613,21 @@ class GrowPanel:
             verdict = {
                 "ok": "**collision-free**",
                 "grown": "**grown** along the path",
-                "collision": "⚠️ **collides**",
-                "unreachable": "⚠️ **goal not reached**",
+                "collision": "**collides**",
+                "unreachable": "**goal not reached**",
             }[plan.status]
             goal = "" if np.isnan(plan.goal_error) else f" · goal err {_mm(plan.goal_error)} mm"
             self._set_plan_state(
                 f"{verdict} · {plan.method} · {plan.steps} steps · "
                 f"{time.perf_counter() - started:.1f} s{goal} · "
-                f"min clearance {_mm(plan.min_clearance)} mm",
+                f"{_clearance('min clearance', plan.min_clearance)}",
                 progress=100.0,
             )
         except (KeyError, ValueError) as exc:
-            self._set_plan_state(f"⚠️ Could not plan: {exc}", progress=0.0)
+            self._set_plan_state(f"**Could not plan**: {exc}", progress=0.0)
         except Exception as exc:  # keep serving: a failed plan must not break the studio
             _log.exception("grow plan failed")
-            self._set_plan_state(f"⚠️ Planning failed: {exc}", progress=0.0)
+            self._set_plan_state(f"**Planning failed**: {exc}", progress=0.0)
         finally:
             self.plan_button.disabled = False
 
@@ -682,7 +687,7 @@ class GrowPanel:
         """Show a kept ``plan`` of the scene shown (checked against it already: a plan that
         collides now has status "collision" and cannot be played)."""
         self._show_plan(plan)
-        verdict = "⚠️ **collides** with the scene" if plan.status == "collision" else plan.status
+        verdict = "**collides** with the scene" if plan.status == "collision" else plan.status
         self._set_plan_state(
             f"Kept growth from the last session: {verdict} · {plan.method} · {plan.steps} "
             f"steps · min clearance {_mm(plan.min_clearance)} mm",
@@ -943,8 +948,8 @@ class GrowPanel:
                 lines.append(
                     f"**Step** {k} / {plan.steps - 1} · **tip err** {_mm(plan.tip_errors[k])} mm · "
                     f"**path err** {_mm(plan.path_errors[k])} mm · "
-                    f"**plan clearance** {_mm(plan.clearance[k])} mm"
-                    + (" ⚠️ plan collides here" if plan.collides[k] else "")
+                    f"{_clearance('**plan clearance**', plan.clearance[k])}"
+                    + (" · **the plan collides here**" if plan.collides[k] else "")
                 )
         scene, contact = self.obstacles.scene, frame.contact
         if scene is None or not scene.obstacles:
@@ -971,19 +976,25 @@ class GrowPanel:
                     self.contact.visible = False
             new_check = contact is not self._last_contact
             self._last_contact = contact
-            if playback is not None and check.collides and not self.awaiting_start and new_check:
+            collides = contact.penetrates
+            if playback is not None and collides and not self.awaiting_start and new_check:
                 self.collision_checks += 1
             touched = ", ".join(contact.obstacles)
             if check.collides and self._play_refusal:
                 lines.append(self._play_refusal)
-            if check.collides:
+            if collides:
                 lines.append(
-                    f"⚠️ **Actual arm in COLLISION** with {touched} · "
+                    f"**Actual arm in COLLISION** with {touched} · "
                     f"clearance {_mm(check.min_clearance)} mm"
+                )
+            elif check.collides:
+                lines.append(
+                    f"**Actual arm touching** {touched} (within {contact.tolerance * 1e3:g} mm, "
+                    f"as the collision guard allows) · clearance {_mm(check.min_clearance)} mm"
                 )
             else:
                 lines.append(
-                    f"**Actual arm** clearance {_mm(check.min_clearance)} mm · no collision"
+                    f"**Actual arm** {_clearance('clearance', check.min_clearance)} · no collision"
                 )
             if playback is not None and self.collision_checks:
                 lines.append(f"Collisions seen in {self.collision_checks} checks of this growth.")

@@ -795,7 +795,7 @@ class PathsPanel:
             else ""
         )
         reach = (
-            "✓ all within reach"
+            "all within reach"
             if plan.reachable
             else f"**{counted(len(plan.out_of_reach), 'sample')} out of reach** (red) — "
             "playing refused"

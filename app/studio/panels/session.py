@@ -53,7 +53,7 @@ class SessionPanel:
 
     def _show_notice(self, notice: str) -> None:
         kept = KEPT if self.keeper.store is not None else NOT_KEPT
-        self.readout.content = f"⚠️ {notice}\n\n{kept}" if notice else kept
+        self.readout.content = f"**Notice**: {notice}\n\n{kept}" if notice else kept
 
     def save(self, client: viser.ClientHandle | None) -> bytes:
         """The work document as a file's bytes, downloaded by ``client`` at once."""
@@ -70,7 +70,7 @@ class SessionPanel:
             notes = self.keeper.load(data)
         except InvalidInput as exc:
             message = f"{exc.field}: {exc.message}"
-            self.readout.content = f"⛔ **Session not loaded**: {message}"
+            self.readout.content = f"**Session not loaded**: {message}"
             self._notify(client, "Session not loaded", message, error=True)
             return False
         self._notify(client, "Session loaded", " ".join(notes) or "Your work is back.")

@@ -58,7 +58,10 @@ def test_the_work_is_back_after_a_restart(tmp_path: Path, free_port: Callable[[]
         )
         assert work["led"]["source"] == "the drawing page"
         led = client.get("/api/v1/studio/state").json()["led_drawing"]
-        plan = client.post("/api/v1/paths/plan", json={"strokes": work["led"]["strokes"], **led})
+        settings = {k: led[k] for k in ("tip_speed", "plane", "initial_tendons")}  # not canvas
+        plan = client.post(
+            "/api/v1/paths/plan", json={"strokes": work["led"]["strokes"], **settings}
+        )
         assert plan.status_code == 200 and plan.json()["reachable"]
         work["led"]["plan"] = plan.json()
         work["scene"] = "wall_one_hole"

@@ -59,6 +59,10 @@ def serve(tmp_path: Any) -> Iterator[Any]:
 
 def test_cheap_routes_answer_while_a_heavy_request_runs(serve: Any) -> None:
     client, pool = serve(ComputePool(workers=2))
+    # Both workers up: until one is, tasks run in the server one at a time, the cheap behind
+    # the heavy.
+    pool.start(wait=True)
+    assert len(pool.worker_pids()) == 2
     assert client.post("/api/v1/ik", json=IK).status_code == 200  # kernels loaded
     with ThreadPoolExecutor(1) as background:
         heavy: Future[httpx.Response] = background.submit(

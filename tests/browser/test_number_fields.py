@@ -43,14 +43,13 @@ def field(page: Any, label: str) -> Any:
 
 
 def retype(page: Any, label: str, text: str) -> None:
-    """Select what the field shows and type ``text`` over it, key by key."""
+    """Replace what the field shows with ``text`` in one edit, as a paste does.
+
+    Typed key by key, ``1e9`` passes through "1", a valid entry the field takes into use
+    whenever the next key reaches the server later than the settle time (a busy machine)."""
     box = field(page, label)
     box.click()
-    box.press("Control+a")
-    if text:
-        box.press_sequentially(text, delay=40)
-    else:
-        box.press("Backspace")
+    box.fill(text)
 
 
 @pytest.fixture(scope="module")
@@ -114,7 +113,7 @@ def test_a_refused_text_height_keeps_the_drawing_and_plan_refuses(
     retype(led_page, "Text height (mm)", "1e9")
     note = panel.height.note
     wait_for(lambda: HEIGHT_RULE in note.content.replace("**", ""), what="the note")
-    assert panel.height.value == 0.0 and panel.strokes is strokes  # not redrawn at "19" mm
+    assert panel.height.value == 0.0 and panel.strokes is strokes  # not redrawn
     led_page.get_by_role("button", name="Plan LED path").click()
     wait_for(lambda: "Cannot plan" in panel.plan_readout.content, what="Plan refused")
     assert HEIGHT_RULE in panel.plan_readout.content and panel.plan_result is None

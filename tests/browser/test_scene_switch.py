@@ -111,7 +111,8 @@ def straight_in(studio: Studio, page: Any, scene: str) -> None:
     if current is not None:
         controller.stop_playback(current)
     assert studio.grow_panel.select_scene("default") is not None  # nothing to be inside
-    page.get_by_role("button", name="Reset to straight").click()
+    # Not the button: its callback may run after the test has set a new target, and undo it.
+    controller.reset_to_straight()
     straight = studio.robot.straight_tendons(extension=0.05)
     wait_for(
         lambda: np.abs(measured(studio) - straight).max() < AT_POSE,

@@ -11,6 +11,8 @@ from contextlib import AbstractContextManager, contextmanager, suppress
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import httpx
+
 if TYPE_CHECKING:
     from app.studio import Studio
     from core import Robot
@@ -18,6 +20,42 @@ if TYPE_CHECKING:
 
 RunningStudio = Callable[..., AbstractContextManager["Studio"]]
 """The type of the ``running_studio`` fixture (a context-manager factory)."""
+
+
+HTTP_TIMEOUT = 60.0
+"""Seconds a test's HTTP request may wait for its answer (httpx waits 5 s unless told): a
+busy machine answers late, which is not what a test asserts. Tests of the server's own time
+limits pass their own."""
+
+
+class _HttpWithTestTimeout:
+    """httpx's request functions with :data:`HTTP_TIMEOUT` unless a ``timeout`` is given."""
+
+    def __getattr__(self, method: str) -> Callable[..., Any]:
+        send = getattr(httpx, method)
+
+        def request(*args: Any, **kwargs: Any) -> Any:
+            kwargs.setdefault("timeout", HTTP_TIMEOUT)
+            return send(*args, **kwargs)
+
+        return request
+
+
+http: Any = _HttpWithTestTimeout()
+"""``http.get(url, ...)``, ``http.post``, ``http.stream``...: httpx's, with :data:`HTTP_TIMEOUT`."""
+
+
+@contextmanager
+def api_client(app: Any) -> Iterator[httpx.Client]:
+    """An HTTP client of ``app`` served by uvicorn on a loopback port (requests only, no
+    lifespan) until the block ends; its requests wait up to :data:`HTTP_TIMEOUT`."""
+    from app.http.local_server import serve_in_thread
+
+    with (
+        serve_in_thread(app, lifespan=False) as url,
+        httpx.Client(base_url=url, timeout=HTTP_TIMEOUT) as client,
+    ):
+        yield client
 
 
 class SteppedClock:

@@ -18,7 +18,7 @@ import httpx
 import pytest
 import viser
 import websockets
-from origami_testing import serving
+from origami_testing import HTTP_TIMEOUT, http, serving
 from websockets.asyncio.client import connect
 
 from app.serve import TOKEN_ENV
@@ -40,11 +40,11 @@ def test_one_port_one_token_and_the_token_in_no_log(
     command = [sys.executable, "-m", "app", "serve", "--api-token", TOKEN, "--port", str(port)]
     base = f"http://127.0.0.1:{port}"
     with serving([*command, "--db", str(tmp_path / "jobs.db")], tmp_path) as (_, out, err):
-        assert httpx.get(f"{base}/studio/").status_code == 401
-        assert httpx.get(f"{base}/api/v1/robot").status_code == 401
+        assert http.get(f"{base}/studio/").status_code == 401
+        assert http.get(f"{base}/api/v1/robot").status_code == 401
         bearer = {"authorization": f"Bearer {TOKEN}"}
-        assert httpx.get(f"{base}/api/v1/robot", headers=bearer).status_code == 200
-        with httpx.Client(base_url=base) as browser:
+        assert http.get(f"{base}/api/v1/robot", headers=bearer).status_code == 200
+        with httpx.Client(timeout=HTTP_TIMEOUT, base_url=base) as browser:
             assert browser.post("/login", data={"token": TOKEN[:-1]}).status_code == 401
             login = browser.post("/login", data={"token": TOKEN, "next": "/studio/"})
             assert login.status_code == 303 and TOKEN not in login.headers["location"]
@@ -75,10 +75,10 @@ def test_the_token_file_keeps_the_token_out_of_ps(
             ["ps", "-eo", "pid,args"], capture_output=True, text=True, check=True
         ).stdout
         assert str(server.pid) in processes and TOKEN not in processes
-        assert httpx.get(f"{base}/api/v1/robot").status_code == 401
+        assert http.get(f"{base}/api/v1/robot").status_code == 401
         bearer = {"authorization": f"Bearer {TOKEN}"}  # the newline is not part of the token
-        assert httpx.get(f"{base}/api/v1/robot", headers=bearer).status_code == 200
-        login = httpx.post(f"{base}/login", json={"token": TOKEN})
+        assert http.get(f"{base}/api/v1/robot", headers=bearer).status_code == 200
+        login = http.post(f"{base}/login", json={"token": TOKEN})
         assert login.status_code == 200
     assert TOKEN not in out.read_text() + err.read_text()
 
@@ -130,10 +130,10 @@ def test_another_loopback_address_answers_at_the_address_it_prints(
         api = next(line for line in printed.splitlines() if line.startswith("REST API:"))
         url = api.split()[2]
         assert url == f"http://127.0.0.2:{port}/api/v1"
-        assert httpx.get(url + "/robot").status_code == 200
+        assert http.get(url + "/robot").status_code == 200
         studio = printed.split("Origami Studio: ", 1)[1].split()[0]
-        assert httpx.get(studio).status_code == 200
-        rebound = httpx.get(url + "/robot", headers={"host": f"evil.example:{port}"})
+        assert http.get(studio).status_code == 200
+        rebound = http.get(url + "/robot", headers={"host": f"evil.example:{port}"})
         assert rebound.status_code == 403  # DNS rebinding: still a foreign name
-        elsewhere = httpx.get(url + "/robot", headers={"host": f"127.0.0.1:{port}"})
+        elsewhere = http.get(url + "/robot", headers={"host": f"127.0.0.1:{port}"})
         assert elsewhere.status_code == 403  # not the address this server is bound to

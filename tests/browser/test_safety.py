@@ -19,11 +19,16 @@ from typing import Any
 import httpx
 import numpy as np
 import pytest
-from origami_testing import RunningStudio, dismiss_webgl_notice, drag_gizmo, wait_for
+from origami_testing import (
+    RunningStudio,
+    api_client,
+    dismiss_webgl_notice,
+    drag_gizmo,
+    wait_for,
+)
 
 from app.devices.motion_refused import ESTOP_MESSAGE
 from app.http import create_api
-from app.http.local_server import serve_in_thread
 from app.studio import Studio
 from app.studio.studio import BLOCKED_COLOUR
 from core import forward_kinematics
@@ -48,7 +53,7 @@ def api(studio: Studio, tmp_path_factory: pytest.TempPathFactory) -> Iterator[ht
         studio=studio.controller,
         db_path=tmp_path_factory.mktemp("safety") / "jobs.db",
     )
-    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+    with api_client(app) as client:
         yield client
 
 

@@ -9,10 +9,9 @@ from collections.abc import Iterator
 import httpx
 import numpy as np
 import pytest
-from origami_testing import RunningStudio
+from origami_testing import RunningStudio, api_client
 
 from app.http import create_api
-from app.http.local_server import serve_in_thread
 from app.studio import Studio
 from core.paths import default_drawing_plane
 
@@ -36,7 +35,7 @@ def api(studio: Studio, tmp_path_factory: pytest.TempPathFactory) -> Iterator[ht
         db_path=tmp_path_factory.mktemp("drawings") / "jobs.db",
     )
     app.state.context.drawing_desk = studio.paths_panel  # as python -m app serve sets it
-    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+    with api_client(app) as client:
         yield client
 
 

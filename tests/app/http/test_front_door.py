@@ -15,6 +15,7 @@ from typing import Any
 
 import httpx
 import pytest
+from origami_testing import HTTP_TIMEOUT, http
 
 from app.http import create_api
 from app.http.front_door import loopback_hosts
@@ -56,18 +57,18 @@ def url(
     "path", ["/", "/draw", "/docs", "/openapi.json", "/studio/", "/api/v1/robot", "/api/v1"]
 )
 def test_without_credentials_nothing_answers(url: str, path: str) -> None:
-    r = httpx.get(url + path)
+    r = http.get(url + path)
     assert r.status_code == 401, path
     assert "log in at /login" in r.json()["detail"]
 
 
 def test_a_wrong_bearer_token_is_refused(url: str) -> None:
-    r = httpx.get(url + "/api/v1/robot", headers={"authorization": "Bearer wrong"})
+    r = http.get(url + "/api/v1/robot", headers={"authorization": "Bearer wrong"})
     assert r.status_code == 401 and "wrong API token" in r.json()["detail"]
 
 
 def test_an_html_request_without_credentials_gets_the_login_form(url: str) -> None:
-    r = httpx.get(url + "/draw?size=2", headers={"accept": "text/html"})
+    r = http.get(url + "/draw?size=2", headers={"accept": "text/html"})
     assert r.status_code == 401
     assert 'action="/login"' in r.text and 'value="/draw?size=2"' in r.text
     assert TOKEN not in r.text
@@ -75,12 +76,12 @@ def test_an_html_request_without_credentials_gets_the_login_form(url: str) -> No
 
 def test_the_bearer_token_opens_everything(url: str) -> None:
     for path in ("/", "/draw", "/docs", "/api/v1/robot"):
-        assert httpx.get(url + path, headers=BEARER).status_code == 200, path
-    assert httpx.get(url + "/studio/", headers=BEARER).status_code == 503  # no live studio here
+        assert http.get(url + path, headers=BEARER).status_code == 200, path
+    assert http.get(url + "/studio/", headers=BEARER).status_code == 503  # no live studio here
 
 
 def test_the_login_form_sets_a_strict_http_only_cookie_without_the_token(url: str) -> None:
-    with httpx.Client(base_url=url) as client:
+    with httpx.Client(timeout=HTTP_TIMEOUT, base_url=url) as client:
         wrong = client.post("/login", data={"token": "nope", "next": "/draw"})
         assert wrong.status_code == 401 and "Wrong token" in wrong.text
         assert "set-cookie" not in wrong.headers
@@ -107,20 +108,20 @@ def _session_of(response: httpx.Response, port: str) -> str:
 def _replayed(url: str, session: str, port: str) -> httpx.Response:
     """A stop sent with ``session`` as curl would replay a copied cookie (with an Origin)."""
     cookie = {"cookie": f"origami_session_{port}={session}", "origin": url}
-    return httpx.post(url + "/api/v1/studio/stop", headers=cookie)
+    return http.post(url + "/api/v1/studio/stop", headers=cookie)
 
 
 def test_every_login_is_a_new_session_that_logout_ends(url: str, studio: RecordingStudio) -> None:
     port = url.rsplit(":", 1)[1]
-    first = httpx.post(url + "/login", json={"token": TOKEN})
-    second = httpx.post(url + "/login", json={"token": TOKEN})
+    first = http.post(url + "/login", json={"token": TOKEN})
+    second = http.post(url + "/login", json={"token": TOKEN})
     session, other = _session_of(first, port), _session_of(second, port)
     assert session != other and TOKEN not in session
     assert "max-age=43200" in first.headers["set-cookie"].lower()  # 12 h
     stops = studio.stops
     assert _replayed(url, session, port).status_code == 200
     cookie = {"cookie": f"origami_session_{port}={session}", "origin": url}
-    assert httpx.post(url + "/logout", headers=cookie).status_code == 303
+    assert http.post(url + "/logout", headers=cookie).status_code == 303
     after = _replayed(url, session, port)
     assert after.status_code == 401 and studio.stops == stops + 1
     assert _replayed(url, other, port).status_code == 200  # another login's session lives on
@@ -128,16 +129,16 @@ def test_every_login_is_a_new_session_that_logout_ends(url: str, studio: Recordi
 
 def test_a_cookie_authenticated_change_must_say_origin(url: str, studio: RecordingStudio) -> None:
     port = url.rsplit(":", 1)[1]
-    session = _session_of(httpx.post(url + "/login", json={"token": TOKEN}), port)
+    session = _session_of(http.post(url + "/login", json={"token": TOKEN}), port)
     cookie = {"cookie": f"origami_session_{port}={session}"}
     stops = studio.stops
-    bare = httpx.post(url + "/api/v1/studio/stop", headers=cookie)
+    bare = http.post(url + "/api/v1/studio/stop", headers=cookie)
     assert bare.status_code == 403 and "must say Origin" in bare.json()["detail"]
     assert studio.stops == stops
-    assert httpx.get(url + "/api/v1/robot", headers=cookie).status_code == 200  # reading is fine
-    own = httpx.post(url + "/api/v1/studio/stop", headers={**cookie, "origin": url})
+    assert http.get(url + "/api/v1/robot", headers=cookie).status_code == 200  # reading is fine
+    own = http.post(url + "/api/v1/studio/stop", headers={**cookie, "origin": url})
     assert own.status_code == 200
-    assert httpx.post(url + "/api/v1/studio/stop", headers=BEARER).status_code == 200
+    assert http.post(url + "/api/v1/studio/stop", headers=BEARER).status_code == 200
     assert studio.stops == stops + 2
 
 
@@ -151,7 +152,7 @@ def test_a_session_expires(tmp_path: Path, free_port: Callable[[], int]) -> None
     )
     with (
         serve_in_thread(app, port=free_port(), lifespan=False) as base,
-        httpx.Client(base_url=base) as browser,
+        httpx.Client(timeout=HTTP_TIMEOUT, base_url=base) as browser,
     ):
         assert browser.post("/login", json={"token": TOKEN}).status_code == 200
         assert browser.get("/api/v1/robot").status_code == 200
@@ -167,12 +168,12 @@ def test_a_session_ends_with_the_server(tmp_path: Path, free_port: Callable[[], 
         return serve_in_thread(app, port=port, lifespan=False)
 
     with server() as base:
-        session = _session_of(httpx.post(base + "/login", json={"token": TOKEN}), str(port))
+        session = _session_of(http.post(base + "/login", json={"token": TOKEN}), str(port))
         cookie = {"cookie": f"origami_session_{port}={session}"}
-        assert httpx.get(base + "/api/v1/robot", headers=cookie).status_code == 200
+        assert http.get(base + "/api/v1/robot", headers=cookie).status_code == 200
     with server() as base:  # restarted with the same token on the same port
-        assert httpx.get(base + "/api/v1/robot", headers=cookie).status_code == 401
-        assert httpx.get(base + "/api/v1/robot", headers=BEARER).status_code == 200
+        assert http.get(base + "/api/v1/robot", headers=cookie).status_code == 401
+        assert http.get(base + "/api/v1/robot", headers=BEARER).status_code == 200
 
 
 def test_a_short_token_is_refused(tmp_path: Path) -> None:
@@ -182,10 +183,10 @@ def test_a_short_token_is_refused(tmp_path: Path) -> None:
 
 
 def test_login_takes_json_and_never_redirects_off_this_server(url: str) -> None:
-    r = httpx.post(url + "/login", json={"token": TOKEN})
+    r = http.post(url + "/login", json={"token": TOKEN})
     assert r.status_code == 200 and "origami_session" in r.headers["set-cookie"]
-    assert httpx.post(url + "/login", json={"token": "x"}).status_code == 401
-    away = httpx.post(url + "/login", data={"token": TOKEN, "next": "//evil.example/"})
+    assert http.post(url + "/login", json={"token": "x"}).status_code == 401
+    away = http.post(url + "/login", data={"token": TOKEN, "next": "//evil.example/"})
     assert away.headers["location"] == "/"
 
 
@@ -195,7 +196,7 @@ def test_a_post_from_another_origin_is_refused_even_with_the_token(
 ) -> None:
     stops = studio.stops
     other = f"http://127.0.0.1:{free_port()}"
-    r = httpx.post(
+    r = http.post(
         url + "/api/v1/studio/stop",
         content=b"{}",
         headers={**BEARER, "origin": other, "content-type": content_type},
@@ -208,7 +209,7 @@ def test_a_body_that_is_not_json_is_415_naming_the_header(
     url: str, studio: RecordingStudio
 ) -> None:
     stops = studio.stops
-    r = httpx.post(
+    r = http.post(
         url + "/api/v1/studio/stop",
         content=b"stop",
         headers={**BEARER, "content-type": "text/plain"},
@@ -216,13 +217,13 @@ def test_a_body_that_is_not_json_is_415_naming_the_header(
     assert r.status_code == 415 and "Content-Type: application/json" in r.json()["detail"]
     assert r.json()["message"] == r.json()["detail"]  # the shape of every early answer
     assert studio.stops == stops
-    svg = httpx.post(
+    svg = http.post(
         url + "/api/v1/paths/svg",
         content=b"<svg/>",
         headers={**BEARER, "content-type": "text/plain"},
     )
     assert svg.status_code == 415 and "image/svg+xml" in svg.json()["detail"]
-    bare = httpx.post(url + "/api/v1/studio/stop", headers=BEARER)  # no body: curl -X POST
+    bare = http.post(url + "/api/v1/studio/stop", headers=BEARER)  # no body: curl -X POST
     assert bare.status_code == 200 and studio.stops == stops + 1
 
 
@@ -237,14 +238,14 @@ def test_a_body_that_is_not_json_is_415_naming_the_header(
 def test_a_refused_login_answers_with_a_message(
     url: str, body: dict[str, Any], status: int, says: str
 ) -> None:
-    r = httpx.post(url + "/login", **body)
+    r = http.post(url + "/login", **body)
     assert r.status_code == status
     assert says in r.json()["message"]
     assert r.json()["message"] == r.json()["detail"]  # the shape of every early answer
 
 
 def test_a_host_that_is_not_this_machine_is_refused(url: str) -> None:
-    r = httpx.get(url + "/api/v1/robot", headers={**BEARER, "host": "evil.example"})
+    r = http.get(url + "/api/v1/robot", headers={**BEARER, "host": "evil.example"})
     assert r.status_code == 403 and "unknown Host" in r.json()["detail"]
 
 
@@ -283,12 +284,12 @@ def test_without_a_token_other_origins_are_still_refused(
 ) -> None:
     stops = studio.stops
     other = {"origin": f"http://127.0.0.1:{free_port()}"}
-    assert httpx.post(open_url + "/api/v1/studio/stop", headers=other).status_code == 403
+    assert http.post(open_url + "/api/v1/studio/stop", headers=other).status_code == 403
     assert studio.stops == stops
     own = {"origin": open_url.replace("127.0.0.1", "localhost")}
-    assert httpx.post(open_url + "/api/v1/studio/stop", headers=own).status_code == 403
-    assert httpx.post(open_url + "/api/v1/studio/stop", headers={"origin": open_url}).is_success
-    assert httpx.post(open_url + "/api/v1/studio/stop").is_success  # curl: no Origin
+    assert http.post(open_url + "/api/v1/studio/stop", headers=own).status_code == 403
+    assert http.post(open_url + "/api/v1/studio/stop", headers={"origin": open_url}).is_success
+    assert http.post(open_url + "/api/v1/studio/stop").is_success  # curl: no Origin
     assert studio.stops == stops + 2
-    rebound = httpx.get(open_url + "/api/v1/robot", headers={"host": f"evil.example:{1}"})
+    rebound = http.get(open_url + "/api/v1/robot", headers={"host": f"evil.example:{1}"})
     assert rebound.status_code == 403  # DNS rebinding: a foreign name for this port

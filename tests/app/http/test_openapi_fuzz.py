@@ -7,10 +7,10 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-import httpx
 import pytest
 import schemathesis
 from hypothesis import HealthCheck, given, settings
+from origami_testing import http
 from schemathesis.core.result import Ok
 from schemathesis.specs.openapi.checks import positive_data_acceptance
 
@@ -55,4 +55,4 @@ def test_no_server_errors_anywhere(base_url: str) -> None:
         check()
     assert failures == []
     # and the server is still healthy
-    assert httpx.get(f"{base_url}/api/v1/robot").status_code == 200
+    assert http.get(f"{base_url}/api/v1/robot").status_code == 200

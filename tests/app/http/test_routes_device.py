@@ -9,13 +9,12 @@ from pathlib import Path
 
 import httpx
 import pytest
-from origami_testing import RunningStudio, wait_for
+from origami_testing import RunningStudio, api_client, wait_for
 
 from app.devices.emulator import EmulatedBridge
 from app.devices.link_process import LinkProcessDevice
 from app.devices.simulator import SimulatorDevice
 from app.http import create_api
-from app.http.local_server import serve_in_thread
 from app.live import StudioController
 from core import Robot
 
@@ -45,7 +44,7 @@ def client(tmp_path: Path, bridge: EmulatedBridge) -> Iterator[httpx.Client]:
     controller.start()
     app = create_api(robot=ROBOT, db_path=tmp_path / "s.db", studio=controller)
     try:
-        with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as c:
+        with api_client(app) as c:
             yield c
     finally:
         controller.close()
@@ -139,7 +138,7 @@ def test_homing_is_refused_while_the_arm_may_move(client: httpx.Client) -> None:
 def test_the_simulator_and_no_studio(tmp_path: Path) -> None:
     controller = StudioController(ROBOT, SimulatorDevice(ROBOT))
     app = create_api(robot=ROBOT, db_path=tmp_path / "s.db", studio=controller)
-    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+    with api_client(app) as client:
         body = client.get("/api/v1/device").json()
         assert body["kind"] == "sim" and not body["estopped"] and body["link"] is None
         assert codes(client.post("/api/v1/device/stop").json()) == {"estop"}
@@ -147,7 +146,7 @@ def test_the_simulator_and_no_studio(tmp_path: Path) -> None:
         refused = client.post("/api/v1/device/home")
         assert refused.status_code == 409 and "no encoders" in refused.json()["detail"]
     bare = create_api(robot=ROBOT, db_path=tmp_path / "b.db")
-    with serve_in_thread(bare, lifespan=False) as url, httpx.Client(base_url=url) as client:
+    with api_client(bare) as client:
         assert client.get("/api/v1/device").status_code == 503
         assert client.post("/api/v1/device/reset").status_code == 503
 
@@ -158,7 +157,7 @@ def test_the_studio_shows_the_state_rest_reports(
     device = LinkProcessDevice(ROBOT, port=bridge.port, **LINK)
     with running_studio(device=device, start=True) as studio:
         app = create_api(robot=ROBOT, db_path=tmp_path / "s.db", studio=studio.controller)
-        with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+        with api_client(app) as client:
             bridge.unplug()
             wait_for(lambda: not client.get("/api/v1/device").json()["connected"], what="loss")
             why = client.get("/api/v1/device").json()["why"]
@@ -182,7 +181,7 @@ def test_the_studio_shows_needs_homing_until_the_arm_is_homed(
     device = LinkProcessDevice(ROBOT, port=bridge.port, **LINK)
     with running_studio(device=device, start=True) as studio:
         app = create_api(robot=ROBOT, db_path=tmp_path / "s.db", studio=studio.controller)
-        with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+        with api_client(app) as client:
             assert studio.confirm_home is not None  # a device with encoders gets the button
             bridge.restart()
             wait_for(

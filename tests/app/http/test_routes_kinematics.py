@@ -10,7 +10,7 @@ from typing import Any
 import httpx
 import numpy as np
 import pytest
-from origami_testing import reachable_random_targets
+from origami_testing import http, reachable_random_targets
 
 from app.http import create_api
 from app.http.limits import MAX_BODY_BYTES
@@ -244,16 +244,16 @@ def test_api_token_is_required_when_set(tmp_path: Path) -> None:
     token = "s3cret-long-enough"
     app = create_api(robot=Robot(), db_path=tmp_path / "s.db", api_token=token)
     with serve_in_thread(app, lifespan=False) as url:
-        assert httpx.get(f"{url}/api/v1/robot").status_code == 401
-        wrong = httpx.get(f"{url}/api/v1/robot", headers={"Authorization": "Bearer nope"})
+        assert http.get(f"{url}/api/v1/robot").status_code == 401
+        wrong = http.get(f"{url}/api/v1/robot", headers={"Authorization": "Bearer nope"})
         assert wrong.status_code == 401
-        ok = httpx.get(f"{url}/api/v1/robot", headers={"Authorization": f"Bearer {token}"})
+        ok = http.get(f"{url}/api/v1/robot", headers={"Authorization": f"Bearer {token}"})
         assert ok.status_code == 200
-        posted = httpx.post(f"{url}/api/v1/jobs", json={"kind": "sweep", "params": {}})
+        posted = http.post(f"{url}/api/v1/jobs", json={"kind": "sweep", "params": {}})
         assert posted.status_code == 401
-        assert httpx.get(f"{url}/openapi.json").status_code == 401  # every page needs it too
+        assert http.get(f"{url}/openapi.json").status_code == 401  # every page needs it too
         bearer = {"Authorization": f"Bearer {token}"}
-        schema = httpx.get(f"{url}/openapi.json", headers=bearer).json()
+        schema = http.get(f"{url}/openapi.json", headers=bearer).json()
         assert "HTTPBearer" in json.dumps(schema["components"].get("securitySchemes", {}))
 
 

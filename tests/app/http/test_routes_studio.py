@@ -7,14 +7,13 @@ import re
 from pathlib import Path
 from typing import Any
 
-import httpx
 import numpy as np
 import pytest
+from origami_testing import api_client
 
 from app.devices.motion_refused import ESTOP_MESSAGE
 from app.devices.simulator import SimulatorDevice
 from app.http import create_api
-from app.http.local_server import serve_in_thread
 from app.live import StudioController
 from core import Robot, forward_kinematics
 
@@ -25,7 +24,7 @@ NEAREST = re.compile(r"nearest reachable point is \[([^\]]+)\] m")
 
 def test_without_a_studio_every_studio_route_is_503(tmp_path: Path) -> None:
     app = create_api(robot=Robot(), db_path=tmp_path / "s.db")
-    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+    with api_client(app) as client:
         responses = [
             client.get("/api/v1/studio/state"),
             client.post("/api/v1/studio/target", json={"position": [0, 0, 0.3]}),
@@ -41,7 +40,7 @@ def test_without_a_studio_every_studio_route_is_503(tmp_path: Path) -> None:
 
 def test_studio_commands_reach_the_studio(tmp_path: Path, recording_studio: Any) -> None:
     app = create_api(robot=Robot(), db_path=tmp_path / "s.db", studio=recording_studio)
-    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+    with api_client(app) as client:
         target = client.post(
             "/api/v1/studio/target", json={"position": [0.01, 0.0, 0.3], "axis": [0, 0, 2]}
         )
@@ -74,7 +73,7 @@ def test_studio_commands_reach_the_studio(tmp_path: Path, recording_studio: Any)
 
 def test_studio_rejects_bad_commands(tmp_path: Path, recording_studio: Any) -> None:
     app = create_api(robot=Robot(), db_path=tmp_path / "s.db", studio=recording_studio)
-    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+    with api_client(app) as client:
         out_of_bounds = [[[0.0] * 3] * 3, [[0.0, 0.0, 0.5]] * 3]
         bad_play = client.post("/api/v1/studio/play", json={"tendons": out_of_bounds})
         assert bad_play.status_code == 422
@@ -93,7 +92,7 @@ def test_a_full_rotation_is_honoured_whatever_the_studio_target_type(tmp_path: P
     app = create_api(robot=robot, db_path=tmp_path / "s.db", studio=controller)
     bent = forward_kinematics(robot, BENT)  # a pose the arm reaches
     rotation, position = bent[:3, :3].tolist(), bent[:3, 3].tolist()
-    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+    with api_client(app) as client:
         pose = client.post(
             "/api/v1/studio/target", json={"position": position, "rotation": rotation}
         )
@@ -111,7 +110,7 @@ def test_the_estop_refuses_rest_motion_with_one_message(tmp_path: Path) -> None:
     robot = Robot()
     controller = StudioController(robot, SimulatorDevice(robot))
     app = create_api(robot=robot, db_path=tmp_path / "s.db", studio=controller)
-    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+    with api_client(app) as client:
         assert client.post("/api/v1/studio/stop").json()["status"] == "stopped"
         before = controller.state()["target"]
         target = client.post("/api/v1/studio/target", json={"position": [0.02, 0.0, 0.3]})
@@ -132,7 +131,7 @@ def test_the_state_tells_what_the_studios_led_plan_uses(tmp_path: Path) -> None:
     plane = {"origin": [0.25, 0.0, 0.3], "normal": [1.0, 0.0, 0.0], "up": [0.0, 0.0, 1.0]}
     controller.led_drawing = {"tip_speed": 0.015, "plane": plane}  # as the LED panel sets it
     app = create_api(robot=robot, db_path=tmp_path / "s.db", studio=controller)
-    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+    with api_client(app) as client:
         drawing = client.get("/api/v1/studio/state").json()["led_drawing"]
     assert drawing is not None, "the /draw page would plan with the API's defaults"
     assert drawing["tip_speed"] == 0.015 and drawing["plane"] == plane
@@ -156,7 +155,7 @@ def test_the_state_tells_the_measured_arms_clearance_to_the_scene(tmp_path: Path
     controller.set_contact_check(guard.contact)
     controller.loop.step()
     app = create_api(robot=robot, db_path=tmp_path / "s.db", studio=controller)
-    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+    with api_client(app) as client:
         contact = client.get("/api/v1/studio/state").json()["contact"]
     assert contact["collides"] and contact["obstacles"] == ["wall_b"]
     assert contact["clearance"] < -0.01
@@ -181,7 +180,7 @@ def test_a_target_out_of_reach_is_refused_naming_the_field(
     controller = StudioController(robot, SimulatorDevice(robot))
     app = create_api(robot=robot, db_path=tmp_path / "s.db", studio=controller)
     before = controller.state()["target"]
-    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+    with api_client(app) as client:
         refused = client.post("/api/v1/studio/target", json=body)
         assert refused.status_code == 422
         answer = refused.json()

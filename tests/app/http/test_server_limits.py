@@ -13,7 +13,7 @@ from pathlib import Path
 
 import httpx
 import pytest
-from origami_testing import wait_for
+from origami_testing import http, wait_for
 
 from app.http import create_api
 from app.http.local_server import serve_in_thread
@@ -43,7 +43,7 @@ def test_slow_headers_are_cut_off_and_others_are_served(tmp_path: Path) -> None:
     with serve_in_thread(app, lifespan=False, header_timeout=1.0) as url:
         slow = _connect(url)
         slow.sendall(b"GET /api/v1/robot HTTP/1.1\r\nHost: x\r\n")  # never finished
-        assert httpx.get(f"{url}/api/v1/robot").status_code == 200
+        assert http.get(f"{url}/api/v1/robot").status_code == 200
         started = time.monotonic()
         while time.monotonic() - started < 5:  # a header line now and then does not help
             try:
@@ -87,7 +87,7 @@ def test_a_slow_body_answers_408_and_logs_one_line(
             slow.close()
             assert reply.startswith("HTTP/1.1 408"), reply
             assert "request body too slow" in reply
-        assert httpx.get(f"{url}/api/v1/robot").status_code == 200
+        assert http.get(f"{url}/api/v1/robot").status_code == 200
     assert not [r for r in server_log.records if r.exc_info], server_log.text
     lines = [r.getMessage() for r in server_log.records if "408" in r.getMessage()]
     assert len(lines) == 2 and "did not arrive within 1 s" in lines[0], lines
@@ -100,9 +100,9 @@ def test_idle_connections_beyond_the_budget_make_room_oldest_first(tmp_path: Pat
     with serve_in_thread(app, lifespan=False, max_connections=BUDGET) as url:
         idle = [_connect(url) for _ in range(3 * BUDGET)]  # open, and never a byte sent
         try:
-            assert httpx.post(f"{url}/api/v1/device/stop").status_code == 200
+            assert http.post(f"{url}/api/v1/device/stop").status_code == 200
             assert studio.stops == 1
-            assert httpx.get(f"{url}/api/v1/robot").status_code == 200
+            assert http.get(f"{url}/api/v1/robot").status_code == 200
             assert _read_all(idle[0]) == b""  # closed by the server, without an answer
         finally:
             for sock in idle:
@@ -119,19 +119,19 @@ def test_with_every_request_slot_busy_others_wait_and_a_stop_is_served(tmp_path:
                 sock.sendall(_slow_body("/api/v1/ik"))  # each a request waiting for its body
 
             def refused() -> httpx.Response | None:
-                r = httpx.get(f"{url}/api/v1/robot")
+                r = http.get(f"{url}/api/v1/robot")
                 return r if r.status_code == 503 else None
 
             shed = wait_for(refused, what="a 503 once every slot is busy")
             assert shed.headers["retry-after"] == "1" and "server busy" in shed.json()["detail"]
-            stop = httpx.post(f"{url}/api/v1/device/stop")
+            stop = http.post(f"{url}/api/v1/device/stop")
             assert stop.status_code == 200 and stop.json()["estopped"]
-            assert httpx.post(f"{url}/api/v1/studio/stop").status_code == 200
+            assert http.post(f"{url}/api/v1/studio/stop").status_code == 200
             assert studio.stops == 2
         finally:
             for sock in busy:
                 sock.close()
-        wait_for(lambda: httpx.get(f"{url}/api/v1/robot").status_code == 200, what="a free slot")
+        wait_for(lambda: http.get(f"{url}/api/v1/robot").status_code == 200, what="a free slot")
 
 
 def test_an_oversized_request_head_answers_400_and_others_are_served(tmp_path: Path) -> None:
@@ -147,4 +147,4 @@ def test_an_oversized_request_head_answers_400_and_others_are_served(tmp_path: P
         assert reply.startswith("HTTP/1.1 400"), reply[:200]
         assert "Invalid HTTP request" in reply
         below_the_limit = {f"x-pad-{i}": "a" * 1000 for i in range(8)}
-        assert httpx.get(f"{url}/api/v1/robot", headers=below_the_limit).status_code == 200
+        assert http.get(f"{url}/api/v1/robot", headers=below_the_limit).status_code == 200

@@ -6,13 +6,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import httpx
 import numpy as np
-from origami_testing import wait_for
+from origami_testing import api_client, wait_for
 
 from app.devices.physics import PhysicsDevice, twin_options
 from app.http import create_api
-from app.http.local_server import serve_in_thread
 from app.live.controller import StudioController
 from app.scenes.scene import load_scene
 from core import Robot
@@ -25,7 +23,7 @@ def test_state_carries_the_physics_kind_and_the_measured_tip(tmp_path: Path, rob
     controller.start()
     app = create_api(robot=robot, db_path=tmp_path / "s.db", studio=controller)
     try:
-        with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+        with api_client(app) as client:
             device = wait_for(
                 lambda: (
                     (d := client.get("/api/v1/studio/state").json()["device"])["connected"] and d
@@ -51,7 +49,7 @@ def test_the_payload_is_set_over_rest_and_sags_the_twin(tmp_path: Path, robot: R
     controller.start()
     app = create_api(robot=robot, db_path=tmp_path / "s.db", studio=controller)
     try:
-        with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+        with api_client(app) as client:
             wait_for(
                 lambda: client.get("/api/v1/studio/state").json()["device"]["connected"],
                 what="the physics device to connect",
@@ -85,7 +83,7 @@ def test_the_payload_is_set_over_rest_and_sags_the_twin(tmp_path: Path, robot: R
 
 def test_a_device_without_a_payload_answers_409(tmp_path: Path, recording_studio: Any) -> None:
     app = create_api(robot=Robot(), db_path=tmp_path / "s.db", studio=recording_studio)
-    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+    with api_client(app) as client:
         answer = client.post("/api/v1/studio/payload", json={"grams": 50})
     assert answer.status_code == 409
     assert "carries no payload" in answer.json()["detail"]
@@ -102,7 +100,7 @@ def test_the_twin_is_reset_to_its_start_over_rest(tmp_path: Path, robot: Robot) 
     bent[:, 0] -= 0.02
 
     try:
-        with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+        with api_client(app) as client:
 
             def device() -> dict[str, Any]:
                 return client.get("/api/v1/studio/state").json()["device"]
@@ -142,7 +140,7 @@ def test_a_device_without_a_twin_answers_409_to_a_reset(
     tmp_path: Path, recording_studio: Any
 ) -> None:
     app = create_api(robot=Robot(), db_path=tmp_path / "s.db", studio=recording_studio)
-    with serve_in_thread(app, lifespan=False) as url, httpx.Client(base_url=url) as client:
+    with api_client(app) as client:
         answer = client.post("/api/v1/studio/twin/reset")
     assert answer.status_code == 409
     assert "no twin to reset" in answer.json()["detail"]

@@ -14,12 +14,11 @@ import logging
 from collections.abc import Callable, Iterator
 from typing import Any
 
-import httpx
 import msgspec
 import pytest
 import viser
 import websockets
-from origami_testing import RunningStudio, front_door
+from origami_testing import RunningStudio, front_door, http
 from websockets.asyncio.client import connect
 
 from app.studio import Studio
@@ -71,11 +70,11 @@ async def _refused(uri: str, **options: Any) -> int:
 
 
 def test_the_page_is_served_with_the_token_only(url: str) -> None:
-    page = httpx.get(url + "/studio/", headers=BEARER)
+    page = http.get(url + "/studio/", headers=BEARER)
     assert page.status_code == 200 and page.headers["content-type"].startswith("text/html")
     assert '<div id="root">' in page.text
-    assert httpx.get(url + "/studio/").status_code == 401
-    assert httpx.get(url + "/studio", headers=BEARER, follow_redirects=True).status_code == 200
+    assert http.get(url + "/studio/").status_code == 401
+    assert http.get(url + "/studio", headers=BEARER, follow_redirects=True).status_code == 200
 
 
 def test_the_websocket_relays_the_scene_with_the_token(url: str) -> None:
@@ -96,7 +95,7 @@ def test_the_websocket_needs_the_token_and_this_origin(url: str) -> None:
 def test_the_internal_viser_port_refuses_direct_clients(url: str, internal: int) -> None:
     assert asyncio.run(_refused(f"ws://127.0.0.1:{internal}/")) == 403
     assert asyncio.run(_refused(f"ws://127.0.0.1:{internal}/", additional_headers=BEARER)) == 403
-    assert httpx.get(f"http://127.0.0.1:{internal}/").status_code == 403
+    assert http.get(f"http://127.0.0.1:{internal}/").status_code == 403
 
 
 CAMERA = msgspec.msgpack.encode(

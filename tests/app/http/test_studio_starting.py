@@ -8,11 +8,10 @@ import asyncio
 from pathlib import Path
 from typing import Any
 
-import httpx
 import pytest
 import viser
 import websockets
-from origami_testing import wait_for
+from origami_testing import http, wait_for
 from websockets.asyncio.client import connect
 
 from app.devices.simulator import SimulatorDevice
@@ -28,10 +27,10 @@ def test_while_the_studio_starts_its_page_socket_and_routes_say_so(
     app = create_api(robot=Robot(), studio=recording_studio, db_path=tmp_path / "jobs.db")
     app.state.context.studio_starting = True
     with serve_in_thread(app, lifespan=False) as url:
-        page = httpx.get(f"{url}/studio/", headers={"accept": "text/html"})
+        page = http.get(f"{url}/studio/", headers={"accept": "text/html"})
         assert page.status_code == 503 and page.headers["retry-after"] == "1"
         assert 'http-equiv="refresh"' in page.text and "starting" in page.text
-        state = httpx.get(f"{url}/api/v1/studio/state")
+        state = http.get(f"{url}/api/v1/studio/state")
         assert state.status_code == 503 and "starting" in state.json()["detail"]
         assert state.headers["retry-after"] == "1"
 
@@ -44,7 +43,7 @@ def test_while_the_studio_starts_its_page_socket_and_routes_say_so(
 
         assert asyncio.run(socket_close()) == 1013  # "try again later"
         app.state.context.studio_starting = False
-        assert httpx.get(f"{url}/api/v1/studio/state").status_code == 200
+        assert http.get(f"{url}/api/v1/studio/state").status_code == 200
 
 
 def test_a_stop_while_the_studio_starts_is_executed_and_holds_once_it_is_up(
@@ -57,18 +56,18 @@ def test_a_stop_while_the_studio_starts_is_executed_and_holds_once_it_is_up(
     before = controller.state()["measured_tendons"]
     try:
         with serve_in_thread(app, lifespan=False) as url:
-            assert httpx.get(f"{url}/api/v1/studio/state").status_code == 503
-            stop = httpx.post(f"{url}/api/v1/device/stop")
+            assert http.get(f"{url}/api/v1/studio/state").status_code == 503
+            stop = http.post(f"{url}/api/v1/device/stop")
             assert stop.status_code == 200, stop.text
             assert stop.json()["estopped"] and stop.json()["why"][0]["code"] == "estop"
-            assert httpx.post(f"{url}/api/v1/studio/stop").json()["status"] == "stopped"
+            assert http.post(f"{url}/api/v1/studio/stop").json()["status"] == "stopped"
             controller.start()  # the studio is up: its control loop runs
             app.state.context.studio_starting = False
             wait_for(lambda: controller.loop.latest is not None, what="a control-loop frame")
             target = {"position": [0.05, 0.0, 0.35], "axis": [0, 0, 1]}
-            refused = httpx.post(f"{url}/api/v1/studio/target", json=target)
+            refused = http.post(f"{url}/api/v1/studio/target", json=target)
             assert refused.status_code == 409 and "E-stop active" in refused.json()["detail"]
-            state = httpx.get(f"{url}/api/v1/studio/state").json()
+            state = http.get(f"{url}/api/v1/studio/state").json()
             assert state["device"]["estopped"] and state["measured_tendons"] == before
     finally:
         controller.close()

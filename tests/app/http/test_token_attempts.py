@@ -10,7 +10,7 @@ from collections.abc import Callable, Iterator
 
 import httpx
 import pytest
-from origami_testing import SteppedClock
+from origami_testing import HTTP_TIMEOUT, SteppedClock, http
 
 from app.http import create_api
 from app.http.front_door import loopback_hosts
@@ -57,7 +57,7 @@ def url(
 
 
 def login(url: str, token: str) -> httpx.Response:
-    return httpx.post(url + "/login", json={"token": token})
+    return http.post(url + "/login", json={"token": token})
 
 
 def wait_out(response: httpx.Response, clock: SteppedClock) -> None:
@@ -88,16 +88,16 @@ def test_while_waiting_the_right_token_gets_the_same_answer_as_a_wrong_one(url: 
     for r in (right, close):
         assert (r.status_code, r.json()) == (wrong.status_code, wrong.json())
         assert "set-cookie" not in r.headers
-    bearer = httpx.get(url + "/api/v1/robot", headers={"authorization": f"Bearer {TOKEN}"})
+    bearer = http.get(url + "/api/v1/robot", headers={"authorization": f"Bearer {TOKEN}"})
     assert bearer.status_code == 429 and "retry-after" in bearer.headers
-    form = httpx.post(url + "/login", data={"token": TOKEN}, headers={"accept": "text/html"})
+    form = http.post(url + "/login", data={"token": TOKEN}, headers={"accept": "text/html"})
     assert form.status_code == 429 and "try again in" in form.text.lower()
     assert TOKEN not in form.text
 
 
 def test_wrong_bearer_tokens_count_too(url: str) -> None:
     for _ in range(FREE):
-        r = httpx.get(url + "/api/v1/robot", headers={"authorization": "Bearer wrong"})
+        r = http.get(url + "/api/v1/robot", headers={"authorization": "Bearer wrong"})
         assert r.status_code == 401
     assert login(url, TOKEN).status_code == 429
 
@@ -118,13 +118,13 @@ def test_a_successful_login_starts_the_count_afresh(url: str, clock: SteppedCloc
 
 def test_requests_without_a_token_never_count(url: str) -> None:
     for _ in range(3 * FREE):
-        assert httpx.get(url + "/api/v1/robot").status_code == 401
+        assert http.get(url + "/api/v1/robot").status_code == 401
     assert login(url, TOKEN).status_code == 200
 
 
 def test_a_stale_session_cookie_is_deleted_and_never_counts(url: str) -> None:
     name = f"origami_session_{url.rsplit(':', 1)[1]}"
-    with httpx.Client(base_url=url) as client:
+    with httpx.Client(timeout=HTTP_TIMEOUT, base_url=url) as client:
         for _ in range(3 * FREE):  # what a page on another port of this host can plant
             client.cookies.set(name, "planted-by-another-page", domain="127.0.0.1", path="/")
             r = client.get("/api/v1/robot")
@@ -146,22 +146,22 @@ def test_during_a_lockout_the_right_token_still_stops_the_arm(
 ) -> None:
     lock_out(url)
     bearer = {"authorization": f"Bearer {TOKEN}"}
-    assert httpx.get(url + "/api/v1/robot", headers=bearer).status_code == 429
-    device = httpx.post(url + "/api/v1/device/stop", headers=bearer)
+    assert http.get(url + "/api/v1/robot", headers=bearer).status_code == 429
+    device = http.post(url + "/api/v1/device/stop", headers=bearer)
     assert device.status_code == 200 and device.json()["estopped"]
-    assert httpx.post(url + "/api/v1/studio/stop", headers=bearer).status_code == 200
+    assert http.post(url + "/api/v1/studio/stop", headers=bearer).status_code == 200
     assert studio.stops == 2
-    wrong = httpx.post(url + "/api/v1/device/stop", headers={"authorization": "Bearer wrong"})
+    wrong = http.post(url + "/api/v1/device/stop", headers={"authorization": "Bearer wrong"})
     assert wrong.status_code == 401 and studio.stops == 2  # a stop still needs the token
-    assert httpx.post(url + "/api/v1/device/stop").status_code == 401
-    reset = httpx.post(url + "/api/v1/device/reset", headers=bearer)
+    assert http.post(url + "/api/v1/device/stop").status_code == 401
+    reset = http.post(url + "/api/v1/device/reset", headers=bearer)
     assert reset.status_code == 429  # only the stop goes past the wait
 
 
 def test_during_a_lockout_a_logged_in_browser_keeps_working(
     url: str, studio: RecordingStudio
 ) -> None:
-    with httpx.Client(base_url=url, headers={"origin": url}) as browser:
+    with httpx.Client(timeout=HTTP_TIMEOUT, base_url=url, headers={"origin": url}) as browser:
         assert browser.post("/login", data={"token": TOKEN}).status_code == 303
         lock_out(url)
         assert browser.get("/api/v1/robot").status_code == 200

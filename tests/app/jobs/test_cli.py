@@ -5,8 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import httpx
 import pytest
+from origami_testing import http
 
 from app.http import create_api
 from app.http.local_server import serve_in_thread
@@ -49,7 +49,7 @@ def test_server_run_writes_csv_and_png(tmp_path: Path) -> None:
     with serve_in_thread(app) as url:
         assert main([str(job_file), "--server", url, "--out", str(tmp_path / "s.csv")]) == 0
         assert main([str(job_file), "--server", url, "--format", "png"]) == 0
-        jobs = httpx.get(f"{url}/api/v1/jobs").json()["jobs"]
+        jobs = http.get(f"{url}/api/v1/jobs").json()["jobs"]
     assert (tmp_path / "s.csv").read_text().startswith("method,")
     assert (tmp_path / "sweep.result.png").read_bytes()[:4] == b"\x89PNG"
     assert len(jobs) == 2 and {j["status"] for j in jobs} == {"done"}

@@ -105,6 +105,7 @@ def test_plan_errors(client: TestClient) -> None:
 @pytest.mark.parametrize("length", [251, 300, 5000])
 def test_very_long_scene_names_are_not_a_server_error(client: TestClient, length: int) -> None:
     r = client.get(f"/api/v1/scenes/{'a' * length}")
-    assert r.status_code in (404, 422), r.text
+    assert r.status_code == 422, r.text
+    assert r.json()["message"] == "name: String should have at most 64 characters"
     r = client.post("/api/v1/plan", json={"scene": "a" * length})
-    assert r.status_code == 422
+    assert r.status_code == 422 and "scene" in r.json()["message"], r.text

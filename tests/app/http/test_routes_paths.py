@@ -114,7 +114,9 @@ def test_self_crossing_can_be_allowed(client: TestClient) -> None:
         "/api/v1/drawings",
         json={"strokes": [[[0, 0], [1, 1], [1, 0], [0, 1]]], "allow_self_crossing": True},
     )
-    assert r.status_code == 200
+    assert r.status_code == 200, r.text
+    (stroke,) = r.json()["strokes"]
+    assert len(stroke) == 4  # the crossing stroke as drawn, mapped onto the LED plane
 
 
 def test_plan_returns_a_timed_trajectory_with_the_led(client: TestClient) -> None:

@@ -8,7 +8,7 @@ KERNELS := $(VENV)/.kernels
 # Options for `python -m app serve`: make run ARGS="--port 9000 --db /tmp/jobs.db"
 ARGS ?=
 
-.PHONY: run test lint typecheck unit bench kernels screenshots clean
+.PHONY: run test quick lint typecheck unit bench kernels screenshots clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -38,6 +38,11 @@ unit: $(KERNELS)
 	$(BIN)/python -m pytest -q
 
 test: lint typecheck unit
+
+# The tests that start nothing (core and the pure app modules): a first answer in about a minute.
+# `make test` is still the whole gate.
+quick: $(KERNELS)
+	$(BIN)/python -m pytest -q -m "not browser and not processes"
 
 # The guide's pictures in docs/, taken by the browser tests (which otherwise save to tmp_path).
 screenshots: $(KERNELS)

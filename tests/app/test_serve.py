@@ -22,6 +22,8 @@ from app.jobs.db_lock import DatabaseLock
 from app.serve import main, make_device, port_free
 from core.robot import Robot
 
+pytestmark = pytest.mark.processes
+
 
 def test_serial_device_connects_through_the_bridge_only_when_started(
     bridge: BridgeUnderTest,

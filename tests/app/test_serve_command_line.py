@@ -17,6 +17,8 @@ from origami_testing import serving
 from app.resources import PROJECT_ROOT, default_job_database
 from core.kernel_cache import CACHE_ENV, cache_directory
 
+pytestmark = pytest.mark.processes
+
 
 def _printed_addresses(printed: str, port: int) -> list[str]:
     """The lines that name an address, as the README quotes them."""

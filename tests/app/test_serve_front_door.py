@@ -24,6 +24,8 @@ from websockets.asyncio.client import connect
 from app.serve import TOKEN_ENV
 from app.serve import main as serve_main
 
+pytestmark = pytest.mark.processes
+
 TOKEN = "operator-token-7d1f"
 
 

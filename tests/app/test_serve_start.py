@@ -13,7 +13,10 @@ from collections.abc import Callable
 from pathlib import Path
 
 import httpx
+import pytest
 from origami_testing import wait_for
+
+pytestmark = pytest.mark.processes
 
 IK = {"target": {"position": [0.05, 0.0, 0.40], "axis": [0, 0, 1]}, "method": "dls"}
 

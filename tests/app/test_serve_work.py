@@ -11,10 +11,13 @@ from pathlib import Path
 from typing import Any
 
 import httpx
+import pytest
 from origami_testing import wait_for
 
 from app.resources import work_file
 from app.schemas.studio_work import parse_work
+
+pytestmark = pytest.mark.processes
 
 
 def _work(client: httpx.Client) -> dict[str, Any] | None:

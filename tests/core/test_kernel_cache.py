@@ -31,7 +31,10 @@ from core.kernel_cache import (
 )
 from core.kinematics.arc_backbone import backbone_of_bending_sx
 
-pytestmark = pytest.mark.skipif(compiler_version() is None, reason="needs gcc")
+pytestmark = [
+    pytest.mark.processes,
+    pytest.mark.skipif(compiler_version() is None, reason="needs gcc"),
+]
 
 N_MODULES, POINTS = 2, 4
 SPEC = {"n_modules": N_MODULES, "points_per_module": POINTS}

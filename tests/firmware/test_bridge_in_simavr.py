@@ -28,6 +28,8 @@ from app.protocol.vectors import VECTOR_FILE
 from core import Target
 from core.robot import Robot
 
+pytestmark = pytest.mark.processes
+
 ROBOT = Robot()
 SYNC_SEQ = 0xA5
 """Sequence number of the HEARTBEAT sent after each vector: its reply ends that vector's."""

@@ -13,7 +13,10 @@ FIRMWARE_DIR = Path(__file__).resolve().parents[2] / "firmware"
 PROTOCOL_DIR = FIRMWARE_DIR / "protocol"
 GCC = shutil.which("gcc")
 GXX = shutil.which("g++")
-pytestmark = pytest.mark.skipif(GCC is None, reason="gcc is not installed: cannot build firmware")
+pytestmark = [
+    pytest.mark.processes,
+    pytest.mark.skipif(GCC is None, reason="gcc is not installed: cannot build firmware"),
+]
 
 
 @pytest.fixture(scope="module")

@@ -19,6 +19,8 @@ from app.devices.emulator import EmulatedBridge, FaultInjection
 from app.devices.serial_link import SerialLinkDevice
 from core.robot import Robot
 
+pytestmark = pytest.mark.processes
+
 
 def test_cli_prints_its_pty_and_serves_the_protocol() -> None:
     proc = subprocess.Popen(

@@ -24,6 +24,8 @@ from app.devices.serial_link import LinkError, SerialLinkDevice
 from app.live import StudioController
 from core.robot import Robot
 
+pytestmark = pytest.mark.processes
+
 ROBOT = Robot()
 REPO = Path(__file__).resolve().parents[3]
 TOLERANCE = 3 * ROBOT.actuation.metres_per_count

@@ -25,6 +25,8 @@ from app.devices.serial_link import LinkError
 from app.live import StudioController
 from core.robot import Robot
 
+pytestmark = pytest.mark.processes
+
 ROBOT = Robot()
 REPO = Path(__file__).resolve().parents[3]
 

@@ -24,6 +24,8 @@ from app.protocol import Hello, Packet, SetTargets, encode_packet
 from core.control import tendons_to_counts
 from core.robot import ModuleSpec, Robot
 
+pytestmark = pytest.mark.processes
+
 ROBOT = Robot()
 MPC = ROBOT.actuation.metres_per_count
 

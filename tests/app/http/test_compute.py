@@ -24,6 +24,8 @@ from app.http.compute import ComputePool
 from app.http.local_server import serve_in_thread
 from core import Robot, pick_and_place_targets
 
+pytestmark = pytest.mark.processes
+
 ROBOT = Robot()
 IK = {"target": {"position": [0.05, 0.0, 0.40], "axis": [0, 0, 1]}, "method": "cost3"}
 

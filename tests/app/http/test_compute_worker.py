@@ -11,6 +11,8 @@ import pytest
 from app.http.compute_worker import ResponseModelError, encode_json
 from app.schemas import FKResponse
 
+pytestmark = pytest.mark.processes
+
 
 def _fk_result(points: int) -> dict[str, Any]:
     return {

@@ -5,7 +5,10 @@ from __future__ import annotations
 import re
 from typing import Any
 
+import pytest
 from fastapi.testclient import TestClient
+
+pytestmark = pytest.mark.processes
 
 
 def test_index_pages_link_the_studio_docs_and_drawing_page(api_app: Any) -> None:

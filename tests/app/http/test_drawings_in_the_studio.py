@@ -15,6 +15,8 @@ from app.http import create_api
 from app.studio import Studio
 from core.paths import default_drawing_plane
 
+pytestmark = pytest.mark.processes
+
 CORNERS = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]]
 """A rectangle along the page's edges (fractions; y down)."""
 REACHABLE = [[0.2, 0.62], [0.8, 0.62], [0.8, 0.92], [0.2, 0.92], [0.2, 0.62]]

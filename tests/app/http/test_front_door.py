@@ -26,6 +26,8 @@ from core.errors import InvalidInput
 
 from .conftest import RecordingStudio
 
+pytestmark = pytest.mark.processes
+
 TOKEN = "s3cret-token-for-tests"
 BEARER = {"authorization": f"Bearer {TOKEN}"}
 

@@ -18,6 +18,8 @@ from app.http import create_api
 from app.http.local_server import serve_in_thread
 from core import Robot
 
+pytestmark = pytest.mark.processes
+
 
 @pytest.fixture(scope="module")
 def base_url(tmp_path_factory: pytest.TempPathFactory, module_studio: Any) -> Iterator[str]:

@@ -18,6 +18,8 @@ from app.http import create_api
 from app.live import StudioController
 from core import Robot
 
+pytestmark = pytest.mark.processes
+
 ROBOT = Robot()
 TARGET = {"position": [0.01, 0.0, 0.3]}
 WATCHDOG = 2.0

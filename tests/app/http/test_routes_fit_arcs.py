@@ -7,6 +7,8 @@ from fastapi.testclient import TestClient
 
 from core.grow import ArcPath
 
+pytestmark = pytest.mark.processes
+
 
 @pytest.fixture(scope="module")
 def client(api_app: FastAPI) -> TestClient:

@@ -6,6 +6,8 @@ import pytest
 from fastapi import FastAPI
 from fastapi.testclient import TestClient
 
+pytestmark = pytest.mark.processes
+
 PATH = [
     {"length": 0.16, "curvature": 4.9087, "direction": 0.0},
     {"length": 0.16, "curvature": 4.9087, "direction": math.pi},

@@ -23,6 +23,8 @@ from app.http.local_server import serve_in_thread
 from app.schemas.ik_results import options_from_dict, target_from_dict
 from core import Robot, solve_ik
 
+pytestmark = pytest.mark.processes
+
 Wait = Callable[..., dict[str, Any]]
 
 

@@ -17,6 +17,8 @@ from app.http.limits import MAX_BODY_BYTES
 from app.http.local_server import serve_in_thread
 from core import Robot, forward_kinematics, pick_and_place_targets, solve_ik
 
+pytestmark = pytest.mark.processes
+
 TENDONS = [[0.02, 0.05, 0.03], [0.04, 0.01, 0.06], [0.03, 0.03, 0.08]]
 
 

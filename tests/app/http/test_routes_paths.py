@@ -10,6 +10,8 @@ from fastapi.testclient import TestClient
 from core import Robot
 from core.paths import default_drawing_plane
 
+pytestmark = pytest.mark.processes
+
 SVG = """<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 40 20">
   <polyline points="0,20 10,0 20,20" fill="none"/><line x1="30" y1="0" x2="30" y2="20"/>
 </svg>"""

@@ -17,6 +17,8 @@ from app.http import create_api
 from app.live import StudioController
 from core import Robot, forward_kinematics
 
+pytestmark = pytest.mark.processes
+
 BENT = np.array([[0.02, 0.0, 0.0], [0.0, 0.03, 0.0], [0.01, 0.01, 0.04]])
 """Tendons (m) of an arm bent in two directions: its tip pose is reachable, twist and all."""
 NEAREST = re.compile(r"nearest reachable point is \[([^\]]+)\] m")

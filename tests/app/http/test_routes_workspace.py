@@ -14,6 +14,8 @@ from app.schemas.workspace import MAX_REQUEST_SAMPLES
 from core import Robot, Target, solve_ik
 from core.workspace import MAX_PATH_POINTS, VoxelGrid
 
+pytestmark = pytest.mark.processes
+
 SQUARE = [[0.0, 0.0, 0.0], [0.04, 0.0, 0.0], [0.04, 0.04, 0.0], [0.0, 0.04, 0.0]]
 """A 4 cm square drawn level (base frame, m)."""
 

@@ -22,6 +22,8 @@ from core import Robot
 
 from .conftest import RecordingStudio
 
+pytestmark = pytest.mark.processes
+
 BUDGET = 16
 
 

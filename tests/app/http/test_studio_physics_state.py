@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pytest
 from origami_testing import api_client, wait_for
 
 from app.devices.physics import PhysicsDevice, twin_options
@@ -15,6 +16,8 @@ from app.live.controller import StudioController
 from app.scenes.scene import load_scene
 from core import Robot
 from core.kinematics import forward_kinematics
+
+pytestmark = pytest.mark.processes
 
 
 def test_state_carries_the_physics_kind_and_the_measured_tip(tmp_path: Path, robot: Robot) -> None:

@@ -23,6 +23,8 @@ from websockets.asyncio.client import connect
 
 from app.studio import Studio
 
+pytestmark = pytest.mark.processes
+
 TOKEN = "another-s3cret-for-the-proxy"
 BEARER = {"authorization": f"Bearer {TOKEN}"}
 PROTOCOL = [websockets.Subprotocol(f"viser-v{viser.__version__}")]

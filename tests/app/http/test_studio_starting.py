@@ -20,6 +20,8 @@ from app.http.local_server import serve_in_thread
 from app.live import StudioController
 from core import Robot
 
+pytestmark = pytest.mark.processes
+
 
 def test_while_the_studio_starts_its_page_socket_and_routes_say_so(
     tmp_path: Path, recording_studio: Any

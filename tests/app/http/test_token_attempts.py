@@ -20,6 +20,8 @@ from core import Robot
 
 from .conftest import RecordingStudio
 
+pytestmark = pytest.mark.processes
+
 TOKEN = "s3cret-token-for-tests"
 FREE = 3
 

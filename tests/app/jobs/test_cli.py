@@ -13,6 +13,8 @@ from app.http.local_server import serve_in_thread
 from app.jobs.cli import main
 from core import Robot
 
+pytestmark = pytest.mark.processes
+
 SWEEP = {"kind": "sweep", "params": {"preset_steps": 8, "methods": ["cost3"]}}
 
 

@@ -14,6 +14,8 @@ from app.jobs.runner import JobRunner
 from app.jobs.store import JobStore
 from core import Robot
 
+pytestmark = pytest.mark.processes
+
 ROBOT = Robot()
 
 

@@ -16,6 +16,8 @@ from app.jobs.runner import JobRunner
 from app.jobs.store import JobStore
 from core import Robot, robot_to_dict
 
+pytestmark = pytest.mark.processes
+
 distributed = pytest.importorskip("distributed")
 
 ROBOT = Robot()

@@ -17,6 +17,8 @@ from app.jobs.runner import WAITING_FOR_DASK, JobRunner
 from app.jobs.store import JobStore
 from core import Robot, robot_to_dict
 
+pytestmark = pytest.mark.processes
+
 pytest.importorskip("distributed")
 
 ROBOT = Robot()

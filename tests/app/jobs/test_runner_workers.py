@@ -22,6 +22,8 @@ from app.schemas import validated
 from app.schemas.workspace import CHUNK_SAMPLES, WorkspaceJobParams
 from core import Robot, pick_and_place_targets, robot_to_dict
 
+pytestmark = pytest.mark.processes
+
 ROBOT = Robot()
 QUICK = {
     "targets": [{"position": t.position.tolist()} for t in pick_and_place_targets(ROBOT, steps=6)],

@@ -12,6 +12,8 @@ from core import Robot
 from core.errors import InvalidInput
 from core.paths import ReachableRegion, default_drawing_plane, reachable_region
 
+pytestmark = pytest.mark.processes
+
 
 @pytest.fixture(scope="module")
 def region(robot: Robot) -> ReachableRegion:

@@ -9,6 +9,8 @@ from app.paths.svg_strokes import svg_strokes, svg_strokes_2d
 from core import Robot
 from core.paths import default_drawing_plane, reachable_region
 
+pytestmark = pytest.mark.processes
+
 SVG = """<svg xmlns="http://www.w3.org/2000/svg" width="100" height="60" viewBox="0 0 100 60">
   <g transform="translate(10, 5)">
     <path d="M0 0 L10 0 L10 10"/>

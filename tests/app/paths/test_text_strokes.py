@@ -9,6 +9,8 @@ from app.paths.text_strokes import TEXT_FONTS, TEXT_PRESETS, text_strokes, text_
 from core import Robot
 from core.paths import default_drawing_plane, reachable_region
 
+pytestmark = pytest.mark.processes
+
 
 def test_wpi_is_a_few_single_line_strokes_of_the_asked_height() -> None:
     strokes = text_strokes_2d(TEXT_PRESETS["WPI"], height=0.05)

@@ -13,6 +13,8 @@ from app.grow.service import scene_collider
 from app.studio import Studio
 from app.studio.camera_framing import VIEW_DIRECTIONS, frame_points, hidden_points
 
+pytestmark = pytest.mark.processes
+
 
 @pytest.fixture(scope="module")
 def studio(running_studio: RunningStudio) -> Iterator[Studio]:

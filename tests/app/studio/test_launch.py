@@ -7,7 +7,11 @@ import sys
 import threading
 import time
 
+import pytest
+
 from app.studio.launch import StudioLaunch
+
+pytestmark = pytest.mark.processes
 
 
 def test_what_the_build_made_is_closed_once_at_stop() -> None:

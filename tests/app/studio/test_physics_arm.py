@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+import pytest
 
 from app.devices.physics import PhysicsDevice, twin_options
 from app.live.controller import StudioController
@@ -12,6 +13,8 @@ from app.scenes.scene import load_scene
 from app.studio import Studio
 from app.studio.physics_arm import CONTACT_COLOUR, PHYSICS_COLOUR
 from core import Robot
+
+pytestmark = pytest.mark.processes
 
 
 def test_the_twin_is_drawn_and_a_wall_contact_turns_red(

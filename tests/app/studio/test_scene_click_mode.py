@@ -10,6 +10,8 @@ from origami_testing import RunningStudio
 
 from app.studio import Studio
 
+pytestmark = pytest.mark.processes
+
 
 @pytest.fixture
 def studio(running_studio: RunningStudio) -> Iterator[Studio]:

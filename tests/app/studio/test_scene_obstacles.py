@@ -17,6 +17,8 @@ from app.studio.scene_obstacles import (
     wall_outlines,
 )
 
+pytestmark = pytest.mark.processes
+
 
 @pytest.fixture(scope="module")
 def studio(running_studio: RunningStudio) -> Iterator[Studio]:

@@ -13,6 +13,8 @@ from app.studio import Studio
 from app.studio.origami_mesh import bone_transforms
 from core import Robot, Target
 
+pytestmark = pytest.mark.processes
+
 
 @pytest.fixture(params=["upright", "hanging"])
 def studio(request: pytest.FixtureRequest, running_studio: RunningStudio) -> Iterator[Studio]:

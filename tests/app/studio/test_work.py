@@ -15,6 +15,8 @@ from origami_testing import RunningStudio, wait_for
 from app.schemas.studio_work import StudioWork, parse_work, work_to_json
 from app.studio import Studio
 
+pytestmark = pytest.mark.processes
+
 
 def _make_work(studio: Studio) -> None:
     """Text strokes and their plan, a trail, a curve grown, a growth planned in a scene."""

@@ -16,6 +16,8 @@ from core.control import (
     true_tip_transform,
 )
 
+pytestmark = pytest.mark.processes
+
 ROBOT = Robot()
 LEVEL = Target(position=np.array([0.03, 0.02, 0.36]), axis=np.array([0.0, 0.0, 1.0]))
 

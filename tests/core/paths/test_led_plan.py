@@ -8,6 +8,8 @@ import pytest
 from core import Robot, forward_kinematics
 from core.paths import LedPathPlan, default_drawing_plane, plan_led_path, tip_positions
 
+pytestmark = pytest.mark.processes
+
 
 def _square(robot: Robot, size: float = 0.04) -> np.ndarray:
     plane = default_drawing_plane(robot)

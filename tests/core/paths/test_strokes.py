@@ -13,6 +13,8 @@ from core.paths import (
     strokes_bounds,
 )
 
+pytestmark = pytest.mark.processes
+
 
 def test_check_strokes_returns_float_arrays_without_repeated_points() -> None:
     (s,) = check_strokes([[[0, 0, 0], [0, 0, 0], [1, 0, 0]]])

@@ -12,6 +12,8 @@ from app.devices.physics.engine import mujoco
 from core import Robot
 from core.physics import ObstacleShape, TwinOptions, arm_mjcf, tendon_rest_lengths
 
+pytestmark = pytest.mark.processes
+
 
 def compile_model(robot: Robot, options: TwinOptions | None = None) -> Any:
     return mujoco.MjModel.from_xml_string(arm_mjcf(robot, options=options))

@@ -15,6 +15,8 @@ from core.control import encoder_reading
 from core.kinematics import forward_kinematics
 from core.physics import TwinOptions
 
+pytestmark = pytest.mark.processes
+
 EQUILIBRIUM_CONFIGURATIONS = 10
 """Random configurations checked here; benchmarks/physics_twin.py checks 200."""
 

@@ -23,6 +23,8 @@ from app.schemas.workspace import CHUNK_SAMPLES, WorkspaceJobParams
 from core import Robot, robot_to_dict
 from core.workspace import VoxelGrid
 
+pytestmark = pytest.mark.processes
+
 ROBOT = Robot()
 SAMPLES = CHUNK_SAMPLES + 20_000
 """Two chunks, the second a partial one."""

@@ -11,6 +11,8 @@ from origami_testing import RunningStudio, wait_for
 from app.studio import Studio
 from app.studio.panels.centreline import CentrelinePanel
 
+pytestmark = pytest.mark.processes
+
 WAYPOINTS = np.array(
     [
         [0.0, 0.0, 0.12],

@@ -14,6 +14,8 @@ from app.studio import Studio
 from app.studio.panels.feedback import FeedbackPanel
 from core import Target
 
+pytestmark = pytest.mark.processes
+
 TARGET = Target(position=np.array([0.02, 0.0, 0.33]), axis=np.array([0.0, 0.0, 1.0]))
 
 

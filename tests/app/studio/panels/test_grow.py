@@ -17,6 +17,8 @@ from app.studio.panels.grow import GrowPanel
 from core import Robot, forward_kinematics
 from core.kinematics import backbone_points
 
+pytestmark = pytest.mark.processes
+
 WALL_B_BACK = 0.43
 """World x of the back face of wall_two_holes' second wall (m)."""
 

@@ -14,6 +14,8 @@ from app.devices.simulator import SimulatorDevice
 from app.studio import Studio
 from core import Robot
 
+pytestmark = pytest.mark.processes
+
 BENT = np.array([[0.019, 0.039, 0.048], [0.036, 0.036, 0.036], [0.051, 0.032, 0.023]])
 """The arm bent by teleop in the default scene (tip near (0.09, 0.03, 0.33) m); mounted as in
 wall_one_hole it runs through the wall (about -20 mm)."""

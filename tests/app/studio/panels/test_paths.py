@@ -18,6 +18,8 @@ from app.studio import Studio
 from app.studio.panels.paths import REACH_MAP_DEPTH, REACH_MAP_NODE, PathsPanel
 from core.paths import DrawingPlane, distances_to_strokes
 
+pytestmark = pytest.mark.processes
+
 SQUARE_SVG = b"""<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10">
 <polyline points="1,1 9,1 9,9 1,9" fill="none"/></svg>"""
 

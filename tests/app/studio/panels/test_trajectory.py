@@ -11,6 +11,8 @@ from origami_testing import RunningStudio, wait_for
 
 from app.studio import Studio
 
+pytestmark = pytest.mark.processes
+
 
 @pytest.fixture
 def studio(running_studio: RunningStudio) -> Iterator[Studio]:

@@ -18,6 +18,8 @@ from app.studio.panels.workspace import (
 from core.paths import resample_strokes
 from core.workspace import VoxelTally, path_placements, sample_workspace
 
+pytestmark = pytest.mark.processes
+
 SAMPLES = 20_000
 TILTED = (0.0, 0.4, 1.0)
 """A tip axis tilted about 22 deg from the base z axis towards +y (base frame)."""

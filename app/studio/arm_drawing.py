@@ -60,6 +60,9 @@ def set_bone_poses(
 class ArmDrawing:
     """An arm drawn under ``parent`` (the robot base frame) that moves by poses only.
 
+    While hidden it sends nothing: the latest pose is kept and sent when it is shown again
+    (a hidden ghost would otherwise cost every browser half of a playback's messages).
+
     Args:
         server: The viser server (shared scene).
         robot: The robot.
@@ -88,6 +91,7 @@ class ArmDrawing:
         self.robot = robot
         self.mesh = mesh
         self._last: NDArray[np.float64] | None = None
+        self._pending: NDArray[np.float64] | None = None  # the pose asked for while hidden
         bind = np.tile(np.array([1.0, 0.0, 0.0, 0.0]), (mesh.n_bones, 1))
         self._sent_wxyzs = bind.copy()
         self._sent_positions = mesh.bind_positions.copy()
@@ -153,11 +157,19 @@ class ArmDrawing:
             self.tendons.colors = self._tendon_colours(len(self.tendons.points), key)
 
     def update(self, tendons: NDArray[np.float64], *, force: bool = False) -> bool:
-        """Pose the arm for ``tendons`` (N, 3) (m); returns False if nothing changed.
+        """Pose the arm for ``tendons`` (N, 3) (m); returns whether anything was sent.
 
-        Sends bone poses, end-plate poses and tendon polylines; never the body mesh.
+        Sends bone poses, end-plate poses and tendon polylines; never the body mesh. A hidden
+        drawing only keeps the pose (unless ``force``): :meth:`set_visible` sends it.
         """
         q = np.asarray(tendons, dtype=float)
+        if not force and not self.visible:
+            self._pending = q.copy()
+            return False
+        self._pending = None
+        return self._pose(q, force=force)
+
+    def _pose(self, q: NDArray[np.float64], *, force: bool) -> bool:
         if not force and self._last is not None and np.abs(q - self._last).max() < 1e-7:
             return False
         self._last = q.copy()
@@ -191,9 +203,12 @@ class ArmDrawing:
         return bool(self.body.visible)
 
     def set_visible(self, visible: bool) -> None:
-        """Show or hide the whole drawing."""
+        """Show or hide the whole drawing (posed first for what it was asked while hidden)."""
         if visible == self.visible:
             return
+        if visible and self._pending is not None:
+            pending, self._pending = self._pending, None
+            self._pose(pending, force=False)
         self.body.visible = visible
         self.plates.visible = visible
         if self.tendons is not None:

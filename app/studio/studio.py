@@ -83,6 +83,8 @@ GHOST_OPACITY = 0.35
 GHOST_MIN_DIFFERENCE = 1e-3
 """The ghost (plan) is drawn only where it differs from the measured arm: by more than this
 much of any tendon (m). Drawn on top of the arm it matches, it would only blot it."""
+READOUT_PERIOD = 0.2
+"""Least time between two rewrites of the Teleop and Device readouts with the same state (s)."""
 
 
 def method_label(method: IKMethod) -> str:
@@ -150,6 +152,7 @@ class Studio:
         )
         self._gizmo_lock = threading.Lock()
         self._last_readout = -np.inf
+        self._readout_shown: tuple[object, ...] = ()
         self._marker_colour: tuple[int, int, int] | None = None
         self._notice = ""
         """A one-off refusal shown in Teleop's readout until the next frame that moves."""
@@ -547,10 +550,30 @@ class Studio:
                 self._marker_colour = colour
                 self.marker.color = colour
                 self.held_label.visible = frame.held
-            if now - self._last_readout > 0.2 or frame.solved:
-                self._last_readout = now
+            # Readouts at most every READOUT_PERIOD, but at once when what they say changes
+            # (not only their figures): a drag solves every frame, and every browser would
+            # re-parse and lay out Teleop's markdown 30 times a second.
+            state = self._readout_state(frame, reachable)
+            if now - self._last_readout > READOUT_PERIOD or (
+                frame.solved and state != self._readout_shown
+            ):
+                self._last_readout, self._readout_shown = now, state
                 self._update_readouts(frame, reachable)
         self.chart.add(frame.time, frame.commanded, frame.measured)
+
+    def _readout_state(self, frame: ControlFrame, reachable: bool) -> tuple[object, ...]:
+        """What Teleop's readout says apart from its figures (solve time, errors)."""
+        return (
+            reachable,
+            frame.held,
+            frame.blocked,
+            frame.first_use,
+            frame.source,
+            self._notice,
+            frame.rejected,
+            self.context.collision_status,
+            self._kernel_progress,
+        )
 
     def _update_readouts(self, frame: ControlFrame, reachable: bool) -> None:
         solution = frame.solution

@@ -1,5 +1,12 @@
-"""The studio's lighting: viser's two default directional lights (the key light casts the
-ground shadow) plus a sky/ground hemisphere light in place of viser's default environment map.
+"""The studio's lighting: viser's two default directional lights, without shadows, plus a
+sky/ground hemisphere light in place of viser's default environment map.
+
+No light casts a shadow. The arm, its ghost and every marker were already drawn without one, so
+the shadow map held little more than the base; yet every frame rendered it and every material
+sampled it. Under software WebGL (headless Chromium, 2 cores, ``benchmarks/studio_viewers.py``)
+the shadows cut the frame rate during an LED drawing from 9.7 to 3.8 frames a second and left
+the one software GPU a browser's tabs share no time for a second tab (25 s to its panel against
+12 s without).
 
 The environment map arrives after the first frames (an image fetched, decoded and filtered on
 the GPU), and when it does every material's shader is compiled again with it. Under software
@@ -23,12 +30,13 @@ FILL_INTENSITY = 3.2
 
 
 def configure_lighting(server: viser.ViserServer) -> viser.HemisphereLightHandle:
-    """Light the studio's scene from the first frame, without an environment map.
+    """Light the studio's scene from the first frame, without an environment map or shadows.
 
     The hemisphere light's sky is world +z (the node's position is its direction).
     """
     scene = server.scene
     scene.configure_environment_map(None)
+    scene.configure_default_lights(enabled=True, cast_shadow=False)
     return scene.add_light_hemisphere(
         "/lights/fill",
         sky_color=SKY_COLOUR,

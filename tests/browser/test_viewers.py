@@ -20,9 +20,7 @@ from app.studio import Studio
 
 playwright_sync = pytest.importorskip("playwright.sync_api")
 
-pytestmark = [
-    pytest.mark.browser,
-]
+pytestmark = [pytest.mark.browser]
 
 VIEWPORT = {"width": 1300, "height": 800}
 

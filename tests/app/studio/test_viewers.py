@@ -22,6 +22,8 @@ from app.studio import Studio
 from app.studio.origami_mesh import bone_transforms
 from core import Target
 
+pytestmark = pytest.mark.processes
+
 
 class Viewer:
     """A viser client on ``port`` in a thread: every message it is sent, decoded, in order.

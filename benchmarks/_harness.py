@@ -1,8 +1,10 @@
-"""Helpers the benchmark scripts share: a free loopback port, percentiles in milliseconds, and
-the environment that makes a child process run this checkout's code."""
+"""Helpers the benchmark scripts share: a free loopback port, percentiles in milliseconds, the
+environment that makes a child process run this checkout's code, and the browser tests'
+Chromium flags."""
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import socket
 from collections.abc import Sequence
@@ -33,3 +35,13 @@ def checkout_env(**extra: str) -> dict[str, str]:
     env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
     env.update(extra)
     return env
+
+
+def chromium_args() -> list[str]:
+    """The browser tests' Chromium launch flags (one list, in ``tests/browser/conftest.py``)."""
+    path = ROOT / "tests" / "browser" / "conftest.py"
+    spec = importlib.util.spec_from_file_location("browser_conftest", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return list(module.CHROMIUM_ARGS)

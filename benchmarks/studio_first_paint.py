@@ -29,7 +29,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's app, not another
 
-from _harness import free_port
+from _harness import chromium_args, free_port
 
 from app.devices.simulator import SimulatorDevice
 from app.live.controller import StudioController
@@ -40,18 +40,6 @@ from app.studio.studio import ACTUAL_COLOUR
 CHROMIUM = Path("/usr/bin/chromium")
 VIEWPORT = {"width": 1200, "height": 760}
 TARGET_RATIO = 1.2
-
-
-def _chromium_args() -> list[str]:
-    """The browser tests' launch flags (one list, in ``tests/browser/conftest.py``)."""
-    import importlib.util
-
-    path = Path(__file__).resolve().parent.parent / "tests" / "browser" / "conftest.py"
-    spec = importlib.util.spec_from_file_location("browser_conftest", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return list(module.CHROMIUM_ARGS)
 
 
 def arm_pixels(png: bytes) -> int:
@@ -179,7 +167,7 @@ def main() -> None:
     times: dict[str, list[float]] = {"bare viser scene": [], "studio": []}
     try:
         with sync_playwright() as pw:
-            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=_chromium_args())
+            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=chromium_args())
             first_paint(browser, bare_url)  # unmeasured: Chromium's own first start
             for _ in range(args.rounds):
                 times["bare viser scene"].append(first_paint(browser, bare_url))

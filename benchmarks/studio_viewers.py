@@ -33,7 +33,6 @@ from __future__ import annotations
 import argparse
 import collections
 import os
-import socket
 import statistics
 import sys
 import threading
@@ -44,6 +43,8 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's app, not another
+
+from _harness import chromium_args, free_port
 
 from app.devices.simulator import SimulatorDevice
 from app.live.controller import StudioController
@@ -73,24 +74,6 @@ _FRAME_RATE = """(ms) => new Promise((done) => {
 """Animation frames per second of the page over ``ms`` (what viser's stats panel shows)."""
 
 
-def _chromium_args() -> list[str]:
-    """The browser tests' launch flags (one list, in ``tests/browser/conftest.py``)."""
-    import importlib.util
-
-    path = Path(__file__).resolve().parent.parent / "tests" / "browser" / "conftest.py"
-    spec = importlib.util.spec_from_file_location("browser_conftest", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return list(module.CHROMIUM_ARGS)
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def _load() -> str:
     return "load {:.1f}/{:.1f}/{:.1f}".format(*os.getloadavg())
 
@@ -108,7 +91,7 @@ class BareArm:
 
         self.robot = studio.robot
         self.tendons = tendons
-        self.server = viser.ViserServer(host="127.0.0.1", port=_free_port(), verbose=False)
+        self.server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
         scene = self.server.scene
         scene.set_up_direction("+z")
         scene.add_grid("/ground", width=1.6, height=1.6, cell_size=0.05, section_size=0.25)
@@ -328,7 +311,7 @@ def main() -> None:
 
     robot = load_robot()
     controller = StudioController(robot, SimulatorDevice(robot))
-    studio = Studio(controller, port=_free_port())
+    studio = Studio(controller, port=free_port())
     controller.start()
     panel = studio.paths_panel
     panel.height.value = 40.0  # mm
@@ -363,7 +346,7 @@ def main() -> None:
         stop_drawing(studio)
 
         with sync_playwright() as pw:
-            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=_chromium_args())
+            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=chromium_args())
             # Unmeasured: Chromium's own first start.
             warm, _ = open_tab(browser, bare.url, timeout=args.tab_timeout)
             warm.close()

@@ -12,7 +12,7 @@ from __future__ import annotations
 import csv
 import io
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import Any, Literal
 
 import orjson
 
@@ -31,6 +31,15 @@ def growth_to_json(result: Mapping[str, Any]) -> str:
     from app.schemas import GrowResponse
 
     return GrowResponse.model_validate(result).model_dump_json(by_alias=True)
+
+
+GrowthFormat = Literal["csv", "json"]
+"""How a growth is exported: the CSV of its steps, or the JSON answer."""
+
+
+def growth_export(result: Mapping[str, Any], file_format: GrowthFormat) -> str:
+    """The growth ``result`` as :func:`growth_to_csv` or :func:`growth_to_json` writes it."""
+    return growth_to_csv(result) if file_format == "csv" else growth_to_json(result)
 
 
 def growth_to_csv(result: Mapping[str, Any]) -> str:

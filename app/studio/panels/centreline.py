@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from app.devices.motion_refused import MotionRefused
 from app.grow.centreline import centreline_fit
-from app.grow.exports import growth_to_csv, growth_to_json
+from app.grow.exports import GrowthFormat, growth_export
 from app.grow.plan import SAMPLE_DT, SPEED_MARGIN, GrowPlan, plan_from_result
 from app.grow.polyline_file import parse_polyline, path_points
 from app.grow.service import run_grow
@@ -35,7 +35,7 @@ from app.live.playback_handle import PlaybackHandle
 from app.scenes.scene import load_scene, scene_names
 from app.studio.arm_drawing import wxyz_from_matrices
 from app.studio.context import StudioContext
-from app.studio.downloads import send_download
+from app.studio.downloads import send_export
 from app.studio.scene_click_mode import SceneClickMode
 from core.grow import GROW_METHODS, CentrelineFit, GrowMethod
 from core.kinematics import forward_kinematics
@@ -498,22 +498,16 @@ class CentrelinePanel:
             f"final tip err {plan.tip_errors[-1] * 1e3:.2f} mm: press **Play curve growth**."
         )
 
-    def export(self, kind: str) -> str | None:
+    def export(self, kind: GrowthFormat) -> str | None:
         """The growth as ``POST /grow`` answers it with ``format`` "csv" or "json" (None: no
         growth)."""
         plan = self.plan
-        if plan is None:
-            return None
-        return growth_to_csv(plan.result) if kind == "csv" else growth_to_json(plan.result)
+        return None if plan is None else growth_export(plan.result, kind)
 
-    def _download(self, client: viser.ClientHandle | None, kind: str) -> None:
-        text, plan = self.export(kind), self.plan
-        if client is None:
-            return
-        if text is None or plan is None:
-            self._notify(client, "Nothing to export", "Grow along the curve first.", error=True)
-            return
-        send_download(client, f"curve_growth_{plan.method}.{kind}", text.encode())
+    def _download(self, client: viser.ClientHandle | None, kind: GrowthFormat) -> None:
+        plan = self.plan
+        name = "" if plan is None else f"curve_growth_{plan.method}.{kind}"
+        send_export(client, name, self.export(kind), missing="Grow along the curve first.")
 
     # Playback.
     def _active_playback(self) -> PlaybackHandle | None:

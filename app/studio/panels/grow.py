@@ -34,7 +34,7 @@ import viser
 from numpy.typing import NDArray
 
 from app.devices.motion_refused import MotionRefused
-from app.grow.exports import growth_to_csv, growth_to_json
+from app.grow.exports import GrowthFormat, growth_export
 from app.grow.plan import SAMPLE_DT, GrowPlan, plan_from_result
 from app.grow.service import path_to_arcs, run_grow, run_plan
 from app.grow.wall_reach import WallRegion, wall_regions
@@ -45,7 +45,7 @@ from app.live.playback_handle import PlaybackHandle
 from app.scenes.scene import Scene, load_scene, scene_names
 from app.studio.arm_drawing import wxyz_from_matrices
 from app.studio.context import StudioContext
-from app.studio.downloads import send_download
+from app.studio.downloads import send_export
 from app.studio.scene_obstacles import SceneObstacles
 from app.studio.translucent_points import add_translucent_points
 from app.studio.vector_field import VectorField
@@ -664,24 +664,16 @@ class GrowPanel:
         )
         return plan_from_result(result, scene=scene.name, method=method, status=result["status"])
 
-    def export(self, kind: str) -> str | None:
+    def export(self, kind: GrowthFormat) -> str | None:
         """The plan as ``POST /plan`` (or ``POST /grow``) answers it with ``format`` "csv" or
         "json" (None: no plan)."""
         plan = self.plan
-        if plan is None:
-            return None
-        return growth_to_csv(plan.result) if kind == "csv" else growth_to_json(plan.result)
+        return None if plan is None else growth_export(plan.result, kind)
 
-    def _download(self, client: viser.ClientHandle | None, kind: str) -> None:
-        text, plan = self.export(kind), self.plan
-        if client is None:
-            return
-        if text is None or plan is None:
-            client.add_notification(
-                "Nothing to export", "Plan a growth first.", color="red", auto_close_seconds=8.0
-            )
-            return
-        send_download(client, f"growth_{plan.scene}_{plan.method}.{kind}", text.encode())
+    def _download(self, client: viser.ClientHandle | None, kind: GrowthFormat) -> None:
+        plan = self.plan
+        name = "" if plan is None else f"growth_{plan.scene}_{plan.method}.{kind}"
+        send_export(client, name, self.export(kind), missing="Plan a growth first.")
 
     def restore_plan(self, plan: GrowPlan) -> None:
         """Show a kept ``plan`` of the scene shown (checked against it already: a plan that

@@ -1,4 +1,14 @@
-"""LED paths for the studio, REST and jobs: text and SVG to strokes, plan exports, LED playback."""
+"""LED paths for the studio, REST and jobs: text and SVG to strokes, plan exports, LED playback.
+
+Modules:
+    text_strokes, svg_strokes: typed text (Hershey fonts) and SVG to strokes.
+    drawing_canvas, canvas_plane: the LED canvas a drawing maps onto, and a scene's canvas as
+        the drawing plane (base frame).
+    regions, reach_map: the plane's reachable region (sampled once per machine) and its heat map.
+    plan_refused: why an LED Plan planned nothing (one error for the GUI and REST).
+    exports: plans as dicts, JSON and CSV.
+    playback: an LED plan's playback, tendons plus LED switching (loaded on first use).
+"""
 
 from typing import TYPE_CHECKING, Any
 

@@ -1,4 +1,12 @@
-"""Scene and robot files, and collision checking against a scene's obstacles."""
+"""Scene and robot files, and collision checking against a scene's obstacles.
+
+Modules:
+    scene: scene files (robot placement, obstacles, paths, goals, canvases).
+    robots: robot files (``scenes/robots/*.json``).
+    mounting: where the arm's base stands in the world (on its motor block, hanging, or as a
+        scene puts it).
+    collision: the robot body against a scene's obstacles (python-fcl, loaded on first use).
+"""
 
 from typing import TYPE_CHECKING, Any
 

@@ -28,7 +28,9 @@ def test_cancel_stops_the_chunk_a_dask_worker_is_running(
 ) -> None:
     cluster, _ = dask_cluster
     store = JobStore(tmp_path / "jobs.db")
-    long = slow_ik_batch(1000)  # one chunk: tens of seconds of work in one Dask task
+    # One chunk (1000 targets) in one Dask task, about 150 s of work on an idle machine: far
+    # longer than the wait for the worker to be free below.
+    long = slow_ik_batch(1000, stall_iterations=4000)
     job_id = store.submit("ik_batch", long, robot_to_dict(ROBOT))
     with (
         distributed.Client(cluster, timeout="60s", set_as_default=False) as client,
@@ -53,11 +55,11 @@ def test_cancel_stops_the_chunk_a_dask_worker_is_running(
             timeout=60,
             what="the running chunk to be interrupted",
         )
-        # The exception lands when the solve in flight returns (one compiled call, tens of
-        # milliseconds): far sooner than the chunk's tens of seconds.
+        # The exception lands when the solve in flight returns (one compiled call, a fraction
+        # of a second), not when the chunk would have ended.
         wait_for(
             lambda: on_worker(dask_chunks.running_jobs) == [],
-            timeout=5,
+            timeout=60,
             what="the worker to be free of the cancelled chunk",
         )
         assert job_record(store, job_id).status == "cancelled"

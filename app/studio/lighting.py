@@ -3,10 +3,9 @@ sky/ground hemisphere light in place of viser's default environment map.
 
 No light casts a shadow. The arm, its ghost and every marker were already drawn without one, so
 the shadow map held little more than the base; yet every frame rendered it and every material
-sampled it. Under software WebGL (headless Chromium, 2 cores, ``benchmarks/studio_viewers.py``)
-the shadows cut the frame rate during an LED drawing from 9.7 to 3.8 frames a second and left
-the one software GPU a browser's tabs share no time for a second tab (25 s to its panel against
-12 s without).
+sampled it. Under software WebGL (headless Chromium, 2 cores, ``benchmarks/studio_viewers.py
+--rounds 3``) the shadows cut the frame rate during an LED drawing from 5.5 to 2.2 frames a
+second and made a gizmo drag 2.15x as slow as bare viser's (1.13x without).
 
 The environment map arrives after the first frames (an image fetched, decoded and filtered on
 the GPU), and when it does every material's shader is compiled again with it. Under software

@@ -233,10 +233,12 @@ async def _relay(browser: WebSocket, studio: ClientConnection) -> None:
         for task in tasks:
             task.cancel()
         await asyncio.gather(*tasks, return_exceptions=True)
-        await studio.close()
         code, reason = refusal or (studio.close_code or 1000, "")
         if refusal is not None:
             client = browser.client.host if browser.client else "unknown"
             log.warning("studio websocket from %s closed (%d): %s", client, code, reason)
+        # The browser first: a refused one (a flood) gets its close frame at once, not after
+        # the studio's own closing handshake.
         with contextlib.suppress(RuntimeError, WebSocketDisconnect, OSError):
             await browser.close(code=code, reason=reason)
+        await studio.close()

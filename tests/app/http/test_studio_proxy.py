@@ -126,6 +126,7 @@ async def _close_after_sending(uri: str, frame: bytes | str, *, most: int) -> tu
         with contextlib.suppress(websockets.ConnectionClosed):
             for _ in range(most):
                 await ws.send(frame)
+                await asyncio.sleep(0)  # read between sends, as a browser's event loop does
         await asyncio.wait_for(ws.wait_closed(), 30.0)
         assert ws.close_code is not None
         return ws.close_code, ws.close_reason or ""

@@ -193,6 +193,18 @@ def serving(
 
 
 @contextmanager
+def studio_api(studio: Studio, *, db_path: Path) -> Iterator[httpx.Client]:
+    """A client of the REST API driving ``studio`` as ``python -m app serve`` wires it (its
+    controller, its LED paths panel taking /draw's strokes), without the front door."""
+    from app.http import create_api
+
+    app = create_api(robot=studio.robot, studio=studio.controller, db_path=db_path)
+    app.state.context.drawing_desk = studio.paths_panel
+    with api_client(app) as client:
+        yield client
+
+
+@contextmanager
 def front_door(
     studio: Studio, *, db_path: Path, token: str | None, port: int, secret: str | None = None
 ) -> Iterator[str]:

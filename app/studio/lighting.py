@@ -1,19 +1,10 @@
 """The studio's lighting: viser's two default directional lights, without shadows, plus a
 sky/ground hemisphere light in place of viser's default environment map.
 
-No light casts a shadow. The arm, its ghost and every marker were already drawn without one, so
-the shadow map held little more than the base; yet every frame rendered it and every material
-sampled it. Under software WebGL (headless Chromium, 2 cores, ``benchmarks/studio_viewers.py
---rounds 3``) the shadows cut the frame rate during an LED drawing from 5.5 to 2.2 frames a
-second and made a gizmo drag 2.15x as slow as bare viser's (1.13x without).
-
-The environment map arrives after the first frames (an image fetched, decoded and filtered on
-the GPU), and when it does every material's shader is compiled again with it. Under software
-WebGL (SwiftShader) that second round of compiles holds the page for seconds. A hemisphere
-light gives the same soft fill (bright from above, dim from below) from the first frame, with
-one round of compiles. Colours and intensity are set so the arm, base and ground shade as they
-did under viser's default map (mean screen colours within a few percent); only the map's faint
-white sheen on flat tops is gone.
+No light casts a shadow: the arm, its ghost and the markers were drawn without one, and under
+software WebGL the shadow map cut a playback's frame rate to less than half. The hemisphere light
+stands in for viser's environment map, which arrives after the first frames and makes every
+material compile again. Measurements: ``docs/decisions.md``.
 """
 
 from __future__ import annotations

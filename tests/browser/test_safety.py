@@ -21,14 +21,13 @@ import numpy as np
 import pytest
 from origami_testing import (
     RunningStudio,
-    api_client,
     dismiss_webgl_notice,
     drag_gizmo,
+    studio_api,
     wait_for,
 )
 
 from app.devices.motion_refused import ESTOP_MESSAGE
-from app.http import create_api
 from app.studio import Studio
 from app.studio.studio import BLOCKED_COLOUR
 from core import forward_kinematics
@@ -48,12 +47,7 @@ def studio(running_studio: RunningStudio) -> Iterator[Studio]:
 
 @pytest.fixture(scope="module")
 def api(studio: Studio, tmp_path_factory: pytest.TempPathFactory) -> Iterator[httpx.Client]:
-    app = create_api(
-        robot=studio.robot,
-        studio=studio.controller,
-        db_path=tmp_path_factory.mktemp("safety") / "jobs.db",
-    )
-    with api_client(app) as client:
+    with studio_api(studio, db_path=tmp_path_factory.mktemp("safety") / "jobs.db") as client:
         yield client
 
 

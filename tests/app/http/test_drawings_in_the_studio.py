@@ -9,9 +9,8 @@ from collections.abc import Iterator
 import httpx
 import numpy as np
 import pytest
-from origami_testing import RunningStudio, api_client
+from origami_testing import RunningStudio, studio_api
 
-from app.http import create_api
 from app.studio import Studio
 from core.paths import default_drawing_plane
 
@@ -31,13 +30,7 @@ def studio(running_studio: RunningStudio) -> Iterator[Studio]:
 
 @pytest.fixture(scope="module")
 def api(studio: Studio, tmp_path_factory: pytest.TempPathFactory) -> Iterator[httpx.Client]:
-    app = create_api(
-        robot=studio.robot,
-        studio=studio.controller,
-        db_path=tmp_path_factory.mktemp("drawings") / "jobs.db",
-    )
-    app.state.context.drawing_desk = studio.paths_panel  # as python -m app serve sets it
-    with api_client(app) as client:
+    with studio_api(studio, db_path=tmp_path_factory.mktemp("drawings") / "jobs.db") as client:
         yield client
 
 

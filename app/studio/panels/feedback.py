@@ -209,20 +209,20 @@ class FeedbackPanel:
         recent = history[history[:, 0] >= now - self.window]
         if len(recent) < 2:
             return
-        self.plot.data = (
-            recent[:, 0] - now,
-            1e3 * recent[:, 1],
-            np.degrees(recent[:, 2]),
-        )
         last = recent[recent[:, 0] >= now - 1.0]
         last = last if len(last) else recent[-1:]
         state = "feedback **on**" if loop.enabled else "open loop"
         error = f" · **error**: {loop.last_error}" if loop.last_error else ""
-        self.readout.content = (
+        readout = (
             f"{state} · last 1 s RMS: **pos** {1e3 * np.sqrt(np.mean(last[:, 1] ** 2)):.2f} mm · "
             f"**orient** {np.degrees(np.sqrt(np.mean(last[:, 2] ** 2))):.2f} deg · "
             f"correction max {1e3 * np.abs(loop.offset).max():.2f} mm{error}"
         )
+        with self._lock:  # tracking may have been switched off since this frame began
+            if self._loop is not loop:
+                return
+            self.plot.data = (recent[:, 0] - now, 1e3 * recent[:, 1], np.degrees(recent[:, 2]))
+            self.readout.content = readout
 
     def close(self) -> None:
         """Stop tracking (threads)."""

@@ -3,6 +3,7 @@ mismatched simulated arm, feedback removes it, the plot updates and an e-stop sw
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Iterator
 
@@ -81,3 +82,29 @@ def test_feedback_alone_starts_tracking_and_off_stops_streaming(studio: Studio) 
     panel.set_tracking(False)
     assert panel.feedback_loop is None and not panel.feedback.value
     assert studio.controller.loop.command_route is None
+
+
+def test_tracking_switched_off_while_a_frame_draws_the_error_stays_off(studio: Studio) -> None:
+    panel = studio.feedback_panel
+    panel.tracking.value = True
+    wait_for(lambda: "last 1 s RMS" in panel.readout.content, what="the error readout")
+    loop = panel.feedback_loop
+    assert loop is not None
+    history = loop.error_history
+    switched = threading.Event()
+
+    def history_then_switch_off() -> np.ndarray:
+        rows = history().copy()  # as read before the switch
+        if not switched.is_set():  # the user switches tracking off in the middle of a frame
+            switched.set()
+            panel.set_tracking(False)
+        return rows
+
+    loop.error_history = history_then_switch_off
+    frames_after: list[float] = []
+    studio.controller.add_frame_listener(
+        lambda frame: frames_after.append(frame.time) if switched.is_set() else None
+    )
+    wait_for(lambda: len(frames_after) >= 2, what="the frames after the switch")
+    assert panel.feedback_loop is None
+    assert panel.readout.content == "Tracking off."  # not the frame's stale error readout

@@ -139,15 +139,16 @@ class TypedField(Generic[T]):
                 number = self.parse(text)
             except InvalidInput as exc:
                 kept = self.format(self._value)
+                # The note first: once the field shows the kept value, the note says why.
+                self._show_note(
+                    f"**{self.name}**: {self.range_message}; {shown(text)} was refused and "
+                    f"the field is back at {kept}{self._unit_suffix}."
+                )
                 self._putting_back = True
                 try:
                     self.input.value = kept
                 finally:
                     self._putting_back = False
-                self._show_note(
-                    f"**{self.name}**: {self.range_message}; {shown(text)} was refused and "
-                    f"the field is back at {kept}{self._unit_suffix}."
-                )
                 raise exc
             if number != self._value:
                 self._accept(number)

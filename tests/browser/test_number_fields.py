@@ -74,8 +74,8 @@ def test_a_tip_speed_that_is_not_a_number_in_range_is_refused_at_the_field(
     retype(page, "Tip speed (mm/s)", typed)
     wait_for(lambda: panel.tip_speed.input.value == typed, what="the typed text at the server")
     note = panel.tip_speed.note
-    wait_for(lambda: "still 20 mm/s" in note.content, what="the note: the value in use")
-    assert note.visible and TIP_SPEED_RULE in note.content.replace("**", "")
+    wait_for(lambda: note.visible and "still 20 mm/s" in note.content, what="the note shown")
+    assert TIP_SPEED_RULE in note.content.replace("**", "")
     drawing = panel.controller.led_drawing
     assert drawing is not None and drawing["tip_speed"] == pytest.approx(0.020)  # /draw's too
     page.get_by_role("button", name="Plan LED path").click()

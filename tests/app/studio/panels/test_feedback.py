@@ -68,9 +68,14 @@ def test_feedback_toggle_removes_the_open_loop_error_and_plots_it(studio: Studio
     assert panel.feedback_loop.last_error is None
 
     controller.stop()  # e-stop: tracking and feedback switch off
-    wait_for(lambda: panel.feedback_loop is None, timeout=5.0, what="tracking off")
+    wait_for(
+        lambda: (
+            panel.feedback_loop is None and not panel.tracking.value and not panel.feedback.value
+        ),
+        timeout=5.0,
+        what="tracking off, its toggles unticked",
+    )
     assert controller.loop.command_route is None
-    assert not panel.tracking.value and not panel.feedback.value
     controller.reset_estop()
 
 

@@ -76,15 +76,7 @@ class DrawingCanvas:
 
     def fitted(self, aspect: float | None) -> Area:
         """The largest centred part of :attr:`area` of width / height ``aspect`` (None: all)."""
-        u0, u1, v0, v1 = self.area
-        W, H = self.width, self.height
-        if aspect is not None:
-            if aspect < W / H:
-                W = H * aspect
-            else:
-                H = W / aspect
-        cu, cv = (u0 + u1) / 2, (v0 + v1) / 2
-        return cu - W / 2, cu + W / 2, cv - H / 2, cv + H / 2
+        return _centred(self.area, self.width, self.height, aspect)
 
     def place(
         self, strokes: list[ArrayLike], *, aspect: float | None = None
@@ -147,13 +139,21 @@ def scene_canvas(
 def reachable_rectangle(region: ReachableRegion, aspect: float | None) -> Area:
     """The region's best rectangle for ``aspect`` (None: the largest), less
     :data:`CANVAS_MARGIN` on each side and shrunk to ``aspect`` (centred)."""
-    u0, u1, v0, v1 = region.best_rectangle(aspect=aspect)
+    best = region.best_rectangle(aspect=aspect)
+    u0, u1, v0, v1 = best
     W, H = (u1 - u0) * (1 - 2 * CANVAS_MARGIN), (v1 - v0) * (1 - 2 * CANVAS_MARGIN)
-    if aspect is not None and H > 0:
+    return _centred(best, W, H, aspect if H > 0 else None)
+
+
+def _centred(area: Area, W: float, H: float, aspect: float | None) -> Area:
+    """The largest rectangle within ``W`` x ``H`` (m) of width / height ``aspect`` (None:
+    ``W`` x ``H`` itself), centred on ``area``'s centre."""
+    if aspect is not None:
         if aspect < W / H:
             W = H * aspect
         else:
             H = W / aspect
+    u0, u1, v0, v1 = area
     cu, cv = (u0 + u1) / 2, (v0 + v1) / 2
     return cu - W / 2, cu + W / 2, cv - H / 2, cv + H / 2
 

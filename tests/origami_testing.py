@@ -28,6 +28,18 @@ busy machine answers late, which is not what a test asserts. Tests of the server
 limits pass their own."""
 
 
+PATIENT_WATCHDOG = 2.0
+"""An emulated bridge's watchdog (s) for tests about what the studio or REST shows of the link:
+an emulator starved of CPU on a busy machine answers late (the shipped 150 ms and 0.5 s hold in
+the link's own tests)."""
+PATIENT_LINK: dict[str, float] = {
+    "reconnect_period": 0.05,
+    "reply_timeout": 0.2,
+    "link_timeout": 10.0,
+}
+"""Serial link options below :data:`PATIENT_WATCHDOG`'s patience, for the same tests."""
+
+
 class _HttpWithTestTimeout:
     """httpx's request functions with :data:`HTTP_TIMEOUT` unless a ``timeout`` is given."""
 

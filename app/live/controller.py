@@ -608,12 +608,14 @@ class StudioController:
         """The full-pose target at the tip of ``tendons`` (N, 3) (m)."""
         return Target.from_transform(forward_kinematics(self.robot, tendons))
 
+    def measured_tip_target(self) -> Target:
+        """The full-pose target at the measured arm's tip (tendons clipped to their limits)."""
+        measured = self.safety.state().measured_tendons
+        return self.tip_target(np.clip(measured, self.robot.tendon_lower, self.robot.tendon_upper))
+
     def snap_target_to_tip(self) -> Target:
         """Put the target where the measured arm's tip is."""
-        measured = self.safety.state().measured_tendons
-        target = self.tip_target(
-            np.clip(measured, self.robot.tendon_lower, self.robot.tendon_upper)
-        )
+        target = self.measured_tip_target()
         self.set_target(target, source="snap")
         return target
 

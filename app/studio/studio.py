@@ -151,6 +151,7 @@ class Studio:
             _gizmo_mover=self._move_gizmo,
         )
         self._gizmo_lock = threading.Lock()
+        self._ghost_lock = threading.Lock()
         self._last_readout = -np.inf
         self._readout_shown: tuple[object, ...] = ()
         self._marker_colour: tuple[int, int, int] | None = None
@@ -372,9 +373,9 @@ class Studio:
         playing = current is not None and current.phase == "playing"
         try:
             self.controller.set_target(Target.from_transform(T_base_target), source="gizmo")
-        except MotionRefused as exc:  # the e-stop: the gizmo goes back to the held target
+        except MotionRefused as exc:  # the e-stop: the gizmo goes back to the held tip
             self.refuse(exc)
-            self._move_gizmo(self.controller.target)
+            self._move_gizmo(self.controller.measured_tip_target())
             return
         if playing and current is not None and event.client is not None:
             event.client.add_notification(
@@ -497,7 +498,7 @@ class Studio:
         @self.show_ghost.on_update
         def _(event: viser.GuiEvent) -> None:
             del event
-            self._show_ghost_if_apart(self._planned, self._measured)
+            self._draw_ghost(self._planned, self._measured)
 
     def set_colour_key(self, key: ColourKey) -> None:
         """Colour the chart's lines and the 3D tendons by tendon index or by module."""
@@ -508,11 +509,13 @@ class Studio:
         if self.colour_by.value != label:
             self.colour_by.value = label
 
-    def _show_ghost_if_apart(
-        self, planned: NDArray[np.float64], measured: NDArray[np.float64]
-    ) -> None:
-        apart = float(np.abs(planned - measured).max()) > GHOST_MIN_DIFFERENCE
-        self.ghost.set_visible(self.show_ghost.value and apart)
+    def _draw_ghost(self, planned: NDArray[np.float64], measured: NDArray[np.float64]) -> None:
+        # One at a time: a frame that read the checkbox ticked would otherwise show (and pose)
+        # the ghost after the box was unticked from another thread.
+        with self._ghost_lock:
+            self.ghost.update(planned)
+            apart = float(np.abs(planned - measured).max()) > GHOST_MIN_DIFFERENCE
+            self.ghost.set_visible(self.show_ghost.value and apart)
 
     def _on_client_connect(self, client: viser.ClientHandle) -> None:
         # Per-client state is lost on reconnect; rebuild it here.
@@ -544,8 +547,7 @@ class Studio:
         self.context.collision_status = contact_status(frame.contact)
         with self.server.atomic():
             self.actual.update(frame.measured)
-            self.ghost.update(frame.planned)
-            self._show_ghost_if_apart(frame.planned, frame.measured)
+            self._draw_ghost(frame.planned, frame.measured)
             if colour != self._marker_colour:
                 self._marker_colour = colour
                 self.marker.color = colour

@@ -1,7 +1,8 @@
 """The studio on the serial link, in a real browser (headless Chromium).
 
-One studio whose device is ``--device serial:<pty>`` (:func:`app.serve.make_device`) in front
-of the emulated bridge board on a real pty, shared by the tests of this file in order: the
+One studio whose device is the serial link in its own process (as ``--device serial:<pty>``)
+in front of the emulated bridge board on a real pty, with a patient watchdog and link (the
+emulator shares this busy process), shared by the tests of this file in order: the
 Device line says the serial link is connected and a target moves the emulated motors; E-STOP
 stops the modules and shows "e-stop ACTIVE", Reset e-stop clears it; after a bridge restart the
 line says "needs homing" until Confirm home pose, and only then does Reset e-stop re-arm. Saves
@@ -16,10 +17,16 @@ from typing import Any
 
 import numpy as np
 import pytest
-from origami_testing import RunningStudio, dismiss_webgl_notice, wait_for
+from origami_testing import (
+    PATIENT_LINK,
+    PATIENT_WATCHDOG,
+    RunningStudio,
+    dismiss_webgl_notice,
+    wait_for,
+)
 
 from app.devices.emulator import EmulatedBridge
-from app.serve import make_device
+from app.devices.link_process import LinkProcessDevice
 from app.studio import Studio
 from core import Robot, Target
 
@@ -31,14 +38,14 @@ pytestmark = [pytest.mark.browser]
 @pytest.fixture(scope="module")
 def bridge(tmp_path_factory: pytest.TempPathFactory) -> Iterator[EmulatedBridge]:
     link = tmp_path_factory.mktemp("serial") / "ttyEMU0"
-    with EmulatedBridge(Robot(), link_path=link) as bridge:
+    with EmulatedBridge(Robot(), link_path=link, watchdog=PATIENT_WATCHDOG) as bridge:
         yield bridge
 
 
 @pytest.fixture(scope="module")
 def studio(running_studio: RunningStudio, bridge: EmulatedBridge) -> Iterator[Studio]:
     robot = Robot()
-    device = make_device(f"serial:{bridge.port}", robot)
+    device = LinkProcessDevice(robot, port=bridge.port, **PATIENT_LINK)
     with running_studio(robot=robot, device=device, start=True) as studio:
         yield studio
 

@@ -1,11 +1,12 @@
 """The studio never moves the arm by surprise, in a real browser (headless Chromium).
 
 One in-process studio on the simulator, with its REST API on another free port, shared by the
-tests of this file in order: a REST target keeps its own kind; while the e-stop is active Play,
-REST targets and trajectories are refused with one message and a dragged gizmo springs back
-("held"); the reset moves nothing; a playback's end brings the gizmo to the tip; in
-``wall_one_hole`` a teleop drag into the wall stops at the last safe configuration and says
-why; a growth plan through the wall is "collides" and cannot be played. Saves the screenshots
+tests of this file; each test sets up what it needs (e-stop, scene), so any one runs alone: a
+REST target keeps its own kind; while the e-stop is active Play, REST targets and trajectories
+are refused with one message and a dragged gizmo springs back to the held tip ("held"); the
+reset moves nothing; a playback's end brings the gizmo to the tip; in ``wall_one_hole`` a
+teleop drag into the wall stops at the last safe configuration and says why; a growth plan
+through the wall is "collides" and cannot be played. Saves the screenshots
 ``docs/estop_held.png`` and ``docs/teleop_wall.png``.
 """
 
@@ -49,6 +50,48 @@ def studio(running_studio: RunningStudio) -> Iterator[Studio]:
 def api(studio: Studio, tmp_path_factory: pytest.TempPathFactory) -> Iterator[httpx.Client]:
     with studio_api(studio, db_path=tmp_path_factory.mktemp("safety") / "jobs.db") as client:
         yield client
+
+
+@pytest.fixture(autouse=True)
+def moving_freely(studio: Studio) -> None:
+    """Each test starts with the e-stop clear and no playback."""
+    controller = studio.controller
+    if controller.estopped:
+        controller.reset_estop()
+    current = controller.current_playback
+    if current is not None:
+        controller.stop_playback(current)
+
+
+def stopped(studio: Studio) -> None:
+    """The e-stop active and a held frame shown, the arm still."""
+    controller = studio.controller
+    controller.stop()
+    wait_for(
+        lambda: (frame := controller.loop.latest) is not None and frame.held,
+        what="a held frame",
+    )
+
+
+def straight_in(studio: Studio, page: Any, scene: str) -> None:
+    """The arm straight, ``scene`` shown and the page reloaded on its initial camera."""
+    panel = studio.grow_panel
+    # Not the button: its callback may run after the test has set a new target, and undo it.
+    studio.controller.reset_to_straight()
+    straight = studio.robot.straight_tendons(extension=0.05)
+    wait_for(
+        lambda: np.abs(measured(studio) - straight).max() < 1e-3,
+        timeout=60.0,
+        what="a straight arm",
+    )
+    shown = panel.obstacles.scene
+    if shown is None or shown.name != scene:
+        assert panel.select_scene(scene) is not None  # the straight arm passes the hole
+    # A fresh page has the scene's initial camera, reported back in full before any drag (a
+    # camera moved by the server is not always reported back, which breaks projecting).
+    page.reload()
+    page.get_by_role("button", name="Snap target to tip").wait_for(timeout=30_000)
+    dismiss_webgl_notice(page)
 
 
 def tip_world(studio: Studio, tendons: Any) -> np.ndarray:
@@ -101,7 +144,7 @@ def test_a_gizmo_dragged_during_the_stop_springs_back_and_reset_moves_nothing(
     studio: Studio, page: Any, screenshots: Path
 ) -> None:
     controller = studio.controller
-    assert controller.state()["device"]["estopped"]
+    stopped(studio)
     held = measured(studio)
     drag_gizmo(page, studio, arrow=0, moves=15, pixels=8.0)
     time.sleep(0.5)
@@ -149,19 +192,7 @@ def body_clearance(studio: Studio) -> float:
 def test_teleop_stops_short_of_the_wall_and_says_why(
     studio: Studio, page: Any, screenshots: Path
 ) -> None:
-    panel = studio.grow_panel
-    page.get_by_role("button", name="Reset to straight").click()
-    straight = studio.robot.straight_tendons(extension=0.05)
-    wait_for(lambda: np.abs(measured(studio) - straight).max() < 1e-3, what="a straight arm")
-    page.get_by_text("Grow to shape", exact=True).click()  # open the folder
-    page.get_by_role("combobox", name="Scene").click()
-    page.get_by_role("option", name="wall_one_hole", exact=True).click()
-    wait_for(lambda: panel.obstacles.scene and panel.obstacles.scene.name == "wall_one_hole")
-    # A fresh page has the scene's initial camera, reported back in full before any drag (a
-    # camera moved by the server is not always reported back, which breaks projecting).
-    page.reload()
-    page.get_by_role("button", name="Snap target to tip").wait_for(timeout=30_000)
-    dismiss_webgl_notice(page)
+    straight_in(studio, page, "wall_one_hole")
     page.get_by_role("button", name="Snap target to tip").click()
     time.sleep(1.5)
     assert body_clearance(studio) > 0.0  # the straight arm passes the hole
@@ -195,6 +226,7 @@ def test_teleop_stops_short_of_the_wall_and_says_why(
 
 def test_a_growth_through_the_wall_collides_and_cannot_be_played(studio: Studio, page: Any) -> None:
     panel = studio.grow_panel
+    straight_in(studio, page, "wall_one_hole")
     panel.goal.value = (400.0, 0.0, 620.0)  # above the hole: the body must cross the wall
     page.get_by_text("Grow to shape", exact=True).click()  # open the folder (the page reloaded)
     page.get_by_role("button", name="Plan").click()

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import httpx
 import pytest
-from origami_testing import RunningStudio, api_client, wait_for
+from origami_testing import PATIENT_LINK, PATIENT_WATCHDOG, RunningStudio, api_client, wait_for
 
 from app.devices.emulator import EmulatedBridge
 from app.devices.link_process import LinkProcessDevice
@@ -22,11 +22,6 @@ pytestmark = pytest.mark.processes
 
 ROBOT = Robot()
 TARGET = {"position": [0.01, 0.0, 0.3]}
-WATCHDOG = 2.0
-"""The emulated bridge's watchdog (s), and below the link's patience: these tests are about what
-REST reports, and an emulator starved of CPU on a loaded machine answers late (the shipped 150 ms
-and 0.5 s hold on the link's own tests)."""
-LINK = {"reconnect_period": 0.05, "reply_timeout": 0.2, "link_timeout": 10.0}
 
 
 def codes(body: dict) -> set[str]:
@@ -35,13 +30,13 @@ def codes(body: dict) -> set[str]:
 
 @pytest.fixture
 def bridge(tmp_path: Path) -> Iterator[EmulatedBridge]:
-    with EmulatedBridge(ROBOT, link_path=tmp_path / "ttyEMU0", watchdog=WATCHDOG) as em:
+    with EmulatedBridge(ROBOT, link_path=tmp_path / "ttyEMU0", watchdog=PATIENT_WATCHDOG) as em:
         yield em
 
 
 @pytest.fixture
 def client(tmp_path: Path, bridge: EmulatedBridge) -> Iterator[httpx.Client]:
-    device = LinkProcessDevice(ROBOT, port=bridge.port, **LINK)
+    device = LinkProcessDevice(ROBOT, port=bridge.port, **PATIENT_LINK)
     controller = StudioController(ROBOT, device)
     controller.start()
     app = create_api(robot=ROBOT, db_path=tmp_path / "s.db", studio=controller)
@@ -55,7 +50,7 @@ def client(tmp_path: Path, bridge: EmulatedBridge) -> Iterator[httpx.Client]:
 def test_device_reports_kind_link_firmware_and_modules(client: httpx.Client) -> None:
     body = client.get("/api/v1/device").json()
     assert body["kind"] == "serial" and body["connected"] and not body["estopped"], body["why"]
-    assert body["firmware"] == "1.1" and body["watchdog_ms"] == WATCHDOG * 1000
+    assert body["firmware"] == "1.1" and body["watchdog_ms"] == PATIENT_WATCHDOG * 1000
     assert body["modules"] == ["0x10", "0x11", "0x12"]
     assert body["link"]["replies"] > 0 and body["link"]["link_losses"] == 0
 
@@ -156,7 +151,7 @@ def test_the_simulator_and_no_studio(tmp_path: Path) -> None:
 def test_the_studio_shows_the_state_rest_reports(
     tmp_path: Path, bridge: EmulatedBridge, running_studio: RunningStudio
 ) -> None:
-    device = LinkProcessDevice(ROBOT, port=bridge.port, **LINK)
+    device = LinkProcessDevice(ROBOT, port=bridge.port, **PATIENT_LINK)
     with running_studio(device=device, start=True) as studio:
         app = create_api(robot=ROBOT, db_path=tmp_path / "s.db", studio=studio.controller)
         with api_client(app) as client:
@@ -180,7 +175,7 @@ def test_the_studio_shows_the_state_rest_reports(
 def test_the_studio_shows_needs_homing_until_the_arm_is_homed(
     tmp_path: Path, bridge: EmulatedBridge, running_studio: RunningStudio
 ) -> None:
-    device = LinkProcessDevice(ROBOT, port=bridge.port, **LINK)
+    device = LinkProcessDevice(ROBOT, port=bridge.port, **PATIENT_LINK)
     with running_studio(device=device, start=True) as studio:
         app = create_api(robot=ROBOT, db_path=tmp_path / "s.db", studio=studio.controller)
         with api_client(app) as client:

@@ -169,6 +169,38 @@ def test_a_hidden_ghost_sends_nothing_during_a_playback_and_shows_the_plan_when_
     wait_for(drawn_at_the_plan, what="the ghost drawn at the current plan")
 
 
+def test_the_ghost_unticked_while_a_frame_shows_it_stays_hidden(studio: Studio) -> None:
+    ghost = studio.ghost
+    show = ghost.set_visible
+    about_to_show, unticked = threading.Event(), threading.Event()
+    shown_after_untick: list[bool] = []
+
+    def show_late(visible: bool) -> None:
+        if visible and not ghost.visible and not about_to_show.is_set():
+            about_to_show.set()  # a frame read the box ticked; the user unticks it meanwhile
+            unticked.wait(timeout=2.0)
+        show(visible)
+        if unticked.is_set() and ghost.visible:
+            shown_after_untick.append(True)
+
+    ghost.set_visible = show_late
+    play_trajectory(studio)  # the plan leads the arm: a frame shows the ghost
+    assert about_to_show.wait(60.0), "no frame showed the ghost"
+
+    def untick() -> None:  # as a click on "Show planned (ghost)" (a viser thread)
+        studio.show_ghost.value = False
+        unticked.set()
+
+    clicker = threading.Thread(target=untick)
+    clicker.start()
+    clicker.join(timeout=30.0)
+    frames: list[bool] = []
+    studio.controller.add_frame_listener(lambda frame: frames.append(ghost.visible))
+    wait_for(lambda: len(frames) >= 3, what="frames after the untick")
+    assert not ghost.visible and not any(frames)
+    assert shown_after_untick == []
+
+
 def drag_to(controller: Any, position: Any) -> None:
     controller.set_target(Target(position=position, axis=[0.0, 0.0, 1.0]), source="gizmo")
 

@@ -24,9 +24,9 @@ from core.ik._solvers import (
 from core.ik._sqp_step import OptimizationCost
 from core.ik.types import IK_METHODS
 from core.kinematics.arc_backbone import arc_backbone_function
+from core.kinematics.tip_batch import compiled_tip_batch
 from core.robot import Robot
 from core.targets import TargetKind
-from core.workspace.tip_batch import compiled_tip_batch
 
 GROW_POINTS_PER_MODULE = 10
 """Backbone points per module of grow-to-shape in the studio and the REST API (their default)."""

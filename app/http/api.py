@@ -39,6 +39,7 @@ from app.http.errors import (
 from app.http.front_door import FrontDoor, check_token
 from app.http.limits import MAX_BODY_BYTES, BodySizeLimit, bearer_guard
 from app.http.login import build_login_router
+from app.http.routes_kinematics import warm_up_ik
 from app.http.server_limits import BODY_TIMEOUT, BodyDeadline
 from app.http.sessions import Sessions
 from app.http.studio_proxy import build_studio_proxy_router
@@ -131,7 +132,7 @@ def create_api(
     compute = compute or ComputePool()
     if compute.robot is None:
         compute.robot = robot  # its workers warm up this robot's kernels
-    compute.warm_up_in_server()  # and so does this process, until a worker is ready
+    compute.warm_up_in_server(warm_up_ik)  # and so does this process, until a worker is ready
     if workers_after is not None:
         compute.defer_workers(workers_after)
     store = JobStore(db_path if db_path is not None else default_job_database())

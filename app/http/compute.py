@@ -22,12 +22,12 @@ same bytes; the differences are what a thread cannot have: past the timeout the 
 answers 503 but the work finishes in the background (holding the one in-server slot, so
 nothing else runs there meanwhile), and no memory cap. Once a worker is up, every task goes to
 the workers. With the cache off the server would compile the kernels itself, which is no
-faster than waiting for a worker. :meth:`ComputePool.warm_up_in_server` loads the robot's IK
-kernels and ``/ik``'s models into the server on a thread as it starts (the compiler's version
-and the kernel files, about 10 ms alone but several times that while the studio is being
-built), so the first ``/ik`` only solves. ``serve`` spawns the workers only once its studio is
-up (:meth:`ComputePool.defer_workers`): on two cores, workers importing and warming up at the
-same time made the studio take seconds longer to appear.
+faster than waiting for a worker. :meth:`ComputePool.warm_up_in_server` runs the warm-up the
+API passes (one ``/ik``, which loads the robot's IK kernels and its models) on a thread as it
+starts (the compiler's version and the kernel files, about 10 ms alone but several times that
+while the studio is being built), so the first ``/ik`` only solves. ``serve`` spawns the
+workers only once its studio is up (:meth:`ComputePool.defer_workers`): on two cores, workers
+importing and warming up at the same time made the studio take seconds longer to appear.
 """
 
 from __future__ import annotations
@@ -198,15 +198,17 @@ class ComputePool:
         if not self._worker_was_ready:
             self.workers_after = until
 
-    def warm_up_in_server(self) -> None:
-        """Load ``robot``'s IK kernels (cost3, position and axis) and the ``/ik`` models into
-        this process now, on a thread, if tasks may run here (no worker ready yet); a task that
-        runs here first waits for it. Idempotent; nothing without a robot."""
+    def warm_up_in_server(self, warm_up: Callable[[Robot], None]) -> None:
+        """Run ``warm_up(robot)`` in this process now, on a thread, if tasks may run here (no
+        worker ready yet), e.g. one request as a route answers it, to load its kernels and
+        models; a task that runs here first waits for it. Idempotent; nothing without a
+        robot. A failing warm-up is logged: the first task then loads what it needs itself."""
+        robot = self.robot
         with self._lock:
-            if self._warming is not None or self._worker_was_ready or self.robot is None:
+            if self._warming is not None or self._worker_was_ready or robot is None:
                 return
             self._warming = threading.Thread(
-                target=_warm_up_ik, args=(self.robot,), name="compute-warm-up", daemon=True
+                target=_logged_warm_up, args=(warm_up, robot), name="compute-warm-up", daemon=True
             )
         self._warming.start()
 
@@ -432,17 +434,8 @@ class ComputePool:
             self._worker_was_ready = True  # from now on every task goes to a worker
 
 
-def _warm_up_ik(robot: Robot) -> None:
-    """A ``/ik`` of a pose of ``robot`` (cost3, position and axis) run as the route runs it,
-    its answer dropped."""
-    from app.http.routes_kinematics import ik_body
-    from app.schemas import IKResponse
-    from core import forward_kinematics
-
-    tip = forward_kinematics(robot, robot.straight_tendons(extension=0.03))
-    target = {"position": tip[:3, 3].tolist(), "axis": tip[:3, 2].tolist()}
-    body = json.dumps({"target": target, "method": "cost3"}).encode()
+def _logged_warm_up(warm_up: Callable[[Robot], None], robot: Robot) -> None:
     try:
-        encode_json(IKResponse, ik_body, (robot, body), {})
-    except Exception:  # the first request then loads what it needs itself
-        log.exception("warming up the IK kernels in the server failed")
+        warm_up(robot)
+    except Exception:
+        log.exception("warming up the server's compute tasks failed")

@@ -8,6 +8,7 @@ of the event loop's work. The errors are the same 422 answers.
 
 from __future__ import annotations
 
+import json
 from typing import Any, TypeVar
 
 import numpy as np
@@ -16,6 +17,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import Response
 from pydantic import BaseModel, ValidationError
 
+from app.http.compute_worker import encode_json
 from app.http.context import ApiContext, Context
 from app.http.errors import invalid
 from app.schemas import (
@@ -154,6 +156,15 @@ def ik_body(robot: Robot, body: bytes) -> dict[str, Any]:
     except ValueError as exc:  # input only the solver could judge
         invalid(("body",), str(exc))
     return solution_to_dict(solution)
+
+
+def warm_up_ik(robot: Robot) -> None:
+    """A ``/ik`` of a pose of ``robot`` (cost3, position and axis) run as the route runs it in a
+    compute worker, its answer dropped: the kernels and models it needs are loaded."""
+    tip = forward_kinematics(robot, robot.straight_tendons(extension=0.03))
+    target = {"position": tip[:3, 3].tolist(), "axis": tip[:3, 2].tolist()}
+    body = json.dumps({"target": target, "method": "cost3"}).encode()
+    encode_json(IKResponse, ik_body, (robot, body), {})
 
 
 def solve_trajectory_body(robot: Robot, body: bytes) -> dict[str, Any]:

@@ -32,6 +32,7 @@ from core.ik._loop_context import POSE_TO_TRANSFORM, ZERO_ONE, LoopContext, Solv
 from core.ik._residual import residual_function
 from core.ik._solve_context import SolveContext
 from core.ik._sqp_step import OptimizationCost, sqp_step_function
+from core.ik.first_guess import first_guess_table
 from core.ik.types import IK_METHODS, IKMethod, IKOptions, IKSolution, error_norm
 from core.robot import Robot
 from core.rotations import frame_with_z, frame_with_z_colmajor
@@ -560,8 +561,6 @@ def _solve(
             "method", f"must be one of dls, dls_fixed, cost1, cost2, cost3; got {method!r}"
         )
     if options.first_guess == "table":
-        from core.ik.first_guess import first_guess_table  # imports this module
-
         axes = None if target.axis is None else target.axis[None]
         initial = first_guess_table(robot).nearest(target.kind, target.position[None], axes)[0]
     if compiled_loop:

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from core.ik._solvers import compiled_residual_batch
+from core.kinematics.tip_batch import compiled_tip_batch
 from core.robot import Robot
 from core.targets import TargetKind
 
@@ -48,11 +48,10 @@ class FirstGuessTable:
         upper = robot.tendon_upper.reshape(-1)
         tendons = rng.uniform(0.0, 1.0, (size, upper.size)) * upper
         tendons[0] = 0.0  # the straight arm
-        identity = np.eye(3).ravel(order="F")
-        out = compiled_residual_batch(robot, "position")(tendons, np.zeros(3), identity)
+        out = compiled_tip_batch(robot)(tendons)
         self.tendons = tendons
-        self.positions = out[:, 8:11].copy()
-        self.axes = out[:, 17:20].copy()  # third column of vec(R), column-major
+        self.positions = out[:, 0:3].copy()
+        self.axes = out[:, 3:6].copy()
         self._by_position: KDTree = KDTree(self.positions)
         self._by_pose: KDTree = KDTree(np.hstack([self.positions, AXIS_LENGTH_SCALE * self.axes]))
 

@@ -1,4 +1,5 @@
-"""Constant-curvature kinematics: tendons <-> arcs, forward kinematics, Jacobian, backbone.
+"""Constant-curvature kinematics: tendons <-> arcs, forward kinematics, Jacobian, backbone,
+and the tips and dexterity of many configurations in one compiled call.
 
 Frames: the robot base frame has z along the unbent arm; SI units (m, rad).
 """
@@ -12,6 +13,7 @@ from core.kinematics.arcs import (
     bending_coordinates,
     tendons_from_arcs,
 )
+from core.kinematics.dexterity import DEXTERITY_UNITS, smallest_singular_values
 from core.kinematics.forward import (
     backbone_points,
     forward_kinematics,
@@ -20,9 +22,12 @@ from core.kinematics.forward import (
     segment_transform,
 )
 from core.kinematics.module_limits import clamp_arcs, max_bend_angle
+from core.kinematics.tip_batch import TipBatch, tip_batch
 
 __all__ = [
+    "DEXTERITY_UNITS",
     "KinematicModel",
+    "TipBatch",
     "arc_backbone_points",
     "arc_parameters",
     "arc_parameters_unchecked",
@@ -36,5 +41,7 @@ __all__ = [
     "max_bend_angle",
     "module_frames",
     "segment_transform",
+    "smallest_singular_values",
     "tendons_from_arcs",
+    "tip_batch",
 ]

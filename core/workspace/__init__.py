@@ -2,7 +2,7 @@
 axes, a dexterity measure per point, voxels for display, the placements of a path in them and
 the region reachable past a wall (base frame, SI units)."""
 
-from core.workspace.dexterity import DEXTERITY_UNITS, smallest_singular_values
+from core.kinematics import DEXTERITY_UNITS, TipBatch, smallest_singular_values, tip_batch
 from core.workspace.explore import (
     DEFAULT_AXIS,
     DEFAULT_AXIS_TOLERANCE,
@@ -20,7 +20,6 @@ from core.workspace.past_wall import (
 )
 from core.workspace.placements import MAX_PATH_POINTS, PathPlacements, check_path, path_placements
 from core.workspace.sampling import sample_tendons
-from core.workspace.tip_batch import TipBatch, tip_batch
 from core.workspace.voxels import VoxelGrid, Voxels, VoxelTally, shell_mask
 
 __all__ = [

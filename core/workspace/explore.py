@@ -18,9 +18,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from core.errors import InvalidInput
 from core.ik import IKOptions, TargetBatch, solve_ik_batch
+from core.kinematics.tip_batch import tip_batch
 from core.robot import Robot
 from core.workspace.sampling import sample_tendons
-from core.workspace.tip_batch import tip_batch
 
 WorkspaceTarget = Literal["position", "axis"]
 

@@ -19,10 +19,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from core._symbolic import backbone_function
 from core.errors import InvalidInput
+from core.kinematics.tip_batch import tip_batch
 from core.robot import Robot
 from core.workspace.obstacle_clearance import ObstacleShapes
 from core.workspace.sampling import sample_tendons
-from core.workspace.tip_batch import tip_batch
 
 BODY_POINTS_PER_MODULE = 20
 """Backbone points per module of the body check."""

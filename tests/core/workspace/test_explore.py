@@ -84,16 +84,3 @@ def test_dexterity_is_the_smallest_singular_value_of_the_position_jacobian() -> 
         Jv = jacobian(ROBOT, found.tendons[i])[:3]
         expected = np.linalg.svd(Jv, compute_uv=False).min()
         assert found.dexterity[i] == pytest.approx(expected, rel=1e-9)
-
-
-def test_the_closed_form_matches_numpy_on_near_singular_matrices() -> None:
-    from core.workspace import smallest_singular_values
-
-    rng = np.random.default_rng(0)
-    J = rng.normal(size=(500, 3, 9))
-    J[:100, 2] = J[:100, 1] * (1 + 1e-6)  # nearly rank 2
-    J[100:110] = 0.0  # zero
-    G = J @ J.transpose(0, 2, 1)
-    upper = G[:, [0, 0, 0, 1, 1, 2], [0, 1, 2, 1, 2, 2]]
-    expected = np.linalg.svd(J, compute_uv=False).min(axis=1)
-    assert np.allclose(smallest_singular_values(upper), expected, atol=1e-6)

@@ -13,8 +13,8 @@ from numpy.typing import NDArray
 from core._compiled import CompiledBatchFunction
 from core._symbolic import kinematic_model
 from core.errors import InvalidInput
+from core.kinematics.dexterity import smallest_singular_values
 from core.robot import Robot
-from core.workspace.dexterity import smallest_singular_values
 
 KERNEL_CHUNK = 256
 """Configurations per call of the mapped kernel."""
@@ -65,7 +65,7 @@ def tip_batch(robot: Robot, tendons: NDArray[np.float64]) -> TipBatch:
     """
     q = np.asarray(tendons, dtype=float)
     if q.ndim == 3:
-        q = q.reshape(q.shape[0], -1)
+        q = q.reshape(q.shape[0], q.shape[1] * q.shape[2])
     if q.ndim != 2 or q.shape[1] != robot.n_tendons or q.shape[0] == 0:
         raise InvalidInput(
             "tendons", f"expected shape (K, {robot.n_modules}, 3) with K >= 1, got {q.shape}"

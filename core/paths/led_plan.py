@@ -23,7 +23,7 @@ from core.ik import MAX_TRAJECTORY_STEPS, IKMethod, IKOptions, TrajectorySolutio
 from core.kinematics import forward_kinematics
 from core.paths.drawing_plane import DrawingPlane, default_drawing_plane
 from core.paths.stroke_resample import resample_stroke
-from core.paths.strokes import check_strokes
+from core.paths.strokes import Stroke, check_strokes
 from core.paths.timing import PathTiming, time_parametrize
 from core.robot import Robot
 from core.targets import Target
@@ -210,6 +210,132 @@ def _solve(
     return stepwise, stepwise, "stepwise"
 
 
+@dataclass(frozen=True)
+class _Limits:
+    """The checked speeds (m/s), steps (m) and times (s) of a plan."""
+
+    tip_speed: float
+    travel_speed: float
+    spacing: float
+    travel_spacing: float
+    dot_time: float
+    led_delay: float
+
+
+def _checked_limits(
+    robot: Robot,
+    *,
+    tip_speed: float,
+    travel_speed: float | None,
+    spacing: float,
+    travel_spacing: float | None,
+    mode: str,
+    dot_time: float,
+    led_delay: float | None,
+) -> _Limits:
+    for name, value in (("tip_speed", tip_speed), ("spacing", spacing)):
+        if not (math.isfinite(value) and value > 0):
+            raise InvalidInput(name, f"must be a finite number > 0, got {value}")
+    if not 0.0002 <= spacing <= 0.05:
+        raise InvalidInput("spacing", f"must be in [0.0002, 0.05] m, got {spacing}")
+    travel_speed = 2.0 * tip_speed if travel_speed is None else float(travel_speed)
+    travel_spacing = 2.0 * spacing if travel_spacing is None else float(travel_spacing)
+    if not (math.isfinite(travel_speed) and travel_speed > 0):
+        raise InvalidInput("travel_speed", f"must be a finite number > 0, got {travel_speed}")
+    if not (math.isfinite(travel_spacing) and travel_spacing >= spacing):
+        raise InvalidInput(
+            "travel_spacing", f"must be >= spacing ({spacing}), got {travel_spacing}"
+        )
+    if mode not in ("whole", "stepwise"):
+        raise InvalidInput("mode", f"must be 'whole' or 'stepwise', got {mode!r}")
+    if not (math.isfinite(dot_time) and 0.0 < dot_time <= 10.0):
+        raise InvalidInput("dot_time", f"must be in (0, 10] s, got {dot_time}")
+    led_delay = robot.actuation.motor_time_constant if led_delay is None else float(led_delay)
+    if not (math.isfinite(led_delay) and 0.0 <= led_delay <= 1.0):
+        raise InvalidInput("led_delay", f"must be in [0, 1] s, got {led_delay}")
+    return _Limits(tip_speed, travel_speed, spacing, travel_spacing, dot_time, led_delay)
+
+
+def _strokes_near_the_arm(robot: Robot, strokes: Sequence[ArrayLike]) -> tuple[Stroke, ...]:
+    """The checked strokes; a point more than twice the arm's reach from the base is refused
+    (strokes in millimetres or in another frame, not merely out of reach)."""
+    checked = check_strokes(strokes, dim=3)
+    far = 2.0 * robot.max_reach
+    for i, s in enumerate(checked):
+        d = np.linalg.norm(s, axis=1)
+        if d.max() > far:
+            j = int(np.argmax(d > far))
+            raise InvalidInput(
+                f"strokes[{i}][{j}]",
+                f"{d[j]:.3g} m from the base, far outside the arm's reach "
+                f"({robot.max_reach:.3g} m); strokes are in metres in the robot base frame",
+            )
+    return checked
+
+
+@dataclass(frozen=True, eq=False)
+class _Tracking:
+    """How closely the solved tip follows the strokes (see :class:`LedPathPlan`)."""
+
+    deviations: NDArray[np.float64]
+    max_axis_error: float
+    out_of_reach: NDArray[np.int64]
+
+
+def _tracking(
+    robot: Robot,
+    samples: _Samples,
+    solution: TrajectorySolution,
+    *,
+    on_segment: NDArray[np.bool_],
+    normal: NDArray[np.float64],
+    reach_tolerance: float,
+) -> _Tracking:
+    tendons, led = solution.tendons, samples.led
+    tips = solution.tip_transforms[:, :3, 3]
+    mid_q = 0.5 * (tendons[:-1][on_segment] + tendons[1:][on_segment])
+    mid_des = 0.5 * (samples.positions[:-1][on_segment] + samples.positions[1:][on_segment])
+    mid_tip = tip_positions(robot, mid_q)
+    deviations = np.concatenate(
+        [
+            np.linalg.norm(tips[led] - samples.positions[led], axis=1),
+            np.linalg.norm(mid_tip - mid_des, axis=1),
+        ]
+    )
+    cos = np.clip(solution.tip_transforms[:, :3, 2][led] @ normal, -1.0, 1.0)
+    bad = led & (
+        (np.array([s != "converged" for s in solution.statuses]))
+        | (solution.position_errors > reach_tolerance)
+    )
+    return _Tracking(
+        deviations=deviations,
+        max_axis_error=float(np.arccos(cos).max(initial=0.0)),
+        out_of_reach=np.flatnonzero(bad).astype(np.int64),
+    )
+
+
+def _timed(
+    robot: Robot,
+    solution: TrajectorySolution,
+    *,
+    on_segment: NDArray[np.bool_],
+    segment_lengths: NDArray[np.float64],
+    limits: _Limits,
+) -> PathTiming:
+    """Times of the samples: the tip speed on strokes, the travel speed between them, the
+    tendon limits everywhere, and a dwell at each dot."""
+    dots = np.flatnonzero(on_segment & (segment_lengths == 0.0))
+    return time_parametrize(
+        solution.tendons,
+        solution.tip_transforms[:, :3, 3],
+        max_tip_speed=np.where(on_segment, limits.tip_speed, limits.travel_speed),
+        max_tendon_speed=robot.actuation.max_tendon_speed,
+        max_tendon_acceleration=robot.actuation.max_tendon_acceleration,
+        stops=np.concatenate([dots, dots + 1]),
+        dwell=np.concatenate([np.full(len(dots), limits.dot_time), np.zeros(len(dots))]),
+    )
+
+
 def plan_led_path(
     robot: Robot,
     strokes: Sequence[ArrayLike],
@@ -255,37 +381,17 @@ def plan_led_path(
         ValueError: empty or malformed strokes, points far outside the arm's reach, a path
             that needs more than 10,000 samples, or bad limits.
     """
-    for name, value in (("tip_speed", tip_speed), ("spacing", spacing)):
-        if not (math.isfinite(value) and value > 0):
-            raise InvalidInput(name, f"must be a finite number > 0, got {value}")
-    if not 0.0002 <= spacing <= 0.05:
-        raise InvalidInput("spacing", f"must be in [0.0002, 0.05] m, got {spacing}")
-    travel_speed = 2.0 * tip_speed if travel_speed is None else float(travel_speed)
-    travel_spacing = 2.0 * spacing if travel_spacing is None else float(travel_spacing)
-    if not (math.isfinite(travel_speed) and travel_speed > 0):
-        raise InvalidInput("travel_speed", f"must be a finite number > 0, got {travel_speed}")
-    if not (math.isfinite(travel_spacing) and travel_spacing >= spacing):
-        raise InvalidInput(
-            "travel_spacing", f"must be >= spacing ({spacing}), got {travel_spacing}"
-        )
-    if mode not in ("whole", "stepwise"):
-        raise InvalidInput("mode", f"must be 'whole' or 'stepwise', got {mode!r}")
-    if not (math.isfinite(dot_time) and 0.0 < dot_time <= 10.0):
-        raise InvalidInput("dot_time", f"must be in (0, 10] s, got {dot_time}")
-    led_delay = robot.actuation.motor_time_constant if led_delay is None else float(led_delay)
-    if not (math.isfinite(led_delay) and 0.0 <= led_delay <= 1.0):
-        raise InvalidInput("led_delay", f"must be in [0, 1] s, got {led_delay}")
-    checked = check_strokes(strokes, dim=3)
-    far = 2.0 * robot.max_reach
-    for i, s in enumerate(checked):
-        d = np.linalg.norm(s, axis=1)
-        if d.max() > far:
-            j = int(np.argmax(d > far))
-            raise InvalidInput(
-                f"strokes[{i}][{j}]",
-                f"{d[j]:.3g} m from the base, far outside the arm's reach "
-                f"({robot.max_reach:.3g} m); strokes are in metres in the robot base frame",
-            )
+    limits = _checked_limits(
+        robot,
+        tip_speed=tip_speed,
+        travel_speed=travel_speed,
+        spacing=spacing,
+        travel_spacing=travel_spacing,
+        mode=mode,
+        dot_time=dot_time,
+        led_delay=led_delay,
+    )
+    checked = _strokes_near_the_arm(robot, strokes)
     plane = plane or default_drawing_plane(robot)
     q0 = (
         robot.straight_tendons()
@@ -298,8 +404,8 @@ def plan_led_path(
         start=T0[:3, 3],
         start_axis=T0[:3, 2],
         axis=plane.normal,
-        spacing=spacing,
-        travel_spacing=travel_spacing,
+        spacing=limits.spacing,
+        travel_spacing=limits.travel_spacing,
     )
     K = len(samples.positions)
     if K > MAX_TRAJECTORY_STEPS:
@@ -323,57 +429,38 @@ def plan_led_path(
     solve_time = solution.total_time + (
         stepwise.total_time if stepwise is not None and stepwise is not solution else 0.0
     )
-    tendons = solution.tendons
-    tips = solution.tip_transforms[:, :3, 3]
-    tip_axes = solution.tip_transforms[:, :3, 2]
     led = samples.led
-
     on_segment = led[:-1] & led[1:] & (samples.stroke[:-1] == samples.stroke[1:])
-    mid_q = 0.5 * (tendons[:-1][on_segment] + tendons[1:][on_segment])
-    mid_des = 0.5 * (samples.positions[:-1][on_segment] + samples.positions[1:][on_segment])
-    mid_tip = tip_positions(robot, mid_q)
-    deviations = np.concatenate(
-        [
-            np.linalg.norm(tips[led] - samples.positions[led], axis=1),
-            np.linalg.norm(mid_tip - mid_des, axis=1),
-        ]
+    tracking = _tracking(
+        robot,
+        samples,
+        solution,
+        on_segment=on_segment,
+        normal=plane.normal,
+        reach_tolerance=reach_tolerance,
     )
-    cos = np.clip(tip_axes[led] @ plane.normal, -1.0, 1.0)
-    bad = led & (
-        (np.array([s != "converged" for s in solution.statuses]))
-        | (solution.position_errors > reach_tolerance)
-    )
-    out = np.flatnonzero(bad).astype(np.int64)
-
-    seg_len = np.linalg.norm(np.diff(samples.positions, axis=0), axis=1)
-    vtip = np.where(on_segment, tip_speed, travel_speed)
-    dots = np.flatnonzero(on_segment & (seg_len == 0.0))
-    timing = time_parametrize(
-        tendons,
-        tips,
-        max_tip_speed=vtip,
-        max_tendon_speed=robot.actuation.max_tendon_speed,
-        max_tendon_acceleration=robot.actuation.max_tendon_acceleration,
-        stops=np.concatenate([dots, dots + 1]),
-        dwell=np.concatenate([np.full(len(dots), dot_time), np.zeros(len(dots))]),
+    segment_lengths = np.linalg.norm(np.diff(samples.positions, axis=0), axis=1)
+    timing = _timed(
+        robot, solution, on_segment=on_segment, segment_lengths=segment_lengths, limits=limits
     )
     step_s = None
     if stepwise is not None and (stepwise is not solution or compare_stepwise):
         step_s = stepwise.smoothness
     ratio = None if not step_s else solution.smoothness / step_s
+    deviations, out = tracking.deviations, tracking.out_of_reach
     return LedPathPlan(
         times=timing.times,
-        tendons=tendons,
+        tendons=solution.tendons,
         led=led.copy(),
         stroke_index=samples.stroke,
         desired_positions=samples.positions,
-        tip_positions=tips,
-        tip_axes=tip_axes,
+        tip_positions=solution.tip_transforms[:, :3, 3],
+        tip_axes=solution.tip_transforms[:, :3, 2],
         axis=plane.normal.copy(),
         deviations=deviations,
         max_deviation=float(deviations.max(initial=0.0)),
         rms_deviation=float(np.sqrt(np.mean(deviations**2))) if len(deviations) else 0.0,
-        max_axis_error=float(np.arccos(cos).max(initial=0.0)),
+        max_axis_error=tracking.max_axis_error,
         smoothness=float(solution.smoothness),
         stepwise_smoothness=None if step_s is None else float(step_s),
         smoothness_ratio=ratio,
@@ -383,7 +470,7 @@ def plan_led_path(
         solve_time=solve_time,
         out_of_reach=out,
         out_of_reach_positions=samples.positions[out],
-        path_length=float(seg_len[on_segment].sum()),
-        travel_length=float(seg_len[~on_segment].sum()),
-        led_delay=led_delay,
+        path_length=float(segment_lengths[on_segment].sum()),
+        travel_length=float(segment_lengths[~on_segment].sum()),
+        led_delay=limits.led_delay,
     )

@@ -143,7 +143,7 @@ def main() -> None:
     print("\n== 'free' bounds on the inverted S, L0 = 80 mm: full optimization vs reference")
     grow_to_shape(robot, inverted_s(), method="full", bounds="free", steps=3)
     free = grow_to_shape(robot, inverted_s(), method="full", bounds="free", steps=STEPS)
-    paper = grow_to_shape(robot, inverted_s(), method="full", bounds="paper", steps=STEPS)
+    paper = grow_to_shape(robot, inverted_s(), method="full", bounds="path_arcs", steps=STEPS)
     ref_max, ref_mean, ref_time = unconstrained_reference(robot)
     ratio = free.tip_errors.max() / ref_max
     print(
@@ -157,7 +157,7 @@ def main() -> None:
         f"{ratio:.4f} (goal within 10%: {'PASS' if abs(ratio - 1.0) <= 0.10 else 'FAIL'})"
     )
     print(
-        f"full, bounds='paper': max tip error {paper.tip_errors.max() * 1e3:.4f} mm "
+        f"full, bounds='path_arcs': max tip error {paper.tip_errors.max() * 1e3:.4f} mm "
         "(the paper's K/Phi ranges bind)"
     )
 

@@ -43,7 +43,7 @@ def per_step(robot: Robot, method: str, bounds: str, repeats: int = 5) -> tuple[
 
 
 def scipy_full(robot: Robot) -> tuple[float, float]:
-    """Paper eq. 3 ("paper" bounds) per step with scipy L-BFGS-B and finite differences."""
+    """Paper eq. 3 ("path_arcs" bounds) per step with scipy L-BFGS-B and finite differences."""
     path = inverted_s()
     schedule = growth_schedule(robot, path, steps=STEPS)
     K_lo, K_hi = 0.0, float(path.curvatures.max())
@@ -86,31 +86,32 @@ def main() -> None:
     args = parser.parse_args()
     robot = Robot()
     t0 = time.perf_counter()
-    for bounds in ("paper", "physical"):
+    for bounds in ("path_arcs", "physical"):
         grow_to_shape(robot, inverted_s(), method="full", bounds=bounds, steps=3)  # type: ignore[arg-type]
     print(
-        f"kernel JIT compile (paper + physical, once per process): {time.perf_counter() - t0:.1f} s"
+        "kernel JIT compile (path_arcs + physical, once per process): "
+        f"{time.perf_counter() - t0:.1f} s"
     )
 
     print(f"\nPer growth step, inverted S, {STEPS} steps, 3 modules, M = 10 (mean tip error):")
     rows = {}
-    for bounds in ("paper", "physical"):
+    for bounds in ("path_arcs", "physical"):
         for method in ("heuristic", "selective", "full"):
             t, tip = per_step(robot, method, bounds)
             rows[(method, bounds)] = t
             print(f"  {method:9s} {bounds:8s} bounds: {t * 1e6:8.1f} µs/step", end="")
             print(f"   tip {tip * 1e3:6.2f} mm")
     t_scipy, tip_scipy = scipy_full(robot)
-    ratio = t_scipy / rows[("full", "paper")]
+    ratio = t_scipy / rows[("full", "path_arcs")]
     print(
-        "  scipy L-BFGS-B + finite differences, paper bounds (baseline): "
+        "  scipy L-BFGS-B + finite differences, path_arcs bounds (baseline): "
         f"{t_scipy * 1e6:8.1f} µs/step   tip {tip_scipy * 1e3:6.2f} mm"
         f"   -> compiled full is {ratio:.1f}x faster"
     )
     print(
-        f"  goals: full <= 1000 µs ({rows[('full', 'paper')] * 1e6:.0f} / "
+        f"  goals: full <= 1000 µs ({rows[('full', 'path_arcs')] * 1e6:.0f} / "
         f"{rows[('full', 'physical')] * 1e6:.0f}), heuristic <= 50 µs "
-        f"({rows[('heuristic', 'paper')] * 1e6:.0f})"
+        f"({rows[('heuristic', 'path_arcs')] * 1e6:.0f})"
     )
 
     print("\nInsertion planner (warm: kernels compiled; fcl clearance):")
@@ -134,7 +135,7 @@ def main() -> None:
 
     print("\nFig. 7A sweeps (mean tip error mm / mean solve time µs per step):")
     sweeps = []
-    for bounds in ("paper", "physical"):
+    for bounds in ("path_arcs", "physical"):
         t0 = time.perf_counter()
         sweep = sweep_min_module_length(robot, bounds=bounds)  # type: ignore[arg-type]
         sweeps.append(sweep)
@@ -145,7 +146,7 @@ def main() -> None:
             print(f"    {'':9s} " + " ".join(f"{t * 1e6:7.0f}" for t in sweep.solve_time[m]))
     sweep = sweep_segment_length(robot)
     sweeps.append(sweep)
-    print("  desired segment length (paper bounds, L0 = 80 mm):")
+    print("  desired segment length (path_arcs bounds, L0 = 80 mm):")
     print("    S (mm)    " + " ".join(f"{v * 1e3:7.0f}" for v in sweep.values))
     for m in sweep.methods:
         print(f"    {m:9s} " + " ".join(f"{e * 1e3:7.3f}" for e in sweep.tip_error[m]))

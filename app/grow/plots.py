@@ -13,7 +13,7 @@ from core.grow import GrowSweep
 _ERROR_FLOOR_MM = 1e-4
 
 _COLORS = {"heuristic": "tab:orange", "full": "tab:blue", "selective": "tab:green"}
-_STYLE = {"paper": "-", "physical": "--"}
+_STYLE = {"path_arcs": "-", "physical": "--"}
 _XLABEL = {
     "min_module_length": "minimum module length (mm)",
     "segment_length": "desired segment length (mm)",

@@ -26,11 +26,11 @@ MAX_CENTRELINE_POINTS = 5000
 """Most points of a centreline polyline."""
 
 GrowMethodIn = Literal["heuristic", "full", "selective"]
-BoundsIn = Literal["physical", "paper", "free", "seed"]
+BoundsIn = Literal["physical", "path_arcs", "free", "paper", "seed"]
 BOUNDS_DESCRIPTION = (
-    "'physical': tendon bounds (every command executable); 'paper': the paper's K/Phi ranges "
-    "of the path; 'free': curvature unbounded (a simulation study, e.g. the paper's Fig. 7A); "
-    "'seed' is an older name of 'paper'."
+    "'physical': tendon bounds (every command executable); 'path_arcs': the K/Phi ranges of "
+    "the path's arcs, as the paper bounds them; 'free': curvature unbounded (a simulation "
+    "study, e.g. the paper's Fig. 7A); 'paper' and 'seed' are other names of 'path_arcs'."
 )
 CentrelinePoints = Annotated[
     list[Vector3],
@@ -227,5 +227,5 @@ class GrowSweepParams(RobotParam):
     methods: list[GrowMethodIn] = Field(
         default_factory=lambda: list(GROW_METHODS), min_length=1, description="Grow methods."
     )
-    bounds: BoundsIn = Field(default="paper", description=BOUNDS_DESCRIPTION)
+    bounds: BoundsIn = Field(default="path_arcs", description=BOUNDS_DESCRIPTION)
     steps: int = Field(default=40, ge=2, le=MAX_STEPS)

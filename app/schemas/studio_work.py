@@ -13,11 +13,12 @@ import json
 from collections.abc import Mapping
 from typing import Annotated, Any, Literal
 
-from pydantic import ConfigDict, Field
+from pydantic import BeforeValidator, ConfigDict, Field
 
 from app.schemas.base import FiniteFloat, StrictModel, validated
 from app.schemas.grow import GrowMethodIn
 from core.errors import InvalidInput
+from core.grow import BOUNDS_ALIASES
 
 WORK_VERSION = 1
 """The document's schema version this studio writes and reads."""
@@ -96,7 +97,10 @@ class CurveWork(WorkModel):
     base_stage: FiniteFloat | None = Field(default=None, description="Stage insertion (m).")
     height_mm: float = Field(default=250.0, ge=0.0, le=10_000.0)
     method: GrowMethodIn = "heuristic"
-    bounds: Literal["physical", "paper", "free"] = "physical"
+    bounds: Annotated[
+        Literal["physical", "path_arcs", "free"],
+        BeforeValidator(lambda v: BOUNDS_ALIASES.get(v, v)),
+    ] = "physical"
     fitted: bool = Field(default=False, description="Whether the waypoints were fitted.")
     plan: GrowPlanWork | None = None
 

@@ -247,7 +247,7 @@ def growable_path(fit: CentrelineFit, *, bend_limits: bool = True) -> ArcPath:
     Args:
         fit: The fit.
         bend_limits: Refuse arcs bending more than a module can (growth within the tendon
-            bounds); False refuses only a length out of reach ("paper" and "free" bounds
+            bounds); False refuses only a length out of reach ("path_arcs" and "free" bounds
             ignore the tendon bounds).
 
     Raises:

@@ -48,7 +48,7 @@ class GrowthStep:
         path_error: Mean distance of the N*M backbone points to their path points (m).
         solve_time: Time to compute this step's command (s).
         feasible: Whether the module arcs are within the tendon bounds (always true for
-            "physical" bounds; "paper" and "free" bounds ignore them).
+            "physical" bounds; "path_arcs" and "free" bounds ignore them).
     """
 
     arcs: NDArray[np.float64]
@@ -68,7 +68,7 @@ class GrowthResult:
         robot: The robot grown (a hypothetical one when ``min_module_length`` was given).
         path: The desired path.
         method: "heuristic", "full" or "selective".
-        bounds: "paper" (the paper's K/Phi bounds), "physical" (tendon bounds) or "free"
+        bounds: "path_arcs" (the paper's K/Phi bounds), "physical" (tendon bounds) or "free"
             (curvature unbounded).
         schedule: Scheduled stage insertion and module lengths per step.
         steps: The growth steps.
@@ -141,7 +141,7 @@ def _variables_of_arcs(
     lower: NDArray[np.float64],
     upper: NDArray[np.float64],
 ) -> NDArray[np.float64]:
-    if bounds == "paper":
+    if bounds == "path_arcs":
         S = arcs[:, 0]
         K = np.where(S > 0.0, arcs[:, 1] / S, 0.0)
         return np.stack([S, K, arcs[:, 2]], axis=1).ravel()
@@ -156,7 +156,7 @@ def _arcs_of_variables(
     z: NDArray[np.float64], bounds: GrowBounds, robot: Robot
 ) -> NDArray[np.float64]:
     v = z.reshape(robot.n_modules, 3)
-    if bounds == "paper":
+    if bounds == "path_arcs":
         arcs = np.stack([v[:, 0], v[:, 1] * v[:, 0], v[:, 2]], axis=1)
         flip = arcs[:, 1] < 0.0
         arcs[flip, 1] *= -1.0
@@ -176,13 +176,13 @@ def _starting_points(
     upper: NDArray[np.float64],
     bounds: GrowBounds,
 ) -> NDArray[np.float64]:
-    """Candidate starts (c, 3N): heuristic, previous step, and for "paper" bounds the heuristic
+    """Candidate starts (c, 3N): heuristic, previous step, and for "path_arcs" bounds the heuristic
     with free directions at mid-range (a planar path makes Phi at its bounds a stationary
     point the local solver cannot leave)."""
     starts = [heuristic]
     if previous is not None:
         starts.append(np.where(free > 0, previous, heuristic))
-    if bounds == "paper":
+    if bounds == "path_arcs":
         mid = heuristic.copy()
         phi = np.arange(2, heuristic.size, 3)
         moving = free[phi] > 0
@@ -248,8 +248,8 @@ def grow_to_shape(
         path: Desired path (its frame is the stage base, z along the unbent arm).
         method: "heuristic" (paper A2), "full" (paper eq. 3 on every module) or "selective"
             (eq. 3 only on modules straddling two desired arcs, the rest heuristic).
-        bounds: "physical" (tendon bounds: every command is executable), "paper" (the paper's
-            K/Phi ranges of the path; arcs may need tendons outside the bounds) or "free"
+        bounds: "physical" (tendon bounds: every command is executable), "path_arcs" (the
+            paper's K/Phi ranges of the path; arcs may need tendons outside the bounds) or "free"
             (curvature unbounded, module lengths as scheduled; a simulation study).
         min_module_length: Grow a hypothetical robot with this L0 (m) instead (Fig. 7A).
         steps: Number of growth states K >= 2 (start and final shape included).
@@ -319,7 +319,7 @@ def grow_to_shape(
                     lambda_path=lambda_path,
                     # Tendon coordinates are Cartesian in the bend: no Phi-bound stationary
                     # points to escape, so the better start is enough.
-                    scout_iterations=4 if bounds == "paper" else 0,
+                    scout_iterations=4 if bounds == "path_arcs" else 0,
                 )
                 previous = optimum.variables
                 arcs = _arcs_of_variables(optimum.variables, bounds, robot)

@@ -11,7 +11,7 @@ problem, solved by Levenberg-Marquardt (Gauss-Newton with damping, bounds by an 
 in one compiled kernel per (N, M, bounds), warm-started from the previous step.
 
 Three variable sets ("bounds"):
-- "paper": per module (S_i, K_i, Phi_i) with S_i fixed by the growth schedule and the paper's
+- "path_arcs": per module (S_i, K_i, Phi_i) with S_i fixed by the growth schedule and the paper's
   bounds q_Smin = {min K, min Phi}, q_Smax = {max K, max Phi} over the path's arcs.
 - "physical": the 3N tendon extensions within [0, Lmax - L0]: every module can make its arc.
 - "free": per module (S_i, K_i cos Phi_i, K_i sin Phi_i) with S_i fixed by the schedule and the
@@ -33,30 +33,32 @@ from core._compiled import CompiledFunction
 from core.errors import InvalidInput
 from core.kinematics.arc_backbone import backbone_of_bending_sx
 
-GrowBounds = Literal["paper", "physical", "free"]
-"""Variables of the growth optimization: "paper" bounds the arcs (S, K, Phi) by the ranges of
+GrowBounds = Literal["path_arcs", "physical", "free"]
+"""Variables of the growth optimization: "path_arcs" bounds the arcs (S, K, Phi) by the ranges of
 the desired path, as the paper does; "physical" bounds the tendons (every command executable);
 "free" leaves the curvature unbounded."""
 
-BOUNDS_ALIASES: dict[str, GrowBounds] = {"seed": "paper"}
-"""Older names of the bounds: "seed" is "paper"."""
+BOUNDS_ALIASES: dict[str, GrowBounds] = {"paper": "path_arcs", "seed": "path_arcs"}
+"""Other names of the bounds: "paper" and "seed" are "path_arcs"."""
 
 
 def check_bounds(bounds: str) -> GrowBounds:
     """``bounds`` as a :data:`GrowBounds` (aliases resolved).
 
     Raises:
-        InvalidInput: not "paper", "physical", "free" or an alias (field ``bounds``).
+        InvalidInput: not "path_arcs", "physical", "free" or an alias (field ``bounds``).
     """
     bounds = BOUNDS_ALIASES.get(bounds, bounds)
-    if bounds == "paper":
-        return "paper"
+    if bounds == "path_arcs":
+        return "path_arcs"
     if bounds == "physical":
         return "physical"
     if bounds == "free":
         return "free"
     raise InvalidInput(
-        "bounds", f"must be 'paper', 'physical' or 'free' ('seed' = 'paper'), got {bounds!r}"
+        "bounds",
+        f"must be 'path_arcs', 'physical' or 'free' ('paper' and 'seed' = 'path_arcs'), "
+        f"got {bounds!r}",
     )
 
 
@@ -73,7 +75,7 @@ def _bending_of_variables(z: ca.SX, params: ca.SX, bounds: GrowBounds, n: int) -
     rows = []
     for i in range(n):
         a, b, c = z[3 * i], z[3 * i + 1], z[3 * i + 2]
-        if bounds == "paper":
+        if bounds == "path_arcs":
             S, K, Phi = a, b, c
             rows += [S, K * S * ca.cos(Phi), K * S * ca.sin(Phi)]
         elif bounds == "free":

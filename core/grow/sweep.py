@@ -32,7 +32,7 @@ class GrowSweep:
     Attributes:
         parameter: "min_module_length" or "segment_length".
         values: The swept values (V,) (m).
-        bounds: "paper" or "physical" ("seed" is an alias of "paper").
+        bounds: "path_arcs" or "physical" ("paper" and "seed" are aliases of "path_arcs").
         methods: The methods run.
         tip_error: method -> mean tip error over the growth steps (V,) (m).
         tip_error_max: method -> largest tip error over the growth (V,) (m).
@@ -105,7 +105,7 @@ def sweep_min_module_length(
     path: ArcPath | None = None,
     min_lengths: ArrayLike = DEFAULT_MIN_LENGTHS,
     methods: tuple[GrowMethod, ...] = GROW_METHODS,
-    bounds: GrowBounds = "paper",
+    bounds: GrowBounds = "path_arcs",
     steps: int = 40,
 ) -> GrowSweep:
     """Grow ``path`` (default: the inverted S) with hypothetical robots of each L0.
@@ -126,7 +126,7 @@ def sweep_segment_length(
     segment_lengths: ArrayLike = DEFAULT_SEGMENT_LENGTHS,
     min_module_length: float = 0.08,
     methods: tuple[GrowMethod, ...] = GROW_METHODS,
-    bounds: GrowBounds = "paper",
+    bounds: GrowBounds = "path_arcs",
     steps: int = 40,
 ) -> GrowSweep:
     """Grow inverted-S paths (K = 4.9087 1/m, Phi = 0, pi, pi) with longer and longer arcs.

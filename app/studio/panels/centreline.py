@@ -45,7 +45,7 @@ _log = logging.getLogger(__name__)
 ROOT = "/centreline"
 GROWTH_STEPS = 30
 POINTS_PER_MODULE = 10
-BOUNDS = ("physical", "paper", "free")
+BOUNDS = ("physical", "path_arcs", "free")
 ARC_COLOURS = (
     (230, 25, 75),
     (60, 180, 75),
@@ -155,8 +155,8 @@ class CentrelinePanel:
                 "Curve bounds",
                 BOUNDS,
                 initial_value="physical",
-                hint="physical: tendon bounds; paper: the path's K/Phi ranges; free: "
-                "curvature unbounded (simulation only, the arm plays the clipped tendons)",
+                hint="physical: tendon bounds; path_arcs: the K/Phi ranges of the path's arcs; "
+                "free: curvature unbounded (simulation only, the arm plays the clipped tendons)",
             )
             self.grow_button = gui.add_button("Grow along it", icon=viser.Icon.PLANT, disabled=True)
             self.play_button = gui.add_button(

@@ -49,7 +49,7 @@ def test_catalog_covers_every_method_and_kind(robot: Robot) -> None:
             assert f"ik {method} {kind}" in labels
             assert f"ik {method} solve {kind}" in labels
             assert f"ik batch {method} solve {kind}" in labels
-    for bounds in ("physical", "paper", "free"):
+    for bounds in ("physical", "path_arcs", "free"):
         assert any(label.startswith("grow step") and bounds in label for label in labels)
     assert any(label.startswith("arc backbone") for label in labels)
     assert "workspace tip batch" in labels

@@ -44,7 +44,7 @@ def test_the_inverted_s_bends_too_tightly_for_the_modules_at_their_lengths() -> 
     assert "at its length" in fit.reasons[0]
     with pytest.raises(InvalidInput):
         growable_path(fit)
-    assert growable_path(fit, bend_limits=False) is fit.path  # "paper"/"free" bounds
+    assert growable_path(fit, bend_limits=False) is fit.path  # "path_arcs"/"free" bounds
 
 
 def test_too_tight_a_bend_is_reported_and_refused_for_growing() -> None:

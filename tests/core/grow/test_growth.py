@@ -10,7 +10,7 @@ from core.grow import ArcPath, grow_to_shape, hypothetical_robot, inverted_s
 def seed_runs() -> dict[str, object]:
     robot, path = Robot(), inverted_s()
     return {
-        m: grow_to_shape(robot, path, method=m, bounds="paper", steps=30)
+        m: grow_to_shape(robot, path, method=m, bounds="path_arcs", steps=30)
         for m in ("heuristic", "full", "selective")
     }
 
@@ -72,7 +72,7 @@ def test_bad_options_are_rejected() -> None:
 def test_free_bounds_follow_the_inverted_s_closer_than_the_papers() -> None:
     robot, path = Robot(), inverted_s()
     free = grow_to_shape(robot, path, method="full", bounds="free", steps=30)
-    paper = grow_to_shape(robot, path, method="full", bounds="paper", steps=30)
+    paper = grow_to_shape(robot, path, method="full", bounds="path_arcs", steps=30)
     assert free.bounds == "free"
     assert free.tip_errors.max() < 0.5 * paper.tip_errors.max()
     assert free.tip_errors.max() < 1e-3

@@ -1,7 +1,9 @@
 import numpy as np
+import pytest
 
 from core import Robot
-from core.grow import compiled_grow_step, desired_backbone, inverted_s, optimize_step
+from core.errors import InvalidInput
+from core.grow import check_bounds, compiled_grow_step, desired_backbone, inverted_s, optimize_step
 
 
 def test_recovers_a_reachable_shape_from_a_straight_start() -> None:
@@ -9,7 +11,7 @@ def test_recovers_a_reachable_shape_from_a_straight_start() -> None:
     path = inverted_s()
     lengths = np.full(3, 0.16)
     desired = desired_backbone(path, 0.0, lengths, points_per_module=10)
-    kernel = compiled_grow_step(3, 10, "paper")
+    kernel = compiled_grow_step(3, 10, "path_arcs")
     lower = np.ravel(np.stack([lengths, np.zeros(3), np.zeros(3)], 1))
     upper = np.ravel(np.stack([lengths, np.full(3, 4.9087), np.full(3, np.pi)], 1))
     start = np.ravel(np.stack([lengths, np.full(3, 2.0), [0.3, 2.8, 2.8]], 1))
@@ -32,3 +34,14 @@ def test_fixed_variables_do_not_move() -> None:
     result = optimize_step(kernel, start, lower, upper, desired, params, free=free)
     np.testing.assert_allclose(result.variables[free == 0], 0.05)
     assert np.all(result.variables >= lower) and np.all(result.variables <= upper)
+
+
+@pytest.mark.parametrize("name", ["path_arcs", "paper", "seed"])
+def test_the_path_arcs_bounds_answer_to_their_other_names(name: str) -> None:
+    assert check_bounds(name) == "path_arcs"
+
+
+def test_unknown_bounds_are_refused_naming_bounds_and_the_choices() -> None:
+    with pytest.raises(InvalidInput) as info:
+        check_bounds("loose")
+    assert info.value.field == "bounds" and "'path_arcs'" in str(info.value)

@@ -12,7 +12,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from app.jobs.kind import CHUNK_TARGETS, JobKind, single_step_kind
+    from app.jobs.kind import CHUNK_TARGETS, ArrayJobKind, JobKind, JsonJobKind, single_step_kind
     from app.jobs.registry import JOB_KINDS
     from app.jobs.runner import JobRunner
     from app.jobs.store import JOB_STATUSES, JobRecord, JobStatus, JobStore
@@ -20,7 +20,9 @@ if TYPE_CHECKING:
 
 _MODULE_OF = {
     "CHUNK_TARGETS": "kind",
+    "ArrayJobKind": "kind",
     "JobKind": "kind",
+    "JsonJobKind": "kind",
     "single_step_kind": "kind",
     "JOB_KINDS": "registry",
     "JobRunner": "runner",
@@ -36,11 +38,13 @@ __all__ = [
     "CHUNK_TARGETS",
     "JOB_KINDS",
     "JOB_STATUSES",
+    "ArrayJobKind",
     "JobKind",
     "JobRecord",
     "JobRunner",
     "JobStatus",
     "JobStore",
+    "JsonJobKind",
     "execute_chunk",
     "single_step_kind",
     "warm_up",

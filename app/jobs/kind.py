@@ -1,5 +1,6 @@
-"""What a batch job kind is: :class:`JobKind`, and :func:`single_step_kind` for kinds made of one
-function.
+"""What a batch job kind is: :class:`JobKind`, whose chunks make the result as JSON
+(:class:`JsonJobKind`) or as arrays (:class:`ArrayJobKind`), and :func:`single_step_kind` for
+kinds made of one function.
 
 Chunks are planned from the params alone (never from the executor), so a job gives the same
 result on the local pool, on Dask, and after a restart that resumes it half-way.
@@ -24,13 +25,14 @@ CHUNK_TARGETS = 1000
 Payload = dict[str, Any]
 ChunkResult = dict[str, Any]
 EncodedChunk = str | bytes
-"""A chunk's result as it travels and is stored: JSON text, or NPZ bytes for a kind with
-:attr:`JobKind.json_of_arrays`."""
+"""A chunk's result as it travels and is stored: JSON text, or NPZ bytes for an
+:class:`ArrayJobKind`."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class JobKind:
-    """One kind of batch job.
+    """One kind of batch job: what every kind has (:class:`JsonJobKind` and
+    :class:`ArrayJobKind` say how its chunks make the result).
 
     Attributes:
         name: The ``kind`` of ``POST /api/v1/jobs``.
@@ -42,29 +44,12 @@ class JobKind:
         run_chunk: (robot, payload, carry) -> chunk result; runs in a worker process. ``carry``
             is the previous chunk's result for sequential kinds, else None.
         to_csv: result -> CSV text, or None (no CSV export).
-        combine: (robot, params, chunk results in order) -> the job result (JSON-able); for
-            kinds of JSON chunks (every kind without ``json_of_arrays``).
         check: (robot, params) -> None, raising ValueError("field: ...") for params that only
             the robot can judge (e.g. tendon bounds); runs at submission.
         render_png: result -> PNG bytes, for kinds with a plot (``/result?format=png``).
-        sequential: Chunk i + 1 needs chunk i's result (run one at a time, in order).
-        combine_json: Optional fast path for ``combine``: chunk results as JSON texts -> the
-            result as JSON text (skips parsing and re-encoding large results).
-        exports: Files made from the result besides the PNG plot, by result format (``"npz"``,
-            ``"ply"``): (media type, result -> bytes); stored with the result and served at
-            ``/result?format=NAME``.
         light: A chunk takes milliseconds and little memory (a bounded number of IK solves),
             so a server whose workers are still warming up may run it itself (see
             :mod:`app.jobs.runner`); other kinds always wait for a worker and its memory cap.
-        json_of_arrays: For kinds whose chunks return named arrays, one row per item (see
-            :mod:`app.jobs.array_result`): the joined arrays -> the result as JSON-able dict.
-            Chunks then travel and are stored as NPZ, the stored chunks are the result (its
-            ``npz`` export joins them), ``exports`` are not used, and the kind has no
-            ``combine`` or ``combine_json`` and cannot be ``sequential``.
-        result_arrays: For kinds with ``json_of_arrays`` whose chunks store less than their
-            result shows (values the robot derives, constants): (robot, one stored chunk's
-            arrays) -> that chunk's rows of the result (what the ``npz`` export holds and
-            ``json_of_arrays`` reads). None: the stored arrays are the result's.
     """
 
     name: str
@@ -73,30 +58,50 @@ class JobKind:
     result_model: type[BaseModel]
     plan: Callable[[Robot, dict[str, Any]], list[Payload]]
     run_chunk: Callable[[Robot, Payload, ChunkResult | None], ChunkResult]
-    to_csv: Callable[[dict[str, Any]], str] | None
-    combine: Callable[[Robot, dict[str, Any], list[ChunkResult]], dict[str, Any]] | None = None
+    to_csv: Callable[[dict[str, Any]], str] | None = None
     check: Callable[[Robot, dict[str, Any]], None] | None = None
     render_png: Callable[[dict[str, Any]], bytes] | None = None
-    sequential: bool = False
+    light: bool = False
+
+
+@dataclass(frozen=True, kw_only=True)
+class JsonJobKind(JobKind):
+    """A kind whose chunks return JSON, combined into the result once all are done.
+
+    Attributes:
+        combine: (robot, params, chunk results in order) -> the job result (JSON-able).
+        combine_json: Optional fast path for ``combine``: chunk results as JSON texts -> the
+            result as JSON text (skips parsing and re-encoding large results).
+        sequential: Chunk i + 1 needs chunk i's result (run one at a time, in order).
+        exports: Files made from the result besides the PNG plot, by result format (``"npz"``,
+            ``"ply"``): (media type, result -> bytes); stored with the result and served at
+            ``/result?format=NAME``.
+    """
+
+    combine: Callable[[Robot, dict[str, Any], list[ChunkResult]], dict[str, Any]]
     combine_json: Callable[[list[str]], str] | None = None
+    sequential: bool = False
     exports: Mapping[str, tuple[str, Callable[[dict[str, Any]], bytes]]] = field(
         default_factory=dict
     )
-    light: bool = False
-    json_of_arrays: Callable[[dict[str, Any]], dict[str, Any]] | None = None
-    result_arrays: Callable[[Robot, dict[str, Any]], dict[str, Any]] | None = None
 
-    def __post_init__(self) -> None:
-        if self.json_of_arrays is None and self.combine is None:
-            raise TypeError(f"job kind {self.name!r}: JSON chunks need a combine")
-        if self.json_of_arrays is not None and (
-            self.combine is not None or self.combine_json is not None or self.sequential
-        ):
-            raise TypeError(
-                f"job kind {self.name!r}: array chunks are the result (no combine, not sequential)"
-            )
-        if self.result_arrays is not None and self.json_of_arrays is None:
-            raise TypeError(f"job kind {self.name!r}: result_arrays needs array chunks")
+
+@dataclass(frozen=True, kw_only=True)
+class ArrayJobKind(JobKind):
+    """A kind whose chunks return named arrays, one row per item (see
+    :mod:`app.jobs.array_result`). Chunks travel and are stored as NPZ, the stored chunks are
+    the result (its ``npz`` export joins them); chunks are independent (never sequential).
+
+    Attributes:
+        json_of_arrays: The joined arrays -> the result as a JSON-able dict.
+        result_arrays: For kinds whose chunks store less than their result shows (values the
+            robot derives, constants): (robot, one stored chunk's arrays) -> that chunk's rows
+            of the result (what the ``npz`` export holds and ``json_of_arrays`` reads). None:
+            the stored arrays are the result's.
+    """
+
+    json_of_arrays: Callable[[dict[str, Any]], dict[str, Any]]
+    result_arrays: Callable[[Robot, dict[str, Any]], dict[str, Any]] | None = None
 
 
 Progress = Callable[[float], None]
@@ -120,13 +125,13 @@ def single_step_kind(
     check: Callable[[Robot, dict[str, Any]], None] | None = None,
     to_csv: Callable[[dict[str, Any]], str] | None = None,
     render_png: Callable[[dict[str, Any]], bytes] | None = None,
-) -> JobKind:
+) -> JsonJobKind:
     """A kind that runs as one chunk: ``run(params, progress) -> result`` in a worker.
 
     ``run`` raises :class:`core.errors.InvalidInput` for bad params (the job fails with that
     message); its progress calls are not reported (the job goes from 0 to 1 when the chunk is done).
     """
-    return JobKind(
+    return JsonJobKind(
         name=name,
         description=description,
         params_model=params_model,

@@ -10,7 +10,7 @@ from contextlib import contextmanager
 from typing import Any, TypeVar
 
 from app.jobs.array_result import NPZ_MEDIA_TYPE, arrays_of_npz, joined_arrays, npz_bytes
-from app.jobs.kind import JobKind
+from app.jobs.kind import ArrayJobKind, JobKind
 from app.jobs.registry import JOB_KINDS
 from app.jobs.store import JobRecord, JobStore
 from app.jobs.worker import encode_json, robot_from_json
@@ -31,7 +31,7 @@ def result_json(
     store: JobStore, record: JobRecord, *, kinds: Mapping[str, JobKind] = JOB_KINDS
 ) -> str:
     """The result of the done job ``record`` as JSON text: as stored, or made from its arrays
-    (kinds with :attr:`JobKind.json_of_arrays`)."""
+    (an :class:`ArrayJobKind`)."""
     text = _from_arrays(store, record, kinds.get(record.kind), encode_json)
     return text if text is not None else store.result_json(record.id) or "null"
 
@@ -45,7 +45,7 @@ def _from_arrays(
     """``make`` of the result (as the kind's JSON) made from the job's arrays; None for a kind
     without array results, or a job done before its kind kept arrays."""
     chunks = _npz_chunks(store, record, kind)
-    if kind is None or kind.json_of_arrays is None or not chunks:
+    if not isinstance(kind, ArrayJobKind) or not chunks:
         return None
     arrays = _result_arrays(store, record, kind, chunks)
     with _collections_paused():
@@ -53,7 +53,7 @@ def _from_arrays(
 
 
 def _result_arrays(
-    store: JobStore, record: JobRecord, kind: JobKind, chunks: list[bytes]
+    store: JobStore, record: JobRecord, kind: ArrayJobKind, chunks: list[bytes]
 ) -> dict[str, Any]:
     """The result's arrays from a job's stored NPZ chunks (each shown by the kind's
     ``result_arrays``, if it has one, before they are joined)."""
@@ -84,7 +84,7 @@ def _collections_paused() -> Iterator[None]:
 def _npz_chunks(store: JobStore, record: JobRecord, kind: JobKind | None) -> list[bytes]:
     """The NPZ chunks that are the result of a kind with array results (none for other kinds,
     and for a job done before its kind kept arrays: its result is JSON text)."""
-    if kind is None or kind.json_of_arrays is None:
+    if not isinstance(kind, ArrayJobKind):
         return []
     chunks = store.chunk_results(record.id)
     blobs = [c for c in chunks if isinstance(c, bytes)]
@@ -107,7 +107,11 @@ def result_file(
         InvalidInput: the job's kind has no such format (field ``format``).
     """
     kind = kinds.get(record.kind)
-    if fmt == "npz" and kind is not None and (chunks := _npz_chunks(store, record, kind)):
+    if (
+        fmt == "npz"
+        and isinstance(kind, ArrayJobKind)
+        and (chunks := _npz_chunks(store, record, kind))
+    ):
         return NPZ_MEDIA_TYPE, npz_bytes(_result_arrays(store, record, kind, chunks))
     if fmt in STORED_FORMATS:
         stored = store.artifact(record.id, fmt)

@@ -53,7 +53,7 @@ from typing import Any
 
 from app.jobs.dask_chunks import interrupt_job, run_interruptible
 from app.jobs.db_lock import DatabaseLock
-from app.jobs.kind import EncodedChunk, JobKind, Payload
+from app.jobs.kind import ArrayJobKind, EncodedChunk, JobKind, JsonJobKind, Payload
 from app.jobs.registry import JOB_KINDS
 from app.jobs.store import ChunksMissingError, ClaimedJob, JobStore, database_error_text
 from app.jobs.worker import DEFAULT_WARM_UP, encode_json, robot_from_json, warm_up
@@ -417,11 +417,11 @@ class JobRunner:
             robot_json=robot_json,
             params=claimed.params,
             payloads=payloads,
-            # A chunk stored in another encoding (by an older server) is computed again.
+            # A chunk stored in another encoding than its kind's is computed again.
             results={
                 i: r
                 for i, r in claimed.chunks.items()
-                if i < len(payloads) and isinstance(r, bytes) == (kind.json_of_arrays is not None)
+                if i < len(payloads) and isinstance(r, bytes) == isinstance(kind, ArrayJobKind)
             },
         )
         if self.dask_scheduler is not None and self._executor is None:
@@ -437,14 +437,15 @@ class JobRunner:
             for job in self._active.values():
                 if in_flight >= window:
                     break
-                if job.kind.sequential and job.in_flight:
+                sequential = isinstance(job.kind, JsonJobKind) and job.kind.sequential
+                if sequential and job.in_flight:
                     continue
                 pending = job.pending()
                 if not pending:
                     continue
                 index = pending[0]
                 carry = None
-                if job.kind.sequential and index > 0:
+                if sequential and index > 0:
                     previous = job.results[index - 1]
                     assert isinstance(previous, str)  # sequential kinds have JSON results
                     carry = previous
@@ -534,15 +535,16 @@ class JobRunner:
 
     def _finish(self, job: _ActiveJob) -> None:
         text, artifacts = None, None
-        if job.kind.json_of_arrays is None:  # else the stored chunks are the result
+        kind = job.kind
+        if isinstance(kind, JsonJobKind):  # else the stored chunks are the result
             try:
                 chunks = [job.results[i] for i in range(len(job.payloads))]
-                text, artifacts = _combined(job, [c for c in chunks if isinstance(c, str)])
+                text, artifacts = _combined(job, kind, [c for c in chunks if isinstance(c, str)])
             except Exception as exc:
                 self._abandon(job, error=f"combining results: {_describe(exc)}")
                 return
         try:
-            keep_chunks = job.kind.json_of_arrays is not None
+            keep_chunks = isinstance(kind, ArrayJobKind)
             self.store.finish(job.id, text, artifacts, keep_chunks=keep_chunks)
         except ChunksMissingError as exc:
             self._abandon(job, error=str(exc))
@@ -639,9 +641,10 @@ class JobRunner:
                 self._abandon(job, error=error or self._worker_death())
 
 
-def _combined(job: _ActiveJob, texts: list[str]) -> tuple[str, dict[str, tuple[str, bytes]]]:
+def _combined(
+    job: _ActiveJob, kind: JsonJobKind, texts: list[str]
+) -> tuple[str, dict[str, tuple[str, bytes]]]:
     """The result of a job of JSON chunks, as JSON text, and its PNG plot and exports."""
-    kind = job.kind
     if len(texts) != len(job.payloads):
         raise TypeError("a chunk result is not JSON text")
     if kind.combine_json is not None:
@@ -649,7 +652,6 @@ def _combined(job: _ActiveJob, texts: list[str]) -> tuple[str, dict[str, tuple[s
         needs_result = kind.render_png is not None or bool(kind.exports)
         result = json.loads(text) if needs_result else None
     else:
-        assert kind.combine is not None  # a kind of JSON chunks has one (JobKind)
         result = kind.combine(job.robot, job.params, [json.loads(t) for t in texts])
         text = encode_json(result)
     artifacts = {}

@@ -12,7 +12,7 @@ from typing import Any
 import orjson
 
 from app.jobs.array_result import npz_bytes
-from app.jobs.kind import Payload
+from app.jobs.kind import ArrayJobKind, Payload
 from app.jobs.registry import JOB_KINDS
 from core import (
     IKMethod,
@@ -44,7 +44,7 @@ def execute_chunk(
     carry = None if carry_json is None else json.loads(carry_json)
     job_kind = JOB_KINDS[kind]
     result = job_kind.run_chunk(robot_from_json(robot_json), payload, carry)
-    if job_kind.json_of_arrays is not None:
+    if isinstance(job_kind, ArrayJobKind):
         return npz_bytes(result)
     return encode_json(result)
 

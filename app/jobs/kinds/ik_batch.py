@@ -18,8 +18,8 @@ from pydantic import BaseModel, Field
 from app.jobs._csv import csv_text, solve_header
 from app.jobs.kind import (
     CHUNK_TARGETS,
+    ArrayJobKind,
     ChunkResult,
-    JobKind,
     Payload,
     split_chunks,
 )
@@ -170,7 +170,7 @@ def _ik_batch_csv(result: dict[str, Any]) -> str:
     return csv_text(header, table)
 
 
-IK_BATCH = JobKind(
+IK_BATCH = ArrayJobKind(
     name="ik_batch",
     description="Many IK problems; result {'results': [<what /ik returns>, ...]}, also as "
     "arrays at /result?format=npz.",

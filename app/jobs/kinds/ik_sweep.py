@@ -13,7 +13,7 @@ from pydantic import BaseModel, Field, model_validator
 from app.jobs._csv import csv_text
 from app.jobs.kind import (
     ChunkResult,
-    JobKind,
+    JsonJobKind,
     Payload,
 )
 from app.schemas import (
@@ -257,7 +257,7 @@ def _check_sweep(robot: Robot, params: dict[str, Any]) -> None:
         check_one_target_kind(params["targets"])
 
 
-SWEEP = JobKind(
+SWEEP = JsonJobKind(
     name="sweep",
     description="A trajectory solved over a grid of IK methods x options; PNG plot at "
     "/result?format=png.",

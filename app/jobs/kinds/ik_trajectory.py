@@ -9,7 +9,7 @@ from app.jobs._csv import csv_text, solve_header
 from app.jobs.kind import (
     CHUNK_TARGETS,
     ChunkResult,
-    JobKind,
+    JsonJobKind,
     Payload,
     split_chunks,
 )
@@ -66,7 +66,7 @@ def _trajectory_csv(result: dict[str, Any]) -> str:
     return csv_text(header, table)
 
 
-IK_TRAJECTORY = JobKind(
+IK_TRAJECTORY = JsonJobKind(
     name="ik_trajectory",
     description="A trajectory IK; result as /ik/trajectory returns.",
     params_model=TrajectoryRequest,

@@ -14,7 +14,7 @@ import numpy as np
 
 from app.jobs._csv import csv_text
 from app.jobs.array_result import NPZ_MEDIA_TYPE
-from app.jobs.kind import ChunkResult, JobKind, Payload
+from app.jobs.kind import ChunkResult, JsonJobKind, Payload
 from app.schemas.workspace import CHUNK_SAMPLES, WorkspaceJobParams, WorkspaceJobResult
 from app.workspace import voxel_result, workspace_npz, workspace_ply, workspace_png
 from core import Robot
@@ -90,7 +90,7 @@ def _workspace_csv(result: dict[str, Any]) -> str:
     return csv_text(["x", "y", "z", "dexterity", "count", "shell"], rows)
 
 
-WORKSPACE = JobKind(
+WORKSPACE = JsonJobKind(
     name="workspace",
     description="The reachable workspace for a target kind ('position' or 'axis') from many "
     "samples, as voxels with their best dexterity; with a 'path', also the translations of "

@@ -4,13 +4,14 @@ result as the endpoints, and a one-function kind is one entry."""
 from __future__ import annotations
 
 import json
+from typing import Any
 
 import numpy as np
 import pytest
 from job_testing import pick_and_place_target_dicts
 
 from app.jobs.array_result import arrays_of_npz, joined_arrays, npz_bytes
-from app.jobs.kind import CHUNK_TARGETS, JobKind, single_step_kind
+from app.jobs.kind import CHUNK_TARGETS, ArrayJobKind, JsonJobKind, single_step_kind
 from app.jobs.kinds import IK_BATCH
 from app.jobs.kinds.ik_batch import result_arrays
 from app.jobs.registry import JOB_KINDS
@@ -115,12 +116,12 @@ def test_mixed_target_kinds_are_solved_one_by_one() -> None:
 def test_trajectory_chunks_carry_the_last_tendons() -> None:
     targets = pick_and_place_target_dicts(ROBOT, steps=CHUNK_TARGETS + 30)
     kind = JOB_KINDS["ik_trajectory"]
+    assert isinstance(kind, JsonJobKind)
     params = {"targets": targets, "method": "cost3", "mode": "stepwise"}
     first, second = kind.plan(ROBOT, params)
     a = execute_chunk("ik_trajectory", ROBOT_JSON, first, None)
     assert isinstance(a, str)  # a JSON kind
     b = execute_chunk("ik_trajectory", ROBOT_JSON, second, a)
-    assert kind.combine is not None
     combined = kind.combine(ROBOT, params, [json.loads(a), json.loads(b)])
     whole = solve_trajectory_dict(ROBOT, params)
     assert np.allclose(combined["tendons"], whole["tendons"], atol=1e-12)
@@ -145,9 +146,18 @@ def test_a_one_function_kind() -> None:
 
 
 def test_a_kind_combines_json_chunks_and_keeps_array_chunks_as_they_are() -> None:
-    json_kind = {**IK_BATCH.__dict__, "json_of_arrays": None}
-    with pytest.raises(TypeError, match="need a combine"):
-        JobKind(**json_kind)
-    for extra in ({"combine": lambda robot, params, chunks: {}}, {"sequential": True}):
-        with pytest.raises(TypeError, match="array chunks are the result"):
-            JobKind(**{**IK_BATCH.__dict__, **extra})
+    common = {
+        name: getattr(IK_BATCH, name)
+        for name in ("name", "description", "params_model", "result_model", "plan", "run_chunk")
+    }
+    with pytest.raises(TypeError, match="combine"):
+        JsonJobKind(**common)  # JSON chunks need a combine
+    extras: list[dict[str, Any]] = [
+        {"combine": lambda robot, params, chunks: {}},
+        {"sequential": True},
+    ]
+    for extra in extras:
+        with pytest.raises(TypeError, match="unexpected keyword"):
+            ArrayJobKind(**common, json_of_arrays=IK_BATCH.json_of_arrays, **extra)
+    assert isinstance(JOB_KINDS["ik_batch"], ArrayJobKind)
+    assert isinstance(JOB_KINDS["ik_trajectory"], JsonJobKind)

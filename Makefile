@@ -30,6 +30,7 @@ run: $(KERNELS)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/lint-imports
 
 typecheck: $(STAMP)
 	$(BIN)/pyright
@@ -52,4 +53,4 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/ik_pick_and_place.py
 
 clean:
-	rm -rf $(VENV) .pytest_cache .ruff_cache
+	rm -rf $(VENV) .pytest_cache .ruff_cache .import_linter_cache

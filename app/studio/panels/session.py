@@ -10,14 +10,17 @@ itself (:class:`~app.studio.work.StudioWorkKeeper`), so a restart shows it again
 from __future__ import annotations
 
 import datetime
+from typing import TYPE_CHECKING
 
 import viser
 
 from app.schemas.studio_work import work_to_json
 from app.studio.context import StudioContext
 from app.studio.downloads import send_download
-from app.studio.work import StudioWorkKeeper
 from core.errors import InvalidInput
+
+if TYPE_CHECKING:  # the keeper is handed in: it reads the panels, this panel only uses it
+    from app.studio.work import StudioWorkKeeper
 
 KEPT = "Your work (scene, strokes, plans, waypoints, trail) is kept across restarts."
 NOT_KEPT = "This studio keeps no work across restarts: save a session to keep it."

@@ -359,7 +359,7 @@ def _run(
     from app.studio.proxy_gate import new_proxy_secret, require_proxy_secret
 
     if TYPE_CHECKING:
-        from app.studio import Studio
+        from app.studio.studio import Studio
 
     problem = database_problem()
     if problem is not None:
@@ -375,7 +375,7 @@ def _run(
     studio_up = threading.Event()
 
     def build_studio() -> Studio:
-        from app.studio import Studio
+        from app.studio.studio import Studio
 
         # viser prints its own (internal) URL, which browsers must not use: swallow it.
         with contextlib.redirect_stdout(io.StringIO()):

@@ -11,7 +11,7 @@ import numpy as np
 
 from app.devices.simulator import SimulatorDevice
 from app.live.controller import StudioController
-from app.studio import Studio
+from app.studio.studio import Studio
 from core import Robot
 
 

@@ -35,7 +35,7 @@ from app.devices.motion_refused import MotionRefused
 from app.devices.simulator import SimulatorDevice
 from app.live.controller import StudioController
 from app.scenes.robots import load_robot
-from app.studio import Studio
+from app.studio.studio import Studio
 from core import Target
 
 robot = load_robot()

@@ -285,7 +285,7 @@ def real_time_factor(robot: Robot, *, seconds: float) -> tuple[float, float]:
     """The twin's real-time factor while the 30 Hz control loop plays pick-and-place and the
     studio (its viser server, drawing the twin every frame) runs in the same process: since
     connect (planning the path in the same process included) and over the last 2 s."""
-    from app.studio import Studio
+    from app.studio.studio import Studio
 
     device = PhysicsDevice(
         robot, options=shipped_options(robot), initial=robot.straight_tendons(extension=0.05)

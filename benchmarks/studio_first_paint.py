@@ -34,8 +34,7 @@ from _harness import chromium_args, free_port
 from app.devices.simulator import SimulatorDevice
 from app.live.controller import StudioController
 from app.scenes.robots import load_robot
-from app.studio import Studio
-from app.studio.studio import ACTUAL_COLOUR
+from app.studio.studio import ACTUAL_COLOUR, Studio
 
 CHROMIUM = Path("/usr/bin/chromium")
 VIEWPORT = {"width": 1200, "height": 760}

@@ -18,8 +18,8 @@ from _harness import median_p95_ms
 
 from app.devices.simulator import SimulatorDevice
 from app.live.controller import StudioController
-from app.studio import Studio
 from app.studio.origami_mesh import bone_transforms, skin_vertices
+from app.studio.studio import Studio
 from core import Robot, Target
 
 

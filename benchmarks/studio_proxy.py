@@ -79,8 +79,8 @@ def main() -> None:
 
     from app.devices.simulator import SimulatorDevice
     from app.live import StudioController
-    from app.studio import Studio
     from app.studio.proxy_gate import PROXY_SECRET_HEADER, new_proxy_secret
+    from app.studio.studio import Studio
     from core import Robot
 
     parser = argparse.ArgumentParser(description=__doc__)

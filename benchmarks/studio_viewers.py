@@ -49,10 +49,9 @@ from _harness import chromium_args, free_port
 from app.devices.simulator import SimulatorDevice
 from app.live.controller import StudioController
 from app.scenes.robots import load_robot
-from app.studio import Studio
 from app.studio.arm_drawing import set_bone_poses, wxyz_from_matrices
 from app.studio.origami_mesh import bone_transforms, origami_arm_mesh
-from app.studio.studio import ACTUAL_COLOUR
+from app.studio.studio import ACTUAL_COLOUR, Studio
 
 CHROMIUM = Path("/usr/bin/chromium")
 VIEWPORT = {"width": 1300, "height": 800}

@@ -23,7 +23,7 @@ from simavr_bridge import (
 from core.robot import Robot
 
 if TYPE_CHECKING:
-    from app.studio import Studio
+    from app.studio.studio import Studio
 
 
 @pytest.fixture(autouse=True, scope="module")
@@ -117,7 +117,7 @@ def _running_studio(
 ) -> Iterator[Studio]:
     from app.devices.simulator import SimulatorDevice
     from app.live import StudioController
-    from app.studio import Studio
+    from app.studio.studio import Studio
 
     robot = robot or Robot()
     controller = StudioController(robot, device or SimulatorDevice(robot))

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 import httpx
 
 if TYPE_CHECKING:
-    from app.studio import Studio
+    from app.studio.studio import Studio
     from core import Robot
     from core.targets import Target, TargetKind
 

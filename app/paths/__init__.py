@@ -7,10 +7,9 @@ Modules:
     regions, reach_map: the plane's reachable region (sampled once per machine) and its heat map.
     plan_refused: why an LED Plan planned nothing (one error for the GUI and REST).
     exports: plans as dicts, JSON and CSV.
-    playback: an LED plan's playback, tendons plus LED switching (loaded on first use).
+    playback: an LED plan's playback, tendons plus LED switching (it pulls in the control loop
+        and the devices: imported from its module, so schemas, jobs and the CLI start without).
 """
-
-from typing import TYPE_CHECKING, Any
 
 from app.paths.exports import led_at, plan_to_csv, plan_to_dict, plan_to_json, timed_commands
 from app.paths.svg_strokes import MAX_SVG_BYTES, svg_strokes, svg_strokes_2d
@@ -23,28 +22,12 @@ from app.paths.text_strokes import (
     text_strokes_2d,
 )
 
-if TYPE_CHECKING:
-    from app.paths.playback import SPEED_MARGIN, LedPlayback
-
-
-def __getattr__(name: str) -> Any:
-    # The playback pulls in the live control loop and the devices: loaded when first asked for,
-    # so the schemas, jobs and CLI that only need strokes start without them.
-    if name in ("SPEED_MARGIN", "LedPlayback"):
-        from app.paths import playback
-
-        return getattr(playback, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
 __all__ = [
     "DEFAULT_FONT",
     "MAX_SVG_BYTES",
     "MAX_TEXT_LENGTH",
-    "SPEED_MARGIN",
     "TEXT_FONTS",
     "TEXT_PRESETS",
-    "LedPlayback",
     "led_at",
     "plan_to_csv",
     "plan_to_dict",

@@ -1,8 +1,8 @@
 """The viser studio: the only package that talks to viser.
 
-:class:`Studio` is imported on first use: the server's proxy needs only
-:mod:`app.studio.proxy_gate`, and the REST API answers before viser has loaded.
-:mod:`app.studio.launch` builds it on a thread of its own beside the serving API.
+:class:`app.studio.studio.Studio` is imported from its module (this face imports nothing), so
+the server's proxy needs only :mod:`app.studio.proxy_gate` and the REST API answers before viser
+has loaded; :mod:`app.studio.launch` builds the studio on a thread of its own beside the API.
 
 Modules:
     studio: the studio, its Teleop and Device folders, chart and gizmo; panels/ one file per
@@ -19,20 +19,3 @@ Modules:
     work, work_store: the studio's work as one document, and the file it is kept in.
     launch, proxy_gate: building the studio beside the API; its port open only to the proxy.
 """
-
-from __future__ import annotations
-
-from typing import TYPE_CHECKING, Any
-
-if TYPE_CHECKING:
-    from app.studio.studio import Studio
-
-__all__ = ["Studio"]
-
-
-def __getattr__(name: str) -> Any:
-    if name == "Studio":
-        from app.studio.studio import Studio
-
-        return Studio
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from origami_testing import RunningStudio, wait_for
 
-from app.studio import Studio
+from app.studio.studio import Studio
 
 playwright_sync = pytest.importorskip("playwright.sync_api")
 

@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 from origami_testing import RunningStudio, dismiss_webgl_notice, drag_gizmo, front_door, wait_for
 
-from app.studio import Studio
+from app.studio.studio import Studio
 
 pytest.importorskip("playwright.sync_api")
 

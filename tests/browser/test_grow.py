@@ -17,7 +17,7 @@ import pytest
 from origami_testing import RunningStudio, dismiss_webgl_notice, wait_for
 
 from app.scenes.scene import load_scene
-from app.studio import Studio
+from app.studio.studio import Studio
 from core import forward_kinematics
 
 playwright_sync = pytest.importorskip("playwright.sync_api")

@@ -21,7 +21,7 @@ from origami_testing import RunningStudio, wait_for
 
 from app.devices.simulator import SimulatorDevice
 from app.live.control_loop import ControlFrame
-from app.studio import Studio
+from app.studio.studio import Studio
 from core import Robot
 
 pytest.importorskip("playwright.sync_api")

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from origami_testing import RunningStudio, dismiss_webgl_notice, wait_for
 
-from app.studio import Studio
+from app.studio.studio import Studio
 from core import Target, forward_kinematics
 
 pytest.importorskip("playwright.sync_api")

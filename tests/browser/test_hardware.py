@@ -27,7 +27,7 @@ from origami_testing import (
 
 from app.devices.emulator import EmulatedBridge
 from app.devices.link_process import LinkProcessDevice
-from app.studio import Studio
+from app.studio.studio import Studio
 from core import Robot, Target
 
 pytest.importorskip("playwright.sync_api")

@@ -18,7 +18,7 @@ import pytest
 from origami_testing import RunningStudio, drag_gizmo, wait_for
 
 from app.live import PlaybackHandle
-from app.studio import Studio
+from app.studio.studio import Studio
 from core import forward_kinematics
 
 pytest.importorskip("playwright.sync_api")

@@ -15,7 +15,7 @@ from typing import Any
 import pytest
 from origami_testing import RunningStudio, wait_for
 
-from app.studio import Studio
+from app.studio.studio import Studio
 
 pytest.importorskip("playwright.sync_api")
 

@@ -14,8 +14,8 @@ from origami_testing import RunningStudio, wait_for
 
 from app.devices.physics import PhysicsDevice, twin_options
 from app.scenes.scene import load_scene
-from app.studio import Studio
 from app.studio.physics_arm import PAYLOAD_SLIDER_MAX
+from app.studio.studio import Studio
 from core import Robot
 
 pytest.importorskip("playwright.sync_api")

@@ -19,7 +19,7 @@ import pytest
 from origami_testing import RunningStudio, wait_for
 
 from app.grow.service import scene_collider
-from app.studio import Studio
+from app.studio.studio import Studio
 from core import Target
 from core.ik import IK_METHODS
 from core.kinematics import backbone_points

@@ -20,8 +20,8 @@ import pytest
 from origami_testing import RunningStudio, wait_for
 
 from app.grow.service import scene_collider
-from app.studio import Studio
 from app.studio.colour_key import hex_colour
+from app.studio.studio import Studio
 from core import Target
 from core.kinematics import backbone_points
 

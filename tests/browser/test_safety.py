@@ -29,8 +29,7 @@ from origami_testing import (
 )
 
 from app.devices.motion_refused import ESTOP_MESSAGE
-from app.studio import Studio
-from app.studio.studio import BLOCKED_COLOUR
+from app.studio.studio import BLOCKED_COLOUR, Studio
 from core import forward_kinematics
 
 pytest.importorskip("playwright.sync_api")

@@ -21,7 +21,7 @@ from origami_testing import RunningStudio, wait_for
 
 from app.live.control_loop import ControlFrame
 from app.scenes.scene import load_scene
-from app.studio import Studio
+from app.studio.studio import Studio
 from core import Target, forward_kinematics
 
 pytest.importorskip("playwright.sync_api")

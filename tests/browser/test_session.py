@@ -22,7 +22,7 @@ from origami_testing import RunningStudio, wait_for
 from app.http import create_api
 from app.scenes.scene import load_scene
 from app.schemas.studio_work import parse_work
-from app.studio import Studio
+from app.studio.studio import Studio
 from core import Robot
 
 playwright_sync = pytest.importorskip("playwright.sync_api")

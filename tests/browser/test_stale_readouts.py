@@ -16,7 +16,7 @@ import pytest
 from origami_testing import RunningStudio, wait_for
 
 from app.devices.motion_refused import ESTOP_MESSAGE
-from app.studio import Studio
+from app.studio.studio import Studio
 
 pytest.importorskip("playwright.sync_api")
 

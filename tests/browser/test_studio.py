@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from origami_testing import RunningStudio, wait_for
 
 from app.devices.simulator import SimulatorDevice
-from app.studio import Studio
+from app.studio.studio import Studio
 from core import forward_kinematics
 
 playwright_sync = pytest.importorskip("playwright.sync_api")

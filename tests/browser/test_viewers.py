@@ -16,7 +16,7 @@ import pytest
 from numpy.typing import NDArray
 from origami_testing import RunningStudio, dismiss_webgl_notice, wait_for
 
-from app.studio import Studio
+from app.studio.studio import Studio
 
 playwright_sync = pytest.importorskip("playwright.sync_api")
 

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from origami_testing import RunningStudio, dismiss_webgl_notice, gui_input, wait_for
 
-from app.studio import Studio
+from app.studio.studio import Studio
 
 playwright_sync = pytest.importorskip("playwright.sync_api")
 

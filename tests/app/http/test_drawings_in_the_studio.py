@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from origami_testing import RunningStudio, studio_api
 
-from app.studio import Studio
+from app.studio.studio import Studio
 from core.paths import default_drawing_plane
 
 pytestmark = pytest.mark.processes

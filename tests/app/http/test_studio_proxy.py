@@ -21,7 +21,7 @@ import websockets
 from origami_testing import RunningStudio, front_door, http
 from websockets.asyncio.client import connect
 
-from app.studio import Studio
+from app.studio.studio import Studio
 
 pytestmark = pytest.mark.processes
 

@@ -10,8 +10,8 @@ import pytest
 from origami_testing import RunningStudio
 
 from app.grow.service import scene_collider
-from app.studio import Studio
 from app.studio.camera_framing import VIEW_DIRECTIONS, frame_points, hidden_points
+from app.studio.studio import Studio
 
 pytestmark = pytest.mark.processes
 

@@ -10,8 +10,8 @@ import pytest
 from app.devices.physics import PhysicsDevice, twin_options
 from app.live.controller import StudioController
 from app.scenes.scene import load_scene
-from app.studio import Studio
 from app.studio.physics_arm import CONTACT_COLOUR, PHYSICS_COLOUR
+from app.studio.studio import Studio
 from core import Robot
 
 pytestmark = pytest.mark.processes

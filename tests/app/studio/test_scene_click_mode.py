@@ -8,7 +8,7 @@ from collections.abc import Iterator
 import pytest
 from origami_testing import RunningStudio
 
-from app.studio import Studio
+from app.studio.studio import Studio
 
 pytestmark = pytest.mark.processes
 

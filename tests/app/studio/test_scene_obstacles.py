@@ -9,13 +9,13 @@ import pytest
 from origami_testing import RunningStudio
 
 from app.scenes.scene import load_scene
-from app.studio import Studio
 from app.studio.scene_obstacles import (
     COLLISION_COLOUR,
     OBSTACLE_COLOUR,
     canvas_corners,
     wall_outlines,
 )
+from app.studio.studio import Studio
 
 pytestmark = pytest.mark.processes
 

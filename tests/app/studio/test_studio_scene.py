@@ -9,8 +9,8 @@ import pytest
 import viser.transforms as vtf
 from origami_testing import RunningStudio
 
-from app.studio import Studio
 from app.studio.origami_mesh import bone_transforms
+from app.studio.studio import Studio
 from core import Robot, Target
 
 pytestmark = pytest.mark.processes

@@ -18,8 +18,8 @@ import zstandard
 from origami_testing import RunningStudio, wait_for
 from websockets.asyncio.client import connect
 
-from app.studio import Studio
 from app.studio.origami_mesh import bone_transforms
+from app.studio.studio import Studio
 from core import Target
 
 pytestmark = pytest.mark.processes

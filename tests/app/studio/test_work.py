@@ -13,7 +13,7 @@ import pytest
 from origami_testing import RunningStudio, wait_for
 
 from app.schemas.studio_work import StudioWork, parse_work, work_to_json
-from app.studio import Studio
+from app.studio.studio import Studio
 
 pytestmark = pytest.mark.processes
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from origami_testing import RunningStudio, wait_for
 
-from app.studio import Studio
 from app.studio.panels.centreline import CentrelinePanel
+from app.studio.studio import Studio
 
 pytestmark = pytest.mark.processes
 

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from origami_testing import RunningStudio, wait_for
 
-from app.studio import Studio
 from app.studio.panels.feedback import FeedbackPanel
+from app.studio.studio import Studio
 from core import Target
 
 pytestmark = pytest.mark.processes

@@ -12,8 +12,8 @@ from app.devices.simulator import SimulatorDevice
 from app.grow.plan import GrowPlan
 from app.scenes.collision import SceneCollider
 from app.scenes.scene import load_scene
-from app.studio import Studio
 from app.studio.panels.grow import GrowPanel
+from app.studio.studio import Studio
 from core import Robot, forward_kinematics
 from core.kinematics import backbone_points
 

@@ -11,7 +11,7 @@ import pytest
 from origami_testing import RunningStudio
 
 from app.devices.simulator import SimulatorDevice
-from app.studio import Studio
+from app.studio.studio import Studio
 from core import Robot
 
 pytestmark = pytest.mark.processes

@@ -14,8 +14,8 @@ from origami_testing import RunningStudio, wait_for
 
 from app.devices.simulator import SimulatorDevice
 from app.live.control_loop import ControlFrame
-from app.studio import Studio
 from app.studio.panels.paths import REACH_MAP_DEPTH, REACH_MAP_NODE, PathsPanel
+from app.studio.studio import Studio
 from core.paths import DrawingPlane, distances_to_strokes
 
 pytestmark = pytest.mark.processes

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 from origami_testing import RunningStudio
 
-from app.studio import Studio
 from app.studio.panels.workspace import (
     CUSTOM_AXIS_LABEL,
     LED_AXIS_LABEL,
     PLACEMENT_NODE,
     WorkspacePanel,
 )
+from app.studio.studio import Studio
 from core.paths import resample_strokes
 from core.workspace import VoxelTally, path_placements, sample_workspace
 

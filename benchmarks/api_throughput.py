@@ -34,7 +34,7 @@ from app.jobs.results import result_file, result_json
 from app.jobs.runner import JobRunner
 from app.jobs.store import JobRecord, JobStore
 from app.jobs.worker import execute_chunk
-from app.schemas import MAX_TARGETS
+from app.schemas.base import MAX_TARGETS
 from app.schemas.ik_results import target_from_dict
 from core import Robot, pick_and_place_targets, robot_to_dict, solve_ik
 

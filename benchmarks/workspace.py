@@ -30,7 +30,7 @@ from app.http.compute import ComputePool
 from app.http.local_server import serve_in_thread
 from app.jobs.runner import JobRunner
 from app.jobs.store import JobStore
-from app.schemas import validated
+from app.schemas.base import validated
 from app.schemas.workspace import MAX_REQUEST_SAMPLES, WorkspaceJobParams
 from core import Robot, Target, forward_kinematics, jacobian, robot_to_dict, solve_ik
 from core.ik import IKOptions

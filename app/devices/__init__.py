@@ -1,85 +1,16 @@
 """Devices that take tendon commands, and the sources that measure the arm.
 
-``Device`` is the interface; ``SafetyLayer`` clamps every command to the calibrated position and
-rate limits before it reaches one. Devices: the simulator, the serial link to the bridge board,
-and an emulated bridge on a pseudo-terminal. Pose sources: simulated mocap and a UDP receiver.
+Import names from their modules: ``app.devices.base`` (which the server imports at once) does
+not pull in the serial link, the emulator or the mocap sources.
 
-Names load from their modules on first use: ``import app.devices.base`` (the server does at
-once) does not pull in the serial link, the emulator or the mocap sources.
+Modules:
+    base: the interface every tendon device implements, and the state it reports.
+    safety: the one gate every tendon command passes (calibrated position and rate limits).
+    motion_refused, stop_reason: why a motion was refused, and why a device is stopped.
+    motor_device, simulator: the command latch and e-stop of simulated motors; the simulated arm.
+    physics/: the MuJoCo twin (gravity, payload, contact with the scene).
+    serial_link, link_process: the hardware arm over USB serial, in a process of its own.
+    emulator, emulator_wire: the emulated bridge and module boards on a pty or TCP.
+    measurements, mocap: what devices measure beyond their tendons; measured tip poses
+        (simulated motion capture, or a tracker over UDP).
 """
-
-import importlib
-from typing import TYPE_CHECKING, Any
-
-if TYPE_CHECKING:
-    from app.devices.base import Device, DeviceState
-    from app.devices.emulator import EmulatedBridge, EmulatorStats, FaultInjection
-    from app.devices.mocap import PoseSample, PoseSource, SimulatedMocap, UdpPoseReceiver
-    from app.devices.motion_refused import (
-        ESTOP_MESSAGE,
-        CollisionRefused,
-        EStopActive,
-        HomingRefused,
-        MotionRefused,
-        ResetRefused,
-    )
-    from app.devices.safety import SafetyLayer
-    from app.devices.serial_link import LinkError, LinkStats, SerialLinkDevice
-    from app.devices.simulator import SimulatorDevice
-    from app.devices.stop_reason import StopReason
-
-_MODULES: dict[str, str] = {
-    "Device": "base",
-    "DeviceState": "base",
-    "EmulatedBridge": "emulator",
-    "EmulatorStats": "emulator",
-    "FaultInjection": "emulator",
-    "PoseSample": "mocap",
-    "PoseSource": "mocap",
-    "SimulatedMocap": "mocap",
-    "UdpPoseReceiver": "mocap",
-    "ESTOP_MESSAGE": "motion_refused",
-    "CollisionRefused": "motion_refused",
-    "EStopActive": "motion_refused",
-    "HomingRefused": "motion_refused",
-    "MotionRefused": "motion_refused",
-    "ResetRefused": "motion_refused",
-    "SafetyLayer": "safety",
-    "LinkError": "serial_link",
-    "LinkStats": "serial_link",
-    "SerialLinkDevice": "serial_link",
-    "SimulatorDevice": "simulator",
-    "StopReason": "stop_reason",
-}
-"""Each public name and the module of this package that defines it."""
-
-
-def __getattr__(name: str) -> Any:
-    if name in _MODULES:
-        return getattr(importlib.import_module(f"app.devices.{_MODULES[name]}"), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-__all__ = [
-    "ESTOP_MESSAGE",
-    "CollisionRefused",
-    "Device",
-    "DeviceState",
-    "EStopActive",
-    "EmulatedBridge",
-    "EmulatorStats",
-    "FaultInjection",
-    "HomingRefused",
-    "LinkError",
-    "LinkStats",
-    "MotionRefused",
-    "PoseSample",
-    "PoseSource",
-    "ResetRefused",
-    "SafetyLayer",
-    "SerialLinkDevice",
-    "SimulatedMocap",
-    "SimulatorDevice",
-    "StopReason",
-    "UdpPoseReceiver",
-]

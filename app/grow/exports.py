@@ -28,7 +28,7 @@ def growth_to_json(result: Mapping[str, Any]) -> str:
     (``POST /grow``), a plan as it is (``POST /plan``)."""
     if "growth" in result:
         return orjson.dumps(result, option=orjson.OPT_SERIALIZE_NUMPY).decode()
-    from app.schemas import GrowResponse
+    from app.schemas.grow import GrowResponse
 
     return GrowResponse.model_validate(result).model_dump_json(by_alias=True)
 

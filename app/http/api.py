@@ -49,7 +49,7 @@ from app.jobs.runner import JobRunner
 from app.jobs.store import JobStore
 from app.live.port import StudioPort
 from app.resources import default_job_database
-from app.schemas import ErrorMessage
+from app.schemas.base import ErrorMessage
 from core import Robot
 from core.kernel_cache import cache_directory
 

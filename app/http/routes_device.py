@@ -14,7 +14,8 @@ from fastapi import APIRouter, HTTPException
 from app.devices.motion_refused import MotionRefused
 from app.http.context import ApiContext, StopTarget, Studio
 from app.http.stop_requests import stop_and_read, stop_threads
-from app.schemas import DeviceOut, ErrorMessage
+from app.schemas.base import ErrorMessage
+from app.schemas.device import DeviceOut
 
 _NO_STUDIO: dict[int | str, dict[str, Any]] = {
     503: {"model": ErrorMessage, "description": "This server runs without a live studio."}

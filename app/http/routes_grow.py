@@ -19,7 +19,7 @@ from app.grow.exports import service_csv
 from app.http.context import ApiContext
 from app.http.errors import invalid, invalid_input
 from app.scenes import load_scene, scene_names
-from app.schemas import GrowRequest, GrowResponse, InsertionPlanRequest
+from app.schemas.grow import GrowRequest, GrowResponse, InsertionPlanRequest
 from core.errors import InvalidInput, SceneNotFound
 
 SCENE_NAME_MAX = 64

@@ -19,7 +19,7 @@ from app.jobs.schemas import (
     job_result_schema,
 )
 from app.jobs.store import JOB_STATUSES, JobRecord, JobStatus
-from app.schemas import ErrorMessage
+from app.schemas.base import ErrorMessage
 from core import robot_to_dict
 from core.errors import InvalidInput
 

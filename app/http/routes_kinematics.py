@@ -20,7 +20,7 @@ from pydantic import BaseModel, ValidationError
 from app.http.compute_worker import encode_json
 from app.http.context import ApiContext, Context
 from app.http.errors import invalid
-from app.schemas import (
+from app.schemas.ik import (
     FKRequest,
     FKResponse,
     IKRequest,

@@ -37,11 +37,10 @@ from app.http.errors import invalid, invalid_input
 from app.paths import MAX_SVG_BYTES, plan_to_csv, plan_to_dict, svg_strokes, text_strokes
 from app.paths.drawing_canvas import DrawingCanvas, reachable_canvas, reachable_rectangle
 from app.resources import STATIC_DIR
-from app.schemas import (
+from app.schemas.grow import FitArcsRequest, FitArcsResponse
+from app.schemas.paths import (
     DrawingCanvasOut,
     DrawingRequest,
-    FitArcsRequest,
-    FitArcsResponse,
     LedPlanRequest,
     PlaneIn,
     StrokesResponse,

@@ -6,7 +6,7 @@ from fastapi import APIRouter
 from fastapi.responses import Response
 
 from app.http.context import ApiContext
-from app.schemas import RobotOut
+from app.schemas.robot import RobotOut
 from core import Robot, robot_to_dict
 
 

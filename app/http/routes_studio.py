@@ -19,14 +19,9 @@ from app.http.stop_requests import stop_and_read, stop_threads
 from app.live.target_reach import TargetOutOfReach
 from app.paths.exports import plan_to_dict
 from app.paths.plan_refused import PlanRefused
-from app.schemas import (
-    ErrorMessage,
-    PayloadRequest,
-    PlayRequest,
-    StudioAck,
-    StudioState,
-    TargetIn,
-)
+from app.schemas.base import ErrorMessage
+from app.schemas.ik import TargetIn
+from app.schemas.studio import PayloadRequest, PlayRequest, StudioAck, StudioState
 from app.schemas.studio_work import StudioWork, WorkLoaded, work_to_json
 from core.errors import InvalidInput
 

@@ -24,7 +24,7 @@ from app.jobs.schemas import job_request_model
 from app.jobs.store import JobStore
 from app.resources import default_job_database
 from app.scenes.robots import DEFAULT_ROBOT_FILE, load_robot
-from app.schemas import field_path
+from app.schemas.base import field_path
 from core import Robot, robot_to_dict
 from core.errors import InvalidInput
 

@@ -10,7 +10,7 @@ from pydantic import BaseModel, Field, create_model
 
 from app.jobs.kind import JobKind
 from app.jobs.store import JobRecord, JobStatus
-from app.schemas import StrictModel
+from app.schemas.base import StrictModel
 
 
 def job_request_model(kinds: Mapping[str, JobKind]) -> Any:

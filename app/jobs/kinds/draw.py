@@ -19,7 +19,8 @@ import numpy as np
 
 from app.jobs.kind import Progress, single_step_kind
 from app.scenes import job_robot
-from app.schemas import DrawJobParams, validated
+from app.schemas.base import validated
+from app.schemas.paths import DrawJobParams
 from core.paths import default_drawing_plane, plan_led_path
 
 """Called with the fraction done, 0..1."""

@@ -9,7 +9,8 @@ from app.grow.exports import growth_to_csv
 from app.grow.service import run_grow
 from app.jobs.kind import Progress, single_step_kind
 from app.scenes import job_robot
-from app.schemas import GrowJobParams, validated
+from app.schemas.base import validated
+from app.schemas.grow import GrowJobParams
 
 
 def grow_job(params: dict[str, Any], progress: Progress) -> dict[str, Any]:

@@ -10,7 +10,8 @@ import numpy as np
 from app.grow.plots import sweep_png
 from app.jobs.kind import Progress, single_step_kind
 from app.scenes import job_robot
-from app.schemas import GrowSweepParams, validated
+from app.schemas.base import validated
+from app.schemas.grow import GrowSweepParams
 from core.grow import (
     DEFAULT_MIN_LENGTHS,
     DEFAULT_SEGMENT_LENGTHS,

@@ -23,16 +23,8 @@ from app.jobs.kind import (
     Payload,
     split_chunks,
 )
-from app.schemas import (
-    MAX_TARGETS,
-    METHOD_DESCRIPTION,
-    IKOptionsIn,
-    IKResponse,
-    Method,
-    StrictModel,
-    TargetIn,
-    Tendons,
-)
+from app.schemas.base import MAX_TARGETS, METHOD_DESCRIPTION, Method, StrictModel, Tendons
+from app.schemas.ik import IKOptionsIn, IKResponse, TargetIn
 from app.schemas.ik_results import (
     batch_arrays,
     check_initial_tendons,

@@ -16,13 +16,8 @@ from app.jobs.kind import (
     JsonJobKind,
     Payload,
 )
-from app.schemas import (
-    MAX_TARGETS,
-    Method,
-    StrictModel,
-    TargetIn,
-    Tendons,
-)
+from app.schemas.base import MAX_TARGETS, Method, StrictModel, Tendons
+from app.schemas.ik import TargetIn
 from app.schemas.ik_results import (
     check_initial_tendons,
     check_one_target_kind,

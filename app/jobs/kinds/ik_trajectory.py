@@ -13,10 +13,7 @@ from app.jobs.kind import (
     Payload,
     split_chunks,
 )
-from app.schemas import (
-    TrajectoryRequest,
-    TrajectoryResponse,
-)
+from app.schemas.ik import TrajectoryRequest, TrajectoryResponse
 from app.schemas.ik_results import (
     check_trajectory,
     target_from_dict,

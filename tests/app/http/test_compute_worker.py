@@ -9,7 +9,7 @@ from typing import Any
 import pytest
 
 from app.http.compute_worker import ResponseModelError, encode_json
-from app.schemas import FKResponse
+from app.schemas.ik import FKResponse
 
 pytestmark = pytest.mark.processes
 

@@ -18,7 +18,7 @@ from origami_testing import wait_for
 from app.jobs.db_lock import DatabaseInUseError
 from app.jobs.runner import JobRunner
 from app.jobs.store import JobStore
-from app.schemas import validated
+from app.schemas.base import validated
 from app.schemas.workspace import CHUNK_SAMPLES, WorkspaceJobParams
 from core import Robot, pick_and_place_targets, robot_to_dict
 

@@ -18,7 +18,7 @@ from app.jobs.cli import main
 from app.jobs.kinds.workspace import WORKSPACE
 from app.jobs.runner import JobRunner
 from app.jobs.store import JobStore
-from app.schemas import validated
+from app.schemas.base import validated
 from app.schemas.workspace import CHUNK_SAMPLES, WorkspaceJobParams
 from core import Robot, robot_to_dict
 from core.workspace import VoxelGrid

@@ -20,7 +20,12 @@ def main(argv: list[str] | None = None) -> int:
             "   (python -m app serve --help)"
         )
         return 0 if args and args[0] in ("-h", "--help") else 2
-    from app.interrupt import ctrl_c_received, exit_on_ctrl_c, leave_interrupted, remember_ctrl_c
+    from app.process.interrupt import (
+        ctrl_c_received,
+        exit_on_ctrl_c,
+        leave_interrupted,
+        remember_ctrl_c,
+    )
 
     if args[0] == "serve":  # until it serves, nothing to wind down: Ctrl-C exits at once
         exit_on_ctrl_c()
@@ -29,8 +34,8 @@ def main(argv: list[str] | None = None) -> int:
     import importlib
 
     try:
-        if args[0] == "serve":  # answers its first request sooner (see app.startup)
-            from app import startup
+        if args[0] == "serve":  # answers its first request sooner (see app.process.startup)
+            from app.process import startup
 
             startup.begin()
         module = importlib.import_module(commands[args[0]])

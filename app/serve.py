@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING
 from fastapi import FastAPI
 
 from app.devices.base import Device
-from app.interrupt import leave_interrupted
+from app.process.interrupt import leave_interrupted
 from app.resources import default_job_database
 from app.scenes.robots import DEFAULT_ROBOT_FILE, load_robot
 from app.scenes.scene import Scene, load_scene
@@ -348,7 +348,7 @@ def _run(
     import anyio.to_thread
     import uvicorn
 
-    from app import startup
+    from app.process import startup
     from app.http import create_api
     from app.http.front_door import LOGIN_PATH, loopback_hosts
     from app.http.server_limits import raise_open_file_limit, uvicorn_limits
@@ -462,9 +462,9 @@ def _run(
     raise_open_file_limit()  # room for the connection budget, not the shell's 1,024 files
     config = uvicorn.Config(api, log_level="warning", **uvicorn_limits())
     server = uvicorn.Server(config)
-    startup.end()  # start-up's objects frozen, collections back on (see app.startup)
+    startup.end()  # start-up's objects frozen, collections back on (see app.process.startup)
     # uvicorn handles SIGINT from here (a graceful stop, not waiting for a studio still being
-    # built), then raises it again: "interrupted", exit 130 (app.interrupt.exit_on_ctrl_c).
+    # built), then raises it again: "interrupted", exit 130 (app.process.interrupt.exit_on_ctrl_c).
     server.run(sockets=[api_socket])
     if studio_failed.is_set() or not server.started:
         return 1

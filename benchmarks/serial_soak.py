@@ -57,7 +57,7 @@ METHODS = ("cost3", "cost1", "cost2", "cost3")
 PROBE = """
 import json, os, sys, time
 sys.path.insert(0, os.getcwd())
-from app.realtime import request_realtime
+from app.process.realtime import request_realtime
 request_realtime()
 late, end = [], time.monotonic() + float(sys.argv[1])
 while time.monotonic() < end:
@@ -73,7 +73,7 @@ on this machine under this load (the floor under any heartbeat gap)."""
 PTY_PROBE = """
 import json, os, select, sys, time, tty
 sys.path.insert(0, os.getcwd())
-from app.realtime import request_realtime
+from app.process.realtime import request_realtime
 request_realtime()
 master, slave = os.openpty()
 tty.setraw(slave)

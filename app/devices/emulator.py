@@ -37,6 +37,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.devices.emulator_wire import PtyWire, TcpWire, Wire
+from app.process.realtime import request_realtime
+from app.process.threads import StoppableThread
 from app.protocol.errors import ProtocolError
 from app.protocol.framing import FrameDecoder, encode_frame
 from app.protocol.messages import (
@@ -64,8 +66,6 @@ from app.protocol.messages import (
     decode_payload,
     encode_payload,
 )
-from app.realtime import request_realtime
-from app.threads import StoppableThread
 from core.control import MotorParams, MotorState, motor_step
 from core.robot import Robot
 

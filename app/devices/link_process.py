@@ -4,7 +4,7 @@ The server's interpreter is busy with the studio build, the control loop, reques
 kernel loads, all sharing one GIL; a heartbeat thread in it waited up to 750 ms, beyond the
 bridge's 150 ms watchdog. :class:`LinkProcessDevice` instead spawns a link process that owns the
 port (a :class:`~app.devices.serial_link.SerialLinkDevice`, opened exclusively) and heartbeats
-on its own clock, at real-time priority where the system grants it (:mod:`app.realtime`), so
+on its own clock, at real-time priority where the system grants it (:mod:`app.process.realtime`), so
 neither the GIL nor a loaded CPU delays it; this side forwards commands and reads state over a
 pipe.
 
@@ -39,9 +39,9 @@ from numpy.typing import NDArray
 from app.devices.base import Device, DeviceState
 from app.devices.serial_link import LinkError, SerialLinkDevice, is_port_url, open_port
 from app.devices.stop_reason import PERSISTENT_CODES, StopReason
-from app.parent_death import die_with_parent
-from app.realtime import request_realtime
-from app.threads import PeriodicThread
+from app.process.parent_death import die_with_parent
+from app.process.realtime import request_realtime
+from app.process.threads import PeriodicThread
 from core.robot import Robot, robot_from_dict, robot_to_dict
 
 SERVER_SILENCE = 10.0

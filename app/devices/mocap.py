@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from app.threads import PeriodicThread, StoppableThread
+from app.process.threads import PeriodicThread, StoppableThread
 
 MAX_DATAGRAM = 4096
 

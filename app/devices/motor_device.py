@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from app.devices.base import Device, DeviceState
 from app.devices.stop_reason import StopReason
-from app.threads import StoppableThread
+from app.process.threads import StoppableThread
 from core.control import MotorState
 from core.robot import Robot
 

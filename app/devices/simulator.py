@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.devices.motor_device import MotorDevice
-from app.threads import StoppableThread
+from app.process.threads import StoppableThread
 from core.control import MotorParams, MotorState, encoder_reading, motor_step
 from core.robot import Robot
 

@@ -57,8 +57,8 @@ from app.http.compute_worker import (
     encode_json,
     serve_requests,
 )
-from app.startup import WORKERS_AFTER_LIMIT
-from app.threads import hold_sigint_for_children
+from app.process.startup import WORKERS_AFTER_LIMIT
+from app.process.threads import hold_sigint_for_children
 from core import Robot, robot_to_dict
 from core.kernel_cache import cache_directory
 
@@ -192,7 +192,7 @@ class ComputePool:
     def defer_workers(self, until: threading.Event) -> None:
         """Spawn the workers once ``until`` is set (``serve``: once the studio is up, whose
         building they would slow on a machine of few cores), a task waits for one, or
-        :data:`~app.startup.WORKERS_AFTER_LIMIT` s after :meth:`start`; tasks run in the
+        :data:`~app.process.startup.WORKERS_AFTER_LIMIT` s after :meth:`start`; tasks run in the
         server meanwhile. Only a pool whose tasks may run in the server defers. Call it before
         :meth:`start`."""
         if not self._worker_was_ready:

@@ -29,7 +29,7 @@ from pydantic import BaseModel, TypeAdapter, ValidationError
 
 from app.jobs.worker import warm_up
 from app.jobs.worker_process import exit_on_sigterm, limit_memory
-from app.parent_death import die_with_parent
+from app.process.parent_death import die_with_parent
 
 DEFAULT_MEMORY_LIMIT_MB = 1024
 """Default memory one request may use in a worker on top of the warmed-up worker, MiB."""

@@ -58,8 +58,8 @@ from app.jobs.registry import JOB_KINDS
 from app.jobs.store import ChunksMissingError, ClaimedJob, JobStore, database_error_text
 from app.jobs.worker import DEFAULT_WARM_UP, encode_json, robot_from_json, warm_up
 from app.jobs.worker_process import DEFAULT_MEMORY_LIMIT_MB, prepare_worker, run_chunk
-from app.startup import WORKERS_AFTER_LIMIT
-from app.threads import hold_sigint_for_children
+from app.process.startup import WORKERS_AFTER_LIMIT
+from app.process.threads import hold_sigint_for_children
 from core import IKMethod, Robot, robot_to_dict
 from core.kernel_cache import remove_orphaned_builds
 

@@ -23,7 +23,7 @@ def job_request_model(kinds: Mapping[str, JobKind]) -> Any:
             __doc__=kind.description,
             kind=(Literal[name], Field(description="Job kind.")),  # type: ignore[valid-type]
             params=(kind.params_model, Field(description=f"Params of a {name} job.")),
-            # built now even while the server defers models (app.startup): else the first
+            # built now even while the server defers models (app.process.startup): else the first
             # POST /jobs would build every kind's params validator on the event loop
             __cls_kwargs__={"defer_build": False},
         )

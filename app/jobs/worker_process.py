@@ -16,7 +16,7 @@ from types import FrameType
 
 from app.jobs.kind import Payload
 from app.jobs.worker import DEFAULT_WARM_UP, execute_chunk, warm_up
-from app.parent_death import die_with_parent
+from app.process.parent_death import die_with_parent
 from core import IKMethod
 
 DEFAULT_MEMORY_LIMIT_MB = 2048

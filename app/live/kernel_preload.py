@@ -13,7 +13,7 @@ import logging
 import threading
 from collections.abc import Callable
 
-from app.threads import StoppableThread
+from app.process.threads import StoppableThread
 from core.ik import IKMethod, IKOptions, solve_ik
 from core.robot import Robot
 from core.targets import Target

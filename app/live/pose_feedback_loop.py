@@ -21,7 +21,7 @@ from app.devices.base import Device
 from app.devices.measurements import MeasuresTip
 from app.devices.mocap import PoseSource
 from app.devices.safety import SafetyLayer
-from app.threads import PeriodicThread
+from app.process.threads import PeriodicThread
 from core.control import (
     FeedbackGains,
     ModelMismatch,

@@ -27,6 +27,7 @@ from app.grow.service import scene_collider
 from app.live.collision_guard import PENETRATION_TOLERANCE, CollisionGuard, obstacle_label
 from app.paths.exports import plan_from_dict, plan_to_dict
 from app.paths.text_strokes import TEXT_FONTS
+from app.process.threads import PeriodicThread
 from app.scenes.scene import scene_names
 from app.schemas.studio_work import (
     CurveWork,
@@ -42,7 +43,6 @@ from app.studio.panels.grow import GrowPanel
 from app.studio.panels.paths import PathsPanel
 from app.studio.scene_obstacles import SceneObstacles
 from app.studio.work_store import WorkStore
-from app.threads import PeriodicThread
 from core.errors import InvalidInput
 from core.paths import LedPathPlan
 from core.robot import Robot

@@ -23,8 +23,8 @@ from app.devices.motor_device import MotorDevice
 from app.devices.physics.holding import Holding, floor_of, holding
 from app.devices.physics.scene_shapes import twin_options
 from app.devices.physics.twin import ArmTwin, Contact
+from app.process.threads import StoppableThread
 from app.scenes import Scene
-from app.threads import StoppableThread
 from core.control import MotorParams, MotorState, encoder_reading, motor_step
 from core.errors import InvalidInput
 from core.physics import TwinOptions, arm_mjcf

@@ -85,7 +85,7 @@ def test_stop_before_start_does_nothing() -> None:
 
 def test_a_process_the_build_starts_lives_until_stop() -> None:
     # The serial link's process dies with the thread that started it (parent-death signal).
-    code = "import os, time; from app.parent_death import die_with_parent; "
+    code = "import os, time; from app.process.parent_death import die_with_parent; "
     code += "die_with_parent(os.getppid()); print('up', flush=True); time.sleep(120)"
     children: list[subprocess.Popen[str]] = []
 

@@ -11,7 +11,7 @@ from typing import Any
 
 import pytest
 
-from app.interrupt import ctrl_c_received, remember_ctrl_c
+from app.process.interrupt import ctrl_c_received, remember_ctrl_c
 
 
 @pytest.fixture

@@ -348,12 +348,12 @@ def _run(
     import anyio.to_thread
     import uvicorn
 
-    from app.process import startup
     from app.http import create_api
     from app.http.front_door import LOGIN_PATH, loopback_hosts
     from app.http.server_limits import raise_open_file_limit, uvicorn_limits
     from app.http.studio_proxy import STUDIO_PATH, StudioUpstream
     from app.live.controller import StudioController
+    from app.process import startup
     from app.resources import work_file
     from app.studio.launch import StudioLaunch
     from app.studio.proxy_gate import new_proxy_secret, require_proxy_secret

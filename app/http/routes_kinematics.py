@@ -20,6 +20,8 @@ from pydantic import BaseModel, ValidationError
 from app.http.compute_worker import encode_json
 from app.http.context import ApiContext, Context
 from app.http.errors import invalid
+from app.ik.checks import check_trajectory
+from app.ik.trajectories import solve_trajectory_dict
 from app.schemas.ik import (
     FKRequest,
     FKResponse,
@@ -28,12 +30,7 @@ from app.schemas.ik import (
     TrajectoryRequest,
     TrajectoryResponse,
 )
-from app.schemas.ik_results import (
-    check_trajectory,
-    options_from_dict,
-    solution_to_dict,
-    solve_trajectory_dict,
-)
+from app.schemas.ik_results import options_from_dict, solution_to_dict
 from core import Robot, arc_parameters, backbone_points, forward_kinematics, solve_ik
 from core.errors import InvalidInput
 

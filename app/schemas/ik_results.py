@@ -1,4 +1,5 @@
-"""IK calls shared by the REST API and the batch jobs, in plain JSON-able dicts (SI units).
+"""IK targets, options and results between the contract's plain JSON-able dicts and the core's
+objects (SI units), for the REST API and the batch jobs.
 
 ``/api/v1/ik`` and every ``ik_batch`` result row come from :func:`solution_to_dict`, so a batch
 result is exactly a list of what ``/ik`` returns.
@@ -8,20 +9,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from core import (
     BatchSolution,
-    IKMethod,
     IKOptions,
     IKSolution,
     Robot,
     Target,
-    smoothness,
-    solve_trajectory,
 )
 from core.errors import InvalidInput
 from core.kinematics import arc_parameters_unchecked
@@ -197,106 +195,3 @@ def solution_to_dict(solution: IKSolution) -> dict[str, Any]:
         status=solution.status,
         method=solution.method,
     )
-
-
-def check_initial_tendons(robot: Robot, params: Mapping[str, Any]) -> None:
-    """Refuse ``initial_tendons`` outside the robot's tendon bounds (field ``initial_tendons``)."""
-    if params.get("initial_tendons") is not None:
-        robot.check_tendons(params["initial_tendons"], name="initial_tendons")
-
-
-def check_one_target_kind(targets: Sequence[Mapping[str, Any]], *, name: str = "targets") -> None:
-    """Refuse a mix of target kinds (full pose, position + axis, position only)."""
-    kinds = {target_from_dict(t).kind for t in targets}
-    if len(kinds) > 1:
-        raise InvalidInput(name, f"all targets must be of one kind, got {sorted(kinds)}")
-
-
-def trajectory_chunk(
-    robot: Robot,
-    targets: list[Target],
-    *,
-    method: IKMethod,
-    mode: Literal["stepwise", "whole"],
-    initial: Any,
-    options: dict[str, Any] | None,
-) -> dict[str, Any]:
-    """Solve one chunk of a trajectory; per-step results as JSON-able lists."""
-    solution = solve_trajectory(
-        robot,
-        targets,
-        method=method,
-        mode=mode,
-        initial=initial,
-        options=options_from_dict(options),
-    )
-    return {
-        "tendons": solution.tendons.tolist(),
-        "tip_positions": solution.tip_transforms[:, :3, 3].tolist(),
-        "position_errors": [finite_or_none(v) for v in solution.position_errors],
-        "orientation_errors": [finite_or_none(v) for v in solution.orientation_errors],
-        "statuses": list(solution.statuses),
-        "iterations": [int(v) for v in solution.iterations],
-        "solve_time_per_step": [float(v) for v in solution.solve_times],
-        "total_time": float(solution.total_time),
-    }
-
-
-def trajectory_result(
-    robot: Robot,
-    chunks: Sequence[dict[str, Any]],
-    *,
-    initial: Any,
-    method: str,
-    mode: str,
-) -> dict[str, Any]:
-    """The ``/ik/trajectory`` response from per-chunk results (in order)."""
-    keys = (
-        "tendons",
-        "tip_positions",
-        "position_errors",
-        "orientation_errors",
-        "statuses",
-        "iterations",
-        "solve_time_per_step",
-    )
-    out: dict[str, Any] = {k: [v for c in chunks for v in c[k]] for k in keys}
-    q0 = robot.straight_tendons() if initial is None else np.asarray(initial, dtype=float)
-    statuses = set(out["statuses"])
-    out["status"] = (
-        "converged"
-        if statuses == {"converged"}
-        else "failed"
-        if "failed" in statuses
-        else "unreachable"
-    )
-    out["smoothness"] = smoothness(np.asarray(out["tendons"]), initial=q0)
-    out["total_time"] = float(sum(c["total_time"] for c in chunks))
-    out["mode"], out["method"] = mode, method
-    return out
-
-
-def solve_trajectory_dict(robot: Robot, request: Mapping[str, Any]) -> dict[str, Any]:
-    """Solve a ``/ik/trajectory`` request (a validated dict) in this process."""
-    targets = [target_from_dict(t) for t in request["targets"]]
-    chunk = trajectory_chunk(
-        robot,
-        targets,
-        method=request.get("method", "cost3"),
-        mode=request.get("mode", "stepwise"),
-        initial=request.get("initial_tendons"),
-        options=request.get("options"),
-    )
-    return trajectory_result(
-        robot,
-        [chunk],
-        initial=request.get("initial_tendons"),
-        method=request.get("method", "cost3"),
-        mode=request.get("mode", "stepwise"),
-    )
-
-
-def check_trajectory(robot: Robot, params: dict[str, Any]) -> None:
-    """Robot-dependent checks of a trajectory request (initial tendons, one target kind)."""
-    check_initial_tendons(robot, params)
-    check_one_target_kind(params["targets"])

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, Field
 
+from app.ik.checks import check_initial_tendons
 from app.jobs._csv import csv_text, solve_header
 from app.jobs.kind import (
     CHUNK_TARGETS,
@@ -27,7 +28,6 @@ from app.schemas.base import MAX_TARGETS, METHOD_DESCRIPTION, Method, StrictMode
 from app.schemas.ik import IKOptionsIn, IKResponse, TargetIn
 from app.schemas.ik_results import (
     batch_arrays,
-    check_initial_tendons,
     dicts_of_ik_arrays,
     options_from_dict,
     solutions_arrays,

@@ -10,6 +10,8 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, Field, model_validator
 
+from app.ik.checks import check_initial_tendons, check_one_target_kind
+from app.ik.trajectories import trajectory_chunk, trajectory_result
 from app.jobs._csv import csv_text
 from app.jobs.kind import (
     ChunkResult,
@@ -18,15 +20,7 @@ from app.jobs.kind import (
 )
 from app.schemas.base import MAX_TARGETS, Method, StrictModel, Tendons
 from app.schemas.ik import TargetIn
-from app.schemas.ik_results import (
-    check_initial_tendons,
-    check_one_target_kind,
-    finite_or_none,
-    options_from_dict,
-    target_from_dict,
-    trajectory_chunk,
-    trajectory_result,
-)
+from app.schemas.ik_results import finite_or_none, options_from_dict, target_from_dict
 from core import (
     Robot,
     pick_and_place_targets,

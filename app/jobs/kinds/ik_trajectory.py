@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from app.ik.checks import check_trajectory
+from app.ik.trajectories import trajectory_chunk, trajectory_result
 from app.jobs._csv import csv_text, solve_header
 from app.jobs.kind import (
     CHUNK_TARGETS,
@@ -14,12 +16,7 @@ from app.jobs.kind import (
     split_chunks,
 )
 from app.schemas.ik import TrajectoryRequest, TrajectoryResponse
-from app.schemas.ik_results import (
-    check_trajectory,
-    target_from_dict,
-    trajectory_chunk,
-    trajectory_result,
-)
+from app.schemas.ik_results import target_from_dict
 from core import (
     Robot,
 )

@@ -10,19 +10,14 @@ import numpy as np
 import pytest
 from job_testing import pick_and_place_target_dicts
 
+from app.ik.trajectories import solve_trajectory_dict
 from app.jobs.array_result import arrays_of_npz, joined_arrays, npz_bytes
 from app.jobs.kind import CHUNK_TARGETS, ArrayJobKind, JsonJobKind, single_step_kind
 from app.jobs.kinds import IK_BATCH
 from app.jobs.kinds.ik_batch import result_arrays
 from app.jobs.registry import JOB_KINDS
 from app.jobs.worker import execute_chunk
-from app.schemas.ik_results import (
-    batch_arrays,
-    solutions_arrays,
-    solve_trajectory_dict,
-    target_arrays,
-    target_from_dict,
-)
+from app.schemas.ik_results import batch_arrays, solutions_arrays, target_arrays, target_from_dict
 from core import Robot, TargetBatch, robot_to_dict, solve_ik, solve_ik_batch
 
 ROBOT = Robot()

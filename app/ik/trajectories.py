@@ -1,0 +1,97 @@
+"""IK trajectories for the REST API and the batch jobs: one chunk of targets solved, the chunks
+joined into the ``/ik/trajectory`` response, a whole request solved in this process (base
+frame, SI units, plain JSON-able dicts)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any, Literal
+
+import numpy as np
+
+from app.schemas.ik_results import finite_or_none, options_from_dict, target_from_dict
+from core import IKMethod, Robot, Target, smoothness, solve_trajectory
+
+
+def trajectory_chunk(
+    robot: Robot,
+    targets: list[Target],
+    *,
+    method: IKMethod,
+    mode: Literal["stepwise", "whole"],
+    initial: Any,
+    options: dict[str, Any] | None,
+) -> dict[str, Any]:
+    """Solve one chunk of a trajectory; per-step results as JSON-able lists."""
+    solution = solve_trajectory(
+        robot,
+        targets,
+        method=method,
+        mode=mode,
+        initial=initial,
+        options=options_from_dict(options),
+    )
+    return {
+        "tendons": solution.tendons.tolist(),
+        "tip_positions": solution.tip_transforms[:, :3, 3].tolist(),
+        "position_errors": [finite_or_none(v) for v in solution.position_errors],
+        "orientation_errors": [finite_or_none(v) for v in solution.orientation_errors],
+        "statuses": list(solution.statuses),
+        "iterations": [int(v) for v in solution.iterations],
+        "solve_time_per_step": [float(v) for v in solution.solve_times],
+        "total_time": float(solution.total_time),
+    }
+
+
+def trajectory_result(
+    robot: Robot,
+    chunks: Sequence[dict[str, Any]],
+    *,
+    initial: Any,
+    method: str,
+    mode: str,
+) -> dict[str, Any]:
+    """The ``/ik/trajectory`` response from per-chunk results (in order)."""
+    keys = (
+        "tendons",
+        "tip_positions",
+        "position_errors",
+        "orientation_errors",
+        "statuses",
+        "iterations",
+        "solve_time_per_step",
+    )
+    out: dict[str, Any] = {k: [v for c in chunks for v in c[k]] for k in keys}
+    q0 = robot.straight_tendons() if initial is None else np.asarray(initial, dtype=float)
+    statuses = set(out["statuses"])
+    out["status"] = (
+        "converged"
+        if statuses == {"converged"}
+        else "failed"
+        if "failed" in statuses
+        else "unreachable"
+    )
+    out["smoothness"] = smoothness(np.asarray(out["tendons"]), initial=q0)
+    out["total_time"] = float(sum(c["total_time"] for c in chunks))
+    out["mode"], out["method"] = mode, method
+    return out
+
+
+def solve_trajectory_dict(robot: Robot, request: Mapping[str, Any]) -> dict[str, Any]:
+    """Solve a ``/ik/trajectory`` request (a validated dict) in this process."""
+    targets = [target_from_dict(t) for t in request["targets"]]
+    chunk = trajectory_chunk(
+        robot,
+        targets,
+        method=request.get("method", "cost3"),
+        mode=request.get("mode", "stepwise"),
+        initial=request.get("initial_tendons"),
+        options=request.get("options"),
+    )
+    return trajectory_result(
+        robot,
+        [chunk],
+        initial=request.get("initial_tendons"),
+        method=request.get("method", "cost3"),
+        mode=request.get("mode", "stepwise"),
+    )

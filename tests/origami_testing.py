@@ -81,6 +81,16 @@ class SteppedClock:
         return self.now
 
 
+def idle(studio: Studio) -> None:
+    """No playback, no e-stop: whatever a test before left, the arm holds where it is."""
+    controller = studio.controller
+    if controller.estopped:
+        controller.reset_estop()
+    current = controller.current_playback
+    if current is not None:
+        controller.stop_playback(current)
+
+
 def wait_for(
     condition: Callable[[], Any],
     *,

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from origami_testing import RunningStudio, drag_gizmo, wait_for
+from origami_testing import RunningStudio, drag_gizmo, idle, wait_for
 
 from app.live import PlaybackHandle
 from app.studio.studio import Studio
@@ -37,16 +37,6 @@ def studio(running_studio: RunningStudio) -> Iterator[Studio]:
         # Sample the drawing plane's reachable region while the browser starts (memoized).
         threading.Thread(target=studio.paths_panel.region, daemon=True).start()
         yield studio
-
-
-def idle(studio: Studio) -> None:
-    """No playback, no e-stop: whatever a test before left, the arm holds where it is."""
-    controller = studio.controller
-    if controller.estopped:
-        controller.reset_estop()
-    current = controller.current_playback
-    if current is not None:
-        controller.stop_playback(current)
 
 
 def measured(studio: Studio) -> np.ndarray:

@@ -24,6 +24,7 @@ from origami_testing import (
     RunningStudio,
     dismiss_webgl_notice,
     drag_gizmo,
+    idle,
     studio_api,
     wait_for,
 )
@@ -54,12 +55,7 @@ def api(studio: Studio, tmp_path_factory: pytest.TempPathFactory) -> Iterator[ht
 @pytest.fixture(autouse=True)
 def moving_freely(studio: Studio) -> None:
     """Each test starts with the e-stop clear and no playback."""
-    controller = studio.controller
-    if controller.estopped:
-        controller.reset_estop()
-    current = controller.current_playback
-    if current is not None:
-        controller.stop_playback(current)
+    idle(studio)
 
 
 def stopped(studio: Studio) -> None:

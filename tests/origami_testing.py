@@ -91,6 +91,30 @@ def idle(studio: Studio) -> None:
         controller.stop_playback(current)
 
 
+def control_frames(studio: Studio, count: int, *, timeout: float = 60.0) -> list[Any]:
+    """The next ``count`` frames of the studio's control loop, as they come (polled: on a busy
+    machine some are skipped, and more are waited for). "The loop ran this many times" in place
+    of a sleep that hopes it did.
+
+    Raises:
+        AssertionError: fewer than ``count`` new frames after ``timeout`` seconds.
+    """
+    loop = studio.controller.loop
+    seen: list[Any] = []
+    last = loop.latest
+    deadline = time.monotonic() + timeout
+    while len(seen) < count:
+        frame = loop.latest
+        if frame is not None and frame is not last:
+            seen.append(frame)
+            last = frame
+        elif time.monotonic() > deadline:
+            raise AssertionError(f"timed out after {timeout} s waiting for {count} control frames")
+        else:
+            time.sleep(0.005)
+    return seen
+
+
 def wait_for(
     condition: Callable[[], Any],
     *,

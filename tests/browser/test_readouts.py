@@ -10,14 +10,13 @@ the Grow panel; the default scene's goal is drawn. Saves ``docs/tendon_chart.png
 
 from __future__ import annotations
 
-import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
-from origami_testing import RunningStudio, wait_for
+from origami_testing import RunningStudio, control_frames, wait_for
 
 from app.grow.service import scene_collider
 from app.studio.colour_key import hex_colour
@@ -77,9 +76,9 @@ def test_loading_pick_and_place_moves_nothing_until_play(studio: Studio, page: A
     before = measured(studio)
     page.get_by_role("button", name="Load pick-and-place").click()
     page.get_by_text("press Play to move the arm", exact=False).wait_for(timeout=60_000)
-    time.sleep(1.0)  # the control loop runs meanwhile: a playing trajectory would move the arm
+    for frame in control_frames(studio, 30):  # a playing trajectory would move the arm
+        np.testing.assert_allclose(frame.measured, before, atol=1e-6)
     assert studio.controller.loop.playback is None
-    np.testing.assert_allclose(measured(studio), before, atol=1e-6)
     assert studio.trajectory_panel.scrub.max == 99
     page.get_by_role("button", name="Play", exact=True).click()
     wait_for(lambda: np.abs(measured(studio) - before).max() > 1e-4, timeout=20.0, what="motion")

@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 from origami_testing import (
     RunningStudio,
+    control_frames,
     dismiss_webgl_notice,
     drag_gizmo,
     idle,
@@ -157,10 +158,8 @@ def test_a_gizmo_dragged_during_the_stop_springs_back_and_reset_moves_nothing(
         forward_kinematics(studio.robot, held)[:3, 3],
         atol=1e-3,
     )
-    deadline = time.monotonic() + 2.0
-    while time.monotonic() < deadline:  # nothing moves after the reset
-        assert np.abs(measured(studio) - held).max() < 5e-4
-        time.sleep(0.05)
+    for frame in control_frames(studio, 60):  # nothing moves after the reset
+        assert np.abs(frame.measured - held).max() < 5e-4
     wait_for(lambda: not studio.held_label.visible, what="the 'held' label gone")
 
 

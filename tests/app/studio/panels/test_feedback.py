@@ -4,7 +4,6 @@ mismatched simulated arm, feedback removes it, the plot updates and an e-stop sw
 from __future__ import annotations
 
 import threading
-import time
 from collections.abc import Iterator
 
 import numpy as np
@@ -54,9 +53,10 @@ def test_feedback_toggle_removes_the_open_loop_error_and_plots_it(studio: Studio
     panel.tracking.value = True  # the GUI toggle
     assert panel.feedback_loop is not None
     assert controller.loop.command_route is not None
-    time.sleep(0.8)
-    open_loop = recent_position_error(panel)
-    assert open_loop > 0.004  # the mismatched arm misses by millimetres without feedback
+    # The mismatched arm misses by millimetres without feedback.
+    wait_for(
+        lambda: 0.004 < recent_position_error(panel) < np.inf, what="the open-loop error measured"
+    )
     panel.feedback.value = True
     assert panel.feedback_loop.enabled
     wait_for(

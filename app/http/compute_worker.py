@@ -28,8 +28,8 @@ from fastapi import HTTPException
 from pydantic import BaseModel, TypeAdapter, ValidationError
 
 from app.jobs.worker import warm_up
-from app.jobs.worker_process import exit_on_sigterm, limit_memory
 from app.process.parent_death import die_with_parent
+from app.process.worker_life import exit_on_sigterm, limit_memory
 
 DEFAULT_MEMORY_LIMIT_MB = 1024
 """Default memory one request may use in a worker on top of the warmed-up worker, MiB."""

@@ -9,52 +9,21 @@ chunk with a message that says so.
 from __future__ import annotations
 
 import gc
-import resource
 import signal
 from collections.abc import Sequence
-from types import FrameType
 
 from app.jobs.kind import Payload
 from app.jobs.worker import DEFAULT_WARM_UP, execute_chunk, warm_up
 from app.process.parent_death import die_with_parent
+from app.process.worker_life import exit_on_sigterm, limit_memory, memory_cap_mb
 from core import IKMethod
 
 DEFAULT_MEMORY_LIMIT_MB = 2048
 """Default memory a job's chunk may use in a worker on top of the warmed-up worker, MiB."""
 
-_memory_limit_mb: int | None = None
-
 
 class WorkerMemoryLimitError(MemoryError):
     """A chunk needed more memory than a worker may use."""
-
-
-def exit_on_sigterm(signum: int, frame: FrameType | None) -> None:
-    """SIGTERM handler of a worker: exit by unwinding (``finally`` blocks run)."""
-    raise SystemExit(128 + signum)  # unwinds, so build directories are removed on the way out
-
-
-def data_segment_bytes() -> int:
-    """This process's data segment now (``VmData``: heap and anonymous mappings), bytes."""
-    with open("/proc/self/status", encoding="ascii") as status:
-        for line in status:
-            if line.startswith("VmData:"):
-                return int(line.split()[1]) * 1024
-    return 0
-
-
-def limit_memory(limit_mb: int | None) -> None:
-    """Let this process's data segment (``RLIMIT_DATA``) grow by at most ``limit_mb`` MiB
-    beyond what it uses now (a warmed-up worker: ~300 MiB of libraries' heaps); None: no cap."""
-    global _memory_limit_mb
-    _memory_limit_mb = limit_mb
-    if limit_mb is None:
-        return
-    limit = data_segment_bytes() + limit_mb * 1024 * 1024
-    _, hard = resource.getrlimit(resource.RLIMIT_DATA)
-    if hard != resource.RLIM_INFINITY:
-        limit = min(limit, hard)
-    resource.setrlimit(resource.RLIMIT_DATA, (limit, hard))
 
 
 def prepare_worker(
@@ -90,7 +59,8 @@ def run_chunk(kind: str, robot_json: str, payload: Payload, carry_json: str | No
         return execute_chunk(kind, robot_json, payload, carry_json)
     except MemoryError:
         gc.collect()
-        limit = "" if _memory_limit_mb is None else f" of {_memory_limit_mb} MiB"
+        cap = memory_cap_mb()
+        limit = "" if cap is None else f" of {cap} MiB"
         raise WorkerMemoryLimitError(
             f"the job needed more than a worker's memory limit{limit}: "
             "ask for less (fewer modules, steps or targets)"

@@ -6,4 +6,5 @@ Modules:
     realtime: real-time scheduling for the processes the arm's safety depends on.
     threads: the product's background threads, started and stopped one way.
     startup: the first half second of ``serve``: start-up work kept off the way to serving.
+    worker_life: a worker ends on SIGTERM by unwinding, and its memory is capped.
 """

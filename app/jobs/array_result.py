@@ -1,10 +1,10 @@
-"""Results kept as named arrays: the chunks of a kind with :attr:`JobKind.json_of_arrays` return
+"""Results kept as named arrays: the chunks of an :class:`~app.jobs.kind.ArrayJobKind` return
 them, and they travel to the runner and are stored as NPZ bytes instead of JSON text.
 
 Every array has one row per item (target, sample) along axis 0; a 0-d array (e.g. the IK method)
 is the same for every chunk. The job's result is its chunks' arrays (as the kind's
-:attr:`JobKind.result_arrays` shows them) joined row-wise: its ``npz`` export, and its JSON view,
-made from them when asked for.
+:attr:`~app.jobs.kind.ArrayJobKind.result_arrays` shows them) joined row-wise: its ``npz``
+export, and its JSON view, made from them when asked for.
 """
 
 from __future__ import annotations

@@ -9,8 +9,20 @@ from typing import Any, Literal
 
 import numpy as np
 
+from app.schemas.ik import TrajectoryRequest
 from app.schemas.ik_results import finite_or_none, options_from_dict, target_from_dict
 from core import IKMethod, Robot, Target, smoothness, solve_trajectory
+from core.ik import TrajectoryMode
+
+_FIELDS = TrajectoryRequest.model_fields
+
+
+def method_and_mode(request: Mapping[str, Any]) -> tuple[IKMethod, TrajectoryMode]:
+    """A trajectory request's IK method and mode, the contract's defaults where it has none."""
+    return (
+        request.get("method", _FIELDS["method"].default),
+        request.get("mode", _FIELDS["mode"].default),
+    )
 
 
 def trajectory_chunk(
@@ -80,18 +92,9 @@ def trajectory_result(
 def solve_trajectory_dict(robot: Robot, request: Mapping[str, Any]) -> dict[str, Any]:
     """Solve a ``/ik/trajectory`` request (a validated dict) in this process."""
     targets = [target_from_dict(t) for t in request["targets"]]
+    method, mode = method_and_mode(request)
+    initial = request.get("initial_tendons")
     chunk = trajectory_chunk(
-        robot,
-        targets,
-        method=request.get("method", "cost3"),
-        mode=request.get("mode", "stepwise"),
-        initial=request.get("initial_tendons"),
-        options=request.get("options"),
+        robot, targets, method=method, mode=mode, initial=initial, options=request.get("options")
     )
-    return trajectory_result(
-        robot,
-        [chunk],
-        initial=request.get("initial_tendons"),
-        method=request.get("method", "cost3"),
-        mode=request.get("mode", "stepwise"),
-    )
+    return trajectory_result(robot, [chunk], initial=initial, method=method, mode=mode)

@@ -6,7 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 from app.ik.checks import check_trajectory
-from app.ik.trajectories import trajectory_chunk, trajectory_result
+from app.ik.trajectories import method_and_mode, trajectory_chunk, trajectory_result
 from app.jobs._csv import csv_text, solve_header
 from app.jobs.kind import (
     CHUNK_TARGETS,
@@ -24,21 +24,30 @@ from core import (
 
 def _plan_trajectory(robot: Robot, params: dict[str, Any]) -> list[Payload]:
     common = {k: params.get(k) for k in ("method", "mode", "options", "initial_tendons")}
-    if params.get("mode", "stepwise") == "whole":  # one optimization over all steps
+    if method_and_mode(params)[1] == "whole":  # one optimization over all steps
         return [{**common, "targets": params["targets"]}]
     return [{**common, "targets": c} for c in split_chunks(params["targets"], CHUNK_TARGETS)]
 
 
 def _run_trajectory(robot: Robot, payload: Payload, carry: ChunkResult | None) -> ChunkResult:
     initial = payload.get("initial_tendons") if carry is None else carry["tendons"][-1]
+    method, mode = method_and_mode(payload)
     return trajectory_chunk(
         robot,
         [target_from_dict(t) for t in payload["targets"]],
-        method=payload.get("method", "cost3"),
-        mode=payload.get("mode", "stepwise"),
+        method=method,
+        mode=mode,
         initial=initial,
         options=payload.get("options"),
     )
+
+
+def _combine_trajectory(
+    robot: Robot, params: dict[str, Any], chunks: list[ChunkResult]
+) -> dict[str, Any]:
+    method, mode = method_and_mode(params)
+    initial = params.get("initial_tendons")
+    return trajectory_result(robot, chunks, initial=initial, method=method, mode=mode)
 
 
 def _trajectory_csv(result: dict[str, Any]) -> str:
@@ -67,13 +76,7 @@ IK_TRAJECTORY = JsonJobKind(
     result_model=TrajectoryResponse,
     plan=_plan_trajectory,
     run_chunk=_run_trajectory,
-    combine=lambda robot, params, chunks: trajectory_result(
-        robot,
-        chunks,
-        initial=params.get("initial_tendons"),
-        method=params.get("method", "cost3"),
-        mode=params.get("mode", "stepwise"),
-    ),
+    combine=_combine_trajectory,
     to_csv=_trajectory_csv,
     check=check_trajectory,
     sequential=True,

@@ -1,24 +1,19 @@
-"""Single IK solves of random reachable targets from the straight arm: the whole solve in one
-compiled call (restarts included) against each start as one compiled loop call with the
-restarts chosen in Python, and against the Python loop over the compiled step, in the same
-run.
+"""Single IK solves of random reachable targets from the straight arm, through the public
+``solve_ik`` with the :class:`Target` built from plain arrays in the timed region (what a
+user's script does), against the same algorithm written in Python (the tests' reference
+solver) in the same run; then ``solve_ik_batch`` against a loop of ``solve_ik``.
 
-Run: ``.venv/bin/python benchmarks/ik_random_targets.py [--count 1000] [--seed 7]``
+Run: ``.venv/bin/python benchmarks/ik_random_targets.py [--count 1000] [--seed 7]
+[--reference-count 200]``
 
 Targets are the tip positions (and tip axes) of random in-bound tendon vectors (fixed RNG
-seed), so every one is reachable. Prints per target kind and method: median and p90
-single-solve time in-process, success rate with restarts (the default options) and the
-single-start, no-restart success rate, for the three ("compiled": one call per solve,
-"starts": one call per start, "python": the Python loop) and the speed ratios; then the
-largest tendon difference between the loops where both converged (and whether the one-call
-solve returned exactly what the Python-chosen restarts return); finally
-``solve_ik_batch`` (each problem's whole solve, restarts included, in a mapped compiled
-kernel) against its reference in the same run (each start of all problems one mapped call,
-the restarts chosen in Python: the same bits) and one-by-one solves with the Python loop, in
-poses/s. Kernels are loaded
-(and, on the first run after a change to core, compiled) before timing. The rows "table"
-start from the opt-in tabulated first guess (``IKOptions(first_guess="table")``) instead of
-straight: their single-start success is what a better first guess buys.
+seed), so every one is reachable. Prints per target kind and method: median and p90 time per
+solve, success rate with restarts (the default options) and without (one start); the rows
+"table" start from the opt-in tabulated first guess (``IKOptions(first_guess="table")``)
+instead of straight. The row "reference" is the Python solver on the first
+``--reference-count`` targets, with the speed ratio and how many results disagree (status,
+iterations, or tendons beyond 1e-9 m). Kernels are loaded (and, on the first run after a
+change to core, compiled) before timing.
 """
 
 from __future__ import annotations
@@ -26,81 +21,60 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
+from numpy.typing import NDArray
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))  # the reference solver
+
+from ik_reference import reference_solve
 
 from core import IKOptions, Robot, Target, forward_kinematics
-from core.ik import IKMethod, IKSolution, TargetBatch, solve_ik_batch
-from core.ik._solvers import solve_checked
+from core.ik import IKMethod, IKSolution, TargetBatch, solve_ik, solve_ik_batch
 from core.targets import TargetKind
 
+Raw = tuple[NDArray[np.float64], NDArray[np.float64] | None]
+"""A target as a user holds it: a position (3,) and a tip axis (3,) or None."""
 
-def random_targets(robot: Robot, *, count: int, seed: int, kind: TargetKind) -> list[Target]:
+
+def random_targets(robot: Robot, *, count: int, seed: int, kind: TargetKind) -> list[Raw]:
     """Tips of ``count`` random in-bound tendon vectors (position or position + axis)."""
     rng = np.random.default_rng(seed)
     lower, upper = robot.tendon_lower.reshape(-1), robot.tendon_upper.reshape(-1)
-    targets = []
+    raws: list[Raw] = []
     for _ in range(count):
         T = forward_kinematics(robot, rng.uniform(lower, upper))
-        axis = T[:3, 2] if kind == "position_axis" else None
-        targets.append(Target(T[:3, 3], axis=axis))
-    return targets
+        raws.append((T[:3, 3].copy(), T[:3, 2].copy() if kind == "position_axis" else None))
+    return raws
 
 
 def solve_all(
-    robot: Robot,
-    targets: list[Target],
-    *,
-    method: IKMethod,
-    options: IKOptions,
-    compiled_loop: bool,
-    compiled_restarts: bool = True,
-) -> tuple[list[IKSolution], np.ndarray]:
-    """Solve every target from the straight arm; (solutions, wall time per solve (s))."""
-    straight = robot.straight_tendons().reshape(-1)
+    robot: Robot, raws: list[Raw], *, method: IKMethod, options: IKOptions
+) -> tuple[list[IKSolution], NDArray[np.float64]]:
+    """``solve_ik`` of every target from straight; (solutions, wall time per solve (s)),
+    building each :class:`Target` inside the timed region."""
     solutions, times = [], []
-    for target in targets:
-        t0 = time.perf_counter()
-        sol = solve_checked(
-            robot,
-            target,
-            method=method,
-            initial=straight,
-            previous=straight,
-            options=options,
-            compiled_loop=compiled_loop,
-            compiled_restarts=compiled_restarts,
-        )
-        times.append(time.perf_counter() - t0)
+    clock = time.perf_counter
+    for position, axis in raws:
+        t0 = clock()
+        sol = solve_ik(robot, Target(position, axis=axis), method=method, options=options)
+        times.append(clock() - t0)
         solutions.append(sol)
     return solutions, np.array(times)
 
 
-def _rate(solutions: list[IKSolution]) -> float:
-    return 100.0 * sum(s.status == "converged" for s in solutions) / len(solutions)
+def _rate(statuses: list[str] | tuple[str, ...]) -> float:
+    return 100.0 * sum(s == "converged" for s in statuses) / len(statuses)
 
 
-def _max_difference(a: list[IKSolution], b: list[IKSolution]) -> tuple[float, int]:
-    """Largest tendon difference where both converged (m), and how many statuses differ."""
-    worst, mismatched = 0.0, 0
-    for x, y in zip(a, b, strict=True):
-        if x.status != y.status:
-            mismatched += 1
-        elif x.status == "converged":
-            worst = max(worst, float(np.abs(x.tendons - y.tendons).max()))
-    return worst, mismatched
-
-
-def _identical(a: list[IKSolution], b: list[IKSolution]) -> int:
-    """How many solutions differ in any bit of status, iterations, tendons, pose or errors."""
-    return sum(
-        x.status != y.status
-        or x.iterations != y.iterations
-        or x.tendons.tobytes() != y.tendons.tobytes()
-        or x.T_base_tip.tobytes() != y.T_base_tip.tobytes()
-        or (x.position_error, x.orientation_error) != (y.position_error, y.orientation_error)
-        for x, y in zip(a, b, strict=True)
+def _row(label: str, kind: str, method: str, times: NDArray[np.float64], *rates: float) -> str:
+    cells = "".join(f" {r:10.1f}" for r in rates)
+    return (
+        f"{kind:14} {method:6} {label:10} {np.median(times) * 1e6:10.1f}"
+        f" {np.percentile(times, 90) * 1e6:9.1f}{cells}"
     )
 
 
@@ -108,10 +82,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description="Single IK solves of random reachable targets")
     parser.add_argument("--count", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--reference-count", type=int, default=200)
     args = parser.parse_args()
     robot = Robot()
     options = IKOptions()
     single = dataclasses.replace(options, restarts=0)
+    tabled = dataclasses.replace(options, first_guess="table")
     methods: tuple[IKMethod, ...] = ("dls", "cost3")
     kinds: tuple[TargetKind, ...] = ("position", "position_axis")
     print(f"load average {os.getloadavg()[0]:.1f} at start")
@@ -119,124 +95,81 @@ def main() -> None:
     for kind in kinds:
         warm = random_targets(robot, count=2, seed=args.seed + 1, kind=kind)
         for method in methods:
-            for compiled_loop in (False, True):
-                solve_all(robot, warm, method=method, options=options, compiled_loop=compiled_loop)
-            solve_all(
-                robot,
-                warm,
-                method=method,
-                options=options,
-                compiled_loop=True,
-                compiled_restarts=False,
-            )
-            tabled = dataclasses.replace(options, first_guess="table")
-            solve_all(robot, warm, method=method, options=tabled, compiled_loop=True)
+            for opts in (options, tabled):
+                solve_all(robot, warm, method=method, options=opts)
+                solve_ik_batch(robot, [Target(p, axis=a) for p, a in warm], method=method)
     print(f"kernels loaded in {time.perf_counter() - t0:.1f} s")
     print(f"{args.count} random reachable targets from straight (seed {args.seed})")
-    header = (
-        f"{'kind':14} {'method':6} {'loop':8} {'median us':>10} {'p90 us':>9}"
+    print(
+        f"{'kind':14} {'method':6} {'path':10} {'median us':>10} {'p90 us':>9}"
         f" {'success %':>10} {'1-start %':>10}"
     )
-    print(header)
     for kind in kinds:
-        targets = random_targets(robot, count=args.count, seed=args.seed, kind=kind)
+        raws = random_targets(robot, count=args.count, seed=args.seed, kind=kind)
         for method in methods:
-            results = {}
-            variants = {"python": (False, False), "starts": (True, False), "compiled": (True, True)}
-            for label, (compiled_loop, compiled_restarts) in variants.items():
-                sols, times = solve_all(
-                    robot,
-                    targets,
-                    method=method,
-                    options=options,
-                    compiled_loop=compiled_loop,
-                    compiled_restarts=compiled_restarts,
+            sols, times = solve_all(robot, raws, method=method, options=options)
+            ones, _ = solve_all(robot, raws, method=method, options=single)
+            print(
+                _row(
+                    "solve_ik",
+                    kind,
+                    method,
+                    times,
+                    _rate([s.status for s in sols]),
+                    _rate([s.status for s in ones]),
                 )
-                ones, _ = solve_all(
-                    robot,
-                    targets,
-                    method=method,
-                    options=single,
-                    compiled_loop=compiled_loop,
-                    compiled_restarts=compiled_restarts,
-                )
-                results[label] = (sols, times)
-                print(
-                    f"{kind:14} {method:6} {label:8} {np.median(times) * 1e6:10.1f}"
-                    f" {np.percentile(times, 90) * 1e6:9.1f} {_rate(sols):10.1f}"
-                    f" {_rate(ones):10.1f}"
-                )
-            tabled = dataclasses.replace(options, first_guess="table")
-            sols, times = solve_all(
-                robot, targets, method=method, options=tabled, compiled_loop=True
             )
-            ones, _ = solve_all(
-                robot,
-                targets,
-                method=method,
-                options=dataclasses.replace(tabled, restarts=0),
-                compiled_loop=True,
+            table, t_table = solve_all(robot, raws, method=method, options=tabled)
+            table_ones, _ = solve_all(
+                robot, raws, method=method, options=dataclasses.replace(tabled, restarts=0)
             )
             print(
-                f"{kind:14} {method:6} {'table':8} {np.median(times) * 1e6:10.1f}"
-                f" {np.percentile(times, 90) * 1e6:9.1f} {_rate(sols):10.1f}"
-                f" {_rate(ones):10.1f}"
+                _row(
+                    "table",
+                    kind,
+                    method,
+                    t_table,
+                    _rate([s.status for s in table]),
+                    _rate([s.status for s in table_ones]),
+                )
             )
-            (py, t_py), (cc, t_cc) = results["python"], results["compiled"]
-            st, t_st = results["starts"]
-            worst, mismatched = _max_difference(py, cc)
+            m = min(args.reference_count, len(raws))
+            t_ref, differ = [], 0
+            for (position, axis), sol in zip(raws[:m], sols[:m], strict=True):
+                t = time.perf_counter()
+                ref = reference_solve(robot, Target(position, axis=axis), method=method)
+                t_ref.append(time.perf_counter() - t)
+                differ += (
+                    ref.status != sol.status
+                    or ref.iterations != sol.iterations
+                    or not np.allclose(ref.tendons, sol.tendons, rtol=0, atol=1e-9)
+                )
+            t_ref_arr = np.array(t_ref)
             print(
-                f"{'':14} {method:6} speed-up median x{np.median(t_py) / np.median(t_cc):.1f},"
-                f" total x{t_py.sum() / t_cc.sum():.1f}; max |dq| where both converged"
-                f" {worst:.1e} m, status differs on {mismatched}"
-            )
-            print(
-                f"{'':14} {method:6} one call vs one call per start: median"
-                f" x{np.median(t_st) / np.median(t_cc):.2f}, p90"
-                f" x{np.percentile(t_st, 90) / np.percentile(t_cc, 90):.2f},"
-                f" total x{t_st.sum() / t_cc.sum():.2f}; results differ in any bit on"
-                f" {_identical(st, cc)}"
+                _row("reference", kind, method, t_ref_arr)
+                + f"   solve_ik x{np.median(t_ref_arr) / np.median(times[:m]):.0f} faster"
+                f" (median, first {m}); {differ} of {m} disagree"
             )
 
     print("solve_ik_batch, one process (poses/s)")
     for kind in kinds:
-        batch = TargetBatch.from_targets(
-            random_targets(robot, count=args.count, seed=args.seed, kind=kind)
-        )
-        singles = [batch.target(i) for i in range(len(batch))]
+        raws = random_targets(robot, count=args.count, seed=args.seed, kind=kind)
         for method in methods:
-            warm = TargetBatch(batch.positions[:2], None if batch.axes is None else batch.axes[:2])
-            solve_ik_batch(robot, warm, method=method)
-            solve_ik_batch(robot, warm, method=method, compiled_restarts=False)
             t0 = time.perf_counter()
+            batch = TargetBatch(
+                positions=np.array([p for p, _ in raws]),
+                axes=None if kind == "position" else np.array([a for _, a in raws]),
+            )
             solved = solve_ik_batch(robot, batch, method=method)
             t_batch = time.perf_counter() - t0
+            _, t_one = solve_all(robot, raws, method=method, options=options)
             t0 = time.perf_counter()
-            per_round = solve_ik_batch(robot, batch, method=method, compiled_restarts=False)
-            t_round = time.perf_counter() - t0
-            differ = sum(
-                not (
-                    np.array_equal(solved.tendons[i], per_round.tendons[i])
-                    and solved.statuses[i] == per_round.statuses[i]
-                    and solved.iterations[i] == per_round.iterations[i]
-                )
-                for i in range(len(batch))
-            )
-            _, t_one = solve_all(
-                robot, singles, method=method, options=options, compiled_loop=False
-            )
-            rate = 100.0 * solved.statuses.count("converged") / len(batch)
-            t0 = time.perf_counter()
-            from_table = solve_ik_batch(
-                robot, batch, method=method, options=IKOptions(first_guess="table")
-            )
+            from_table = solve_ik_batch(robot, batch, method=method, options=tabled)
             t_table = time.perf_counter() - t0
             print(
                 f"{kind:14} {method:6} batch {len(batch) / t_batch:8.0f} poses/s"
-                f" (restarts chosen in Python {len(batch) / t_round:8.0f},"
-                f" x{t_round / t_batch:.2f}; {differ} differ),"
-                f" one-by-one python loop {len(batch) / t_one.sum():8.0f} poses/s"
-                f" (x{t_one.sum() / t_batch:.1f}), batch success {rate:.1f} %;"
+                f" (solve_ik loop {len(batch) / t_one.sum():8.0f} poses/s,"
+                f" x{t_one.sum() / t_batch:.1f}), success {_rate(solved.statuses):.1f} %;"
                 f" from the table {len(batch) / t_table:8.0f} poses/s"
                 f" (mean iterations {from_table.iterations.mean():.1f}"
                 f" vs {solved.iterations.mean():.1f} from straight)"

@@ -85,7 +85,7 @@ class CachedKernel:
     """One kernel in the cache directory.
 
     Attributes:
-        name: Kernel name given by its builder (e.g. "ik_sqp_step").
+        name: Kernel name given by its builder (e.g. "ik_sqp_solve").
         path: Its shared object.
         size: Size of the shared object (bytes).
         modified: Time it was written (seconds since the epoch).
@@ -178,7 +178,7 @@ def kernel_key(name: str, spec: Mapping[str, Any]) -> dict[str, Any]:
     """The full key of a kernel (JSON-compatible), without building it.
 
     Args:
-        name: Kernel name, a C identifier such as "ik_dls_step".
+        name: Kernel name, a C identifier such as "ik_dls_solve".
         spec: Structure parameters the kernel's code depends on (JSON values only).
 
     Raises:

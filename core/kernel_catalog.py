@@ -1,8 +1,7 @@
-"""Which compiled kernels a robot needs: every IK method x target kind (single-target steps
-and whole solves, restarts included; whole solves and SQP steps mapped over batches), the
-trajectory residuals, the arc backbone, the grow steps of the studio/REST and the workspace's
-batched tip kernel. (The batch solver's reference path, one mapped call per start, compiles
-its loops on first use.)"""
+"""Which compiled kernels a robot needs: every IK method x target kind (whole solves,
+restarts included, single and mapped over batches; SQP steps mapped over batches for the
+workspace's lockstep phase), the trajectory residuals, the arc backbone, the grow steps of
+the studio/REST and the workspace's batched tip kernel."""
 
 from __future__ import annotations
 
@@ -14,11 +13,9 @@ from core.grow import compiled_grow_step
 from core.grow.optimization import GrowBounds
 from core.ik._solvers import (
     compiled_dls_solve,
-    compiled_dls_step,
     compiled_residual_batch,
     compiled_solve_batch,
     compiled_sqp_solve,
-    compiled_sqp_step,
     compiled_sqp_step_batch,
 )
 from core.ik._sqp_step import OptimizationCost
@@ -55,23 +52,11 @@ def default_kernels(robot: Robot) -> list[KernelEntry]:
             method = "dls_fixed" if fixed else "dls"
             entries.append(
                 KernelEntry(
-                    f"ik {method} {kind}",
-                    lambda kind=kind, fixed=fixed: compiled_dls_step(robot, kind, fixed=fixed),
-                )
-            )
-            entries.append(
-                KernelEntry(
                     f"ik {method} solve {kind}",
                     lambda kind=kind, fixed=fixed: compiled_dls_solve(robot, kind, fixed=fixed),
                 )
             )
         for cost in costs:
-            entries.append(
-                KernelEntry(
-                    f"ik {cost} {kind}",
-                    lambda kind=kind, cost=cost: compiled_sqp_step(robot, kind, cost),
-                )
-            )
             entries.append(
                 KernelEntry(
                     f"ik {cost} solve {kind}",

@@ -40,9 +40,23 @@ def axis_angle_between(a: ArrayLike, b: ArrayLike) -> float:
 
 def frame_with_z(z: ArrayLike) -> NDArray[np.float64]:
     """A rotation (3, 3) whose z column is the unit vector ``z``; x is ``helper × z``
-    normalized, with helper the base x axis (the y axis when ``z`` is near x)."""
-    columns = frame_with_z_colmajor(np.asarray(z, dtype=float))
-    return np.ascontiguousarray(np.array(columns).reshape(3, 3, order="F"))
+    normalized, with helper the base x axis (the y axis when ``z`` is near x).
+
+    Bit for bit :func:`frames_with_z` of ``z`` in a batch: the norm is the same numpy dot
+    product (numpy may use fused multiply-adds that plain float arithmetic would not).
+    """
+    zx, zy, zz = np.asarray(z, dtype=float).tolist()
+    x0, x1, x2 = (0.0, -zz, zy) if abs(zx) < 0.9 else (zz, 0.0, -zx)
+    x = np.array((x0, x1, x2))
+    s = math.sqrt(x.dot(x))
+    x0, x1, x2 = x0 / s, x1 / s, x2 / s
+    return np.array(
+        (
+            (x0, zy * x2 - zz * x1, zx),
+            (x1, zz * x0 - zx * x2, zy),
+            (x2, zx * x1 - zy * x0, zz),
+        )
+    )
 
 
 def frames_with_z(z: ArrayLike) -> NDArray[np.float64]:
@@ -66,26 +80,3 @@ def frames_with_z(z: ArrayLike) -> NDArray[np.float64]:
         axis=1,
     )
     return np.stack([x, y, z], axis=2)
-
-
-def frame_with_z_colmajor(z: NDArray[np.float64]) -> tuple[float, ...]:
-    """:func:`frame_with_z` of the unit 3-vector ``z``, column-major as 9 floats: the frame
-    itself, with one numpy call (the norm's dot product, which numpy evaluates with fused
-    multiply-adds that plain Python floats cannot reproduce, and :func:`frames_with_z`
-    computes the same way)."""
-    zx, zy, zz = z.tolist()
-    x0, x1, x2 = (0.0, -zz, zy) if abs(zx) < 0.9 else (zz, 0.0, -zx)
-    x = np.array((x0, x1, x2))
-    s = math.sqrt(x.dot(x))
-    x0, x1, x2 = x0 / s, x1 / s, x2 / s
-    return (
-        x0,
-        x1,
-        x2,
-        zy * x2 - zz * x1,
-        zz * x0 - zx * x2,
-        zx * x1 - zy * x0,
-        zx,
-        zy,
-        zz,
-    )

@@ -1,10 +1,11 @@
 """The whole iteration loop of one IK start as one compiled casadi Function.
 
-The loop is the Python loop of :func:`core.ik._solvers._iterate` written as a state machine
-on a flat state vector, so that one call runs up to :data:`LOOP_CAPACITY` iterations of a
-compiled step (damped least squares, :mod:`core.ik._dls_step`, or the bounded SQP,
-:mod:`core.ik._sqp_step`) in generated C: the same step, the same best-point bookkeeping,
-stall test, backtracking and convergence test, hence the same iterates. Finished states pass
+The loop is a state machine on a flat state vector, so that one call runs up to
+:data:`LOOP_CAPACITY` iterations of a compiled step (damped least squares,
+:mod:`core.ik._dls_step`, or the bounded SQP, :mod:`core.ik._sqp_step`) in generated C: each
+iteration keeps the best point, counts stalls, tests convergence and backtracks towards the
+best point after a step that made things worse (the tests check it against the same loop
+written in Python). Finished states pass
 through unchanged; the loop is nested in levels of :data:`LOOP_LEVELS` iterations, each
 level behind a conditional on the "done" flag, so a solve that converges after k
 iterations costs k steps plus a few dozen skipped branches, not ``LOOP_CAPACITY`` steps.
@@ -23,8 +24,6 @@ import functools
 import math
 
 import casadi as ca
-import numpy as np
-from numpy.typing import NDArray
 
 LOOP_LEVELS: tuple[int, ...] = (8, 25, 25)
 """Iterations per nesting level, innermost first; their product is one call's capacity."""
@@ -42,17 +41,6 @@ _IMPROVEMENT = 1.0 - 1e-6
 def state_size(n_tendons: int) -> int:
     """Length of the loop state for ``n_tendons`` tendons."""
     return 2 * n_tendons + 2 + _POSE + 6
-
-
-def initial_state(q0: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The loop state of fresh starts at tendons ``q0`` (..., 3N) (m), shape (..., S)."""
-    n = q0.shape[-1]
-    state = np.zeros((*q0.shape[:-1], state_size(n)))
-    state[..., :n] = q0
-    state[..., n : 2 * n] = q0
-    state[..., 2 * n] = state[..., 2 * n + 1] = np.inf  # best errors: none yet
-    state[..., 2 * n + 2 + _POSE] = np.inf  # best_err
-    return state
 
 
 def _one_iteration(step: ca.Function) -> ca.Function:

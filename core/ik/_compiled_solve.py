@@ -1,14 +1,13 @@
 """A whole single-target IK solve, restarts included, as one compiled casadi Function.
 
-It composes the compiled loops of :mod:`core.ik._compiled_loop` exactly as
-:func:`core.ik._solvers._solve` chooses starts in Python: the first start; then, while no
-start has converged, up to ``restarts`` more (for Costs 1-3 the first of them is a whole
-damped least-squares solve, itself with restarts, whose best tendons start the cost loop;
-the others start from the constant table of restart seeds); the best start is kept by the
-same rule (status rank, then :func:`core.ik.types.error_norm`, computed bit for bit as
-Python does, :mod:`core.ik._error_norm`), and the iterations of every start are summed.
-Each restart sits behind a conditional (``Function.if_else``), so the restarts a solve does
-not need cost a skipped branch each in C.
+It composes the compiled loops of :mod:`core.ik._compiled_loop`: the first start; then,
+while no start has converged, up to ``restarts`` more (for Costs 1-3 the first of them is a
+whole damped least-squares solve, itself with restarts, whose best tendons start the cost
+loop; the others start from the constant table of restart seeds); the best start is kept
+(lowest status rank, then the smallest error norm the loop converges on), and the
+iterations of every start are summed. Each restart sits behind a conditional
+(``Function.if_else``), so the restarts a solve does not need cost a skipped branch each in
+C.
 
 Inputs (n = 3N tendons)::
 
@@ -29,7 +28,6 @@ from collections.abc import Callable
 import casadi as ca
 
 from core.ik._compiled_loop import LOOP_CAPACITY, STATUS_CONVERGED, STATUS_FAILED, state_size
-from core.ik._error_norm import error_norm_function
 
 MAX_RESTARTS = 64
 """Most restarts a solve may ask for (:class:`core.ik.types.IKOptions` allows 0-64)."""
@@ -41,6 +39,7 @@ _RESTART_BLOCK = 8
 """Restarts per guarded block: a solve with few restarts skips the later blocks at once."""
 
 _POSE = 12
+_RAD_TO_DEG = math.degrees(1.0)
 
 
 class _Layout:
@@ -58,7 +57,7 @@ class _Layout:
 
 
 def _fresh_state(q0: ca.MX, layout: _Layout) -> ca.MX:
-    """:func:`core.ik._compiled_loop.initial_state` of ``q0``, symbolically."""
+    """The loop state of a fresh start at ``q0``: q = best_q = q0, no best errors yet."""
     inf = ca.MX(math.inf)
     return ca.vertcat(q0, q0, inf, inf, ca.MX.zeros(_POSE), inf, ca.MX.zeros(5))
 
@@ -95,7 +94,9 @@ def _better_function(layout: _Layout) -> ca.Function:
     """(run state, best state) -> 1 where the run is better: a lower status rank
     (converged, unreachable, failed), then a smaller error norm."""
     a, b = ca.MX.sym("a", layout.size), ca.MX.sym("b", layout.size)
-    norm = error_norm_function()
+
+    def norm(pe: ca.MX, oe: ca.MX) -> ca.MX:
+        return ca.hypot(pe * 1e3, oe * _RAD_TO_DEG)
 
     def rank(status: ca.MX) -> ca.MX:
         return ca.if_else(

@@ -1,19 +1,62 @@
 """One compiled whole IK solve (:mod:`core.ik._compiled_solve`), ready to run: its input
 buffers in one flat array with everything that does not change between solves (the step
 and loop parameters of the options, the restart count, the seed table) set once, so a
-solve costs four slice fills and one kernel call."""
+solve costs four slice fills and one kernel call. A context is shared by the threads that
+solve with its (robot, kind, method, options); a lock serializes their calls."""
 
 from __future__ import annotations
 
+import itertools
 import threading
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from core._compiled import CompiledFunction
-from core.ik._compiled_loop import state_size
-from core.ik._loop_context import FlatInputs, SolveRun, run_of_state
+from core.ik._compiled_loop import STATUS_CONVERGED, STATUS_FAILED, state_size
+from core.ik.types import IKStatus
+
+STATUS_NAMES: dict[float, IKStatus] = {
+    STATUS_CONVERGED: "converged",
+    STATUS_FAILED: "failed",
+    0.0: "unreachable",
+}
+"""The loop state's status codes by name."""
+
+
+@dataclass(slots=True)
+class SolveRun:
+    """A whole solve's chosen start: tendons q (3N,) (m), errors (m, rad), pose [p (3),
+    vec(R) (9) column-major], that start's iterations and status; q and pose are views of
+    ``output``, the solve's private output, whose last 16 numbers are T_base_tip
+    (row-major)."""
+
+    q: NDArray[np.float64]
+    position_error: float
+    orientation_error: float
+    pose: NDArray[np.float64]
+    iterations: int
+    status: IKStatus
+    output: NDArray[np.float64]
+
+
+class _FlatInputs:
+    """A compiled kernel's evaluation buffer bound to one flat input array (inputs in order)
+    and one output array (its first output); ``evaluate()`` runs the kernel on them in
+    place."""
+
+    def __init__(self, kernel: CompiledFunction) -> None:
+        f = kernel.function
+        sizes = [f.nnz_in(i) for i in range(f.n_in())]
+        offsets: list[int] = np.concatenate(([0], np.cumsum(sizes))).tolist()
+        self.flat = np.zeros(offsets[-1])
+        self.out = np.zeros(f.nnz_out(0))
+        self._buffer, self.evaluate = f.buffer()
+        for i, (start, stop) in enumerate(itertools.pairwise(offsets)):
+            self._buffer.set_arg(i, memoryview(self.flat[start:stop]))  # pyright: ignore[reportCallIssue, reportArgumentType]
+        self._buffer.set_res(0, memoryview(self.out))  # pyright: ignore[reportCallIssue, reportArgumentType]
 
 
 class SolveContext:
@@ -32,7 +75,7 @@ class SolveContext:
         with_previous: bool,
         constants: NDArray[np.float64],
     ) -> None:
-        self._inputs = inputs = FlatInputs(kernel)
+        self._inputs = inputs = _FlatInputs(kernel)
         self.flat, self.out, self._evaluate = inputs.flat, inputs.out, inputs.evaluate
         n = n_tendons
         t = 2 * n if with_previous else n
@@ -56,8 +99,7 @@ class SolveContext:
         """The whole solve from ``q0`` (3N,) (m) towards ``position`` (3,) (m) and the frame
         ``rotation`` (9 numbers, column-major); ``previous`` (3N,) for Costs 1-3.
 
-        Returns (the chosen start's result, iterations over all starts); the result's q and
-        pose are views of its ``output``, a private copy of the kernel's output.
+        Returns (the chosen start's result, iterations over all starts).
         """
         with self._lock:
             self._q0[...] = q0
@@ -67,5 +109,14 @@ class SolveContext:
             self._rotation[...] = rotation
             self._evaluate()
             final = self.out.copy()
-        s = self._size
-        return run_of_state(final, self._n, s, final), int(final.item(s))
+        n, s = self._n, self._size
+        run = SolveRun(
+            final[n : 2 * n],
+            final.item(2 * n),
+            final.item(2 * n + 1),
+            final[2 * n + 2 : 2 * n + 14],
+            int(final.item(s - 1)),
+            STATUS_NAMES[final.item(s - 2)],
+            final,
+        )
+        return run, int(final.item(s))

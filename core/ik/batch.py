@@ -3,9 +3,7 @@
 Every problem's whole solve (the single-target solve of :mod:`core.ik._compiled_solve`: its
 first start, then the restarts while none has converged) runs in one mapped kernel call per
 chunk of problems, so the batch returns what :func:`core.ik.solve.solve_ik` would, bit for
-bit, only faster. The reference (``compiled_restarts=False``) runs each start of all the
-problems still unconverged as one mapped call of the single-start loop and chooses between
-starts in Python. Without finishing (workspace sampling), problems instead iterate in
+bit, only faster. Without finishing (workspace sampling), problems instead iterate in
 lockstep through a mapped SQP step for a short phase and whatever has not converged is
 reported unreachable.
 """
@@ -20,24 +18,16 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from core.errors import InvalidInput
-from core.ik._compiled_loop import (
-    LOOP_CAPACITY,
-    STATUS_CONVERGED,
-    STATUS_FAILED,
-    initial_state,
-    state_size,
-)
+from core.ik._compiled_loop import state_size
+from core.ik._solve_context import STATUS_NAMES
 from core.ik._solvers import (
-    compiled_loop_batch,
     compiled_solve_batch,
     compiled_sqp_step_batch,
-    loop_inputs,
-    restart_seeds,
     solve_constants,
     target_rotation,
 )
 from core.ik.first_guess import first_guess_table
-from core.ik.types import IKMethod, IKOptions, IKStatus, check_method, error_norm
+from core.ik.types import IKMethod, IKOptions, IKStatus, check_method
 from core.robot import Robot
 from core.rotations import frames_with_z
 from core.targets import Target, TargetKind
@@ -203,145 +193,6 @@ def _single_rotations(targets: TargetBatch) -> NDArray[np.float64]:
     return R.transpose(0, 2, 1).reshape(B, 9)
 
 
-@dataclass
-class _Rows:
-    """Per-problem results of one start (or of whole solves) of R problems."""
-
-    q: NDArray[np.float64]  # (R, 3N) best tendons (m)
-    position_errors: NDArray[np.float64]  # (R,) (m)
-    orientation_errors: NDArray[np.float64]  # (R,) (rad)
-    poses: NDArray[np.float64]  # (R, 12): p, vec(R) column-major
-    iterations: NDArray[np.int64]  # (R,)
-    codes: NDArray[np.float64]  # (R,) loop status: 0 unreachable, 1 converged, 2 failed
-
-    @classmethod
-    def from_states(cls, state: NDArray[np.float64], n: int) -> _Rows:
-        return cls(
-            state[:, n : 2 * n].copy(),
-            state[:, 2 * n].copy(),
-            state[:, 2 * n + 1].copy(),
-            state[:, 2 * n + 2 : 2 * n + 14].copy(),
-            state[:, -1].astype(np.int64),
-            state[:, -2].copy(),
-        )
-
-    def take(self, rows: NDArray[np.intp], other: _Rows, picked: NDArray[np.bool_]) -> None:
-        """Replace ``rows`` of self by the ``picked`` rows of ``other`` (one per pending row)."""
-        self.q[rows] = other.q[picked]
-        self.position_errors[rows] = other.position_errors[picked]
-        self.orientation_errors[rows] = other.orientation_errors[picked]
-        self.poses[rows] = other.poses[picked]
-        self.codes[rows] = other.codes[picked]
-
-
-# Rank of a loop status code in the choice between starts: converged, unreachable, failed.
-_RANK = {STATUS_CONVERGED: 0, 0.0: 1, STATUS_FAILED: 2}
-
-
-def _better(run: _Rows, best: _Rows, rows: NDArray[np.intp]) -> NDArray[np.bool_]:
-    """Per pending row: is ``run`` (one row per pending row) better than ``best[rows]``?
-
-    The single-target solver's choice: lower status rank, then the smaller error norm.
-    """
-    a = np.array([_RANK[float(c)] for c in run.codes])
-    b = np.array([_RANK[float(c)] for c in best.codes[rows]])
-    better = a < b
-    for j in np.flatnonzero(a == b):
-        i = rows[j]
-        better[j] = error_norm(
-            float(run.position_errors[j]), float(run.orientation_errors[j])
-        ) < error_norm(float(best.position_errors[i]), float(best.orientation_errors[i]))
-    return better
-
-
-def _run_loops(
-    robot: Robot,
-    kind: TargetKind,
-    method: IKMethod,
-    P: NDArray[np.float64],
-    R: NDArray[np.float64],
-    starts: NDArray[np.float64],
-    previous: NDArray[np.float64],
-    options: IKOptions,
-) -> NDArray[np.float64]:
-    """One start per problem (row of ``starts``) through the mapped compiled loop.
-
-    Returns the final loop states (B, S). Rows are sent in whole chunks: the chunk's unused
-    rows are finished states, which the loop passes through without iterating.
-    """
-    fn = compiled_loop_batch(robot, kind, method)
-    step_params, loop_params = loop_inputs(method, options)
-    state = initial_state(starts)
-    finished = initial_state(starts[:1])
-    finished[0, -3] = 1.0  # done
-    pending = np.arange(len(starts))
-    for _ in range(-(-options.max_iterations // LOOP_CAPACITY)):
-        rows = pending
-        pad = -rows.size % fn.chunk
-        S = np.concatenate([state[rows], np.repeat(finished, pad, axis=0)])
-        inputs = [P[rows], R[rows]]
-        if method not in ("dls", "dls_fixed"):
-            inputs.insert(0, previous[rows])
-        inputs = [np.concatenate([x, np.zeros((pad, x.shape[1]))]) for x in inputs]
-        out = fn(S, *inputs, step_params, loop_params)
-        state[rows] = out[: rows.size]
-        pending = rows[state[rows, -3] == 0.0]
-        if pending.size == 0:
-            break
-    return state
-
-
-def _solve_rows(
-    robot: Robot,
-    kind: TargetKind,
-    method: IKMethod,
-    P: NDArray[np.float64],
-    R: NDArray[np.float64],
-    Q0: NDArray[np.float64],
-    options: IKOptions,
-    *,
-    first: NDArray[np.float64] | None = None,
-) -> _Rows:
-    """:func:`core.ik._solvers.solve_checked` of every problem (start ``Q0`` row, previous =
-    ``Q0`` row; first start ``first`` row when given), batched: the first starts, then each
-    restart for the problems still not converged, as one mapped call each (Costs 1-3
-    restart first from a whole DLS solve)."""
-    n = robot.n_tendons
-    starts = Q0 if first is None else first
-    best = _Rows.from_states(_run_loops(robot, kind, method, P, R, starts, Q0, options), n)
-    total = best.iterations.copy()
-    pending = np.flatnonzero(best.codes != STATUS_CONVERGED)
-    for attempt in range(1, options.restarts + 1):
-        if pending.size == 0:
-            break
-        if attempt == 1 and method in ("cost1", "cost2", "cost3"):
-            dls = _solve_rows(
-                robot,
-                kind,
-                "dls",
-                P[pending],
-                R[pending],
-                Q0[pending],
-                options,
-                first=None if first is None else first[pending],
-            )
-            total[pending] += dls.iterations
-            starts = dls.q
-        else:
-            seed = restart_seeds(robot, options.restarts)[attempt - 1]
-            starts = np.tile(seed, (pending.size, 1))
-        run = _Rows.from_states(
-            _run_loops(robot, kind, method, P[pending], R[pending], starts, Q0[pending], options),
-            n,
-        )
-        total[pending] += run.iterations
-        better = _better(run, best, pending)
-        best.take(pending[better], run, better)
-        pending = pending[best.codes[pending] != STATUS_CONVERGED]
-    best.iterations = total
-    return best
-
-
 def _solve_whole(
     robot: Robot,
     kind: TargetKind,
@@ -351,10 +202,14 @@ def _solve_whole(
     Q0: NDArray[np.float64],
     options: IKOptions,
     *,
-    first: NDArray[np.float64] | None = None,
-) -> tuple[_Rows, NDArray[np.float64]]:
-    """:func:`_solve_rows` as one mapped call of the whole-solve kernel per chunk of problems
-    (restarts run in the compiled code, per problem); also returns T_base_tip (B, 4, 4)."""
+    first: NDArray[np.float64] | None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Every problem's whole solve (start ``first`` row, else ``Q0`` row; previous = ``Q0``
+    row), one mapped call per chunk of problems.
+
+    Returns (the chosen starts' final loop states (B, S) with the total iterations in place
+    of the last start's, T_base_tip (B, 4, 4)).
+    """
     fn = compiled_solve_batch(robot, kind, method)
     B, n = len(P), robot.n_tendons
     pad = -B % fn.chunk
@@ -365,9 +220,9 @@ def _solve_whole(
     per_problem = [np.concatenate([x, np.zeros((pad, x.shape[1]))]) for x in per_problem]
     out = fn(active, *per_problem, *solve_constants(robot, method, options))[:B]
     size = state_size(n)
-    rows = _Rows.from_states(out[:, :size], n)
-    rows.iterations = out[:, size].astype(np.int64)
-    return rows, out[:, size + 1 : size + 17].reshape(B, 4, 4)
+    states = out[:, :size].copy()
+    states[:, -1] = out[:, size]
+    return states, out[:, size + 1 : size + 17].reshape(B, 4, 4)
 
 
 def solve_ik_batch(
@@ -378,7 +233,6 @@ def solve_ik_batch(
     initial: ArrayLike | None = None,
     options: IKOptions | None = None,
     finish_unconverged: bool = True,
-    compiled_restarts: bool = True,
 ) -> BatchSolution:
     """Solve B independent targets (all of one kind).
 
@@ -395,10 +249,6 @@ def solve_ik_batch(
             only): a short lockstep phase of SQP steps, and whatever has not converged is
             reported "unreachable" with its last errors (cheap; for callers that only keep
             what converges, e.g. workspace sampling).
-        compiled_restarts: With ``finish_unconverged``, each problem's whole solve, restarts
-            included, runs in the compiled code (one mapped call per chunk of problems).
-            False runs each start of all problems as one mapped call and chooses between
-            starts in Python: the same results bit for bit (the reference).
 
     Raises:
         ValueError: bad targets, method or initial tendons.
@@ -418,24 +268,23 @@ def solve_ik_batch(
         first = None
         if options.first_guess == "table":
             first = first_guess_table(robot).nearest(targets.kind, targets.positions, targets.axes)
-        problems = (robot, targets.kind, method, targets.positions, _single_rotations(targets))
-        if compiled_restarts:
-            rows, transforms = _solve_whole(*problems, Q0, options, first=first)
-        else:
-            rows = _solve_rows(*problems, Q0, options, first=first)
-            transforms = _transforms(rows.poses)
-        names: dict[float, IKStatus] = {
-            STATUS_CONVERGED: "converged",
-            STATUS_FAILED: "failed",
-            0.0: "unreachable",
-        }
+        states, transforms = _solve_whole(
+            robot,
+            targets.kind,
+            method,
+            targets.positions,
+            _single_rotations(targets),
+            Q0,
+            options,
+            first=first,
+        )
         return BatchSolution(
-            tendons=rows.q.reshape(B, robot.n_modules, 3),
+            tendons=states[:, n : 2 * n].reshape(B, robot.n_modules, 3),
             tip_transforms=transforms,
-            position_errors=rows.position_errors,
-            orientation_errors=rows.orientation_errors,
-            statuses=tuple(names[float(c)] for c in rows.codes),
-            iterations=rows.iterations,
+            position_errors=states[:, 2 * n].copy(),
+            orientation_errors=states[:, 2 * n + 1].copy(),
+            statuses=tuple(STATUS_NAMES[float(c)] for c in states[:, -2]),
+            iterations=states[:, -1].astype(np.int64),
             solve_time=time.perf_counter() - t0,
             method=method,
         )

@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from core.errors import InvalidInput
-from core.ik._loop_context import SolveRun
+from core.ik._solve_context import SolveRun
 from core.ik._solvers import solve_run, target_rotation
 from core.ik.types import (
     IKMethod,

@@ -5,7 +5,6 @@ import pytest
 
 from core.rotations import (
     frame_with_z,
-    frame_with_z_colmajor,
     frames_with_z,
     rotation_angle_between,
 )
@@ -22,26 +21,17 @@ def test_frame_with_z_is_a_proper_rotation_with_that_z_column(z: list[float]) ->
     assert np.linalg.det(R) == pytest.approx(1.0)
 
 
-def test_batched_frames_are_the_single_frames() -> None:
-    rng = np.random.default_rng(3)
-    axes = rng.normal(size=(2000, 3))
-    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
-    batched = frames_with_z(axes)
-    # Bit for bit: the IK iterates depend on the last bit of the target frame.
-    for axis, R in zip(axes, batched, strict=True):
-        np.testing.assert_array_equal(R, frame_with_z(axis))
-
-
-def test_column_major_frames_are_the_single_frames_bit_for_bit() -> None:
+def test_batched_frames_are_the_single_frames_bit_for_bit() -> None:
     rng = np.random.default_rng(5)
     axes = rng.normal(size=(4000, 3))
     axes[:1000, 0] = np.sign(axes[:1000, 0]) * 4.0  # near the x axis: the other helper
     axes /= np.linalg.norm(axes, axis=1, keepdims=True)
     axes = np.vstack([axes, [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
     batched = frames_with_z(axes)  # computed separately, vectorized
+    # Bit for bit: the IK iterates depend on the last bit of the target frame, and a batch
+    # must return what single solves return.
     for axis, R in zip(axes, batched, strict=True):
-        expected = R.ravel(order="F")
-        np.testing.assert_array_equal(np.array(frame_with_z_colmajor(axis)), expected)
+        np.testing.assert_array_equal(R, frame_with_z(axis))
 
 
 def test_angle_between_frames() -> None:

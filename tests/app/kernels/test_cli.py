@@ -43,10 +43,9 @@ def test_build_refuses_a_disabled_cache(
 
 def test_catalog_covers_every_method_and_kind(robot: Robot) -> None:
     labels = [entry.label for entry in default_kernels(robot)]
-    assert len(labels) == len(set(labels)) == 62
+    assert len(labels) == len(set(labels)) == 47
     for method in ("dls", "dls_fixed", "cost1", "cost2", "cost3"):
         for kind in ("pose", "position_axis", "position"):
-            assert f"ik {method} {kind}" in labels
             assert f"ik {method} solve {kind}" in labels
             assert f"ik batch {method} solve {kind}" in labels
     for bounds in ("physical", "path_arcs", "free"):

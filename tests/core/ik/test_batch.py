@@ -2,10 +2,21 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
+from ik_reference import reference_solve
 
-from core.ik import BatchSolution, IKOptions, TargetBatch, solve_ik, solve_ik_batch
+from core.ik import (
+    BatchSolution,
+    IKMethod,
+    IKOptions,
+    IKSolution,
+    TargetBatch,
+    solve_ik,
+    solve_ik_batch,
+)
 from core.kinematics import forward_kinematics
 from core.robot import Robot
 from core.targets import Target
@@ -100,11 +111,18 @@ def _mixed_batch(count: int, seed: int, kind: str) -> TargetBatch:
     return TargetBatch(positions=P, rotations=T[:, :3, :3])
 
 
-def _assert_same_bits(a: BatchSolution, b: BatchSolution) -> None:
-    for field in ("tendons", "tip_transforms", "position_errors", "orientation_errors"):
-        np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=field)
-    np.testing.assert_array_equal(a.iterations, b.iterations)
-    assert a.statuses == b.statuses
+def _assert_same_bits(a: BatchSolution, singles: list[IKSolution]) -> None:
+    """The batch holds, row for row and bit for bit, what the single solves return."""
+    np.testing.assert_array_equal(a.tendons, [s.tendons for s in singles])
+    np.testing.assert_array_equal(a.tip_transforms, [s.T_base_tip for s in singles])
+    np.testing.assert_array_equal(a.position_errors, [s.position_error for s in singles])
+    np.testing.assert_array_equal(a.orientation_errors, [s.orientation_error for s in singles])
+    np.testing.assert_array_equal(a.iterations, [s.iterations for s in singles])
+    assert a.statuses == tuple(s.status for s in singles)
+
+
+def _singles(targets: TargetBatch, **kwargs: Any) -> list[IKSolution]:
+    return [solve_ik(ROBOT, targets.target(i), **kwargs) for i in range(len(targets))]
 
 
 @pytest.mark.parametrize(
@@ -118,33 +136,39 @@ def _assert_same_bits(a: BatchSolution, b: BatchSolution) -> None:
         ("cost3", "position_axis"),
     ],
 )
-def test_whole_solves_in_compiled_code_give_the_same_bits(method: str, kind: str) -> None:
+def test_a_batch_returns_what_single_solves_return_bit_for_bit(method: str, kind: str) -> None:
     # 70 problems: one whole chunk of the mapped kernel and a padded partial one.
     targets = _mixed_batch(70, seed=11, kind=kind)
     options = IKOptions(restarts=3, max_iterations=300)
     whole = solve_ik_batch(ROBOT, targets, method=method, options=options)  # pyright: ignore[reportArgumentType]
     assert 0 < whole.statuses.count("converged") < 70  # restarts ran, and some still failed
-    reference = solve_ik_batch(
-        ROBOT,
-        targets,
-        method=method,  # pyright: ignore[reportArgumentType]
-        options=options,
-        compiled_restarts=False,
-    )
-    _assert_same_bits(whole, reference)
-    for i in (0, 1, 4, 69):  # 0, 4: beyond reach
-        single = solve_ik(ROBOT, targets.target(i), method=method, options=options)  # pyright: ignore[reportArgumentType]
-        np.testing.assert_array_equal(single.tendons, whole.tendons[i])
-        np.testing.assert_array_equal(single.T_base_tip, whole.tip_transforms[i])
-        assert (single.status, single.iterations) == (whole.statuses[i], whole.iterations[i])
+    _assert_same_bits(whole, _singles(targets, method=method, options=options))
+
+
+@pytest.mark.parametrize("method", ["dls", "cost3"])
+def test_a_batch_restarts_as_the_reference_restarts(method: IKMethod) -> None:
+    # A short iteration cap leaves many first starts unconverged: every restart (and, for
+    # Cost 3, the DLS solve it restarts from) runs inside the mapped kernel, in a whole
+    # chunk and a padded partial one.
+    options = IKOptions(max_iterations=12, restarts=3)
+    targets = _mixed_batch(70, seed=15, kind="position_axis")
+    batch = solve_ik_batch(ROBOT, targets, method=method, options=options)
+    restarted = 0
+    for i in range(len(targets)):
+        reference = reference_solve(ROBOT, targets.target(i), method=method, options=options)
+        assert batch.statuses[i] == reference.status
+        assert batch.iterations[i] == reference.iterations
+        restarted += reference.iterations > options.max_iterations
+        np.testing.assert_allclose(batch.tendons[i], reference.tendons, rtol=0, atol=1e-9)
+        assert batch.position_errors[i] == pytest.approx(reference.position_error, abs=1e-12)
+    assert restarted > 5
 
 
 def test_whole_solves_follow_the_first_guess_and_fewer_restarts() -> None:
     targets = _mixed_batch(9, seed=12, kind="position_axis")  # fewer than one chunk
     table = IKOptions(first_guess="table", restarts=2)
     _assert_same_bits(
-        solve_ik_batch(ROBOT, targets, options=table),
-        solve_ik_batch(ROBOT, targets, options=table, compiled_restarts=False),
+        solve_ik_batch(ROBOT, targets, options=table), _singles(targets, options=table)
     )
     fewer = solve_ik_batch(ROBOT, targets, options=IKOptions(restarts=1))
     more = solve_ik_batch(ROBOT, targets, options=IKOptions(restarts=2))

@@ -80,14 +80,17 @@ def encode_json(
     args: tuple[Any, ...],
     kwargs: dict[str, Any],
 ) -> bytes:
-    """``function(*args, **kwargs)`` validated against ``model`` and encoded as JSON the way
-    FastAPI encodes a ``response_model`` (by alias); its exceptions propagate.
+    """``function(*args, **kwargs)`` validated against ``model`` (unless it is a ``model``
+    already) and encoded as JSON the way FastAPI encodes a ``response_model`` (by alias); its
+    exceptions propagate.
 
     Raises:
         ResponseModelError: The result does not fit ``model`` (not a ``ValueError``: routes
             turn those into 422 answers blaming the request).
     """
     result = function(*args, **kwargs)
+    if type(result) is model:  # built and validated by its constructor already
+        return result.model_dump_json(by_alias=True).encode()
     adapter = _adapter(model)
     try:
         return adapter.dump_json(adapter.validate_python(result), by_alias=True)

@@ -21,6 +21,7 @@ from app.http.compute_worker import encode_json
 from app.http.context import ApiContext, Context
 from app.http.errors import invalid
 from app.ik.checks import check_trajectory
+from app.ik.single import solve_request
 from app.ik.trajectories import solve_trajectory_dict
 from app.schemas.ik import (
     FKRequest,
@@ -30,8 +31,7 @@ from app.schemas.ik import (
     TrajectoryRequest,
     TrajectoryResponse,
 )
-from app.schemas.ik_results import options_from_dict, solution_to_dict
-from core import Robot, arc_parameters, backbone_points, forward_kinematics, solve_ik
+from core import Robot, arc_parameters, backbone_points, forward_kinematics
 from core.errors import InvalidInput
 
 
@@ -139,20 +139,15 @@ def fk_body(robot: Robot, body: bytes) -> dict[str, Any]:
     }
 
 
-def ik_body(robot: Robot, body: bytes) -> dict[str, Any]:
+def ik_body(robot: Robot, body: bytes) -> IKResponse:
     """An IK request's raw JSON body validated, checked and solved (compute worker)."""
     request = parsed_body(IKRequest, body)
-    initial = None
-    if request.initial_tendons is not None:
-        initial = checked_tendons(robot, request.initial_tendons, "initial_tendons")
-    options = options_from_dict(request.options.model_dump() if request.options else None)
     try:
-        solution = solve_ik(
-            robot, request.target.to_core(), method=request.method, initial=initial, options=options
-        )
+        return solve_request(robot, request)
+    except InvalidInput as exc:
+        invalid(("body", exc.root) if exc.root == "initial_tendons" else ("body",), str(exc))
     except ValueError as exc:  # input only the solver could judge
         invalid(("body",), str(exc))
-    return solution_to_dict(solution)
 
 
 def warm_up_ik(robot: Robot) -> None:

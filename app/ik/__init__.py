@@ -3,5 +3,6 @@
 
 Modules:
     checks: checks only the robot can judge (initial tendons in bounds, one target kind).
+    single: one ``/ik`` request solved, request model in, response model out.
     trajectories: a trajectory's chunks solved and joined, a whole request solved.
 """

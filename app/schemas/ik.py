@@ -16,7 +16,8 @@ from app.schemas.base import (
     Tendons,
     Vector3,
 )
-from core import Target
+from app.schemas.ik_results import finite_or_none, options_from_dict, target_from_dict
+from core import IKOptions, IKSolution, Target
 
 
 class TargetIn(StrictModel):
@@ -37,8 +38,6 @@ class TargetIn(StrictModel):
 
     @model_validator(mode="after")
     def _valid_target(self) -> TargetIn:
-        from app.schemas.ik_results import target_from_dict
-
         self._core = target_from_dict(self.model_dump())  # ValueError -> 422 naming the field
         return self
 
@@ -127,10 +126,10 @@ class IKOptionsIn(StrictModel):
         "sampled configurations: the first start converges far more often, fewer restarts).",
     )
 
+    _core: IKOptions | None = PrivateAttr(default=None)
+
     @model_validator(mode="after")
     def _valid_options(self) -> IKOptionsIn:
-        from app.schemas.ik_results import options_from_dict
-
         options = options_from_dict(self.model_dump())  # ValueError (e.g. weights) -> 422
         work = options.max_iterations * (1 + options.restarts)
         if work > MAX_IK_ITERATIONS:
@@ -138,7 +137,13 @@ class IKOptionsIn(StrictModel):
                 f"max_iterations x (1 + restarts) = {options.max_iterations} x "
                 f"{1 + options.restarts} = {work} iterations; at most {MAX_IK_ITERATIONS}"
             )
+        self._core = options
         return self
+
+    def to_core(self) -> IKOptions:
+        """The validated core IKOptions (omitted fields at their defaults)."""
+        assert self._core is not None
+        return self._core
 
 
 class IKRequest(StrictModel):
@@ -186,6 +191,22 @@ class IKResponse(BaseModel):
     method: Method = Field(description="The method that produced it.")
     tip: TipPose = Field(description="Achieved tip pose.")
     arcs: list[ArcOut] = Field(description="Arc parameters per module.")
+
+    @classmethod
+    def from_solution(cls, solution: IKSolution) -> IKResponse:
+        """The answer for a core solution; non-finite errors (a numerical failure) are null."""
+        T = solution.T_base_tip
+        return cls(
+            tendons=solution.tendons.tolist(),
+            status=solution.status,
+            position_error=finite_or_none(solution.position_error),
+            orientation_error=finite_or_none(solution.orientation_error),
+            iterations=solution.iterations,
+            solve_time=solution.solve_time,
+            method=solution.method,
+            tip=TipPose(position=T[:3, 3].tolist(), rotation=T[:3, :3].tolist()),
+            arcs=[ArcOut(length=s, theta=t, phi=p) for s, t, p in solution.arcs.tolist()],
+        )
 
 
 class FKRequest(StrictModel):

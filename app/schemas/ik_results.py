@@ -1,8 +1,8 @@
 """IK targets, options and results between the contract's plain JSON-able dicts and the core's
 objects (SI units), for the REST API and the batch jobs.
 
-``/api/v1/ik`` and every ``ik_batch`` result row come from :func:`solution_to_dict`, so a batch
-result is exactly a list of what ``/ik`` returns.
+An ``ik_batch`` result row (:func:`dicts_of_ik_arrays`) is what ``/api/v1/ik`` answers for the
+same solution (:meth:`app.schemas.ik.IKResponse.from_solution`).
 """
 
 from __future__ import annotations
@@ -46,32 +46,6 @@ def options_from_dict(data: Mapping[str, Any] | None) -> IKOptions:
 def finite_or_none(value: float) -> float | None:
     """JSON has no inf/NaN: a non-finite error (numerical failure) is reported as null."""
     return float(value) if math.isfinite(value) else None
-
-
-def ik_result(
-    *,
-    tendons: NDArray[np.float64],
-    arcs: NDArray[np.float64],
-    T_base_tip: NDArray[np.float64],
-    position_error: float,
-    orientation_error: float,
-    iterations: int,
-    solve_time: float,
-    status: str,
-    method: str,
-) -> dict[str, Any]:
-    """The ``/ik`` response body: tendons (N, 3) (m), arcs (N, 3), achieved T_base_tip (4, 4)."""
-    return {
-        "tendons": tendons.tolist(),
-        "status": status,
-        "position_error": finite_or_none(position_error),
-        "orientation_error": finite_or_none(orientation_error),
-        "iterations": int(iterations),
-        "solve_time": float(solve_time),
-        "method": method,
-        "tip": {"position": T_base_tip[:3, 3].tolist(), "rotation": T_base_tip[:3, :3].tolist()},
-        "arcs": [{"length": float(a[0]), "theta": float(a[1]), "phi": float(a[2])} for a in arcs],
-    }
 
 
 def _finite_or_none_list(values: NDArray[np.float64]) -> list[float | None]:
@@ -180,18 +154,3 @@ def _stacked(
             f"targets.{key}", f"every {key} must be {shape}, got {stacked.shape[1:]}"
         )
     return stacked
-
-
-def solution_to_dict(solution: IKSolution) -> dict[str, Any]:
-    """The ``/ik`` response body of a solution."""
-    return ik_result(
-        tendons=solution.tendons,
-        arcs=solution.arcs,
-        T_base_tip=solution.T_base_tip,
-        position_error=solution.position_error,
-        orientation_error=solution.orientation_error,
-        iterations=solution.iterations,
-        solve_time=solution.solve_time,
-        status=solution.status,
-        method=solution.method,
-    )

@@ -6,10 +6,10 @@ import json
 import numpy as np
 import pytest
 
+from app.schemas.ik import IKResponse
 from app.schemas.ik_results import (
     batch_arrays,
     dicts_of_ik_arrays,
-    solution_to_dict,
     solutions_arrays,
     target_arrays,
 )
@@ -29,7 +29,7 @@ def test_batch_rows_are_the_single_responses_and_nonfinite_errors_are_null(robot
     singles = [solve_ik(robot, target, method="cost3") for target in targets]
     packed = dicts_of_ik_arrays(solutions_arrays(singles))
     for row, single, one in zip(rows, singles, packed, strict=True):
-        body = solution_to_dict(single)
+        body = IKResponse.from_solution(single).model_dump()
         assert one["solve_time"] == single.solve_time
         for b in (row, body, one):
             b.pop("solve_time")

@@ -27,8 +27,8 @@ from typing import Any
 from fastapi import HTTPException
 from pydantic import BaseModel, TypeAdapter, ValidationError
 
-from app.jobs.worker import warm_up
 from app.process.parent_death import die_with_parent
+from app.process.warm_up import warm_up
 from app.process.worker_life import exit_on_sigterm, limit_memory
 
 DEFAULT_MEMORY_LIMIT_MB = 1024

@@ -7,7 +7,8 @@ they run.
 Modules:
     kind, kinds/, registry: what a job kind is, one file per kind, and every kind by name.
     store, db_lock: jobs, their chunks and results in one SQLite file; one runner per file.
-    runner, worker, worker_process, dask_chunks: running chunks on local workers or on Dask.
+    runner, executors: the dispatcher, and where chunks run (the local pool or Dask).
+    worker, worker_process, dask_chunks: what a local or Dask worker runs.
     results, array_result, _csv: a done job's result in each format (array results as NPZ).
     schemas: the bodies of the ``/api/v1/jobs`` endpoints.
     cli: ``python -m app batch FILE.json``.

@@ -13,7 +13,8 @@ from app.jobs.array_result import NPZ_MEDIA_TYPE, arrays_of_npz, joined_arrays, 
 from app.jobs.kind import ArrayJobKind, JobKind
 from app.jobs.registry import JOB_KINDS
 from app.jobs.store import JobRecord, JobStore
-from app.jobs.worker import encode_json, robot_from_json
+from app.jobs.worker import encode_json
+from app.process.warm_up import robot_from_json
 from core.errors import InvalidInput
 
 STORED_FORMATS = ("png", "npz", "ply")

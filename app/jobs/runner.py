@@ -1,11 +1,11 @@
-"""The job runner: takes queued jobs from the store and runs their chunks on an executor.
+"""The job runner: takes queued jobs from the store and runs their chunks on an executor
+(:mod:`app.jobs.executors`).
 
 By default chunks run on a local process pool sized to the cores (workers are spawned and
 warmed up: they load the IK kernels from the shared kernel cache, or compile them once per
-worker, not per chunk); with
-``dask_scheduler="tcp://HOST:PORT"`` they run on an existing Dask distributed cluster. One
-dispatcher thread plans jobs, keeps a bounded window of chunks in flight, stores each finished
-chunk (progress) and notices cancellations.
+worker, not per chunk); with ``dask_scheduler="tcp://HOST:PORT"`` they run on an existing Dask
+distributed cluster. One dispatcher thread plans jobs, keeps a bounded window of chunks in
+flight, stores each finished chunk (progress) and notices cancellations.
 
 With ``in_server_until_ready`` (the server's runner, while the kernel cache is on), a chunk of
 a light kind (:attr:`JobKind.light`: ik_batch, ik_trajectory) that comes before any local
@@ -30,36 +30,26 @@ take (a full disk) fails its job with the cause.
 
 from __future__ import annotations
 
-import functools
 import json
 import logging
-import multiprocessing
 import os
 import sqlite3
 import threading
 import time
 from collections.abc import Mapping, Sequence
-from concurrent.futures import (
-    FIRST_COMPLETED,
-    Executor,
-    Future,
-    ProcessPoolExecutor,
-    ThreadPoolExecutor,
-    wait,
-)
-from concurrent.futures.process import BrokenProcessPool
+from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass, field
 from typing import Any
 
-from app.jobs.dask_chunks import interrupt_job, run_interruptible
 from app.jobs.db_lock import DatabaseLock
+from app.jobs.executors import ChunkExecutor, DaskChunks, LocalChunks, WorkersLost, describe
 from app.jobs.kind import ArrayJobKind, EncodedChunk, JobKind, JsonJobKind, Payload
 from app.jobs.registry import JOB_KINDS
 from app.jobs.store import ChunksMissingError, ClaimedJob, JobStore, database_error_text
-from app.jobs.worker import DEFAULT_WARM_UP, encode_json, robot_from_json, warm_up
-from app.jobs.worker_process import DEFAULT_MEMORY_LIMIT_MB, prepare_worker, run_chunk
-from app.process.startup import WORKERS_AFTER_LIMIT
+from app.jobs.worker import encode_json
+from app.jobs.worker_process import DEFAULT_MEMORY_LIMIT_MB
 from app.process.threads import hold_sigint_for_children
+from app.process.warm_up import DEFAULT_WARM_UP, robot_from_json
 from core import IKMethod, Robot, robot_to_dict
 from core.kernel_cache import remove_orphaned_builds
 
@@ -70,9 +60,6 @@ CHECKPOINT_INTERVAL = 0.5
 
 WAITING_FOR_DASK = "waiting for the Dask scheduler"
 """The note a running job shows while the Dask scheduler is unreachable."""
-
-_RECONNECT_DELAYS = (0.5, 1.0, 2.0, 4.0, 8.0)
-"""Seconds between reconnection attempts to a lost Dask scheduler (then the last, repeated)."""
 
 
 @dataclass
@@ -92,11 +79,6 @@ class _ActiveJob:
 
     def complete(self) -> bool:
         return len(self.results) == len(self.payloads)
-
-
-def _describe(exc: BaseException) -> str:
-    text = str(exc).strip()
-    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
 class JobRunner:
@@ -119,8 +101,8 @@ class JobRunner:
         in_server_until_ready: Run chunks on a thread of this process, one at a time, until the
             first local worker has warmed up (see the module's docstring).
         workers_after: With ``in_server_until_ready``, the local workers spawn once this is
-            set, or :data:`WORKERS_AFTER_LIMIT` s after the start, or as soon as a chunk needs
-            one (as :class:`~app.http.compute.ComputePool`'s); None: at start.
+            set, or :data:`~app.process.startup.WORKERS_AFTER_LIMIT` s after the start, or as
+            soon as a chunk needs one (as :class:`~app.http.compute.ComputePool`'s); None: at start.
     """
 
     def __init__(
@@ -145,33 +127,43 @@ class JobRunner:
         self.dask_scheduler = dask_scheduler
         self.max_workers = max_workers or os.cpu_count() or 1
         self.max_active_jobs = max_active_jobs
-        self.warm_up_combos = tuple(warm_up_combos)
         self.poll_interval = poll_interval
-        self.in_process = in_process
-        self.memory_limit_mb = memory_limit_mb
-        self.in_server_until_ready = in_server_until_ready
-        self.workers_after = workers_after if in_server_until_ready else None
-        self._spawn_due = 0.0  # monotonic time the deferred workers spawn at the latest
-        self._spawned = False
-        self._worker_was_ready = False  # it only ever turns True
-        self._warm_ups: list[Future[int]] = []  # one per local worker: done once it is warm
-        self._in_server: Future[EncodedChunk] | None = None  # the chunk running on a thread here
-        self.ran_in_server = 0
-        """Chunks run in this process because no local worker was ready yet."""
         self._lock = DatabaseLock(store.path)
         self._ready = threading.Event()
         self._start_error: BaseException | None = None
-        self._reconnect_attempt = 0
-        self._reconnect_at = 0.0
-        self._robot_json = json.dumps(robot_to_dict(robot))
-        self._executor: Executor | None = None
-        self._client: Any = None
-        self._active: dict[str, _ActiveJob] = {}
+        robot_json = json.dumps(robot_to_dict(robot))
         self._stop = threading.Event()
+        self._chunks: ChunkExecutor
+        if dask_scheduler is not None:
+            self._chunks = DaskChunks(
+                dask_scheduler, robot_json=robot_json, warm_up_combos=warm_up_combos
+            )
+        else:
+            self._chunks = LocalChunks(
+                robot_json=robot_json,
+                warm_up_combos=warm_up_combos,
+                max_workers=self.max_workers,
+                memory_limit_mb=memory_limit_mb,
+                in_process=in_process,
+                in_server_until_ready=in_server_until_ready,
+                workers_after=workers_after,
+                stopping=self._stop,
+            )
+        self._active: dict[str, _ActiveJob] = {}
         self._wake = threading.Event()
         self._thread: threading.Thread | None = None
         self._checkpointer: threading.Thread | None = None
         self._last_cancel_check = 0.0
+
+    @property
+    def ran_in_server(self) -> int:
+        """Chunks run in this process because no local worker was ready yet."""
+        return self._chunks.ran_in_server if isinstance(self._chunks, LocalChunks) else 0
+
+    @property
+    def worker_ready(self) -> bool:
+        """Whether a local worker has warmed up since the runner started."""
+        return self._chunks.worker_ready
 
     # --- lifecycle ------------------------------------------------------------------------
 
@@ -219,13 +211,8 @@ class JobRunner:
         if self._checkpointer is not None:
             self._checkpointer.join(timeout=30.0)
             self._checkpointer = None
-        executor, self._executor = self._executor, None
-        if isinstance(executor, ProcessPoolExecutor):
-            # Chunks in flight are redone after a restart, so the workers need not finish them.
-            _terminate_pool(executor)
-        elif executor is not None:  # Dask's ClientExecutor cancels pending futures itself
-            executor.shutdown(wait=False)
-        self._close_client()
+        # Chunks in flight are redone after a restart, so the workers need not finish them.
+        self._chunks.shutdown()
         self._active.clear()
         self._lock.release()
 
@@ -240,64 +227,21 @@ class JobRunner:
     def __exit__(self, *exc: object) -> None:
         self.stop()
 
-    def _make_executor(self) -> Executor:
-        if self.in_process:
-            return ThreadPoolExecutor(max_workers=1, thread_name_prefix="job-chunk")
-        if self.dask_scheduler is not None:
-            from distributed import Client
-
-            self._client = Client(self.dask_scheduler, timeout="20s", set_as_default=False)
-            return self._client.get_executor(pure=False)
-        executor = ProcessPoolExecutor(
-            max_workers=self.max_workers,
-            mp_context=multiprocessing.get_context("spawn"),
-            initializer=functools.partial(
-                prepare_worker, parent_pid=os.getpid(), memory_limit_mb=self.memory_limit_mb
-            ),
-            initargs=(self._robot_json, self.warm_up_combos),
-        )
-        return executor
-
-    def _spawn_workers(self) -> None:
-        """Spawn (and warm up) every local worker now; a warm-up is done once its worker is
-        ready."""
-        self._spawned = True
-        if isinstance(self._executor, ProcessPoolExecutor):
-            self._warm_ups = [self._executor.submit(os.getpid) for _ in range(self.max_workers)]
-
-    def _spawn_workers_when_due(self) -> None:
-        """:meth:`_spawn_workers` once ``workers_after`` is set or its time limit passed."""
-        if self._spawned:
-            return
-        after = self.workers_after
-        if after is None or after.is_set() or time.monotonic() >= self._spawn_due:
-            self._spawn_workers()
-
-    def _close_client(self) -> None:
-        client, self._client = self._client, None
-        if client is not None:
-            try:
-                client.close(timeout=2)
-            except Exception as exc:  # a client whose scheduler is gone may fail to close
-                log.debug("closing the Dask client: %s", _describe(exc))
-
     # --- dispatcher -----------------------------------------------------------------------
 
     def _loop(self) -> None:
         hold_sigint_for_children()
         try:
-            self._executor = self._make_executor()
+            self._chunks.start()
         except BaseException as exc:
             self._start_error = exc
             self._ready.set()
             return
         self._ready.set()  # start() returns; the workers spawn meanwhile
-        self._spawn_due = time.monotonic() + WORKERS_AFTER_LIMIT
-        self._spawn_workers_when_due()
-        self._warm_up_dask()
+        self._chunks.tick()
         while not self._stop.is_set():
             try:
-                self._spawn_workers_when_due()
+                self._chunks.tick()
                 self._step()
             except Exception:
                 log.exception("job runner step failed")
@@ -310,22 +254,15 @@ class JobRunner:
             try:
                 self.store.checkpoint()
             except Exception as exc:  # a busy or vanished database: try again next time
-                log.debug("checkpoint of the job store: %s", _describe(exc))
-
-    def _warm_up_dask(self) -> None:
-        if self._client is not None:
-            try:
-                self._client.run(warm_up, self._robot_json, self.warm_up_combos)
-            except Exception as exc:  # a worker without the kernels still works, slower
-                log.warning("dask warm-up failed: %s", _describe(exc))
+                log.debug("checkpoint of the job store: %s", describe(exc))
 
     def _step(self) -> None:
         try:
             self.store.store_failures()  # those a full disk refused before
         except sqlite3.Error as exc:
-            log.debug("job failures not stored yet: %s", _describe(exc))
+            log.debug("job failures not stored yet: %s", describe(exc))
         self._claim()
-        if self.dask_scheduler is not None and not self._dask_connected():
+        if not self._available():
             self._wake.wait(self.poll_interval)
             self._wake.clear()
             self._drop_cancelled()
@@ -345,45 +282,17 @@ class JobRunner:
         for job in [j for j in self._active.values() if j.complete()]:
             self._finish(job)
 
-    # --- the Dask scheduler ---------------------------------------------------------------
-
-    def _dask_connected(self) -> bool:
-        """Whether chunks can go to Dask now; notices a lost scheduler and reconnects."""
-        client = self._client
-        if client is not None and client.status == "running" and self._executor is not None:
-            return True
-        if self._executor is not None:
-            self._lose_scheduler()
-        if time.monotonic() < self._reconnect_at:
-            return False
-        from distributed import Client
-
-        try:
-            client = Client(self.dask_scheduler, timeout="3s", set_as_default=False)
-        except Exception as exc:
-            delay = _RECONNECT_DELAYS[min(self._reconnect_attempt, len(_RECONNECT_DELAYS) - 1)]
-            self._reconnect_attempt += 1
-            self._reconnect_at = time.monotonic() + delay
-            log.info("Dask scheduler %s unreachable (%s)", self.dask_scheduler, _describe(exc))
-            return False
-        log.warning("reconnected to the Dask scheduler %s", self.dask_scheduler)
-        self._client = client
-        self._executor = client.get_executor(pure=False)
-        self._reconnect_attempt = 0
-        self._warm_up_dask()
-        self.store.set_note(list(self._active), None)
-        return True
-
-    def _lose_scheduler(self) -> None:
-        log.warning(
-            "lost the Dask scheduler %s; chunks in flight are queued again", self.dask_scheduler
-        )
-        for job in self._active.values():
-            job.in_flight.clear()  # their chunks are pending again
-        self._executor = None
-        self._close_client()
-        self._reconnect_at = 0.0
-        self.store.set_note(list(self._active), WAITING_FOR_DASK)
+    def _available(self) -> bool:
+        """Whether chunks can be submitted now. A lost Dask scheduler queues the chunks in
+        flight again (and notes it on the jobs); the executor then reconnects with backoff."""
+        availability = self._chunks.availability()
+        if availability == "lost":
+            self._requeue_in_flight()
+            self.store.set_note(list(self._active), WAITING_FOR_DASK)
+            availability = self._chunks.availability()  # reconnect at once if it can
+        if availability == "reconnected":
+            self.store.set_note(list(self._active), None)
+        return availability in ("ready", "reconnected")
 
     def _claim(self) -> None:
         while len(self._active) < self.max_active_jobs and not self._stop.is_set():
@@ -403,7 +312,7 @@ class JobRunner:
             robot = robot_from_json(robot_json)
             payloads = kind.plan(robot, claimed.params)
         except Exception as exc:
-            self._fail(job_id, _describe(exc))
+            self._fail(job_id, describe(exc))
             return
         try:
             self.store.set_plan(job_id, len(payloads))
@@ -424,11 +333,10 @@ class JobRunner:
                 if i < len(payloads) and isinstance(r, bytes) == isinstance(kind, ArrayJobKind)
             },
         )
-        if self.dask_scheduler is not None and self._executor is None:
+        if isinstance(self._chunks, DaskChunks) and not self._chunks.connected:
             self.store.set_note([job_id], WAITING_FOR_DASK)
 
     def _submit(self) -> None:
-        assert self._executor is not None
         window = 2 * self.max_workers
         in_flight = sum(len(j.in_flight) for j in self._active.values())
         progressed = True
@@ -451,58 +359,14 @@ class JobRunner:
                     carry = previous
                 chunk = (job.kind.name, job.robot_json, job.payloads[index], carry)
                 try:
-                    if self.dask_scheduler is not None:
-                        future = self._executor.submit(run_interruptible, job.id, *chunk)
-                    elif self._may_run_in_server(job.kind):
-                        future = self._run_in_server(chunk)
-                    else:
-                        if not self._spawned:
-                            self._spawn_workers()  # deferred workers: this chunk needs one now
-                        future = self._executor.submit(run_chunk, *chunk)
-                except BrokenProcessPool:
-                    error = self._worker_death()
-                    self._abandon(job, error=error)
-                    self._restart_pool(error=error)
+                    future = self._chunks.submit(job.id, chunk, light=job.kind.light)
+                except WorkersLost as lost:
+                    self._abandon(job, error=lost.reason)
+                    self._fail_in_flight(lost.reason)
                     return
                 job.in_flight[future] = index
                 in_flight += 1
                 progressed = True
-
-    def _may_run_in_server(self, kind: JobKind) -> bool:
-        """Whether the next chunk, of ``kind``, runs on a thread here: a light kind, no local
-        worker has been ready yet and no other chunk runs here."""
-        if not (self.in_server_until_ready and kind.light) or self.in_process:
-            return False
-        if self.worker_ready:
-            return False
-        return self._in_server is None or self._in_server.done()
-
-    @property
-    def worker_ready(self) -> bool:
-        """Whether a local worker has warmed up since the runner started."""
-        if not self._worker_was_ready:
-            warm_ups = list(self._warm_ups)
-            self._worker_was_ready = any(
-                w.done() and not w.cancelled() and w.exception() is None for w in warm_ups
-            )
-        return self._worker_was_ready
-
-    def _run_in_server(self, chunk: tuple[str, str, Payload, str | None]) -> Future[EncodedChunk]:
-        """``run_chunk(*chunk)`` on a daemon thread of this process (a thread that cannot be
-        stopped must not keep the process from exiting)."""
-        future: Future[EncodedChunk] = Future()
-        future.set_running_or_notify_cancel()
-
-        def run() -> None:
-            try:
-                future.set_result(run_chunk(*chunk))
-            except BaseException as exc:  # reported through the future, as a pool's would be
-                future.set_exception(exc)
-
-        self._in_server = future
-        self.ran_in_server += 1
-        threading.Thread(target=run, name="job-chunk-in-server", daemon=True).start()
-        return future
 
     def _collect(self, future: Future[EncodedChunk]) -> None:
         job = next((j for j in self._active.values() if future in j.in_flight), None)
@@ -513,13 +377,14 @@ class JobRunner:
             return
         exc = future.exception()
         if exc is not None:
-            error = f"chunk {index}: {_describe(exc)}"
-            if isinstance(exc, BrokenProcessPool):
-                error = f"chunk {index}: {self._worker_death()}"
-                self._restart_pool(error=error)
-            if self.dask_scheduler is not None and self._scheduler_lost(future):
-                return  # queued again by _lose_scheduler on the next step
-            self._abandon(job, error=error)
+            try:
+                why = self._chunks.failed(future, exc)
+            except WorkersLost as lost:
+                why = lost.reason
+                self._fail_in_flight(f"chunk {index}: {why}")
+            if why is None:
+                return  # the Dask scheduler went away: queued again on the next step
+            self._abandon(job, error=f"chunk {index}: {why}")
             return
         result = future.result()
         try:
@@ -541,7 +406,7 @@ class JobRunner:
                 chunks = [job.results[i] for i in range(len(job.payloads))]
                 text, artifacts = _combined(job, kind, [c for c in chunks if isinstance(c, str)])
             except Exception as exc:
-                self._abandon(job, error=f"combining results: {_describe(exc)}")
+                self._abandon(job, error=f"combining results: {describe(exc)}")
                 return
         try:
             keep_chunks = isinstance(kind, ArrayJobKind)
@@ -554,39 +419,19 @@ class JobRunner:
             return
         self._active.pop(job.id, None)
 
-    def _scheduler_lost(self, future: Future[EncodedChunk]) -> bool:
-        """Whether ``future`` failed because the scheduler went away (not the chunk)."""
-        client = self._client
-        status = getattr(future, "status", None)
-        return client is None or client.status != "running" or status in ("lost", "cancelled")
-
     def _drop_cancelled(self) -> None:
         self._last_cancel_check = time.monotonic()
         statuses = self.store.statuses(list(self._active))
-        running_chunks = False
-        cancelled = []
-        for job_id, status in statuses.items():
-            if status != "running":
-                job = self._active[job_id]
-                in_pool = [f for f in job.in_flight if f is not self._in_server]
-                running_chunks |= not all(f.cancel() for f in in_pool)
-                if job.in_flight:
-                    cancelled.append(job_id)
-                self._abandon(job, error=None)
-        if running_chunks and isinstance(self._executor, ProcessPoolExecutor):
-            # A process pool cannot stop one task: replace the pool, killing its workers.
-            self._restart_pool(requeue=True)
-        if cancelled and self._client is not None:
-            self._interrupt_on_dask(cancelled)
-
-    def _interrupt_on_dask(self, job_ids: list[str]) -> None:
-        """Stop the cancelled jobs' chunks that Dask workers are running (cancelling a Dask
-        future only drops its result; the worker would compute on)."""
-        try:
-            for job_id in job_ids:
-                self._client.run(interrupt_job, job_id, on_error="ignore")
-        except Exception as exc:  # a lost scheduler is noticed (and handled) by the next step
-            log.warning("stopping cancelled chunks on Dask: %s", _describe(exc))
+        cancelled = [self._active[job_id] for job_id, s in statuses.items() if s != "running"]
+        if not cancelled:
+            return
+        with_chunks = [job.id for job in cancelled if job.in_flight]
+        futures = [f for job in cancelled for f in job.in_flight]
+        replaced = self._chunks.cancel(with_chunks, futures)
+        for job in cancelled:
+            self._abandon(job, error=None)
+        if replaced:
+            self._requeue_in_flight()  # the local pool was replaced to stop them
 
     def _abandon(self, job: _ActiveJob, *, error: str | None) -> None:
         for future in job.in_flight:
@@ -594,6 +439,17 @@ class JobRunner:
         self._active.pop(job.id, None)
         if error is not None:
             self._fail(job.id, error)
+
+    def _requeue_in_flight(self) -> None:
+        """Queue every chunk in flight again (the executor lost them without a fault of
+        theirs)."""
+        for job in self._active.values():
+            job.in_flight.clear()
+
+    def _fail_in_flight(self, error: str) -> None:
+        """Fail every job with a chunk in flight (a local worker died under them)."""
+        for job in [j for j in self._active.values() if j.in_flight]:
+            self._abandon(job, error=error)
 
     def _fail(self, job_id: str, error: str) -> None:
         """Mark the job failed with ``error``; one the database cannot take yet (a full disk)
@@ -607,38 +463,6 @@ class JobRunner:
                 error,
                 database_error_text(exc),
             )
-
-    def _worker_death(self) -> str:
-        """Why the local pool broke: a worker's exit, and the memory cap when one is set."""
-        processes = (getattr(self._executor, "_processes", None) or {}).values()
-        codes = sorted({p.exitcode for p in processes if p.exitcode is not None})
-        how = "a worker process died"
-        if codes:
-            how += f" (exit code {', '.join(str(c) for c in codes)})"
-        if self.memory_limit_mb is not None:
-            how += (
-                f"; most likely the job needed more than a worker's memory limit of "
-                f"{self.memory_limit_mb} MiB: ask for less (fewer modules, steps or targets)"
-            )
-        return how
-
-    def _restart_pool(self, *, requeue: bool = False, error: str | None = None) -> None:
-        """Replace the local pool (its workers are killed). Chunks in flight are queued again
-        (``requeue``) or fail their jobs with ``error`` (a worker died under them)."""
-        if self.dask_scheduler is not None or self._stop.is_set():
-            return
-        old = self._executor
-        self._executor = self._make_executor()
-        self._spawn_workers()
-        if isinstance(old, ProcessPoolExecutor):
-            _terminate_pool(old)
-        for job in list(self._active.values()):
-            if not job.in_flight:
-                continue
-            if requeue:
-                job.in_flight.clear()
-            else:
-                self._abandon(job, error=error or self._worker_death())
 
 
 def _combined(
@@ -662,15 +486,3 @@ def _combined(
         assert result is not None
         artifacts[name] = (media_type, render(result))
     return text, artifacts
-
-
-def _terminate_pool(executor: ProcessPoolExecutor) -> None:
-    """Shut a process pool down without waiting for its tasks: its workers are terminated."""
-    processes = list((getattr(executor, "_processes", None) or {}).values())
-    executor.shutdown(wait=False, cancel_futures=True)
-    for process in processes:
-        process.terminate()
-    for process in processes:
-        process.join(timeout=5.0)
-        if process.is_alive():
-            process.kill()

@@ -1,12 +1,9 @@
-"""Worker-side entry points of the jobs (module-level so they pickle by reference): run a chunk,
-warm up the compiled kernels."""
+"""Worker-side entry point of the jobs (module-level so it pickles by reference): run a chunk.
+Workers warm up with :func:`app.process.warm_up.warm_up`."""
 
 from __future__ import annotations
 
-import functools
-import gc
 import json
-from collections.abc import Sequence
 from typing import Any
 
 import orjson
@@ -14,20 +11,7 @@ import orjson
 from app.jobs.array_result import npz_bytes
 from app.jobs.kind import ArrayJobKind, Payload
 from app.jobs.registry import JOB_KINDS
-from core import (
-    IKMethod,
-    Robot,
-    Target,
-    forward_kinematics,
-    robot_from_dict,
-    solve_ik,
-)
-
-
-@functools.lru_cache(maxsize=8)
-def robot_from_json(robot_json: str) -> Robot:
-    """The robot of a job (memoized per process so compiled kernels are reused)."""
-    return robot_from_dict(json.loads(robot_json))
+from app.process.warm_up import robot_from_json
 
 
 def encode_json(value: Any) -> str:
@@ -47,22 +31,3 @@ def execute_chunk(
     if isinstance(job_kind, ArrayJobKind):
         return npz_bytes(result)
     return encode_json(result)
-
-
-DEFAULT_WARM_UP: tuple[tuple[str, IKMethod], ...] = (("position_axis", "cost3"),)
-
-
-def warm_up(robot_json: str, combos: Sequence[tuple[str, IKMethod]] = DEFAULT_WARM_UP) -> None:
-    """Load the IK kernels of (target kind, method) pairs into this process, so the first chunk
-    a worker runs does not pay for it: from the shared kernel cache (milliseconds; workers
-    inherit ``ORIGAMI_KERNEL_CACHE``), else compiled here (~1-2 s each); then freeze the heap
-    so that full garbage collections never walk what start-up loaded."""
-    robot = robot_from_json(robot_json)
-    T = forward_kinematics(robot, robot.straight_tendons(extension=0.03))
-    full = Target.from_transform(T)
-    for kind, method in combos:
-        solve_ik(robot, full.with_kind(kind), method=method)  # type: ignore[arg-type]
-    # Full collections would walk every object loaded so far (numpy, casadi, pydantic, the
-    # kernels) in the middle of a request: frozen, they are never walked again.
-    gc.collect()
-    gc.freeze()

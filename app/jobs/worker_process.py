@@ -13,8 +13,9 @@ import signal
 from collections.abc import Sequence
 
 from app.jobs.kind import Payload
-from app.jobs.worker import DEFAULT_WARM_UP, execute_chunk, warm_up
+from app.jobs.worker import execute_chunk
 from app.process.parent_death import die_with_parent
+from app.process.warm_up import DEFAULT_WARM_UP, warm_up
 from app.process.worker_life import exit_on_sigterm, limit_memory, memory_cap_mb
 from core import IKMethod
 

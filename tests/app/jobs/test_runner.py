@@ -17,7 +17,7 @@ from dask_processes import local_dask_cluster
 from job_testing import job_record, job_result, pick_and_place_target_dicts
 from origami_testing import fill_filesystem, wait_for
 
-from app.jobs import runner as runner_module
+from app.jobs import executors as executors_module
 from app.jobs.kinds import SweepParams
 from app.jobs.runner import JobRunner
 from app.jobs.store import JobStore
@@ -232,7 +232,7 @@ def test_deferred_workers_spawn_once_allowed_and_light_jobs_run_here_meanwhile(
     from app.jobs.kinds import IkBatchParams
     from core import pick_and_place_targets
 
-    monkeypatch.setattr(runner_module, "WORKERS_AFTER_LIMIT", 1e6)  # only the event counts
+    monkeypatch.setattr(executors_module, "WORKERS_AFTER_LIMIT", 1e6)  # only the event counts
     targets = [
         {"position": t.position.tolist(), "axis": list(t.axis if t.axis is not None else ())}
         for t in pick_and_place_targets(ROBOT, steps=20)
@@ -258,7 +258,7 @@ def test_deferred_workers_spawn_once_allowed_and_light_jobs_run_here_meanwhile(
 def test_a_job_that_needs_a_worker_spawns_deferred_workers_at_once(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(runner_module, "WORKERS_AFTER_LIMIT", 1e6)  # never by the clock
+    monkeypatch.setattr(executors_module, "WORKERS_AFTER_LIMIT", 1e6)  # never by the clock
     store = JobStore(tmp_path / "jobs.db")
     never = threading.Event()
     runner = JobRunner(

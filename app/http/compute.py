@@ -155,6 +155,8 @@ class ComputePool:
         """Workers killed and replaced because their task timed out or they died."""
         self.ran_in_server = 0
         """Tasks run in the server process because no worker was ready yet."""
+        self.spawns_held = 0
+        """Times the spawner looked whether the deferred workers may spawn yet, and held them."""
 
     @property
     def pending(self) -> int:
@@ -368,6 +370,7 @@ class ComputePool:
         while not (after.is_set() or self._worker_wanted.is_set() or self._closed):
             if time.monotonic() >= latest:
                 return
+            self.spawns_held += 1
             self._worker_wanted.wait(_WAIT_STEP)
 
     def _replace(self, worker: _Worker) -> None:

@@ -154,6 +154,9 @@ class JobRunner:
         self._thread: threading.Thread | None = None
         self._checkpointer: threading.Thread | None = None
         self._last_cancel_check = 0.0
+        self.rounds = 0
+        """Dispatcher steps taken since the start (each looks at the queue, the executor and
+        the chunks in flight once)."""
 
     @property
     def ran_in_server(self) -> int:
@@ -246,6 +249,7 @@ class JobRunner:
             except Exception:
                 log.exception("job runner step failed")
                 self._stop.wait(1.0)
+            self.rounds += 1
 
     def _checkpoint_loop(self) -> None:
         """Copy the store's write-ahead log into its database now and then, so that the

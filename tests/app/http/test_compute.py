@@ -8,7 +8,6 @@ import multiprocessing
 import os
 import re
 import threading
-import time
 from collections.abc import Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
@@ -168,7 +167,8 @@ def test_deferred_workers_spawn_once_allowed_and_the_server_answers_meanwhile(
     for _ in range(3):
         assert client.post("/api/v1/ik", json=IK).status_code == 200
     assert pool.ran_in_server == 3
-    time.sleep(0.5)  # the spawner thread has long started
+    held = pool.spawns_held
+    wait_for(lambda: pool.spawns_held >= held + 5, timeout=60, what="the spawner holding")
     assert _compute_workers() - others == set()
     allowed.set()
     pool.start(wait=True)

@@ -249,8 +249,9 @@ def test_deferred_workers_spawn_once_allowed_and_light_jobs_run_here_meanwhile(
         runner.wake()
         assert _wait(store, job_id) == "done"
         assert runner.ran_in_server == 1
-        time.sleep(0.5)  # several dispatcher rounds
-        assert _workers() - others == set()
+        rounds = runner.rounds
+        wait_for(lambda: runner.rounds >= rounds + 5, timeout=60, what="five dispatcher rounds")
+        assert _workers() - others == set()  # each round could have spawned them; none did
         allowed.set()
         wait_for(lambda: runner.worker_ready, timeout=120, what="a warm worker")
 

@@ -7,6 +7,7 @@ they run.
 Modules:
     kind, kinds/, registry: what a job kind is, one file per kind, and every kind by name.
     store, db_lock: jobs, their chunks and results in one SQLite file; one runner per file.
+    schema_versions: the file's schema versions and the upgrades from older ones.
     runner, executors: the dispatcher, and where chunks run (the local pool or Dask).
     worker, worker_process, dask_chunks: what a local or Dask worker runs.
     results, array_result, _csv: a done job's result in each format (array results as NPZ).

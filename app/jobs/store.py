@@ -5,6 +5,7 @@ never lost; finished chunks are kept so a job interrupted by a shutdown resumes 
 (:meth:`JobStore.requeue_interrupted`). Connections are per thread; writers from several threads
 or processes serialize on SQLite's lock (``busy_timeout``). A job's failure that a full disk has
 no room for is reported by this store object until it can be written (:meth:`JobStore.fail`).
+An older database is upgraded once when a store opens it (:mod:`app.jobs.schema_versions`).
 """
 
 from __future__ import annotations
@@ -21,6 +22,8 @@ from pathlib import Path
 from typing import Any, Literal
 
 import orjson
+
+from app.jobs.schema_versions import SCHEMA_VERSION, SchemaTooNewError, upgrade
 
 JobStatus = Literal["queued", "running", "done", "failed", "cancelled"]
 JOB_STATUSES: tuple[JobStatus, ...] = ("queued", "running", "done", "failed", "cancelled")
@@ -162,7 +165,9 @@ def _create_database(path: Path) -> None:
     try:
         db = sqlite3.connect(temporary, isolation_level=None)
         try:
-            db.executescript(f"BEGIN IMMEDIATE; {_SCHEMA} COMMIT;")
+            db.executescript(
+                f"BEGIN IMMEDIATE; {_SCHEMA} PRAGMA user_version = {SCHEMA_VERSION}; COMMIT;"
+            )
             db.execute("PRAGMA journal_mode=WAL")
             db.execute("SELECT COUNT(*) FROM jobs").fetchone()  # room for the WAL's files too
         finally:
@@ -177,27 +182,6 @@ def _create_database(path: Path) -> None:
     finally:
         for suffix in ("", "-journal", "-wal", "-shm"):
             temporary.with_name(temporary.name + suffix).unlink(missing_ok=True)
-
-
-def _move_inputs_out_of_jobs(db: sqlite3.Connection) -> None:
-    """Move the params and robot of a database written before ``job_inputs`` existed into that
-    table, and drop them from ``jobs`` (once; the table is rewritten)."""
-    db.execute("BEGIN IMMEDIATE")
-    try:
-        columns = {row["name"] for row in db.execute("PRAGMA table_info(jobs)")}
-        if "params" not in columns:  # another process moved them meanwhile
-            db.execute("ROLLBACK")
-            return
-        db.execute(
-            "INSERT OR IGNORE INTO job_inputs (job_id, params, robot) "
-            "SELECT id, params, robot FROM jobs"
-        )
-        db.execute("ALTER TABLE jobs DROP COLUMN params")
-        db.execute("ALTER TABLE jobs DROP COLUMN robot")
-    except BaseException:
-        db.execute("ROLLBACK")
-        raise
-    db.execute("COMMIT")
 
 
 class JobStore:
@@ -220,14 +204,8 @@ class JobStore:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             if not self.path.exists():  # (a symlink to nothing yet: its target is made)
                 _create_database(Path(os.path.realpath(self.path)))
-            db = self._connection()
-            db.executescript(_SCHEMA)
-            columns = {row["name"] for row in db.execute("PRAGMA table_info(jobs)")}
-            if "note" not in columns:  # a database written before notes existed
-                db.execute("ALTER TABLE jobs ADD COLUMN note TEXT")
-            if "params" in columns:  # written before the inputs had their own table
-                _move_inputs_out_of_jobs(db)
-        except (sqlite3.Error, OSError) as exc:
+            upgrade(self._connection(), _SCHEMA)  # an older database, once
+        except (sqlite3.Error, OSError, SchemaTooNewError) as exc:
             self.close()
             raise JobStoreError(self.path, exc) from None
 

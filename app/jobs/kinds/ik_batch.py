@@ -122,10 +122,7 @@ def stored_arrays(arrays: dict[str, NDArray[Any]]) -> ChunkResult:
 
 
 def result_arrays(robot: Robot, stored: dict[str, NDArray[Any]]) -> dict[str, NDArray[Any]]:
-    """The solution arrays of a stored chunk (:func:`stored_arrays`); a chunk an older server
-    stored whole comes back as it is."""
-    if "arcs" in stored:
-        return dict(stored)
+    """The solution arrays of a stored chunk (:func:`stored_arrays`)."""
     T = np.zeros((len(stored["T_base_tip"]), 4, 4))
     T[:, :3, :] = stored["T_base_tip"]
     T[:, 3, 3] = 1.0

@@ -14,10 +14,11 @@ import numpy as np
 import pytest
 from job_testing import job_record, pick_and_place_target_dicts
 
-from app.jobs.array_result import npz_bytes
+from app.jobs.array_result import arrays_of_npz, npz_bytes
 from app.jobs.kind import CHUNK_TARGETS
 from app.jobs.kinds import IK_BATCH
 from app.jobs.results import result_file, result_json
+from app.jobs.schema_versions import SCHEMA_VERSION
 from app.jobs.store import JobStore
 from app.jobs.worker import execute_chunk
 from app.schemas.ik_results import solutions_arrays, target_from_dict
@@ -61,7 +62,9 @@ def test_an_ik_batch_result_is_the_same_rows_as_json_csv_and_npz(tmp_path: Path)
     assert len(table) == 1201 and table[1 + 1000][1] == rows[1000]["status"]
 
 
-def test_chunks_an_older_server_stored_whole_give_the_same_result(tmp_path: Path) -> None:
+def test_chunks_an_older_server_stored_whole_upgrade_to_the_same_result(
+    tmp_path: Path,
+) -> None:
     store = JobStore(tmp_path / "jobs.db")
     job_id, targets = _done_ik_batch(store, 1200)
     record = job_record(store, job_id)
@@ -73,6 +76,15 @@ def test_chunks_an_older_server_stored_whole_give_the_same_result(tmp_path: Path
         db.execute(
             "UPDATE chunks SET result = ? WHERE job_id = ? AND idx = 0", (npz_bytes(whole), job_id)
         )
+        db.execute("PRAGMA user_version = 1")  # the schema before chunks were stored compact
+    store.close()
+    store = JobStore(tmp_path / "jobs.db")  # opening it upgrades the chunk, once
+    with sqlite3.connect(tmp_path / "jobs.db") as db:
+        assert db.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
+        (upgraded,) = db.execute(
+            "SELECT result FROM chunks WHERE job_id = ? AND idx = 0", (job_id,)
+        ).fetchone()
+    assert "arcs" not in arrays_of_npz(upgraded)
     mixed = json.loads(result_json(store, record))["results"]
     for old, new in zip(mixed, json.loads(new_json)["results"], strict=True):
         assert {**old, "solve_time": 0} == {**new, "solve_time": 0}

@@ -11,6 +11,7 @@ import pytest
 from job_testing import job_record
 from origami_testing import fill_filesystem
 
+from app.jobs.schema_versions import SCHEMA_VERSION
 from app.jobs.store import ChunksMissingError, JobStore, JobStoreError
 
 ROBOT = {"name": "r"}
@@ -193,6 +194,8 @@ def test_a_database_of_the_older_layout_keeps_its_jobs(tmp_path: Path) -> None:
     with sqlite3.connect(path) as con:
         columns = {row[1] for row in con.execute("PRAGMA table_info(jobs)")}
     assert "params" not in columns and "robot" not in columns and "note" in columns
+    with sqlite3.connect(path) as con:
+        assert con.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
     stores[0].submit("ik_batch", {"targets": [4]}, ROBOT)
     assert JobStore(path).claim_next().params == {"targets": [4]}  # type: ignore[union-attr]
 
@@ -274,3 +277,15 @@ def test_a_failure_the_full_disk_cannot_take_is_reported_and_stored_once_there_i
     store.store_failures()
     stored = job_record(JobStore(directory / "jobs.db"), job_id)
     assert (stored.status, stored.error) == ("failed", record.error)
+
+
+def test_a_new_database_is_of_the_current_schema_and_a_newer_one_is_refused(
+    tmp_path: Path,
+) -> None:
+    path = tmp_path / "jobs.db"
+    JobStore(path).close()
+    with sqlite3.connect(path) as con:
+        assert con.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
+        con.execute(f"PRAGMA user_version = {SCHEMA_VERSION + 1}")
+    with pytest.raises(JobStoreError, match=f"schema version {SCHEMA_VERSION + 1}"):
+        JobStore(path)

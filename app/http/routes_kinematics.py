@@ -20,9 +20,8 @@ from pydantic import BaseModel, ValidationError
 from app.http.compute_worker import encode_json
 from app.http.context import ApiContext, Context
 from app.http.errors import invalid
-from app.ik.checks import check_trajectory
 from app.ik.single import solve_request
-from app.ik.trajectories import solve_trajectory_dict
+from app.ik.trajectories import solve_trajectory_request
 from app.schemas.ik import (
     FKRequest,
     FKResponse,
@@ -159,20 +158,20 @@ def warm_up_ik(robot: Robot) -> None:
     encode_json(IKResponse, ik_body, (robot, body), {})
 
 
-def solve_trajectory_body(robot: Robot, body: bytes) -> dict[str, Any]:
+def solve_trajectory_body(robot: Robot, body: bytes) -> TrajectoryResponse:
     """A trajectory request's raw JSON body validated, checked and solved (compute worker).
 
     Raises:
         RequestValidationError: Bad input (a 422 naming the field, as FastAPI would answer).
     """
-    request = parsed_body(TrajectoryRequest, body).model_dump()
+    request = parsed_body(TrajectoryRequest, body)
     try:
-        check_trajectory(robot, request)
+        return solve_trajectory_request(robot, request)
     except InvalidInput as exc:
-        invalid(("body", exc.root), str(exc))
-    try:
-        return solve_trajectory_dict(robot, request)
-    except ValueError as exc:
+        if exc.root in ("targets", "initial_tendons"):
+            invalid(("body", exc.root), str(exc))
+        invalid(("body",), str(exc))
+    except ValueError as exc:  # input only the solver could judge
         invalid(("body",), str(exc))
 
 

@@ -7,7 +7,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from app.schemas.ik_results import target_from_dict
-from core import Robot
+from core import Robot, Target
 from core.errors import InvalidInput
 
 
@@ -19,7 +19,12 @@ def check_initial_tendons(robot: Robot, params: Mapping[str, Any]) -> None:
 
 def check_one_target_kind(targets: Sequence[Mapping[str, Any]], *, name: str = "targets") -> None:
     """Refuse a mix of target kinds (full pose, position + axis, position only)."""
-    kinds = {target_from_dict(t).kind for t in targets}
+    check_targets_of_one_kind([target_from_dict(t) for t in targets], name=name)
+
+
+def check_targets_of_one_kind(targets: Sequence[Target], *, name: str = "targets") -> None:
+    """:func:`check_one_target_kind` of core targets."""
+    kinds = {t.kind for t in targets}
     if len(kinds) > 1:
         raise InvalidInput(name, f"all targets must be of one kind, got {sorted(kinds)}")
 

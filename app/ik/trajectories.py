@@ -1,6 +1,7 @@
 """IK trajectories for the REST API and the batch jobs: one chunk of targets solved, the chunks
-joined into the ``/ik/trajectory`` response, a whole request solved in this process (base
-frame, SI units, plain JSON-able dicts)."""
+joined into the ``/ik/trajectory`` response (plain JSON-able dicts, as the jobs store them), a
+whole request solved in this process (request model in, response model out; base frame, SI
+units)."""
 
 from __future__ import annotations
 
@@ -9,9 +10,10 @@ from typing import Any, Literal
 
 import numpy as np
 
-from app.schemas.ik import TrajectoryRequest
-from app.schemas.ik_results import finite_or_none, options_from_dict, target_from_dict
-from core import IKMethod, Robot, Target, smoothness, solve_trajectory
+from app.ik.checks import check_targets_of_one_kind
+from app.schemas.ik import TrajectoryRequest, TrajectoryResponse
+from app.schemas.ik_results import finite_or_none
+from core import IKMethod, IKOptions, Robot, Target, smoothness, solve_trajectory
 from core.ik import TrajectoryMode
 
 _FIELDS = TrajectoryRequest.model_fields
@@ -32,16 +34,11 @@ def trajectory_chunk(
     method: IKMethod,
     mode: Literal["stepwise", "whole"],
     initial: Any,
-    options: dict[str, Any] | None,
+    options: IKOptions,
 ) -> dict[str, Any]:
     """Solve one chunk of a trajectory; per-step results as JSON-able lists."""
     solution = solve_trajectory(
-        robot,
-        targets,
-        method=method,
-        mode=mode,
-        initial=initial,
-        options=options_from_dict(options),
+        robot, targets, method=method, mode=mode, initial=initial, options=options
     )
     return {
         "tendons": solution.tendons.tolist(),
@@ -89,12 +86,22 @@ def trajectory_result(
     return out
 
 
-def solve_trajectory_dict(robot: Robot, request: Mapping[str, Any]) -> dict[str, Any]:
-    """Solve a ``/ik/trajectory`` request (a validated dict) in this process."""
-    targets = [target_from_dict(t) for t in request["targets"]]
-    method, mode = method_and_mode(request)
-    initial = request.get("initial_tendons")
+def solve_trajectory_request(robot: Robot, request: TrajectoryRequest) -> TrajectoryResponse:
+    """``request`` solved for ``robot`` in this process.
+
+    Raises:
+        InvalidInput: targets of more than one kind (``field`` "targets"), initial tendons
+            that do not fit ``robot`` ("initial_tendons"), or input only the solver can judge.
+    """
+    initial = None
+    if request.initial_tendons is not None:
+        initial = robot.check_tendons(request.initial_tendons, name="initial_tendons")
+    targets = [t.to_core() for t in request.targets]
+    check_targets_of_one_kind(targets)
+    options = request.options.to_core() if request.options is not None else IKOptions()
+    method, mode = request.method, request.mode
     chunk = trajectory_chunk(
-        robot, targets, method=method, mode=mode, initial=initial, options=request.get("options")
+        robot, targets, method=method, mode=mode, initial=initial, options=options
     )
-    return trajectory_result(robot, [chunk], initial=initial, method=method, mode=mode)
+    result = trajectory_result(robot, [chunk], initial=initial, method=method, mode=mode)
+    return TrajectoryResponse.model_validate(result)

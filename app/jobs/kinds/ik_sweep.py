@@ -169,7 +169,7 @@ def _run_sweep(robot: Robot, payload: Payload, carry: ChunkResult | None) -> Chu
         method=payload["method"],
         mode=payload["mode"],
         initial=payload.get("initial_tendons"),
-        options=_grid_options(payload["point"]),
+        options=options_from_dict(_grid_options(payload["point"])),
     )
     traj = trajectory_result(
         robot,

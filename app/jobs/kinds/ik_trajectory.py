@@ -16,7 +16,7 @@ from app.jobs.kind import (
     split_chunks,
 )
 from app.schemas.ik import TrajectoryRequest, TrajectoryResponse
-from app.schemas.ik_results import target_from_dict
+from app.schemas.ik_results import options_from_dict, target_from_dict
 from core import (
     Robot,
 )
@@ -38,7 +38,7 @@ def _run_trajectory(robot: Robot, payload: Payload, carry: ChunkResult | None) -
         method=method,
         mode=mode,
         initial=initial,
-        options=payload.get("options"),
+        options=options_from_dict(payload.get("options")),
     )
 
 

@@ -10,13 +10,14 @@ import numpy as np
 import pytest
 from job_testing import pick_and_place_target_dicts
 
-from app.ik.trajectories import solve_trajectory_dict
+from app.ik.trajectories import solve_trajectory_request
 from app.jobs.array_result import arrays_of_npz, joined_arrays, npz_bytes
 from app.jobs.kind import CHUNK_TARGETS, ArrayJobKind, JsonJobKind, single_step_kind
 from app.jobs.kinds import IK_BATCH
 from app.jobs.kinds.ik_batch import result_arrays
 from app.jobs.registry import JOB_KINDS
 from app.jobs.worker import execute_chunk
+from app.schemas.ik import TrajectoryRequest
 from app.schemas.ik_results import batch_arrays, solutions_arrays, target_arrays, target_from_dict
 from core import Robot, TargetBatch, robot_to_dict, solve_ik, solve_ik_batch
 
@@ -118,7 +119,7 @@ def test_trajectory_chunks_carry_the_last_tendons() -> None:
     assert isinstance(a, str)  # a JSON kind
     b = execute_chunk("ik_trajectory", ROBOT_JSON, second, a)
     combined = kind.combine(ROBOT, params, [json.loads(a), json.loads(b)])
-    whole = solve_trajectory_dict(ROBOT, params)
+    whole = solve_trajectory_request(ROBOT, TrajectoryRequest.model_validate(params)).model_dump()
     assert np.allclose(combined["tendons"], whole["tendons"], atol=1e-12)
     assert combined["smoothness"] == whole["smoothness"]
     assert kind.to_csv is not None and kind.to_csv(combined).count("\n") == len(targets) + 1

@@ -168,6 +168,11 @@ class JobRunner:
         """Whether a local worker has warmed up since the runner started."""
         return self._chunks.worker_ready
 
+    @property
+    def active_job_ids(self) -> tuple[str, ...]:
+        """The jobs the runner holds now (planned, with chunks to run or to store)."""
+        return tuple(self._active)
+
     # --- lifecycle ------------------------------------------------------------------------
 
     def start(self) -> None:

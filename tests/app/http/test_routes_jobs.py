@@ -15,8 +15,9 @@ from typing import Any
 import httpx
 import numpy as np
 import pytest
+from fastapi import FastAPI
 from job_testing import pick_and_place_target_dicts, slow_ik_batch
-from origami_testing import fill_filesystem
+from origami_testing import fill_filesystem, wait_for
 
 from app.http import create_api
 from app.http.local_server import serve_in_thread
@@ -36,10 +37,14 @@ INITIAL = solve_ik(Robot(), target_from_dict(_targets(6)[0])).tendons.tolist()
 
 
 @pytest.fixture(scope="module")
-def client(tmp_path_factory: pytest.TempPathFactory) -> Iterator[httpx.Client]:
+def api(tmp_path_factory: pytest.TempPathFactory) -> FastAPI:
     db = tmp_path_factory.mktemp("jobs") / "studio.db"
-    app = create_api(robot=Robot(), db_path=db, max_workers=1)
-    with serve_in_thread(app) as url, httpx.Client(base_url=url, timeout=120) as c:
+    return create_api(robot=Robot(), db_path=db, max_workers=1)
+
+
+@pytest.fixture(scope="module")
+def client(api: FastAPI) -> Iterator[httpx.Client]:
+    with serve_in_thread(api) as url, httpx.Client(base_url=url, timeout=120) as c:
         yield c
 
 
@@ -135,7 +140,7 @@ def test_sweep_gives_points_csv_and_a_png(client: httpx.Client, wait_for_job: Wa
     assert [r["method"] for r in table] == ["dls", "dls", "cost3", "cost3"]
 
 
-def test_cancel_a_running_job(client: httpx.Client, wait_for_job: Wait) -> None:
+def test_cancel_a_running_job(client: httpx.Client, api: FastAPI, wait_for_job: Wait) -> None:
     job_id = _submit(client, "ik_batch", slow_ik_batch(1000))  # one chunk of tens of seconds
     while client.get(f"/api/v1/jobs/{job_id}").json()["status"] == "queued":
         time.sleep(0.02)
@@ -143,7 +148,8 @@ def test_cancel_a_running_job(client: httpx.Client, wait_for_job: Wait) -> None:
     assert cancelled.status_code == 200 and cancelled.json()["status"] == "cancelled"
     assert client.get(f"/api/v1/jobs/{job_id}/result").status_code == 409
     assert client.delete(f"/api/v1/jobs/{job_id}").status_code == 409
-    time.sleep(0.5)
+    runner = api.state.context.runner
+    wait_for(lambda: job_id not in runner.active_job_ids, what="the runner dropping the job")
     info = client.get(f"/api/v1/jobs/{job_id}").json()
     assert info["status"] == "cancelled" and info["progress"] < 1
     # the runner moved on: a new job still completes

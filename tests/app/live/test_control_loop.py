@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 import time
 
 import numpy as np
@@ -101,7 +102,9 @@ def test_thread_runs_and_stops() -> None:
     _, _, loop, _ = make()
     frames = []
     loop.on_frame = frames.append
+    before = set(threading.enumerate())
     loop.start()
+    (thread,) = [t for t in threading.enumerate() if t not in before and t.name == "control-loop"]
     try:
         deadline = time.monotonic() + 10.0
         while len(frames) < 5 and time.monotonic() < deadline:
@@ -109,9 +112,7 @@ def test_thread_runs_and_stops() -> None:
     finally:
         loop.stop()
     assert len(frames) >= 5
-    count = len(frames)
-    time.sleep(0.2)
-    assert len(frames) == count
+    assert not thread.is_alive()  # stop() joined it: no frame can follow
 
 
 def test_the_estop_holds_every_source_of_motion() -> None:

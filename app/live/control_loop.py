@@ -29,7 +29,8 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Literal
 
@@ -159,6 +160,9 @@ class ControlLoop:
         if initial_target is None:
             initial_target = Target.from_transform(forward_kinematics(robot, measured))
         self._lock = threading.Lock()
+        # Held through a whole frame, from reading the plan to commanding it: a change that
+        # must not interleave with a frame (a twin reset and its new plan) takes it too.
+        self._frame_lock = threading.RLock()
         self._target = initial_target
         self._method: IKMethod = method
         self._kind: TargetKind = target_kind
@@ -417,6 +421,18 @@ class ControlLoop:
 
     def step(self) -> ControlFrame:
         """Run one iteration now (the thread calls this at ``rate_hz``)."""
+        with self._frame_lock:
+            return self._step()
+
+    @contextmanager
+    def between_frames(self) -> Iterator[None]:
+        """Run the block between two frames: no frame reads the plan or commands the device
+        meanwhile, so a frame begun before the block cannot send a plan the block replaced
+        (the block waits for that frame to end)."""
+        with self._frame_lock:
+            yield
+
+    def _step(self) -> ControlFrame:
         now = self._clock()
         elapsed = 0.0 if self._last_time is None else now - self._last_time
         self._last_time = now

@@ -399,9 +399,10 @@ class StudioController:
         handle = self.current_playback
         if handle is not None:
             handle.note = "the twin reset dropped it"
-        start = self.safety.restart(device.reset_twin)
-        target = self.tip_target(start)
-        self.loop.hold_at(start, target=target)
+        with self.loop.between_frames():  # no frame in flight sends the plan it replaces
+            start = self.safety.restart(device.reset_twin)
+            target = self.tip_target(start)
+            self.loop.hold_at(start, target=target)
         self._announce_target(target, "reset-twin")
         return target
 

@@ -4,6 +4,7 @@ and Reset twin puts the twin back in its start state."""
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Iterator
 
 import numpy as np
@@ -130,6 +131,57 @@ def test_reset_twin_restores_the_start_state(robot: Robot, controller: StudioCon
     assert np.allclose(controller.state()["commanded_tendons"], start, atol=2e-5)
     tip = device.snapshot().T_base_tip
     assert np.linalg.norm(tip[:3, 3] - fresh[:3, 3]) < 1e-3
+
+
+def test_a_frame_in_flight_during_the_reset_does_not_send_its_stale_plan(
+    robot: Robot, controller: StudioController
+) -> None:
+    # Hold a control frame between reading its plan (the bent arm) and commanding it, and
+    # reset the twin meanwhile: the reset waits for the frame, so the frame's plan cannot
+    # reach the twin after it (which would pull the reset twin back towards the bent arm).
+    target = bent(robot)
+    controller.play(np.array([target]), dt=0.1)
+    wait_for(
+        lambda: np.allclose(controller.state()["measured_tendons"], target, atol=2e-5),
+        timeout=60,
+        what="the arm bent over",
+    )
+    held, release = threading.Event(), threading.Event()
+    events: list[str] = []
+
+    def route(planned: NDArray[np.float64]) -> NDArray[np.float64]:
+        first = not held.is_set()
+        if first:
+            held.set()
+            release.wait(timeout=60)
+        commanded = controller.safety.command(planned)
+        if first:
+            events.append("the held frame's command")
+        return commanded
+
+    def reset() -> None:
+        controller.reset_twin()
+        events.append("the reset")
+
+    controller.loop.command_route = route
+    wait_for(held.is_set, timeout=30, what="a frame held before its command")
+    resetting = threading.Thread(target=reset)
+    resetting.start()
+    resetting.join(timeout=2.0)  # time for a reset that does not wait to end first
+    release.set()
+    resetting.join(timeout=60)
+    controller.loop.command_route = None
+    assert events == ["the held frame's command", "the reset"]
+    later = device_time(controller) + 0.5
+    wait_for(lambda: device_time(controller) > later, timeout=60, what="half a second of twin")
+    start = robot.straight_tendons(extension=0.05)
+    assert np.allclose(controller.state()["measured_tendons"], start, atol=2e-5)
+
+
+def device_time(controller: StudioController) -> float:
+    device = controller.device
+    assert isinstance(device, PhysicsDevice)
+    return device.snapshot().time
 
 
 def test_reset_twin_is_refused_while_the_e_stop_holds_and_without_a_twin(

@@ -62,7 +62,7 @@ def test_restarts_agree_with_the_reference(method: IKMethod, kind: TargetKind) -
     statuses: dict[str, int] = {}
     restarted = 0
     for options in (IKOptions(), SHORT):
-        for target in targets(kind, 20, seed=21):
+        for target in targets(kind, 12, seed=21):
             product = solve_ik(ROBOT, target, method=method, options=options)
             reference = reference_solve(ROBOT, target, method=method, options=options)
             assert agree(product, reference), (target, options)

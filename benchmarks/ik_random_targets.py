@@ -86,7 +86,6 @@ def main() -> None:
     args = parser.parse_args()
     robot = Robot()
     options = IKOptions()
-    single = dataclasses.replace(options, restarts=0)
     tabled = dataclasses.replace(options, first_guess="table")
     methods: tuple[IKMethod, ...] = ("dls", "cost3")
     kinds: tuple[TargetKind, ...] = ("position", "position_axis")
@@ -107,32 +106,16 @@ def main() -> None:
     for kind in kinds:
         raws = random_targets(robot, count=args.count, seed=args.seed, kind=kind)
         for method in methods:
-            sols, times = solve_all(robot, raws, method=method, options=options)
-            ones, _ = solve_all(robot, raws, method=method, options=single)
-            print(
-                _row(
-                    "solve_ik",
-                    kind,
-                    method,
-                    times,
-                    _rate([s.status for s in sols]),
-                    _rate([s.status for s in ones]),
+            sols, times = [], np.empty(0)
+            for label, opts in (("solve_ik", options), ("table", tabled)):
+                solved, t_solved = solve_all(robot, raws, method=method, options=opts)
+                ones, _ = solve_all(
+                    robot, raws, method=method, options=dataclasses.replace(opts, restarts=0)
                 )
-            )
-            table, t_table = solve_all(robot, raws, method=method, options=tabled)
-            table_ones, _ = solve_all(
-                robot, raws, method=method, options=dataclasses.replace(tabled, restarts=0)
-            )
-            print(
-                _row(
-                    "table",
-                    kind,
-                    method,
-                    t_table,
-                    _rate([s.status for s in table]),
-                    _rate([s.status for s in table_ones]),
-                )
-            )
+                rates = (_rate([s.status for s in solved]), _rate([s.status for s in ones]))
+                print(_row(label, kind, method, t_solved, *rates))
+                if label == "solve_ik":
+                    sols, times = solved, t_solved
             m = min(args.reference_count, len(raws))
             t_ref, differ = [], 0
             for (position, axis), sol in zip(raws[:m], sols[:m], strict=True):

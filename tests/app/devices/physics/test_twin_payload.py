@@ -167,7 +167,7 @@ def test_a_frame_in_flight_during_the_reset_does_not_send_its_stale_plan(
     wait_for(held.is_set, timeout=30, what="a frame held before its command")
     resetting = threading.Thread(target=reset)
     resetting.start()
-    resetting.join(timeout=2.0)  # time for a reset that does not wait to end first
+    resetting.join(timeout=1.0)  # time for a reset that does not wait to end first
     release.set()
     resetting.join(timeout=60)
     controller.loop.command_route = None

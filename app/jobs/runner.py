@@ -456,7 +456,10 @@ class JobRunner:
             job.in_flight.clear()
 
     def _fail_in_flight(self, error: str) -> None:
-        """Fail every job with a chunk in flight (a local worker died under them)."""
+        """Fail every job with a chunk in flight (a local worker died under them); while the
+        runner stops they stay running instead, and resume on the next start."""
+        if self._stop.is_set():
+            return
         for job in [j for j in self._active.values() if j.in_flight]:
             self._abandon(job, error=error)
 

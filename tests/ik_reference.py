@@ -23,11 +23,16 @@ from core.ik._dls_step import dls_step_function
 from core.ik._solvers import restart_seeds, target_rotation
 from core.ik._sqp_step import sqp_step_function
 from core.ik.first_guess import first_guess_table
-from core.ik.types import IKMethod, IKOptions, IKStatus, error_norm
+from core.ik.types import IKMethod, IKOptions, IKStatus
 from core.robot import Robot
 from core.targets import Target, TargetKind
 
 _RANK: dict[IKStatus, int] = {"converged": 0, "unreachable": 1, "failed": 2}
+
+
+def error_norm(position_error: float, orientation_error: float) -> float:
+    """The convergence measure: sqrt((e_p / 1 mm)² + (e_o / 1 deg)²)."""
+    return math.hypot(position_error * 1e3, math.degrees(orientation_error))
 
 
 @dataclass

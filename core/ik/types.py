@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -138,11 +137,6 @@ class IKSolution:
     def arcs(self) -> NDArray[np.float64]:
         """Arc parameters (N, 3) of :attr:`tendons` (computed on first use)."""
         return arc_parameters_unchecked(self.robot, self.tendons)
-
-
-def error_norm(position_error: float, orientation_error: float) -> float:
-    """The convergence measure: sqrt((e_p / 1 mm)² + (e_o / 1 deg)²)."""
-    return math.hypot(position_error * 1e3, math.degrees(orientation_error))
 
 
 TrajectoryMode = Literal["stepwise", "whole"]

@@ -63,7 +63,8 @@ def _parser() -> argparse.ArgumentParser:
         dest="port",
         type=int,
         default=8000,
-        help="the one public port: studio, pages and REST API (default 8000)",
+        help="the one public port: studio, pages and REST API (default 8000; 0: any free port, "
+        "printed with the URLs)",
     )
     parser.add_argument(
         "--viser-port",
@@ -289,13 +290,13 @@ def _serve(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 2
-    if not 1 <= args.port <= 65535:
-        print(f"error: --port must be in 1..65535, got {args.port}", file=sys.stderr)
+    if not 0 <= args.port <= 65535:
+        print(f"error: --port must be in 0..65535, got {args.port}", file=sys.stderr)
         return 2
     if not 0 <= args.viser_port <= 65535:
         print(f"error: --viser-port must be in 0..65535, got {args.viser_port}", file=sys.stderr)
         return 2
-    if args.port == args.viser_port:
+    if args.port and args.port == args.viser_port:
         print("error: --port and --viser-port must differ", file=sys.stderr)
         return 2
     try:
@@ -315,6 +316,7 @@ def _serve(args: argparse.Namespace) -> int:
         print(f"error: --port {args.port} on {args.host} is in use", file=sys.stderr)
         return 2
     with api_socket:
+        args.port = api_socket.getsockname()[1]  # the one bound, when --port 0 asked for any
         if args.viser_port and not port_free(STUDIO_HOST, args.viser_port):
             message = f"error: --viser-port {args.viser_port} on {STUDIO_HOST} is in use"
             print(message, file=sys.stderr)

@@ -24,7 +24,6 @@ from typing import Any
 
 import viser
 import websockets
-from _harness import free_port
 from websockets.asyncio.client import connect
 
 TOKEN = "benchmark-token-of-the-proxy"
@@ -97,9 +96,7 @@ def main() -> None:
     try:
         with (
             tempfile.TemporaryDirectory() as tmp,
-            front_door(
-                studio, db_path=Path(tmp) / "j.db", token=TOKEN, port=free_port(), secret=secret
-            ) as url,
+            front_door(studio, db_path=Path(tmp) / "j.db", token=TOKEN, secret=secret) as url,
         ):
             results = asyncio.run(
                 _both(

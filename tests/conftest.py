@@ -1,9 +1,8 @@
-"""Shared fixtures: the paper's robot, free ports, and a running studio."""
+"""Shared fixtures: the paper's robot, a small file system, and a running studio."""
 
 from __future__ import annotations
 
 import multiprocessing
-import socket
 import subprocess
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -56,27 +55,6 @@ def robot() -> Robot:
     return Robot()
 
 
-_handed_out: set[int] = set()
-"""Ports :func:`_free_port` gave this session: the kernel may offer a closed one again."""
-
-
-def _free_port() -> int:
-    while True:
-        with socket.socket() as s:
-            s.bind(("127.0.0.1", 0))
-            port = s.getsockname()[1]
-        if port not in _handed_out:
-            _handed_out.add(port)
-            return port
-
-
-@pytest.fixture(scope="session")
-def free_port() -> Callable[[], int]:
-    """``free_port()`` -> a TCP port that is free on 127.0.0.1 now and that no earlier call
-    of this session returned (two calls never give one port for two servers)."""
-    return _free_port
-
-
 @pytest.fixture
 def small_filesystem(tmp_path: Path) -> Iterator[Callable[[int], Path]]:
     """``small_filesystem(kib)`` -> the directory of a new tmpfs of ``kib`` KiB under
@@ -121,7 +99,7 @@ def _running_studio(
 
     robot = robot or Robot()
     controller = StudioController(robot, device or SimulatorDevice(robot))
-    studio = Studio(controller, port=_free_port(), scene_name=scene_name, work_file=work_file)
+    studio = Studio(controller, port=0, scene_name=scene_name, work_file=work_file)
     if start:
         controller.start()
     try:

@@ -212,10 +212,12 @@ def serving(
     *,
     cwd: Path | None = None,
     env: dict[str, str] | None = None,
+    ready: str = "Origami Studio:",
 ) -> Iterator[tuple[subprocess.Popen[bytes], Path, Path]]:
     """Run ``command`` (a ``serve``, or ``make run``) in a session of its own with its output
     in files until the block ends, then Ctrl-C it as a terminal does (SIGINT to its process
-    group); yields ``(process, stdout, stderr)`` once it printed the studio's URL."""
+    group); yields ``(process, stdout, stderr)`` once it printed ``ready`` (by default the
+    studio's URL; ``"REST API:"`` as soon as the API serves)."""
     out, err = tmp_path / "stdout.txt", tmp_path / "stderr.txt"
     with out.open("w") as stdout, err.open("w") as stderr:
         server = subprocess.Popen(
@@ -223,7 +225,7 @@ def serving(
         )
     try:
         deadline = time.monotonic() + 240
-        while "Origami Studio:" not in out.read_text():
+        while ready not in out.read_text():
             assert server.poll() is None, err.read_text()
             assert time.monotonic() < deadline, "the server did not start"
             time.sleep(0.2)
@@ -236,6 +238,15 @@ def serving(
         except subprocess.TimeoutExpired:
             os.killpg(server.pid, signal.SIGKILL)
             server.wait(timeout=30)
+
+
+def served_url(stdout: Path) -> str:
+    """The base URL (``http://host:port``) a started ``serve`` printed on ``stdout`` for its REST
+    API: the port it bound, also when ``--port 0`` let it choose."""
+    for line in stdout.read_text().splitlines():
+        if line.startswith("REST API:"):
+            return line.split()[2].removesuffix("/api/v1")
+    raise AssertionError(f"no REST API line in what the server printed: {stdout.read_text()}")
 
 
 @contextmanager
@@ -252,17 +263,19 @@ def studio_api(studio: Studio, *, db_path: Path) -> Iterator[httpx.Client]:
 
 @contextmanager
 def front_door(
-    studio: Studio, *, db_path: Path, token: str | None, port: int, secret: str | None = None
+    studio: Studio, *, db_path: Path, token: str | None, secret: str | None = None
 ) -> Iterator[str]:
     """Serve ``studio`` the way ``python -m app serve`` does: its viser port gated to the
-    proxy (``secret``, default a fresh one), the API with the front door on 127.0.0.1:``port``;
-    yields the base URL (no slash). After this the studio's own port answers only the proxy."""
+    proxy (``secret``, default a fresh one), the API with the front door on a free port of
+    127.0.0.1; yields the base URL (no slash). After this the studio's own port answers only
+    the proxy."""
     from app.http import create_api
     from app.http.front_door import loopback_hosts
-    from app.http.local_server import serve_in_thread
+    from app.http.local_server import loopback_socket, serve_in_thread
     from app.http.studio_proxy import STUDIO_PATH, StudioUpstream
     from app.studio.proxy_gate import new_proxy_secret, require_proxy_secret
 
+    sock = loopback_socket()
     secret = secret or new_proxy_secret()
     require_proxy_secret(studio.server, secret)
     app = create_api(
@@ -270,12 +283,12 @@ def front_door(
         studio=studio.controller,
         db_path=db_path,
         api_token=token,
-        trusted_hosts=loopback_hosts(port),
+        trusted_hosts=loopback_hosts(sock.getsockname()[1]),
     )
     app.state.studio_upstream = StudioUpstream(port=studio.port, secret=secret)
     app.state.studio_url = STUDIO_PATH
     app.state.context.drawing_desk = studio.paths_panel
-    with serve_in_thread(app, port=port, lifespan=False) as url:
+    with serve_in_thread(app, sock=sock, lifespan=False) as url:
         yield url.rstrip("/")
 
 

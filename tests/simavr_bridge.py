@@ -16,6 +16,7 @@ import re
 import shutil
 import subprocess
 import threading
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
@@ -114,6 +115,8 @@ class BridgeStats(Protocol):
     def bytes_dropped(self) -> int: ...
     @property
     def bytes_corrupted(self) -> int: ...
+    @property
+    def motor_seconds(self) -> float: ...
 
 
 class BridgeUnderTest(Protocol):
@@ -132,6 +135,22 @@ class BridgeUnderTest(Protocol):
     def true_tendons(self) -> NDArray[np.float64]: ...
 
 
+def let_the_motors_run(bridge: BridgeUnderTest, seconds: float, *, timeout: float = 60.0) -> None:
+    """Return once the bridge's motors have run ``seconds`` of their own clock (simulated time
+    in simavr, stepped time in the emulator): the time a target that reached them would have had
+    to move them, however far the bridge falls behind on a loaded machine.
+
+    Raises:
+        TimeoutError: The bridge's clock did not advance that far within ``timeout`` wall seconds.
+    """
+    start = bridge.stats.motor_seconds
+    deadline = time.monotonic() + timeout
+    while bridge.stats.motor_seconds < start + seconds:
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"the bridge ran less than {seconds} s in {timeout} s")
+        time.sleep(0.01)
+
+
 @dataclass
 class SimavrStats:
     """What the harness saw; the fields the tests read of the emulator's stats.
@@ -145,6 +164,8 @@ class SimavrStats:
         bytes_dropped: Bytes removed by fault injection.
         bytes_corrupted: Bytes altered by fault injection.
         speed: Simulated seconds per wall second since start (1.0 at most).
+        motor_seconds: Simulated time since the harness started (s): the firmware's and the
+            module boards' own clock.
     """
 
     frames_ok: int = 0
@@ -154,6 +175,7 @@ class SimavrStats:
     bytes_dropped: int = 0
     bytes_corrupted: int = 0
     speed: float = 0.0
+    motor_seconds: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -310,4 +332,5 @@ class SimavrBridge:
             bytes_dropped=int(s["dropped"]),
             bytes_corrupted=int(s["corrupted"]),
             speed=float(s["speed"]),
+            motor_seconds=float(s["sim_s"]),
         )

@@ -125,6 +125,8 @@ class EmulatorStats:
         bytes_corrupted: Bytes altered by fault injection.
         frame_gaps: Time between consecutive valid frames once armed (s), newest last (the
             last ``MAX_GAPS`` kept); what the watchdog measures.
+        motor_seconds: Time the motors have been stepped (s): the bridge's own clock, which
+            falls behind the wall clock when its thread waits for the CPU.
     """
 
     frames_ok: int = 0
@@ -137,6 +139,7 @@ class EmulatorStats:
     frame_gaps: collections.deque[float] = field(
         default_factory=lambda: collections.deque(maxlen=MAX_GAPS)
     )
+    motor_seconds: float = 0.0
 
     def gap_summary(self, *, watchdog: float | None = None) -> dict[str, float | int]:
         """Frame gaps the bridge saw: ``n``, ``p50``, ``p99``, ``max`` (s), the trips, and
@@ -517,6 +520,7 @@ class EmulatedBridge:
         self._target = self._motors.position.copy()
 
     def _step(self, dt: float, now: float) -> None:
+        self.stats.motor_seconds += dt
         if self._armed and not self._stopped and now - self._last_rx > self.watchdog:
             self._halt()
             self._watchdog_flag = True

@@ -14,11 +14,27 @@ from fastapi import FastAPI
 from app.http.server_limits import HEADER_TIMEOUT, MAX_CONNECTIONS, MAX_REQUESTS, uvicorn_limits
 
 
+def loopback_socket(port: int = 0) -> socket.socket:
+    """A TCP socket bound to 127.0.0.1:``port`` (0: a free port the kernel picks) and listening,
+    for :func:`serve_in_thread`: its port is known, and owned, before the app is built (a
+    client that connects while the server starts waits in the backlog)."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)  # accepted sockets inherit it
+    try:
+        sock.bind(("127.0.0.1", port))
+        sock.listen(2048)
+    except OSError:
+        sock.close()
+        raise
+    return sock
+
+
 @contextmanager
 def serve_in_thread(
     app: FastAPI,
     *,
-    port: int = 0,
+    sock: socket.socket | None = None,
     lifespan: bool = True,
     startup_timeout: float = 60.0,
     header_timeout: float = HEADER_TIMEOUT,
@@ -29,17 +45,15 @@ def serve_in_thread(
 
     Args:
         app: The ASGI app.
-        port: TCP port; 0 picks a free one.
+        sock: A listening socket from :func:`loopback_socket`, closed when the block ends;
+            None binds a free port.
         lifespan: Run the app's lifespan (the job runner); False serves requests only.
         startup_timeout: Seconds to wait for the server (and lifespan) to start.
         header_timeout: Seconds a connection may take to send a request's headers.
         max_connections: Open connections beyond which the longest idle one is closed.
         max_requests: Requests in progress beyond which new ones but an e-stop answer 503.
     """
-    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)  # accepted sockets inherit it
-    sock.bind(("127.0.0.1", port))
+    sock = sock or loopback_socket()
     url = f"http://127.0.0.1:{sock.getsockname()[1]}"
     config = uvicorn.Config(
         app,

@@ -10,7 +10,6 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
@@ -31,7 +30,7 @@ def test_serial_device_connects_through_the_bridge_only_when_started(
     device = make_device(f"serial:{bridge.port}", Robot())
     try:
         assert isinstance(device, LinkProcessDevice)
-        time.sleep(0.3)
+        assert device.pid is None  # no link process, so nothing opened the port yet
         assert bridge.stats.frames_ok == 0  # not armed before the server is ready
         device.connect()
         state = device.read_state()
@@ -79,18 +78,17 @@ def test_unknown_scene_is_refused_before_anything_starts(
     assert "wall_three_holes" in err and "wall_two_holes" in err
 
 
-def _serve_args(free_port: Callable[[], int], db: Path) -> list[str]:
-    return ["--api-port", str(free_port()), "--viser-port", str(free_port()), "--db", str(db)]
+def _serve_args(db: Path) -> list[str]:
+    """Options for a server on ports of its choosing with the job database ``db``."""
+    return ["--port", "0", "--db", str(db)]
 
 
-def test_a_busy_studio_port_is_refused(
-    tmp_path: Path, free_port: Callable[[], int], capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_a_busy_studio_port_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     with socket.socket() as taken:
         taken.bind(("127.0.0.1", 0))
         taken.listen()
         port = taken.getsockname()[1]
-        args = ["--viser-port", str(port), "--api-port", str(free_port())]
+        args = ["--viser-port", str(port), "--api-port", "0"]
         assert main([*args, "--db", str(tmp_path / "jobs.db")]) == 2
     assert f"--viser-port {port} on 127.0.0.1 is in use" in capsys.readouterr().err
 
@@ -100,7 +98,6 @@ def test_a_busy_studio_port_is_refused(
 )
 def test_an_unusable_database_is_one_clear_line(
     tmp_path: Path,
-    free_port: Callable[[], int],
     small_filesystem: Callable[[int], Path],
     capsys: pytest.CaptureFixture[str],
     problem: str,
@@ -122,7 +119,7 @@ def test_an_unusable_database_is_one_clear_line(
     else:
         lock.acquire()
     try:
-        assert main(_serve_args(free_port, db)) == 2
+        assert main(_serve_args(db)) == 2
     finally:
         lock.release()
     err = capsys.readouterr().err.strip()
@@ -146,11 +143,9 @@ def _has_loaded(pid: int, library: str) -> bool:
     "phase",
     ["importing", "building the studio", "serving"],
 )
-def test_ctrl_c_stops_the_server_with_130_and_no_traceback(
-    tmp_path: Path, free_port: Callable[[], int], phase: str
-) -> None:
+def test_ctrl_c_stops_the_server_with_130_and_no_traceback(tmp_path: Path, phase: str) -> None:
     server = subprocess.Popen(
-        [sys.executable, "-m", "app", "serve", *_serve_args(free_port, tmp_path / "jobs.db")],
+        [sys.executable, "-m", "app", "serve", *_serve_args(tmp_path / "jobs.db")],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -176,12 +171,12 @@ def test_ctrl_c_stops_the_server_with_130_and_no_traceback(
     assert err.strip().splitlines()[-1] == "interrupted", err
 
 
-def test_a_port_left_in_time_wait_by_a_stopped_server_counts_as_free(free_port: Any) -> None:
-    port = free_port()
+def test_a_port_left_in_time_wait_by_a_stopped_server_counts_as_free() -> None:
     server = socket.socket()
     server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    server.bind(("127.0.0.1", port))
+    server.bind(("127.0.0.1", 0))
     server.listen()
+    port = server.getsockname()[1]
     assert not port_free("127.0.0.1", port)  # a live listener is in use
     client = socket.create_connection(("127.0.0.1", port))
     accepted, _ = server.accept()

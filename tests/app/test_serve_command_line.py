@@ -7,12 +7,11 @@ from __future__ import annotations
 import os
 import shutil
 import sys
-from collections.abc import Callable
 from pathlib import Path
 
 import httpx
 import pytest
-from origami_testing import serving
+from origami_testing import served_url, serving
 
 from app.resources import PROJECT_ROOT, default_job_database
 from core.kernel_cache import CACHE_ENV, cache_directory
@@ -20,20 +19,20 @@ from core.kernel_cache import CACHE_ENV, cache_directory
 pytestmark = pytest.mark.processes
 
 
-def _printed_addresses(printed: str, port: int) -> list[str]:
-    """The lines that name an address, as the README quotes them."""
-    base = f"http://127.0.0.1:{port}"
+def _printed_addresses(printed: str, base: str) -> list[str]:
+    """The lines that name an address (``base``: ``http://127.0.0.1:port``), as the README
+    quotes them."""
     assert f"Origami Studio: {base}/studio/" in printed.splitlines(), printed
     assert f"REST API:       {base}/api/v1  (docs: {base}/docs)" in printed.splitlines(), printed
     return [line for line in printed.splitlines() if "http://" in line]
 
 
-def test_make_run_passes_args_to_the_server(tmp_path: Path, free_port: Callable[[], int]) -> None:
+def test_make_run_passes_args_to_the_server(tmp_path: Path) -> None:
     make = shutil.which("make")
     if make is None:
         pytest.skip("needs make")
-    port, db = free_port(), tmp_path / "chosen" / "jobs.db"
-    options = f"--port {port} --viser-port {free_port()} --db {db}"
+    db = tmp_path / "chosen" / "jobs.db"
+    options = f"--port 0 --db {db}"  # 0: a port of the server's choosing, not the default
     command = [
         make,
         "--no-print-directory",
@@ -46,16 +45,16 @@ def test_make_run_passes_args_to_the_server(tmp_path: Path, free_port: Callable[
         f"ARGS={options}",
     ]
     with serving(command, tmp_path) as (_, out, _err):
-        robot = httpx.get(f"http://127.0.0.1:{port}/api/v1/robot", timeout=60)
+        base = served_url(out)
+        assert not base.endswith(":8000")  # the --port given
+        robot = httpx.get(f"{base}/api/v1/robot", timeout=60)
         assert robot.status_code == 200
         assert db.is_file()  # the job database given, not the default one
-        assert len(_printed_addresses(out.read_text(), port)) == 2
+        assert len(_printed_addresses(out.read_text(), base)) == 2
 
 
 @pytest.mark.parametrize("xdg", ["unset", "set"])
-def test_the_default_job_database_is_in_the_users_data_directory(
-    tmp_path: Path, free_port: Callable[[], int], xdg: str
-) -> None:
+def test_the_default_job_database_is_in_the_users_data_directory(tmp_path: Path, xdg: str) -> None:
     home, elsewhere = tmp_path / "home", tmp_path / "elsewhere"
     elsewhere.mkdir()
     env = {k: v for k, v in os.environ.items() if k != "XDG_DATA_HOME"}
@@ -66,14 +65,13 @@ def test_the_default_job_database_is_in_the_users_data_directory(
     if xdg == "set":
         env["XDG_DATA_HOME"] = str(tmp_path / "xdg")
         expected = tmp_path / "xdg" / "origami-studio" / "studio.db"
-    port = free_port()
-    command = [sys.executable, "-m", "app", "serve", "--port", str(port)]
-    command += ["--viser-port", str(free_port())]
+    command = [sys.executable, "-m", "app", "serve", "--port", "0"]
     with serving(command, tmp_path, cwd=elsewhere, env=env) as (_, out, _err):
-        assert httpx.get(f"http://127.0.0.1:{port}/api/v1/jobs", timeout=60).status_code == 200
+        base = served_url(out)
+        assert httpx.get(f"{base}/api/v1/jobs", timeout=60).status_code == 200
         assert expected.is_file()
         assert list(elsewhere.iterdir()) == []  # nothing where it was started
-        _printed_addresses(out.read_text(), port)
+        _printed_addresses(out.read_text(), base)
 
 
 def test_a_relative_xdg_data_home_is_ignored(

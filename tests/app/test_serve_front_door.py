@@ -11,14 +11,13 @@ from __future__ import annotations
 import asyncio
 import subprocess
 import sys
-from collections.abc import Callable
 from pathlib import Path
 
 import httpx
 import pytest
 import viser
 import websockets
-from origami_testing import HTTP_TIMEOUT, http, serving
+from origami_testing import HTTP_TIMEOUT, http, served_url, serving
 from websockets.asyncio.client import connect
 
 from app.serve import TOKEN_ENV
@@ -35,13 +34,11 @@ async def _one_studio_message(uri: str, headers: dict[str, str]) -> bytes | str:
         return await asyncio.wait_for(ws.recv(), 60.0)
 
 
-def test_one_port_one_token_and_the_token_in_no_log(
-    tmp_path: Path, free_port: Callable[[], int]
-) -> None:
-    port = free_port()
-    command = [sys.executable, "-m", "app", "serve", "--api-token", TOKEN, "--port", str(port)]
-    base = f"http://127.0.0.1:{port}"
+def test_one_port_one_token_and_the_token_in_no_log(tmp_path: Path) -> None:
+    command = [sys.executable, "-m", "app", "serve", "--api-token", TOKEN, "--port", "0"]
     with serving([*command, "--db", str(tmp_path / "jobs.db")], tmp_path) as (_, out, err):
+        base = served_url(out)
+        port = int(base.rsplit(":", 1)[1])
         assert http.get(f"{base}/studio/").status_code == 401
         assert http.get(f"{base}/api/v1/robot").status_code == 401
         bearer = {"authorization": f"Bearer {TOKEN}"}
@@ -63,16 +60,13 @@ def test_one_port_one_token_and_the_token_in_no_log(
     assert f"Origami Studio: {base}/studio/" in printed
 
 
-def test_the_token_file_keeps_the_token_out_of_ps(
-    tmp_path: Path, free_port: Callable[[], int]
-) -> None:
-    port = free_port()
+def test_the_token_file_keeps_the_token_out_of_ps(tmp_path: Path) -> None:
     token_file = tmp_path / "token"
     token_file.write_text(TOKEN + "\n")  # as `echo TOKEN > FILE` writes it
     command = [sys.executable, "-m", "app", "serve", "--api-token-file", str(token_file)]
-    command += ["--port", str(port), "--db", str(tmp_path / "jobs.db")]
-    base = f"http://127.0.0.1:{port}"
+    command += ["--port", "0", "--db", str(tmp_path / "jobs.db")]
     with serving(command, tmp_path) as (server, out, err):
+        base = served_url(out)
         processes = subprocess.run(
             ["ps", "-eo", "pid,args"], capture_output=True, text=True, check=True
         ).stdout
@@ -122,16 +116,14 @@ def test_a_short_token_is_refused_at_start_naming_where_it_came_from(
     assert short not in err
 
 
-def test_another_loopback_address_answers_at_the_address_it_prints(
-    tmp_path: Path, free_port: Callable[[], int]
-) -> None:
-    port = free_port()
-    command = [sys.executable, "-m", "app", "serve", "--host", "127.0.0.2", "--port", str(port)]
+def test_another_loopback_address_answers_at_the_address_it_prints(tmp_path: Path) -> None:
+    command = [sys.executable, "-m", "app", "serve", "--host", "127.0.0.2", "--port", "0"]
     with serving([*command, "--db", str(tmp_path / "jobs.db")], tmp_path) as (_, out, _err):
         printed = out.read_text()
         api = next(line for line in printed.splitlines() if line.startswith("REST API:"))
         url = api.split()[2]
-        assert url == f"http://127.0.0.2:{port}/api/v1"
+        port = int(url.removesuffix("/api/v1").rsplit(":", 1)[1])
+        assert port > 0 and url == f"http://127.0.0.2:{port}/api/v1"
         assert http.get(url + "/robot").status_code == 200
         studio = printed.split("Origami Studio: ", 1)[1].split()[0]
         assert http.get(studio).status_code == 200

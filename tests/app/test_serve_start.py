@@ -9,12 +9,11 @@ import socket
 import subprocess
 import sys
 import threading
-from collections.abc import Callable
 from pathlib import Path
 
 import httpx
 import pytest
-from origami_testing import wait_for
+from origami_testing import served_url, serving, wait_for
 
 pytestmark = pytest.mark.processes
 
@@ -28,32 +27,17 @@ def _answers(client: httpx.Client, path: str) -> bool:
         return False
 
 
-def _serve_command(tmp_path: Path, free_port: Callable[[], int], *extra: str) -> list[str]:
-    """``python -m app serve`` on free ports and a fresh job database, plus ``extra``."""
+def _serve_command(tmp_path: Path, *extra: str) -> list[str]:
+    """``python -m app serve`` on a port of its choosing and a fresh job database, plus
+    ``extra``."""
     db = str(tmp_path / "jobs.db")
-    return [
-        sys.executable,
-        "-m",
-        "app",
-        "serve",
-        *extra,
-        "--viser-port",
-        str(free_port()),
-        "--db",
-        db,
-    ]
+    return [sys.executable, "-m", "app", "serve", "--port", "0", *extra, "--db", db]
 
 
-def test_rest_answers_first_and_the_studio_follows(
-    tmp_path: Path, free_port: Callable[[], int]
-) -> None:
-    api = free_port()
-    out, err = tmp_path / "stdout.txt", tmp_path / "stderr.txt"
-    command = _serve_command(tmp_path, free_port, "--api-port", str(api))
-    with out.open("w") as stdout, err.open("w") as stderr:
-        server = subprocess.Popen(command, stdout=stdout, stderr=stderr)
-    try:
-        with httpx.Client(base_url=f"http://127.0.0.1:{api}", timeout=120) as client:
+def test_rest_answers_first_and_the_studio_follows(tmp_path: Path) -> None:
+    command = _serve_command(tmp_path)
+    with serving(command, tmp_path, ready="REST API:") as (_, out, _err):
+        with httpx.Client(base_url=served_url(out), timeout=120) as client:
             wait_for(lambda: _answers(client, "/api/v1/robot"), timeout=240, what="the API")
             ik = client.post("/api/v1/ik", json=IK)  # whether or not a worker is up yet
             assert ik.status_code == 200 and ik.json()["status"] == "converged"
@@ -68,42 +52,34 @@ def test_rest_answers_first_and_the_studio_follows(
             assert client.get("/api/v1/studio/state").status_code == 200
         printed = out.read_text()
         assert printed.index("REST API:") < printed.index("Origami Studio:"), printed
-    finally:
-        server.terminate()
-        server.wait(timeout=60)
 
 
 def test_a_stop_right_after_launch_is_answered_and_holds_once_the_studio_is_up(
-    tmp_path: Path, free_port: Callable[[], int]
+    tmp_path: Path,
 ) -> None:
-    api = free_port()
-    command = _serve_command(tmp_path, free_port, "--api-port", str(api))
-    server = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    try:
-        with httpx.Client(base_url=f"http://127.0.0.1:{api}", timeout=120) as client:
+    command = _serve_command(tmp_path)
+    with (
+        serving(command, tmp_path, ready="REST API:") as (_, out, _err),
+        httpx.Client(base_url=served_url(out), timeout=120) as client,
+    ):
 
-            def stopped() -> httpx.Response | None:
-                try:
-                    return client.post("/api/v1/device/stop")
-                except httpx.TransportError:  # not listening yet
-                    return None
+        def stopped() -> httpx.Response | None:
+            try:
+                return client.post("/api/v1/device/stop")
+            except httpx.TransportError:  # not accepting yet
+                return None
 
-            stop = wait_for(stopped, timeout=240, poll=0.01, what="the API")
-            assert stop.status_code == 200, stop.text  # not 503, studio or not
-            assert stop.json()["estopped"]
-            wait_for(lambda: _answers(client, "/studio/"), timeout=240, what="the studio")
-            device = client.get("/api/v1/device").json()
-            assert device["estopped"] and "estop" in {why["code"] for why in device["why"]}
-            target = {"position": [0.05, 0.0, 0.35], "axis": [0, 0, 1]}
-            assert client.post("/api/v1/studio/target", json=target).status_code == 409
-    finally:
-        server.terminate()
-        server.wait(timeout=60)
+        stop = wait_for(stopped, timeout=240, poll=0.01, what="the API")
+        assert stop.status_code == 200, stop.text  # not 503, studio or not
+        assert stop.json()["estopped"]
+        wait_for(lambda: _answers(client, "/studio/"), timeout=240, what="the studio")
+        device = client.get("/api/v1/device").json()
+        assert device["estopped"] and "estop" in {why["code"] for why in device["why"]}
+        target = {"position": [0.05, 0.0, 0.35], "axis": [0, 0, 1]}
+        assert client.post("/api/v1/studio/target", json=target).status_code == 409
 
 
-def test_a_bridge_that_hangs_up_stops_the_server_with_the_reason(
-    tmp_path: Path, free_port: Callable[[], int]
-) -> None:
+def test_a_bridge_that_hangs_up_stops_the_server_with_the_reason(tmp_path: Path) -> None:
     listener = socket.create_server(("127.0.0.1", 0))
     bridge = listener.getsockname()[1]
 
@@ -115,8 +91,7 @@ def test_a_bridge_that_hangs_up_stops_the_server_with_the_reason(
 
     threading.Thread(target=hang_up, daemon=True).start()
     device = f"serial:socket://127.0.0.1:{bridge}"
-    command = _serve_command(tmp_path, free_port, "--device", device)
-    command += ["--api-port", str(free_port())]
+    command = _serve_command(tmp_path, "--device", device)
     try:
         done = subprocess.run(command, capture_output=True, text=True, timeout=240)
     finally:
@@ -126,14 +101,10 @@ def test_a_bridge_that_hangs_up_stops_the_server_with_the_reason(
     assert "Traceback" not in done.stderr and "Origami Studio:" not in done.stdout
 
 
-def test_a_fresh_server_runs_a_job_at_once_and_documents_every_model(
-    tmp_path: Path, free_port: Callable[[], int]
-) -> None:
-    api = free_port()
-    command = _serve_command(tmp_path, free_port, "--api-port", str(api))
-    server = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    try:
-        with httpx.Client(base_url=f"http://127.0.0.1:{api}/api/v1", timeout=120) as client:
+def test_a_fresh_server_runs_a_job_at_once_and_documents_every_model(tmp_path: Path) -> None:
+    with serving(_serve_command(tmp_path), tmp_path, ready="REST API:") as (_, out, _err):
+        base = served_url(out)
+        with httpx.Client(base_url=f"{base}/api/v1", timeout=120) as client:
             wait_for(lambda: _answers(client, "/robot"), timeout=240, what="the API")
             job = {"kind": "ik_batch", "params": {"targets": [IK["target"]], "method": "dls"}}
             job_id = client.post("/jobs", json=job).json()["id"]  # before any worker is warm
@@ -146,9 +117,6 @@ def test_a_fresh_server_runs_a_job_at_once_and_documents_every_model(
             (solved,) = client.get(f"/jobs/{job_id}/result").json()["results"]
             assert solved["status"] == ik["status"] == "converged"
             assert solved["tendons"] == ik["tendons"]  # what /ik answers, in the server or not
-            document = client.get(f"http://127.0.0.1:{api}/openapi.json").json()
+            document = client.get(f"{base}/openapi.json").json()
             schemas = document["components"]["schemas"]
             assert {"IKRequest", "IKResponse", "IkBatchResult", "JobCreated"} <= set(schemas)
-    finally:
-        server.terminate()
-        server.wait(timeout=60)

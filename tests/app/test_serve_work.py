@@ -3,16 +3,15 @@ scene, strokes, LED plan and curve waypoints are back (``GET /api/v1/studio/work
 
 from __future__ import annotations
 
-import subprocess
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import httpx
 import pytest
-from origami_testing import wait_for
+from origami_testing import served_url, serving, wait_for
 
 from app.resources import work_file
 from app.schemas.studio_work import parse_work
@@ -29,30 +28,25 @@ def _work(client: httpx.Client) -> dict[str, Any] | None:
 
 
 @contextmanager
-def _server(command: list[str], api: int, log: Path) -> Iterator[httpx.Client]:
-    """The server running ``command``, its studio up; stopped (SIGTERM) on exit."""
-    with log.open("a") as out:
-        server = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT)
-    try:
-        with httpx.Client(base_url=f"http://127.0.0.1:{api}", timeout=120) as client:
-            wait_for(lambda: _work(client), timeout=240, poll=0.2, what="the studio")
-            yield client
-    finally:
-        server.terminate()  # a graceful stop, then uvicorn raises SIGTERM again
-        assert server.wait(timeout=120) in (0, -15), log.read_text()
+def _server(command: list[str], tmp_path: Path) -> Iterator[httpx.Client]:
+    """The server running ``command``, its studio up; Ctrl-C'd on exit."""
+    with (
+        serving(command, tmp_path) as (_, out, _err),
+        httpx.Client(base_url=served_url(out), timeout=120) as client,
+    ):
+        wait_for(lambda: _work(client), timeout=240, poll=0.2, what="the studio's work")
+        yield client
 
 
 def _without_time(work: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in work.items() if k != "saved_at"}
 
 
-def test_the_work_is_back_after_a_restart(tmp_path: Path, free_port: Callable[[], int]) -> None:
-    api, db = free_port(), tmp_path / "jobs.db"
-    command = [sys.executable, "-m", "app", "serve", "--api-port", str(api), "--db", str(db)]
-    command += ["--viser-port", str(free_port())]
-    log = tmp_path / "server.log"
+def test_the_work_is_back_after_a_restart(tmp_path: Path) -> None:
+    db = tmp_path / "jobs.db"
+    command = [sys.executable, "-m", "app", "serve", "--port", "0", "--db", str(db)]
     kept = work_file(db)
-    with _server(command, api, log) as client:
+    with _server(command, tmp_path) as client:
         drawing = {"strokes": [[[0.2, 0.3], [0.8, 0.3], [0.5, 0.8]]], "aspect": 1.0}
         assert client.post("/api/v1/drawings", json=drawing).status_code == 200
         work = wait_for(
@@ -83,7 +77,7 @@ def test_the_work_is_back_after_a_restart(tmp_path: Path, free_port: Callable[[]
             timeout=60,
             what="the work kept beside the database",
         )
-    with _server(command, api, log) as client:
+    with _server(command, tmp_path) as client:
         back = _work(client)
         assert back is not None
         assert _without_time(back) == _without_time(made)

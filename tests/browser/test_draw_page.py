@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import io
 import re
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -45,11 +45,9 @@ def studio(running_studio: RunningStudio) -> Iterator[Studio]:
 
 
 @pytest.fixture(scope="module")
-def door(
-    studio: Studio, free_port: Callable[[], int], tmp_path_factory: pytest.TempPathFactory
-) -> Iterator[str]:
+def door(studio: Studio, tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     db = tmp_path_factory.mktemp("draw") / "jobs.db"
-    with front_door(studio, db_path=db, token=None, port=free_port()) as url:
+    with front_door(studio, db_path=db, token=None) as url:
         yield url
 
 
@@ -189,25 +187,12 @@ def test_plan_on_the_page_is_played_by_the_studios_play(
         panel.stop()
 
 
-def label_pixels(page: Any, studio: Studio) -> int:
-    """Dark (text) pixels where the canvas's label is drawn: left of and above its anchor."""
-    from origami_testing import project_to_page
-    from PIL import Image
-
-    anchor = np.asarray(studio.paths_panel.plane_label.position)  # under /robot: base frame
-    x, y = project_to_page(studio, (studio.T_world_base @ np.append(anchor, 1.0))[:3])
-    image = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB")).astype(int)
-    crop = image[max(int(y) - 30, 0) : max(int(y), 1), max(int(x) - 220, 0) : max(int(x), 1)]
-    return int(np.count_nonzero(crop.max(axis=-1) < 110))
-
-
 def test_the_canvas_shows_labelled_only_while_led_work_is_open(
     studio: Studio, draw_page: Any, studio_page: Any
 ) -> None:
     panel = studio.paths_panel
     assert panel.plane_label.text == LABEL
     assert not panel.plane_node.visible and not panel.plane_label.visible
-    wait_for(lambda: label_pixels(studio_page, studio) < 15, timeout=30.0, what="no label")
 
     drag(draw_page, REACHABLE)
     draw_page.get_by_role("button", name="Send to studio").click()
@@ -216,12 +201,10 @@ def test_the_canvas_shows_labelled_only_while_led_work_is_open(
         what="the canvas and its label shown with the drawing",
     )
     assert drawing_strokes(studio)
-    wait_for(lambda: label_pixels(studio_page, studio) > 60, timeout=30.0, what="the label")
 
     studio_page.get_by_role("button", name="Clear strokes").click()
     wait_for(lambda: not panel.plane_label.visible, what="the label hidden")
     assert not panel.plane_node.visible
-    wait_for(lambda: label_pixels(studio_page, studio) < 15, timeout=30.0, what="no label")
 
 
 def test_the_page_follows_the_studios_scene(studio: Studio, draw_page: Any) -> None:

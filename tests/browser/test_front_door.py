@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import http.server
 import threading
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -46,11 +46,10 @@ def internal_port(studio: Studio) -> int:
 def door(
     studio: Studio,
     internal_port: int,
-    free_port: Callable[[], int],
     tmp_path_factory: pytest.TempPathFactory,
 ) -> Iterator[str]:
     db = tmp_path_factory.mktemp("door") / "jobs.db"
-    with front_door(studio, db_path=db, token=TOKEN, port=free_port()) as url:
+    with front_door(studio, db_path=db, token=TOKEN) as url:
         yield url
 
 
@@ -62,8 +61,8 @@ def context(chromium: Any) -> Iterator[Any]:
     context.close()
 
 
-def _other_origin(door: str, internal_port: int, free_port: Callable[[], int]) -> Any:
-    """A second HTTP server on another port whose page attacks the studio; returns it."""
+def _other_origin(door: str, internal_port: int) -> Any:
+    """A second HTTP server on another (free) port whose page attacks the studio; returns it."""
     ws_door = door.replace("http://", "ws://")
     page = f"""<!doctype html><html><body><script>
 window.results = {{}};
@@ -101,7 +100,7 @@ Promise.all([
         def log_message(self, format: str, *args: Any) -> None:
             pass
 
-    server = http.server.ThreadingHTTPServer(("127.0.0.1", free_port()), Handler)
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Handler)
     threading.Thread(target=server.serve_forever, daemon=True).start()
     return server
 
@@ -156,11 +155,11 @@ def test_after_logging_in_the_studio_renders_and_moves(
 
 
 def test_a_page_from_another_origin_cannot_drive_the_arm(
-    door: str, context: Any, studio: Studio, internal_port: int, free_port: Callable[[], int]
+    door: str, context: Any, studio: Studio, internal_port: int
 ) -> None:
     name = f"origami_session_{door.rsplit(':', 1)[1]}"
     assert name in {c["name"] for c in context.cookies()}  # logged in already
-    server = _other_origin(door, internal_port, free_port)
+    server = _other_origin(door, internal_port)
     try:
         page = context.new_page()
         page.goto(f"http://127.0.0.1:{server.server_address[1]}/")

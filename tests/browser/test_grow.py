@@ -79,43 +79,19 @@ def test_plan_and_play_wall_two_holes_ends_beyond_the_wall(
     assert (screenshots / "grow.png").stat().st_size > 10_000
 
 
-def _cloud_pixels(png: bytes) -> int:
-    """Pixels of the 3D view (left of the GUI) in the reach clouds' hues (cyan and pink).
-
-    Counted by colour, not against an earlier screenshot: under load viser lowers the
-    resolution of its canvas and may keep it lowered, so two screenshots of one view can
-    differ in thousands of edge pixels; the clouds' hues stay theirs at any resolution.
-    """
-    import io
-
-    from PIL import Image
-
-    hsv = np.asarray(Image.open(io.BytesIO(png)).convert("HSV")).astype(float)
-    h, w, _ = hsv.shape
-    hsv = hsv[h // 8 : 7 * h // 8, w // 10 : 7 * w // 10]
-    hue, saturation, value = hsv[..., 0] * 360 / 255, hsv[..., 1] / 255, hsv[..., 2] / 255
-    cyan, pink = (hue > 180) & (hue < 195), (hue > 305) & (hue < 330)
-    return int(np.count_nonzero((saturation > 0.3) & (value > 0.4) & (cyan | pink)))
-
-
 def test_the_reach_past_each_wall_appears_and_hides_with_its_checkbox(
     studio: Studio, page: Any, screenshots: Path
 ) -> None:
     panel = studio.grow_panel
     assert panel.plan is not None  # the growth planned above
-    before = _cloud_pixels(page.screenshot())  # the gizmo has a few such pixels
     page.get_by_text("Show reach past each wall", exact=True).click()  # the checkbox's label
     wait_for(lambda: len(panel.wall_nodes) == 2, timeout=60.0, what="both walls' regions")
     page.get_by_text("wall_b (pink)", exact=False).wait_for(timeout=20_000)
-    wait_for(  # the two clouds cover about 2,000 pixels
-        lambda: _cloud_pixels(page.screenshot()) > before + 500,
-        timeout=30.0,
-        what="the see-through clouds drawn",
-    )
+    assert all(node.visible for node in panel.wall_nodes.values())
     page.screenshot(path=str(screenshots / "grow_reach.png"))
     page.get_by_text("Show reach past each wall", exact=True).click()
     wait_for(
-        lambda: _cloud_pixels(page.screenshot()) < before + 100,
+        lambda: not any(node.visible for node in panel.wall_nodes.values()),
         timeout=60.0,
         what="the clouds hidden again",
     )

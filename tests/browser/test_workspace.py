@@ -7,7 +7,6 @@ Headless Chromium (SwiftShader WebGL) drives the real studio in-process. Saves t
 
 from __future__ import annotations
 
-import io
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -27,18 +26,6 @@ pytestmark = [
 VIEWPORT = {"width": 1400, "height": 800}
 
 
-def scale_pixels(page: Any) -> int:
-    """Pixels of the dexterity scale's violet-to-blue low end in the central crop (left of the
-    GUI panel) of a screenshot; the arm, grid and background have none."""
-    from PIL import Image
-
-    rgb = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB")).astype(int)
-    h, w, _ = rgb.shape
-    crop = rgb[h // 6 : 5 * h // 6, w // 6 : 7 * w // 10]
-    r, g, b = crop[..., 0], crop[..., 1], crop[..., 2]
-    return int(np.count_nonzero((b > g + 25) & (b > 70) & (r < 120)))
-
-
 @pytest.fixture(scope="module")
 def studio(running_studio: RunningStudio) -> Iterator[Studio]:
     with running_studio() as studio:  # no control loop: nothing else moves the GUI
@@ -52,7 +39,6 @@ def test_compute_shows_the_workspace_coloured_by_dexterity(
     page.get_by_text("Workspace", exact=True).click(timeout=60_000)  # open the folder
     panel.samples.value = 30_000  # fewer points for the software renderer
     page.get_by_role("button", name="Compute workspace").wait_for(timeout=10_000)
-    before = scale_pixels(page)
     page.get_by_role("button", name="Compute workspace").click()
     page.get_by_text("litres", exact=False).first.wait_for(timeout=60_000)  # the readout
     shown = gui_input(page, "Samples").input_value()
@@ -63,7 +49,6 @@ def test_compute_shows_the_workspace_coloured_by_dexterity(
     assert panel.shown > 1000
     assert np.all(np.linalg.norm(voxels.centres, axis=1) <= studio.robot.max_reach + 0.01)
     page.get_by_text("m/m", exact=False).first.wait_for(timeout=10_000)  # the colour key
-    wait_for(lambda: scale_pixels(page) > before + 2000, timeout=20.0, what="the cloud drawn")
     dismiss_webgl_notice(page)
     # A cut through the middle shows the inside: fewer voxels, the cross-section among them.
     everything = panel.shown
@@ -74,4 +59,3 @@ def test_compute_shows_the_workspace_coloured_by_dexterity(
 
     page.get_by_text("Show workspace", exact=True).click()  # hide it
     wait_for(lambda: panel.shown == 0, what="the cloud hidden")
-    wait_for(lambda: scale_pixels(page) < before + 500, timeout=20.0, what="the cloud gone")

@@ -10,7 +10,7 @@ from __future__ import annotations
 import socket
 import subprocess
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -61,8 +61,8 @@ def codes(device: LinkProcessDevice) -> set[str]:
 
 
 @pytest.fixture
-def emulator(free_port: Callable[[], int]) -> Iterator[tuple[subprocess.Popen[str], str]]:
-    process, url = start_emulator(f"127.0.0.1:{free_port()}")
+def emulator() -> Iterator[tuple[subprocess.Popen[str], str]]:
+    process, url = start_emulator("127.0.0.1:0")
     yield process, url
     stop_process(process)
 

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from origami_testing import wait_for
+from simavr_bridge import let_the_motors_run
 
 from app.devices.emulator import EmulatedBridge
 from app.devices.link_process import LinkProcessDevice, probe_port, start_link_process
@@ -203,7 +204,10 @@ def test_a_silent_server_stops_the_arm_and_the_stop_stays_until_reset(
         server_end.send(("state", ()))
         _, _, state, _ = server_end.recv()
         assert state.estopped and "server_silent" in {r.code for r in state.why}
-        time.sleep(0.3)
+        let_the_motors_run(bridge, 0.3)
+        server_end.send(("state", ()))
+        _, _, state, _ = server_end.recv()
+        assert state.estopped and bridge.stopped, "the stop stays until it is reset"
         server_end.send(("reset", ()))
         server_end.recv()
         server_end.send(("state", ()))

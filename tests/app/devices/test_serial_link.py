@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import serial
-from simavr_bridge import BridgeUnderTest
+from simavr_bridge import BridgeUnderTest, let_the_motors_run
 
 from app.devices.motion_refused import EStopActive
 from app.devices.safety import SafetyLayer
@@ -77,7 +77,7 @@ def test_out_of_bound_targets_are_refused_and_nothing_moves(
 ) -> None:
     with pytest.raises(ValueError, match="outside"):
         device.send_tendon_targets(np.full((3, 3), 0.5))
-    time.sleep(0.1)
+    let_the_motors_run(bridge, 0.1)
     assert np.abs(bridge.true_tendons()).max() == 0.0
 
 
@@ -96,7 +96,7 @@ def test_safety_layer_in_front_clamps_and_estops(
     held = bridge.true_tendons()
     with pytest.raises(EStopActive, match="Reset the e-stop first"):
         safety.command(np.full((3, 3), 0.0))  # refused while stopped: never sent
-    time.sleep(0.15)
+    let_the_motors_run(bridge, 0.15)
     assert near(bridge.true_tendons(), held)
     safety.reset()
     assert not device.read_state().estopped
@@ -159,7 +159,7 @@ def test_unplug_stops_the_arm_within_200_ms_and_replug_reconnects_stopped(
     device: SerialLinkDevice, bridge: BridgeUnderTest
 ) -> None:
     device.send_tendon_targets(np.full((3, 3), 0.09))
-    time.sleep(0.05)
+    assert wait_until(lambda: bridge.true_tendons().min() > 0.0)  # on its way
     bridge.unplug()
     assert wait_until(lambda: bridge.stopped)
     assert bridge.stats.watchdog_trips == 1
@@ -174,7 +174,7 @@ def test_unplug_stops_the_arm_within_200_ms_and_replug_reconnects_stopped(
     assert state.estopped, "a watchdog stop must stay latched across a reconnect"
     assert any("watchdog stopped the arm" in f for f in state.faults)
     device.send_tendon_targets(np.full((3, 3), 0.09))
-    time.sleep(0.1)
+    let_the_motors_run(bridge, 0.1)
     assert near(bridge.true_tendons(), held)
     device.reset_stop()
     assert not device.read_state().estopped
@@ -234,7 +234,7 @@ def test_silent_host_trips_the_watchdog_within_200_ms(bridge: BridgeUnderTest) -
     latency = bridge.stats.watchdog_latency
     assert latency is not None and latency <= 0.2
     held = bridge.true_tendons()
-    time.sleep(0.1)
+    let_the_motors_run(bridge, 0.1)
     assert np.array_equal(bridge.true_tendons(), held)
     assert held.max() < 0.09 / 2
 
@@ -244,7 +244,7 @@ def test_garbage_never_moves_the_arm(bridge: BridgeUnderTest) -> None:
     with serial.Serial(bridge.port, timeout=0.05) as port:
         for _ in range(50):
             port.write(rng.integers(0, 256, 200, dtype=np.uint8).tobytes())
-        time.sleep(0.2)
+        let_the_motors_run(bridge, 0.2)
     assert bridge.stats.frames_ok == 0 and bridge.stats.frames_bad > 0
     assert np.abs(bridge.true_tendons()).max() == 0.0
 

@@ -8,7 +8,7 @@ A real uvicorn server on a free port of 127.0.0.1 (the API with a recording stud
 from __future__ import annotations
 
 import socket
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import AbstractContextManager
 from pathlib import Path
 from typing import Any
@@ -19,7 +19,7 @@ from origami_testing import HTTP_TIMEOUT, http
 
 from app.http import create_api
 from app.http.front_door import loopback_hosts
-from app.http.local_server import serve_in_thread
+from app.http.local_server import loopback_socket, serve_in_thread
 from app.http.sessions import Sessions
 from core import Robot
 from core.errors import InvalidInput
@@ -40,7 +40,6 @@ def studio() -> RecordingStudio:
 @pytest.fixture(scope="module")
 def url(
     tmp_path_factory: pytest.TempPathFactory,
-    free_port: Callable[[], int],
     studio: RecordingStudio,
 ) -> Iterator[str]:
     app = create_api(
@@ -48,10 +47,10 @@ def url(
         studio=studio,
         db_path=tmp_path_factory.mktemp("door") / "jobs.db",
         api_token=TOKEN,
-        trusted_hosts=loopback_hosts(port := free_port()),
+        trusted_hosts=loopback_hosts((sock := loopback_socket()).getsockname()[1]),
         body_timeout=120.0,  # a server waiting for a body would outlast the client's timeout
     )
-    with serve_in_thread(app, port=port, lifespan=False) as base:
+    with serve_in_thread(app, sock=sock, lifespan=False) as base:
         yield base.rstrip("/")
 
 
@@ -144,7 +143,7 @@ def test_a_cookie_authenticated_change_must_say_origin(url: str, studio: Recordi
     assert studio.stops == stops + 2
 
 
-def test_a_session_expires(tmp_path: Path, free_port: Callable[[], int]) -> None:
+def test_a_session_expires(tmp_path: Path) -> None:
     now = [0.0]
     app = create_api(
         robot=Robot(),
@@ -153,7 +152,7 @@ def test_a_session_expires(tmp_path: Path, free_port: Callable[[], int]) -> None
         sessions=Sessions(max_age=60.0, clock=lambda: now[0]),
     )
     with (
-        serve_in_thread(app, port=free_port(), lifespan=False) as base,
+        serve_in_thread(app, lifespan=False) as base,
         httpx.Client(timeout=HTTP_TIMEOUT, base_url=base) as browser,
     ):
         assert browser.post("/login", json={"token": TOKEN}).status_code == 200
@@ -162,18 +161,19 @@ def test_a_session_expires(tmp_path: Path, free_port: Callable[[], int]) -> None
         assert browser.get("/api/v1/robot").status_code == 401
 
 
-def test_a_session_ends_with_the_server(tmp_path: Path, free_port: Callable[[], int]) -> None:
-    port = free_port()
+def test_a_session_ends_with_the_server(tmp_path: Path) -> None:
+    first = loopback_socket()
+    port = first.getsockname()[1]
 
-    def server() -> AbstractContextManager[str]:
+    def server(sock: socket.socket) -> AbstractContextManager[str]:
         app = create_api(robot=Robot(), db_path=tmp_path / "jobs.db", api_token=TOKEN)
-        return serve_in_thread(app, port=port, lifespan=False)
+        return serve_in_thread(app, sock=sock, lifespan=False)
 
-    with server() as base:
+    with server(first) as base:
         session = _session_of(http.post(base + "/login", json={"token": TOKEN}), str(port))
         cookie = {"cookie": f"origami_session_{port}={session}"}
         assert http.get(base + "/api/v1/robot", headers=cookie).status_code == 200
-    with server() as base:  # restarted with the same token on the same port
+    with server(loopback_socket(port)) as base:  # restarted: same token, same port
         assert http.get(base + "/api/v1/robot", headers=cookie).status_code == 401
         assert http.get(base + "/api/v1/robot", headers=BEARER).status_code == 200
 
@@ -194,10 +194,10 @@ def test_login_takes_json_and_never_redirects_off_this_server(url: str) -> None:
 
 @pytest.mark.parametrize("content_type", ["text/plain", "application/json"])
 def test_a_post_from_another_origin_is_refused_even_with_the_token(
-    url: str, studio: RecordingStudio, content_type: str, free_port: Callable[[], int]
+    url: str, studio: RecordingStudio, content_type: str
 ) -> None:
     stops = studio.stops
-    other = f"http://127.0.0.1:{free_port()}"
+    other = f"http://127.0.0.1:{int(url.rsplit(':', 1)[1]) + 1}"  # another port: another origin
     r = http.post(
         url + "/api/v1/studio/stop",
         content=b"{}",
@@ -267,7 +267,6 @@ def test_an_unauthenticated_big_body_is_refused_before_it_is_sent(url: str) -> N
 @pytest.fixture(scope="module")
 def open_url(
     tmp_path_factory: pytest.TempPathFactory,
-    free_port: Callable[[], int],
     studio: RecordingStudio,
 ) -> Iterator[str]:
     """The loopback default: no token, the Origin and Host checks still on."""
@@ -275,17 +274,17 @@ def open_url(
         robot=Robot(),
         studio=studio,
         db_path=tmp_path_factory.mktemp("open") / "jobs.db",
-        trusted_hosts=loopback_hosts(port := free_port()),
+        trusted_hosts=loopback_hosts((sock := loopback_socket()).getsockname()[1]),
     )
-    with serve_in_thread(app, port=port, lifespan=False) as base:
+    with serve_in_thread(app, sock=sock, lifespan=False) as base:
         yield base.rstrip("/")
 
 
 def test_without_a_token_other_origins_are_still_refused(
-    open_url: str, studio: RecordingStudio, free_port: Callable[[], int]
+    open_url: str, studio: RecordingStudio
 ) -> None:
     stops = studio.stops
-    other = {"origin": f"http://127.0.0.1:{free_port()}"}
+    other = {"origin": f"http://127.0.0.1:{int(open_url.rsplit(':', 1)[1]) + 1}"}
     assert http.post(open_url + "/api/v1/studio/stop", headers=other).status_code == 403
     assert studio.stops == stops
     own = {"origin": open_url.replace("127.0.0.1", "localhost")}

@@ -11,7 +11,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from typing import Any
 
 import msgspec
@@ -45,11 +45,10 @@ def internal(studio: Studio) -> int:
 def url(
     studio: Studio,
     internal: int,
-    free_port: Callable[[], int],
     tmp_path_factory: pytest.TempPathFactory,
 ) -> Iterator[str]:
     db = tmp_path_factory.mktemp("proxy") / "jobs.db"
-    with front_door(studio, db_path=db, token=TOKEN, port=free_port()) as base:
+    with front_door(studio, db_path=db, token=TOKEN) as base:
         yield base
 
 

@@ -6,7 +6,7 @@ cookies, random and unguessable, never count."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 
 import httpx
 import pytest
@@ -14,7 +14,7 @@ from origami_testing import HTTP_TIMEOUT, SteppedClock, http
 
 from app.http import create_api
 from app.http.front_door import loopback_hosts
-from app.http.local_server import serve_in_thread
+from app.http.local_server import loopback_socket, serve_in_thread
 from app.http.token_attempts import TokenAttempts
 from core import Robot
 
@@ -40,7 +40,6 @@ def clock() -> SteppedClock:
 @pytest.fixture
 def url(
     tmp_path_factory: pytest.TempPathFactory,
-    free_port: Callable[[], int],
     studio: RecordingStudio,
     clock: SteppedClock,
 ) -> Iterator[str]:
@@ -49,12 +48,12 @@ def url(
         studio=studio,
         db_path=tmp_path_factory.mktemp("attempts") / "jobs.db",
         api_token=TOKEN,
-        trusted_hosts=loopback_hosts(port := free_port()),
+        trusted_hosts=loopback_hosts((sock := loopback_socket()).getsockname()[1]),
         token_attempts=TokenAttempts(
             free_failures=FREE, first_delay=3.0, max_delay=24.0, clock=clock
         ),
     )
-    with serve_in_thread(app, port=port, lifespan=False) as base:
+    with serve_in_thread(app, sock=sock, lifespan=False) as base:
         yield base.rstrip("/")
 
 

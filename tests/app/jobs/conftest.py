@@ -3,22 +3,20 @@
 from __future__ import annotations
 
 import subprocess
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 from dask_processes import start_dask_scheduler, start_dask_worker
 
 
 @pytest.fixture
-def dask_cluster(
-    free_port: Callable[[], int],
-) -> Iterator[tuple[str, list[subprocess.Popen[bytes]]]]:
+def dask_cluster(tmp_path: Path) -> Iterator[tuple[str, list[subprocess.Popen[bytes]]]]:
     """``(address, processes)``: a scheduler process and one worker process; a test may
     replace them (the list is what is killed at the end)."""
     pytest.importorskip("distributed")
-    port = free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    processes = [start_dask_scheduler(port), start_dask_worker(address)]
+    scheduler, address = start_dask_scheduler(tmp_path / "scheduler.json")
+    processes = [scheduler, start_dask_worker(address)]
     try:
         yield address, processes
     finally:

@@ -42,7 +42,7 @@ def test_a_job_survives_a_scheduler_restart(
         record = job_record(store, job_id)
         assert record.status == "running" and record.error is None and record.progress < 1
         processes[1].wait(timeout=60)  # the worker leaves with its scheduler
-        processes[0] = start_dask_scheduler(port)
+        processes[0], _ = start_dask_scheduler(tmp_path / "restarted.json", port=port)
         processes[1] = start_dask_worker(address)
         wait_for(lambda: job_record(store, job_id).status != "running", timeout=240, what="the end")
     record = job_record(store, job_id)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from origami_testing import wait_for
 
 from app.devices.mocap import SimulatedMocap
 from app.devices.safety import SafetyLayer
@@ -23,6 +24,12 @@ def recent_position_error(loop: PoseFeedbackLoop, seconds: float = 0.3) -> float
     return float(np.median(recent[:, 1]))
 
 
+def history_span(loop: PoseFeedbackLoop) -> float:
+    """The capture time the loop's error history covers (s)."""
+    history = loop.error_history()
+    return float(history[-1, 0] - history[0, 0]) if len(history) else 0.0
+
+
 def test_feedback_toggle_removes_the_open_loop_error() -> None:
     ff = solve_ik(ROBOT, TARGET).tendons
     device = SimulatorDevice(ROBOT, initial=ff)
@@ -33,7 +40,7 @@ def test_feedback_toggle_removes_the_open_loop_error() -> None:
     try:
         loop.set_target(TARGET, ff)
         loop.start()
-        time.sleep(0.6)
+        wait_for(lambda: history_span(loop) >= 0.6, what="0.6 s of pose samples")
         open_loop = recent_position_error(loop)
         assert open_loop > 0.004
         loop.set_enabled(True)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 
 import pytest
 import viser
@@ -13,8 +13,8 @@ from core.errors import InvalidInput
 
 
 @pytest.fixture
-def server(free_port: Callable[[], int]) -> Iterator[viser.ViserServer]:
-    server = viser.ViserServer(port=free_port(), verbose=False)
+def server() -> Iterator[viser.ViserServer]:
+    server = viser.ViserServer(port=0, verbose=False)
     yield server
     server.stop()
 

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 import pytest
 
@@ -17,12 +15,10 @@ from core import Robot
 pytestmark = pytest.mark.processes
 
 
-def test_the_twin_is_drawn_and_a_wall_contact_turns_red(
-    robot: Robot, free_port: Callable[[], int]
-) -> None:
+def test_the_twin_is_drawn_and_a_wall_contact_turns_red(robot: Robot) -> None:
     device = PhysicsDevice(robot, options=twin_options(robot, load_scene("wall_two_holes")))
     controller = StudioController(robot, device)
-    studio = Studio(controller, port=free_port(), scene_name="wall_two_holes")
+    studio = Studio(controller, port=0, scene_name="wall_two_holes")
     try:
         view = studio.physics_arm
         assert view is not None
@@ -42,14 +38,12 @@ def test_the_twin_is_drawn_and_a_wall_contact_turns_red(
         studio.stop()
 
 
-def test_a_twin_folded_onto_the_floor_says_so_and_reset_twin_stands_it_up(
-    robot: Robot, free_port: Callable[[], int]
-) -> None:
+def test_a_twin_folded_onto_the_floor_says_so_and_reset_twin_stands_it_up(robot: Robot) -> None:
     start = robot.straight_tendons(extension=0.05)
     options = twin_options(robot, load_scene("default"))  # as serve builds the twin
     device = PhysicsDevice(robot, options=options, initial=start)
     controller = StudioController(robot, device)
-    studio = Studio(controller, port=free_port(), scene_name="default")
+    studio = Studio(controller, port=0, scene_name="default")
     try:
         view = studio.physics_arm
         assert view is not None

@@ -119,12 +119,14 @@ def test_the_scene_a_new_tab_gets_does_not_grow_with_an_led_drawing(studio: Stud
     assert panel.play()
     device = studio.controller.device
     wait_for(lambda: device.read_state().led, timeout=120.0, what="the LED on")
-    time.sleep(1.0)
+    wait_for(lambda: len(panel.trail.points) >= 20, timeout=120.0, what="the trail begun")
     early = scene_state(studio)
-    time.sleep(9.0)
+    drawn = len(panel.trail.points)
+    wait_for(  # more poses than the trail holds per node: a node or more added since
+        lambda: len(panel.trail.points) >= drawn + 300, timeout=120.0, what="300 more poses"
+    )
     late = scene_state(studio)
     assert panel.handle is not None and panel.handle.phase == "playing"  # still drawing
-    assert len(panel.trail.points) > 100
     # Every pose sent replaces the one before; only the trail adds a node per 256 segments.
     assert len(late) <= len(early) + 10
     outside_trail = [m for m in late if not str(m.get("name", "")).startswith("/robot/led")]

@@ -37,6 +37,7 @@ from app.grow.plan import plan_from_result
 from app.grow.service import run_plan
 from app.live.controller import START_EXTENSION, StudioController
 from app.scenes.scene import load_scene
+from app.schemas.grow import InsertionPlanRequest
 from core import Robot, Target, solve_ik, solve_trajectory
 from core.control import FeedbackGains, encoder_reading, feedback_step, pose_errors
 from core.kinematics import forward_kinematics
@@ -150,7 +151,7 @@ def rms(x: NDArray[np.float64]) -> float:
 def grow(robot: Robot, scene_name: str) -> str:
     """Run the scene's planned insertion on the twin; the largest contact force and where."""
     scene = load_scene(scene_name)
-    result = run_plan(robot, {"scene": scene_name})
+    result = run_plan(robot, InsertionPlanRequest(scene=scene_name))
     plan = plan_from_result(result, scene=scene_name, method="full", status=result["status"])
     tendons, steps = plan.timeline(robot.actuation.max_tendon_speed)
     device = PhysicsDevice(robot, options=twin_options(robot, scene), initial=tendons[0])

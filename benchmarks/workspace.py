@@ -31,6 +31,7 @@ from app.http.local_server import serve_in_thread
 from app.jobs.runner import JobRunner
 from app.jobs.store import JobStore
 from app.schemas.base import validated
+from app.schemas.grow import InsertionPlanRequest
 from app.schemas.workspace import MAX_REQUEST_SAMPLES, WorkspaceJobParams
 from core import Robot, Target, forward_kinematics, jacobian, robot_to_dict, solve_ik
 from core.ik import IKOptions
@@ -120,7 +121,9 @@ def _placements(robot: Robot) -> None:
 
 def _wall_reach(robot: Robot) -> None:
     """The reach past both walls of wall_two_holes after the heuristic plan."""
-    result = run_plan(robot, {"scene": "wall_two_holes", "method": "heuristic", "steps": 30})
+    result = run_plan(
+        robot, InsertionPlanRequest(scene="wall_two_holes", method="heuristic", steps=30)
+    )
     plan = plan_from_result(
         result, scene="wall_two_holes", method="heuristic", status=result["status"]
     )

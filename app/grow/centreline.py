@@ -1,37 +1,45 @@
-"""Centrelines as plain-dict services (REST, jobs and the studio): fit a polyline from the
-arm's base with arcs, checked against the modules (:mod:`core.grow.centreline`)."""
+"""Centrelines as services (REST, jobs and the studio): fit a polyline from the arm's base
+with arcs, checked against the modules (:mod:`core.grow.centreline`); answers in the JSON form
+of ``POST /paths/fit-arcs``."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from app.grow.arcs import path_to_arcs
+from app.schemas.grow import ArcLimitsIn, FitArcsRequest
 from core.grow import CentrelineFit, centreline_limits, fit_centreline, with_limits
 from core.robot import Robot
 
 
-def centreline_fit(robot: Robot, request: Mapping[str, Any]) -> CentrelineFit:
-    """Fit ``request["points"]`` (base frame, m) within ``request["limits"]`` (each limit left
-    out is the robot's), counting ``request["base_stage"]`` in the reach.
+def centreline_fit(
+    robot: Robot,
+    points: ArrayLike,
+    *,
+    limits: ArcLimitsIn | None = None,
+    base_stage: float | None = None,
+    tolerance: float = 1e-3,
+) -> CentrelineFit:
+    """Fit ``points`` (M, 3) (base frame, m) with arcs within ``limits`` (each limit left out
+    is the robot's), counting ``base_stage`` (m) in the reach, to ``tolerance`` (m).
 
     Raises:
         InvalidInput: bad points, a centreline out of reach (``points``) or bad limits
             (``limits``).
     """
-    base_stage = request.get("base_stage")
-    given = request.get("limits") or {}
-    limits = None
+    given = {} if limits is None else limits.model_dump()
+    arc_limits = None
     if any(v is not None for v in given.values()):
-        limits = with_limits(centreline_limits(robot, base_stage=base_stage), **given)
+        arc_limits = with_limits(centreline_limits(robot, base_stage=base_stage), **given)
     return fit_centreline(
         robot,
-        np.asarray(request["points"], dtype=float),
-        limits=limits,
+        np.asarray(points, dtype=float),
+        limits=arc_limits,
         base_stage=base_stage,
-        tolerance=float(request.get("tolerance", 1e-3)),
+        tolerance=tolerance,
     )
 
 
@@ -56,6 +64,13 @@ def centreline_to_dict(fit: CentrelineFit) -> dict[str, Any]:
     }
 
 
-def run_fit_arcs(robot: Robot, request: Mapping[str, Any]) -> dict[str, Any]:
-    """:func:`centreline_fit` as JSON (the ``POST /paths/fit-arcs`` response)."""
-    return centreline_to_dict(centreline_fit(robot, request))
+def run_fit_arcs(robot: Robot, request: FitArcsRequest) -> dict[str, Any]:
+    """The ``POST /paths/fit-arcs`` response to ``request``."""
+    fit = centreline_fit(
+        robot,
+        request.points,
+        limits=request.limits,
+        base_stage=request.base_stage,
+        tolerance=request.tolerance,
+    )
+    return centreline_to_dict(fit)

@@ -12,9 +12,14 @@ from __future__ import annotations
 import csv
 import io
 from collections.abc import Callable, Mapping
-from typing import Any, Literal
+from typing import Any, Literal, TypeVar
 
 import orjson
+from pydantic import BaseModel
+
+from core.robot import Robot
+
+RequestT = TypeVar("RequestT", bound=BaseModel)
 
 
 def growth_steps(result: Mapping[str, Any]) -> list[Mapping[str, Any]]:
@@ -69,9 +74,7 @@ def growth_to_csv(result: Mapping[str, Any]) -> str:
 
 
 def service_csv(
-    service: Callable[[Any, Mapping[str, Any]], Mapping[str, Any]],
-    robot: Any,
-    request: Mapping[str, Any],
+    service: Callable[[Robot, RequestT], Mapping[str, Any]], robot: Robot, request: RequestT
 ) -> str:
     """``service(robot, request)`` (:func:`~app.grow.service.run_grow` or
     :func:`~app.grow.service.run_plan`) as :func:`growth_to_csv` (for a compute worker)."""

@@ -1,13 +1,13 @@
-"""Grow-to-shape and insertion planning as plain-dict services (shared by REST and jobs).
+"""Grow-to-shape and insertion planning as services (shared by REST, jobs and the studio).
 
-Inputs are validated dicts in SI units; outputs are JSON-ready dicts. Collision reporting for
-plans uses :mod:`app.scenes.collision` (fcl cylinders along the backbone at every growth step).
+A service takes the validated request model (SI units) and answers in the JSON form of its
+route. Collision reporting for plans uses :mod:`app.scenes.collision` (fcl cylinders along the
+backbone at every growth step).
 """
 
 from __future__ import annotations
 
 import functools
-from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -15,6 +15,7 @@ import numpy as np
 from app.grow.arcs import path_from_arcs, path_to_arcs
 from app.grow.centreline import centreline_fit, centreline_to_dict
 from app.scenes.scene import Scene, load_scene, shape_to_dict
+from app.schemas.grow import GrowRequest, InsertionPlanRequest
 from core.errors import InvalidInput
 from core.grow import (
     GrowthResult,
@@ -56,35 +57,38 @@ def growth_to_dict(result: GrowthResult, *, backbones: bool = False) -> dict[str
     }
 
 
-def run_grow(robot: Robot, request: Mapping[str, Any]) -> dict[str, Any]:
-    """Grow along ``request["path"]`` (or the arcs fitted to the centreline
-    ``request["points"]``, base frame) with the request's method and options.
+def run_grow(robot: Robot, request: GrowRequest) -> dict[str, Any]:
+    """The ``POST /grow`` response: grow along ``request.path`` (or the arcs fitted to the
+    centreline ``request.points``, base frame) with the request's method and options.
 
     Raises:
         ValueError: the path, the centreline or options are invalid for this robot (the
             message names why; a centreline out of reach, or with "physical" bounds one whose
             arcs bend more than a module can, names ``points``).
     """
+    bounds = check_bounds(request.bounds)
     fit = None
-    if request.get("points") is not None:
-        centreline = centreline_fit(robot, request)
-        path = growable_path(
-            centreline, bend_limits=check_bounds(request.get("bounds", "physical")) == "physical"
+    if request.points is not None:
+        centreline = centreline_fit(
+            robot, request.points, limits=request.limits, base_stage=request.base_stage
         )
+        path = growable_path(centreline, bend_limits=bounds == "physical")
         fit = centreline_to_dict(centreline)
+    elif request.path is not None:
+        path = path_from_arcs([arc.model_dump() for arc in request.path])
     else:
-        path = path_from_arcs(request["path"])
+        raise InvalidInput("path", "give a path of arcs or the centreline points")
     result = grow_to_shape(
         robot,
         path,
-        method=request.get("method", "heuristic"),
-        bounds=request.get("bounds", "physical"),
-        min_module_length=request.get("min_module_length"),
-        steps=int(request.get("steps", 50)),
-        base_stage=request.get("base_stage"),
-        points_per_module=int(request.get("points_per_module", 10)),
+        method=request.method,
+        bounds=bounds,
+        min_module_length=request.min_module_length,
+        steps=request.steps,
+        base_stage=request.base_stage,
+        points_per_module=request.points_per_module,
     )
-    out = growth_to_dict(result, backbones=bool(request.get("backbones", False)))
+    out = growth_to_dict(result, backbones=request.backbones)
     if fit is not None:
         out["fit"] = fit
     return out
@@ -156,19 +160,20 @@ def plan_to_dict(plan: InsertionPlan, collider: SceneCollider, radius: float) ->
     }
 
 
-def run_plan(robot: Robot, request: Mapping[str, Any]) -> dict[str, Any]:
-    """Plan in scene ``request["scene"]`` to its goal (or ``request["goal"]``, world frame).
+def run_plan(robot: Robot, request: InsertionPlanRequest) -> dict[str, Any]:
+    """The ``POST /plan`` response: plan in scene ``request.scene`` to its goal (or
+    ``request.goal``, world frame).
 
     Raises:
         KeyError: unknown scene.
         ValueError: no goal, or invalid options.
     """
-    name = request["scene"]
+    name = request.scene
     collider = scene_collider(name)
     scene = collider.scene
     T = scene.T_world_base
-    goal_world = request.get("goal")
-    approach_world = request.get("approach")
+    goal_world: Any = request.goal
+    approach_world: Any = request.approach
     if goal_world is None:
         if scene.goal is None:
             raise InvalidInput("goal", f"scene {name!r} has no goal; give one (world frame, m)")
@@ -177,9 +182,7 @@ def run_plan(robot: Robot, request: Mapping[str, Any]) -> dict[str, Any]:
     goal = T[:3, :3].T @ (np.asarray(goal_world, float) - T[:3, 3])
     approach = None if approach_world is None else T[:3, :3].T @ np.asarray(approach_world, float)
     options = PlannerOptions(
-        margin=float(request.get("margin", 0.01)),
-        growth_method=request.get("method", "full"),
-        growth_steps=int(request.get("steps", 30)),
+        margin=request.margin, growth_method=request.method, growth_steps=request.steps
     )
     plan = plan_insertion(
         robot,

@@ -53,9 +53,9 @@ def build_router(context: ApiContext) -> APIRouter:
         modules cannot bend or reach as it asks)."""
         try:
             if format == "csv":
-                text = await context.compute.run(service_csv, run_grow, robot, body.model_dump())
+                text = await context.compute.run(service_csv, run_grow, robot, body)
                 return PlainTextResponse(text, media_type="text/csv")
-            return await context.compute.run_json(GrowResponse, run_grow, robot, body.model_dump())
+            return await context.compute.run_json(GrowResponse, run_grow, robot, body)
         except InvalidInput as exc:
             invalid_input(
                 exc,
@@ -84,9 +84,9 @@ def build_router(context: ApiContext) -> APIRouter:
             invalid(("body", "approach"), "must be a non-zero direction")
         try:
             if format == "csv":
-                text = await context.compute.run(service_csv, run_plan, robot, body.model_dump())
+                text = await context.compute.run(service_csv, run_plan, robot, body)
                 return PlainTextResponse(text, media_type="text/csv")
-            return await context.compute.run(run_plan, robot, body.model_dump())
+            return await context.compute.run(run_plan, robot, body)
         except SceneNotFound as exc:
             raise HTTPException(status_code=404, detail=str(exc)) from exc
         except InvalidInput as exc:

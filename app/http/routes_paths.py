@@ -323,7 +323,7 @@ def build_router(context: ApiContext) -> APIRouter:
         ``within_limits`` and ``reasons`` tell whether the modules can bend and reach that far
         (per arc in ``arc_checks``); ``max_error``/``rms_error`` are point distances (m)."""
         try:
-            return run_fit_arcs(robot, body.model_dump())
+            return run_fit_arcs(robot, body)
         except InvalidInput as exc:
             invalid_input(exc, known=("points", "limits", "base_stage"), default="points")
 

@@ -30,7 +30,7 @@ def build_router(context: ApiContext) -> APIRouter:
         more samples, voxels and PLY/NPZ/PNG files submit a ``workspace`` job."""
         model = WorkspaceResponse if body.path is None else WorkspacePathResponse
         try:
-            return await context.compute.run_json(model, run_workspace, robot, body.model_dump())
+            return await context.compute.run_json(model, run_workspace, robot, body)
         except InvalidInput as exc:
             invalid_input(
                 exc,

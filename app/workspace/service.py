@@ -1,5 +1,5 @@
-"""Workspace requests as dicts: the synchronous sample (``POST /workspace``) and the voxel
-result of a job (base frame, m)."""
+"""Workspace answers in their JSON form: the synchronous sample (``POST /workspace``) and the
+voxel result of a job (base frame, m)."""
 
 from __future__ import annotations
 
@@ -7,20 +7,21 @@ from typing import Any
 
 import numpy as np
 
+from app.schemas.workspace import WorkspaceRequest
 from core import Robot
 from core.workspace import VoxelGrid, Voxels, VoxelTally, path_placements, sample_workspace
 
 
-def run_workspace(robot: Robot, request: dict[str, Any]) -> dict[str, Any]:
-    """What ``POST /workspace`` answers for a validated :class:`WorkspaceRequest` dump (with a
-    ``path``, also its placements: :class:`WorkspacePathResponse`)."""
+def run_workspace(robot: Robot, request: WorkspaceRequest) -> dict[str, Any]:
+    """What ``POST /workspace`` answers to ``request`` (with a ``path``, also its placements:
+    :class:`~app.schemas.workspace.WorkspacePathResponse`)."""
     found = sample_workspace(
         robot,
-        target=request["target"],
-        samples=int(request["samples"]),
-        axis=request.get("axis"),
-        axis_tolerance=float(request["axis_tolerance"]),
-        seed=int(request.get("seed", 0)),
+        target=request.target,
+        samples=request.samples,
+        axis=request.axis,
+        axis_tolerance=request.axis_tolerance,
+        seed=request.seed,
     )
     out: dict[str, Any] = {
         "target": found.target,
@@ -30,10 +31,10 @@ def run_workspace(robot: Robot, request: dict[str, Any]) -> dict[str, Any]:
         "samples": found.samples,
         "candidates": found.candidates,
     }
-    if request.get("path") is not None:
-        grid = VoxelGrid.for_robot(robot, voxel_size=float(request["path_voxel_size"]))
+    if request.path is not None:
+        grid = VoxelGrid.for_robot(robot, voxel_size=request.path_voxel_size)
         tally = VoxelTally.of_points(grid, found.positions, found.dexterity)
-        placed = path_placements(grid, tally.flat, request["path"])
+        placed = path_placements(grid, tally.flat, request.path)
         out["path_placements"] = np.round(placed.translations, 6).tolist()
         out["path_voxel_size"] = grid.voxel_size
         out["reachable_voxels"] = len(tally.flat)

@@ -22,7 +22,7 @@ def grow_job(params: dict[str, Any], progress: Progress) -> dict[str, Any]:
     """
     request = validated(GrowJobParams, params)
     progress(0.0)
-    result = run_grow(job_robot(request.robot), request.model_dump(exclude={"robot"}))
+    result = run_grow(job_robot(request.robot), request)
     progress(1.0)
     return result
 

@@ -33,6 +33,7 @@ from app.grow.service import run_grow
 from app.live.control_loop import ControlFrame
 from app.live.playback_handle import PlaybackHandle
 from app.scenes.scene import load_scene, scene_names
+from app.schemas.grow import GrowRequest
 from app.studio.arm_drawing import wxyz_from_matrices
 from app.studio.context import StudioContext
 from app.studio.downloads import send_export
@@ -375,7 +376,7 @@ class CentrelinePanel:
             return None
         started = time.perf_counter()
         try:
-            fit = centreline_fit(self.robot, {"points": points, "base_stage": stage})
+            fit = centreline_fit(self.robot, points, base_stage=stage)
         except ValueError as exc:
             self.fit_table.content = f"**Cannot fit**: {exc}"
             self._notify(client, "Cannot fit", str(exc), error=True)
@@ -437,15 +438,15 @@ class CentrelinePanel:
             if self.fit_result is None:
                 return None
             method: GrowMethod = self.method_dropdown.value  # pyright: ignore[reportAssignmentType]
-            request = {
-                "points": np.array(self.waypoints).tolist(),
-                "base_stage": self.base_stage,
-                "method": method,
-                "bounds": self.bounds_dropdown.value,
-                "steps": GROWTH_STEPS,
-                "points_per_module": POINTS_PER_MODULE,
-                "backbones": True,
-            }
+            request = GrowRequest(
+                points=np.array(self.waypoints).tolist(),
+                base_stage=self.base_stage,
+                method=method,
+                bounds=self.bounds_dropdown.value,  # pyright: ignore[reportArgumentType]
+                steps=GROWTH_STEPS,
+                points_per_module=POINTS_PER_MODULE,
+                backbones=True,
+            )
             worker = threading.Thread(
                 target=self._grow, args=(request,), name="centreline-grow", daemon=True
             )
@@ -455,12 +456,12 @@ class CentrelinePanel:
         worker.start()
         return worker
 
-    def _grow(self, request: dict) -> None:
+    def _grow(self, request: GrowRequest) -> None:
         started = time.perf_counter()
         try:
             result = run_grow(self.robot, request)
             plan = plan_from_result(
-                result, scene="centreline", method=request["method"], status="grown"
+                result, scene="centreline", method=request.method, status="grown"
             )
             with self._lock:
                 if self.fit_result is None:
@@ -470,7 +471,7 @@ class CentrelinePanel:
             self.play_button.disabled = False
             self.pause_button.disabled = False
             self.readout.content = (
-                f"**Grown** · {request['method']} · {request['bounds']} bounds · "
+                f"**Grown** · {request.method} · {request.bounds} bounds · "
                 f"{plan.steps} steps · {time.perf_counter() - started:.1f} s · "
                 f"max tip err {plan.tip_errors.max() * 1e3:.2f} mm · final tip err "
                 f"{plan.tip_errors[-1] * 1e3:.2f} mm: press **Play curve growth**."

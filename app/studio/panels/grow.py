@@ -43,6 +43,7 @@ from app.live.control_loop import ControlFrame
 from app.live.playback import TrajectoryPlayback
 from app.live.playback_handle import PlaybackHandle
 from app.scenes.scene import Scene, load_scene, scene_names
+from app.schemas.grow import GrowRequest, InsertionPlanRequest
 from app.studio.arm_drawing import wxyz_from_matrices
 from app.studio.context import StudioContext
 from app.studio.downloads import send_export
@@ -633,8 +634,7 @@ class GrowPanel:
 
     def _solve(self, scene: Scene, method: GrowMethod, goal_world: NDArray[np.float64]) -> GrowPlan:
         if scene.goal is None and scene.path is not None:
-            result = run_grow(
-                self.robot,
+            request = GrowRequest.model_validate(
                 {
                     "path": path_to_arcs(scene.path),
                     "method": method,
@@ -642,8 +642,9 @@ class GrowPanel:
                     "base_stage": scene.stage,
                     "points_per_module": POINTS_PER_MODULE,
                     "backbones": True,
-                },
+                }
             )
+            result = run_grow(self.robot, request)
             return plan_from_result(result, scene=scene.name, method=method, status="grown")
         # The drawn stage base may differ from the scene file's (an upright arm at the origin
         # stands on its motor block): express the goal so the plan lands where it is drawn.
@@ -652,16 +653,14 @@ class GrowPanel:
         approach = None
         if scene.approach is not None:
             approach = (T_file[:3, :3] @ (T_draw[:3, :3].T @ scene.approach)).tolist()
-        result = run_plan(
-            self.robot,
-            {
-                "scene": scene.name,
-                "method": method,
-                "goal": (T_file[:3, :3] @ goal_base + T_file[:3, 3]).tolist(),
-                "approach": approach,
-                "steps": GROWTH_STEPS,
-            },
+        request = InsertionPlanRequest(
+            scene=scene.name,
+            method=method,
+            goal=(T_file[:3, :3] @ goal_base + T_file[:3, 3]).tolist(),
+            approach=approach,
+            steps=GROWTH_STEPS,
         )
+        result = run_plan(self.robot, request)
         return plan_from_result(result, scene=scene.name, method=method, status=result["status"])
 
     def export(self, kind: GrowthFormat) -> str | None:

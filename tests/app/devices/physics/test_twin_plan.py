@@ -15,6 +15,7 @@ from app.devices.physics.twin import Contact
 from app.grow import run_plan
 from app.grow.plan import GrowPlan, plan_from_result
 from app.scenes.scene import load_scene
+from app.schemas.grow import InsertionPlanRequest
 from core import Robot
 
 SCENE = "wall_two_holes"
@@ -43,7 +44,7 @@ def _play(robot: Robot, plan: GrowPlan, error: NDArray[np.float64]) -> list[Cont
 def test_a_plan_with_injected_error_scrapes_a_wall_and_the_plan_itself_does_not(
     robot: Robot,
 ) -> None:
-    result = run_plan(robot, {"scene": SCENE})
+    result = run_plan(robot, InsertionPlanRequest(scene=SCENE))
     assert result["status"] == "ok"
     plan = plan_from_result(result, scene=SCENE, method="full", status=result["status"])
     assert _play(robot, plan, np.zeros((robot.n_modules, 3))) == []

@@ -5,7 +5,9 @@ Calling a casadi Function from Python with numpy arrays costs ~50 µs of convers
 the function over ``chunk`` columns so one call evaluates many problems. Kernels are compiled
 with the system C compiler once per machine and stored in the persistent kernel cache
 (:mod:`core.kernel_cache`); without a compiler we fall back to casadi's virtual machine
-(same results, slower).
+(same results, slower). A kernel the cache does not have yet runs on the virtual machine while
+it is compiled in the background, then switches to the compiled code between two calls
+(:meth:`CompiledFunction.cached`, :meth:`CompiledBatchFunction.cached`).
 """
 
 from __future__ import annotations
@@ -54,6 +56,7 @@ class CompiledFunction:
     def __init__(self, function: ca.Function, *, jit: bool = True) -> None:
         if function.n_out() != 1:
             raise InvalidInput("CompiledFunction", "expected exactly one output")
+        self._lock = threading.Lock()
         self.function = _jit(function) if jit else function
         self._setup()
 
@@ -66,21 +69,31 @@ class CompiledFunction:
         ``build`` (returning the casadi Function) is only called when the kernel is not cached.
         """
         self = cls.__new__(cls)
-        self.function = load_kernel(name, spec, build)
-        if self.function.n_out() != 1:
-            raise InvalidInput("CompiledFunction", "expected exactly one output")
-        self._setup()
+        self._lock = threading.Lock()
+        with self._lock:  # a background build that ends at once waits for the setup
+            self.function = load_kernel(name, spec, build, when_built=self._use)
+            if self.function.n_out() != 1:
+                raise InvalidInput("CompiledFunction", "expected exactly one output")
+            self._setup()
         return self
 
     def _setup(self) -> None:
         f = self.function
         self._inputs = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
         self._output = np.zeros(f.nnz_out(0))
-        self._buffer, self._evaluate = f.buffer()
+        self._bind()
+
+    def _bind(self) -> None:
+        self._buffer, self._evaluate = self.function.buffer()
         for i, arr in enumerate(self._inputs):
             self._buffer.set_arg(i, memoryview(arr))  # pyright: ignore[reportCallIssue, reportArgumentType]
         self._buffer.set_res(0, memoryview(self._output))  # pyright: ignore[reportCallIssue, reportArgumentType]
-        self._lock = threading.Lock()
+
+    def _use(self, compiled: ca.Function) -> None:
+        """Switch to ``compiled``, the same function built by the background compiler."""
+        with self._lock:
+            self.function = compiled
+            self._bind()
 
     @property
     def inputs(self) -> list[NDArray[np.float64]]:
@@ -130,6 +143,7 @@ class CompiledBatchFunction:
         if function.n_out() != 1:
             raise InvalidInput("CompiledBatchFunction", "expected exactly one output")
         mapped = _mapped(function, chunk)
+        self._lock = threading.Lock()
         self._setup(_jit(mapped) if jit else mapped, chunk, ())
 
     @classmethod
@@ -151,10 +165,14 @@ class CompiledBatchFunction:
         key = {**spec, "mapped_chunk": chunk}
         if shared:
             key["mapped_shared"] = list(shared)
-        mapped = load_kernel(name, key, lambda: _mapped(build(), chunk, shared))
-        if mapped.n_out() != 1:
-            raise InvalidInput("CompiledBatchFunction", "expected exactly one output")
-        self._setup(mapped, chunk, shared)
+        self._lock = threading.Lock()
+        with self._lock:  # a background build that ends at once waits for the setup
+            mapped = load_kernel(
+                name, key, lambda: _mapped(build(), chunk, shared), when_built=self._use
+            )
+            if mapped.n_out() != 1:
+                raise InvalidInput("CompiledBatchFunction", "expected exactly one output")
+            self._setup(mapped, chunk, shared)
         return self
 
     def _setup(self, mapped: ca.Function, chunk: int, shared: Sequence[int]) -> None:
@@ -172,11 +190,19 @@ class CompiledBatchFunction:
             for i, d in enumerate(self.in_dims)
         ]
         self._output = np.zeros((chunk, self.out_dim))
+        self._bind()
+
+    def _bind(self) -> None:
         self._buffer, self._evaluate = self.function.buffer()
         for i, arr in enumerate(self._inputs):
             self._buffer.set_arg(i, memoryview(arr.reshape(-1)))  # pyright: ignore[reportCallIssue, reportArgumentType]
         self._buffer.set_res(0, memoryview(self._output.reshape(-1)))  # pyright: ignore[reportCallIssue, reportArgumentType]
-        self._lock = threading.Lock()
+
+    def _use(self, compiled: ca.Function) -> None:
+        """Switch to ``compiled``, the same function built by the background compiler."""
+        with self._lock:
+            self.function = compiled
+            self._bind()
 
     def __call__(self, *args: ArrayLike) -> NDArray[np.float64]:
         """Evaluate B problems; returns (B, out_dim)."""

@@ -19,11 +19,21 @@ them match; otherwise it is rebuilt (one :class:`KernelCacheWarning` per file). 
 in a private directory inside the cache and move the files in place with :func:`os.replace`,
 so concurrent processes never see a half-written kernel. Without gcc, kernels stay casadi
 functions evaluated by its virtual machine (same results, slower).
+
+A caller that can swap kernels (``load_kernel(..., when_built=...)``, as
+:class:`core._compiled.CompiledFunction` does) gets a miss at once as the casadi Function,
+evaluated by the virtual machine (the same bits, slower), while one background thread compiles
+it and hands the compiled kernel to ``when_built``: a robot never seen before solves its first
+IK in well under a second instead of waiting for gcc. :func:`compiling` names the kernels
+being compiled, :func:`wait_for_builds` waits for them. A compiler still running when the
+process exits is killed (its build directory is then an orphan for
+:func:`remove_orphaned_builds`).
 """
 
 from __future__ import annotations
 
 import atexit
+import concurrent.futures
 import dataclasses
 import functools
 import hashlib
@@ -62,9 +72,11 @@ FLAGS: tuple[str, ...] = (
     "-shared",
 )
 """Compiler flags of every kernel (part of every key). ``-ffp-contract=off`` keeps every
-multiply and add separately rounded (no fused multiply-add), so the kernels compute bit for bit
-what casadi's expressions say, whatever the CPU; ``-march=native`` ties a kernel to the CPU
-the compiler targets, which is therefore part of the key too (:func:`compiler_target`).
+multiply and add separately rounded (no fused multiply-add); ``-march=native`` ties a kernel to
+the CPU the compiler targets, which is therefore part of the key too (:func:`compiler_target`).
+The kernels of the paper's arm compute bit for bit what casadi's virtual machine does, but not
+those of every robot: for a 2-module arm, gcc's AVX code (``-mno-avx`` removes the difference)
+differs from the virtual machine in the last bits of most solves.
 ``-fno-semantic-interposition`` lets gcc call (and inline) casadi's runtime helpers
 (casadi_fmin, casadi_sq, ...) directly instead of through the PLT, which a position IK
 iteration calls dozens of times; it changes no arithmetic."""
@@ -289,13 +301,32 @@ def _compile(function: ca.Function, build_dir: Path) -> Path:
     source = build_dir / "kernel.c"
     source.write_text(_inline_min_max(source.read_text()))
     so_path = build_dir / "kernel.so"
-    subprocess.run(
-        [COMPILER, *FLAGS, str(build_dir / "kernel.c"), "-o", str(so_path), *LIBRARIES],
-        check=True,
-        capture_output=True,
-        text=True,
-    )
+    command = [COMPILER, *FLAGS, str(build_dir / "kernel.c"), "-o", str(so_path), *LIBRARIES]
+    with subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    ) as compiler:
+        with _compilers_lock:
+            _compilers.add(compiler)
+        try:
+            out, err = compiler.communicate()
+        finally:
+            with _compilers_lock:
+                _compilers.discard(compiler)
+    if compiler.returncode != 0:
+        raise subprocess.CalledProcessError(compiler.returncode, command, out, err)
     return so_path
+
+
+_compilers: set[subprocess.Popen[str]] = set()
+_compilers_lock = threading.Lock()
+
+
+@atexit.register
+def _kill_compilers() -> None:
+    """Stop the compilers of background builds when the process exits (never wait for them)."""
+    with _compilers_lock:
+        for compiler in _compilers:
+            compiler.kill()
 
 
 def _write_atomically(path: Path, data: bytes) -> None:
@@ -360,6 +391,7 @@ def load_kernel(
     build: Callable[[], ca.Function],
     *,
     directory: CacheDirectory = None,
+    when_built: Callable[[ca.Function], None] | None = None,
 ) -> ca.Function:
     """A compiled kernel from the cache, built (and stored) on a miss.
 
@@ -370,9 +402,13 @@ def load_kernel(
         build: Returns the casadi Function; only called when the kernel is not cached (or
             there is no compiler).
         directory: Cache directory, "off", or None (from the environment).
+        when_built: On a miss, return ``build()`` at once and compile it in the background;
+            this receives the compiled kernel (on the builder thread) once it is loaded. Not
+            called when the compiler fails (the Function stays on the virtual machine).
 
     Returns:
-        The loaded shared object as a casadi Function, or ``build()`` itself without gcc.
+        The loaded shared object as a casadi Function, or ``build()`` itself without gcc (and,
+        with ``when_built``, until the background build is done).
     """
     key = kernel_key(name, spec)
     if key["compiler"] is None:
@@ -386,10 +422,87 @@ def load_kernel(
             if not isinstance(cached, str):
                 return cached
             _report(so_path, f"{cached}; rebuilding it")
+    if when_built is not None:
+        return _build_in_background(name, build, key, where, stem, when_built)
+    _count_build()
+    return _build(build(), key, where, stem)
+
+
+def _count_build() -> None:
     global _built
     with _built_lock:
         _built += 1
-    return _build(build(), key, where, stem)
+
+
+@dataclasses.dataclass
+class _PendingBuild:
+    name: str
+    function: ca.Function
+    when_built: list[Callable[[ca.Function], None]]
+
+
+_pending: dict[str, _PendingBuild] = {}
+"""Background builds by file stem, in the order they were asked for."""
+_pending_changed = threading.Condition()
+_builder: concurrent.futures.ThreadPoolExecutor | None = None
+
+
+def _build_in_background(
+    name: str,
+    build: Callable[[], ca.Function],
+    key: Mapping[str, Any],
+    where: Path | None,
+    stem: str,
+    when_built: Callable[[ca.Function], None],
+) -> ca.Function:
+    """``build()`` now (the virtual machine runs it), compiled on the builder thread; a kernel
+    already being compiled is not built twice."""
+    global _builder
+    with _pending_changed:
+        pending = _pending.get(stem)
+        if pending is not None:
+            pending.when_built.append(when_built)
+            return pending.function
+    function = build()
+    with _pending_changed:
+        pending = _pending.get(stem)
+        if pending is not None:  # another thread asked for it meanwhile
+            pending.when_built.append(when_built)
+            return pending.function
+        _pending[stem] = _PendingBuild(name, function, [when_built])
+        if _builder is None:  # one compiler at a time: the other core keeps serving
+            _builder = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="kernel-build")
+    _count_build()
+    _builder.submit(_finish_build, function, key, where, stem)
+    return function
+
+
+def _finish_build(
+    function: ca.Function, key: Mapping[str, Any], where: Path | None, stem: str
+) -> None:
+    compiled = function
+    try:
+        compiled = _build(function, key, where, stem)
+    except Exception as exc:  # a full disk, say: the virtual machine goes on
+        _report(f"background:{stem}", f"building {stem} failed ({exc}); using casadi's VM")
+    with _pending_changed:
+        pending = _pending.pop(stem)
+        _pending_changed.notify_all()
+    if compiled is not function:
+        for when_built in pending.when_built:
+            when_built(compiled)
+
+
+def compiling() -> tuple[str, ...]:
+    """Names of the kernels this process is compiling in the background (oldest first)."""
+    with _pending_changed:
+        return tuple(p.name for p in _pending.values())
+
+
+def wait_for_builds(timeout: float | None = None) -> bool:
+    """Wait until no background build is left; False if ``timeout`` (s) passed first."""
+    with _pending_changed:
+        return _pending_changed.wait_for(lambda: not _pending, timeout)
 
 
 def cached_kernels(directory: CacheDirectory = None) -> list[CachedKernel]:

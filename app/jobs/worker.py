@@ -12,6 +12,7 @@ from app.jobs.array_result import npz_bytes
 from app.jobs.kind import ArrayJobKind, Payload
 from app.jobs.registry import JOB_KINDS
 from app.process.warm_up import robot_from_json
+from core.kernel_cache import kernels_built, wait_for_builds
 
 
 def encode_json(value: Any) -> str:
@@ -24,10 +25,25 @@ def execute_chunk(
 ) -> str | bytes:
     """Run one chunk of a job of ``kind`` and return its result encoded in the worker, in
     parallel: NPZ bytes for a kind with array results, else JSON text. The function executors
-    ship to their workers."""
-    carry = None if carry_json is None else json.loads(carry_json)
+    ship to their workers.
+
+    A chunk runs on compiled kernels only: one that met a kernel still compiling (a robot new
+    to this machine runs on casadi's virtual machine meanwhile, whose last bits may differ) is
+    computed again once the build is done, so a job's result never depends on which worker
+    compiled first."""
     job_kind = JOB_KINDS[kind]
-    result = job_kind.run_chunk(robot_from_json(robot_json), payload, carry)
+    robot = robot_from_json(robot_json)
+
+    def run() -> Any:
+        carry = None if carry_json is None else json.loads(carry_json)
+        return job_kind.run_chunk(robot, payload, carry)
+
+    wait_for_builds()
+    built = kernels_built()
+    result = run()
+    if kernels_built() != built:
+        wait_for_builds()
+        result = run()
     if isinstance(job_kind, ArrayJobKind):
         return npz_bytes(result)
     return encode_json(result)

@@ -24,6 +24,7 @@ from core.kernel_cache import (
     clear_cache,
     compiler_version,
     kernels_built,
+    wait_for_builds,
 )
 from core.kernel_catalog import default_kernels
 from core.robot import robot_from_dict, robot_to_dict
@@ -54,6 +55,7 @@ def _load_one(robot_json: str, index: int) -> tuple[str, float, bool]:
     before = kernels_built()
     t0 = time.perf_counter()
     entry.load()
+    wait_for_builds()  # a miss compiles in the background: this is the time it took
     return entry.label, time.perf_counter() - t0, kernels_built() > before
 
 

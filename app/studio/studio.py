@@ -47,7 +47,7 @@ from app.studio.tendon_chart import TendonChart
 from app.studio.work import StudioWorkKeeper
 from app.studio.work_store import WorkStore
 from core.ik import IKMethod
-from core.kernel_cache import kernels_built
+from core.kernel_cache import compiling, kernels_built
 from core.targets import Target, TargetKind
 
 METHOD_LABELS: dict[str, IKMethod] = {
@@ -205,14 +205,23 @@ class Studio:
         return method is None and total > 0 and done == total
 
     def kernel_progress_line(self) -> str:
-        """Teleop's line about the IK kernels being prepared ("" once all are)."""
+        """Teleop's line about the kernels being prepared: the IK methods' first loads, then
+        the kernels compiled in the background ("" once all are)."""
         done, total, method = self._kernel_progress
-        if method is None:
+        if method is not None:
+            verb = "Compiling" if kernels_built() > self._kernels_built_mark else "Loading"
+            return (
+                f"**{verb} IK kernels** ({done + 1}/{total}: {method_label(method)}) … "
+                "switching the method meanwhile waits for its kernels."
+            )
+        building = compiling()
+        if not building:
             return ""
-        verb = "Compiling" if kernels_built() > self._kernels_built_mark else "Loading"
+        names = ", ".join(dict.fromkeys(building))
         return (
-            f"**{verb} IK kernels** ({done + 1}/{total}: {method_label(method)}) … "
-            "switching the method meanwhile waits for its kernels."
+            f"**Compiling {len(building)} kernel{'s' if len(building) > 1 else ''}** of this "
+            f"robot in the background ({names}): until then they run on casadi's virtual "
+            "machine, a few times slower."
         )
 
     def _scene_collider(self) -> SceneCollider | None:
@@ -575,6 +584,7 @@ class Studio:
             frame.rejected,
             self.context.collision_status,
             self._kernel_progress,
+            len(compiling()),
         )
 
     def _update_readouts(self, frame: ControlFrame, reachable: bool) -> None:
@@ -608,8 +618,8 @@ class Studio:
             )
         if solution is not None and not frame.held and frame.source == "teleop":
             solve = (
-                f"**Compiling** the IK kernel (first use, once per machine): "
-                f"{solution.solve_time:.1f} s"
+                f"**First solve** (on casadi's virtual machine while its kernel compiles) "
+                f"{solution.solve_time * 1e3:.0f} ms"
                 if frame.first_use == "compiling"
                 else f"**First solve** (kernels loaded) {solution.solve_time * 1e3:.0f} ms"
                 if frame.first_use == "loading"

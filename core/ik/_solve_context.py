@@ -11,6 +11,7 @@ import threading
 from dataclasses import dataclass
 from typing import Any
 
+import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
@@ -45,18 +46,32 @@ class SolveRun:
 class _FlatInputs:
     """A compiled kernel's evaluation buffer bound to one flat input array (inputs in order)
     and one output array (its first output); ``evaluate()`` runs the kernel on them in
-    place."""
+    place. ``kernel.function`` changes once when a background build ends (the virtual
+    machine's Function, then the compiled one): :meth:`follow` binds the new one."""
 
     def __init__(self, kernel: CompiledFunction) -> None:
+        self._kernel = kernel
         f = kernel.function
         sizes = [f.nnz_in(i) for i in range(f.n_in())]
-        offsets: list[int] = np.concatenate(([0], np.cumsum(sizes))).tolist()
-        self.flat = np.zeros(offsets[-1])
+        self._offsets: list[int] = np.concatenate(([0], np.cumsum(sizes))).tolist()
+        self.flat = np.zeros(self._offsets[-1])
         self.out = np.zeros(f.nnz_out(0))
-        self._buffer, self.evaluate = f.buffer()
-        for i, (start, stop) in enumerate(itertools.pairwise(offsets)):
+        self._bind(f)
+
+    def _bind(self, function: ca.Function) -> None:
+        self.function = function
+        self._buffer, self.evaluate = function.buffer()
+        for i, (start, stop) in enumerate(itertools.pairwise(self._offsets)):
             self._buffer.set_arg(i, memoryview(self.flat[start:stop]))  # pyright: ignore[reportCallIssue, reportArgumentType]
         self._buffer.set_res(0, memoryview(self.out))  # pyright: ignore[reportCallIssue, reportArgumentType]
+
+    def follow(self) -> bool:
+        """Bind the kernel's current function if it changed; whether it did."""
+        function = self._kernel.function
+        if function is self.function:
+            return False
+        self._bind(function)
+        return True
 
 
 class SolveContext:
@@ -102,6 +117,8 @@ class SolveContext:
         Returns (the chosen start's result, iterations over all starts).
         """
         with self._lock:
+            if self._inputs.follow():
+                self._evaluate = self._inputs.evaluate
             self._q0[...] = q0
             if self._previous is not None:
                 self._previous[...] = previous

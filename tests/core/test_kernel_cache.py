@@ -1,5 +1,7 @@
 """The persistent kernel cache: cached kernels are bit-identical to fresh builds, a hit does not
-build the graph, corrupt or foreign files are rebuilt with a warning, "off" stores nothing."""
+build the graph, corrupt or foreign files are rebuilt with a warning, "off" stores nothing; a
+miss runs on casadi's virtual machine at once and switches to the compiled kernel when the
+background build is done."""
 
 from __future__ import annotations
 
@@ -25,9 +27,11 @@ from core.kernel_cache import (
     clear_cache,
     compiler_target,
     compiler_version,
+    compiling,
     kernel_key,
     load_kernel,
     remove_orphaned_builds,
+    wait_for_builds,
 )
 from core.kinematics.arc_backbone import backbone_of_bending_sx
 
@@ -45,12 +49,18 @@ class _Builder:
 
     def __init__(self) -> None:
         self.calls = 0
+        self.last: ca.Function | None = None
 
     def __call__(self) -> ca.Function:
         self.calls += 1
         y = ca.SX.sym("y", 3 * N_MODULES)
         points = backbone_of_bending_sx(y, POINTS)
-        return ca.Function("test_backbone", [y], [ca.vec(points)], {"cse": True})
+        self.last = ca.Function("test_backbone", [y], [ca.vec(points)], {"cse": True})
+        return self.last
+
+
+BUILD_TIMEOUT = 600.0
+"""Longest wait for a background build (s): gcc shares two loaded cores."""
 
 
 def _inputs(count: int = 40) -> np.ndarray:
@@ -76,6 +86,7 @@ def test_cache_hit_is_bit_identical_and_does_not_build(
     first = tmp_path / "first"
     monkeypatch.setenv(CACHE_ENV, str(first))
     fresh = CompiledFunction.cached("test_backbone", SPEC, build)
+    assert wait_for_builds(BUILD_TIMEOUT)
     assert build.calls == 1
     assert [p.suffix for p in map(Path, _files(first))] == [".json", ".so"]
     # A copy under another path: the dynamic loader really opens the stored file again.
@@ -99,6 +110,7 @@ def test_compiled_min_max_match_the_virtual_machine_bit_for_bit(
     x, y = ca.SX.sym("x"), ca.SX.sym("y")
     pairs = ca.Function("test_min_max", [x, y], [ca.vertcat(ca.fmin(x, y), ca.fmax(x, y))])
     kernel = CompiledFunction.cached("test_min_max", {}, lambda: pairs)
+    assert wait_for_builds(BUILD_TIMEOUT) and kernel.function is not pairs  # compiled now
     vm = CompiledFunction(pairs, jit=False)
     nan = float("nan")
     values = [0.0, -0.0, 1.0, -2.5, nan, -nan, np.inf, -np.inf, 5e-324, -1e-310]
@@ -111,6 +123,7 @@ def test_batch_function_cached_round_trip(tmp_path: Path, monkeypatch: pytest.Mo
     build = _Builder()
     monkeypatch.setenv(CACHE_ENV, str(tmp_path / "a"))
     fresh = CompiledBatchFunction.cached("test_backbone_map", SPEC, build, chunk=4)
+    assert wait_for_builds(BUILD_TIMEOUT)
     shutil.copytree(tmp_path / "a", tmp_path / "b")
     monkeypatch.setenv(CACHE_ENV, str(tmp_path / "b"))
     cached = CompiledBatchFunction.cached("test_backbone_map", SPEC, build, chunk=4)
@@ -167,7 +180,9 @@ def test_disabled_cache_builds_every_time_and_leaves_no_files(
     before = {p.name for p in Path(tempfile.gettempdir()).glob("origami-kernel-*")}
     build = _Builder()
     a = CompiledFunction.cached("test_backbone", SPEC, build)
+    assert wait_for_builds(BUILD_TIMEOUT)
     b = CompiledFunction.cached("test_backbone", SPEC, build)
+    assert wait_for_builds(BUILD_TIMEOUT)
     assert build.calls == 2
     assert _outputs(a).tobytes() == _outputs(b).tobytes()
     after = {p.name for p in Path(tempfile.gettempdir()).glob("origami-kernel-*")}
@@ -228,3 +243,38 @@ def test_build_directories_of_killed_processes_are_removed(
     finally:
         shutil.rmtree(mine, ignore_errors=True)
         shutil.rmtree(orphan, ignore_errors=True)
+
+
+def test_a_miss_answers_on_the_virtual_machine_and_the_build_ends_in_the_cache(
+    tmp_path: Path,
+) -> None:
+    build = _Builder()
+    compiled: list[ca.Function] = []
+    function = load_kernel(
+        "test_backbone", SPEC, build, directory=tmp_path, when_built=compiled.append
+    )
+    assert function is build.last  # the graph itself, returned without waiting for gcc
+    assert wait_for_builds(BUILD_TIMEOUT) and compiling() == ()
+    (kernel,) = compiled
+    assert kernel is not function
+    assert [p.suffix for p in map(Path, _files(tmp_path))] == [".json", ".so"]
+    vm, native = CompiledFunction(function, jit=False), CompiledFunction(kernel, jit=False)
+    assert _outputs(native).tobytes() == _outputs(vm).tobytes()
+    hit = load_kernel("test_backbone", SPEC, build, directory=tmp_path, when_built=compiled.append)
+    assert build.calls == 1 and len(compiled) == 1 and hit is not build.last
+
+
+def test_a_cached_function_switches_to_the_compiled_kernel_with_the_same_bits(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path))
+    build = _Builder()
+    kernel = CompiledFunction.cached("test_backbone", SPEC, build)
+    batch = CompiledBatchFunction.cached("test_backbone_map", SPEC, _Builder(), chunk=4)
+    early, early_batch = _outputs(kernel), batch(_inputs(10))  # on the VM or compiled by now
+    assert wait_for_builds(BUILD_TIMEOUT)
+    assert kernel.function is not build.last  # the compiled kernel took over
+    assert _outputs(kernel).tobytes() == early.tobytes()
+    assert batch(_inputs(10)).tobytes() == early_batch.tobytes()
+    vm = CompiledFunction(_Builder()(), jit=False)
+    assert _outputs(kernel).tobytes() == _outputs(vm).tobytes()

@@ -123,12 +123,13 @@ class CentrelinePanel:
                 "and **Play**. The curve starts at the arm's base along its axis."
             )
             self.draw_mode = gui.add_checkbox("Add waypoints (click)", initial_value=False)
+            reach_mm = round(self.robot.max_reach * 1e3)
             self.height = gui.add_slider(
                 "Waypoint height (mm)",
                 min=0.0,
-                max=round(self.robot.max_reach * 1e3),
+                max=reach_mm,
                 step=5.0,
-                initial_value=DEFAULT_HEIGHT_MM,
+                initial_value=5.0 * round(min(DEFAULT_HEIGHT_MM, reach_mm / 2) / 5.0),  # short arms
                 hint="Height above the base (base z) of the plane a click lands on; drag a "
                 "waypoint's gizmo to move it off that plane.",
             )

@@ -33,13 +33,14 @@ process exits is killed (its build directory is then an orphan for
 from __future__ import annotations
 
 import atexit
-import concurrent.futures
+import contextlib
 import dataclasses
 import functools
 import hashlib
 import json
 import os
 import platform
+import queue
 import re
 import shutil
 import subprocess
@@ -293,8 +294,13 @@ def _inline_min_max(source: str) -> str:
     return source
 
 
-def _compile(function: ca.Function, build_dir: Path) -> Path:
-    """Generate C for ``function`` and compile it in ``build_dir``; returns the shared object."""
+BACKGROUND_NICENESS = 10
+"""Niceness of a background build's compiler: the server's own work comes first."""
+
+
+def _compile(function: ca.Function, build_dir: Path, *, niceness: int = 0) -> Path:
+    """Generate C for ``function`` and compile it in ``build_dir`` (the compiler at
+    ``niceness``); returns the shared object."""
     generator = ca.CodeGenerator("kernel.c", {})
     generator.add(function)
     generator.generate(str(build_dir) + os.sep)
@@ -307,6 +313,9 @@ def _compile(function: ca.Function, build_dir: Path) -> Path:
     ) as compiler:
         with _compilers_lock:
             _compilers.add(compiler)
+        if niceness:
+            with contextlib.suppress(OSError):  # gone already, or not allowed: run as it is
+                os.setpriority(os.PRIO_PROCESS, compiler.pid, niceness)
         try:
             out, err = compiler.communicate()
         finally:
@@ -341,9 +350,15 @@ def _write_atomically(path: Path, data: bytes) -> None:
 
 
 def _build(
-    function: ca.Function, key: Mapping[str, Any], directory: Path | None, stem: str
+    function: ca.Function,
+    key: Mapping[str, Any],
+    directory: Path | None,
+    stem: str,
+    *,
+    niceness: int = 0,
 ) -> ca.Function:
-    """Compile ``function``, load it, and store it under ``directory`` (None: do not store)."""
+    """Compile ``function`` (the compiler at ``niceness``), load it, and store it under
+    ``directory`` (None: do not store)."""
     build_dir: Path | None = None
     if directory is not None:
         try:
@@ -359,7 +374,7 @@ def _build(
         atexit.register(shutil.rmtree, build_dir, True)  # also if a daemon thread is cut off
     try:
         try:
-            so_path = _compile(function, build_dir)
+            so_path = _compile(function, build_dir, niceness=niceness)
         except (OSError, subprocess.CalledProcessError) as exc:
             detail = getattr(exc, "stderr", "") or exc
             _report(f"compile:{stem}", f"gcc failed for {stem} ({detail}); using casadi's VM")
@@ -444,7 +459,17 @@ class _PendingBuild:
 _pending: dict[str, _PendingBuild] = {}
 """Background builds by file stem, in the order they were asked for."""
 _pending_changed = threading.Condition()
-_builder: concurrent.futures.ThreadPoolExecutor | None = None
+_queue: queue.SimpleQueue[tuple[ca.Function, Mapping[str, Any], Path | None, str]] = (
+    queue.SimpleQueue()
+)
+_builder: threading.Thread | None = None
+
+
+def _run_builds() -> None:
+    """The builder thread: one compiler at a time, so the other core keeps serving. A daemon:
+    exiting never waits for the queue (a compiler still running is killed at exit)."""
+    while True:
+        _finish_build(*_queue.get())
 
 
 def _build_in_background(
@@ -470,10 +495,11 @@ def _build_in_background(
             pending.when_built.append(when_built)
             return pending.function
         _pending[stem] = _PendingBuild(name, function, [when_built])
-        if _builder is None:  # one compiler at a time: the other core keeps serving
-            _builder = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="kernel-build")
+        if _builder is None:
+            _builder = threading.Thread(target=_run_builds, name="kernel-build", daemon=True)
+            _builder.start()
     _count_build()
-    _builder.submit(_finish_build, function, key, where, stem)
+    _queue.put((function, key, where, stem))
     return function
 
 
@@ -482,7 +508,7 @@ def _finish_build(
 ) -> None:
     compiled = function
     try:
-        compiled = _build(function, key, where, stem)
+        compiled = _build(function, key, where, stem, niceness=BACKGROUND_NICENESS)
     except Exception as exc:  # a full disk, say: the virtual machine goes on
         _report(f"background:{stem}", f"building {stem} failed ({exc}); using casadi's VM")
     with _pending_changed:
@@ -490,7 +516,10 @@ def _finish_build(
         _pending_changed.notify_all()
     if compiled is not function:
         for when_built in pending.when_built:
-            when_built(compiled)
+            try:
+                when_built(compiled)
+            except Exception as exc:  # that user keeps the virtual machine; the others switch
+                _report(f"switch:{stem}", f"switching to the compiled {stem} failed ({exc})")
 
 
 def compiling() -> tuple[str, ...]:

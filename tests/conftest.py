@@ -1,4 +1,5 @@
-"""Shared fixtures: the paper's robot, a small file system, and a running studio."""
+"""Shared fixtures: the paper's robot, an empty kernel cache, a small file system, and a
+running studio."""
 
 from __future__ import annotations
 
@@ -53,6 +54,21 @@ def _user_data_in_a_temporary_directory(
 def robot() -> Robot:
     """The paper's robot (Santoso & Onal, Table 1)."""
     return Robot()
+
+
+@pytest.fixture
+def empty_kernel_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Path]:
+    """A kernel cache of this test's own, empty (every kernel a miss, compiled by gcc in the
+    background); skips without gcc. Waits for the background builds at the end, so that none
+    runs on into the next test."""
+    from core.kernel_cache import CACHE_ENV, compiler_version, wait_for_builds
+
+    if compiler_version() is None:
+        pytest.skip("needs gcc")
+    cache = tmp_path / "kernels"
+    monkeypatch.setenv(CACHE_ENV, str(cache))
+    yield cache
+    wait_for_builds(600.0)
 
 
 @pytest.fixture

@@ -14,20 +14,16 @@ from app.jobs.array_result import arrays_of_npz
 from app.jobs.kinds import IK_BATCH
 from app.jobs.worker import execute_chunk
 from core import Robot, robot_to_dict
-from core.kernel_cache import CACHE_ENV, compiler_version, compiling
+from core.kernel_cache import compiling
 from core.kinematics import forward_kinematics
 from core.robot import ModuleSpec
 
-pytestmark = [
-    pytest.mark.processes,  # runs gcc
-    pytest.mark.skipif(compiler_version() is None, reason="needs gcc"),
-]
+pytestmark = pytest.mark.processes  # runs gcc
 
 
 def test_a_chunk_that_meets_a_compile_is_what_the_compiled_kernels_give(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    empty_kernel_cache: Path,
 ) -> None:
-    monkeypatch.setenv(CACHE_ENV, str(tmp_path))  # an empty cache: every kernel is a miss
     robot = Robot(name="new-to-this-machine", modules=(ModuleSpec(radius=0.0439),) * 2)
     robot_json = json.dumps(robot_to_dict(robot))
     rng = np.random.default_rng(5)

@@ -9,19 +9,15 @@ import pytest
 from origami_testing import RunningStudio, wait_for
 
 from core import Robot
-from core.kernel_cache import CACHE_ENV, compiler_version, compiling, wait_for_builds
+from core.kernel_cache import compiling, wait_for_builds
 from core.robot import ModuleSpec
 
-pytestmark = [
-    pytest.mark.processes,  # runs gcc
-    pytest.mark.skipif(compiler_version() is None, reason="needs gcc"),
-]
+pytestmark = pytest.mark.processes  # runs gcc
 
 
 def test_teleop_names_the_kernels_compiling_and_drops_the_line_once_they_are_in(
-    running_studio: RunningStudio, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    running_studio: RunningStudio, empty_kernel_cache: Path
 ) -> None:
-    monkeypatch.setenv(CACHE_ENV, str(tmp_path))  # an empty cache: every kernel is a miss
     robot = Robot(name="one-module-lab-arm", modules=(ModuleSpec(radius=0.0443),))
     with running_studio(robot=robot, start=True) as studio:
         wait_for(lambda: studio.kernels_ready, timeout=120.0, what="every method's kernels")

@@ -12,19 +12,15 @@ import pytest
 
 from core import Robot, Target, solve_ik
 from core.ik import _solvers
-from core.kernel_cache import CACHE_ENV, compiler_version, wait_for_builds
+from core.kernel_cache import wait_for_builds
 from core.robot import ModuleSpec
 
-pytestmark = [
-    pytest.mark.processes,  # runs gcc
-    pytest.mark.skipif(compiler_version() is None, reason="needs gcc"),
-]
+pytestmark = pytest.mark.processes  # runs gcc
 
 
 def test_a_new_robot_solves_before_its_kernel_is_compiled_and_the_same_after(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    empty_kernel_cache: Path,
 ) -> None:
-    monkeypatch.setenv(CACHE_ENV, str(tmp_path))  # an empty cache: every kernel is a miss
     robot = Robot(name="never-seen", modules=(ModuleSpec(radius=0.0437),) * 2)
     targets = [
         Target(position=np.array([0.02, 0.01, 0.3]), axis=np.array([0.0, 0.0, 1.0])),

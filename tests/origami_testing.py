@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
+import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import AbstractContextManager, contextmanager, suppress
@@ -191,6 +192,21 @@ def gui_input(page: Any, label: str) -> Any:
         f"xpath=//p[normalize-space()='{label}']/ancestor::div"
         "[contains(@class,'mantine-Flex-root')][1]//input"
     )
+
+
+def snap_target_to_tip(studio: Studio, page: Any) -> None:
+    """Click "Snap target to tip" and wait until its callback has moved the target: the click
+    only queues it, and one still pending would move the target of whatever comes next (a
+    reset to straight, the next test's start)."""
+    snapped = threading.Event()
+
+    def on_target(target: Any, source: str) -> None:
+        if source == "snap":
+            snapped.set()
+
+    studio.controller.add_target_listener(on_target)
+    page.get_by_role("button", name="Snap target to tip").click()
+    assert snapped.wait(60.0), "the snap's callback did not run"
 
 
 def dismiss_webgl_notice(page: Any, *, timeout: float = 5_000) -> None:

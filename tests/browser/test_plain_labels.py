@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from origami_testing import RunningStudio, wait_for
+from origami_testing import RunningStudio, snap_target_to_tip, wait_for
 
 from app.grow.service import scene_collider
 from app.studio.studio import Studio
@@ -74,7 +74,7 @@ def test_warnings_are_words_and_no_clearance_is_infinite(studio: Studio, page: A
     assert "∞" not in text and "plans an insertion" not in text
     assert not EMOJI.findall(text), EMOJI.findall(text)
     page.get_by_text("Grow to shape", exact=True).click()  # close it again
-    page.get_by_role("button", name="Snap target to tip").click()
+    snap_target_to_tip(studio, page)
 
 
 def ink(page: Any, locator: Any) -> np.ndarray:

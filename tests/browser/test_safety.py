@@ -26,6 +26,7 @@ from origami_testing import (
     dismiss_webgl_notice,
     drag_gizmo,
     idle,
+    snap_target_to_tip,
     studio_api,
     wait_for,
 )
@@ -114,7 +115,7 @@ def test_a_rest_target_keeps_its_full_rotation(
     wait_for(lambda: studio.controller.state()["target_kind"] == "pose", what="a pose solve")
     kind = page.get_by_label("Target type")
     wait_for(lambda: kind.input_value() == "Pose", what="the GUI showing the kind used")
-    page.get_by_role("button", name="Snap target to tip").click()
+    snap_target_to_tip(studio, page)
 
 
 def test_the_estop_refuses_play_rest_and_teleop_with_one_message(
@@ -187,8 +188,7 @@ def test_teleop_stops_short_of_the_wall_and_says_why(
     studio: Studio, page: Any, screenshots: Path
 ) -> None:
     straight_in(studio, page, "wall_one_hole")
-    page.get_by_role("button", name="Snap target to tip").click()
-    time.sleep(1.5)
+    snap_target_to_tip(studio, page)
     assert body_clearance(studio) > 0.0  # the straight arm passes the hole
     start = np.asarray(studio.gizmo.position)
     lowest = np.inf
@@ -215,7 +215,7 @@ def test_teleop_stops_short_of_the_wall_and_says_why(
     assert lowest > -2e-3  # never pushed into the wall
     assert tuple(studio.marker.color) == BLOCKED_COLOUR
     page.screenshot(path=str(screenshots / "teleop_wall.png"))
-    page.get_by_role("button", name="Snap target to tip").click()
+    snap_target_to_tip(studio, page)
 
 
 def test_a_growth_through_the_wall_collides_and_cannot_be_played(studio: Studio, page: Any) -> None:
